@@ -1,0 +1,272 @@
+//! Attack automata. Their on/off schedule depends only on time, so each
+//! automaton is run once into a [`Schedule`] that every interpretation of the
+//! model (simulation, reachability, FMU export) reads.
+
+use serde::{Deserialize, Serialize};
+
+/// When an attack is active.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AttackKind {
+    /// From `attack_time` on.
+    Permanent,
+    /// On for a period, off for a period, from `attack_time` on.
+    Periodic,
+    /// On for the steps of `[attack_time, end]`.
+    Window,
+    /// Never (the attack unit only passes its input through).
+    None,
+}
+
+/// Which published automaton gives the schedule its exact steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AttackSemantics {
+    /// The paper's Python listing, on integer steps.
+    PaperListing,
+    /// The authors' C Attack FMU: accumulated double time, float32 period counter.
+    AuthorsFmu,
+}
+
+impl AttackKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            AttackKind::Permanent => "permanent",
+            AttackKind::Periodic => "periodic",
+            AttackKind::Window => "window",
+            AttackKind::None => "none",
+        }
+    }
+}
+
+impl AttackSemantics {
+    pub fn name(self) -> &'static str {
+        match self {
+            AttackSemantics::PaperListing => "paper-listing",
+            AttackSemantics::AuthorsFmu => "authors-fmu",
+        }
+    }
+}
+
+/// The time parameters of one attack automaton.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    pub kind: AttackKind,
+    pub semantics: AttackSemantics,
+    pub attack_time: f64,
+    pub period: f64,
+    /// Last active time of a window attack.
+    pub end: f64,
+    /// The step size the automaton counts in (the FMU's `step_size`).
+    pub h: f64,
+}
+
+/// The automaton, advanced one step at a time (as an FMU runs it).
+#[derive(Clone, Debug)]
+pub struct Automaton {
+    timing: Timing,
+    k: u64,
+    /// Authors' FMU: accumulated time, and the float32 period counter `i`.
+    tau: f64,
+    i: f32,
+    /// Paper listing: the even period counter `c`.
+    c: u64,
+}
+
+fn grid(t: f64, h: f64) -> u64 {
+    (t / h).round().max(0.0) as u64
+}
+
+impl Automaton {
+    pub fn new(timing: Timing) -> Self {
+        Automaton {
+            timing,
+            k: 0,
+            tau: 0.0,
+            i: 0.0,
+            c: 0,
+        }
+    }
+
+    /// Whether the attack alters its input at the current step; then advances one step.
+    pub fn tick(&mut self) -> bool {
+        let t = self.timing;
+        let k = self.k;
+        self.k += 1;
+        match (t.kind, t.semantics) {
+            (AttackKind::None, _) => false,
+            (AttackKind::Window, _) => {
+                let (s, e) = (grid(t.attack_time, t.h), grid(t.end, t.h));
+                s <= k && k <= e
+            }
+            (AttackKind::Permanent, AttackSemantics::PaperListing) => k >= grid(t.attack_time, t.h),
+            (AttackKind::Periodic, AttackSemantics::PaperListing) => {
+                let s = grid(t.attack_time, t.h);
+                let p = grid(t.period, t.h).max(1);
+                if k < s {
+                    return false;
+                }
+                if k >= s + self.c * p {
+                    if k >= s + (self.c + 1) * p {
+                        self.c += 2;
+                    }
+                    true
+                } else {
+                    false
+                }
+            }
+            (AttackKind::Permanent, AttackSemantics::AuthorsFmu) => {
+                let active = self.tau >= t.attack_time;
+                self.tau += t.h;
+                active
+            }
+            (AttackKind::Periodic, AttackSemantics::AuthorsFmu) => {
+                // `st->time < st->attack_time + i*period` with float `i` and `period`.
+                let period = t.period as f32;
+                if self.tau < t.attack_time + f64::from(self.i * period) {
+                    self.tau += t.h;
+                    false
+                } else {
+                    self.tau += t.h;
+                    if self.tau >= t.attack_time + f64::from((self.i + 1.0) * period) {
+                        self.i += 2.0;
+                    }
+                    true
+                }
+            }
+        }
+    }
+}
+
+/// Whether an attack is active at each step `0..=steps`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Schedule {
+    bits: Vec<u64>,
+    len: usize,
+}
+
+impl Schedule {
+    pub fn build(timing: Timing, steps: usize) -> Schedule {
+        let len = steps + 1;
+        let mut bits = vec![0u64; len.div_ceil(64)];
+        let mut a = Automaton::new(timing);
+        for k in 0..len {
+            if a.tick() {
+                bits[k / 64] |= 1 << (k % 64);
+            }
+        }
+        Schedule { bits, len }
+    }
+
+    #[inline(always)]
+    pub fn active(&self, k: usize) -> bool {
+        k < self.len && (self.bits[k / 64] >> (k % 64)) & 1 == 1
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn first_active(&self) -> Option<usize> {
+        (0..self.len).find(|&k| self.active(k))
+    }
+
+    pub fn active_steps(&self) -> usize {
+        self.bits.iter().map(|w| w.count_ones() as usize).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn timing(kind: AttackKind, semantics: AttackSemantics) -> Timing {
+        Timing {
+            kind,
+            semantics,
+            attack_time: 10.0,
+            period: 1.5,
+            end: 12.0,
+            h: 0.1,
+        }
+    }
+
+    fn runs(s: &Schedule) -> Vec<(usize, usize)> {
+        let mut out = vec![];
+        let mut k = 0;
+        while k < s.len() {
+            if s.active(k) {
+                let start = k;
+                while k < s.len() && s.active(k) {
+                    k += 1;
+                }
+                out.push((start, k - 1));
+            } else {
+                k += 1;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn authors_permanent_starts_one_step_late() {
+        // 100 additions of 0.1 give 9.99999999999998 < 10: first active at step 101 (model.md).
+        let s = Schedule::build(
+            timing(AttackKind::Permanent, AttackSemantics::AuthorsFmu),
+            1000,
+        );
+        assert_eq!(s.first_active(), Some(101));
+        assert_eq!(s.active_steps(), 900);
+    }
+
+    #[test]
+    fn listing_permanent_starts_on_the_grid() {
+        let s = Schedule::build(
+            timing(AttackKind::Permanent, AttackSemantics::PaperListing),
+            1000,
+        );
+        assert_eq!(s.first_active(), Some(100));
+        assert_eq!(s.active_steps(), 901);
+    }
+
+    #[test]
+    fn listing_periodic_is_on_for_p_plus_one_steps() {
+        let s = Schedule::build(
+            timing(AttackKind::Periodic, AttackSemantics::PaperListing),
+            200,
+        );
+        assert_eq!(runs(&s)[..3], [(100, 115), (130, 145), (160, 175)]);
+    }
+
+    #[test]
+    fn authors_periodic_matches_the_fmu() {
+        let s = Schedule::build(
+            timing(AttackKind::Periodic, AttackSemantics::AuthorsFmu),
+            1000,
+        );
+        let r = runs(&s);
+        assert_eq!(r[0].0, 101);
+        // 15 steps on, 15 off, with the accumulated-time jitter of the FMU.
+        for w in r.windows(2) {
+            let on = w[0].1 - w[0].0 + 1;
+            let period = w[1].0 - w[0].0;
+            assert!((14..=16).contains(&on), "{r:?}");
+            assert!((29..=31).contains(&period), "{r:?}");
+        }
+    }
+
+    #[test]
+    fn window_and_none() {
+        let s = Schedule::build(
+            timing(AttackKind::Window, AttackSemantics::AuthorsFmu),
+            1000,
+        );
+        assert_eq!(runs(&s), vec![(100, 120)]);
+        let s = Schedule::build(timing(AttackKind::None, AttackSemantics::AuthorsFmu), 1000);
+        assert_eq!(s.first_active(), None);
+    }
+}

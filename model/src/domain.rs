@@ -1,0 +1,103 @@
+//! The numeric domain the one step function is written over.
+//!
+//! Every operation names its f64 evaluation order exactly, because the f64
+//! interpretation *is* the simulator and must agree bit for bit with the
+//! authors' C code. Sound domains (intervals, affine forms) must enclose both
+//! the exact-arithmetic result and the f64 result of the same operation on any
+//! values inside their operands, so that a simulated trajectory always lies in
+//! the reach tube.
+
+use inari::Interval;
+
+/// A value of the model in some interpretation: a float, an interval, an affine form.
+pub trait Domain: Clone + core::fmt::Debug + Send + Sync + 'static {
+    /// The exact constant `c`.
+    fn constant(c: f64) -> Self;
+    /// A value the f64 simulator computes as `sim` and exact arithmetic places in `exact`
+    /// (e.g. a sine). `exact` must be rigorous.
+    fn enclosing(sim: f64, exact: Interval) -> Self;
+    /// `self + rhs`.
+    fn add(&self, rhs: &Self) -> Self;
+    /// `self - rhs`.
+    fn sub(&self, rhs: &Self) -> Self;
+    /// `self + c`.
+    fn add_const(self, c: f64) -> Self;
+    /// `c * self`.
+    fn scale(self, c: f64) -> Self;
+    /// `self + a * x`, evaluated as `fl(self + fl(a * x))`.
+    fn axpy(self, a: f64, x: &Self) -> Self;
+    /// `a * x + b * y`, evaluated as `fl(fl(a * x) + fl(b * y))`.
+    fn lin2(a: f64, x: &Self, b: f64, y: &Self) -> Self;
+    /// `self * rhs` (the only product of two model values: amplitude times shape).
+    fn mul(&self, rhs: &Self) -> Self;
+    /// Round to the nearest float32, as `(x as f32) as f64`.
+    fn round_f32(self) -> Self;
+    /// `self.clamp(lo, hi)`, with `lo <= hi`.
+    fn clamp(self, lo: f64, hi: f64) -> Self;
+    /// Greatest lower bound of the values this can take.
+    fn inf(&self) -> f64;
+    /// Least upper bound of the values this can take.
+    fn sup(&self) -> f64;
+}
+
+impl Domain for f64 {
+    #[inline(always)]
+    fn constant(c: f64) -> Self {
+        c
+    }
+    #[inline(always)]
+    fn enclosing(sim: f64, _exact: Interval) -> Self {
+        sim
+    }
+    #[inline(always)]
+    fn add(&self, rhs: &Self) -> Self {
+        self + rhs
+    }
+    #[inline(always)]
+    fn sub(&self, rhs: &Self) -> Self {
+        self - rhs
+    }
+    #[inline(always)]
+    fn add_const(self, c: f64) -> Self {
+        self + c
+    }
+    #[inline(always)]
+    fn scale(self, c: f64) -> Self {
+        c * self
+    }
+    #[inline(always)]
+    fn axpy(self, a: f64, x: &Self) -> Self {
+        self + a * x
+    }
+    #[inline(always)]
+    fn lin2(a: f64, x: &Self, b: f64, y: &Self) -> Self {
+        a * x + b * y
+    }
+    #[inline(always)]
+    fn mul(&self, rhs: &Self) -> Self {
+        self * rhs
+    }
+    #[inline(always)]
+    fn round_f32(self) -> Self {
+        self as f32 as f64
+    }
+    #[inline(always)]
+    fn clamp(self, lo: f64, hi: f64) -> Self {
+        // Not `f64::clamp` (panics on bad bounds) nor `max/min` (would swallow a NaN).
+        if self < lo {
+            lo
+        } else if self > hi {
+            hi
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
+    fn inf(&self) -> f64 {
+        *self
+    }
+    #[inline(always)]
+    fn sup(&self) -> f64 {
+        *self
+    }
+}

@@ -1,0 +1,542 @@
+//! The compiled, validated model: units, their parameters and the wiring of ports.
+
+use crate::attack::{Schedule, Timing};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// How units exchange values within a step (model.md, "Master algorithms").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Master {
+    /// INTO-CPS Maestro: every connection delays by one step.
+    Jacobi,
+    /// Ideal discrete time: algebraic units evaluated in dependency order within the step.
+    Synchronous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Forward Euler: x' = x + h v, v' = v + h u.
+    Euler,
+    /// Exact zero-order hold: x' = x + h v + h^2/2 u, v' = v + h u.
+    Zoh,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Precision {
+    F64,
+    /// The authors' C controller: inputs, parameters and output in float32, arithmetic in double.
+    #[serde(rename = "f32-cacc")]
+    F32Cacc,
+}
+
+impl Master {
+    pub fn name(self) -> &'static str {
+        match self {
+            Master::Jacobi => "jacobi",
+            Master::Synchronous => "synchronous",
+        }
+    }
+}
+
+impl Integrator {
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::Zoh => "zoh",
+        }
+    }
+}
+
+impl Precision {
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32Cacc => "f32-cacc",
+        }
+    }
+}
+
+/// A model parameter: known, or only known to lie in `[lo, hi]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Param {
+    Point(f64),
+    Range(f64, f64),
+}
+
+impl Param {
+    pub fn lo(self) -> f64 {
+        match self {
+            Param::Point(x) => x,
+            Param::Range(lo, _) => lo,
+        }
+    }
+    pub fn hi(self) -> f64 {
+        match self {
+            Param::Point(x) => x,
+            Param::Range(_, hi) => hi,
+        }
+    }
+    pub fn point(self) -> Option<f64> {
+        match self {
+            Param::Point(x) => Some(x),
+            Param::Range(lo, hi) if lo == hi => Some(lo),
+            Param::Range(..) => None,
+        }
+    }
+    pub fn mid(self) -> f64 {
+        match self {
+            Param::Point(x) => x,
+            Param::Range(lo, hi) => lo + (hi - lo) / 2.0,
+        }
+    }
+}
+
+/// What an attack adds to its input while active.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum AttackValue {
+    /// One value for the whole run (possibly unknown within a range).
+    Const(Param),
+    /// A value chosen afresh at every active step within `[lo, hi]`: the strongest bounded attacker.
+    EachStep(f64, f64),
+    /// A concrete value per step (index = step), e.g. an each-step counterexample being replayed.
+    Sequence(Arc<Vec<f64>>),
+}
+
+/// The leader's acceleration: a(t_k) = offset + amplitude * shape_k.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Shape {
+    /// sin(2 pi f t + phase)
+    Sine { frequency: f64, phase: f64 },
+    /// 0 (the acceleration is the offset)
+    Zero,
+    /// The value of the segment that holds t: `accel[i]` on `[times[i], times[i+1])`.
+    Piecewise { times: Vec<f64>, accel: Vec<f64> },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    pub shape: Shape,
+    pub amplitude: Param,
+    pub offset: Param,
+}
+
+impl Profile {
+    /// The shape at step `k` exactly as the simulator computes it.
+    #[inline]
+    pub fn shape_sim(&self, k: usize, h: f64) -> f64 {
+        let t = k as f64 * h;
+        match &self.shape {
+            Shape::Sine { frequency, phase } => {
+                (2.0 * core::f64::consts::PI * frequency * t + phase).sin()
+            }
+            Shape::Zero => 0.0,
+            Shape::Piecewise { times, accel } => {
+                let i = times.partition_point(|&s| s <= t + 1e-9 * h);
+                if i == 0 {
+                    0.0
+                } else {
+                    accel[i - 1]
+                }
+            }
+        }
+    }
+
+    /// A rigorous enclosure of the exact-arithmetic shape at step `k` (t = k h in real arithmetic).
+    pub fn shape_exact(&self, k: usize, h: f64) -> inari::Interval {
+        use crate::rigorous::{point, sin};
+        match &self.shape {
+            Shape::Sine { frequency, phase } => {
+                let t = point(k as f64) * point(h);
+                sin(inari::Interval::TAU * point(*frequency) * t + point(*phase))
+            }
+            _ => point(self.shape_sim(k, h)),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Leader {
+    pub x0: Param,
+    pub v0: Param,
+    pub length: f64,
+    pub profile: Profile,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Car {
+    pub x0: Param,
+    pub v0: Param,
+    pub length: f64,
+}
+
+/// The control law's constants, as the law uses them (already float32 where the precision says so).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gains {
+    /// Weights of acc_prec, acc_leader, (v_me - v_prec), (v_me - v_leader), (x - x_prec + len + d).
+    pub a: [f64; 5],
+    /// The preceding vehicle's length as the controller assumes it.
+    pub len: f64,
+    /// Target gap.
+    pub d: f64,
+}
+
+/// The eight CACC inputs, in this order (model.md).
+pub const CACC_INPUTS: [&str; 8] = [
+    "acc_leader",
+    "acc_prec",
+    "x",
+    "x_leader",
+    "x_prec",
+    "v_leader",
+    "v_me",
+    "v_prec",
+];
+
+pub mod slot {
+    pub const ACC_LEADER: usize = 0;
+    pub const ACC_PREC: usize = 1;
+    pub const X: usize = 2;
+    pub const X_LEADER: usize = 3;
+    pub const X_PREC: usize = 4;
+    pub const V_LEADER: usize = 5;
+    pub const V_ME: usize = 6;
+    pub const V_PREC: usize = 7;
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cacc {
+    pub gains: Gains,
+    /// Output index feeding each input of [`CACC_INPUTS`].
+    pub inputs: [u32; 8],
+}
+
+/// An input port of some unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum InPort {
+    CarAccel(usize),
+    Cacc(usize, usize),
+    Attack(usize),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AttackUnit {
+    pub name: String,
+    /// The connection it sits on, as written: `from -> to`.
+    pub from: u32,
+    pub to: InPort,
+    /// Output index feeding the attack's input.
+    pub input: u32,
+    pub timing: Timing,
+    /// `attack_time` may be uncertain: every grid time in the range is a possible start.
+    pub attack_time: Param,
+    /// For a point `attack_time`.
+    pub schedule: Option<Arc<Schedule>>,
+    pub value: AttackValue,
+}
+
+/// When a platoon counts as broken (model.md): some spacing error stays outside
+/// ±`tolerance` at every step of the final `window` seconds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BrokenSpec {
+    pub window: f64,
+    pub tolerance: f64,
+}
+
+/// A named property as written in the scenario; parsed by [`crate::property`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PropertySource {
+    pub name: String,
+    pub formula: String,
+}
+
+/// Where each output port lives in the output vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Layout {
+    pub followers: usize,
+    pub attacks: usize,
+}
+
+impl Layout {
+    pub const LEADER_X: usize = 0;
+    pub const LEADER_V: usize = 1;
+    pub const LEADER_A: usize = 2;
+    #[inline(always)]
+    pub fn car_x(self, i: usize) -> usize {
+        3 + 2 * i
+    }
+    #[inline(always)]
+    pub fn car_v(self, i: usize) -> usize {
+        4 + 2 * i
+    }
+    #[inline(always)]
+    pub fn accdes(self, i: usize) -> usize {
+        3 + 2 * self.followers + i
+    }
+    #[inline(always)]
+    pub fn attack(self, j: usize) -> usize {
+        3 + 3 * self.followers + j
+    }
+    pub fn len(self) -> usize {
+        3 + 3 * self.followers + self.attacks
+    }
+    pub fn is_empty(self) -> bool {
+        false
+    }
+    /// Position output of vehicle `v` (0 = leader, i = car i).
+    #[inline(always)]
+    pub fn vehicle_x(self, v: usize) -> usize {
+        if v == 0 {
+            Self::LEADER_X
+        } else {
+            self.car_x(v - 1)
+        }
+    }
+    #[inline(always)]
+    pub fn vehicle_v(self, v: usize) -> usize {
+        if v == 0 {
+            Self::LEADER_V
+        } else {
+            self.car_v(v - 1)
+        }
+    }
+}
+
+/// An algebraic unit, evaluated in dependency order by the synchronous master.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Algebraic {
+    Cacc(usize),
+    Attack(usize),
+}
+
+/// A model parameter that may be uncertain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum ParamId {
+    LeaderX0,
+    LeaderV0,
+    Amplitude,
+    Offset,
+    CarX0(usize),
+    CarV0(usize),
+    AttackValue(usize),
+    AttackTime(usize),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    pub name: String,
+    pub description: String,
+    /// The file (or bundled spec) it was read from.
+    pub source: String,
+    pub h: f64,
+    pub steps: usize,
+    pub master: Master,
+    pub integrator: Integrator,
+    pub precision: Precision,
+    pub leader: Leader,
+    pub cars: Vec<Car>,
+    pub caccs: Vec<Cacc>,
+    /// Output index feeding each car's `accel`.
+    pub car_accel: Vec<u32>,
+    pub attacks: Vec<AttackUnit>,
+    /// Actuator limits on every car's applied acceleration.
+    pub limits: Option<(f64, f64)>,
+    /// Evaluation order of algebraic units for the synchronous master.
+    pub order: Vec<Algebraic>,
+    /// Desired x_prec - x of each car: preceding length + target gap.
+    pub target_spacing: Vec<f64>,
+    pub broken: BrokenSpec,
+    pub properties: Vec<PropertySource>,
+    pub layout: Layout,
+}
+
+impl Model {
+    pub fn horizon(&self) -> f64 {
+        self.steps as f64 * self.h
+    }
+
+    pub fn followers(&self) -> usize {
+        self.cars.len()
+    }
+
+    /// Units as the paper counts them: leader, cars, controllers, attacks.
+    pub fn units(&self) -> usize {
+        1 + 2 * self.cars.len() + self.attacks.len()
+    }
+
+    /// Length of vehicle `v` (0 = leader).
+    pub fn vehicle_length(&self, v: usize) -> f64 {
+        if v == 0 {
+            self.leader.length
+        } else {
+            self.cars[v - 1].length
+        }
+    }
+
+    pub fn attack_index(&self, name: &str) -> Option<usize> {
+        self.attacks.iter().position(|a| a.name == name)
+    }
+
+    /// Name of output port `o`.
+    pub fn output_name(&self, o: usize) -> String {
+        let l = self.layout;
+        let n = l.followers;
+        match o {
+            0 => "leader.x".into(),
+            1 => "leader.v".into(),
+            2 => "leader.a".into(),
+            o if o < 3 + 2 * n => {
+                let i = (o - 3) / 2;
+                format!("car{}.{}", i + 1, if (o - 3) % 2 == 0 { "x" } else { "v" })
+            }
+            o if o < 3 + 3 * n => format!("cacc{}.accdes", o - 3 - 2 * n + 1),
+            o => format!("{}.output", self.attacks[o - 3 - 3 * n].name),
+        }
+    }
+
+    pub fn input_name(&self, p: InPort) -> String {
+        match p {
+            InPort::CarAccel(i) => format!("car{}.accel", i + 1),
+            InPort::Cacc(i, s) => format!("cacc{}.{}", i + 1, CACC_INPUTS[s]),
+            InPort::Attack(j) => format!("{}.input", self.attacks[j].name),
+        }
+    }
+
+    pub fn param(&self, id: ParamId) -> Param {
+        match id {
+            ParamId::LeaderX0 => self.leader.x0,
+            ParamId::LeaderV0 => self.leader.v0,
+            ParamId::Amplitude => self.leader.profile.amplitude,
+            ParamId::Offset => self.leader.profile.offset,
+            ParamId::CarX0(i) => self.cars[i].x0,
+            ParamId::CarV0(i) => self.cars[i].v0,
+            ParamId::AttackValue(j) => match &self.attacks[j].value {
+                AttackValue::Const(p) => *p,
+                AttackValue::EachStep(lo, hi) => Param::Range(*lo, *hi),
+                AttackValue::Sequence(_) => Param::Point(f64::NAN),
+            },
+            ParamId::AttackTime(j) => self.attacks[j].attack_time,
+        }
+    }
+
+    pub fn param_name(&self, id: ParamId) -> String {
+        match id {
+            ParamId::LeaderX0 => "leader.x0".into(),
+            ParamId::LeaderV0 => "leader.v0".into(),
+            ParamId::Amplitude => "leader.profile.amplitude".into(),
+            ParamId::Offset => "leader.profile.offset".into(),
+            ParamId::CarX0(i) => format!("car{}.x0", i + 1),
+            ParamId::CarV0(i) => format!("car{}.v0", i + 1),
+            ParamId::AttackValue(j) => format!("{}.value", self.attacks[j].name),
+            ParamId::AttackTime(j) => format!("{}.attack_time", self.attacks[j].name),
+        }
+    }
+
+    /// Every parameter given as a range (each-step attack values included).
+    pub fn uncertain(&self) -> Vec<ParamId> {
+        let mut ids = vec![
+            ParamId::LeaderX0,
+            ParamId::LeaderV0,
+            ParamId::Amplitude,
+            ParamId::Offset,
+        ];
+        for i in 0..self.cars.len() {
+            ids.push(ParamId::CarX0(i));
+            ids.push(ParamId::CarV0(i));
+        }
+        for j in 0..self.attacks.len() {
+            ids.push(ParamId::AttackValue(j));
+            ids.push(ParamId::AttackTime(j));
+        }
+        ids.retain(|&id| match id {
+            ParamId::AttackValue(j) => !matches!(
+                self.attacks[j].value,
+                AttackValue::Const(Param::Point(_)) | AttackValue::Sequence(_)
+            ),
+            id => self.param(id).point().is_none(),
+        });
+        ids
+    }
+
+    /// Replaces a parameter (a range or a point), keeping schedules consistent.
+    pub fn set_param(&mut self, id: ParamId, p: Param) {
+        match id {
+            ParamId::LeaderX0 => self.leader.x0 = p,
+            ParamId::LeaderV0 => self.leader.v0 = p,
+            ParamId::Amplitude => self.leader.profile.amplitude = p,
+            ParamId::Offset => self.leader.profile.offset = p,
+            ParamId::CarX0(i) => self.cars[i].x0 = p,
+            ParamId::CarV0(i) => self.cars[i].v0 = p,
+            ParamId::AttackValue(j) => {
+                let a = &mut self.attacks[j];
+                a.value = match (&a.value, p) {
+                    (AttackValue::EachStep(..), Param::Range(lo, hi)) => {
+                        AttackValue::EachStep(lo, hi)
+                    }
+                    _ => AttackValue::Const(p),
+                };
+            }
+            ParamId::AttackTime(j) => {
+                let steps = self.steps;
+                let a = &mut self.attacks[j];
+                a.attack_time = p;
+                a.schedule = p.point().map(|t| {
+                    let mut timing = a.timing;
+                    timing.attack_time = t;
+                    Arc::new(Schedule::build(timing, steps))
+                });
+                if let Some(t) = p.point() {
+                    a.timing.attack_time = t;
+                }
+            }
+        }
+    }
+
+    /// The start step of attack `j`'s first activity, for reporting "time after the attack".
+    pub fn attack_start_time(&self, j: usize) -> f64 {
+        self.attacks[j].attack_time.lo()
+    }
+
+    /// The earliest `attack_time` over all attacks that can ever be active.
+    pub fn first_attack_time(&self) -> Option<f64> {
+        self.attacks
+            .iter()
+            .filter(|a| a.timing.kind != crate::attack::AttackKind::None)
+            .map(|a| a.attack_time.lo())
+            .reduce(f64::min)
+    }
+
+    /// One line that says exactly which model and semantics a result is about.
+    pub fn semantics_line(&self) -> String {
+        let attacks: Vec<String> = self
+            .attacks
+            .iter()
+            .map(|a| {
+                format!(
+                    "{} {} {}",
+                    a.name,
+                    a.timing.kind.name(),
+                    a.timing.semantics.name()
+                )
+            })
+            .collect();
+        format!(
+            "master {}, integrator {}, precision {}, h = {} s, horizon {} s ({} steps), {} followers{}",
+            self.master.name(),
+            self.integrator.name(),
+            self.precision.name(),
+            self.h,
+            self.horizon(),
+            self.steps,
+            self.cars.len(),
+            if attacks.is_empty() {
+                String::new()
+            } else {
+                format!(", attacks: {}", attacks.join("; "))
+            }
+        )
+    }
+}

@@ -1,0 +1,210 @@
+//! The one step function of the model, generic over the numeric domain.
+//!
+//! Simulation (f64), float32 emulation and reachability (intervals, affine
+//! forms) all run this code; nothing else in the project computes the control
+//! law, a unit's dynamics or an attack's effect.
+
+use crate::domain::Domain;
+use crate::model::{slot, Algebraic, Gains, Integrator, Layout, Master, Model, Precision};
+
+/// The initial values and leader-profile parameters of one run, in domain `D`.
+#[derive(Clone, Debug)]
+pub struct Instance<D> {
+    pub leader_x0: D,
+    pub leader_v0: D,
+    pub amplitude: D,
+    pub offset: D,
+    pub car_x0: Vec<D>,
+    pub car_v0: Vec<D>,
+}
+
+/// What a run supplies at every step besides the model: the attacks' values
+/// and activity, and the leader's profile shape, each in the run's domain.
+pub trait Drive<D: Domain> {
+    /// Whether attack `j` alters its input at step `k`.
+    fn active(&self, j: usize, k: usize) -> bool;
+    /// The value attack `j` adds at step `k` (only asked when active).
+    fn attack_value(&mut self, j: usize, k: usize) -> D;
+    /// The leader profile's shape at step `k`.
+    fn shape(&mut self, k: usize) -> D;
+}
+
+/// Rajamani's CACC law in the authors' evaluation order (their `cacc()` C function).
+#[inline(always)]
+pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D {
+    let f32 = precision == Precision::F32Cacc;
+    let rounded: [D; 8];
+    let i: [&D; 8] = if f32 {
+        rounded = input.map(|x| x.clone().round_f32());
+        [
+            &rounded[0],
+            &rounded[1],
+            &rounded[2],
+            &rounded[3],
+            &rounded[4],
+            &rounded[5],
+            &rounded[6],
+            &rounded[7],
+        ]
+    } else {
+        input
+    };
+    let [a1, a2, a3, a4, a5] = g.a;
+    // epsilon_i = x_i - x_prec + l_prec + targetDistance
+    let eps = i[slot::X]
+        .sub(i[slot::X_PREC])
+        .add_const(g.len)
+        .add_const(g.d);
+    let de = i[slot::V_ME].sub(i[slot::V_PREC]);
+    let dv0 = i[slot::V_ME].sub(i[slot::V_LEADER]);
+    let acc = D::lin2(a1, i[slot::ACC_PREC], a2, i[slot::ACC_LEADER])
+        .axpy(a3, &de)
+        .axpy(a4, &dv0)
+        .axpy(a5, &eps);
+    if f32 {
+        acc.round_f32()
+    } else {
+        acc
+    }
+}
+
+#[inline(always)]
+fn leader_accel<D: Domain, R: Drive<D>>(inst: &Instance<D>, drive: &mut R, k: usize) -> D {
+    inst.offset.add(&inst.amplitude.mul(&drive.shape(k)))
+}
+
+/// Forward Euler or zero-order hold over one step with input `u`.
+#[inline(always)]
+fn integrate<D: Domain>(integrator: Integrator, h: f64, x: &D, v: &D, u: &D) -> (D, D) {
+    let x1 = x.clone().axpy(h, v);
+    let x1 = match integrator {
+        Integrator::Euler => x1,
+        Integrator::Zoh => x1.axpy(h * h / 2.0, u),
+    };
+    (x1, v.clone().axpy(h, u))
+}
+
+#[inline(always)]
+fn cacc_output<D: Domain>(m: &Model, i: usize, from: &[D]) -> D {
+    let c = &m.caccs[i];
+    let inp = c.inputs.map(|s| &from[s as usize]);
+    cacc_law(&c.gains, m.precision, inp)
+}
+
+#[inline(always)]
+fn attack_output<D: Domain, R: Drive<D>>(
+    m: &Model,
+    j: usize,
+    k: usize,
+    from: &[D],
+    drive: &mut R,
+) -> D {
+    let input = &from[m.attacks[j].input as usize];
+    if drive.active(j, k) {
+        input.add(&drive.attack_value(j, k))
+    } else {
+        input.clone()
+    }
+}
+
+/// Evaluates the algebraic units (controllers, attacks) at step `k` in place,
+/// in dependency order: the synchronous master.
+fn algebraic<D: Domain, R: Drive<D>>(m: &Model, k: usize, o: &mut [D], drive: &mut R) {
+    let l = m.layout;
+    for &u in &m.order {
+        match u {
+            Algebraic::Cacc(i) => o[l.accdes(i)] = cacc_output(m, i, o),
+            Algebraic::Attack(j) => o[l.attack(j)] = attack_output(m, j, k, o, drive),
+        }
+    }
+}
+
+/// The outputs of every unit at step 0.
+pub fn initial<D: Domain, R: Drive<D>>(m: &Model, inst: &Instance<D>, drive: &mut R) -> Vec<D> {
+    let l = m.layout;
+    let mut o = vec![D::constant(0.0); l.len()];
+    o[Layout::LEADER_X] = inst.leader_x0.clone();
+    o[Layout::LEADER_V] = inst.leader_v0.clone();
+    o[Layout::LEADER_A] = leader_accel(inst, drive, 0);
+    for i in 0..m.cars.len() {
+        o[l.car_x(i)] = inst.car_x0[i].clone();
+        o[l.car_v(i)] = inst.car_v0[i].clone();
+    }
+    if m.master == Master::Synchronous {
+        algebraic(m, 0, &mut o, drive);
+    }
+    o
+}
+
+/// Outputs at step `k + 1` from outputs `cur` at step `k`.
+pub fn step<D: Domain, R: Drive<D>>(
+    m: &Model,
+    k: usize,
+    cur: &[D],
+    next: &mut [D],
+    inst: &Instance<D>,
+    drive: &mut R,
+) {
+    let l = m.layout;
+    let h = m.h;
+    let (x, v) = integrate(
+        m.integrator,
+        h,
+        &cur[Layout::LEADER_X],
+        &cur[Layout::LEADER_V],
+        &cur[Layout::LEADER_A],
+    );
+    next[Layout::LEADER_X] = x;
+    next[Layout::LEADER_V] = v;
+    next[Layout::LEADER_A] = leader_accel(inst, drive, k + 1);
+    for i in 0..m.cars.len() {
+        let u = &cur[m.car_accel[i] as usize];
+        let limited;
+        let u = match m.limits {
+            Some((lo, hi)) => {
+                limited = u.clone().clamp(lo, hi);
+                &limited
+            }
+            None => u,
+        };
+        let (x, v) = integrate(m.integrator, h, &cur[l.car_x(i)], &cur[l.car_v(i)], u);
+        next[l.car_x(i)] = x;
+        next[l.car_v(i)] = v;
+    }
+    match m.master {
+        Master::Jacobi => {
+            for i in 0..m.caccs.len() {
+                next[l.accdes(i)] = cacc_output(m, i, cur);
+            }
+            for j in 0..m.attacks.len() {
+                next[l.attack(j)] = attack_output(m, j, k, cur, drive);
+            }
+        }
+        Master::Synchronous => algebraic(m, k + 1, next, drive),
+    }
+}
+
+/// Bumper gap in front of car `i` (0-based): x_prec - x - len_prec.
+#[inline(always)]
+pub fn gap<D: Domain>(m: &Model, o: &[D], i: usize) -> D {
+    let l = m.layout;
+    o[l.vehicle_x(i)]
+        .sub(&o[l.car_x(i)])
+        .add_const(-m.vehicle_length(i))
+}
+
+/// Spacing error of car `i` (0-based): x_prec - x - (len + d).
+#[inline(always)]
+pub fn spacing<D: Domain>(m: &Model, o: &[D], i: usize) -> D {
+    let l = m.layout;
+    o[l.vehicle_x(i)]
+        .sub(&o[l.car_x(i)])
+        .add_const(-m.target_spacing[i])
+}
+
+/// x_prec - x of car `i` (the authors' accident metric ignores the length).
+#[inline(always)]
+pub fn headway<D: Domain>(m: &Model, o: &[D], i: usize) -> D {
+    let l = m.layout;
+    o[l.vehicle_x(i)].sub(&o[l.car_x(i)])
+}

@@ -1,0 +1,159 @@
+//! The f64 interpretation of the model: the simulator.
+
+use platoon_model::attack::Schedule;
+use platoon_model::step::{self, Drive, Instance};
+use platoon_model::{AttackValue, Model, ParamId};
+use std::ops::ControlFlow;
+use std::sync::Arc;
+
+/// Why a model cannot be simulated as given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("{name} is uncertain ([{lo}, {hi}]); a simulation needs one value")]
+    Uncertain { name: String, lo: f64, hi: f64 },
+    #[error("{name} has a value per step ({len} values) but the run has {steps} steps")]
+    ShortSequence {
+        name: String,
+        len: usize,
+        steps: usize,
+    },
+    #[error("the simulation diverged at t = {time} s ({signal} = {value}): the model left the range of f64")]
+    Diverged {
+        time: f64,
+        signal: String,
+        value: f64,
+    },
+    #[error("a trace of {rows} rows x {columns} columns is more than this tool holds in memory (at most {limit} values)")]
+    TooLarge {
+        rows: usize,
+        columns: usize,
+        limit: usize,
+    },
+}
+
+impl SimError {
+    pub fn help(&self) -> Option<String> {
+        match self {
+            SimError::Uncertain { name, .. } => Some(format!(
+                "give a number (e.g. --set {name}=...), or use `platoon verify` to analyse the whole range"
+            )),
+            SimError::TooLarge { .. } => Some("increase h, shorten T, or drop the trace output".into()),
+            _ => None,
+        }
+    }
+}
+
+/// The simulator's inputs at each step.
+pub struct SimDrive<'m> {
+    model: &'m Model,
+    schedules: Vec<Arc<Schedule>>,
+}
+
+impl<'m> SimDrive<'m> {
+    pub fn new(model: &'m Model) -> Result<Self, SimError> {
+        let mut schedules = Vec::with_capacity(model.attacks.len());
+        for (j, a) in model.attacks.iter().enumerate() {
+            match &a.schedule {
+                Some(s) => schedules.push(s.clone()),
+                None => return Err(uncertain(model, ParamId::AttackTime(j))),
+            }
+            match &a.value {
+                AttackValue::Const(p) if p.point().is_none() => {
+                    return Err(uncertain(model, ParamId::AttackValue(j)))
+                }
+                AttackValue::EachStep(..) => return Err(uncertain(model, ParamId::AttackValue(j))),
+                AttackValue::Sequence(v) if v.len() < model.steps + 1 => {
+                    return Err(SimError::ShortSequence {
+                        name: a.name.clone(),
+                        len: v.len(),
+                        steps: model.steps + 1,
+                    })
+                }
+                _ => {}
+            }
+        }
+        Ok(SimDrive { model, schedules })
+    }
+}
+
+impl Drive<f64> for SimDrive<'_> {
+    #[inline(always)]
+    fn active(&self, j: usize, k: usize) -> bool {
+        self.schedules[j].active(k)
+    }
+    #[inline(always)]
+    fn attack_value(&mut self, j: usize, k: usize) -> f64 {
+        match &self.model.attacks[j].value {
+            AttackValue::Const(p) => p.lo(),
+            AttackValue::Sequence(v) => v[k],
+            AttackValue::EachStep(lo, _) => *lo,
+        }
+    }
+    #[inline(always)]
+    fn shape(&mut self, k: usize) -> f64 {
+        self.model.leader.profile.shape_sim(k, self.model.h)
+    }
+}
+
+fn uncertain(m: &Model, id: ParamId) -> SimError {
+    let p = m.param(id);
+    SimError::Uncertain {
+        name: m.param_name(id),
+        lo: p.lo(),
+        hi: p.hi(),
+    }
+}
+
+/// Initial values and profile parameters of a fully specified model.
+pub fn point_instance(m: &Model) -> Result<Instance<f64>, SimError> {
+    let get = |id: ParamId| m.param(id).point().ok_or_else(|| uncertain(m, id));
+    Ok(Instance {
+        leader_x0: get(ParamId::LeaderX0)?,
+        leader_v0: get(ParamId::LeaderV0)?,
+        amplitude: get(ParamId::Amplitude)?,
+        offset: get(ParamId::Offset)?,
+        car_x0: (0..m.cars.len())
+            .map(|i| get(ParamId::CarX0(i)))
+            .collect::<Result<_, _>>()?,
+        car_v0: (0..m.cars.len())
+            .map(|i| get(ParamId::CarV0(i)))
+            .collect::<Result<_, _>>()?,
+    })
+}
+
+/// Sees the outputs of every unit at every step; may stop the run.
+pub trait Observer {
+    fn observe(&mut self, m: &Model, k: usize, outputs: &[f64]) -> ControlFlow<()>;
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunEnd {
+    /// The last step observed.
+    pub last_step: usize,
+    pub stopped_early: bool,
+}
+
+/// Runs the model from step 0 to its horizon (or until the observer stops it).
+pub fn run<O: Observer>(m: &Model, obs: &mut O) -> Result<RunEnd, SimError> {
+    let inst = point_instance(m)?;
+    let mut drive = SimDrive::new(m)?;
+    let mut cur = step::initial(m, &inst, &mut drive);
+    let mut next = cur.clone();
+    for k in 0..=m.steps {
+        if obs.observe(m, k, &cur).is_break() {
+            return Ok(RunEnd {
+                last_step: k,
+                stopped_early: k < m.steps,
+            });
+        }
+        if k < m.steps {
+            step::step(m, k, &cur, &mut next, &inst, &mut drive);
+            std::mem::swap(&mut cur, &mut next);
+        }
+    }
+    Ok(RunEnd {
+        last_step: m.steps,
+        stopped_early: false,
+    })
+}
