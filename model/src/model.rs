@@ -354,6 +354,16 @@ pub struct Model {
 }
 
 impl Model {
+    /// Time of step `k` for reports: k h, without the representation noise of k h in binary.
+    pub fn time(&self, k: usize) -> f64 {
+        let t = k as f64 * self.h;
+        if self.h >= 1e-6 {
+            (t * 1e9).round() / 1e9
+        } else {
+            t
+        }
+    }
+
     pub fn horizon(&self) -> f64 {
         self.steps as f64 * self.h
     }

@@ -68,20 +68,46 @@ pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D
     }
 }
 
+/// One step of a vehicle (leader or car) with applied acceleration `u`:
+/// actuator limits, then forward Euler or zero-order hold.
 #[inline(always)]
-fn leader_accel<D: Domain, R: Drive<D>>(inst: &Instance<D>, drive: &mut R, k: usize) -> D {
-    inst.offset.add(&inst.amplitude.mul(&drive.shape(k)))
-}
-
-/// Forward Euler or zero-order hold over one step with input `u`.
-#[inline(always)]
-fn integrate<D: Domain>(integrator: Integrator, h: f64, x: &D, v: &D, u: &D) -> (D, D) {
+pub fn vehicle_step<D: Domain>(
+    integrator: Integrator,
+    h: f64,
+    limits: Option<(f64, f64)>,
+    x: &D,
+    v: &D,
+    u: &D,
+) -> (D, D) {
+    let limited;
+    let u = match limits {
+        Some((lo, hi)) => {
+            limited = u.clone().clamp(lo, hi);
+            &limited
+        }
+        None => u,
+    };
     let x1 = x.clone().axpy(h, v);
     let x1 = match integrator {
         Integrator::Euler => x1,
         Integrator::Zoh => x1.axpy(h * h / 2.0, u),
     };
     (x1, v.clone().axpy(h, u))
+}
+
+/// The leader's acceleration at step `k`: offset + amplitude * shape_k.
+#[inline(always)]
+pub fn leader_accel<D: Domain, R: Drive<D>>(inst: &Instance<D>, drive: &mut R, k: usize) -> D {
+    inst.offset.add(&inst.amplitude.mul(&drive.shape(k)))
+}
+
+/// An attack unit's output: its input, plus `value` while active.
+#[inline(always)]
+pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
+    match value {
+        Some(v) => input.add(&v),
+        None => input.clone(),
+    }
 }
 
 #[inline(always)]
@@ -100,11 +126,8 @@ fn attack_output<D: Domain, R: Drive<D>>(
     drive: &mut R,
 ) -> D {
     let input = &from[m.attacks[j].input as usize];
-    if drive.active(j, k) {
-        input.add(&drive.attack_value(j, k))
-    } else {
-        input.clone()
-    }
+    let value = drive.active(j, k).then(|| drive.attack_value(j, k));
+    alter(input, value)
 }
 
 /// Evaluates the algebraic units (controllers, attacks) at step `k` in place,
@@ -147,9 +170,10 @@ pub fn step<D: Domain, R: Drive<D>>(
 ) {
     let l = m.layout;
     let h = m.h;
-    let (x, v) = integrate(
+    let (x, v) = vehicle_step(
         m.integrator,
         h,
+        None,
         &cur[Layout::LEADER_X],
         &cur[Layout::LEADER_V],
         &cur[Layout::LEADER_A],
@@ -159,15 +183,14 @@ pub fn step<D: Domain, R: Drive<D>>(
     next[Layout::LEADER_A] = leader_accel(inst, drive, k + 1);
     for i in 0..m.cars.len() {
         let u = &cur[m.car_accel[i] as usize];
-        let limited;
-        let u = match m.limits {
-            Some((lo, hi)) => {
-                limited = u.clone().clamp(lo, hi);
-                &limited
-            }
-            None => u,
-        };
-        let (x, v) = integrate(m.integrator, h, &cur[l.car_x(i)], &cur[l.car_v(i)], u);
+        let (x, v) = vehicle_step(
+            m.integrator,
+            h,
+            m.limits,
+            &cur[l.car_x(i)],
+            &cur[l.car_v(i)],
+            u,
+        );
         next[l.car_x(i)] = x;
         next[l.car_v(i)] = v;
     }

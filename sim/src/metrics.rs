@@ -111,7 +111,7 @@ impl Metrics {
     }
 
     fn contact(&self, m: &Model, k: usize, i: usize, gap: f64) -> Collision {
-        let time = k as f64 * m.h;
+        let time = m.time(k);
         Collision {
             step: k,
             time,
@@ -133,7 +133,7 @@ impl Observer for Metrics {
             let g = step::gap(m, o, i);
             if !g.is_finite() {
                 self.diverged = Some(SimError::Diverged {
-                    time: k as f64 * m.h,
+                    time: m.time(k),
                     signal: format!("gap.car{}", i + 1),
                     value: g,
                 });
@@ -142,7 +142,7 @@ impl Observer for Metrics {
             let mg = &mut self.min_gaps[i];
             if g < mg.gap {
                 mg.gap = g;
-                mg.time = k as f64 * m.h;
+                mg.time = m.time(k);
             }
             if g <= 0.0 && self.collision.is_none() {
                 self.collision = Some(self.contact(m, k, i, g));

@@ -55,7 +55,7 @@ pub struct Recorder {
 impl Observer for Recorder {
     fn observe(&mut self, m: &Model, k: usize, o: &[f64]) -> ControlFlow<()> {
         let v = &mut self.trace.values;
-        v.push(k as f64 * m.h);
+        v.push(m.time(k));
         v.extend_from_slice(o);
         for i in 0..m.cars.len() {
             v.push(step::gap(m, o, i));

@@ -1,0 +1,126 @@
+//! One module per subcommand; shared loading, errors and output helpers here.
+
+use crate::cli::{Cli, Command, ScenarioArgs};
+use platoon_model::Model;
+
+pub mod cosim;
+pub mod fmu;
+pub mod paper;
+pub mod simulate;
+pub mod specs;
+pub mod sweep;
+pub mod threshold;
+pub mod verify;
+
+pub const EXIT_OK: i32 = 0;
+pub const EXIT_FAILURE: i32 = 1;
+pub const EXIT_INPUT: i32 = 2;
+pub const EXIT_UNKNOWN: i32 = 5;
+pub const EXIT_VIOLATED: i32 = 10;
+
+/// A failure with the exit code it maps to.
+#[derive(Debug)]
+pub struct CliError {
+    pub code: i32,
+    pub message: String,
+    pub help: Option<String>,
+}
+
+impl CliError {
+    pub fn input(message: impl Into<String>, help: impl Into<Option<String>>) -> Self {
+        CliError {
+            code: EXIT_INPUT,
+            message: message.into(),
+            help: help.into(),
+        }
+    }
+    pub fn other(message: impl Into<String>) -> Self {
+        CliError {
+            code: EXIT_FAILURE,
+            message: message.into(),
+            help: None,
+        }
+    }
+}
+
+impl From<platoon_model::ScenarioError> for CliError {
+    fn from(e: platoon_model::ScenarioError) -> Self {
+        let help = e.help.clone();
+        let mut e = e;
+        e.help = None;
+        CliError::input(e.to_string(), help)
+    }
+}
+
+impl From<platoon_sim::SimError> for CliError {
+    fn from(e: platoon_sim::SimError) -> Self {
+        let code = match e {
+            platoon_sim::SimError::Diverged { .. } => EXIT_FAILURE,
+            _ => EXIT_INPUT,
+        };
+        CliError {
+            code,
+            help: e.help(),
+            message: e.to_string(),
+        }
+    }
+}
+
+pub type CliResult = Result<i32, CliError>;
+
+pub fn run(cli: Cli) -> CliResult {
+    match cli.command {
+        Command::Simulate(a) => simulate::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Verify(a) => verify::run(a),
+        Command::Threshold(a) => threshold::run(a),
+        Command::Paper(a) => paper::run(a),
+        Command::Fmu(a) => fmu::run(a),
+        Command::Cosim(a) => cosim::run(a),
+        Command::Specs(a) => specs::run(a),
+    }
+}
+
+/// Splits `--set KEY=VALUE` arguments.
+pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, CliError> {
+    sets.iter()
+        .map(|s| match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
+            _ => Err(CliError::input(
+                format!("--set {s}: expected KEY=VALUE"),
+                Some("e.g. --set attack1.value=14".to_string()),
+            )),
+        })
+        .collect()
+}
+
+/// The text of a scenario argument: a file, or a bundled spec.
+pub fn scenario_text(arg: &str) -> Result<(String, String), CliError> {
+    let path = std::path::Path::new(arg);
+    if path.is_file() {
+        return std::fs::read_to_string(path)
+            .map(|t| (arg.to_string(), t))
+            .map_err(|e| CliError::input(format!("{arg}: cannot read: {e}"), None));
+    }
+    if let Some((name, text)) = crate::specs::bundled(arg) {
+        return Ok((format!("bundled:{name}"), text.to_string()));
+    }
+    let names: Vec<&str> = crate::specs::BUNDLED.iter().map(|(n, _)| *n).collect();
+    let help = platoon_model::error::did_you_mean(arg, names.iter().copied())
+        .map(|c| format!("did you mean the bundled scenario `{c}`?"))
+        .unwrap_or_else(|| {
+            "give a TOML file, or a bundled scenario (`platoon specs` lists them)".to_string()
+        });
+    Err(CliError::input(
+        format!("{arg}: no such file or bundled scenario"),
+        Some(help),
+    ))
+}
+
+/// Loads a scenario argument with its `--set` overrides (plus extra ones).
+pub fn load(args: &ScenarioArgs, extra: &[(String, String)]) -> Result<Model, CliError> {
+    let (name, text) = scenario_text(&args.scenario)?;
+    let mut sets = parse_sets(&args.set)?;
+    sets.extend_from_slice(extra);
+    Ok(platoon_model::load(&name, &text, &sets)?)
+}

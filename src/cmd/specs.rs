@@ -1,0 +1,30 @@
+//! `platoon specs [NAME]`: the bundled scenarios.
+
+use super::{CliError, CliResult, EXIT_OK};
+use crate::cli::SpecsArgs;
+
+pub fn run(a: SpecsArgs) -> CliResult {
+    match a.name {
+        None => {
+            for (name, text) in crate::specs::BUNDLED {
+                let desc = text
+                    .lines()
+                    .find_map(|l| l.strip_prefix("description = "))
+                    .map(|d| d.trim_matches('"'))
+                    .unwrap_or("");
+                println!("{name:40} {desc}");
+            }
+            Ok(EXIT_OK)
+        }
+        Some(n) => match crate::specs::bundled(&n) {
+            Some((_, text)) => {
+                print!("{text}");
+                Ok(EXIT_OK)
+            }
+            None => Err(CliError::input(
+                format!("no bundled scenario `{n}`"),
+                Some("`platoon specs` lists them".to_string()),
+            )),
+        },
+    }
+}

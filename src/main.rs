@@ -1,0 +1,22 @@
+//! `platoon`: simulate, verify and find certified attack thresholds for CACC platoons.
+
+mod cli;
+mod cmd;
+mod specs;
+
+use clap::Parser;
+
+fn main() {
+    let args = cli::Cli::parse();
+    let code = match cmd::run(args) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            if let Some(help) = &e.help {
+                eprintln!("  help: {help}");
+            }
+            e.code
+        }
+    };
+    std::process::exit(code);
+}
