@@ -1,8 +1,11 @@
 //! Simulation of the platoon model on f64 (with the model's float32 option):
 //! master algorithms, traces, metrics, export, plots and sweeps.
 
+pub mod export;
 pub mod metrics;
+pub mod plot;
 pub mod run;
+pub mod sweep;
 pub mod trace;
 
 pub use metrics::{summarize, Collision, Metrics, MinGap, Summary};

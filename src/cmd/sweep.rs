@@ -1,8 +1,14 @@
-//! `platoon sweep`.
+//! `platoon sweep`: the scenario run at every point of a cartesian product of
+//! `--vary` values (each point = extra `--set` overrides), in parallel.
 
-use super::{CliError, CliResult};
+use super::{parse_sets, scenario_text, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use platoon_model::{Origin, ScenarioError};
+use platoon_sim::export;
+use platoon_sim::sweep::{run_grid, Grid, VARY_SYNTAX};
+use platoon_sim::Summary;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -18,10 +24,111 @@ pub struct SweepArgs {
     /// Minimum gap against the varied value(s).
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+    /// End each run at its first collision (faster; min gap and broken then describe the run up to it).
+    #[arg(long)]
+    pub stop_at_collision: bool,
+    /// `text`: a table; `json`: an array of row objects, and nothing else on stdout.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
 
-pub fn run(_a: SweepArgs) -> CliResult {
-    Err(CliError::other("sweep is not implemented yet"))
+/// A loader error, saying `--vary KEY` when the bad value came from a varied key.
+fn scenario_error(e: ScenarioError, vary_keys: &[String]) -> CliError {
+    let key = match &e.origin {
+        Origin::Set { key } if vary_keys.contains(key) => Some(key.clone()),
+        _ => None,
+    };
+    let mut ce = CliError::from(e);
+    if let Some(key) = key {
+        if let Some(rest) = ce.message.strip_prefix(&format!("--set {key}: ")) {
+            ce.message = format!("--vary {key}: {rest}");
+        }
+    }
+    ce
+}
+
+pub fn run(a: SweepArgs) -> CliResult {
+    let grid = Grid::parse(&a.vary)
+        .map_err(|e| CliError::input(e.to_string(), Some(VARY_SYNTAX.to_string())))?;
+    if a.plot.is_some() && grid.axes.len() > 2 {
+        return Err(CliError::input(
+            format!(
+                "--plot draws one or two varied keys, and {} are varied",
+                grid.axes.len()
+            ),
+            Some("drop --plot, or vary at most two keys".to_string()),
+        ));
+    }
+    if let (Some(c), Some(p)) = (&a.csv, &a.plot) {
+        if c == p {
+            return Err(CliError::input(
+                format!("--csv and --plot both write {}", c.display()),
+                Some("give each output its own file".to_string()),
+            ));
+        }
+    }
+    // Read the scenario once: every run sees the same text.
+    let (name, text) = scenario_text(&a.scenario.scenario)?;
+    let sets = parse_sets(&a.scenario.set)?;
+    let keys = grid.keys();
+    let one = |extra: &[(String, String)]| -> Result<Summary, CliError> {
+        let mut all = sets.clone();
+        all.extend_from_slice(extra);
+        let model =
+            platoon_model::load(&name, &text, &all).map_err(|e| scenario_error(e, &keys))?;
+        Ok(platoon_sim::summarize(&model, a.stop_at_collision)?)
+    };
+    // A key or value the scenario rejects fails here, once, not once per run.
+    one(&grid.overrides(0))?;
+
+    let bar = ProgressBar::new(grid.len() as u64);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{spinner} sweep [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let result = run_grid(&grid, one, || bar.inc(1));
+    bar.finish_and_clear();
+    let sweep = result.map_err(|(i, e)| {
+        let point: Vec<String> = grid
+            .overrides(i)
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        CliError {
+            code: e.code,
+            message: format!(
+                "run {} of {} ({}): {}",
+                i + 1,
+                grid.len(),
+                point.join(", "),
+                e.message
+            ),
+            help: e.help,
+        }
+    })?;
+
+    if let Some(p) = &a.csv {
+        export::write_atomic(p, sweep.csv().as_bytes())
+            .map_err(|e| CliError::other(e.to_string()))?;
+    }
+    if let Some(p) = &a.plot {
+        let scenario = name.strip_prefix("bundled:").unwrap_or(&name);
+        let svg = platoon_sim::plot::sweep_svg(&sweep, scenario)
+            .map_err(|e| CliError::other(format!("{}: {e}", p.display())))?;
+        export::write_atomic(p, svg.as_bytes()).map_err(|e| CliError::other(e.to_string()))?;
+    }
+    match a.format {
+        Format::Text => print!("{}", sweep.table()),
+        Format::Json => {
+            let text = serde_json::to_string_pretty(&sweep.json_rows())
+                .map_err(|e| CliError::other(format!("cannot print the rows: {e}")))?;
+            println!("{text}");
+        }
+    }
+    Ok(if sweep.any_collision() {
+        EXIT_VIOLATED
+    } else {
+        EXIT_OK
+    })
 }

@@ -1,0 +1,412 @@
+//! Results as files and text: atomic writes, the trace as CSV and JSON, and the
+//! human-readable summary of a run.
+//!
+//! Numbers in CSV are printed with Rust's shortest round-trip `{}` formatting
+//! of f64 and in JSON with serde_json's (also shortest round-trip), so a value
+//! read back is bit-identical to the one simulated.
+
+use crate::metrics::{Collision, Summary};
+use crate::trace::Trace;
+use platoon_model::Model;
+use serde::ser::{SerializeSeq, Serializer};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A file that could not be written; the message names the file.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {}: {source}", path.display())]
+pub struct WriteError {
+    pub path: PathBuf,
+    #[source]
+    pub source: io::Error,
+}
+
+/// Writes `bytes` to `path` atomically: readers see the old file or the whole new one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// Like [`write_atomic`], streaming: `fill` writes the content (buffered) to a
+/// temporary file in the same directory, which is synced and then renamed over
+/// `path`. On any error the temporary file is removed and `path` is untouched.
+pub fn write_atomic_with<F>(path: &Path, fill: F) -> Result<(), WriteError>
+where
+    F: FnOnce(&mut dyn Write) -> io::Result<()>,
+{
+    let err = |source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    };
+    if path.is_dir() {
+        return Err(err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "it is a directory",
+        )));
+    }
+    let Some(name) = path.file_name() else {
+        return Err(err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "not a file name",
+        )));
+    };
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let (tmp, file) = create_temp(dir, &name.to_string_lossy()).map_err(err)?;
+    let result = (|| {
+        let mut w = BufWriter::new(file);
+        fill(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(err(e));
+    }
+    Ok(())
+}
+
+/// A new file `.NAME.PID.N.tmp` next to the target (same file system, so the rename is atomic).
+fn create_temp(dir: &Path, name: &str) -> io::Result<(PathBuf, File)> {
+    static SEQ: AtomicU64 = AtomicU64::new(0);
+    let pid = std::process::id();
+    let mut last = None;
+    for _ in 0..100 {
+        let n = SEQ.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".{name}.{pid}.{n}.tmp"));
+        match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| io::Error::other("no free temporary file name")))
+}
+
+/// A CSV field, quoted only when it has to be (names come from the scenario).
+fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}
+
+/// The trace as CSV: the header is [`Trace::columns`], then one row per step.
+pub fn write_trace_csv(trace: &Trace, w: &mut dyn Write) -> io::Result<()> {
+    let header: Vec<_> = trace.columns.iter().map(|c| csv_field(c)).collect();
+    writeln!(w, "{}", header.join(","))?;
+    let mut line = String::new();
+    for r in 0..trace.rows() {
+        line.clear();
+        for (i, v) in trace.row(r).iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            // Writing into a String cannot fail.
+            let _ = write!(line, "{v}");
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// [`write_trace_csv`] into a string.
+pub fn trace_csv(trace: &Trace) -> String {
+    let mut out = Vec::new();
+    // Writing into a Vec cannot fail.
+    let _ = write_trace_csv(trace, &mut out);
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// The rows of a trace as a JSON array of arrays, without copying them.
+struct Rows<'a>(&'a Trace);
+
+impl Serialize for Rows<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let t = self.0;
+        let mut seq = s.serialize_seq(Some(t.rows()))?;
+        for r in 0..t.rows() {
+            seq.serialize_element(t.row(r))?;
+        }
+        seq.end()
+    }
+}
+
+/// The `--json` document of a run:
+///
+/// ```json
+/// { "scenario": "paper-nominal",            // the scenario's name
+///   "source": "bundled:paper/nominal",      // the file it was read from
+///   "semantics": "master jacobi, ...",      // Model::semantics_line
+///   "summary": { "collision": ..., ... },   // crate::Summary
+///   "columns": ["time", "leader.x", ...],   // Trace::columns_of
+///   "rows": [[0.0, 40.0, ...], ...] }       // one array per step
+/// ```
+/// Non-finite numbers (which a finished run does not contain) would be `null`.
+#[derive(Serialize)]
+pub struct TraceDocument<'a> {
+    pub scenario: &'a str,
+    pub source: &'a str,
+    pub semantics: String,
+    pub summary: &'a Summary,
+    pub columns: &'a [String],
+    #[serde(serialize_with = "rows")]
+    pub rows: &'a Trace,
+}
+
+fn rows<S: Serializer>(t: &&Trace, s: S) -> Result<S::Ok, S::Error> {
+    Rows(t).serialize(s)
+}
+
+impl<'a> TraceDocument<'a> {
+    pub fn new(model: &'a Model, trace: &'a Trace, summary: &'a Summary) -> Self {
+        TraceDocument {
+            scenario: &model.name,
+            source: &model.source,
+            semantics: model.semantics_line(),
+            summary,
+            columns: &trace.columns,
+            rows: trace,
+        }
+    }
+}
+
+/// Writes [`TraceDocument`] as compact JSON.
+pub fn write_trace_json(
+    model: &Model,
+    trace: &Trace,
+    summary: &Summary,
+    w: &mut dyn Write,
+) -> io::Result<()> {
+    serde_json::to_writer(&mut *w, &TraceDocument::new(model, trace, summary))?;
+    w.write_all(b"\n")
+}
+
+/// The summary printed by `simulate --format json`: the run's identity and its [`Summary`].
+#[derive(Serialize)]
+pub struct SummaryDocument<'a> {
+    pub scenario: &'a str,
+    pub source: &'a str,
+    pub semantics: String,
+    /// "car2 hit car1", or null.
+    pub collision_text: Option<String>,
+    pub summary: &'a Summary,
+}
+
+impl<'a> SummaryDocument<'a> {
+    pub fn new(model: &'a Model, summary: &'a Summary) -> Self {
+        SummaryDocument {
+            scenario: &model.name,
+            source: &model.source,
+            semantics: model.semantics_line(),
+            collision_text: summary.collision.as_ref().map(hit_text),
+            summary,
+        }
+    }
+}
+
+/// Vehicle `v` as users name it: 0 is the leader, i is car i.
+pub fn vehicle_name(v: usize) -> String {
+    if v == 0 {
+        "leader".into()
+    } else {
+        format!("car{v}")
+    }
+}
+
+/// "car2 hit car1": the rear vehicle ran into the front one.
+pub fn hit_text(c: &Collision) -> String {
+    format!("{} hit {}", vehicle_name(c.rear), vehicle_name(c.front))
+}
+
+/// "car1-car2": a pair of consecutive vehicles, front first.
+pub fn pair_text(front: usize, rear: usize) -> String {
+    format!("{}-{}", vehicle_name(front), vehicle_name(rear))
+}
+
+/// A time without binary representation noise (8.399999999999999 -> 8.4).
+pub fn clean_time(t: f64) -> f64 {
+    let r = (t * 1e9).round() / 1e9;
+    if r.is_finite() {
+        r + 0.0
+    } else {
+        t
+    }
+}
+
+/// The human-readable summary of a run (`simulate` without `--format json`).
+pub fn summary_text(model: &Model, s: &Summary) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "scenario   {} ({})", model.name, model.source);
+    let _ = writeln!(o, "semantics  {}", model.semantics_line());
+    let ran = clean_time(model.time(s.last_step));
+    if s.stopped_at_collision {
+        let _ = writeln!(
+            o,
+            "run        stopped at the collision, t = {ran} s (step {} of {})",
+            s.last_step, model.steps
+        );
+    } else {
+        let _ = writeln!(o, "run        0 to {ran} s, {} steps", s.last_step);
+    }
+    match &s.collision {
+        Some(c) => {
+            let after = match c.after_attack {
+                Some(a) => format!(", {} s after the attack started", clean_time(a)),
+                None => String::new(),
+            };
+            let _ = writeln!(
+                o,
+                "collision  YES at t = {} s (step {}){after}: {} (gap {:.4} m)",
+                clean_time(c.time),
+                c.step,
+                hit_text(c),
+                c.gap
+            );
+        }
+        None => {
+            let _ = writeln!(o, "collision  no");
+        }
+    }
+    let _ = writeln!(o, "minimum gap (bumper to bumper)");
+    for g in &s.min_gaps {
+        let _ = writeln!(
+            o,
+            "  {:<14} {:>12.4} m at t = {} s",
+            pair_text(g.front, g.rear),
+            g.gap,
+            clean_time(g.time)
+        );
+    }
+    let _ = writeln!(
+        o,
+        "final spacing error (x_prec - x - (len + d)), t = {ran} s"
+    );
+    for (i, e) in s.final_spacing.iter().enumerate() {
+        let _ = writeln!(o, "  {:<14} {:>12.4} m", vehicle_name(i + 1), e);
+    }
+    let broken = match s.broken {
+        None => "unknown (the run stopped before the final window)".to_string(),
+        Some(false) => format!(
+            "no (every spacing error is within ±{} m somewhere in the final {} s)",
+            model.broken.tolerance, model.broken.window
+        ),
+        Some(true) => {
+            let cars: Vec<String> = s.broken_cars.iter().map(|&c| vehicle_name(c)).collect();
+            format!(
+                "YES: {} (spacing error outside ±{} m over the final {} s)",
+                cars.join(", "),
+                model.broken.tolerance,
+                model.broken.window
+            )
+        }
+    };
+    let _ = writeln!(o, "broken     {broken}");
+    let authors = match &s.authors_accident {
+        Some(c) => format!(
+            "accident at t = {} s: {} (x_prec - x = {:.4} m)",
+            clean_time(c.time),
+            hit_text(c),
+            c.gap
+        ),
+        None => "no accident".into(),
+    };
+    let _ = writeln!(o, "authors' accident metric (x_prec - x <= 0): {authors}");
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trace() -> Trace {
+        Trace {
+            columns: vec!["time".into(), "a,b".into(), "c".into()],
+            values: vec![0.0, 0.1 + 0.2, -1e-300, 0.1, f64::MAX, 1.0 / 3.0],
+        }
+    }
+
+    #[test]
+    fn csv_round_trips_bit_exactly() {
+        let t = trace();
+        let csv = trace_csv(&t);
+        let mut lines = csv.lines();
+        assert_eq!(lines.next(), Some("time,\"a,b\",c"));
+        let row0 = lines.next().unwrap();
+        assert!(row0.starts_with("0,0.30000000000000004,-0.000"), "{row0}");
+        assert_eq!(lines.next().map(|l| l.split(',').count()), Some(3));
+        let back: Vec<f64> = csv
+            .lines()
+            .skip(1)
+            .flat_map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()))
+            .collect();
+        assert_eq!(back.len(), t.values.len());
+        for (a, b) in back.iter().zip(&t.values) {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
+    }
+
+    #[test]
+    fn json_rows_round_trip() {
+        let t = trace();
+        let v = serde_json::to_value(Rows(&t)).unwrap();
+        let rows = v.as_array().unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[1][2].as_f64().unwrap(), 1.0 / 3.0);
+        assert_eq!(rows[0][1].as_f64().unwrap(), 0.1 + 0.2);
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temp() {
+        let dir = std::env::temp_dir().join(format!("platoon-export-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("out.csv");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "two");
+        // A failing writer leaves the old content and no temporary file.
+        let e = write_atomic_with(&p, |w| {
+            w.write_all(b"partial")?;
+            Err(io::Error::other("boom"))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("out.csv"), "{e}");
+        assert_eq!(fs::read_to_string(&p).unwrap(), "two");
+        let names: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("out.csv")]);
+        // A missing directory is an error naming the file.
+        let e = write_atomic(&dir.join("no/such/dir/x.csv"), b"x").unwrap_err();
+        assert!(e.to_string().contains("no/such/dir/x.csv"), "{e}");
+        let e = write_atomic(&dir, b"x").unwrap_err();
+        assert!(e.to_string().contains("directory"), "{e}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn names_and_times() {
+        let c = Collision {
+            step: 182,
+            time: 18.2,
+            front: 1,
+            rear: 2,
+            gap: -0.1,
+            after_attack: Some(8.399999999999999),
+        };
+        assert_eq!(hit_text(&c), "car2 hit car1");
+        assert_eq!(pair_text(0, 1), "leader-car1");
+        assert_eq!(clean_time(8.399999999999999), 8.4);
+        assert_eq!(clean_time(-1e-12).to_bits(), 0.0f64.to_bits());
+    }
+}
