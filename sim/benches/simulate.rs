@@ -1,1 +1,96 @@
-fn main() {}
+//! Simulation throughput in unit-steps per second (divan's item/s counter with
+//! items = units * steps): the paper's scenarios, and platoons of 4 to 1024
+//! followers, with and without recording a trace. Target: >= 2e7 unit-steps/s
+//! on one core, cost linear in the number of followers.
+//!
+//! `cargo bench -p platoon-sim` (add `-- --threads 1` to pin to one thread;
+//! divan runs benchmarks on one thread by default).
+
+use divan::counter::ItemsCount;
+use divan::{black_box, Bencher};
+use platoon_model::Model;
+
+fn main() {
+    divan::main();
+}
+
+const NOMINAL: &str = include_str!("../../specs/paper/nominal.toml");
+const ATTACKED: &str = include_str!("../../specs/paper/acceleration-minus-permanent.toml");
+
+/// The paper's semantics and settings with `n` followers and one attack.
+fn platoon_text(n: usize) -> String {
+    format!(
+        r#"name = "bench-{n}"
+h = 0.1
+T = 100
+master = "jacobi"
+integrator = "euler"
+precision = "f32-cacc"
+
+[leader]
+x0 = 40.0
+v0 = 10.0
+length = 4.0
+profile = {{ kind = "sine", amplitude = 1.2, frequency = 0.05, phase = 0.0, offset = -0.01 }}
+
+[gains]
+C1 = 0.5
+xi = 1.0
+wn = 0.2
+d = 15.0
+
+[followers]
+count = {n}
+
+[[attack]]
+name = "attack1"
+on = "cacc1.accdes -> cacc2.acc_prec"
+kind = "permanent"
+semantics = "authors-fmu"
+attack_time = 10.0
+value = -9.0
+"#
+    )
+}
+
+fn load(name: &str, text: &str) -> Model {
+    platoon_model::load(name, text, &[]).expect("bench scenarios load")
+}
+
+fn unit_steps(m: &Model) -> ItemsCount {
+    ItemsCount::new(m.units() * m.steps)
+}
+
+#[divan::bench(args = ["nominal", "acceleration-minus-permanent"])]
+fn paper_summarize(bencher: Bencher, cell: &str) {
+    let m = load(cell, if cell == "nominal" { NOMINAL } else { ATTACKED });
+    bencher
+        .counter(unit_steps(&m))
+        .bench(|| platoon_sim::summarize(black_box(&m), false));
+}
+
+#[divan::bench(args = ["nominal", "acceleration-minus-permanent"])]
+fn paper_record(bencher: Bencher, cell: &str) {
+    let m = load(cell, if cell == "nominal" { NOMINAL } else { ATTACKED });
+    bencher
+        .counter(unit_steps(&m))
+        .bench(|| platoon_sim::record(black_box(&m), false));
+}
+
+const FOLLOWERS: [usize; 5] = [4, 16, 64, 256, 1024];
+
+#[divan::bench(args = FOLLOWERS)]
+fn followers_summarize(bencher: Bencher, n: usize) {
+    let m = load("bench", &platoon_text(n));
+    bencher
+        .counter(unit_steps(&m))
+        .bench(|| platoon_sim::summarize(black_box(&m), false));
+}
+
+#[divan::bench(args = FOLLOWERS, sample_count = 30)]
+fn followers_record(bencher: Bencher, n: usize) {
+    let m = load("bench", &platoon_text(n));
+    bencher
+        .counter(unit_steps(&m))
+        .bench(|| platoon_sim::record(black_box(&m), false));
+}
