@@ -541,3 +541,22 @@ fn sweep_input_errors_are_exit_2_and_reported_once() {
     );
     assert!(out.stdout.is_empty());
 }
+
+#[test]
+fn sweep_stop_at_collision_reports_the_contact_gap() {
+    let (code, rows) = sweep_json(&[
+        "paper/speed-plus-permanent",
+        "--vary",
+        "attack1.value=5,14",
+        "--stop-at-collision",
+    ]);
+    assert_eq!(code, 10);
+    // Without a collision the run is whole; with one it ends at t = 18.2 s, so
+    // the min gap is the contact gap and "broken" is unknown.
+    assert_eq!(rows[0]["collision"], false);
+    assert_eq!(rows[0]["broken"], true);
+    assert_eq!(rows[1]["collision_time"], 18.2);
+    assert_eq!(rows[1]["min_gap_time"], 18.2);
+    assert!((rows[1]["min_gap"].as_f64().unwrap() + 0.1698).abs() < 1e-4);
+    assert_eq!(rows[1]["broken"], Value::Null);
+}

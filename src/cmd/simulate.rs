@@ -28,6 +28,18 @@ pub struct SimulateArgs {
     pub format: Format,
 }
 
+/// Prints to stdout; a closed pipe (`| head`) ends the output quietly instead of panicking.
+pub(crate) fn print_stdout(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::other(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Maps a failed write to exit 1 with the file named.
 fn written(r: Result<(), export::WriteError>) -> Result<(), CliError> {
     r.map_err(|e| CliError::other(e.to_string()))
@@ -78,12 +90,12 @@ pub fn run(a: SimulateArgs) -> CliResult {
         platoon_sim::summarize(&model, a.stop_at_collision)?
     };
     match a.format {
-        Format::Text => print!("{}", export::summary_text(&model, &summary)),
+        Format::Text => print_stdout(&export::summary_text(&model, &summary))?,
         Format::Json => {
             let doc = SummaryDocument::new(&model, &summary);
             let text = serde_json::to_string_pretty(&doc)
                 .map_err(|e| CliError::other(format!("cannot print the summary: {e}")))?;
-            println!("{text}");
+            print_stdout(&format!("{text}\n"))?;
         }
     }
     Ok(if summary.collision.is_some() {

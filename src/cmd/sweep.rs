@@ -1,6 +1,7 @@
 //! `platoon sweep`: the scenario run at every point of a cartesian product of
 //! `--vary` values (each point = extra `--set` overrides), in parallel.
 
+use super::simulate::print_stdout;
 use super::{parse_sets, scenario_text, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
@@ -82,9 +83,9 @@ pub fn run(a: SweepArgs) -> CliResult {
     one(&grid.overrides(0))?;
 
     let bar = ProgressBar::new(grid.len() as u64);
-    if let Ok(style) = ProgressStyle::with_template(
-        "{spinner} sweep [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
-    ) {
+    if let Ok(style) =
+        ProgressStyle::with_template("sweep [{bar:30}] {human_pos}/{human_len} runs, eta {eta}")
+    {
         bar.set_style(style.progress_chars("=> "));
     }
     let result = run_grid(&grid, one, || bar.inc(1));
@@ -119,11 +120,11 @@ pub fn run(a: SweepArgs) -> CliResult {
         export::write_atomic(p, svg.as_bytes()).map_err(|e| CliError::other(e.to_string()))?;
     }
     match a.format {
-        Format::Text => print!("{}", sweep.table()),
+        Format::Text => print_stdout(&sweep.table())?,
         Format::Json => {
             let text = serde_json::to_string_pretty(&sweep.json_rows())
                 .map_err(|e| CliError::other(format!("cannot print the rows: {e}")))?;
-            println!("{text}");
+            print_stdout(&format!("{text}\n"))?;
         }
     }
     Ok(if sweep.any_collision() {
