@@ -1,0 +1,427 @@
+//! Reachability algorithms over the model's own step function.
+//!
+//! Problem, algorithm and solution are kept apart (as in
+//! ReachabilityAnalysis.jl): a [`Problem`] is a model with a box of uncertain
+//! parameters and a property; an [`Algorithm`] is a parameter struct; the
+//! solution is a [`Flowpipe`]: per-step enclosures of every output and atom.
+
+use crate::affine::Affine;
+use crate::interval::Iv;
+use crate::spec::{Spec, Tube};
+use inari::Interval;
+use platoon_model::attack::Schedule;
+use platoon_model::step::{self, Drive, Instance};
+use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// A domain that can introduce noise symbols.
+pub trait SymDomain: Domain {
+    /// A value anywhere in `[lo, hi]`, named by symbol `id` (shared by every use).
+    fn symbol(id: usize, lo: f64, hi: f64) -> Self;
+    /// Called after each step: a chance to re-express accumulated rounding.
+    fn after_step(_k: usize, _state: &mut [Self], _rounding: Rounding) {}
+    /// The value as an affine form, where the domain has them.
+    fn into_affine(self) -> Option<Affine> {
+        None
+    }
+}
+
+impl SymDomain for Iv {
+    fn symbol(_id: usize, lo: f64, hi: f64) -> Self {
+        Iv::new(lo, hi)
+    }
+}
+
+impl SymDomain for Affine {
+    fn symbol(id: usize, lo: f64, hi: f64) -> Self {
+        Affine::symbol(id, lo, hi)
+    }
+
+    fn into_affine(self) -> Option<Affine> {
+        Some(self)
+    }
+
+    /// Every `window` steps, the rounding accumulated in the independent radius
+    /// of each follower's position and speed (the states that carry it from step
+    /// to step) becomes a shared symbol. Radii propagate like intervals (|A| per
+    /// step, which grows on this model: its wrapping effect), symbols propagate
+    /// exactly (A per step). The rounding symbols form `generations` slots of one
+    /// symbol per state, reused round-robin: a slot is re-boxed (its
+    /// coefficients summed into the new radius) once every `window * generations`
+    /// steps, long enough for the dynamics to have contracted what it holds.
+    fn after_step(k: usize, state: &mut [Self], r: Rounding) {
+        if r.window == 0 || (k + 1) % r.window != 0 {
+            return;
+        }
+        let n = rounded_states(state.len(), r);
+        let slot = ((k + 1) / r.window) % r.generations.max(1);
+        let base = slot * n;
+        let end = base + n;
+        for (i, f) in state[3..3 + n].iter_mut().enumerate() {
+            let mut b = f.e;
+            let fresh;
+            let g: &mut [f64] = match Arc::get_mut(&mut f.g).filter(|g| g.len() >= end) {
+                Some(g) => g,
+                None => {
+                    let mut v = f.g.to_vec();
+                    v.resize(v.len().max(end), 0.0);
+                    fresh = v;
+                    f.g = fresh.into();
+                    Arc::get_mut(&mut f.g).expect("just built")
+                }
+            };
+            for x in &mut g[base..end] {
+                b += x.abs();
+                *x = 0.0;
+            }
+            // The sum above has at most n + 1 roundings; 2^-40 covers them for n < 2^30.
+            g[base + i] = b + b * (1.0 / (1u64 << 40) as f64);
+            f.e = 0.0;
+            f.s = Affine::sum_abs(g);
+        }
+    }
+}
+
+/// Number of outputs that get rounding symbols: every follower's x and v
+/// (outputs 3 .. 3 + 2N in the layout, N = (len - 3 - attacks) / 3).
+fn rounded_states(outputs: usize, r: Rounding) -> usize {
+    let _ = r;
+    let followers = (outputs - 3) / 3;
+    2 * followers
+}
+
+/// How the affine domain re-expresses rounding (see [`SymDomain::after_step`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Rounding {
+    pub window: usize,
+    pub generations: usize,
+}
+
+/// Symbol ids of a run: 0..n_outputs for rounding, then the uncertain
+/// parameters, then one per active step of each each-step attack.
+#[derive(Clone, Debug)]
+pub struct Symbols {
+    pub rounding: usize,
+    pub params: Vec<(ParamId, usize, f64, f64)>,
+    /// (attack, step) -> id
+    pub each_step: HashMap<(usize, usize), usize>,
+    pub total: usize,
+}
+
+impl Symbols {
+    pub fn new(m: &Model, rounding: Rounding) -> Symbols {
+        let rounding = if rounding.window == 0 {
+            0
+        } else {
+            2 * m.cars.len() * rounding.generations.max(1)
+        };
+        let mut id = rounding;
+        let mut params = Vec::new();
+        for pid in m.uncertain() {
+            if matches!(pid, ParamId::AttackTime(_)) {
+                continue; // enumerated, never a symbol
+            }
+            if let ParamId::AttackValue(j) = pid {
+                if matches!(m.attacks[j].value, AttackValue::EachStep(..)) {
+                    continue;
+                }
+            }
+            let p = m.param(pid);
+            params.push((pid, id, p.lo(), p.hi()));
+            id += 1;
+        }
+        let mut each_step = HashMap::new();
+        for (j, a) in m.attacks.iter().enumerate() {
+            if let (AttackValue::EachStep(..), Some(s)) = (&a.value, &a.schedule) {
+                for k in 0..=m.steps {
+                    if s.active(k) {
+                        each_step.insert((j, k), id);
+                        id += 1;
+                    }
+                }
+            }
+        }
+        Symbols {
+            rounding,
+            params,
+            each_step,
+            total: id,
+        }
+    }
+
+    pub fn param_symbol(&self, pid: ParamId) -> Option<usize> {
+        self.params.iter().find(|p| p.0 == pid).map(|p| p.1)
+    }
+}
+
+/// Exact-arithmetic enclosures of the leader's profile shape, step by step.
+pub fn shape_table(m: &Model) -> Arc<Vec<Interval>> {
+    Arc::new(
+        (0..=m.steps)
+            .map(|k| m.leader.profile.shape_exact(k, m.h))
+            .collect(),
+    )
+}
+
+struct ReachDrive<'a, D> {
+    model: &'a Model,
+    schedules: Vec<Arc<Schedule>>,
+    values: Vec<Option<D>>,
+    symbols: &'a Symbols,
+    shapes: &'a [Interval],
+}
+
+impl<D: SymDomain> Drive<D> for ReachDrive<'_, D> {
+    fn active(&self, j: usize, k: usize) -> bool {
+        self.schedules[j].active(k)
+    }
+    fn attack_value(&mut self, j: usize, k: usize) -> D {
+        match (&self.values[j], &self.model.attacks[j].value) {
+            (Some(v), _) => v.clone(),
+            (None, AttackValue::EachStep(lo, hi)) => match self.symbols.each_step.get(&(j, k)) {
+                Some(&id) => D::symbol(id, *lo, *hi),
+                None => D::symbol(usize::MAX / 4, *lo, *hi),
+            },
+            (None, AttackValue::Sequence(v)) => D::constant(v[k]),
+            (None, AttackValue::Const(p)) => D::constant(p.lo()),
+        }
+    }
+    fn shape(&mut self, k: usize) -> D {
+        D::enclosing(
+            self.model.leader.profile.shape_sim(k, self.model.h),
+            self.shapes[k],
+        )
+    }
+}
+
+/// The per-step solution of a reach problem.
+#[derive(Clone, Debug)]
+pub struct Flowpipe {
+    /// Atom enclosures per step.
+    pub atoms: Tube,
+    /// Output enclosures per step (row-major, `outputs_per_step` wide), when recorded.
+    pub outputs: Vec<(f64, f64)>,
+    pub outputs_per_step: usize,
+    /// The affine form asked for with [`RunOptions::capture`], and its (atom, step).
+    pub captured: Option<(usize, usize, Affine)>,
+}
+
+impl Flowpipe {
+    pub fn output(&self, k: usize, o: usize) -> (f64, f64) {
+        self.outputs[k * self.outputs_per_step + o]
+    }
+}
+
+/// Which atom's affine form a run keeps (for counterexample search and splitting).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Capture {
+    #[default]
+    None,
+    /// This (atom, step).
+    At(usize, usize),
+    /// The (atom, step) with the smallest lower bound.
+    MinLower,
+}
+
+/// What a run records besides the atoms.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunOptions {
+    pub record_outputs: bool,
+    pub capture: Capture,
+}
+
+/// A reachability algorithm: interprets the step function over one domain.
+pub trait Algorithm: Sync {
+    fn name(&self) -> &'static str;
+    /// The flowpipe of `model` (whose ranges are the box) for the atoms of `spec`.
+    fn flowpipe<S: Spec>(
+        &self,
+        model: &Model,
+        spec: &S,
+        shapes: &[Interval],
+        opts: RunOptions,
+    ) -> Flowpipe;
+}
+
+/// Affine forms, with the rounding re-expression of [`SymDomain::after_step`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[must_use]
+pub struct AffineReach {
+    pub rounding: Option<Rounding>,
+}
+
+impl AffineReach {
+    /// A rounding scheme suited to the model: float32 controllers round far more.
+    pub fn rounding_for(m: &Model) -> Rounding {
+        match m.precision {
+            platoon_model::Precision::F64 => Rounding {
+                window: 64,
+                generations: 1,
+            },
+            platoon_model::Precision::F32Cacc => Rounding {
+                window: 4,
+                generations: 16,
+            },
+        }
+    }
+
+    pub fn with_rounding(self, r: Rounding) -> Self {
+        AffineReach { rounding: Some(r) }
+    }
+}
+
+impl Default for AffineReach {
+    fn default() -> Self {
+        AffineReach { rounding: None }
+    }
+}
+
+/// Plain interval boxes: the baseline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct IntervalReach;
+
+impl Algorithm for AffineReach {
+    fn name(&self) -> &'static str {
+        "affine"
+    }
+    fn flowpipe<S: Spec>(
+        &self,
+        model: &Model,
+        spec: &S,
+        shapes: &[Interval],
+        opts: RunOptions,
+    ) -> Flowpipe {
+        let r = self
+            .rounding
+            .unwrap_or_else(|| AffineReach::rounding_for(model));
+        run::<Affine, S>(model, spec, shapes, opts, r)
+    }
+}
+
+impl Algorithm for IntervalReach {
+    fn name(&self) -> &'static str {
+        "interval"
+    }
+    fn flowpipe<S: Spec>(
+        &self,
+        model: &Model,
+        spec: &S,
+        shapes: &[Interval],
+        opts: RunOptions,
+    ) -> Flowpipe {
+        run::<Iv, S>(
+            model,
+            spec,
+            shapes,
+            opts,
+            Rounding {
+                window: 0,
+                generations: 0,
+            },
+        )
+    }
+}
+
+fn param_value<D: SymDomain>(symbols: &Symbols, pid: ParamId, p: Param) -> D {
+    match (p.point(), symbols.param_symbol(pid)) {
+        (Some(x), _) => D::constant(x),
+        (None, Some(id)) => D::symbol(id, p.lo(), p.hi()),
+        (None, None) => D::symbol(usize::MAX / 4, p.lo(), p.hi()),
+    }
+}
+
+/// The instance (initial state, profile parameters) of a model whose ranges become symbols.
+pub fn instance<D: SymDomain>(m: &Model, symbols: &Symbols) -> Instance<D> {
+    let v = |pid: ParamId| param_value::<D>(symbols, pid, m.param(pid));
+    Instance {
+        leader_x0: v(ParamId::LeaderX0),
+        leader_v0: v(ParamId::LeaderV0),
+        amplitude: v(ParamId::Amplitude),
+        offset: v(ParamId::Offset),
+        car_x0: (0..m.cars.len()).map(|i| v(ParamId::CarX0(i))).collect(),
+        car_v0: (0..m.cars.len()).map(|i| v(ParamId::CarV0(i))).collect(),
+    }
+}
+
+/// Interprets the model over `D`. Every attack must have a point `attack_time` (enumerate first).
+pub fn run<D: SymDomain, S: Spec>(
+    m: &Model,
+    spec: &S,
+    shapes: &[Interval],
+    opts: RunOptions,
+    rounding: Rounding,
+) -> Flowpipe {
+    let symbols = Symbols::new(m, rounding);
+    let inst = instance::<D>(m, &symbols);
+    let schedules = m
+        .attacks
+        .iter()
+        .map(|a| {
+            a.schedule
+                .clone()
+                .expect("attack times are enumerated before reachability")
+        })
+        .collect();
+    let values = m
+        .attacks
+        .iter()
+        .enumerate()
+        .map(|(j, a)| match &a.value {
+            AttackValue::Const(p) => Some(param_value::<D>(&symbols, ParamId::AttackValue(j), *p)),
+            _ => None,
+        })
+        .collect();
+    let mut drive = ReachDrive {
+        model: m,
+        schedules,
+        values,
+        symbols: &symbols,
+        shapes,
+    };
+    let n_atoms = spec.atoms();
+    let mut tube = Tube::new(n_atoms);
+    tube.lo.reserve((m.steps + 1) * n_atoms);
+    tube.hi.reserve((m.steps + 1) * n_atoms);
+    let n_out = m.layout.len();
+    let mut outputs = Vec::new();
+    if opts.record_outputs {
+        outputs.reserve((m.steps + 1) * n_out);
+    }
+    let mut captured: Option<(usize, usize, Affine)> = None;
+    let mut lowest = f64::INFINITY;
+    let mut cur = step::initial(m, &inst, &mut drive);
+    let mut next = cur.clone();
+    for k in 0..=m.steps {
+        let mut row = Vec::with_capacity(n_atoms);
+        for a in 0..n_atoms {
+            let v = spec.atom_value(m, a, &cur);
+            let (lo, hi) = (v.inf(), v.sup());
+            row.push((lo, hi));
+            let keep = match opts.capture {
+                Capture::None => false,
+                Capture::At(ca, ck) => (ca, ck) == (a, k),
+                Capture::MinLower => lo < lowest,
+            };
+            if keep {
+                lowest = lo;
+                captured = v.into_affine().map(|f| (a, k, f));
+            }
+        }
+        tube.push_step(row);
+        if opts.record_outputs {
+            outputs.extend(cur.iter().map(|v| (v.inf(), v.sup())));
+        }
+        if k < m.steps {
+            step::step(m, k, &cur, &mut next, &inst, &mut drive);
+            std::mem::swap(&mut cur, &mut next);
+            D::after_step(k, &mut cur, rounding);
+        }
+    }
+    Flowpipe {
+        atoms: tube,
+        outputs,
+        outputs_per_step: if opts.record_outputs { n_out } else { 0 },
+        captured,
+    }
+}

@@ -1,0 +1,640 @@
+//! Verdicts: PROVED from a rigorous enclosure, REFUTED only with a
+//! counterexample the simulator replays and that really violates the property,
+//! otherwise UNKNOWN with the reason. Refinement bisects the parameter box.
+
+use crate::affine::Affine;
+use crate::engine::{
+    shape_table, AffineReach, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions, Symbols,
+};
+use crate::spec::{Check, Spec, Truth, Tube};
+use inari::Interval;
+use platoon_model::{AttackValue, Model, Param, ParamId};
+use platoon_sim::Trace;
+use serde::Serialize;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Which sound domain encloses the reachable states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum DomainKind {
+    #[default]
+    Affine,
+    Interval,
+}
+
+impl DomainKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            DomainKind::Affine => "affine",
+            DomainKind::Interval => "interval",
+        }
+    }
+}
+
+/// How hard to try.
+#[derive(Clone, Debug)]
+#[must_use]
+pub struct VerifyOptions {
+    pub domain: DomainKind,
+    /// Bisections of the parameter box allowed before giving up with UNKNOWN.
+    pub max_splits: usize,
+    pub timeout: Option<Duration>,
+    /// Keep the output enclosures of the whole box (for the tube CSV and plot).
+    pub record_tube: bool,
+    /// Affine rounding scheme (None: chosen from the model's precision).
+    pub affine: AffineReach,
+}
+
+impl Default for VerifyOptions {
+    fn default() -> Self {
+        VerifyOptions {
+            domain: DomainKind::Affine,
+            max_splits: 64,
+            timeout: None,
+            record_tube: false,
+            affine: AffineReach::default(),
+        }
+    }
+}
+
+impl VerifyOptions {
+    pub fn domain(mut self, d: DomainKind) -> Self {
+        self.domain = d;
+        self
+    }
+    pub fn max_splits(mut self, n: usize) -> Self {
+        self.max_splits = n;
+        self
+    }
+    pub fn timeout(mut self, t: Option<Duration>) -> Self {
+        self.timeout = t;
+        self
+    }
+    pub fn record_tube(mut self, yes: bool) -> Self {
+        self.record_tube = yes;
+        self
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "UPPERCASE")]
+pub enum Outcome {
+    Proved,
+    Refuted,
+    Unknown,
+}
+
+impl Outcome {
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Proved => "PROVED",
+            Outcome::Refuted => "REFUTED",
+            Outcome::Unknown => "UNKNOWN",
+        }
+    }
+}
+
+/// Why the search ended (explicit, as in argmin/egg).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopReason {
+    /// Every box proved, or a counterexample confirmed.
+    Decided,
+    /// `--max-splits` bisections were used.
+    SplitBudget,
+    Timeout,
+    /// Undecided boxes that cannot be split (no constant uncertain parameter left to bisect).
+    NothingToSplit,
+}
+
+/// One uncertain parameter of the box.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Dim {
+    pub id: ParamId,
+    pub name: String,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// A sub-box: the constant parameters' ranges and one choice of every uncertain attack start.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SubBox {
+    pub dims: Vec<Dim>,
+    /// (attack index, attack_time) for attacks whose start is uncertain.
+    pub starts: Vec<(usize, f64)>,
+}
+
+impl SubBox {
+    /// The model restricted to this box.
+    pub fn apply(&self, m: &Model) -> Model {
+        let mut m = m.clone();
+        for d in &self.dims {
+            m.set_param(
+                d.id,
+                if d.lo == d.hi {
+                    Param::Point(d.lo)
+                } else {
+                    Param::Range(d.lo, d.hi)
+                },
+            );
+        }
+        for &(j, t) in &self.starts {
+            m.set_param(ParamId::AttackTime(j), Param::Point(t));
+        }
+        m
+    }
+
+    fn split(&self, dim: usize) -> (SubBox, SubBox) {
+        let d = &self.dims[dim];
+        let mid = d.lo + (d.hi - d.lo) / 2.0;
+        let mut a = self.clone();
+        let mut b = self.clone();
+        a.dims[dim].hi = mid;
+        b.dims[dim].lo = mid;
+        (a, b)
+    }
+}
+
+/// An undecided box and how close it came.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Undecided {
+    pub subbox: SubBox,
+    /// Lower bound of the critical atom (negative: the enclosure reaches violation).
+    pub margin: f64,
+    pub atom: Option<usize>,
+    pub time: Option<f64>,
+}
+
+/// A parameter point whose simulation violates the property.
+#[derive(Clone, Debug, Serialize)]
+pub struct Counterexample {
+    pub point: Vec<(String, f64)>,
+    /// Values an each-step attacker chose: (attack, [(time, value)] at its active steps).
+    pub each_step: Vec<(String, Vec<(f64, f64)>)>,
+    pub step: usize,
+    pub time: f64,
+    /// Violation time minus the earliest attack_time.
+    pub after_attack: Option<f64>,
+    /// (front, rear) vehicles of the violated atom (0 = leader).
+    pub vehicles: Option<(usize, usize)>,
+    pub atom: Option<usize>,
+    /// The violated atom's value there (e.g. the gap).
+    pub value: f64,
+    /// The concrete scenario that was replayed.
+    #[serde(skip)]
+    pub model: Model,
+    #[serde(skip)]
+    pub trace: Trace,
+}
+
+/// Everything a verdict says about what was verified.
+#[derive(Clone, Debug, Serialize)]
+pub struct VerifyReport {
+    pub scenario: String,
+    pub source: String,
+    pub semantics: String,
+    pub horizon: f64,
+    pub steps: usize,
+    pub domain: &'static str,
+    pub property: String,
+    pub formula: String,
+    /// The whole box verified.
+    pub parameters: Vec<Dim>,
+    /// Attacks whose value is chosen afresh every active step: (name, lo, hi).
+    pub each_step: Vec<(String, f64, f64)>,
+    /// Attacks whose start is uncertain: (name, lo, hi, grid points enumerated).
+    pub attack_times: Vec<(String, f64, f64, usize)>,
+    pub outcome: Outcome,
+    pub stop: StopReason,
+    /// Why the outcome is not PROVED/REFUTED, in words.
+    pub reason: Option<String>,
+    /// Smallest certified lower bound of the property's atoms over the proved boxes.
+    pub margin: Option<f64>,
+    pub boxes_proved: usize,
+    pub splits: usize,
+    pub undecided: Vec<Undecided>,
+    pub counterexample: Option<Counterexample>,
+    pub elapsed_ms: f64,
+    /// Enclosures of the whole box (with `record_tube`), not serialized.
+    #[serde(skip)]
+    pub tube: Option<Flowpipe>,
+}
+
+/// Largest number of attack-start combinations enumerated.
+pub const MAX_START_CHOICES: usize = 100_000;
+
+/// The box of a model: its constant uncertain parameters and attack-start grid.
+pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, String> {
+    let mut dims = Vec::new();
+    let mut start_sets: Vec<(usize, Vec<f64>)> = Vec::new();
+    for id in m.uncertain() {
+        match id {
+            ParamId::AttackTime(j) => {
+                let p = m.param(id);
+                let (a, b) = ((p.lo() / m.h).round() as u64, (p.hi() / m.h).round() as u64);
+                start_sets.push((j, (a..=b).map(|s| s as f64 * m.h).collect()));
+            }
+            ParamId::AttackValue(j) if matches!(m.attacks[j].value, AttackValue::EachStep(..)) => {}
+            id => {
+                let p = m.param(id);
+                dims.push(Dim {
+                    id,
+                    name: m.param_name(id),
+                    lo: p.lo(),
+                    hi: p.hi(),
+                });
+            }
+        }
+    }
+    let total: usize = start_sets.iter().map(|(_, v)| v.len()).product();
+    if total > MAX_START_CHOICES {
+        return Err(format!(
+            "the attack starts give {total} combinations; at most {MAX_START_CHOICES} are enumerated"
+        ));
+    }
+    let mut boxes = vec![SubBox {
+        dims,
+        starts: Vec::new(),
+    }];
+    for (j, times) in start_sets {
+        boxes = boxes
+            .into_iter()
+            .flat_map(|b| {
+                times.iter().map(move |&t| {
+                    let mut b = b.clone();
+                    b.starts.push((j, t));
+                    b
+                })
+            })
+            .collect();
+    }
+    Ok(boxes)
+}
+
+fn flowpipe<S: Spec>(
+    opts: &VerifyOptions,
+    m: &Model,
+    spec: &S,
+    shapes: &[Interval],
+    ro: RunOptions,
+) -> Flowpipe {
+    match opts.domain {
+        DomainKind::Affine => opts.affine.flowpipe(m, spec, shapes, ro),
+        DomainKind::Interval => IntervalReach.flowpipe(m, spec, shapes, ro),
+    }
+}
+
+/// Verifies `spec` on `model` for every parameter value in its ranges.
+pub fn verify<S: Spec>(
+    model: &Model,
+    spec: &S,
+    opts: &VerifyOptions,
+) -> Result<VerifyReport, String> {
+    verify_with_progress(model, spec, opts, &mut |_, _| {})
+}
+
+/// As [`verify`], calling `progress(boxes done, boxes queued)` as it goes.
+pub fn verify_with_progress<S: Spec>(
+    model: &Model,
+    spec: &S,
+    opts: &VerifyOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<VerifyReport, String> {
+    let t0 = Instant::now();
+    let roots = root_boxes(model)?;
+    let shapes = shape_table(model);
+    let mut report = VerifyReport {
+        scenario: model.name.clone(),
+        source: model.source.clone(),
+        semantics: model.semantics_line(),
+        horizon: model.horizon(),
+        steps: model.steps,
+        domain: opts.domain.name(),
+        property: spec.name(),
+        formula: spec.formula(),
+        parameters: roots.first().map(|b| b.dims.clone()).unwrap_or_default(),
+        each_step: model
+            .attacks
+            .iter()
+            .filter_map(|a| match a.value {
+                AttackValue::EachStep(lo, hi) => Some((a.name.clone(), lo, hi)),
+                _ => None,
+            })
+            .collect(),
+        attack_times: model
+            .attacks
+            .iter()
+            .filter(|a| a.attack_time.point().is_none())
+            .map(|a| {
+                let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
+                (
+                    a.name.clone(),
+                    lo,
+                    hi,
+                    ((hi - lo) / model.h).round() as usize + 1,
+                )
+            })
+            .collect(),
+        outcome: Outcome::Unknown,
+        stop: StopReason::Decided,
+        reason: None,
+        margin: None,
+        boxes_proved: 0,
+        splits: 0,
+        undecided: Vec::new(),
+        counterexample: None,
+        elapsed_ms: 0.0,
+        tube: None,
+    };
+    if opts.record_tube && roots.len() == 1 {
+        report.tube = Some(flowpipe(
+            opts,
+            &roots[0].apply(model),
+            spec,
+            &shapes,
+            RunOptions {
+                record_outputs: true,
+                capture: Capture::None,
+            },
+        ));
+    }
+    let mut queue: Vec<SubBox> = roots.into_iter().rev().collect();
+    let mut done = 0;
+    while let Some(b) = queue.pop() {
+        progress(done, queue.len() + 1);
+        if opts.timeout.is_some_and(|t| t0.elapsed() > t) {
+            report.stop = StopReason::Timeout;
+            report.undecided.push(Undecided {
+                subbox: b,
+                margin: f64::NEG_INFINITY,
+                atom: None,
+                time: None,
+            });
+            report.undecided.extend(queue.drain(..).map(|b| Undecided {
+                subbox: b,
+                margin: f64::NEG_INFINITY,
+                atom: None,
+                time: None,
+            }));
+            break;
+        }
+        let mb = b.apply(model);
+        let fp = flowpipe(
+            opts,
+            &mb,
+            spec,
+            &shapes,
+            RunOptions {
+                record_outputs: false,
+                capture: Capture::MinLower,
+            },
+        );
+        let check = spec.check(&fp.atoms);
+        done += 1;
+        if check.truth == Truth::True {
+            report.boxes_proved += 1;
+            report.margin = Some(
+                report
+                    .margin
+                    .map_or(check.margin, |m: f64| m.min(check.margin)),
+            );
+            continue;
+        }
+        // Look for a counterexample around the most falsifying atom, with affine forms.
+        let (cex, form) = search_counterexample(&mb, spec, &shapes, &check, opts, fp.captured);
+        if let Some(cex) = cex {
+            report.outcome = Outcome::Refuted;
+            report.counterexample = Some(cex);
+            report.stop = StopReason::Decided;
+            report.undecided.clear();
+            report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+            return Ok(report);
+        }
+        let dim = choose_split(&b, form.as_ref(), &mb);
+        match dim {
+            Some(d) if report.splits < opts.max_splits => {
+                report.splits += 1;
+                let (lo, hi) = b.split(d);
+                queue.push(hi);
+                queue.push(lo);
+            }
+            _ => {
+                if dim.is_none() && report.stop == StopReason::Decided {
+                    report.stop = StopReason::NothingToSplit;
+                } else if dim.is_some() {
+                    report.stop = StopReason::SplitBudget;
+                }
+                report.undecided.push(Undecided {
+                    subbox: b,
+                    margin: check.margin,
+                    atom: check.critical.map(|c| c.0),
+                    time: check.critical.map(|c| model.time(c.1)),
+                });
+            }
+        }
+    }
+    report.outcome = if report.undecided.is_empty() {
+        Outcome::Proved
+    } else {
+        Outcome::Unknown
+    };
+    if report.outcome == Outcome::Proved {
+        report.stop = StopReason::Decided;
+    } else {
+        report.reason = Some(unknown_reason(&report, model));
+    }
+    report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(report)
+}
+
+fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
+    let worst = r
+        .undecided
+        .iter()
+        .filter(|u| u.margin.is_finite())
+        .min_by(|a, b| a.margin.total_cmp(&b.margin));
+    let mut s = match r.stop {
+        StopReason::Timeout => "the timeout expired before every box was decided".to_string(),
+        StopReason::SplitBudget => format!("{} bisections did not decide every box (raise --max-splits)", r.splits),
+        StopReason::NothingToSplit => {
+            "the enclosure reaches the violation but no simulated point violates it, and no constant parameter is left to bisect".to_string()
+        }
+        StopReason::Decided => "undecided".to_string(),
+    };
+    if let Some(w) = worst {
+        if let (Some(a), Some(t)) = (w.atom, w.time) {
+            s += &format!(
+                "; the smallest certified bound is {:.6} (atom {a}) at t = {t} s",
+                w.margin
+            );
+        }
+    }
+    if m.precision == platoon_model::Precision::F32Cacc || m.limits.is_some() {
+        s += "; the model has nonlinear parts (float32 rounding or actuator limits), enclosed with extra error terms";
+    }
+    s
+}
+
+/// The dimension to bisect: the one the critical atom depends on most, else the widest.
+fn choose_split(b: &SubBox, form: Option<&Affine>, m: &Model) -> Option<usize> {
+    let splittable: Vec<usize> = (0..b.dims.len())
+        .filter(|&i| b.dims[i].hi > b.dims[i].lo)
+        .collect();
+    if splittable.is_empty() {
+        return None;
+    }
+    if let Some(f) = form {
+        let symbols = Symbols::new(m, AffineReach::rounding_for(m));
+        let best = splittable
+            .iter()
+            .filter_map(|&i| {
+                symbols
+                    .param_symbol(b.dims[i].id)
+                    .map(|s| (i, f.coefficient(s).abs()))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, w)) = best {
+            if w > 0.0 {
+                return Some(i);
+            }
+        }
+    }
+    splittable.into_iter().max_by(|&i, &j| {
+        let wi = b.dims[i].hi - b.dims[i].lo;
+        let wj = b.dims[j].hi - b.dims[j].lo;
+        wi.total_cmp(&wj)
+    })
+}
+
+/// Minimising vertex of the critical atom's affine form, then the box centre:
+/// each candidate is simulated, and only a simulated violation counts.
+fn search_counterexample<S: Spec>(
+    m: &Model,
+    spec: &S,
+    shapes: &[Interval],
+    check: &Check,
+    opts: &VerifyOptions,
+    captured: Option<(usize, usize, Affine)>,
+) -> (Option<Counterexample>, Option<Affine>) {
+    let Some((atom, k)) = check.critical else {
+        return (None, None);
+    };
+    let rounding = opts
+        .affine
+        .rounding
+        .unwrap_or_else(|| AffineReach::rounding_for(m));
+    let form = match captured {
+        Some((a, s, f)) if (a, s) == (atom, k) => f,
+        _ => {
+            let fp = AffineReach::default().with_rounding(rounding).flowpipe(
+                m,
+                spec,
+                shapes,
+                RunOptions {
+                    record_outputs: false,
+                    capture: Capture::At(atom, k),
+                },
+            );
+            match fp.captured {
+                Some((_, _, f)) => f,
+                None => return (None, None),
+            }
+        }
+    };
+    let symbols = Symbols::new(m, rounding);
+    let vertex =
+        |sign: f64| -> Model { concrete(m, &symbols, |id| -sign * form.coefficient(id).signum()) };
+    let uncertain: Vec<ParamId> = m
+        .uncertain()
+        .into_iter()
+        .filter(|id| !matches!(id, ParamId::AttackValue(j) if matches!(m.attacks[*j].value, AttackValue::EachStep(..))))
+        .collect();
+    for candidate in [vertex(1.0), concrete(m, &symbols, |_| 0.0), vertex(-1.0)] {
+        if let Some(c) = replay(&candidate, spec, &uncertain) {
+            return (Some(c), Some(form));
+        }
+    }
+    (None, Some(form))
+}
+
+/// The concrete model at ε (per symbol id) in [-1, 1].
+pub fn concrete(m: &Model, symbols: &Symbols, eps: impl Fn(usize) -> f64) -> Model {
+    let mut c = m.clone();
+    for &(pid, id, lo, hi) in &symbols.params {
+        let e = eps(id).clamp(-1.0, 1.0);
+        let mid = lo + (hi - lo) / 2.0;
+        let v = (mid + e * (hi - lo) / 2.0).clamp(lo, hi);
+        c.set_param(pid, Param::Point(v));
+    }
+    for (j, a) in m.attacks.iter().enumerate() {
+        if let AttackValue::EachStep(lo, hi) = a.value {
+            let mut seq = vec![0.0; m.steps + 1];
+            for (k, slot) in seq.iter_mut().enumerate() {
+                if let Some(&id) = symbols.each_step.get(&(j, k)) {
+                    let e = eps(id).clamp(-1.0, 1.0);
+                    let mid = lo + (hi - lo) / 2.0;
+                    *slot = (mid + e * (hi - lo) / 2.0).clamp(lo, hi);
+                }
+            }
+            c.attacks[j].value = AttackValue::Sequence(Arc::new(seq));
+        }
+    }
+    c
+}
+
+/// Simulates a concrete model; a counterexample only if the simulation violates the property.
+/// `uncertain` names the parameters to report (those that were ranges).
+pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Counterexample> {
+    let (trace, _) = platoon_sim::record(m, false).ok()?;
+    let atoms = atom_trace(m, spec, &trace);
+    let k = spec.violated_at(&atoms)?;
+    let (atom, value) = (0..atoms.atoms)
+        .map(|a| (a, atoms.get(k, a).0))
+        .min_by(|x, y| x.1.total_cmp(&y.1))?;
+    let time = m.time(k);
+    let point = uncertain
+        .iter()
+        .filter_map(|&pid| m.param(pid).point().map(|v| (m.param_name(pid), v)))
+        .collect();
+    let each_step = m
+        .attacks
+        .iter()
+        .filter_map(|a| match (&a.value, &a.schedule) {
+            (AttackValue::Sequence(v), Some(s)) => Some((
+                a.name.clone(),
+                (0..v.len())
+                    .filter(|&k| s.active(k))
+                    .map(|k| (m.time(k), v[k]))
+                    .collect(),
+            )),
+            _ => None,
+        })
+        .collect();
+    Some(Counterexample {
+        point,
+        each_step,
+        step: k,
+        time,
+        after_attack: m.first_attack_time().map(|t| time - t),
+        vehicles: spec.vehicles(atom),
+        atom: Some(atom),
+        value,
+        model: m.clone(),
+        trace,
+    })
+}
+
+/// The atoms of `spec` along a simulated trace, as a point tube.
+pub fn atom_trace<S: Spec>(m: &Model, spec: &S, trace: &Trace) -> Tube {
+    let n_out = m.layout.len();
+    let mut t = Tube::new(spec.atoms());
+    for r in 0..trace.rows() {
+        let o = &trace.row(r)[1..1 + n_out];
+        t.push_step((0..spec.atoms()).map(|a| {
+            let v: f64 = spec.atom_value(m, a, o);
+            (v, v)
+        }));
+    }
+    t
+}
