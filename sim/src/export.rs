@@ -47,6 +47,23 @@ where
             "it is a directory",
         )));
     }
+    // Never replace what is not a plain file: a device or pipe such as
+    // /dev/stdout is written in place, and a symlink stays a link (its target
+    // is replaced atomically when it resolves to a regular file).
+    let is_link = fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+    let resolved;
+    let path = match fs::metadata(path) {
+        Ok(m) if !m.is_file() => return write_in_place(path, false, fill).map_err(err),
+        Ok(_) if is_link => match fs::canonicalize(path) {
+            Ok(real) => {
+                resolved = real;
+                resolved.as_path()
+            }
+            Err(_) => return write_in_place(path, true, fill).map_err(err),
+        },
+        Err(_) if is_link => return write_in_place(path, true, fill).map_err(err),
+        _ => path,
+    };
     let Some(name) = path.file_name() else {
         return Err(err(io::Error::new(
             io::ErrorKind::InvalidInput,
@@ -71,6 +88,21 @@ where
         return Err(err(e));
     }
     Ok(())
+}
+
+/// Writes through an existing path (a device, a pipe, an unresolvable link) without replacing it.
+fn write_in_place<F>(path: &Path, create: bool, fill: F) -> io::Result<()>
+where
+    F: FnOnce(&mut dyn Write) -> io::Result<()>,
+{
+    let f = OpenOptions::new()
+        .write(true)
+        .create(create)
+        .truncate(create)
+        .open(path)?;
+    let mut w = BufWriter::new(f);
+    fill(&mut w)?;
+    w.flush()
 }
 
 /// A new file `.NAME.PID.N.tmp` next to the target (same file system, so the rename is atomic).
@@ -391,6 +423,27 @@ mod tests {
         assert!(e.to_string().contains("no/such/dir/x.csv"), "{e}");
         let e = write_atomic(&dir, b"x").unwrap_err();
         assert!(e.to_string().contains("directory"), "{e}");
+        // Devices are written in place, not replaced.
+        #[cfg(unix)]
+        {
+            write_atomic(Path::new("/dev/null"), b"x").unwrap();
+            assert!(!fs::metadata("/dev/null").unwrap().is_file());
+            // A symlink stays a link; its target gets the content.
+            let link = dir.join("link.csv");
+            std::os::unix::fs::symlink(&p, &link).unwrap();
+            write_atomic(&link, b"three").unwrap();
+            assert!(fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink());
+            assert_eq!(fs::read_to_string(&p).unwrap(), "three");
+            // A link to a device (like /dev/stdout) is written through, never replaced.
+            let dev = dir.join("dev-link");
+            std::os::unix::fs::symlink("/dev/null", &dev).unwrap();
+            write_atomic(&dev, b"x").unwrap();
+            assert!(fs::symlink_metadata(&dev).unwrap().file_type().is_symlink());
+            fs::remove_file(&dev).unwrap();
+        }
         fs::remove_dir_all(&dir).unwrap();
     }
 

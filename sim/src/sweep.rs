@@ -646,7 +646,7 @@ mod tests {
             || {},
         )
         .unwrap_err();
-        // 3 always runs before being skipped could matter: lowest failing index that ran.
+        // Either failure may run first (the rest are then skipped); the lowest index that ran is reported.
         assert!(e.0 == 3 || e.0 == 8, "{e:?}");
     }
 
