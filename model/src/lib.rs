@@ -7,6 +7,7 @@ pub mod attack;
 pub mod domain;
 pub mod error;
 pub mod model;
+pub mod property;
 pub mod rigorous;
 pub mod scenario;
 pub mod step;
