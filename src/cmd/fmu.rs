@@ -1,14 +1,161 @@
-//! `platoon fmu`.
+//! `platoon fmu`: export attack automata, units and whole scenarios as FMI 2.0
+//! Co-Simulation FMUs (Linux x86_64), and scenarios as INTO-CPS multi-models.
 
-use super::{CliError, CliResult};
-use clap::Args;
+use super::{load, CliError, CliResult, EXIT_OK};
+use crate::cli::ScenarioArgs;
+use clap::{Args, Subcommand, ValueEnum};
+use platoon_fmi::{package, spec, Kind};
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct FmuArgs {
-    /// (not implemented yet)
-    pub rest: Vec<String>,
+    #[command(subcommand)]
+    pub what: FmuCommand,
 }
 
-pub fn run(_a: FmuArgs) -> CliResult {
-    Err(CliError::other("`fmu` is not implemented yet"))
+#[derive(Subcommand, Debug)]
+pub enum FmuCommand {
+    /// The attack automaton as an FMU: a drop-in for the authors' Attack FMU
+    /// (ports input, output; parameters attack_time, attack_value, step_size,
+    /// plus kind, semantics, period, end).
+    Attack {
+        #[command(flatten)]
+        out: OutArgs,
+    },
+    /// One unit of the platoon as an FMU (ports and parameters named as in the model).
+    Unit {
+        #[arg(value_enum)]
+        unit: UnitKind,
+        #[command(flatten)]
+        out: OutArgs,
+    },
+    /// A whole scenario as one FMU: outputs are every trace column of `platoon simulate`.
+    Platoon {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        #[command(flatten)]
+        out: OutArgs,
+    },
+    /// A scenario as unit FMUs plus INTO-CPS mm.json and coe.json, wired as the
+    /// scenario wires its units (run it with `platoon cosim DIR/mm.json --coe DIR/coe.json`).
+    Multimodel {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Folder to write Leader.fmu, Car.fmu, Cacc.fmu, Attack.fmu, mm.json, coe.json into.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UnitKind {
+    Leader,
+    Car,
+    Cacc,
+}
+
+#[derive(Args, Debug)]
+pub struct OutArgs {
+    /// The FMU file to write.
+    #[arg(long, value_name = "FILE.fmu")]
+    pub out: PathBuf,
+    /// modelIdentifier (names the binary inside); default: the file name's stem.
+    #[arg(long, value_name = "ID")]
+    pub model_identifier: Option<String>,
+}
+
+fn fmi_err(e: platoon_fmi::Error) -> CliError {
+    CliError::input(e.message, e.help)
+}
+
+fn library() -> Result<PathBuf, CliError> {
+    package::locate_library().map_err(|e| CliError {
+        code: super::EXIT_FAILURE,
+        message: e.message,
+        help: e.help,
+    })
+}
+
+fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
+    let id = match &out.model_identifier {
+        Some(id) => {
+            let ok = id.starts_with(|c: char| c == '_' || c.is_ascii_alphabetic())
+                && id.chars().all(|c| c == '_' || c.is_ascii_alphanumeric());
+            if !ok {
+                return Err(CliError::input(
+                    format!("--model-identifier {id}: not a C identifier"),
+                    Some("use letters, digits and _, e.g. Attack".to_string()),
+                ));
+            }
+            id.clone()
+        }
+        None => package::identifier_from(&out.out, spec.kind),
+    };
+    check_out(&out.out)?;
+    let lib = library()?;
+    package::write_fmu(spec, &id, &lib, &out.out).map_err(fmi_err)?;
+    println!(
+        "wrote {} ({} FMU, modelIdentifier {id}, GUID {}, {} variables)",
+        out.out.display(),
+        spec.kind.name(),
+        spec.guid(),
+        spec.vars.len()
+    );
+    Ok(EXIT_OK)
+}
+
+fn check_out(out: &Path) -> Result<(), CliError> {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(CliError::input(
+                format!(
+                    "--out {}: the folder {} does not exist",
+                    out.display(),
+                    dir.display()
+                ),
+                None,
+            ));
+        }
+    }
+    Ok(())
+}
+
+pub fn run(a: FmuArgs) -> CliResult {
+    match a.what {
+        FmuCommand::Attack { out } => write(&spec::attack(), &out),
+        FmuCommand::Unit { unit, out } => {
+            let kind = match unit {
+                UnitKind::Leader => Kind::Leader,
+                UnitKind::Car => Kind::Car,
+                UnitKind::Cacc => Kind::Cacc,
+            };
+            let spec = spec::unit(kind).ok_or_else(|| CliError::other("internal: no spec"))?;
+            write(&spec, &out)
+        }
+        FmuCommand::Platoon { scenario, out } => {
+            // Load once here so that a bad scenario fails now, with locations.
+            let model = load(&scenario, &[])?;
+            platoon_sim::point_instance(&model)?;
+            platoon_sim::SimDrive::new(&model)?;
+            let (source, text) = super::scenario_text(&scenario.scenario)?;
+            let sets = super::parse_sets(&scenario.set)?;
+            let spec = spec::platoon(spec::ScenarioSource { source, text, sets })
+                .map_err(|e| CliError::input(e, None))?;
+            write(&spec, &out)
+        }
+        FmuCommand::Multimodel { scenario, out } => {
+            let model = load(&scenario, &[])?;
+            let lib = library()?;
+            let files = package::write_multimodel(&model, &lib, &out).map_err(fmi_err)?;
+            for f in &files {
+                println!("wrote {}", f.display());
+            }
+            println!(
+                "run it with: platoon cosim {} --coe {}",
+                out.join("mm.json").display(),
+                out.join("coe.json").display()
+            );
+            Ok(EXIT_OK)
+        }
+    }
 }

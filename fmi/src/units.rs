@@ -1,0 +1,463 @@
+//! What each FMU computes, built from its parameter values. Every formula is
+//! the model's own: `vehicle_step`, `cacc_law`, `leader_accel`, `alter`, the
+//! attack [`Automaton`], and for whole scenarios the generic `step`.
+
+use crate::spec::{self, Kind, Spec, Value};
+use platoon_model::attack::{AttackKind, AttackSemantics, Automaton, Timing};
+use platoon_model::step::{self, Drive, Instance};
+use platoon_model::{Gains, Integrator, Model, Param, Precision, Profile, Shape};
+
+/// A unit's state between steps.
+#[derive(Clone, Debug)]
+pub enum Engine {
+    Attack(AttackUnit),
+    Leader(LeaderUnit),
+    Car(CarUnit),
+    Cacc(CaccUnit),
+    Platoon(Box<PlatoonUnit>),
+}
+
+/// Reads parameters by name from the current values.
+struct Params<'a> {
+    spec: &'a Spec,
+    values: &'a [Value],
+}
+
+impl Params<'_> {
+    fn idx(&self, name: &str) -> Result<usize, String> {
+        self.spec
+            .index(name)
+            .ok_or_else(|| format!("internal: no variable `{name}`"))
+    }
+    fn real(&self, name: &str) -> Result<f64, String> {
+        let x = self.values[self.idx(name)?].real();
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(format!("{name} must be a finite number, found {x}"))
+        }
+    }
+    fn positive(&self, name: &str) -> Result<f64, String> {
+        let x = self.real(name)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("{name} must be > 0, found {x}"))
+        }
+    }
+    fn choice(&self, name: &str, e: &spec::EnumType) -> Result<&'static str, String> {
+        let v = self.values[self.idx(name)?].int();
+        e.item(v).ok_or_else(|| {
+            let items: Vec<String> = e
+                .items
+                .iter()
+                .map(|i| format!("{} = {}", i.1, i.0))
+                .collect();
+            format!("{name} = {v} is not one of {}", items.join(", "))
+        })
+    }
+    fn bool(&self, name: &str) -> Result<bool, String> {
+        Ok(self.values[self.idx(name)?].bool())
+    }
+}
+
+fn integrator(p: &Params, name: &str) -> Result<Integrator, String> {
+    Ok(match p.choice(name, &spec::INTEGRATOR)? {
+        "zoh" => Integrator::Zoh,
+        _ => Integrator::Euler,
+    })
+}
+
+/// Shortest round-trip form of a finite double, valid TOML.
+fn toml_f64(x: f64) -> String {
+    format!("{x:?}")
+}
+
+#[derive(Clone, Debug)]
+pub struct AttackUnit {
+    automaton: Automaton,
+    value: f64,
+    input: usize,
+    output: usize,
+    active: usize,
+    h: f64,
+}
+
+impl AttackUnit {
+    fn automaton_h(&self) -> f64 {
+        self.h
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct LeaderUnit {
+    inst: Instance<f64>,
+    profile: Profile,
+    integrator: Integrator,
+    h: f64,
+    k: usize,
+}
+
+#[derive(Clone, Debug)]
+pub struct CarUnit {
+    integrator: Integrator,
+    limits: Option<(f64, f64)>,
+    h: f64,
+    accel: usize,
+}
+
+#[derive(Clone, Debug)]
+pub struct CaccUnit {
+    gains: Gains,
+    precision: Precision,
+    inputs: [usize; 8],
+    output: usize,
+}
+
+#[derive(Clone, Debug)]
+pub struct PlatoonUnit {
+    model: Model,
+    inst: Instance<f64>,
+    cur: Vec<f64>,
+    next: Vec<f64>,
+    k: usize,
+    /// Value reference of the first trace column (after the parameters).
+    first_output: usize,
+}
+
+/// The leader profile's shape at each step, as the simulator computes it.
+struct ShapeDrive<'a> {
+    profile: &'a Profile,
+    h: f64,
+}
+
+impl Drive<f64> for ShapeDrive<'_> {
+    fn active(&self, _j: usize, _k: usize) -> bool {
+        false
+    }
+    fn attack_value(&mut self, _j: usize, _k: usize) -> f64 {
+        0.0
+    }
+    fn shape(&mut self, k: usize) -> f64 {
+        self.profile.shape_sim(k, self.h)
+    }
+}
+
+/// The unit's own step size: the automaton and integrators count in it.
+pub fn step_size(spec: &Spec, values: &[Value]) -> Option<f64> {
+    spec.index("step_size").map(|i| values[i].real())
+}
+
+impl Engine {
+    /// The step this unit advances by at every doStep.
+    pub fn h(&self) -> f64 {
+        match self {
+            Engine::Attack(a) => a.automaton_h(),
+            Engine::Leader(l) => l.h,
+            Engine::Car(c) => c.h,
+            Engine::Cacc(_) => f64::NAN,
+            Engine::Platoon(p) => p.model.h,
+        }
+    }
+
+    /// Builds the unit from its parameters; `stop` extends a scenario's horizon.
+    pub fn build(spec: &Spec, values: &[Value], stop: Option<f64>) -> Result<Engine, String> {
+        let p = Params { spec, values };
+        match spec.kind {
+            Kind::Attack => {
+                let kind = match p.choice("kind", &spec::ATTACK_KIND)? {
+                    "none" => AttackKind::None,
+                    "periodic" => AttackKind::Periodic,
+                    "window" => AttackKind::Window,
+                    _ => AttackKind::Permanent,
+                };
+                let semantics = match p.choice("semantics", &spec::ATTACK_SEMANTICS)? {
+                    "paper-listing" => AttackSemantics::PaperListing,
+                    _ => AttackSemantics::AuthorsFmu,
+                };
+                let h = p.positive("step_size")?;
+                let timing = Timing {
+                    kind,
+                    semantics,
+                    attack_time: p.real("attack_time")?,
+                    period: p.positive("period")?,
+                    end: p.real("end")?,
+                    h,
+                };
+                Ok(Engine::Attack(AttackUnit {
+                    h,
+                    automaton: Automaton::new(timing),
+                    value: p.real("attack_value")?,
+                    input: p.idx("input")?,
+                    output: p.idx("output")?,
+                    active: p.idx("active")?,
+                }))
+            }
+            Kind::Leader => {
+                let shape = match p.choice("profile", &spec::PROFILE)? {
+                    "constant" => Shape::Zero,
+                    _ => {
+                        let frequency = p.real("frequency")?;
+                        if frequency < 0.0 {
+                            return Err(format!("frequency must be >= 0 Hz, found {frequency}"));
+                        }
+                        Shape::Sine {
+                            frequency,
+                            phase: p.real("phase")?,
+                        }
+                    }
+                };
+                let amplitude = if shape == Shape::Zero {
+                    0.0
+                } else {
+                    p.real("amplitude")?
+                };
+                let offset = p.real("offset")?;
+                Ok(Engine::Leader(LeaderUnit {
+                    inst: Instance {
+                        leader_x0: p.real("x0")?,
+                        leader_v0: p.real("v0")?,
+                        amplitude,
+                        offset,
+                        car_x0: vec![],
+                        car_v0: vec![],
+                    },
+                    profile: Profile {
+                        shape,
+                        amplitude: Param::Point(amplitude),
+                        offset: Param::Point(offset),
+                    },
+                    integrator: integrator(&p, "integrator")?,
+                    h: p.positive("step_size")?,
+                    k: 0,
+                }))
+            }
+            Kind::Car => {
+                let limits = if p.bool("limits")? {
+                    let (lo, hi) = (p.real("accel_min")?, p.real("accel_max")?);
+                    if lo > hi {
+                        return Err(format!("accel_min = {lo} is above accel_max = {hi}"));
+                    }
+                    Some((lo, hi))
+                } else {
+                    None
+                };
+                p.real("x0")?;
+                p.real("v0")?;
+                Ok(Engine::Car(CarUnit {
+                    integrator: integrator(&p, "integrator")?,
+                    limits,
+                    h: p.positive("step_size")?,
+                    accel: p.idx("accel")?,
+                }))
+            }
+            Kind::Cacc => {
+                let precision = match p.choice("precision", &spec::PRECISION)? {
+                    "f32-cacc" => Precision::F32Cacc,
+                    _ => Precision::F64,
+                };
+                let form = p.choice("gains", &spec::GAIN_FORM)?;
+                let (len, d) = (p.real("len")?, p.real("d")?);
+                let gains = if form == "compiled" {
+                    let r = |x: f64| {
+                        if precision == Precision::F32Cacc {
+                            x as f32 as f64
+                        } else {
+                            x
+                        }
+                    };
+                    let mut a = [0.0; 5];
+                    for (k, a) in a.iter_mut().enumerate() {
+                        *a = p.real(&format!("a{}", k + 1))?;
+                    }
+                    Gains {
+                        a,
+                        len: r(len),
+                        d: r(d),
+                    }
+                } else {
+                    // The scenario compiler is the one place the law's constants are derived.
+                    let mut g = format!("[gains]\nd = {}\nlen = {}\n", toml_f64(d), toml_f64(len));
+                    if form == "direct" {
+                        for k in 1..=5 {
+                            g.push_str(&format!(
+                                "a{k} = {}\n",
+                                toml_f64(p.real(&format!("a{k}"))?)
+                            ));
+                        }
+                    } else {
+                        for n in ["C1", "xi", "wn"] {
+                            g.push_str(&format!("{n} = {}\n", toml_f64(p.real(n)?)));
+                        }
+                    }
+                    let text = format!(
+                        "precision = \"{}\"\n{g}[[car]]\nx0 = 0.0\nv0 = 0.0\n",
+                        precision.name()
+                    );
+                    let m = platoon_model::load("cacc parameters", &text, &[]).map_err(|e| {
+                        let mut e = e;
+                        e.origin = platoon_model::Origin::Nowhere;
+                        e.field = e
+                            .field
+                            .map(|f| f.trim_start_matches("car1.gains.").to_string());
+                        e.to_string()
+                    })?;
+                    m.caccs[0].gains
+                };
+                let mut inputs = [0; 8];
+                for (s, name) in platoon_model::CACC_INPUTS.iter().enumerate() {
+                    inputs[s] = p.idx(name)?;
+                }
+                Ok(Engine::Cacc(CaccUnit {
+                    gains,
+                    precision,
+                    inputs,
+                    output: p.idx("accdes")?,
+                }))
+            }
+            Kind::Platoon => {
+                let scenario = spec
+                    .scenario
+                    .as_ref()
+                    .ok_or("internal: a platoon FMU without its scenario")?;
+                let base = scenario.load(&[])?;
+                let mut sets = vec![];
+                if let Some(stop) = stop {
+                    if stop > base.horizon() * (1.0 + 1e-12) {
+                        let steps = (stop / base.h - 1e-9).ceil();
+                        sets.push(("T".to_string(), toml_f64(steps * base.h)));
+                    }
+                }
+                let mut model = scenario.load(&sets)?;
+                let params = spec::platoon_params(&base);
+                for (vr, (id, _)) in params.iter().enumerate() {
+                    model.set_param(*id, Param::Point(p.real(&spec.vars[vr].name)?));
+                }
+                let inst = platoon_sim::point_instance(&model).map_err(|e| e.to_string())?;
+                let mut drive = platoon_sim::SimDrive::new(&model).map_err(|e| e.to_string())?;
+                let cur = step::initial(&model, &inst, &mut drive);
+                let next = cur.clone();
+                Ok(Engine::Platoon(Box::new(PlatoonUnit {
+                    model,
+                    inst,
+                    cur,
+                    next,
+                    k: 0,
+                    first_output: params.len(),
+                })))
+            }
+        }
+    }
+
+    /// Writes the outputs at step 0.
+    pub fn initial_outputs(&mut self, spec: &Spec, values: &mut [Value]) {
+        match self {
+            Engine::Attack(a) => values[a.active] = Value::Bool(false),
+            Engine::Leader(l) => {
+                let mut drive = ShapeDrive {
+                    profile: &l.profile,
+                    h: l.h,
+                };
+                let a = step::leader_accel(&l.inst, &mut drive, 0);
+                set_real(values, spec, "x", l.inst.leader_x0);
+                set_real(values, spec, "v", l.inst.leader_v0);
+                set_real(values, spec, "a", a);
+            }
+            Engine::Car(_) => {
+                let (x0, v0) = (get_real(values, spec, "x0"), get_real(values, spec, "v0"));
+                set_real(values, spec, "x", x0);
+                set_real(values, spec, "v", v0);
+            }
+            Engine::Cacc(_) => {}
+            Engine::Platoon(p) => p.write(values),
+        }
+    }
+
+    /// One step: outputs at k + 1 from the inputs and state at k.
+    pub fn step(&mut self, spec: &Spec, values: &mut [Value]) -> Result<(), String> {
+        match self {
+            Engine::Attack(a) => {
+                let active = a.automaton.tick();
+                let input = values[a.input].real();
+                values[a.output] = Value::Real(step::alter(&input, active.then_some(a.value)));
+                values[a.active] = Value::Bool(active);
+            }
+            Engine::Leader(l) => {
+                let (x, v, a) = (
+                    get_real(values, spec, "x"),
+                    get_real(values, spec, "v"),
+                    get_real(values, spec, "a"),
+                );
+                let (x, v) = step::vehicle_step(l.integrator, l.h, None, &x, &v, &a);
+                l.k += 1;
+                let mut drive = ShapeDrive {
+                    profile: &l.profile,
+                    h: l.h,
+                };
+                let a = step::leader_accel(&l.inst, &mut drive, l.k);
+                set_real(values, spec, "x", x);
+                set_real(values, spec, "v", v);
+                set_real(values, spec, "a", a);
+            }
+            Engine::Car(c) => {
+                let (x, v) = (get_real(values, spec, "x"), get_real(values, spec, "v"));
+                let u = values[c.accel].real();
+                let (x, v) = step::vehicle_step(c.integrator, c.h, c.limits, &x, &v, &u);
+                set_real(values, spec, "x", x);
+                set_real(values, spec, "v", v);
+            }
+            Engine::Cacc(c) => {
+                let i = c.inputs.map(|vr| values[vr].real());
+                let input = [&i[0], &i[1], &i[2], &i[3], &i[4], &i[5], &i[6], &i[7]];
+                values[c.output] = Value::Real(step::cacc_law(&c.gains, c.precision, input));
+            }
+            Engine::Platoon(p) => {
+                let m = &p.model;
+                if p.k >= m.steps {
+                    return Err(format!(
+                        "the scenario ends at T = {} s ({} steps); give a later stop time to fmi2SetupExperiment",
+                        m.horizon(),
+                        m.steps
+                    ));
+                }
+                let mut drive = platoon_sim::SimDrive::new(m).map_err(|e| e.to_string())?;
+                step::step(m, p.k, &p.cur, &mut p.next, &p.inst, &mut drive);
+                std::mem::swap(&mut p.cur, &mut p.next);
+                p.k += 1;
+                p.write(values);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl PlatoonUnit {
+    /// Every trace column but time, as the simulator's recorder writes them.
+    fn write(&self, values: &mut [Value]) {
+        let m = &self.model;
+        let mut vr = self.first_output;
+        for &x in &self.cur {
+            values[vr] = Value::Real(x);
+            vr += 1;
+        }
+        for i in 0..m.cars.len() {
+            values[vr] = Value::Real(step::gap(m, &self.cur, i));
+            vr += 1;
+        }
+        for a in &m.attacks {
+            let active = a.schedule.as_ref().is_some_and(|s| s.active(self.k));
+            values[vr] = Value::Real(if active { 1.0 } else { 0.0 });
+            vr += 1;
+        }
+    }
+}
+
+fn get_real(values: &[Value], spec: &Spec, name: &str) -> f64 {
+    spec.index(name).map_or(0.0, |i| values[i].real())
+}
+
+fn set_real(values: &mut [Value], spec: &Spec, name: &str, x: f64) {
+    if let Some(i) = spec.index(name) {
+        values[i] = Value::Real(x);
+    }
+}
