@@ -130,17 +130,16 @@ impl Instance {
             return;
         };
         let cat = CString::new(category).unwrap_or_default();
-        let msg = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+        let msg = format_safe(msg);
         // SAFETY: the importer gave this logger for this instance; every pointer
-        // is a valid NUL-terminated string that outlives the call, and "%s" makes
-        // the message a plain argument rather than a format.
+        // is a valid NUL-terminated string that outlives the call, and the
+        // message has no conversion specifications (see `format_safe`).
         unsafe {
             logger(
                 self.callbacks.component_environment,
                 self.name.as_ptr(),
                 status,
                 cat.as_ptr(),
-                c"%s".as_ptr(),
                 msg.as_ptr(),
             )
         }
@@ -236,6 +235,12 @@ impl Instance {
         self.time = t + h;
         Ok(())
     }
+}
+
+/// The message as a printf format with no conversions (`%` doubled): right
+/// both for loggers that expand formats and for those that print it as is.
+fn format_safe(msg: &str) -> CString {
+    CString::new(msg.replace('\0', " ").replace('%', "%%")).unwrap_or_default()
 }
 
 fn cstr<'a>(p: FmiString) -> Option<&'a str> {
@@ -397,8 +402,7 @@ pub extern "C" fn fmi2Instantiate(
                 // Log through a throwaway instance shell so the message reaches the importer.
                 if let Some(logger) = callbacks.logger {
                     let n = CString::new(name).unwrap_or_default();
-                    let m = CString::new(format!("fmi2Instantiate: {msg}").replace('\0', " "))
-                        .unwrap_or_default();
+                    let m = format_safe(&format!("fmi2Instantiate: {msg}"));
                     // SAFETY: as in Component::log.
                     unsafe {
                         logger(
@@ -406,7 +410,6 @@ pub extern "C" fn fmi2Instantiate(
                             n.as_ptr(),
                             ERROR,
                             c"logStatusError".as_ptr(),
-                            c"%s".as_ptr(),
                             m.as_ptr(),
                         )
                     }

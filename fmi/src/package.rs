@@ -36,10 +36,14 @@ pub fn library_candidates() -> Vec<PathBuf> {
 
 pub fn locate_library() -> Result<PathBuf, Error> {
     let candidates = library_candidates();
+    // Cargo refreshes deps/ on every build but the copy beside the executable
+    // only when the crate itself is built: take the newest.
     candidates
         .iter()
-        .find(|p| p.is_file())
-        .cloned()
+        .filter_map(|p| Some((std::fs::metadata(p).ok()?.modified().ok()?, p)))
+        .filter(|(_, p)| p.is_file())
+        .max_by_key(|(t, _)| *t)
+        .map(|(_, p)| p.clone())
         .ok_or_else(|| {
             let list: Vec<String> = candidates.iter().map(|p| p.display().to_string()).collect();
             Error::new(
@@ -76,7 +80,36 @@ pub fn identifier_from(out: &Path, kind: Kind) -> String {
     id
 }
 
-/// Writes one FMU. The zip is written next to `out` and renamed into place.
+/// Writes a zip of `(name, bytes)` entries to `out` (via `out.partial`, renamed
+/// into place). Large entries are stored uncompressed in debug builds, where
+/// deflate is slow.
+pub fn write_zip(out: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), Error> {
+    let tmp = PathBuf::from(format!("{}.partial", out.display()));
+    let io = |e: std::io::Error| Error::new(format!("cannot write {}: {e}", out.display()), None);
+    let zerr =
+        |e: zip::result::ZipError| Error::new(format!("cannot write {}: {e}", out.display()), None);
+    {
+        let file = std::fs::File::create(&tmp).map_err(io)?;
+        let mut z = zip::ZipWriter::new(std::io::BufWriter::new(file));
+        for (name, data) in entries {
+            let method = if cfg!(debug_assertions) && data.len() > 1 << 20 {
+                zip::CompressionMethod::Stored
+            } else {
+                zip::CompressionMethod::Deflated
+            };
+            let opts = zip::write::SimpleFileOptions::default()
+                .compression_method(method)
+                .unix_permissions(0o644)
+                .large_file(data.len() >= u32::MAX as usize);
+            z.start_file(name.as_str(), opts).map_err(zerr)?;
+            z.write_all(data).map_err(io)?;
+        }
+        z.finish().map_err(zerr)?.flush().map_err(io)?;
+    }
+    std::fs::rename(&tmp, out).map_err(io)
+}
+
+/// Writes one FMU: modelDescription.xml, the binary, and resources/.
 pub fn write_fmu(spec: &Spec, model_identifier: &str, lib: &Path, out: &Path) -> Result<(), Error> {
     let so = std::fs::read(lib).map_err(|e| {
         Error::new(
@@ -96,30 +129,18 @@ pub fn write_fmu(spec: &Spec, model_identifier: &str, lib: &Path, out: &Path) ->
             .unwrap_or_default(),
     };
     let res_json = serde_json::to_string_pretty(&resource).unwrap_or_default();
-    let tmp = out.with_extension("fmu.partial");
-    let io = |e: std::io::Error| Error::new(format!("cannot write {}: {e}", out.display()), None);
-    let zerr =
-        |e: zip::result::ZipError| Error::new(format!("cannot write {}: {e}", out.display()), None);
-    {
-        let file = std::fs::File::create(&tmp).map_err(io)?;
-        let mut z = zip::ZipWriter::new(std::io::BufWriter::new(file));
-        let opts = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .compression_level(Some(1))
-            .unix_permissions(0o644);
-        let mut add = |name: &str, data: &[u8]| -> Result<(), Error> {
-            z.start_file(name, opts).map_err(zerr)?;
-            z.write_all(data).map_err(io)
-        };
-        add("modelDescription.xml", xml.as_bytes())?;
-        add(&format!("binaries/linux64/{model_identifier}.so"), &so)?;
-        add(&format!("resources/{RESOURCE_FILE}"), res_json.as_bytes())?;
-        if let Some(s) = &spec.scenario {
-            add("resources/scenario.toml", s.text.as_bytes())?;
-        }
-        z.finish().map_err(zerr)?.flush().map_err(io)?;
+    let mut entries = vec![
+        ("modelDescription.xml".to_string(), xml.into_bytes()),
+        (format!("binaries/linux64/{model_identifier}.so"), so),
+        (format!("resources/{RESOURCE_FILE}"), res_json.into_bytes()),
+    ];
+    if let Some(s) = &spec.scenario {
+        entries.push((
+            "resources/scenario.toml".to_string(),
+            s.text.clone().into_bytes(),
+        ));
     }
-    std::fs::rename(&tmp, out).map_err(io)
+    write_zip(out, &entries)
 }
 
 /// The unit instance and port that hold output `o` of the model, INTO-CPS style.

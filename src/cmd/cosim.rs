@@ -71,6 +71,10 @@ pub struct CosimArgs {
     /// Write the results as Maestro's CSV (time,step-size,{FMU}.instance.port,...).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Load this shared library (RTLD_GLOBAL) before the FMUs: PythonFMU FMUs
+    /// need libpython, e.g. --preload "$(python3 -c 'import sysconfig as s; print(s.get_config_var("LIBDIR") + "/" + s.get_config_var("INSTSONAME"))')".
+    #[arg(long, value_name = "LIB.so")]
+    pub preload: Vec<PathBuf>,
     /// Echo every message the FMUs log.
     #[arg(long)]
     pub verbose: bool,
@@ -330,6 +334,12 @@ pub fn run(a: CosimArgs) -> CliResult {
     }
     coe.check("--end/--step").map_err(input)?;
     let attacks = attacks(&a)?;
+    let _preloaded = a
+        .preload
+        .iter()
+        .map(|p| platoon_fmi::import::preload(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(input)?;
     let mm_dir =
         a.mm.parent()
             .map(Path::to_path_buf)

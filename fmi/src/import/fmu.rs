@@ -261,7 +261,8 @@ unsafe extern "C" fn logger(
         // SAFETY: `env` is the LogSink we registered for this instance; it
         // outlives the instance (freed after fmi2FreeInstance).
         let sink = unsafe { &*(env as *const LogSink) };
-        let msg = format!("[{}] {}", text(category), text(message));
+        // Formats are not expanded (see fmi2::PlainLoggerFn); `%%` is a literal `%`.
+        let msg = format!("[{}] {}", text(category), text(message).replace("%%", "%"));
         if sink.echo || status >= WARNING {
             eprintln!("{} {}: {msg}", text(instance), fmi2::status_name(status));
         }

@@ -368,6 +368,20 @@ impl Sink for Table {
     }
 }
 
+/// A library loaded with RTLD_GLOBAL for the rest of the process, so that FMUs
+/// loaded later resolve their undefined symbols against it. PythonFMU's Linux
+/// binaries need this for libpython (they do not link it; PythonFMU issue #202).
+pub struct Preloaded(#[allow(dead_code)] libloading::os::unix::Library);
+
+pub fn preload(path: &Path) -> Result<Preloaded, Error> {
+    use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
+    // SAFETY: loading a library runs its initialisers; the user asked for this
+    // library to be loaded, and it stays loaded while FMUs may use it.
+    unsafe { Library::open(Some(path), RTLD_NOW | RTLD_GLOBAL) }
+        .map(Preloaded)
+        .map_err(|e| Error::new(format!("--preload {}: {e}", path.display()), None))
+}
+
 /// Where the FMU files of a multi-model are looked for.
 pub fn fmu_path(file: &str, mm_dir: &Path, fmus_dir: Option<&Path>) -> Result<PathBuf, Error> {
     let file = file.strip_prefix("file:").unwrap_or(file);
