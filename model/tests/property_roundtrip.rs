@@ -116,10 +116,36 @@ const VALID: [&str; 8] = [
     "not (true or false) and always[10.05, 20.05] 1 >= abs(spacing.car1)",
 ];
 
-/// An error must point inside the text or just past its end.
+fn model() -> &'static platoon_model::Model {
+    static M: std::sync::OnceLock<platoon_model::Model> = std::sync::OnceLock::new();
+    M.get_or_init(|| {
+        platoon_model::load(
+            "short.toml",
+            "h = 0.1\nT = 1\n[followers]\ncount = 3\n",
+            &[],
+        )
+        .unwrap()
+    })
+}
+
+/// An error must point inside the text or just past its end; a formula that
+/// parses prints back to itself, and compiles and evaluates without panicking.
 fn check_parse(s: &str) -> Result<(), TestCaseError> {
     match parse(s) {
         Ok(f) => {
+            let m = model();
+            match resolve(s, m) {
+                Ok(p) => {
+                    let o = vec![0.5; m.layout.len()];
+                    let t = AtomTrace::from_outputs(&p, m, [o.as_slice(), o.as_slice()]);
+                    let _ = p.evaluate(&t);
+                    let _ = p.three_valued(&t);
+                }
+                Err(e) => {
+                    prop_assert!(e.column >= 1, "{}", e);
+                    let _ = e.to_string();
+                }
+            }
             let printed = f.to_string();
             let back =
                 parse(&printed).map_err(|e| TestCaseError::fail(format!("{printed:?}: {e}")))?;

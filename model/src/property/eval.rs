@@ -8,6 +8,7 @@ use std::collections::VecDeque;
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AtomTrace {
     atoms: usize,
+    steps: usize,
     values: Vec<f64>,
 }
 
@@ -20,6 +21,7 @@ impl AtomTrace {
     pub fn with_atoms(atoms: usize) -> Self {
         AtomTrace {
             atoms,
+            steps: 0,
             values: Vec::new(),
         }
     }
@@ -43,17 +45,19 @@ impl AtomTrace {
         for a in 0..self.atoms {
             self.values.push(p.atom_value(a, m, outputs));
         }
+        self.steps += 1;
     }
 
     /// Appends the next step's atom values (one per atom).
     pub fn push_values(&mut self, values: &[f64]) {
         assert_eq!(values.len(), self.atoms, "one value per atom");
         self.values.extend_from_slice(values);
+        self.steps += 1;
     }
 
     /// Number of steps held.
     pub fn len(&self) -> usize {
-        self.values.len().checked_div(self.atoms).unwrap_or(0)
+        self.steps
     }
 
     pub fn is_empty(&self) -> bool {

@@ -60,11 +60,39 @@
 //! two for an `abs`: `abs(e) <= r` is `e <= r and -e <= r`, `abs(e) >= r` is
 //! `e >= r or -e >= r`.
 //!
+//! # Names
+//! [`resolve`] takes a built-in name, the name of a scenario `[[property]]`
+//! (or of a property file's, with [`resolve_in`]), or a formula. Inside a
+//! formula a NAME refers to the same; built-ins win over scenario names, and a
+//! property that refers to itself is an error.
+//!
 //! # Built-ins
-//! See [`BUILTINS`]. `safe-distance` is the half-second rule:
-//! `always (gap.carN - 0.5*carN.v >= 0 and ...)`. `platoon-intact` is
+//! See [`BUILTINS`]. `no-collision` is `always (gap.carN > 0 and ...)` (bumper
+//! contact); `authors-accident` is `always (headway.carN > 0 and ...)` (the
+//! authors' Accident.py, lengths ignored); `safe-distance` is the half-second
+//! rule `always (gap.carN - 0.5*carN.v >= 0 and ...)`; `platoon-intact` is
 //! `always[T - window, T] (abs(spacing.carN) <= tolerance and ...)` with the
-//! scenario's `broken` settings.
+//! scenario's `broken` settings (T - window is rounded up to the grid; the
+//! simulator's broken metric rounds window/h, which agrees on grid windows).
+//!
+//! # Semantics on a trace ([`Property::evaluate`])
+//! Standard discrete-time STL robustness at step 0: an atom's value, `min`/`max`
+//! for `and`/`or` and over windows, negation flips the sign, `implies a b` =
+//! `or(not a, b)`; `+inf`/`-inf` for `true`/`false` and empty windows. The
+//! boolean verdict is computed alongside, so `e >= 0` holds and `e > 0` fails at
+//! e = 0, both with robustness 0; otherwise the sign of the robustness is the
+//! verdict. A NaN atom value fails both comparisons and makes the robustness NaN.
+//! The deciding step is the step whose value settles the verdict: the first
+//! violating step of a violated `always`, the first satisfying step of a
+//! satisfied `eventually`, the latest needed step otherwise.
+//!
+//! # Semantics on a tube ([`Property::three_valued`])
+//! Kleene logic over per-(atom, step) enclosures; steps the tube does not reach
+//! are UNKNOWN. When not TRUE, the [`Target`] is the (atom, step, direction)
+//! whose bound attains the robustness lower bound: the smallest among the
+//! non-TRUE operands of `and`/`always`, the largest (the bottleneck) among the
+//! operands of `or`/`eventually`, all of which must be falsified. When TRUE,
+//! the margin is the robustness lower bound (≥ 0).
 
 mod ast;
 mod compile;

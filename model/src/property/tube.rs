@@ -71,6 +71,7 @@ pub trait AtomBounds {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AtomTube {
     atoms: usize,
+    steps: usize,
     bounds: Vec<(f64, f64)>,
 }
 
@@ -82,6 +83,7 @@ impl AtomTube {
     pub fn with_atoms(atoms: usize) -> Self {
         AtomTube {
             atoms,
+            steps: 0,
             bounds: Vec::new(),
         }
     }
@@ -94,12 +96,14 @@ impl AtomTube {
             let v = p.atom_value(a, m, outputs);
             self.bounds.push((v.inf(), v.sup()));
         }
+        self.steps += 1;
     }
 
     /// Appends the next step's bounds, one `(lo, hi)` per atom.
     pub fn push_bounds(&mut self, bounds: &[(f64, f64)]) {
         assert_eq!(bounds.len(), self.atoms, "one (lo, hi) per atom");
         self.bounds.extend_from_slice(bounds);
+        self.steps += 1;
     }
 }
 
@@ -108,7 +112,7 @@ impl AtomBounds for AtomTube {
         self.atoms
     }
     fn len(&self) -> usize {
-        self.bounds.len().checked_div(self.atoms).unwrap_or(0)
+        self.steps
     }
     fn bounds(&self, atom: usize, step: usize) -> (f64, f64) {
         self.bounds[step * self.atoms + atom]
