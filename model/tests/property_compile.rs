@@ -106,7 +106,10 @@ fn atoms_expand_derived_signals() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig {
+        failure_persistence: None,
+        ..ProptestConfig::with_cases(300)
+    })]
 
     /// The f64 value of `gap.carN > 0` is step::gap's, bit for bit (and so for
     /// spacing and headway).

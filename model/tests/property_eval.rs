@@ -342,7 +342,10 @@ fn atom_trace(p: &Property, m: &Model, v: &[Vec<f64>]) -> AtomTrace {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(600))]
+    #![proptest_config(ProptestConfig {
+        failure_persistence: None,
+        ..ProptestConfig::with_cases(600)
+    })]
 
     #[test]
     fn semantics_equal_the_reference_and_robustness_sign_agrees(f in formula(), v in trace(1..=14)) {

@@ -352,7 +352,10 @@ fn random_tube() -> impl Strategy<Value = (Vec<f64>, Vec<(f64, f64)>)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(ProptestConfig {
+        failure_persistence: None,
+        ..ProptestConfig::with_cases(400)
+    })]
 
     /// A verdict on a tube holds for every trace inside it, and the margin
     /// bounds the robustness of each.
