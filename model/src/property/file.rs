@@ -2,7 +2,7 @@
 //! checked for syntax with errors located in the file.
 
 use super::compile::BUILTINS;
-use super::parse::parse;
+use super::parse::{parse, KEYWORDS};
 use crate::error::{did_you_mean, ScenarioError, SourceMap};
 use crate::model::PropertySource;
 use serde::Deserialize;
@@ -20,18 +20,6 @@ struct RawProperty {
     name: Spanned<String>,
     formula: Spanned<String>,
 }
-
-const KEYWORDS: [&str; 9] = [
-    "not",
-    "and",
-    "or",
-    "implies",
-    "always",
-    "eventually",
-    "true",
-    "false",
-    "abs",
-];
 
 /// Whether other formulas can refer to `s` by name: a word of letters, digits
 /// and `_`, starting with a letter or `_`, with single inner dashes.

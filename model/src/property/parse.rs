@@ -99,7 +99,8 @@ struct Token {
     text: String,
 }
 
-const KEYWORDS: [&str; 9] = [
+/// Words that cannot name a property or stand alone as a signal.
+pub(crate) const KEYWORDS: [&str; 9] = [
     "not",
     "and",
     "or",
