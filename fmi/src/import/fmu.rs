@@ -55,6 +55,7 @@ pub struct ModelDescription {
     pub model_name: String,
     pub guid: String,
     pub model_identifier: String,
+    pub generation_tool: String,
     pub vars: Vec<ScalarVar>,
     pub by_name: HashMap<String, usize>,
     pub default_step: Option<f64>,
@@ -153,6 +154,7 @@ impl ModelDescription {
             model_name: root.attribute("modelName").unwrap_or("").to_string(),
             guid: root.attribute("guid").unwrap_or("").to_string(),
             model_identifier,
+            generation_tool: root.attribute("generationTool").unwrap_or("").to_string(),
             vars,
             by_name,
             default_step,
@@ -415,10 +417,10 @@ impl Instance {
         // SAFETY: loading an FMU runs its initialisers; executing the FMU's
         // code is the point of importing it. Each instance loads its own copy.
         let lib = unsafe { libloading::Library::new(&u.binary) }.map_err(|e| {
-            Error::new(
-                format!("{label}: cannot load {}: {e}", u.binary.display()),
-                None,
-            )
+            let help = u.md.generation_tool.contains("PythonFMU").then(|| {
+                "PythonFMU binaries need libpython loaded globally: pass --preload with the path of libpython3.X.so (PythonFMU issue #202)".to_string()
+            });
+            Error::new(format!("{label}: cannot load {}: {e}", u.binary.display()), help)
         })?;
         let api = Api {
             instantiate: symbol(&lib, "fmi2Instantiate", label)?,
