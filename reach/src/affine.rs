@@ -10,23 +10,40 @@
 //! and attack values, the forms are exact up to that rounding: no wrapping.
 //!
 //! Error bounds (u = 2^-53, round to nearest): one operation `a x + b y` with
-//! at most two roundings per coefficient errs by at most (2u + u²)(|a x| + |b y|)
-//! plus underflow; we charge 2^-50 (|a| mag x + |b| mag y), which covers the
-//! coefficients, the centre, the simulator's operation and the slack of computing
-//! the bound itself in f64, then round the new radius up.
+//! at most two roundings per coefficient errs by at most (2u + u²)(|a x_j| + |b y_j|)
+//! per coefficient and the same for the centre, plus underflow; the simulator's
+//! own `fl(fl(a x) + fl(b y))` errs by (2u + u²)(|a x| + |b y|). Both together
+//! are at most (4u + 2u²) T with T = |a| mag x + |b| mag y (mag = |c| + Σ|g| + e).
+//! An operand whose factor is ±1 is not rounded by a product, so its part of T
+//! costs only 2u (e.g. `x + h v` charges 2u mag x + 4u h mag v); a single scaling
+//! or constant addition also costs 2u T. Every bound is computed in f64 from sums
+//! within relative 2^-30 of the exact ones, hence the factor (1 + 2^-28) on the
+//! charges and the upward rounding of every new radius.
 
 use inari::Interval;
 use platoon_model::Domain;
 use std::sync::Arc;
 
-/// 2^-50: the relative charge per operation (see the module docs).
-const REL: f64 = 1.0 / (1u64 << 50) as f64;
+/// 4u (1 + 2^-28) = 2^-51 (1 + 2^-28): the charge per general operation (module docs).
+const REL: f64 = (1.0 + 1.0 / (1u64 << 28) as f64) / (1u64 << 51) as f64;
+/// 2u (1 + 2^-28): the charge when no product rounds (a, b = ±1), or for one scaling.
+const REL_EXACT_PRODUCTS: f64 = REL / 2.0;
 /// Absolute charge per coefficient for underflow (the true bound is 2^-1075; a normal
 /// number keeps the arithmetic off the CPU's slow subnormal path).
 const ETA: f64 = 9.332636185032189e-302; // 2^-1000
 /// float32 unit roundoff 2^-24, and the float32 subnormal spacing / 2 (2^-150), doubled for slack.
 const REL32: f64 = 1.0 / (1u64 << 24) as f64;
 const ETA32: f64 = 1.401298464324817e-45; // 2^-149, a normal f64
+
+/// The charge for an operand scaled by a factor of magnitude `f` (exact when f = 1).
+#[inline(always)]
+fn rel_of(f: f64) -> f64 {
+    if f == 1.0 {
+        REL_EXACT_PRODUCTS
+    } else {
+        REL
+    }
+}
 
 /// A fresh coefficient buffer of length `n`, filled in place (so the loops vectorise).
 #[inline]
@@ -47,9 +64,6 @@ fn up(x: f64) -> f64 {
     }
     x + x * REL + ETA
 }
-
-/// Relative slack on the computed Σ|g_j| (at most 2^20 symbols, each sum rounding once).
-const SUM_SLACK: f64 = 1.0 / (1u64 << 30) as f64;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Affine {
@@ -77,10 +91,11 @@ impl Affine {
         self.c.abs() + self.s + self.e
     }
 
-    /// Radius of the form: Σ |g_j| + e, rounded up.
+    /// Radius of the form: Σ |g_j| + e, rounded up (a sum of n terms errs by at most n u).
     #[inline]
     pub fn radius(&self) -> f64 {
-        up(self.s + self.s * SUM_SLACK + self.e)
+        let slack = (self.g.len() as f64 + 2.0) * f64::EPSILON;
+        up(self.s + self.s * slack + self.e)
     }
 
     /// Σ |g_j| recomputed from the coefficients (any summation order: the bound
@@ -147,7 +162,7 @@ impl Affine {
         });
         let s = Affine::sum_abs(&g);
         let (aa, ba) = (a.abs(), b.abs());
-        let charge = REL * (aa * x.mag() + ba * y.mag()) + (n as f64 + 2.0) * ETA;
+        let charge = rel_of(aa) * aa * x.mag() + rel_of(ba) * ba * y.mag() + (n as f64 + 2.0) * ETA;
         Affine {
             c: a * x.c + b * y.c,
             g,
@@ -276,7 +291,7 @@ impl Domain for Affine {
     }
 
     fn add_const(mut self, k: f64) -> Self {
-        let charge = REL * (self.mag() + k.abs()) + ETA;
+        let charge = REL_EXACT_PRODUCTS * (self.mag() + k.abs()) + ETA;
         self.c += k;
         self.e = up(self.e + charge);
         self
@@ -284,7 +299,7 @@ impl Domain for Affine {
 
     fn scale(mut self, k: f64) -> Self {
         let ka = k.abs();
-        let charge = REL * ka * self.mag() + (self.g.len() as f64 + 2.0) * ETA;
+        let charge = REL_EXACT_PRODUCTS * ka * self.mag() + (self.g.len() as f64 + 2.0) * ETA;
         if k != 1.0 {
             match Arc::get_mut(&mut self.g) {
                 Some(g) => g.iter_mut().for_each(|g| *g *= k),

@@ -9,6 +9,7 @@ use crate::affine::Affine;
 use crate::interval::Iv;
 use crate::spec::{Spec, Tube};
 use inari::Interval;
+use nalgebra::DMatrix;
 use platoon_model::attack::Schedule;
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
@@ -44,44 +45,111 @@ impl SymDomain for Affine {
 
     /// Every `window` steps, the rounding accumulated in the independent radius
     /// of each follower's position and speed (the states that carry it from step
-    /// to step) becomes a shared symbol. Radii propagate like intervals (|A| per
-    /// step, which grows on this model: its wrapping effect), symbols propagate
+    /// to step) becomes shared symbols. Radii propagate like intervals (|A| per
+    /// step, which grows on this model: its wrapping effect); symbols propagate
     /// exactly (A per step). The rounding symbols form `generations` slots of one
-    /// symbol per state, reused round-robin: a slot is re-boxed (its
-    /// coefficients summed into the new radius) once every `window * generations`
-    /// steps, long enough for the dynamics to have contracted what it holds.
+    /// symbol per state, reused round-robin: a slot is re-expressed once every
+    /// `window * generations` steps, together with the new radii, in the
+    /// principal axes of its generators (Lohner's idea: an axis-aligned box would
+    /// turn the platoon's common-mode rounding, which cancels in every gap, into
+    /// gap error). See [`rebox`].
     fn after_step(k: usize, state: &mut [Self], r: Rounding) {
         if r.window == 0 || (k + 1) % r.window != 0 {
             return;
         }
         let n = rounded_states(state.len(), r);
         let slot = ((k + 1) / r.window) % r.generations.max(1);
-        let base = slot * n;
-        let end = base + n;
-        for (i, f) in state[3..3 + n].iter_mut().enumerate() {
-            let mut b = f.e;
-            let fresh;
-            let g: &mut [f64] = match Arc::get_mut(&mut f.g).filter(|g| g.len() >= end) {
-                Some(g) => g,
-                None => {
-                    let mut v = f.g.to_vec();
-                    v.resize(v.len().max(end), 0.0);
-                    fresh = v;
-                    f.g = fresh.into();
-                    Arc::get_mut(&mut f.g).expect("just built")
-                }
-            };
-            for x in &mut g[base..end] {
-                b += x.abs();
-                *x = 0.0;
-            }
-            // The sum above has at most n + 1 roundings; 2^-40 covers them for n < 2^30.
-            g[base + i] = b + b * (1.0 / (1u64 << 40) as f64);
-            f.e = 0.0;
-            f.s = Affine::sum_abs(g);
-        }
+        rebox(state, 3, n, slot * n);
     }
 }
+
+/// Re-expresses the symbols `base..base + n` and the radii of the states
+/// `first..first + n` as `n` symbols along the principal axes of their generators.
+///
+/// With C = [G | diag(e)] the states' generators (G over the slot's symbols),
+/// Q orthonormal (left singular vectors of C), M = Q^T C: C = Q M + R exactly
+/// for the residual R = C - Q M. So C [ε; η] = Q diag(r) ζ + R [ε; η] with
+/// r_k = Σ_j |M_kj| and ζ ∈ [-1, 1]^n; R is bounded in interval arithmetic and
+/// goes into the radii, with the rounding of the new coefficients Q_ik r_k.
+/// Every other value loses the slot's symbols into its radius, since they are
+/// about to mean something new.
+pub fn rebox(state: &mut [Affine], first: usize, n: usize, base: usize) {
+    let end = base + n;
+    let coef = |f: &Affine, j: usize| f.g.get(j).copied().unwrap_or(0.0);
+    // Non-state values: the slot goes into the radius.
+    for (o, f) in state.iter_mut().enumerate() {
+        if (first..first + n).contains(&o) || f.g.len() <= base {
+            continue;
+        }
+        let g = Arc::make_mut(&mut f.g);
+        let stop = end.min(g.len());
+        let mut b = f.e;
+        for x in &mut g[base..stop] {
+            b += x.abs();
+            *x = 0.0;
+        }
+        f.e = b + b * (1.0 / (1u64 << 40) as f64);
+        f.s = Affine::sum_abs(g);
+    }
+    let states = &mut state[first..first + n];
+    let c = DMatrix::from_fn(n, 2 * n, |i, j| {
+        if j < n {
+            coef(&states[i], base + j)
+        } else if j - n == i {
+            states[i].e
+        } else {
+            0.0
+        }
+    });
+    let finite = c.iter().all(|x| x.is_finite());
+    let q = if finite && n <= REBOX_PRINCIPAL_MAX {
+        c.clone()
+            .svd(true, false)
+            .u
+            .filter(|u| u.iter().all(|x| x.is_finite()))
+    } else {
+        None
+    };
+    let q = q.unwrap_or_else(|| DMatrix::identity(n, n));
+    let m = q.transpose() * &c;
+    let r: Vec<f64> = (0..n)
+        .map(|k| {
+            let s: f64 = m.row(k).iter().map(|x| x.abs()).sum();
+            s + s * (1.0 / (1u64 << 40) as f64)
+        })
+        .collect();
+    // Rigorous residual bound: |C - Q M| row sums, in outward-rounded arithmetic.
+    let pt = |x: f64| Interval::try_from((x, x)).unwrap_or(Interval::ENTIRE);
+    for (i, f) in states.iter_mut().enumerate() {
+        let mut res = 0.0f64;
+        for j in 0..2 * n {
+            let mut acc = pt(c[(i, j)]);
+            for k in 0..n {
+                acc = acc - pt(q[(i, k)]) * pt(m[(k, j)]);
+            }
+            res += acc.mag();
+        }
+        let mut v = f.g.to_vec();
+        v.resize(v.len().max(end), 0.0);
+        let mut rounding = 0.0;
+        for k in 0..n {
+            let x = q[(i, k)] * r[k];
+            rounding += x.abs();
+            v[base + k] = x;
+        }
+        let e = res + rounding * (2.0 * f64::EPSILON);
+        f.e = if e.is_finite() {
+            e + e * (1.0 / (1u64 << 40) as f64)
+        } else {
+            f64::INFINITY
+        };
+        f.s = Affine::sum_abs(&v);
+        f.g = v.into();
+    }
+}
+
+/// Above this many states, re-boxing stays axis-aligned (the SVD costs n^3).
+pub const REBOX_PRINCIPAL_MAX: usize = 64;
 
 /// Number of outputs that get rounding symbols: every follower's x and v
 /// (outputs 3 .. 3 + 2N in the layout, N = (len - 3 - attacks) / 3).
@@ -256,12 +324,12 @@ impl AffineReach {
     pub fn rounding_for(m: &Model) -> Rounding {
         match m.precision {
             platoon_model::Precision::F64 => Rounding {
-                window: 64,
-                generations: 1,
+                window: 16,
+                generations: 4,
             },
             platoon_model::Precision::F32Cacc => Rounding {
-                window: 4,
-                generations: 16,
+                window: 8,
+                generations: 8,
             },
         }
     }
