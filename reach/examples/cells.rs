@@ -22,9 +22,7 @@ fn main() {
         };
         let m =
             platoon_model::load(&name, &text, &[("attack1.value".into(), range.clone())]).unwrap();
-        let spec = NoCollision {
-            followers: m.cars.len(),
-        };
+        let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
         for d in [DomainKind::Affine, DomainKind::Interval] {
             let t = Instant::now();
             let r = verify::verify(&m, &spec, &VerifyOptions::default().domain(d)).unwrap();

@@ -14,9 +14,7 @@ fn main() {
         .collect();
     let text = std::fs::read_to_string(spec_path).unwrap();
     let m = platoon_model::load(spec_path, &text, &sets).unwrap();
-    let spec = NoCollision {
-        followers: m.cars.len(),
-    };
+    let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
     let shapes = shape_table(&m);
     for (name, fp) in [
         ("affine", {
@@ -35,7 +33,7 @@ fn main() {
         let c = spec.check(&fp.atoms);
         println!("{name}: {:?}", c);
         for k in [0, 100, 200, 500, 1000usize.min(m.steps)] {
-            let row: Vec<String> = (0..spec.atoms())
+            let row: Vec<String> = (0..spec.atoms().len())
                 .map(|a| {
                     let (lo, hi) = fp.atoms.get(k, a);
                     format!("[{lo:.6}, {hi:.6}] w={:.3e}", hi - lo)

@@ -3,7 +3,7 @@ use platoon_reach::*;
 fn main() {
     let text = std::fs::read_to_string("specs/paper/acceleration-minus-permanent.toml").unwrap();
     let m = platoon_model::load("x", &text, &[("attack1.value".into(), "[-9, 0]".into())]).unwrap();
-    let spec = NoCollision { followers: 3 };
+    let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
     let n: usize = std::env::args()
         .nth(1)
         .map(|s| s.parse().unwrap())

@@ -11,7 +11,7 @@ pub mod verify;
 pub use affine::Affine;
 pub use engine::{AffineReach, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions};
 pub use interval::Iv;
-pub use spec::{Check, NoCollision, Spec, Truth, Tube};
+pub use spec::{Check, Spec, Truth, Tube};
 pub use verify::{
     verify, Counterexample, DomainKind, Outcome, StopReason, VerifyOptions, VerifyReport,
 };

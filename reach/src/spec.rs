@@ -1,7 +1,8 @@
 //! What a verdict is about: a property over atoms (linear inequalities over
 //! the outputs), decided three-valued on a tube or boolean on a trace.
 
-use platoon_model::{step, Domain, Model};
+use platoon_model::property::{AtomBounds, AtomTrace, Direction, Property};
+use platoon_model::{Domain, Model};
 
 /// Per (step, atom) enclosures `[lo, hi]` of the atoms' expressions, for the
 /// first `steps` steps (the rest is unknown).
@@ -39,21 +40,17 @@ impl Tube {
     }
 }
 
-/// Kleene truth value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-pub enum Truth {
-    True,
-    False,
-    Unknown,
-}
+pub use platoon_model::property::Truth;
 
 /// A three-valued verdict on a tube.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Check {
     pub truth: Truth,
-    /// (atom, step) whose value most likely falsifies the property, to be minimised.
+    /// (atom, step) whose value most likely falsifies the property.
     pub critical: Option<(usize, usize)>,
-    /// The smallest lower bound among the deciding atoms (> 0 when proved).
+    /// Whether falsifying means making that atom small (else large).
+    pub minimize: bool,
+    /// The certified lower bound of the robustness (> 0 when proved).
     pub margin: f64,
 }
 
@@ -70,63 +67,71 @@ pub trait Spec: Sync {
     /// On a point trace (lo == hi): the first step at which the property is violated, if any.
     fn violated_at(&self, trace: &Tube) -> Option<usize>;
     /// Vehicles involved in a violation of `atom` (front, rear), for reports.
-    fn vehicles(&self, atom: usize) -> Option<(usize, usize)>;
+    fn vehicles(&self, atom: usize, m: &Model) -> Option<(usize, usize)>;
 }
 
-/// `always (gap.car1 > 0 and ... and gap.carN > 0)`: no car ever touches the one in front.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct NoCollision {
-    pub followers: usize,
+impl AtomBounds for Tube {
+    fn atoms(&self) -> usize {
+        self.atoms
+    }
+    fn len(&self) -> usize {
+        self.steps
+    }
+    fn bounds(&self, atom: usize, step: usize) -> (f64, f64) {
+        self.get(step, atom)
+    }
 }
 
-impl Spec for NoCollision {
+/// Properties of the property language: the one semantics, for every engine.
+impl Spec for Property {
     fn name(&self) -> String {
-        "no-collision".into()
+        Property::name(self).unwrap_or("formula").to_string()
     }
     fn formula(&self) -> String {
-        let atoms: Vec<String> = (1..=self.followers)
-            .map(|i| format!("gap.car{i} > 0"))
-            .collect();
-        format!("always ({})", atoms.join(" and "))
+        self.text().to_string()
     }
     fn atoms(&self) -> usize {
-        self.followers
+        Property::atoms(self).len()
     }
     #[inline]
     fn atom_value<D: Domain>(&self, m: &Model, atom: usize, outputs: &[D]) -> D {
-        step::gap(m, outputs, atom)
+        Property::atom_value(self, atom, m, outputs)
     }
     fn check(&self, tube: &Tube) -> Check {
-        let mut margin = f64::INFINITY;
-        let mut critical = None;
-        let mut truth = Truth::True;
-        for k in 0..tube.steps {
-            for a in 0..tube.atoms {
-                let (lo, hi) = tube.get(k, a);
-                if lo < margin {
-                    margin = lo;
-                    critical = Some((a, k));
-                }
-                if hi <= 0.0 {
-                    truth = Truth::False;
-                } else if lo <= 0.0 && truth == Truth::True {
-                    truth = Truth::Unknown;
-                }
-            }
-        }
-        if tube.steps == 0 {
-            truth = Truth::Unknown;
-        }
+        let v = self.three_valued(tube);
+        let (critical, minimize) = match v.target {
+            Some(t) => (Some((t.atom, t.step)), t.direction == Direction::Minimize),
+            None => (None, true),
+        };
         Check {
-            truth,
-            critical: if truth == Truth::True { None } else { critical },
-            margin,
+            truth: v.truth,
+            critical,
+            minimize,
+            margin: v.margin.unwrap_or(f64::NEG_INFINITY),
         }
     }
     fn violated_at(&self, trace: &Tube) -> Option<usize> {
-        (0..trace.steps).find(|&k| (0..trace.atoms).any(|a| trace.get(k, a).0 <= 0.0))
+        let mut t = AtomTrace::with_atoms(trace.atoms);
+        for k in 0..trace.steps {
+            let row: Vec<f64> = (0..trace.atoms).map(|a| trace.get(k, a).0).collect();
+            t.push_values(&row);
+        }
+        let e = self.evaluate(&t);
+        (!e.satisfied).then_some(e.decided_at)
     }
-    fn vehicles(&self, atom: usize) -> Option<(usize, usize)> {
-        Some((atom, atom + 1))
+    fn vehicles(&self, atom: usize, m: &Model) -> Option<(usize, usize)> {
+        // The vehicles whose positions the atom compares (a gap, spacing or headway).
+        let l = m.layout;
+        let mut v: Vec<usize> = Property::atoms(self)[atom]
+            .terms()
+            .iter()
+            .filter_map(|&(_, o)| (0..=m.cars.len()).find(|&i| l.vehicle_x(i) == o))
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        match v[..] {
+            [a, b] => Some((a, b)),
+            _ => None,
+        }
     }
 }

@@ -591,7 +591,8 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
     let k = spec.violated_at(&atoms)?;
     let (atom, value) = (0..atoms.atoms)
         .map(|a| (a, atoms.get(k, a).0))
-        .min_by(|x, y| x.1.total_cmp(&y.1))?;
+        .min_by(|x, y| x.1.total_cmp(&y.1))
+        .unwrap_or((0, f64::NAN));
     let time = m.time(k);
     let point = uncertain
         .iter()
@@ -617,7 +618,7 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
         step: k,
         time,
         after_attack: m.first_attack_time().map(|t| time - t),
-        vehicles: spec.vehicles(atom),
+        vehicles: spec.vehicles(atom, m),
         atom: Some(atom),
         value,
         model: m.clone(),

@@ -4,7 +4,7 @@
 //! value = hi) to within 1e-9 relative. Intervals are not (the wrapping effect).
 
 use platoon_reach::engine::shape_table;
-use platoon_reach::{AffineReach, Algorithm, IntervalReach, NoCollision, RunOptions};
+use platoon_reach::{AffineReach, Algorithm, IntervalReach, RunOptions};
 use std::path::PathBuf;
 
 fn cell(name: &str) -> (String, f64) {
@@ -52,7 +52,7 @@ fn affine_gap_enclosures_are_the_vertex_hull() {
             ]
         };
         let m = platoon_model::load(name, &text, &sets(format!("[{lo}, {hi}]"))).unwrap();
-        let spec = NoCollision { followers: 3 };
+        let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
         let fp =
             AffineReach::default().flowpipe(&m, &spec, &shape_table(&m), RunOptions::default());
         let vertex = |v: f64| {
@@ -93,7 +93,7 @@ fn intervals_are_wider_at_the_horizon() {
         ],
     )
     .unwrap();
-    let spec = NoCollision { followers: 3 };
+    let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
     let shapes = shape_table(&m);
     let aff = AffineReach::default().flowpipe(&m, &spec, &shapes, RunOptions::default());
     let iv = IntervalReach.flowpipe(&m, &spec, &shapes, RunOptions::default());

@@ -9,7 +9,7 @@
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_reach::engine::shape_table;
 use platoon_reach::verify::{verify, DomainKind, Outcome, VerifyOptions};
-use platoon_reach::{AffineReach, Algorithm, IntervalReach, NoCollision, RunOptions};
+use platoon_reach::{AffineReach, Algorithm, IntervalReach, RunOptions};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use std::sync::Arc;
@@ -137,9 +137,7 @@ fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
 fn check_containment(case: &Case) -> Result<(), TestCaseError> {
     let m = platoon_model::load("case.toml", &case.text, &[])
         .map_err(|e| TestCaseError::fail(format!("{e}\n{}", case.text)))?;
-    let spec = NoCollision {
-        followers: m.cars.len(),
-    };
+    let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
     let shapes = shape_table(&m);
     let opts = RunOptions {
         record_outputs: true,
@@ -171,14 +169,18 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
                         case.text
                     );
                 }
-                for a in 0..spec.followers {
+                for a in 0..spec.atoms().len() {
                     let (lo, hi) = fp.atoms.get(k, a);
-                    let v = row[1 + n_out + a];
+                    let v: f64 = spec.atom_value(a, &m, &row[1..1 + n_out]);
                     prop_assert!(
                         lo <= v && v <= hi,
-                        "{name}: gap.car{} = {v} outside [{lo}, {hi}] at step {k}\n{}",
-                        a + 1,
+                        "{name}: atom {a} = {v} outside [{lo}, {hi}] at step {k}\n{}",
                         case.text
+                    );
+                    prop_assert_eq!(
+                        v,
+                        row[1 + n_out + a],
+                        "the atom is the trace's gap, bit for bit"
                     );
                 }
             }
@@ -190,9 +192,7 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
 fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
     let m = platoon_model::load("case.toml", &case.text, &[])
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    let spec = NoCollision {
-        followers: m.cars.len(),
-    };
+    let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
     for domain in [DomainKind::Affine, DomainKind::Interval] {
         let r = verify(
             &m,
