@@ -44,6 +44,25 @@ pub struct CosimArgs {
     /// Override the step size (s).
     #[arg(long, value_name = "H")]
     pub step: Option<f64>,
+    #[command(flatten)]
+    pub attacks: Box<AttackFlags>,
+    /// Write the results as Maestro's CSV (time,step-size,{FMU}.instance.port,...).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Load this shared library (RTLD_GLOBAL) before the FMUs: PythonFMU FMUs
+    /// need libpython, e.g. --preload "$(python3 -c 'import sysconfig as s; print(s.get_config_var("LIBDIR") + "/" + s.get_config_var("INSTSONAME"))')".
+    #[arg(long, value_name = "LIB.so")]
+    pub preload: Vec<PathBuf>,
+    /// Echo every message the FMUs log.
+    #[arg(long)]
+    pub verbose: bool,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+}
+
+/// The attack flags (boxed in [`CosimArgs`]: they are many).
+#[derive(Args, Debug)]
+pub struct AttackFlags {
     /// Reroute a connection through an attack: "{A}.a.p -> {B}.b.q[; key=value...]".
     #[arg(long = "attack", value_name = "FROM -> TO")]
     pub attack: Vec<String>,
@@ -68,18 +87,6 @@ pub struct CosimArgs {
     /// Instance name of the attack in the results.
     #[arg(long = "attack-name", value_name = "NAME")]
     pub attack_name: Vec<String>,
-    /// Write the results as Maestro's CSV (time,step-size,{FMU}.instance.port,...).
-    #[arg(long, value_name = "FILE")]
-    pub csv: Option<PathBuf>,
-    /// Load this shared library (RTLD_GLOBAL) before the FMUs: PythonFMU FMUs
-    /// need libpython, e.g. --preload "$(python3 -c 'import sysconfig as s; print(s.get_config_var("LIBDIR") + "/" + s.get_config_var("INSTSONAME"))')".
-    #[arg(long, value_name = "LIB.so")]
-    pub preload: Vec<PathBuf>,
-    /// Echo every message the FMUs log.
-    #[arg(long)]
-    pub verbose: bool,
-    #[arg(long, value_enum, default_value_t)]
-    pub format: Format,
 }
 
 fn input(e: platoon_fmi::Error) -> CliError {
@@ -137,7 +144,7 @@ fn number(key: &str, v: &str) -> Result<f64, CliError> {
         .ok_or_else(|| CliError::input(format!("attack {key}={v}: not a number"), None))
 }
 
-fn attacks(a: &CosimArgs) -> Result<Vec<AttackSpec>, CliError> {
+fn attacks(a: &AttackFlags) -> Result<Vec<AttackSpec>, CliError> {
     let n = a.attack.len();
     let mut out = vec![];
     for (i, spec) in a.attack.iter().enumerate() {
@@ -333,7 +340,7 @@ pub fn run(a: CosimArgs) -> CliResult {
         coe.h = h;
     }
     coe.check("--end/--step").map_err(input)?;
-    let attacks = attacks(&a)?;
+    let attacks = attacks(&a.attacks)?;
     let _preloaded = a
         .preload
         .iter()
