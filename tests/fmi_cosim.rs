@@ -291,3 +291,45 @@ fn cosim_errors_are_input_errors_and_keep_the_partial_csv() {
     });
     expect_input_error(&["cosim", s(&p)], &["{Cacc}.cacc1", "xi", ">= 1"]);
 }
+
+#[test]
+fn fmu_export_errors() {
+    let dir = tmp();
+    // The FMU binary cannot be found: exit 1, naming what was looked for.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_platoon"))
+        .args(["fmu", "attack", "--out", s(&dir.path().join("A.fmu"))])
+        .env("PLATOON_FMI_LIB", "/nonexistent/libplatoon_fmi.so")
+        .output()
+        .expect("run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("/nonexistent/libplatoon_fmi.so"), "{err}");
+    assert!(!dir.path().join("A.fmu").exists());
+    // A scenario with an uncertain parameter cannot become a simulating FMU.
+    let scenario = root().join("specs/paper/position-minus-permanent.toml");
+    expect_input_error(
+        &[
+            "fmu",
+            "platoon",
+            s(&scenario),
+            "--set",
+            "attack1.value=[-20, -10]",
+            "--out",
+            s(&dir.path().join("P.fmu")),
+        ],
+        &["attack1.value", "uncertain"],
+    );
+    // A multi-model needs the Jacobi master.
+    expect_input_error(
+        &[
+            "fmu",
+            "multimodel",
+            s(&scenario),
+            "--set",
+            "master=synchronous",
+            "--out",
+            s(&dir.path().join("mm")),
+        ],
+        &["synchronous", "Jacobi"],
+    );
+}

@@ -244,3 +244,21 @@ fn model_descriptions_read_back() {
         assert!(g[i + 1..].iter().all(|b| b != a));
     }
 }
+
+#[test]
+fn resource_uris_and_variable_names() {
+    assert_eq!(
+        uri_to_path("file:///tmp/a%20b/resources").unwrap(),
+        std::path::PathBuf::from("/tmp/a b/resources")
+    );
+    assert_eq!(
+        uri_to_path("file:/tmp/x").unwrap(),
+        std::path::PathBuf::from("/tmp/x")
+    );
+    assert!(uri_to_path("http://example.org/x").is_err());
+    assert_eq!(spec::structured_name("attack1.output"), "attack1.output");
+    assert_eq!(
+        spec::structured_name("my-attack.output"),
+        "'my-attack'.output"
+    );
+}
