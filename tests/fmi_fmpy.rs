@@ -57,6 +57,7 @@ fn fmpy_validates_and_simulates_every_exported_fmu() {
     let attack_input = name(m.attacks[0].input);
     let jobs = json!({ "jobs": [
         { "fmu": fmu("Platoon.fmu"), "out": d.join("platoon.csv"), "stop_time": 100.0, "step": 0.1 },
+        { "fmu": fmu("Platoon.fmu"), "out": d.join("longer.csv"), "stop_time": 120.0, "step": 0.1 },
         { "fmu": fmu("Periodic.fmu"), "out": d.join("periodic.csv"), "stop_time": 100.0, "step": 0.1,
           "start_values": { "attack1.value": -9.0 } },
         { "fmu": fmu("Leader.fmu"), "out": d.join("leader.csv"), "stop_time": 100.0, "step": 0.1 },
@@ -81,10 +82,20 @@ fn fmpy_validates_and_simulates_every_exported_fmu() {
     }
     assert_eq!(problems.as_object().map(|o| o.len()), Some(6));
 
+    // A stop time past the scenario's horizon extends it (the attack stays on).
+    let longer = Csv::read(&d.join("longer.csv"));
+    assert_eq!(longer.rows.len(), 1201);
+    let active = longer.col("attack1.active");
+    assert_eq!(active[1200], 1.0);
+
     // The whole scenario: every trace column.
     let paper_trace = record(&paper, &[]);
     let csv = Csv::read(&d.join("platoon.csv"));
     assert_eq!(csv.rows.len(), 1001);
+    for c in ["leader.x", "car3.x", "attack1.output"] {
+        let first: Vec<f64> = longer.col(c)[..1001].to_vec();
+        assert_eq!(max_diff(c, &first, &csv.col(c)), 0.0, "{c}");
+    }
     assert_eq!(csv.header.len(), paper_trace.columns.len());
     for c in &paper_trace.columns {
         let dd = max_diff(c, &csv.col(c), &column(&paper_trace, c));

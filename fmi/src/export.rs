@@ -224,8 +224,13 @@ impl Instance {
         let own = engine.h();
         if own.is_finite() && (h - own).abs() > 1e-9 * own {
             self.mode = Mode::Failed;
+            let fix = if self.spec.kind == Kind::Platoon {
+                "the scenario's h"
+            } else {
+                "the step_size parameter"
+            };
             return Err(format!(
-                "this unit advances by its step_size h = {own} s at every step, but fmi2DoStep was called at t = {t} with a step of {h} s; use a fixed communication step of {own} s (or set step_size)"
+                "this unit advances by h = {own} s ({fix}) at every step, but fmi2DoStep was called at t = {t} with a step of {h} s; use a fixed communication step of {own} s (or change {fix})"
             ));
         }
         if let Err(e) = engine.step(&self.spec, &mut self.values) {
