@@ -36,9 +36,9 @@ pub fn sin(x: Interval) -> Interval {
     let mut sum = point(0.0);
     for j in 0..K {
         if j % 2 == 0 {
-            sum = sum + term;
+            sum += term;
         } else {
-            sum = sum - term;
+            sum -= term;
         }
         let d = f64::from((2 * j + 2) * (2 * j + 3));
         term = term * m2 / point(d);
