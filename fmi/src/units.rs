@@ -83,12 +83,6 @@ pub struct AttackUnit {
     h: f64,
 }
 
-impl AttackUnit {
-    fn automaton_h(&self) -> f64 {
-        self.h
-    }
-}
-
 #[derive(Clone, Debug)]
 pub struct LeaderUnit {
     inst: Instance<f64>,
@@ -152,9 +146,10 @@ impl Engine {
     /// The step this unit advances by at every doStep.
     pub fn h(&self) -> f64 {
         match self {
-            Engine::Attack(a) => a.automaton_h(),
+            Engine::Attack(a) => a.h,
             Engine::Leader(l) => l.h,
             Engine::Car(c) => c.h,
+            // Algebraic, one step late: any communication step will do.
             Engine::Cacc(_) => f64::NAN,
             Engine::Platoon(p) => p.model.h,
         }
