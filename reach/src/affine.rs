@@ -365,9 +365,17 @@ impl Domain for Affine {
         if rl == rh {
             return Affine::constant(rl);
         }
-        // |rn32(v) - v| <= half a float32 ulp <= 2^-24 |v| + 2^-150 for |v| <= m.
+        // |rn32(v) - v| is at most half a float32 ulp of v's binade, and |v| <= m puts v's
+        // binade at or below that of (m as f32), whose power of two is 2^E: so 2^(E-24)
+        // bounds it (subnormals: 2^-150).
         let m = lo.abs().max(hi.abs());
-        self.e = up(self.e + REL32 * m + ETA32);
+        let binade = f32::from_bits((m as f32).to_bits() & 0x7f80_0000);
+        let half_ulp = if binade == 0.0 {
+            ETA32
+        } else {
+            f64::from(binade) * REL32
+        };
+        self.e = up(self.e + half_ulp + ETA32);
         self
     }
 

@@ -273,6 +273,8 @@ pub struct Flowpipe {
     pub outputs_per_step: usize,
     /// The affine form asked for with [`RunOptions::capture`], and its (atom, step).
     pub captured: Option<(usize, usize, Affine)>,
+    /// With [`Capture::Linear`]: per step, per atom (row-major like `atoms`).
+    pub linear: Vec<Linear>,
 }
 
 impl Flowpipe {
@@ -290,6 +292,33 @@ pub enum Capture {
     At(usize, usize),
     /// The (atom, step) with the smallest lower bound.
     MinLower,
+    /// For every (atom, step): the centre, the coefficient of this symbol, and a
+    /// rigorous bound of everything else (see [`Linear`]).
+    Linear(usize),
+}
+
+/// An atom's affine form seen as a function of one symbol ε ∈ [-1, 1]:
+/// `value ∈ c + g ε ± rest` for every value of the other symbols.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Linear {
+    pub c: f64,
+    pub g: f64,
+    pub rest: f64,
+}
+
+impl Linear {
+    /// Rigorous bounds of the value for ε in `[e0, e1]` ⊆ [-1, 1].
+    pub fn bounds(&self, e0: f64, e1: f64) -> (f64, f64) {
+        let pt = |x: f64| Interval::try_from((x, x)).unwrap_or(Interval::ENTIRE);
+        let eps = Interval::try_from((e0.max(-1.0), e1.min(1.0))).unwrap_or(Interval::ENTIRE);
+        let rest = Interval::try_from((-self.rest, self.rest)).unwrap_or(Interval::ENTIRE);
+        let v = pt(self.c) + pt(self.g) * eps + rest;
+        if v.is_empty() {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            (v.inf(), v.sup())
+        }
+    }
 }
 
 /// What a run records besides the atoms.
@@ -328,8 +357,8 @@ impl AffineReach {
                 generations: 4,
             },
             platoon_model::Precision::F32Cacc => Rounding {
-                window: 8,
-                generations: 8,
+                window: 16,
+                generations: 16,
             },
         }
     }
@@ -457,6 +486,7 @@ pub fn run<D: SymDomain, S: Spec>(
         outputs.reserve((m.steps + 1) * n_out);
     }
     let mut captured: Option<(usize, usize, Affine)> = None;
+    let mut linear = Vec::new();
     let mut lowest = f64::INFINITY;
     let mut cur = step::initial(m, &inst, &mut drive);
     let mut next = cur.clone();
@@ -470,6 +500,21 @@ pub fn run<D: SymDomain, S: Spec>(
                 Capture::None => false,
                 Capture::At(ca, ck) => (ca, ck) == (a, k),
                 Capture::MinLower => lo < lowest,
+                Capture::Linear(id) => {
+                    linear.push(match v.clone().into_affine() {
+                        Some(f) => {
+                            let g = f.coefficient(id);
+                            let rest = (f.radius() - g.abs()).max(0.0).next_up();
+                            Linear { c: f.c, g, rest }
+                        }
+                        None => Linear {
+                            c: 0.0,
+                            g: 0.0,
+                            rest: f64::INFINITY,
+                        },
+                    });
+                    false
+                }
             };
             if keep {
                 lowest = lo;
@@ -491,5 +536,6 @@ pub fn run<D: SymDomain, S: Spec>(
         outputs,
         outputs_per_step: if opts.record_outputs { n_out } else { 0 },
         captured,
+        linear,
     }
 }

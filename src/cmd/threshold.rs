@@ -1,14 +1,371 @@
-//! `platoon threshold`.
+//! `platoon threshold`: the smallest attack value that can make a property
+//! fail, certified by a proof below and a replayed counterexample above; with
+//! `--vary`, mapped against one or two parameters.
 
-use super::{CliError, CliResult};
-use clap::Args;
+use super::simulate::print_stdout;
+use super::{parse_sets, scenario_text, CliError, CliResult, EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED};
+use crate::cli::{Format, ScenarioArgs};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use platoon_model::Model;
+use platoon_reach::threshold::{
+    threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+};
+use platoon_sim::export;
+use platoon_sim::sweep::{Grid, VARY_SYNTAX};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DirectionArg {
+    Up,
+    Down,
+}
 
 #[derive(Args, Debug)]
 pub struct ThresholdArgs {
-    /// (not implemented yet)
-    pub rest: Vec<String>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The attack whose value is searched (default: the scenario's only attack).
+    #[arg(long, value_name = "NAME")]
+    pub attack: Option<String>,
+    /// Search positive (up) or negative (down) values; default: the sign of the scenario's value.
+    #[arg(long, value_enum)]
+    pub direction: Option<DirectionArg>,
+    /// The property that must hold (a built-in, a scenario property, or a formula).
+    #[arg(long, value_name = "NAME|FORMULA", default_value = "no-collision")]
+    pub property: String,
+    /// Largest width of the certified bracket [safe, unsafe].
+    #[arg(long, value_name = "E", default_value_t = 1e-3)]
+    pub eps: f64,
+    /// Largest |value| searched (default: speed 50 m/s, acceleration 10 m/s^2, position 100 m).
+    #[arg(long, value_name = "VALUE")]
+    pub max: Option<f64>,
+    /// Map the threshold against one or two parameters: KEY=START:STOP:STEP or KEY=v1,v2,...
+    #[arg(long, value_name = "KEY=RANGE")]
+    pub vary: Vec<String>,
+    /// With --vary: one row per point.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// With --vary: the threshold against the varied key (line) or keys (heat map).
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
 }
 
-pub fn run(_a: ThresholdArgs) -> CliResult {
-    Err(CliError::other("`threshold` is not implemented yet"))
+fn options(a: &ThresholdArgs) -> Result<ThresholdOptions, CliError> {
+    if !(a.eps > 0.0 && a.eps.is_finite()) {
+        return Err(CliError::input(
+            format!("--eps {}: expected a number > 0", a.eps),
+            None,
+        ));
+    }
+    if let Some(m) = a.max {
+        if !(m > 0.0 && m.is_finite()) {
+            return Err(CliError::input(
+                format!("--max {m}: expected a number > 0"),
+                None,
+            ));
+        }
+    }
+    Ok(ThresholdOptions::default()
+        .eps(a.eps)
+        .max(a.max)
+        .direction(a.direction.map(|d| match d {
+            DirectionArg::Up => Direction::Up,
+            DirectionArg::Down => Direction::Down,
+        })))
+}
+
+fn attack_index(m: &Model, name: Option<&str>) -> Result<usize, CliError> {
+    let names: Vec<&str> = m.attacks.iter().map(|a| a.name.as_str()).collect();
+    match name {
+        Some(n) => m.attack_index(n).ok_or_else(|| {
+            let help = platoon_model::error::did_you_mean(n, names.iter().copied())
+                .map(|c| format!("did you mean `{c}`?"))
+                .unwrap_or_else(|| format!("the attacks are: {}", names.join(", ")));
+            CliError::input(
+                format!("--attack {n}: the scenario has no such attack"),
+                Some(help),
+            )
+        }),
+        None if names.len() == 1 => Ok(0),
+        None if names.is_empty() => Err(CliError::input(
+            format!("{}: the scenario has no [[attack]]", m.source),
+            Some("add an [[attack]] table; a threshold is about an attack's value".to_string()),
+        )),
+        None => Err(CliError::input(
+            format!(
+                "the scenario has {} attacks; say which with --attack",
+                names.len()
+            ),
+            Some(format!("the attacks are: {}", names.join(", "))),
+        )),
+    }
+}
+
+fn compute(
+    m: &Model,
+    a: &ThresholdArgs,
+    opts: &ThresholdOptions,
+) -> Result<ThresholdReport, CliError> {
+    let j = attack_index(m, a.attack.as_deref())?;
+    let property = platoon_model::property::resolve(&a.property, m)
+        .map_err(|e| CliError::input(e.to_string(), None))?;
+    threshold(m, &property, j, opts)
+        .map_err(|e| CliError::input(format!("{}: {e}", m.attacks[j].name), None))
+}
+
+fn exit_code(outcome: ThresholdOutcome) -> i32 {
+    match outcome {
+        ThresholdOutcome::Certified | ThresholdOutcome::NoViolation => EXIT_OK,
+        ThresholdOutcome::ViolatedWithoutAttack => EXIT_VIOLATED,
+        ThresholdOutcome::Unknown => EXIT_UNKNOWN,
+    }
+}
+
+fn fmt(x: Option<f64>) -> String {
+    x.map_or("-".to_string(), |v| format!("{v:.6}"))
+}
+
+/// Time after the attack started, rounded like reported times.
+fn clean(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
+}
+
+/// The human-readable report of one threshold.
+pub fn text(r: &ThresholdReport) -> String {
+    let unit = "";
+    let sign = if r.direction == Direction::Down {
+        "-"
+    } else {
+        ""
+    };
+    let mut s = String::new();
+    let head = match r.outcome {
+        ThresholdOutcome::Certified => format!(
+            "CERTIFIED threshold of {}: between {sign}{} and {sign}{}{unit} (bracket width {:.2e} <= {})",
+            r.attack,
+            fmt(r.safe),
+            fmt(r.unsafe_),
+            r.unsafe_.zip(r.safe).map_or(f64::NAN, |(u, s)| u - s),
+            r.eps
+        ),
+        ThresholdOutcome::NoViolation => format!(
+            "PROVED: no value of {} up to {sign}{} makes `{}` fail",
+            r.attack, r.max, r.property
+        ),
+        ThresholdOutcome::ViolatedWithoutAttack => {
+            format!("REFUTED without attack: `{}` fails with {} = 0", r.property, r.attack)
+        }
+        ThresholdOutcome::Unknown => format!(
+            "UNKNOWN threshold of {}: safe up to {sign}{}, fails at {sign}{}",
+            r.attack,
+            fmt(r.safe),
+            fmt(r.unsafe_)
+        ),
+    };
+    s += &head;
+    s += "\n";
+    if let Some(safe) = r.safe {
+        let range = match r.direction {
+            Direction::Up => format!("[0, {safe}]"),
+            Direction::Down => format!("[-{safe}, 0]"),
+        };
+        s += &format!(
+            "  PROVED:  every value in {range} keeps `{}` for the whole horizon\n",
+            r.property
+        );
+    }
+    if let (Some(u), Some(c)) = (r.unsafe_, &r.counterexample) {
+        let who = c.vehicles.map(|(f, b)| {
+            format!(
+                ", {} hit {}",
+                platoon_sim::export::vehicle_name(b),
+                platoon_sim::export::vehicle_name(f)
+            )
+        });
+        s += &format!(
+            "  REFUTED: {} = {sign}{u} violates it at t = {} s{}{} (replayed by the simulator)\n",
+            r.attack,
+            c.time,
+            c.after_attack.map_or(String::new(), |t| format!(
+                ", {} s after the attack started",
+                clean(t)
+            )),
+            who.unwrap_or_default()
+        );
+    }
+    if let Some(reason) = &r.reason {
+        s += &format!("  reason:  {reason}\n");
+    }
+    s += &format!(
+        "  attack:    {} on {}, direction {}\n",
+        r.attack,
+        r.connection,
+        r.direction.name()
+    );
+    s += &format!("  property:  {}: {}\n", r.property, r.formula);
+    s += &format!("  scenario:  {} ({})\n", r.scenario, r.source);
+    s += &format!("  semantics: {}\n", r.semantics);
+    s += &format!(
+        "  method:    {} ({} reach pass{}, {} simulation{}), {:.1} ms\n",
+        r.method,
+        r.reach_passes,
+        if r.reach_passes == 1 { "" } else { "es" },
+        r.simulations,
+        if r.simulations == 1 { "" } else { "s" },
+        r.elapsed_ms
+    );
+    s
+}
+
+#[derive(Serialize)]
+struct Row<'a> {
+    values: Vec<f64>,
+    #[serde(flatten)]
+    report: &'a ThresholdReport,
+}
+
+pub fn run(a: ThresholdArgs) -> CliResult {
+    let opts = options(&a)?;
+    let (name, txt) = scenario_text(&a.scenario.scenario)?;
+    let sets = parse_sets(&a.scenario.set)?;
+    if a.vary.is_empty() {
+        if a.csv.is_some() || a.plot.is_some() {
+            return Err(CliError::input(
+                "--csv and --plot map a threshold against --vary; give --vary KEY=RANGE",
+                None,
+            ));
+        }
+        let model = platoon_model::load(&name, &txt, &sets)?;
+        let r = compute(&model, &a, &opts)?;
+        match a.format {
+            Format::Text => print_stdout(&text(&r))?,
+            Format::Json => {
+                print_stdout(&(serde_json::to_string_pretty(&r).unwrap_or_default() + "\n"))?
+            }
+        }
+        return Ok(exit_code(r.outcome));
+    }
+
+    let grid = Grid::parse(&a.vary)
+        .map_err(|e| CliError::input(e.to_string(), Some(VARY_SYNTAX.to_string())))?;
+    if grid.axes.len() > 2 {
+        return Err(CliError::input(
+            format!(
+                "a threshold map varies one or two keys, found {}",
+                grid.axes.len()
+            ),
+            None,
+        ));
+    }
+    let one = |i: usize| -> Result<ThresholdReport, CliError> {
+        let mut all = sets.clone();
+        all.extend(grid.overrides(i));
+        let model = platoon_model::load(&name, &txt, &all)?;
+        compute(&model, &a, &opts)
+    };
+    // An input error shows once, at the first point.
+    let first = one(0)?;
+    let bar = ProgressBar::new(grid.len() as u64);
+    if let Ok(style) = ProgressStyle::with_template(
+        "threshold [{bar:30}] {human_pos}/{human_len} points, eta {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.inc(1);
+    let rest: Vec<Result<ThresholdReport, CliError>> = (1..grid.len())
+        .into_par_iter()
+        .map(|i| {
+            let r = one(i);
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut reports = vec![first];
+    for (i, r) in rest.into_iter().enumerate() {
+        reports.push(r.map_err(|e| CliError {
+            message: format!("point {}: {}", i + 2, e.message),
+            ..e
+        })?);
+    }
+    let keys = grid.keys();
+    let points: Vec<Vec<f64>> = (0..grid.len()).map(|i| grid.point(i)).collect();
+    if let Some(p) = &a.csv {
+        let mut csv = keys.join(",") + ",outcome,safe,unsafe,time_after_attack,front,rear\n";
+        for (v, r) in points.iter().zip(&reports) {
+            let c = r.counterexample.as_ref();
+            let vals: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+            csv += &format!(
+                "{},{},{},{},{},{},{}\n",
+                vals.join(","),
+                r.outcome.name(),
+                r.safe.map_or(String::new(), |x| x.to_string()),
+                r.unsafe_.map_or(String::new(), |x| x.to_string()),
+                c.and_then(|c| c.after_attack)
+                    .map_or(String::new(), |t| clean(t).to_string()),
+                c.and_then(|c| c.vehicles)
+                    .map_or(String::new(), |v| v.0.to_string()),
+                c.and_then(|c| c.vehicles)
+                    .map_or(String::new(), |v| v.1.to_string()),
+            );
+        }
+        export::write_atomic(p, csv.as_bytes()).map_err(|e| CliError::other(e.to_string()))?;
+    }
+    if let Some(p) = &a.plot {
+        let scenario = name.strip_prefix("bundled:").unwrap_or(&name);
+        let svg = platoon_reach::threshold_plot::threshold_svg(scenario, &keys, &points, &reports)
+            .map_err(|e| CliError::other(format!("{}: {e}", p.display())))?;
+        export::write_atomic(p, svg.as_bytes()).map_err(|e| CliError::other(e.to_string()))?;
+    }
+    match a.format {
+        Format::Json => {
+            let rows: Vec<Row> = points
+                .iter()
+                .zip(&reports)
+                .map(|(v, r)| Row {
+                    values: v.clone(),
+                    report: r,
+                })
+                .collect();
+            print_stdout(&(serde_json::to_string_pretty(&rows).unwrap_or_default() + "\n"))?;
+        }
+        Format::Text => {
+            let mut s = format!(
+                "{:>14}  {:>10}  {:>12}  {:>12}\n",
+                keys.join(" x "),
+                "outcome",
+                "safe",
+                "unsafe"
+            );
+            for (v, r) in points.iter().zip(&reports) {
+                let vals: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+                s += &format!(
+                    "{:>14}  {:>10}  {:>12}  {:>12}\n",
+                    vals.join(" x "),
+                    r.outcome.name(),
+                    fmt(r.safe),
+                    fmt(r.unsafe_)
+                );
+            }
+            print_stdout(&s)?;
+        }
+    }
+    let worst = reports
+        .iter()
+        .map(|r| exit_code(r.outcome))
+        .max_by_key(|&c| match c {
+            EXIT_VIOLATED => 2,
+            EXIT_UNKNOWN => 1,
+            _ => 0,
+        })
+        .unwrap_or(EXIT_OK);
+    Ok(worst)
 }

@@ -1,0 +1,103 @@
+//! Both sides of every certified threshold of the paper's 12 cells, checked by
+//! simulation: the run at `unsafe` violates the property (negative robustness),
+//! runs on a grid below `safe` do not (positive robustness).
+
+use platoon_model::property::{resolve, AtomTrace};
+use platoon_model::{Model, Param, ParamId};
+use platoon_reach::threshold::{threshold, ThresholdOptions, ThresholdOutcome};
+use std::path::PathBuf;
+
+fn robustness(m: &Model, v: f64) -> f64 {
+    let mut c = m.clone();
+    c.set_param(ParamId::AttackValue(0), Param::Point(v));
+    let (trace, _) = platoon_sim::record(&c, false).unwrap();
+    let p = resolve("no-collision", &c).unwrap();
+    let n = c.layout.len();
+    let rows: Vec<&[f64]> = (0..trace.rows()).map(|r| &trace.row(r)[1..1 + n]).collect();
+    let t = AtomTrace::from_outputs(&p, &c, rows.iter().copied());
+    let e = p.evaluate(&t);
+    assert_eq!(
+        e.satisfied,
+        e.robustness > 0.0,
+        "robustness sign agrees with the verdict at {v}"
+    );
+    e.robustness
+}
+
+#[test]
+fn paper_thresholds_hold_on_both_sides() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/paper");
+    let mut certified = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        if name == "nominal" {
+            continue;
+        }
+        let m = platoon_model::load(&name, &std::fs::read_to_string(&path).unwrap(), &[]).unwrap();
+        let p = resolve("no-collision", &m).unwrap();
+        let r = threshold(&m, &p, 0, &ThresholdOptions::default()).unwrap();
+        let sign = if name.contains("minus") { -1.0 } else { 1.0 };
+        match r.outcome {
+            ThresholdOutcome::Certified => {
+                certified += 1;
+                let (safe, unsafe_) = (r.safe.unwrap(), r.unsafe_.unwrap());
+                assert!(
+                    unsafe_ - safe <= 1e-3 * (1.0 + 1e-9) && unsafe_ > safe,
+                    "{name}: [{safe}, {unsafe_}]"
+                );
+                assert!(
+                    robustness(&m, sign * unsafe_) < 0.0,
+                    "{name}: no violation at unsafe = {unsafe_}"
+                );
+                for i in 0..=40 {
+                    let v = safe * i as f64 / 40.0;
+                    assert!(
+                        robustness(&m, sign * v) > 0.0,
+                        "{name}: violation at {v} below safe = {safe}"
+                    );
+                }
+                let c = r.counterexample.as_ref().unwrap();
+                assert!(
+                    c.after_attack.unwrap() > 0.0 && c.vehicles.is_some(),
+                    "{name}"
+                );
+            }
+            ThresholdOutcome::NoViolation => {
+                for i in 0..=40 {
+                    let v = r.max * i as f64 / 40.0;
+                    assert!(
+                        robustness(&m, sign * v) > 0.0,
+                        "{name}: violation at {v}, proved safe up to {}",
+                        r.max
+                    );
+                }
+            }
+            o => panic!("{name}: {o:?} {:?}", r.reason),
+        }
+    }
+    assert_eq!(
+        certified, 8,
+        "8 of the 12 cells collide within the default maxima"
+    );
+}
+
+#[test]
+fn a_nominal_collision_is_reported_as_such() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/paper");
+    let text = std::fs::read_to_string(dir.join("speed-plus-permanent.toml")).unwrap();
+    // Cars start 2 m apart, closing at 5 m/s: they touch before any attack.
+    let m = platoon_model::load(
+        "x",
+        &text,
+        &[
+            ("car1.x0".into(), "34".into()),
+            ("car1.v0".into(), "15".into()),
+        ],
+    )
+    .unwrap();
+    let p = resolve("no-collision", &m).unwrap();
+    let r = threshold(&m, &p, 0, &ThresholdOptions::default()).unwrap();
+    assert_eq!(r.outcome, ThresholdOutcome::ViolatedWithoutAttack);
+    assert_eq!(r.unsafe_, Some(0.0));
+}
