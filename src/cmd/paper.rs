@@ -1,14 +1,275 @@
-//! `platoon paper`.
+//! `platoon paper`: the paper's Section 4 study in one command. For each of the
+//! 12 cells (speed, acceleration, position attacks; plus and minus; permanent
+//! and periodic) at the paper's probe value: collision or not, which cars, how
+//! long after the attack started, broken platoon or not; and the certified
+//! crash threshold of the cell.
 
-use super::{CliError, CliResult};
-use clap::Args;
+use super::simulate::print_stdout;
+use super::{CliError, CliResult, EXIT_OK, EXIT_UNKNOWN};
+use crate::cli::Format;
+use clap::{Args, ValueEnum};
+use platoon_model::Model;
+use platoon_reach::threshold::{
+    threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+};
+use platoon_sim::export;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
+pub enum Semantics {
+    /// The authors' INTO-CPS co-simulation: Jacobi master, one-step delays.
+    #[default]
+    Authors,
+    /// Ideal discrete time: no delay through controllers and attacks.
+    Synchronous,
+}
 
 #[derive(Args, Debug)]
 pub struct PaperArgs {
-    /// (not implemented yet)
-    pub rest: Vec<String>,
+    /// Folder for paper.json and one SVG figure per cell.
+    #[arg(long, value_name = "DIR", default_value = "paper-results")]
+    pub out: PathBuf,
+    /// Master semantics of the study.
+    #[arg(long, value_enum, default_value_t)]
+    pub semantics: Semantics,
+    /// Width of the certified threshold brackets.
+    #[arg(long, value_name = "E", default_value_t = 1e-3)]
+    pub eps: f64,
+    /// `text`: a Markdown table; `json`: the paper.json document, and nothing else on stdout.
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
 }
 
-pub fn run(_a: PaperArgs) -> CliResult {
-    Err(CliError::other("`paper` is not implemented yet"))
+/// The paper's 12 cells: (signal, sign, kind).
+pub const CELLS: [(&str, &str, &str); 12] = [
+    ("speed", "plus", "permanent"),
+    ("speed", "plus", "periodic"),
+    ("speed", "minus", "permanent"),
+    ("speed", "minus", "periodic"),
+    ("acceleration", "plus", "permanent"),
+    ("acceleration", "plus", "periodic"),
+    ("acceleration", "minus", "permanent"),
+    ("acceleration", "minus", "periodic"),
+    ("position", "plus", "permanent"),
+    ("position", "plus", "periodic"),
+    ("position", "minus", "permanent"),
+    ("position", "minus", "periodic"),
+];
+
+#[derive(Serialize, Clone, Copy)]
+pub struct Bracket {
+    pub safe: f64,
+    #[serde(rename = "unsafe")]
+    pub unsafe_: f64,
+}
+
+/// One row of paper.json.
+#[derive(Serialize)]
+pub struct Cell {
+    pub signal: &'static str,
+    pub sign: &'static str,
+    pub kind: &'static str,
+    pub probe_value: f64,
+    pub collision: bool,
+    /// [front, rear] vehicle indices, 0 = leader.
+    pub cars: Option<[usize; 2]>,
+    pub time_after_attack: Option<f64>,
+    pub broken: bool,
+    /// Positive magnitudes; null when nothing collides up to the default maximum.
+    pub threshold: Option<Bracket>,
+    /// CERTIFIED, PROVED (no collision up to the maximum), REFUTED or UNKNOWN.
+    pub threshold_outcome: &'static str,
+    pub threshold_max: f64,
+    pub scenario: String,
+    pub semantics: String,
+    pub horizon: f64,
+    pub attack_time: f64,
+    pub connection: String,
+    #[serde(skip)]
+    figure: String,
+    #[serde(skip)]
+    study: String,
+}
+
+fn cell(
+    signal: &'static str,
+    sign: &'static str,
+    kind: &'static str,
+    sem: Semantics,
+    eps: f64,
+) -> Result<Cell, CliError> {
+    let name = format!("paper/{signal}-{sign}-{kind}");
+    let (_, text) = crate::specs::bundled(&name)
+        .ok_or_else(|| CliError::other(format!("bundled scenario {name} is missing")))?;
+    let sets = match sem {
+        Semantics::Authors => vec![],
+        Semantics::Synchronous => vec![("master".to_string(), "\"synchronous\"".to_string())],
+    };
+    let model: Model = platoon_model::load(&format!("bundled:{name}"), text, &sets)?;
+    let probe = model.param(platoon_model::ParamId::AttackValue(0)).lo();
+    let (trace, summary) = platoon_sim::record(&model, false)?;
+    let property = platoon_model::property::resolve("no-collision", &model)
+        .map_err(|e| CliError::other(e.to_string()))?;
+    let direction = if sign == "minus" {
+        Direction::Down
+    } else {
+        Direction::Up
+    };
+    let t: ThresholdReport = threshold(
+        &model,
+        &property,
+        0,
+        &ThresholdOptions::default()
+            .eps(eps)
+            .direction(Some(direction)),
+    )
+    .map_err(CliError::other)?;
+    let bracket = match (t.outcome, t.safe, t.unsafe_) {
+        (ThresholdOutcome::Certified | ThresholdOutcome::Unknown, Some(s), Some(u)) => {
+            Some(Bracket {
+                safe: s,
+                unsafe_: u,
+            })
+        }
+        (ThresholdOutcome::ViolatedWithoutAttack, _, _) => Some(Bracket {
+            safe: 0.0,
+            unsafe_: 0.0,
+        }),
+        _ => None,
+    };
+    let figure = platoon_sim::plot::trace_svg(&model, &trace, &summary)
+        .map_err(|e| CliError::other(format!("{name}: {e}")))?;
+    let c = summary.collision.as_ref();
+    Ok(Cell {
+        signal,
+        sign,
+        kind,
+        probe_value: probe,
+        collision: c.is_some(),
+        cars: c.map(|c| [c.front, c.rear]),
+        time_after_attack: c
+            .and_then(|c| c.after_attack)
+            .map(|t| (t * 1e9).round() / 1e9),
+        broken: summary.broken.unwrap_or(false),
+        threshold: bracket,
+        threshold_outcome: t.outcome.name(),
+        threshold_max: t.max,
+        scenario: name,
+        semantics: model.semantics_line(),
+        horizon: model.horizon(),
+        attack_time: model.attack_start_time(0),
+        connection: t.connection,
+        figure,
+        study: format!(
+            "master {}, integrator {}, precision {}, h = {} s, horizon {} s ({} steps), attack automaton {}",
+            model.master.name(),
+            model.integrator.name(),
+            model.precision.name(),
+            model.h,
+            model.horizon(),
+            model.steps,
+            model.attacks[0].timing.semantics.name()
+        ),
+    })
+}
+
+fn cars_text(c: &Cell) -> String {
+    match c.cars {
+        Some([f, r]) => format!(
+            "{} hit {}",
+            export::vehicle_name(r),
+            export::vehicle_name(f)
+        ),
+        None => "-".into(),
+    }
+}
+
+fn table(cells: &[Cell], sem: Semantics, eps: f64, elapsed: f64) -> String {
+    let mut s = String::new();
+    let first = &cells[0];
+    s += &format!(
+        "Paper Section 4 study on {} semantics: {}; every attack from t = {} s.\n",
+        match sem {
+            Semantics::Authors => "the authors' (INTO-CPS Maestro)",
+            Semantics::Synchronous => "the synchronous",
+        },
+        first.study,
+        first.attack_time,
+    );
+    s += &format!(
+        "Threshold: smallest |value| that can make two cars collide, certified to {eps}: [0, safe] PROVED collision-free, unsafe REFUTED by a replayed simulation.\n\n"
+    );
+    s += "| attacked signal | sign | kind | probe value | collision | cars | after attack (s) | broken | certified threshold [safe, unsafe] |\n";
+    s += "|---|---|---|---:|---|---|---:|---|---|\n";
+    for c in cells {
+        let thr = match (c.threshold_outcome, c.threshold) {
+            ("CERTIFIED", Some(b)) => format!("[{:.4}, {:.4}]", b.safe, b.unsafe_),
+            ("PROVED", _) => format!("none up to {}", c.threshold_max),
+            ("REFUTED", _) => "0 (collides without attack)".into(),
+            (_, Some(b)) => format!("UNKNOWN in [{:.4}, {:.4}]", b.safe, b.unsafe_),
+            _ => "UNKNOWN".into(),
+        };
+        s += &format!(
+            "| {} ({}) | {} | {} | {:+} | {} | {} | {} | {} | {} |\n",
+            c.signal,
+            c.connection,
+            c.sign,
+            c.kind,
+            c.probe_value,
+            if c.collision { "yes" } else { "no" },
+            cars_text(c),
+            c.time_after_attack.map_or("-".into(), |t| format!("{t}")),
+            if c.broken { "yes" } else { "no" },
+            thr
+        );
+    }
+    s += &format!("\n12 cells in {elapsed:.0} ms.\n");
+    s
+}
+
+pub fn run(a: PaperArgs) -> CliResult {
+    if !(a.eps > 0.0 && a.eps.is_finite()) {
+        return Err(CliError::input(
+            format!("--eps {}: expected a number > 0", a.eps),
+            None,
+        ));
+    }
+    let t0 = Instant::now();
+    let cells: Vec<Cell> = CELLS
+        .par_iter()
+        .map(|&(sig, sign, kind)| cell(sig, sign, kind, a.semantics, a.eps))
+        .collect::<Result<_, _>>()?;
+    let elapsed = t0.elapsed().as_secs_f64() * 1e3;
+    std::fs::create_dir_all(&a.out).map_err(|e| {
+        CliError::other(format!(
+            "{}: cannot create the folder: {e}",
+            a.out.display()
+        ))
+    })?;
+    let json =
+        serde_json::to_string_pretty(&cells).map_err(|e| CliError::other(e.to_string()))? + "\n";
+    export::write_atomic(&a.out.join("paper.json"), json.as_bytes())
+        .map_err(|e| CliError::other(e.to_string()))?;
+    for c in &cells {
+        let file = a
+            .out
+            .join(format!("{}-{}-{}.svg", c.signal, c.sign, c.kind));
+        export::write_atomic(&file, c.figure.as_bytes())
+            .map_err(|e| CliError::other(e.to_string()))?;
+    }
+    match a.format {
+        Format::Json => print_stdout(&json)?,
+        Format::Text => {
+            print_stdout(&table(&cells, a.semantics, a.eps, elapsed))?;
+            print_stdout(&format!(
+                "Wrote {} and 12 figures.\n",
+                a.out.join("paper.json").display()
+            ))?;
+        }
+    }
+    let undecided = cells.iter().any(|c| c.threshold_outcome == "UNKNOWN");
+    Ok(if undecided { EXIT_UNKNOWN } else { EXIT_OK })
 }
