@@ -59,6 +59,17 @@ impl Precision {
     }
 }
 
+/// `t` rounded to 1e-9 s when `h` >= 1e-6 s (the grid of any such h is far
+/// coarser), `-0` as `0`; finer grids and huge times are returned as they are.
+pub fn round_time(t: f64, h: f64) -> f64 {
+    let r = (t * 1e9).round() / 1e9;
+    if h >= 1e-6 && r.is_finite() {
+        r + 0.0
+    } else {
+        t
+    }
+}
+
 /// A model parameter: known, or only known to lie in `[lo, hi]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
@@ -90,7 +101,15 @@ impl Param {
     pub fn mid(self) -> f64 {
         match self {
             Param::Point(x) => x,
-            Param::Range(lo, hi) => lo + (hi - lo) / 2.0,
+            Param::Range(lo, hi) => {
+                let m = lo + (hi - lo) / 2.0;
+                // hi - lo overflows for ranges wider than f64::MAX.
+                if m.is_finite() {
+                    m
+                } else {
+                    lo / 2.0 + hi / 2.0
+                }
+            }
         }
     }
 }
@@ -238,8 +257,21 @@ pub struct AttackUnit {
     pub value: AttackValue,
 }
 
-/// When a platoon counts as broken (model.md): some spacing error stays outside
-/// ±`tolerance` at every step of the final `window` seconds.
+/// When a platoon counts as broken (model.md), and what `platoon-intact` checks.
+///
+/// Both look at the same steps, the final window: every grid step whose time
+/// lies in [T - `window`, T], T - `window` rounded up to the grid with the
+/// property language's tolerance of [`crate::property::STEP_TOLERANCE`] steps
+/// ([`Model::broken_window_start`]; with h = 0.1, T = 100 and window = 10.05
+/// that is steps 900..=1000). Over that window they ask different questions:
+/// - the simulator's `broken` (sim metrics): some car's spacing error stays
+///   outside ±`tolerance` at *every* step of the window (it never settled);
+/// - `platoon-intact`: *every* car's spacing error is within ±`tolerance` at
+///   every step of the window.
+///
+/// So `broken` is not the negation of `platoon-intact`: a spacing error that
+/// crosses the band without staying in it makes the platoon neither broken nor
+/// intact.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BrokenSpec {
     pub window: f64,
@@ -356,12 +388,24 @@ pub struct Model {
 impl Model {
     /// Time of step `k` for reports: k h, without the representation noise of k h in binary.
     pub fn time(&self, k: usize) -> f64 {
-        let t = k as f64 * self.h;
-        if self.h >= 1e-6 {
-            (t * 1e9).round() / 1e9
-        } else {
-            t
-        }
+        self.round_time(k as f64 * self.h)
+    }
+
+    /// A time (or a difference of times) for reports, rounded as [`Model::time`]
+    /// rounds: to 1e-9 s when h >= 1e-6 s, so 18.2 - 9.8 shows as 8.4.
+    pub fn round_time(&self, t: f64) -> f64 {
+        round_time(t, self.h)
+    }
+
+    /// First step of the final `broken.window` ([`BrokenSpec`]): the same step
+    /// the `platoon-intact` built-in's `always[T - window, T]` starts at.
+    pub fn broken_window_start(&self) -> usize {
+        let from = (self.time(self.steps) - self.broken.window).max(0.0);
+        let a = (from / self.h - crate::property::STEP_TOLERANCE)
+            .ceil()
+            .max(0.0);
+        // `as` saturates; a NaN (never from a loaded model) gives 0.
+        (a as usize).min(self.steps)
     }
 
     pub fn horizon(&self) -> f64 {

@@ -14,7 +14,8 @@ pub struct Collision {
     pub front: usize,
     pub rear: usize,
     pub gap: f64,
-    /// Time of the colliding step minus the (earliest) attack's `attack_time`.
+    /// Time of the colliding step minus the (earliest) attack's `attack_time`,
+    /// rounded as [`Model::time`] rounds (8.4, not 8.399999999999999).
     pub after_attack: Option<f64>,
 }
 
@@ -34,7 +35,8 @@ pub struct Summary {
     pub min_gaps: Vec<MinGap>,
     /// x_prec - x - (len + d) of every car at the last step run.
     pub final_spacing: Vec<f64>,
-    /// Cars whose spacing error stayed outside the tolerance over the final window.
+    /// Cars whose spacing error stayed outside the tolerance at every step of the
+    /// final window (the steps of `platoon-intact`'s window: see `BrokenSpec`).
     pub broken_cars: Vec<usize>,
     /// None when the run stopped before the final window.
     pub broken: Option<bool>,
@@ -60,10 +62,10 @@ pub struct Metrics {
 impl Metrics {
     pub fn new(m: &Model, stop_at_collision: bool) -> Self {
         let n = m.cars.len();
-        let window = (m.broken.window / m.h).round() as usize;
         Metrics {
             stop_at_collision,
-            window_start: m.steps.saturating_sub(window),
+            // The same first step as `platoon-intact`'s always[T - window, T].
+            window_start: m.broken_window_start(),
             tolerance: m.broken.tolerance,
             attack_time: m.first_attack_time(),
             collision: None,
@@ -118,7 +120,7 @@ impl Metrics {
             front: i,
             rear: i + 1,
             gap,
-            after_attack: self.attack_time.map(|t| time - t),
+            after_attack: self.attack_time.map(|t| m.round_time(time - t)),
         }
     }
 }
@@ -176,4 +178,145 @@ pub fn summarize(m: &Model, stop_at_collision: bool) -> Result<Summary, SimError
     let mut metrics = Metrics::new(m, stop_at_collision);
     crate::run::run(m, &mut metrics)?;
     metrics.finish(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use platoon_model::property::{resolve, AtomTrace};
+
+    fn model(text: &str) -> Model {
+        platoon_model::load("t.toml", text, &[]).unwrap()
+    }
+
+    #[test]
+    fn after_attack_is_rounded_like_time() {
+        let m = model(
+            "h = 0.1\nT = 100\n[followers]\ncount = 3\n[[attack]]\non = \"car1.x -> cacc2.x_prec\"\nattack_time = 10\nvalue = -14\n",
+        );
+        let metrics = Metrics::new(&m, false);
+        // 18.4 - 10 is 8.399999999999999 in binary.
+        assert_ne!(m.time(184) - 10.0, 8.4);
+        let c = metrics.contact(&m, 184, 1, -0.1);
+        assert_eq!(c.time, 18.4);
+        assert_eq!(c.after_attack, Some(8.4));
+        assert_eq!(
+            serde_json::to_value(&c).unwrap()["after_attack"].to_string(),
+            "8.4"
+        );
+        // A collision simulated from a paper cell.
+        let m = model(include_str!(
+            "../../specs/paper/acceleration-minus-permanent.toml"
+        ));
+        let s = summarize(&m, false).unwrap();
+        let c = s.collision.unwrap();
+        assert_eq!((c.step, c.time, c.after_attack), (187, 18.7, Some(8.7)));
+    }
+
+    /// The first step of `platoon-intact`'s window: the deciding step of an
+    /// `always` violated at every step is the first step of its window.
+    fn intact_window_start(m: &Model) -> usize {
+        let p = resolve("platoon-intact", m).unwrap();
+        let mut trace = AtomTrace::new(&p);
+        for _ in 0..=m.steps {
+            trace.push_values(&vec![-1.0; p.atoms().len()]);
+        }
+        let e = p.evaluate(&trace);
+        assert!(!e.satisfied);
+        e.decided_at
+    }
+
+    #[test]
+    fn broken_window_is_platoon_intacts_window() {
+        // (h, T, window, first step of the window)
+        for (h, t, window, start) in [
+            (0.1, 100.0, 10.0, 900),
+            (0.1, 100.0, 9.7, 903),
+            // Off the grid: T - window = 89.95 rounds up to 90 s.
+            (0.1, 100.0, 10.05, 900),
+            // round(window / h) would give 101 steps, i.e. start at 899 (89.9 s < T - window).
+            (0.1, 100.0, 10.06, 900),
+            (0.05, 20.0, 5.01, 300),
+            (0.3, 30.0, 3.3, 89),
+            (0.1, 100.0, 100.0, 0),
+            (0.1, 1.0, 0.01, 10),
+        ] {
+            let m = model(&format!(
+                "h = {h}\nT = {t}\n[followers]\ncount = 2\n[broken]\nwindow = {window}\n"
+            ));
+            let metrics = Metrics::new(&m, false);
+            assert_eq!(metrics.window_start, start, "h {h} T {t} window {window}");
+            assert_eq!(m.broken_window_start(), start);
+            assert_eq!(
+                intact_window_start(&m),
+                start,
+                "h {h} T {t} window {window}"
+            );
+        }
+    }
+
+    struct Outputs(Vec<Vec<f64>>);
+
+    impl Observer for Outputs {
+        fn observe(&mut self, _: &Model, _: usize, o: &[f64]) -> ControlFlow<()> {
+            self.0.push(o.to_vec());
+            ControlFlow::Continue(())
+        }
+    }
+
+    /// (broken cars, platoon-intact) of `m`, and both recomputed from their definitions.
+    fn verdicts(m: &Model) -> ((Vec<usize>, bool), (Vec<usize>, bool)) {
+        let s = summarize(m, false).unwrap();
+        let mut out = Outputs(Vec::new());
+        crate::run::run(m, &mut out).unwrap();
+        let p = resolve("platoon-intact", m).unwrap();
+        let at = AtomTrace::from_outputs(&p, m, out.0.iter().map(Vec::as_slice));
+        let window = m.broken_window_start()..=m.steps;
+        let tol = m.broken.tolerance;
+        let e = |k: usize, i: usize| step::spacing(m, &out.0[k], i).abs();
+        let broken = (0..m.cars.len())
+            .filter(|&i| window.clone().all(|k| e(k, i) > tol))
+            .map(|i| i + 1)
+            .collect();
+        let intact = (0..m.cars.len()).all(|i| window.clone().all(|k| e(k, i) <= tol));
+        ((s.broken_cars, p.satisfied(&at)), (broken, intact))
+    }
+
+    #[test]
+    fn broken_and_intact_ask_different_questions() {
+        // (spec, tolerance, broken cars, platoon-intact)
+        for (spec, tol, broken, intact) in [
+            (
+                include_str!("../../specs/paper/nominal.toml"),
+                1.0,
+                vec![],
+                true,
+            ),
+            // Neither: the errors are not all inside ±0.05, nor any outside at every step.
+            (
+                include_str!("../../specs/paper/nominal.toml"),
+                0.05,
+                vec![],
+                false,
+            ),
+            (
+                include_str!("../../specs/paper/position-minus-periodic.toml"),
+                1.0,
+                vec![2],
+                false,
+            ),
+            (
+                include_str!("../../specs/paper/speed-minus-permanent.toml"),
+                1.0,
+                vec![1],
+                false,
+            ),
+        ] {
+            let mut m = model(spec);
+            m.broken.tolerance = tol;
+            let (got, by_definition) = verdicts(&m);
+            assert_eq!(got, (broken, intact), "{} ±{tol}", m.name);
+            assert_eq!(got, by_definition, "{} ±{tol}", m.name);
+        }
+    }
 }
