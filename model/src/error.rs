@@ -30,7 +30,12 @@ impl fmt::Display for ScenarioError {
             Origin::Set { key } => write!(f, "--set {key}: ")?,
             Origin::Nowhere => write!(f, "{}: ", self.source_name)?,
         }
-        if let Some(field) = &self.field {
+        // `--set attack1.value=x` blames the field it set: say the key once.
+        let field = self.field.as_ref().filter(|field| match &self.origin {
+            Origin::Set { key } => key != *field,
+            _ => true,
+        });
+        if let Some(field) = field {
             write!(f, "{field}: ")?;
         }
         write!(f, "{}", self.message)?;
@@ -81,7 +86,12 @@ impl SourceMap {
             return Origin::Nowhere;
         };
         if span.start <= self.text.len() {
-            let upto = &self.text[..span.start.min(self.text.len())];
+            // A span may start inside a multi-byte character: count from its first byte.
+            let mut start = span.start;
+            while !self.text.is_char_boundary(start) {
+                start -= 1;
+            }
+            let upto = &self.text[..start];
             let line = upto.matches('\n').count() + 1;
             let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
             return Origin::File { line, column };
@@ -117,9 +127,17 @@ pub fn did_you_mean<'a>(
     candidates: impl IntoIterator<Item = &'a str>,
 ) -> Option<&'a str> {
     let mut best: Option<(usize, &str)> = None;
+    let limit = 2.max(word.len() / 3);
+    let lower = word.to_lowercase();
+    let chars = lower.chars().count();
     for c in candidates {
-        let d = edit_distance(&word.to_lowercase(), &c.to_lowercase());
-        if d <= 2.max(word.len() / 3) && best.is_none_or(|(bd, _)| d < bd) {
+        let c_lower = c.to_lowercase();
+        // The distance is at least the difference in length: skip hopeless (and costly) pairs.
+        if c_lower.chars().count().abs_diff(chars) > limit {
+            continue;
+        }
+        let d = edit_distance(&lower, &c_lower);
+        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }
     }
