@@ -5,7 +5,7 @@
 //! expected and what was found.
 
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
-use crate::error::{did_you_mean, ScenarioError, SourceMap};
+use crate::error::{did_you_mean, Origin, ScenarioError, SourceMap};
 use crate::model::*;
 use serde::de::{self, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -20,6 +20,9 @@ pub const MAX_FOLLOWERS: usize = 100_000;
 /// Largest number of steps (a schedule bit per step and attack, a sine per step).
 pub const MAX_STEPS: usize = 100_000_000;
 pub const MAX_ATTACKS: usize = 1_000;
+/// Largest steps x attacks: the attack schedules are built at load time (about
+/// half a second and 12.5 MB per 1e8 attack-steps in a release build).
+pub const MAX_ATTACK_STEPS: usize = 100_000_000;
 
 type S<T> = Spanned<T>;
 
@@ -31,10 +34,12 @@ struct RawScenario {
     h: Option<S<f64>>,
     #[serde(rename = "T", alias = "horizon")]
     horizon: Option<S<f64>>,
-    master: Option<S<Master>>,
-    integrator: Option<S<Integrator>>,
-    precision: Option<S<Precision>>,
-    wiring: Option<S<Wiring>>,
+    // Named choices are read as strings and matched in `Ctx::choice`: serde's
+    // own enum errors for a non-string ("wanted string or table") say nothing useful.
+    master: Option<S<String>>,
+    integrator: Option<S<String>>,
+    precision: Option<S<String>>,
+    wiring: Option<S<String>>,
     leader: Option<S<RawLeader>>,
     followers: Option<S<RawFollowers>>,
     car: Option<Vec<S<RawCar>>>,
@@ -75,7 +80,7 @@ enum ProfileKind {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawProfile {
-    kind: S<ProfileKind>,
+    kind: S<String>,
     amplitude: Option<S<RawParam>>,
     frequency: Option<S<f64>>,
     phase: Option<S<f64>>,
@@ -131,8 +136,8 @@ struct RawLimits {
 struct RawAttack {
     name: Option<S<String>>,
     on: S<String>,
-    kind: Option<S<AttackKind>>,
-    semantics: Option<S<AttackSemantics>>,
+    kind: Option<S<String>>,
+    semantics: Option<S<String>>,
     #[serde(alias = "start")]
     attack_time: Option<S<RawParam>>,
     period: Option<S<f64>>,
@@ -314,7 +319,7 @@ pub fn load(
         if value.is_empty() {
             return Err(ScenarioError {
                 source_name: source_name.to_string(),
-                origin: crate::error::Origin::Set { key: key.clone() },
+                origin: Origin::Set { key: key.clone() },
                 field: None,
                 message: "the value is empty".into(),
                 help: Some(format!("write {key}=VALUE")),
@@ -330,9 +335,76 @@ pub fn load(
     for ((key, _), r) in overrides.iter().zip(ranges) {
         apply_override(&map, root.get_mut(), key, &arena[r.clone()], r)?;
     }
+    check_shapes(&map, root.get_ref())?;
     let raw = RawScenario::deserialize(toml::de::Deserializer::from(root))
         .map_err(|e| toml_error(&map, e))?;
     compile(raw, &map)
+}
+
+/// Tables must be tables: serde would read `leader = [1, 2]` as a struct by
+/// position, and say "invalid length 2, expected struct RawLeader".
+fn check_shapes(map: &SourceMap, root: &DeTable) -> Result<(), ScenarioError> {
+    fn article(v: &DeValue) -> String {
+        let t = v.type_str();
+        let a = if t.starts_with(['a', 'i']) { "an" } else { "a" };
+        format!("{a} {t}")
+    }
+    let table = |v: &Spanned<DeValue>, field: &str, help: &str| {
+        if v.get_ref().is_table() {
+            Ok(())
+        } else {
+            Err(map.error(
+                Some(v.span()),
+                Some(field.to_string()),
+                format!("expected a table, found {}", article(v.get_ref())),
+                Some(help.to_string()),
+            ))
+        }
+    };
+    for key in ["leader", "followers", "gains", "limits", "broken"] {
+        if let Some(v) = root.get(key) {
+            table(v, key, &format!("write a [{key}] table"))?;
+        }
+    }
+    let profile = root
+        .get("leader")
+        .and_then(|l| l.get_ref().as_table())
+        .and_then(|l| l.get("profile"));
+    if let Some(p) = profile {
+        table(
+            p,
+            "leader.profile",
+            "write profile = { kind = \"sine\", amplitude = 1.2, frequency = 0.05 }",
+        )?;
+    }
+    for key in ["car", "attack", "property"] {
+        let Some(v) = root.get(key) else { continue };
+        let Some(items) = v.get_ref().as_array() else {
+            return Err(map.error(
+                Some(v.span()),
+                Some(key.to_string()),
+                format!(
+                    "expected [[{key}]] tables (an array of tables), found {}",
+                    article(v.get_ref())
+                ),
+                Some(format!("write one [[{key}]] table per {key}")),
+            ));
+        };
+        for (i, item) in items.iter().enumerate() {
+            let field = format!("{key}[{}]", i + 1);
+            table(item, &field, &format!("each {key} is a [[{key}]] table"))?;
+            if key == "car" {
+                if let Some(g) = item.get_ref().get("gains") {
+                    table(
+                        g,
+                        &format!("car{}.gains", i + 1),
+                        "write a [car.gains] table after the [[car]], or gains = { C1 = 0.5 }",
+                    )?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `periodic` is the string "periodic", `.5` the number 0.5: what a shell user means.
@@ -343,30 +415,106 @@ fn normalise_value(value: &str) -> String {
     }
     match v.parse::<f64>() {
         Ok(x) => format_float(x),
-        Err(_) => format!("{:?}", v),
+        Err(_) => toml_string(v),
     }
 }
 
+/// `s` as a TOML basic string (Rust's `{:?}` escapes, e.g. `\u{301}`, are not TOML's).
+fn toml_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for ch in s.chars() {
+        match ch {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            ch if ch.is_control() => out.push_str(&format!("\\u{:04X}", ch as u32)),
+            ch => out.push(ch),
+        }
+    }
+    out.push('"');
+    out
+}
+
 fn toml_error(map: &SourceMap, e: toml::de::Error) -> ScenarioError {
-    let msg = e.message().trim().to_string();
-    let mut help = None;
-    // Turn serde's "unknown field `x`, expected one of `a`, `b`" into a suggestion.
+    let msg = plain_types(e.message().trim());
+    let help = suggestion(&msg).or_else(|| missing_help(&msg));
+    // Every error serde reports here carries a span; the file's start is the fallback.
+    map.error(Some(e.span().unwrap_or(0..0)), None, msg, help)
+}
+
+/// Turns serde's "unknown field `x`, expected one of `a`, `b`" (or variant) into a suggestion.
+fn suggestion(msg: &str) -> Option<String> {
     for prefix in ["unknown field `", "unknown variant `"] {
         if let Some(rest) = msg.strip_prefix(prefix) {
             if let Some((word, expected)) = rest.split_once('`') {
                 let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
-                help = match did_you_mean(word, candidates.iter().copied()) {
+                return match did_you_mean(word, candidates.iter().copied()) {
                     Some(c) => Some(format!("did you mean `{c}`?")),
                     None if prefix.contains("field") => Some(format!(
                         "the fields allowed here are: {}",
                         candidates.join(", ")
                     )),
-                    None => None,
+                    None => Some(format!("use one of: {}", candidates.join(", "))),
                 };
             }
         }
     }
-    map.error(e.span(), None, msg, help)
+    None
+}
+
+/// What to write for the required fields serde reports missing.
+fn missing_help(msg: &str) -> Option<String> {
+    let field = msg.strip_prefix("missing field `")?.strip_suffix('`')?;
+    Some(
+        match field {
+            "on" => "give the connection the attack sits on, e.g. on = \"car1.x -> cacc2.x_prec\"",
+            "kind" => "give the profile's kind: \"sine\", \"constant\" or \"piecewise\"",
+            "name" => {
+                "give the property a name other formulas can refer to, e.g. name = \"safe-gap\""
+            }
+            "formula" => "give the formula, e.g. formula = \"always gap.car1 > 2\"",
+            _ => return None,
+        }
+        .to_string(),
+    )
+}
+
+/// serde's Rust type names in TOML's words: "expected f64" is "expected a number".
+fn plain_types(msg: &str) -> String {
+    let mut m = msg.to_string();
+    for (rust, toml) in [
+        ("expected f64", "expected a number"),
+        ("expected i64", "expected an integer"),
+        ("expected a sequence", "expected an array"),
+        ("expected a map", "expected a table"),
+        ("invalid type: sequence", "invalid type: array"),
+        ("invalid type: map", "invalid type: table"),
+        (" as i64", ""),
+    ] {
+        m = m.replace(rust, toml);
+    }
+    if let Some(at) = m.find("expected struct Raw") {
+        m.truncate(at);
+        m.push_str("expected a table");
+    }
+    // TOML integers are 64-bit: serde reports a larger one as an i128 or u64 of the wrong type.
+    for wide in [" as i128", " as u64"] {
+        if let Some((found, expected)) = m.split_once(wide) {
+            let found = found
+                .trim_start_matches("invalid type: ")
+                .trim_start_matches("invalid value: ");
+            let expected = expected.trim_start_matches(", ");
+            return format!("{expected}, found {found}, beyond TOML's 64-bit integers");
+        }
+    }
+    if let Some(rest) = m.strip_prefix("invalid value: integer `") {
+        if let Some((digits, expected)) = rest.split_once("`, ") {
+            if digits.parse::<i64>().is_err() {
+                return format!("{expected}, found {digits}, beyond TOML's 64-bit integers");
+            }
+        }
+    }
+    m
 }
 
 fn shift<'a>(v: &mut Spanned<DeValue<'a>>, base: usize) {
@@ -412,6 +560,16 @@ fn apply_override<'a>(
             Some("write KEY=VALUE with a dotted key, e.g. attack1.value=14 or h=0.01".into()),
         ));
     }
+    // The deepest scenario key is car1.gains.C1; bound what a key may build (and later drop).
+    if parts.len() > MAX_KEY_DEPTH {
+        return Err(err(
+            format!(
+                "`{key}` has {} parts; no scenario key has more than {MAX_KEY_DEPTH}",
+                parts.len()
+            ),
+            Some("e.g. attack1.value, car2.gains.C1, leader.profile.amplitude".into()),
+        ));
+    }
     let key_of = |s: &str| -> Spanned<toml::de::DeString<'a>> {
         Spanned::new(span.clone(), s.to_string().into())
     };
@@ -452,10 +610,20 @@ fn apply_override<'a>(
             ));
         };
         let len = cars.len();
-        let Some(DeValue::Table(t)) = cars.get_mut(n - 1).map(|c| c.get_mut()) else {
+        let Some(car) = cars.get_mut(n - 1) else {
             return Err(err(
                 format!("car{n} does not exist: the scenario has {len} followers"),
-                Some(format!("use car1..car{len}")),
+                Some(if len == 0 {
+                    "give the followers first, e.g. followers.count=3".to_string()
+                } else {
+                    format!("use car1..car{len}")
+                }),
+            ));
+        };
+        let DeValue::Table(t) = car.get_mut() else {
+            return Err(err(
+                format!("car{n} in the scenario is not a [[car]] table"),
+                None,
             ));
         };
         table = t;
@@ -531,12 +699,22 @@ fn apply_override<'a>(
     Ok(())
 }
 
+/// Most dot-separated parts in a `--set` key (`leader.profile.amplitude` has 3).
+const MAX_KEY_DEPTH: usize = 8;
+
 /// Tables a dotted `--set` key may start with (anything else names an attack).
 const TOP_LEVEL_TABLES: [&str; 6] = ["leader", "followers", "gains", "limits", "broken", "car"];
 
+/// A float as TOML writes it (`nan`, `inf`, `-inf`; Rust prints `NaN`).
 fn format_float(x: f64) -> String {
+    if x.is_nan() {
+        return "nan".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf" } else { "-inf" }.into();
+    }
     let s = format!("{x:?}");
-    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
+    if s.contains('.') || s.contains('e') {
         s
     } else {
         format!("{s}.0")
@@ -588,6 +766,24 @@ impl Ctx<'_> {
         }
     }
 
+    /// One of an enum's kebab-case names, or `default` when not given.
+    fn choice<T: serde::de::DeserializeOwned>(
+        &self,
+        v: &Option<S<String>>,
+        field: &str,
+        default: T,
+    ) -> Result<T, ScenarioError> {
+        use serde::de::IntoDeserializer;
+        let Some(v) = v else { return Ok(default) };
+        let d: de::value::StrDeserializer<'_, de::value::Error> =
+            v.get_ref().as_str().into_deserializer();
+        T::deserialize(d).map_err(|e| {
+            let msg = e.to_string();
+            let help = suggestion(&msg);
+            self.err(v.span(), field, msg, help)
+        })
+    }
+
     fn param(&self, v: &S<RawParam>, field: &str) -> Result<Param, ScenarioError> {
         check_param(v.get_ref().0).map_err(|m| self.err(v.span(), field, m, None))
     }
@@ -621,16 +817,32 @@ fn on_grid(c: &Ctx, v: f64, h: f64, span: Range<usize>, field: &str) -> Result<u
         ));
     }
     if (n - n.round()).abs() > 1e-9 * n.abs().max(1.0) {
-        let below = n.floor() * h;
-        let above = n.ceil() * h;
         return Err(c.err(
             span,
             field,
             format!("{v} s is not on the step grid of h = {h} s"),
-            Some(format!("use a multiple of h, e.g. {below} or {above}")),
+            Some(format!(
+                "use a multiple of h, e.g. {} or {}",
+                grid_time(n.floor(), h),
+                grid_time(n.ceil(), h)
+            )),
         ));
     }
     Ok(n.round() as u64)
+}
+
+/// Step `k`'s time k h as the shortest decimal that is still on the grid
+/// (10.6, not 10.600000000000001), for hints a user can paste back.
+fn grid_time(k: f64, h: f64) -> String {
+    let t = k * h;
+    for digits in 0..=17 {
+        let s = format!("{t:.digits$}");
+        let back: f64 = s.parse().unwrap_or(f64::NAN);
+        if ((back / h) - k).abs() <= 1e-9 * k.abs().max(1.0) {
+            return s;
+        }
+    }
+    format!("{t}")
 }
 
 /// Authors' leader (model.md).
@@ -647,53 +859,64 @@ fn default_profile() -> Profile {
 
 fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     let c = Ctx { map };
+    // Whole-scenario errors with nothing more precise to blame point at the file's start.
     let whole = 0..0;
     let h = raw.h.as_ref().map_or(Ok(0.1), |v| c.positive(v, "h"))?;
     let horizon = raw
         .horizon
         .as_ref()
         .map_or(Ok(100.0), |v| c.positive(v, "T"))?;
-    let hspan = raw.horizon.as_ref().map_or(whole.clone(), |v| v.span());
+    // The step count is T/h: blame T when given, unless only h came from --set
+    // (the user just changed it); blame h when T is the default.
+    let from_set = |span: Range<usize>| matches!(map.origin(Some(span)), Origin::Set { .. });
+    let (hspan, hfield) = match (&raw.horizon, &raw.h) {
+        (Some(t), Some(h)) if from_set(h.span()) && !from_set(t.span()) => (h.span(), "h"),
+        (Some(t), _) => (t.span(), "T"),
+        (None, Some(h)) => (h.span(), "h"),
+        (None, None) => (whole.clone(), "T"),
+    };
     let n = horizon / h;
     if (n - n.round()).abs() > 1e-9 * n.max(1.0) {
         return Err(c.err(
             hspan,
-            "T",
+            hfield,
             format!(
-                "the horizon {horizon} s is not a whole number of steps of h = {h} s ({n} steps)"
+                "the horizon T = {horizon} s is not a whole number of steps of h = {h} s ({n} steps)"
             ),
-            Some(format!("use T = {} or T = {}", n.floor() * h, n.ceil() * h)),
+            Some(if n.floor() >= 1.0 {
+                format!(
+                    "use T = {} or T = {}",
+                    grid_time(n.floor(), h),
+                    grid_time(n.ceil(), h)
+                )
+            } else {
+                format!("use T = {}", grid_time(n.ceil(), h))
+            }),
         ));
     }
     if n.round() < 1.0 {
         return Err(c.err(
             hspan,
-            "T",
-            format!("the horizon {horizon} s is shorter than one step h = {h} s"),
+            hfield,
+            format!("the horizon T = {horizon} s is shorter than one step h = {h} s"),
             None,
         ));
     }
     if n.round() > MAX_STEPS as f64 {
         return Err(c.err(
             hspan,
-            "T",
+            hfield,
             format!(
-                "{} steps is more than this tool holds (at most {MAX_STEPS} steps)",
+                "T / h = {} steps is more than this tool holds (at most {MAX_STEPS} steps)",
                 n.round()
             ),
             Some("increase h or shorten T".into()),
         ));
     }
     let steps = n.round() as usize;
-    let master = raw.master.as_ref().map_or(Master::Jacobi, |m| *m.get_ref());
-    let integrator = raw
-        .integrator
-        .as_ref()
-        .map_or(Integrator::Euler, |m| *m.get_ref());
-    let precision = raw
-        .precision
-        .as_ref()
-        .map_or(Precision::F64, |m| *m.get_ref());
+    let master = c.choice(&raw.master, "master", Master::Jacobi)?;
+    let integrator = c.choice(&raw.integrator, "integrator", Integrator::Euler)?;
+    let precision = c.choice(&raw.precision, "precision", Precision::F64)?;
     let f32 = precision == Precision::F32Cacc;
 
     // Leader.
@@ -773,21 +996,21 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         }
         (Some((n, _)), _) => n,
         (None, 0) => {
-            return Err(map.error(
-                None,
-                None,
-                "the scenario has no followers",
+            return Err(c.err(
+                fol.map_or(whole.clone(), |f| f.span()),
+                "followers",
+                "the scenario has no followers: expected [followers] count = N or [[car]] tables, found neither",
                 Some("add [followers] count = N, or one [[car]] table per follower".to_string()),
             ))
         }
         (None, k) => k,
     };
     if n_cars > MAX_FOLLOWERS {
-        return Err(map.error(
-            None,
-            None,
+        return Err(c.err(
+            cars_raw[MAX_FOLLOWERS].span(),
+            &format!("car{}", MAX_FOLLOWERS + 1),
             format!("{n_cars} followers is more than this tool holds (at most {MAX_FOLLOWERS})"),
-            None,
+            Some(format!("this is [[car]] table {}", MAX_FOLLOWERS + 1)),
         ));
     }
     let f = fol.map(|f| f.get_ref());
@@ -814,12 +1037,47 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         None => None,
     };
 
+    // Where each default comes from, to blame it when a value derived from it overflows.
+    let fol_span = fol.map_or(whole.clone(), |f| f.span());
+    let given = |v: Option<&S<f64>>, field: &str, otherwise: &Length| -> Length {
+        v.map_or(otherwise.clone(), |v| Length {
+            value: *v.get_ref(),
+            span: v.span(),
+            field: field.to_string(),
+        })
+    };
+    let def_length = given(
+        f.and_then(|f| f.length.as_ref()),
+        "followers.length",
+        &Length {
+            value: def_len,
+            span: fol_span.clone(),
+            field: "followers".into(),
+        },
+    );
+    let mut prec = given(
+        raw.leader
+            .as_ref()
+            .and_then(|l| l.get_ref().length.as_ref()),
+        "leader.length",
+        &Length {
+            value: leader.length,
+            span: whole.clone(),
+            field: "leader".into(),
+        },
+    );
+    let spacing_at = match f.and_then(|f| f.spacing.as_ref()) {
+        Some(v) => (v.span(), "followers.spacing"),
+        None => (fol_span.clone(), "followers"),
+    };
+
     let mut cars = Vec::with_capacity(n_cars);
     let mut gains = Vec::with_capacity(n_cars);
     let mut target_spacing = Vec::with_capacity(n_cars);
     for i in 0..n_cars {
         let rc = cars_raw.get(i).map(|r| r.get_ref());
-        let field = |f: &str| format!("car[{}].{f}", i + 1);
+        // Named as `--set` addresses it.
+        let field = |f: &str| format!("car{}.{f}", i + 1);
         let length = match rc.and_then(|r| r.length.as_ref()) {
             Some(v) => c.positive(v, &field("length"))?,
             None => def_len,
@@ -831,28 +1089,53 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         };
         let x0 = match rc.and_then(|r| r.x0.as_ref()) {
             Some(v) => c.param(v, &field("x0"))?,
-            None => Param::Point(match (i, first_x0) {
-                (0, Some(x)) => x,
-                _ => prev_x0 - spacing,
-            }),
+            None => {
+                let x = match (i, first_x0) {
+                    (0, Some(x)) => x,
+                    _ => prev_x0 - spacing,
+                };
+                if !x.is_finite() {
+                    return Err(c.err(
+                        spacing_at.0.clone(),
+                        spacing_at.1,
+                        format!(
+                            "car{}'s default position, the previous vehicle's {prev_x0} minus the spacing {spacing}, is not a finite number",
+                            i + 1
+                        ),
+                        Some(format!("give car{}.x0, or a smaller spacing", i + 1)),
+                    ));
+                }
+                Param::Point(x)
+            }
         };
         let v0 = match rc.and_then(|r| r.v0.as_ref()) {
             Some(v) => c.param(v, &field("v0"))?,
             None => def_v0,
         };
-        let prec_len = if i == 0 {
-            leader.length
-        } else {
-            cars[i - 1].length
-        };
-        let merged = merge_gains(
-            &global_gains,
-            rc.and_then(|r| r.gains.as_ref()).map(|g| g.get_ref()),
-        );
-        let g = compile_gains(&c, &merged, prec_len, f32, i)?;
-        target_spacing
-            .push(prec_len + opt_f64(&c, &merged.d, &format!("car{}.gains.d", i + 1), 15.0)?);
+        let own = rc.and_then(|r| r.gains.as_ref()).map(|g| g.get_ref());
+        let merged = merge_gains(&global_gains, own);
+        let g = compile_gains(&c, &merged, own, &prec, f32, i)?;
+        let d = opt_f64(&c, &merged.d, "gains.d", 15.0)?;
+        let target = prec.value + d;
+        if !target.is_finite() {
+            return Err(c.err(
+                prec.span.clone(),
+                &prec.field,
+                format!(
+                    "car{}'s target spacing, the length {} plus the gap d = {d}, is not a finite number",
+                    i + 1,
+                    prec.value
+                ),
+                None,
+            ));
+        }
+        target_spacing.push(target);
         gains.push(g);
+        prec = given(
+            rc.and_then(|r| r.length.as_ref()),
+            &field("length"),
+            &def_length,
+        );
         cars.push(Car { x0, v0, length });
     }
 
@@ -888,10 +1171,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         followers: n_cars,
         attacks: 0,
     };
-    let wiring = raw
-        .wiring
-        .as_ref()
-        .map_or(Wiring::Authors, |w| *w.get_ref());
+    let wiring = c.choice(&raw.wiring, "wiring", Wiring::Authors)?;
     let mut car_accel: Vec<Option<u32>> = vec![None; n_cars];
     let mut cacc_in: Vec<[Option<u32>; 8]> = vec![[None; 8]; n_cars];
     if wiring == Wiring::Authors {
@@ -927,7 +1207,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
             .map_err(|(m, h)| c.err(conn.span(), &field, m, h))?;
         if let Some(prev) = explicit.get(&to) {
             let at = match map.origin(Some(prev.clone())) {
-                crate::error::Origin::File { line, .. } => format!(" (line {line})"),
+                Origin::File { line, .. } => format!(" (line {line})"),
                 _ => String::new(),
             };
             return Err(c.err(
@@ -977,14 +1257,27 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     // Attacks, in file order; each reroutes one existing connection through itself.
     let raw_attacks = raw.attack.as_deref().unwrap_or(&[]);
     if raw_attacks.len() > MAX_ATTACKS {
-        return Err(map.error(
-            None,
-            None,
+        return Err(c.err(
+            raw_attacks[MAX_ATTACKS].span(),
+            &format!("attack[{}]", MAX_ATTACKS + 1),
             format!(
                 "{} attacks is more than this tool holds (at most {MAX_ATTACKS})",
                 raw_attacks.len()
             ),
-            None,
+            Some(format!("this is [[attack]] table {}", MAX_ATTACKS + 1)),
+        ));
+    }
+    // Each attack's schedule holds a bit per step and is built here: bound the total.
+    if let Some(extra) = raw_attacks.get(MAX_ATTACK_STEPS / steps) {
+        return Err(c.err(
+            extra.span(),
+            &format!("attack[{}]", MAX_ATTACK_STEPS / steps + 1),
+            format!(
+                "{} attacks over {steps} steps is more than this tool holds (steps x attacks at most {MAX_ATTACK_STEPS}, so at most {} at this h and T)",
+                raw_attacks.len(),
+                MAX_ATTACK_STEPS / steps
+            ),
+            Some("increase h, shorten T, or use fewer attacks".into()),
         ));
     }
     let m_att = raw_attacks.len();
@@ -1042,14 +1335,12 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
             }
         };
         let field = |f: &str| format!("{name}.{f}");
-        let kind = ra
-            .kind
-            .as_ref()
-            .map_or(AttackKind::Permanent, |k| *k.get_ref());
-        let semantics = ra
-            .semantics
-            .as_ref()
-            .map_or(AttackSemantics::AuthorsFmu, |k| *k.get_ref());
+        let kind = c.choice(&ra.kind, &field("kind"), AttackKind::Permanent)?;
+        let semantics = c.choice(
+            &ra.semantics,
+            &field("semantics"),
+            AttackSemantics::AuthorsFmu,
+        )?;
         let at = match &ra.attack_time {
             Some(v) => c.param(v, &field("attack_time"))?,
             None if kind == AttackKind::None => Param::Point(0.0),
@@ -1292,20 +1583,35 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     };
 
     let mut properties = Vec::new();
-    for p in raw.property.iter().flatten() {
+    for (i, p) in raw.property.iter().flatten().enumerate() {
         let p = p.get_ref();
         let name = p.name.get_ref().clone();
+        let field = |f: &str| format!("property[{}].{f}", i + 1);
+        check_property_name(&c, &p.name, &field("name"))?;
         if properties.iter().any(|q: &PropertySource| q.name == name) {
             return Err(c.err(
                 p.name.span(),
-                "property.name",
+                &field("name"),
                 format!("two properties are named `{name}`"),
-                None,
+                Some("give every property its own name".into()),
+            ));
+        }
+        // Syntax now, with the file position; signals and names are resolved against the model later.
+        let formula = p.formula.get_ref();
+        if let Err(e) = crate::property::parse(formula) {
+            return Err(c.err(
+                p.formula.span(),
+                &field("formula"),
+                format!(
+                    "the formula of `{name}` does not parse: column {}: {}",
+                    e.column, e.message
+                ),
+                e.help,
             ));
         }
         properties.push(PropertySource {
             name,
-            formula: p.formula.get_ref().clone(),
+            formula: formula.clone(),
         });
     }
 
@@ -1341,6 +1647,42 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     })
 }
 
+/// A scenario property's name must be one other formulas can refer to, and not a built-in's.
+fn check_property_name(c: &Ctx, name: &S<String>, field: &str) -> Result<(), ScenarioError> {
+    let s = name.get_ref();
+    if crate::property::BUILTINS.iter().any(|b| b.0 == s) {
+        return Err(c.err(
+            name.span(),
+            field,
+            format!(
+                "`{s}` is the name of a built-in property; a scenario property cannot shadow it"
+            ),
+            Some("give your property another name".into()),
+        ));
+    }
+    if !crate::property::is_property_name(s) {
+        // A word-shaped name that is still refused is one of the language's keywords.
+        let word = s.split('-').all(|seg| {
+            !seg.is_empty()
+                && seg
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+        }) && s.starts_with(|ch: char| ch.is_ascii_alphabetic() || ch == '_');
+        let msg = if word {
+            format!("expected a property name, found the keyword `{s}`")
+        } else {
+            format!("expected a property name, found `{s}`")
+        };
+        return Err(c.err(
+            name.span(),
+            field,
+            msg,
+            Some("use letters, digits, _ and single inner dashes, starting with a letter or _ (e.g. `safe-gap`), so that formulas can refer to it".into()),
+        ));
+    }
+    Ok(())
+}
+
 /// Output indices of leader/car/cacc ports do not move when attacks are added (they come last).
 fn remap(s: u32, _before: Layout, _after: Layout) -> u32 {
     s
@@ -1349,7 +1691,11 @@ fn remap(s: u32, _before: Layout, _after: Layout) -> u32 {
 fn compile_profile(c: &Ctx, p: &S<RawProfile>) -> Result<Profile, ScenarioError> {
     let span = p.span();
     let p = p.get_ref();
-    let kind = *p.kind.get_ref();
+    let kind: ProfileKind = c.choice(
+        &Some(p.kind.clone()),
+        "leader.profile.kind",
+        ProfileKind::Sine,
+    )?;
     let reject = |present: bool, name: &str, s: Range<usize>| -> Result<(), ScenarioError> {
         if present {
             Err(c.err(
@@ -1567,51 +1913,103 @@ fn merge_gains(global: &RawGains, car: Option<&RawGains>) -> RawGains {
     m
 }
 
+/// The length of a vehicle and where it was given, for errors about its use.
+#[derive(Clone)]
+struct Length {
+    value: f64,
+    span: Range<usize>,
+    field: String,
+}
+
 fn compile_gains(
     c: &Ctx,
     g: &RawGains,
-    prec_len: f64,
+    own: Option<&RawGains>,
+    prec: &Length,
     f32: bool,
     car: usize,
 ) -> Result<Gains, ScenarioError> {
-    let field = |f: &str| format!("car{}.gains.{f}", car + 1);
-    let r = |x: f64| if f32 { x as f32 as f64 } else { x };
+    // Blame the table a gain came from: the car's own [car.gains] or the global [gains].
+    let field = |f: &str| {
+        if own.is_some_and(|o| o.get(f).is_some()) {
+            format!("car{}.gains.{f}", car + 1)
+        } else {
+            format!("gains.{f}")
+        }
+    };
+    // A given value, finite and (for the float32 controller) within float32's range.
+    let value = |v: &S<f64>, f: &str| -> Result<f64, ScenarioError> {
+        let x = c.finite(v, &field(f))?;
+        if !f32 {
+            return Ok(x);
+        }
+        let y = x as f32 as f64;
+        if y.is_finite() {
+            Ok(y)
+        } else {
+            Err(c.err(
+                v.span(),
+                &field(f),
+                format!(
+                    "expected a number within float32's range (|x| <= {}), found {x}",
+                    f32::MAX
+                ),
+                Some(
+                    "precision = \"f32-cacc\" keeps the controller's parameters in float32".into(),
+                ),
+            ))
+        }
+    };
+    let opt = |f: &str, default: f64| -> Result<f64, ScenarioError> {
+        match g.get(f) {
+            Some(v) => value(v, f),
+            None if f32 => Ok(default as f32 as f64),
+            None => Ok(default),
+        }
+    };
     let direct = [&g.a1, &g.a2, &g.a3, &g.a4, &g.a5];
     let given = direct.iter().filter(|a| a.is_some()).count();
     let a = if given > 0 {
-        if let Some(x) = [&g.c1, &g.xi, &g.wn].into_iter().flatten().next() {
+        if let Some((name, x)) = ["C1", "xi", "wn"]
+            .into_iter()
+            .find_map(|f| g.get(f).map(|x| (f, x)))
+        {
             return Err(c.err(
                 x.span(),
-                &field("C1"),
+                &field(name),
                 "give either C1/xi/wn or a1..a5, not both",
-                None,
+                Some(format!("drop {name}, or drop a1..a5")),
             ));
         }
         if given < 5 {
-            let s = direct
+            let (k, s) = direct
                 .iter()
-                .find_map(|v| v.as_ref())
-                .map(|v| v.span())
-                .unwrap_or(0..0);
+                .enumerate()
+                .find_map(|(k, v)| v.as_ref().map(|v| (k, v.span())))
+                .unwrap_or((0, 0..0));
+            let missing: Vec<String> = (1..=5)
+                .filter(|k| direct[k - 1].is_none())
+                .map(|k| format!("a{k}"))
+                .collect();
             return Err(c.err(
                 s,
-                &field("a1"),
-                format!("the direct form needs all five gains a1..a5, found {given}"),
+                &field(&format!("a{}", k + 1)),
+                format!(
+                    "the direct form needs all five gains a1..a5, found {given} (missing {})",
+                    missing.join(", ")
+                ),
                 Some("the paper's formula is a1..a5 = (0.5, 0.5, 0, -K1, -K2)".into()),
             ));
         }
         let mut a = [0.0; 5];
-        for (k, v) in direct.iter().enumerate() {
-            a[k] = r(c.finite(
-                v.as_ref().expect("all five"),
-                &field(&format!("a{}", k + 1)),
-            )?);
+        for (k, ak) in a.iter_mut().enumerate() {
+            *ak = opt(&format!("a{}", k + 1), 0.0)?;
         }
         a
     } else {
-        let c1 = r(opt_f64(c, &g.c1, &field("C1"), 0.5)?);
-        let xi = r(opt_f64(c, &g.xi, &field("xi"), 1.0)?);
-        let wn = r(opt_f64(c, &g.wn, &field("wn"), 0.2)?);
+        let c1 = opt("C1", 0.5)?;
+        let xi = opt("xi", 1.0)?;
+        let wn = opt("wn", 0.2)?;
         if xi < 1.0 {
             let s = g.xi.as_ref().map_or(0..0, |v| v.span());
             return Err(c.err(
@@ -1625,21 +2023,70 @@ fn compile_gains(
         }
         // The authors' cacc(): computed in double from (float32) parameters.
         let opt3 = c1 * (xi + (xi * xi - 1.0).sqrt());
-        [
+        let a = [
             1.0 - c1,
             c1,
             -(2.0 * xi - opt3) * wn,
             -(opt3 * wn),
             -(wn * wn),
-        ]
+        ];
+        if a.iter().any(|x| !x.is_finite()) {
+            // The defaults give finite gains, so one of these was given.
+            let (name, span) = ["xi", "wn", "C1"]
+                .into_iter()
+                .find_map(|f| g.get(f).map(|v| (f, v.span())))
+                .unwrap_or(("xi", 0..0));
+            return Err(c.err(
+                span,
+                &field(name),
+                format!(
+                    "C1 = {c1}, xi = {xi}, wn = {wn} give gains that are not finite numbers: a1..a5 = {a:?}"
+                ),
+                Some("use smaller C1, xi and wn, or give a1..a5 directly".into()),
+            ));
+        }
+        a
     };
-    let d = opt_f64(c, &g.d, &field("d"), 15.0)?;
-    let len = opt_f64(c, &g.len, &field("len"), prec_len)?;
+    let len = opt("len", prec.value)?;
+    if !len.is_finite() {
+        return Err(c.err(
+            prec.span.clone(),
+            &prec.field,
+            format!(
+                "expected a length within float32's range (at most {}), found {}",
+                f32::MAX,
+                prec.value
+            ),
+            Some(format!(
+                "cacc{} takes it as `len` in float32 (precision = \"f32-cacc\"); or set gains.len",
+                car + 1
+            )),
+        ));
+    }
     Ok(Gains {
         a,
-        len: r(len),
-        d: r(d),
+        len,
+        d: opt("d", 15.0)?,
     })
+}
+
+impl RawGains {
+    /// The field named as in the file (`C1`, `a3`, ...).
+    fn get(&self, name: &str) -> Option<&S<f64>> {
+        match name {
+            "C1" => self.c1.as_ref(),
+            "xi" => self.xi.as_ref(),
+            "wn" => self.wn.as_ref(),
+            "a1" => self.a1.as_ref(),
+            "a2" => self.a2.as_ref(),
+            "a3" => self.a3.as_ref(),
+            "a4" => self.a4.as_ref(),
+            "a5" => self.a5.as_ref(),
+            "d" => self.d.as_ref(),
+            "len" => self.len.as_ref(),
+            _ => None,
+        }
+    }
 }
 
 /// Names of units and ports for parsing and messages.
@@ -1659,7 +2106,8 @@ impl Names {
 
     fn car_index(&self, unit: &str, prefix: &str) -> Option<usize> {
         let n: usize = unit.strip_prefix(prefix)?.parse().ok()?;
-        (n >= 1).then_some(n - 1)
+        // `car0` is no unit (cars count from 1); `then_some(n - 1)` would underflow first.
+        n.checked_sub(1)
     }
 
     fn units_help(&self) -> String {
@@ -1734,6 +2182,12 @@ impl Names {
         cands.extend(self.attacks.iter().cloned());
         let help = did_you_mean(unit, cands.iter().map(String::as_str))
             .map_or_else(|| self.units_help(), |c| format!("did you mean `{c}`?"));
+        if unit == "car0" || unit == "cacc0" {
+            return (
+                format!("there is no unit `{unit}`: cars and controllers are numbered from 1"),
+                Some(self.units_help()),
+            );
+        }
         (format!("there is no unit `{unit}`"), Some(help))
     }
 
@@ -2012,13 +2466,13 @@ value = -14
         let e = err(PAPER, &[("attack1.vaule", "3")]);
         assert_eq!(
             e.origin,
-            crate::error::Origin::Set {
+            Origin::Set {
                 key: "attack1.vaule".into()
             }
         );
         assert!(e.to_string().contains("did you mean `value`"), "{e}");
         let e = err(PAPER, &[("h", "-1")]);
-        assert_eq!(e.origin, crate::error::Origin::Set { key: "h".into() });
+        assert_eq!(e.origin, Origin::Set { key: "h".into() });
         let e = err(PAPER, &[("attack2.value", "1")]);
         assert!(
             e.message.contains("no attack or table is named `attack2`"),
@@ -2029,7 +2483,7 @@ value = -14
         let e = err(PAPER, &[("attack1.value", "[1, 2, 3]")]);
         assert_eq!(
             e.origin,
-            crate::error::Origin::Set {
+            Origin::Set {
                 key: "attack1.value".into()
             }
         );
@@ -2052,7 +2506,7 @@ value = -14
     #[test]
     fn located_errors() {
         let e = err("h = 0.1\nT = 100.05\n[followers]\ncount = 3\n", &[]);
-        assert_eq!(e.origin, crate::error::Origin::File { line: 2, column: 5 });
+        assert_eq!(e.origin, Origin::File { line: 2, column: 5 });
         assert!(e.message.contains("not a whole number of steps"), "{e}");
         let e = err("[followers]\ncount = 0\n", &[]);
         assert!(e.message.contains("at least one follower"), "{e}");
@@ -2060,7 +2514,7 @@ value = -14
         assert!(e.message.contains("no followers"), "{e}");
         let e = err("[followers]\ncount = 3\n[[attack]]\non = \"car1.x -> cacc3.x_prec\"\nattack_time = 10\nvalue = 1\n", &[]);
         assert!(e.message.contains("cacc3.x_prec is fed by car2.x"), "{e}");
-        assert_eq!(e.origin, crate::error::Origin::File { line: 4, column: 6 });
+        assert_eq!(e.origin, Origin::File { line: 4, column: 6 });
         let e = err("[followers]\ncount = 3\n[[attack]]\non = \"car1.x -> cacc2.x_perc\"\nattack_time = 10\nvalue = 1\n", &[]);
         assert!(e.to_string().contains("did you mean `cacc2.x_prec`"), "{e}");
         let e = err("[followers]\ncount = 3\n[[attack]]\non = \"car1.x -> cacc2.x_prec\"\nattack_time = 10.05\nvalue = 1\n", &[]);
