@@ -4,7 +4,9 @@
 
 pub mod affine;
 pub mod engine;
+pub mod export;
 pub mod interval;
+pub mod plot;
 pub mod spec;
 pub mod verify;
 

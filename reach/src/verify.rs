@@ -221,6 +221,10 @@ pub struct VerifyReport {
     pub tube: Option<Flowpipe>,
 }
 
+/// An undecided box whose certified bound is below minus this (in the atom's
+/// units, metres for gaps) has an enclosure blown far beyond the model's scale.
+pub const WRAPPING_BOUND: f64 = 1e3;
+
 /// Largest number of attack-start combinations enumerated.
 pub const MAX_START_CHOICES: usize = 100_000;
 
@@ -427,7 +431,7 @@ pub fn verify_with_progress<S: Spec>(
                 }
                 report.undecided.push(Undecided {
                     subbox: b,
-                    margin: check.margin,
+                    margin: undecided_bound(&check, &fp.atoms),
                     atom: check.critical.map(|c| c.0),
                     time: check.critical.map(|c| model.time(c.1)),
                 });
@@ -448,6 +452,23 @@ pub fn verify_with_progress<S: Spec>(
     Ok(report)
 }
 
+/// The certified robustness lower bound of an undecided box: the bound of its
+/// critical atom at the critical step (the check states a margin only when TRUE).
+fn undecided_bound(check: &Check, atoms: &Tube) -> f64 {
+    match check.critical {
+        Some((a, k)) if !check.margin.is_finite() && k < atoms.steps => {
+            let (lo, hi) = atoms.get(k, a);
+            let b = if check.minimize { lo } else { -hi };
+            if b.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                b
+            }
+        }
+        _ => check.margin,
+    }
+}
+
 fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
     let worst = r
         .undecided
@@ -464,11 +485,21 @@ fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
     };
     if let Some(w) = worst {
         if let (Some(a), Some(t)) = (w.atom, w.time) {
-            s += &format!(
-                "; the smallest certified bound is {:.6} (atom {a}) at t = {t} s",
-                w.margin
-            );
+            let b = if w.margin.abs() < 1e6 {
+                format!("{:.6}", w.margin)
+            } else {
+                format!("{:.3e}", w.margin)
+            };
+            s += &format!("; the smallest certified bound is {b} (atom {a}) at t = {t} s");
         }
+    }
+    // An interval bound thousands of metres off is the wrapping effect, not the box.
+    let diverged = r
+        .undecided
+        .iter()
+        .any(|u| u.atom.is_some() && (u.margin.is_nan() || u.margin <= -WRAPPING_BOUND));
+    if r.domain == DomainKind::Interval.name() && diverged {
+        s += "; the interval enclosure diverges (the wrapping effect: an interval box of the state widens by a constant factor at every step, so its bounds grow exponentially with the horizon and no practical bisection recovers them); --domain affine keeps the correlations";
     }
     if m.precision == platoon_model::Precision::F32Cacc || m.limits.is_some() {
         s += "; the model has nonlinear parts (float32 rounding or actuator limits), enclosed with extra error terms";
