@@ -1,1 +1,152 @@
-fn main() {}
+//! Reachability speed (release, one core): one verify of a paper cell over the
+//! 100 s horizon with affine forms (target < 10 ms), the same with intervals,
+//! the certified threshold of a cell, the whole 12-cell threshold study, and a
+//! 100-follower platoon with an each-step attacker on one connection (target
+//! < 1 s).
+//!
+//! `cargo bench -p platoon-reach`
+
+use divan::{black_box, Bencher};
+use platoon_model::property::{resolve, Property};
+use platoon_model::Model;
+use platoon_reach::threshold::{threshold, ThresholdOptions};
+use platoon_reach::verify::{verify, DomainKind, VerifyOptions};
+
+fn main() {
+    divan::main();
+}
+
+const CELLS: [(&str, &str, f64); 12] = [
+    (
+        "speed-plus-permanent",
+        include_str!("../../specs/paper/speed-plus-permanent.toml"),
+        14.0,
+    ),
+    (
+        "speed-plus-periodic",
+        include_str!("../../specs/paper/speed-plus-periodic.toml"),
+        14.0,
+    ),
+    (
+        "speed-minus-permanent",
+        include_str!("../../specs/paper/speed-minus-permanent.toml"),
+        -8.0,
+    ),
+    (
+        "speed-minus-periodic",
+        include_str!("../../specs/paper/speed-minus-periodic.toml"),
+        -8.0,
+    ),
+    (
+        "acceleration-plus-permanent",
+        include_str!("../../specs/paper/acceleration-plus-permanent.toml"),
+        2.5,
+    ),
+    (
+        "acceleration-plus-periodic",
+        include_str!("../../specs/paper/acceleration-plus-periodic.toml"),
+        2.5,
+    ),
+    (
+        "acceleration-minus-permanent",
+        include_str!("../../specs/paper/acceleration-minus-permanent.toml"),
+        -9.0,
+    ),
+    (
+        "acceleration-minus-periodic",
+        include_str!("../../specs/paper/acceleration-minus-periodic.toml"),
+        -9.0,
+    ),
+    (
+        "position-plus-permanent",
+        include_str!("../../specs/paper/position-plus-permanent.toml"),
+        40.0,
+    ),
+    (
+        "position-plus-periodic",
+        include_str!("../../specs/paper/position-plus-periodic.toml"),
+        40.0,
+    ),
+    (
+        "position-minus-permanent",
+        include_str!("../../specs/paper/position-minus-permanent.toml"),
+        -14.0,
+    ),
+    (
+        "position-minus-periodic",
+        include_str!("../../specs/paper/position-minus-periodic.toml"),
+        -14.0,
+    ),
+];
+
+/// A paper cell with its value widened to [0, probe] (or [probe, 0]).
+fn cell(i: usize) -> (Model, Property) {
+    let (name, text, probe) = CELLS[i];
+    let range = if probe > 0.0 {
+        format!("[0, {probe}]")
+    } else {
+        format!("[{probe}, 0]")
+    };
+    let m = platoon_model::load(name, text, &[("attack1.value".into(), range)])
+        .expect("paper cells load");
+    let p = resolve("no-collision", &m).expect("built-in");
+    (m, p)
+}
+
+/// Verify one paper cell (value in [0, probe]) with affine forms: PROVED or REFUTED.
+#[divan::bench(args = [0, 2, 6, 10])]
+fn verify_paper_cell_affine(bencher: Bencher, i: usize) {
+    let (m, p) = cell(i);
+    let opts = VerifyOptions::default();
+    bencher.bench_local(|| black_box(verify(black_box(&m), &p, &opts).expect("verifies")));
+}
+
+/// The same with the interval domain (no refinement): the baseline, UNKNOWN on 100 s.
+#[divan::bench(args = [0, 10])]
+fn verify_paper_cell_interval(bencher: Bencher, i: usize) {
+    let (m, p) = cell(i);
+    let opts = VerifyOptions::default()
+        .domain(DomainKind::Interval)
+        .max_splits(0);
+    bencher.bench_local(|| black_box(verify(black_box(&m), &p, &opts).expect("verifies")));
+}
+
+/// The certified threshold of one cell (eps = 1e-3).
+#[divan::bench(args = [0, 6, 9])]
+fn threshold_paper_cell(bencher: Bencher, i: usize) {
+    let (name, text, _) = CELLS[i];
+    let m = platoon_model::load(name, text, &[]).expect("loads");
+    let p = resolve("no-collision", &m).expect("built-in");
+    let opts = ThresholdOptions::default();
+    bencher.bench_local(|| black_box(threshold(black_box(&m), &p, 0, &opts).expect("threshold")));
+}
+
+/// All 12 certified thresholds of the paper's study, one after the other (one core).
+#[divan::bench(sample_count = 10)]
+fn threshold_all_12_cells(bencher: Bencher) {
+    let models: Vec<(Model, Property)> = CELLS
+        .iter()
+        .map(|(name, text, _)| {
+            let m = platoon_model::load(name, text, &[]).expect("loads");
+            let p = resolve("no-collision", &m).expect("built-in");
+            (m, p)
+        })
+        .collect();
+    let opts = ThresholdOptions::default();
+    bencher.bench_local(|| {
+        for (m, p) in &models {
+            black_box(threshold(m, p, 0, &opts).expect("threshold"));
+        }
+    });
+}
+
+/// A 100-follower platoon, f64, an each-step attacker on cacc1.accdes -> cacc2.acc_prec
+/// choosing any value in [-0.5, 0.5] m/s^2 at every step from 10 s: PROVED.
+#[divan::bench(sample_count = 5)]
+fn verify_100_followers_each_step(bencher: Bencher) {
+    let text = "name = \"big\"\nh = 0.1\nT = 100\nprecision = \"f64\"\n[followers]\ncount = 100\nv0 = 10\n[[attack]]\non = \"cacc1.accdes -> cacc2.acc_prec\"\nkind = \"permanent\"\nattack_time = 10\nvalue = { each_step = [-0.5, 0.5] }\n";
+    let m = platoon_model::load("big", text, &[]).expect("loads");
+    let p = resolve("no-collision", &m).expect("built-in");
+    let opts = VerifyOptions::default();
+    bencher.bench_local(|| black_box(verify(&m, &p, &opts).expect("verifies")));
+}

@@ -22,6 +22,7 @@
 
 use inari::Interval;
 use platoon_model::Domain;
+use std::mem::MaybeUninit;
 use std::sync::Arc;
 
 /// 4u (1 + 2^-28) = 2^-51 (1 + 2^-28): the charge per general operation (module docs).
@@ -54,6 +55,19 @@ fn coefs(n: usize, fill: impl FnOnce(&mut [f64])) -> Arc<[f64]> {
         fill(g);
     }
     a
+}
+
+/// A fresh coefficient buffer of length `n` whose every element `fill` writes, with the
+/// sum of their magnitudes (one pass: the loops vectorise, nothing is zeroed first).
+#[inline]
+fn coefs_written(n: usize, fill: impl FnOnce(&mut [MaybeUninit<f64>]) -> f64) -> (Arc<[f64]>, f64) {
+    let mut a = Arc::<[f64]>::new_uninit_slice(n);
+    let s = match Arc::get_mut(&mut a) {
+        Some(g) => fill(g),
+        None => unreachable!("a fresh Arc is unique"),
+    };
+    // SAFETY: `fill` writes every element (each caller's loops cover 0..n exactly).
+    (unsafe { a.assume_init() }, s)
 }
 
 /// Rounds a non-negative bound upward with margin for the f64 operations that computed it.
@@ -145,22 +159,37 @@ impl Affine {
         let (xg, yg) = (&x.g[..], &y.g[..]);
         let n = xg.len().max(yg.len());
         let m = xg.len().min(yg.len());
-        let g = coefs(n, |g| {
+        let (g, s) = coefs_written(n, |g| {
             let (head, tail) = g.split_at_mut(m);
             let (xh, yh) = (&xg[..m], &yg[..m]);
-            for j in 0..m {
-                head[j] = a * xh[j] + b * yh[j];
+            let mut acc = [0.0f64; 4];
+            let full = m / 4 * 4;
+            for j in (0..full).step_by(4) {
+                for l in 0..4 {
+                    // One rounding less than a x + b y, inside the same error bound.
+                    let v = a.mul_add(xh[j + l], b * yh[j + l]);
+                    head[j + l].write(v);
+                    acc[l] += v.abs();
+                }
+            }
+            for j in full..m {
+                let v = a.mul_add(xh[j], b * yh[j]);
+                head[j].write(v);
+                acc[0] += v.abs();
             }
             let (k, rest) = if xg.len() > m {
                 (a, &xg[m..])
             } else {
                 (b, &yg[m..])
             };
-            for j in 0..tail.len().min(rest.len()) {
-                tail[j] = k * rest[j];
+            assert_eq!(tail.len(), rest.len());
+            for (o, &r) in tail.iter_mut().zip(rest) {
+                let v = k * r;
+                o.write(v);
+                acc[1] += v.abs();
             }
+            (acc[0] + acc[1]) + (acc[2] + acc[3])
         });
-        let s = Affine::sum_abs(&g);
         let (aa, ba) = (a.abs(), b.abs());
         let charge = rel_of(aa) * aa * x.mag() + rel_of(ba) * ba * y.mag() + (n as f64 + 2.0) * ETA;
         Affine {
@@ -175,16 +204,29 @@ impl Affine {
     #[inline]
     fn axpy_in_place(mut self, a: f64, x: &Affine) -> Affine {
         let aa = a.abs();
-        let charge =
-            REL * (self.mag() + aa * x.mag()) + (self.g.len().max(x.g.len()) as f64 + 2.0) * ETA;
+        let charge = REL_EXACT_PRODUCTS * self.mag()
+            + rel_of(aa) * aa * x.mag()
+            + (self.g.len().max(x.g.len()) as f64 + 2.0) * ETA;
         let Some(g) = Arc::get_mut(&mut self.g).filter(|g| g.len() >= x.g.len()) else {
             return Affine::comb(1.0, &self, a, x);
         };
-        let (gh, xh) = (&mut g[..x.g.len()], &x.g[..]);
-        for j in 0..xh.len() {
-            gh[j] += a * xh[j];
+        let n = x.g.len();
+        let (gh, xh) = (&mut g[..n], &x.g[..]);
+        let mut acc = [0.0f64; 4];
+        let full = n / 4 * 4;
+        for j in (0..full).step_by(4) {
+            for l in 0..4 {
+                let v = a.mul_add(xh[j + l], gh[j + l]);
+                gh[j + l] = v;
+                acc[l] += v.abs();
+            }
         }
-        self.s = Affine::sum_abs(g);
+        for j in full..n {
+            let v = a.mul_add(xh[j], gh[j]);
+            gh[j] = v;
+            acc[0] += v.abs();
+        }
+        self.s = (acc[0] + acc[1]) + (acc[2] + acc[3]) + Affine::sum_abs(&g[n..]);
         self.e = up(self.e + aa * x.e + charge);
         self.c += a * x.c;
         self

@@ -110,25 +110,34 @@ pub fn rebox(state: &mut [Affine], first: usize, n: usize, base: usize) {
     } else {
         None
     };
-    let q = q.unwrap_or_else(|| DMatrix::identity(n, n));
+    let slack = 1.0 + 1.0 / (1u64 << 40) as f64;
+    let Some(q) = q else {
+        // Axis-aligned: each state's slot coefficients and radius become its own symbol.
+        for (i, f) in states.iter_mut().enumerate() {
+            let b: f64 = c.row(i).iter().map(|x| x.abs()).sum::<f64>() * slack;
+            let mut v = f.g.to_vec();
+            v.resize(v.len().max(end), 0.0);
+            v[base..end].iter_mut().for_each(|x| *x = 0.0);
+            v[base + i] = b;
+            f.e = if b.is_finite() { 0.0 } else { f64::INFINITY };
+            f.s = Affine::sum_abs(&v);
+            f.g = v.into();
+        }
+        return;
+    };
     let m = q.transpose() * &c;
     let r: Vec<f64> = (0..n)
-        .map(|k| {
-            let s: f64 = m.row(k).iter().map(|x| x.abs()).sum();
-            s + s * (1.0 / (1u64 << 40) as f64)
-        })
+        .map(|k| m.row(k).iter().map(|x| x.abs()).sum::<f64>() * slack)
         .collect();
-    // Rigorous residual bound: |C - Q M| row sums, in outward-rounded arithmetic.
-    let pt = |x: f64| Interval::try_from((x, x)).unwrap_or(Interval::ENTIRE);
+    // Residual R = C - Q M: computed in f64, plus the rounding bound of that
+    // computation, γ_{n+2} (|C| + |Q||M|) with γ_k <= 2 k u; row sums of |Q||M| are |Q| r.
+    let fr = &c - &q * &m;
+    let gamma = 2.0 * (n as f64 + 2.0) * f64::EPSILON / 2.0;
     for (i, f) in states.iter_mut().enumerate() {
-        let mut res = 0.0f64;
-        for j in 0..2 * n {
-            let mut acc = pt(c[(i, j)]);
-            for k in 0..n {
-                acc = acc - pt(q[(i, k)]) * pt(m[(k, j)]);
-            }
-            res += acc.mag();
-        }
+        let approx: f64 = fr.row(i).iter().map(|x| x.abs()).sum();
+        let absc: f64 = c.row(i).iter().map(|x| x.abs()).sum();
+        let qm: f64 = (0..n).map(|k| q[(i, k)].abs() * r[k]).sum();
+        let res = (approx + gamma * (absc + qm)) * slack;
         let mut v = f.g.to_vec();
         v.resize(v.len().max(end), 0.0);
         let mut rounding = 0.0;
@@ -137,12 +146,8 @@ pub fn rebox(state: &mut [Affine], first: usize, n: usize, base: usize) {
             rounding += x.abs();
             v[base + k] = x;
         }
-        let e = res + rounding * (2.0 * f64::EPSILON);
-        f.e = if e.is_finite() {
-            e + e * (1.0 / (1u64 << 40) as f64)
-        } else {
-            f64::INFINITY
-        };
+        let e = (res + rounding * f64::EPSILON) * slack;
+        f.e = if e.is_finite() { e } else { f64::INFINITY };
         f.s = Affine::sum_abs(&v);
         f.g = v.into();
     }
