@@ -7,6 +7,7 @@
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
 use crate::error::{did_you_mean, Origin, ScenarioError, SourceMap};
 use crate::model::*;
+use crate::property::fmt_num;
 use serde::de::{self, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -410,7 +411,8 @@ fn check_shapes(map: &SourceMap, root: &DeTable) -> Result<(), ScenarioError> {
 /// `periodic` is the string "periodic", `.5` the number 0.5: what a shell user means.
 fn normalise_value(value: &str) -> String {
     let v = value.trim();
-    if v.is_empty() || DeValue::parse(v).is_ok() {
+    // What starts like an array, a table or a string was meant as TOML: let its error show.
+    if v.is_empty() || v.starts_with(['[', '{', '"', '\'']) || DeValue::parse(v).is_ok() {
         return v.to_string();
     }
     match v.parse::<f64>() {
@@ -721,6 +723,15 @@ fn format_float(x: f64) -> String {
     }
 }
 
+/// A number in a message: `1e300`, not three hundred digits ([`fmt_num`]).
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&fmt_num(self.0))
+    }
+}
+
 /// Locations of the pieces being compiled, for error messages.
 struct Ctx<'a> {
     map: &'a SourceMap,
@@ -746,7 +757,7 @@ impl Ctx<'_> {
             Err(self.err(
                 v.span(),
                 field,
-                format!("expected a finite number, found {x}"),
+                format!("expected a finite number, found {}", Num(x)),
                 None,
             ))
         }
@@ -760,7 +771,7 @@ impl Ctx<'_> {
             Err(self.err(
                 v.span(),
                 field,
-                format!("expected a number > 0, found {x}"),
+                format!("expected a number > 0, found {}", Num(x)),
                 None,
             ))
         }
@@ -791,13 +802,19 @@ impl Ctx<'_> {
 
 fn check_param(p: Param) -> Result<Param, String> {
     match p {
-        Param::Point(x) if !x.is_finite() => Err(format!("expected a finite number, found {x}")),
-        Param::Range(lo, hi) if !lo.is_finite() || !hi.is_finite() => {
-            Err(format!("expected finite bounds, found [{lo}, {hi}]"))
+        Param::Point(x) if !x.is_finite() => {
+            Err(format!("expected a finite number, found {}", Num(x)))
         }
-        Param::Range(lo, hi) if lo > hi => {
-            Err(format!("an interval needs lo <= hi, found [{lo}, {hi}]"))
-        }
+        Param::Range(lo, hi) if !lo.is_finite() || !hi.is_finite() => Err(format!(
+            "expected finite bounds, found [{}, {}]",
+            Num(lo),
+            Num(hi)
+        )),
+        Param::Range(lo, hi) if lo > hi => Err(format!(
+            "an interval needs lo <= hi, found [{}, {}]",
+            Num(lo),
+            Num(hi)
+        )),
         p => Ok(p),
     }
 }
@@ -812,7 +829,7 @@ fn on_grid(c: &Ctx, v: f64, h: f64, span: Range<usize>, field: &str) -> Result<u
         return Err(c.err(
             span,
             field,
-            format!("expected a time >= 0, found {v}"),
+            format!("expected a time >= 0, found {}", Num(v)),
             None,
         ));
     }
@@ -820,7 +837,7 @@ fn on_grid(c: &Ctx, v: f64, h: f64, span: Range<usize>, field: &str) -> Result<u
         return Err(c.err(
             span,
             field,
-            format!("{v} s is not on the step grid of h = {h} s"),
+            format!("{} s is not on the step grid of h = {} s", Num(v), Num(h)),
             Some(format!(
                 "use a multiple of h, e.g. {} or {}",
                 grid_time(n.floor(), h),
@@ -842,7 +859,7 @@ fn grid_time(k: f64, h: f64) -> String {
             return s;
         }
     }
-    format!("{t}")
+    Num(t).to_string()
 }
 
 /// Authors' leader (model.md).
@@ -881,7 +898,10 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
             hspan,
             hfield,
             format!(
-                "the horizon T = {horizon} s is not a whole number of steps of h = {h} s ({n} steps)"
+                "the horizon T = {} s is not a whole number of steps of h = {} s ({} steps)",
+                Num(horizon),
+                Num(h),
+                Num(n)
             ),
             Some(if n.floor() >= 1.0 {
                 format!(
@@ -898,7 +918,11 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         return Err(c.err(
             hspan,
             hfield,
-            format!("the horizon T = {horizon} s is shorter than one step h = {h} s"),
+            format!(
+                "the horizon T = {} s is shorter than one step h = {} s",
+                Num(horizon),
+                Num(h)
+            ),
             None,
         ));
     }
@@ -908,7 +932,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
             hfield,
             format!(
                 "T / h = {} steps is more than this tool holds (at most {MAX_STEPS} steps)",
-                n.round()
+                Num(n.round())
             ),
             Some("increase h or shorten T".into()),
         ));
@@ -1099,8 +1123,10 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
                         spacing_at.0.clone(),
                         spacing_at.1,
                         format!(
-                            "car{}'s default position, the previous vehicle's {prev_x0} minus the spacing {spacing}, is not a finite number",
-                            i + 1
+                            "car{}'s default position, the previous vehicle's {} minus the spacing {}, is not a finite number",
+                            i + 1,
+                            Num(prev_x0),
+                            Num(spacing)
                         ),
                         Some(format!("give car{}.x0, or a smaller spacing", i + 1)),
                     ));
@@ -1122,9 +1148,10 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
                 prec.span.clone(),
                 &prec.field,
                 format!(
-                    "car{}'s target spacing, the length {} plus the gap d = {d}, is not a finite number",
+                    "car{}'s target spacing, the length {} plus the gap d = {}, is not a finite number",
                     i + 1,
-                    prec.value
+                    Num(prec.value),
+                    Num(d)
                 ),
                 None,
             ));
@@ -1158,7 +1185,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
                 return Err(c.err(
                     span,
                     "limits",
-                    format!("accel_min = {lo} is above accel_max = {hi}"),
+                    format!("accel_min = {} is above accel_max = {}", Num(lo), Num(hi)),
                     None,
                 ));
             }
@@ -1361,8 +1388,9 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
                     v.span(),
                     &field("attack_time"),
                     format!(
-                        "the attack starts at {} s, after the horizon T = {horizon} s",
-                        at.hi()
+                        "the attack starts at {} s, after the horizon T = {} s",
+                        Num(at.hi()),
+                        Num(horizon)
                     ),
                     None,
                 ));
@@ -1375,8 +1403,25 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
                     return Err(c.err(
                         p.span(),
                         &field("period"),
-                        format!("a period of {x} s is shorter than one step h = {h} s"),
+                        format!(
+                            "a period of {} s is shorter than one step h = {} s",
+                            Num(x),
+                            Num(h)
+                        ),
                         None,
+                    ));
+                }
+                // Also keeps the listing's step arithmetic s + (c + 1) P far from overflow.
+                if x > horizon {
+                    return Err(c.err(
+                        p.span(),
+                        &field("period"),
+                        format!(
+                            "a period of {} s is longer than the horizon T = {} s",
+                            Num(x),
+                            Num(horizon)
+                        ),
+                        Some("with a period that long the attack never switches off: use kind = \"permanent\" or a shorter period".into()),
                     ));
                 }
                 on_grid(&c, x, h, p.span(), &field("period"))?;
@@ -1417,8 +1462,9 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
                         e.span(),
                         &field("end"),
                         format!(
-                            "the window ends at {x} s, before it starts at {} s",
-                            at.hi()
+                            "the window ends at {} s, before it starts at {} s",
+                            Num(x),
+                            Num(at.hi())
                         ),
                         None,
                     ));
@@ -1566,7 +1612,11 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
                         return Err(c.err(
                             w.span(),
                             "broken.window",
-                            format!("the window {x} s is longer than the horizon {horizon} s"),
+                            format!(
+                                "the window {} s is longer than the horizon {} s",
+                                Num(x),
+                                Num(horizon)
+                            ),
                             None,
                         ));
                     }
@@ -1726,7 +1776,7 @@ fn compile_profile(c: &Ctx, p: &S<RawProfile>) -> Result<Profile, ScenarioError>
                 return Err(c.err(
                     sp(&p.frequency),
                     "leader.profile.frequency",
-                    format!("expected a frequency >= 0 Hz, found {frequency}"),
+                    format!("expected a frequency >= 0 Hz, found {}", Num(frequency)),
                     None,
                 ));
             }
@@ -1855,7 +1905,7 @@ fn compile_profile(c: &Ctx, p: &S<RawProfile>) -> Result<Profile, ScenarioError>
                 return Err(c.err(
                     times.span(),
                     "leader.profile.times",
-                    format!("the first segment must start at 0, found {}", t[0]),
+                    format!("the first segment must start at 0, found {}", Num(t[0])),
                     None,
                 ));
             }
@@ -1951,8 +2001,9 @@ fn compile_gains(
                 v.span(),
                 &field(f),
                 format!(
-                    "expected a number within float32's range (|x| <= {}), found {x}",
-                    f32::MAX
+                    "expected a number within float32's range (|x| <= {}), found {}",
+                    format_args!("{:e}", f32::MAX),
+                    Num(x)
                 ),
                 Some(
                     "precision = \"f32-cacc\" keeps the controller's parameters in float32".into(),
@@ -2016,7 +2067,8 @@ fn compile_gains(
                 s,
                 &field("xi"),
                 format!(
-                    "the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {xi}"
+                    "the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {}",
+                    Num(xi)
                 ),
                 Some("or give the five gains a1..a5 directly".into()),
             ));
@@ -2040,7 +2092,11 @@ fn compile_gains(
                 span,
                 &field(name),
                 format!(
-                    "C1 = {c1}, xi = {xi}, wn = {wn} give gains that are not finite numbers: a1..a5 = {a:?}"
+                    "C1 = {}, xi = {}, wn = {} give gains that are not finite numbers: a1..a5 = [{}]",
+                    Num(c1),
+                    Num(xi),
+                    Num(wn),
+                    a.map(|x| Num(x).to_string()).join(", ")
                 ),
                 Some("use smaller C1, xi and wn, or give a1..a5 directly".into()),
             ));
@@ -2054,8 +2110,8 @@ fn compile_gains(
             &prec.field,
             format!(
                 "expected a length within float32's range (at most {}), found {}",
-                f32::MAX,
-                prec.value
+                format_args!("{:e}", f32::MAX),
+                Num(prec.value)
             ),
             Some(format!(
                 "cacc{} takes it as `len` in float32 (precision = \"f32-cacc\"); or set gains.len",

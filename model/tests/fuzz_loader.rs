@@ -642,7 +642,8 @@ name = "both"
 formula = "close and no-collision"
 "#;
 
-const COUNTED: &str = "[followers]\ncount = 4\n[[attack]]\non = \"cacc1.accdes -> cacc2.acc_prec\"\nattack_time = 10\nvalue = 2.5\n";
+/// Counted followers, and the paper listing's periodic automaton (integer step arithmetic).
+const COUNTED: &str = "[followers]\ncount = 4\n[[attack]]\non = \"cacc1.accdes -> cacc2.acc_prec\"\nkind = \"periodic\"\nsemantics = \"paper-listing\"\nattack_time = 10\nperiod = 1.5\nvalue = 2.5\n";
 
 fn spec() -> BoxedStrategy<&'static str> {
     prop_oneof![

@@ -484,12 +484,9 @@ fn derived_values_that_overflow_are_rejected() {
     );
     at(&e, 3, 6);
     assert_eq!(e.field.as_deref(), Some("gains.C1"));
-    says(
-        &e,
-        &[
-            "expected a number within float32's range",
-            "found 1000000000000000000000000000000000000000",
-        ],
+    assert_eq!(
+        e.message,
+        "expected a number within float32's range (|x| <= 3.4028235e38), found 1e39"
     );
     // Gains derived from huge parameters are not finite.
     let e = err("[gains]\nxi = 1e200\n[followers]\ncount = 1\n", &[]);
@@ -513,6 +510,10 @@ fn overrides_that_build_nothing_useful_are_rejected() {
         "car9 does not exist: the scenario has 3 followers"
     );
     helps(&e, "use car1..car3");
+    // Meant as TOML (it opens an array), so its TOML error shows, not "found a string".
+    let e = err(BASE, &[("attack1.value", "[1, 2")]);
+    set(&e, "attack1.value");
+    assert!(e.message.starts_with("not a TOML value: "), "{e}");
     let e = err(BASE, &[("h", "")]);
     set(&e, "h");
     assert_eq!(e.message, "the value is empty");
@@ -529,4 +530,36 @@ fn overrides_that_build_nothing_useful_are_rejected() {
     );
     let m = load("s.toml", BASE, &[("name".into(), "e\u{301}\u{7}".into())]).unwrap();
     assert_eq!(m.name, "e\u{301}\u{7}");
+}
+
+#[test]
+fn a_period_longer_than_the_horizon_is_rejected() {
+    // Regression: the paper listing's period arithmetic overflowed (a debug-build
+    // panic in Schedule::build) for a period of 1e300 s.
+    for semantics in ["paper-listing", "authors-fmu"] {
+        let text = BASE.replace(
+            "value = -14",
+            &format!(
+                "value = -14\nkind = \"periodic\"\nsemantics = \"{semantics}\"\nperiod = 1e300"
+            ),
+        );
+        let e = err(&text, &[]);
+        at(&e, 11, 10);
+        assert_eq!(
+            e.message,
+            "a period of 1e300 s is longer than the horizon T = 100 s"
+        );
+        helps(&e, "kind = \"permanent\"");
+    }
+    // The horizon itself is a period.
+    let m = load(
+        "s.toml",
+        BASE,
+        &[
+            ("attack1.kind".into(), "periodic".into()),
+            ("attack1.period".into(), "100".into()),
+        ],
+    )
+    .unwrap();
+    assert_eq!(m.attacks[0].timing.period, 100.0);
 }
