@@ -627,7 +627,15 @@ fn headline(model: &Model, v: &Verified) -> String {
             )
         }
         Outcome::Unknown => {
+            let wrapped = r.domain == DomainKind::Interval.name()
+                && v.smallest_bound().is_some_and(|u| {
+                    u.margin.is_nan() || u.margin <= -platoon_reach::verify::WRAPPING_BOUND
+                });
             let why = match r.stop {
+                _ if wrapped => {
+                    "the interval enclosure diverges (wrapping effect; try --domain affine)"
+                        .to_string()
+                }
                 StopReason::Timeout => "the timeout expired".to_string(),
                 StopReason::SplitBudget => format!("{} bisections did not decide it", r.splits),
                 StopReason::NothingToSplit => {
