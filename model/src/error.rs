@@ -184,12 +184,43 @@ mod tests {
     }
 
     #[test]
+    fn a_span_inside_a_character_counts_from_its_first_byte() {
+        // Byte 1 is inside `é` (2 bytes): slicing there used to panic.
+        let m = SourceMap::new("s.toml", "é = 1\nñ = 2\n");
+        assert_eq!(m.origin(Some(1..2)), Origin::File { line: 1, column: 1 });
+        assert_eq!(m.origin(Some(8..9)), Origin::File { line: 2, column: 1 });
+        assert_eq!(m.origin(Some(4..5)), Origin::File { line: 1, column: 4 });
+    }
+
+    #[test]
+    fn a_set_key_that_is_the_field_is_printed_once() {
+        let e = |key: &str, field: &str| ScenarioError {
+            source_name: "s.toml".into(),
+            origin: Origin::Set { key: key.into() },
+            field: Some(field.into()),
+            message: "bad".into(),
+            help: None,
+        };
+        assert_eq!(e("h", "h").to_string(), "--set h: bad");
+        assert_eq!(
+            e("attack1.start", "attack1.attack_time").to_string(),
+            "--set attack1.start: attack1.attack_time: bad"
+        );
+    }
+
+    #[test]
     fn suggestions() {
         assert_eq!(
             did_you_mean("vaule", ["value", "kind", "name"]),
             Some("value")
         );
         assert_eq!(did_you_mean("zzzzzz", ["value", "kind"]), None);
+        // Too far in length to be within the edit distance: skipped, not compared.
+        assert_eq!(did_you_mean(&"v".repeat(10_000), ["value"]), None);
+        assert_eq!(
+            did_you_mean("valu", ["value", "values_and_more"]),
+            Some("value")
+        );
         assert_eq!(
             did_you_mean("x_perc", ["x_prec", "x", "v_prec"]),
             Some("x_prec")

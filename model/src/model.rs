@@ -594,3 +594,26 @@ impl Model {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_times_are_rounded_to_the_nanosecond() {
+        assert_ne!(18.4 - 10.0, 8.4);
+        assert_eq!(round_time(18.4 - 10.0, 0.1), 8.4);
+        assert_eq!(round_time(184.0 * 0.1, 0.1), 18.4);
+        // -0 is shown as 0; grids finer than 1e-6 s and huge times are left alone.
+        assert_eq!(round_time(-1e-12, 0.1).to_bits(), 0.0f64.to_bits());
+        assert_eq!(round_time(1.0000000001e-7, 1e-7), 1.0000000001e-7);
+        assert_eq!(round_time(1e300, 0.1), 1e300);
+    }
+
+    #[test]
+    fn midpoints_of_ranges_wider_than_f64_max() {
+        assert_eq!(Param::Range(-1e308, 1e308).mid(), 0.0);
+        assert_eq!(Param::Range(f64::MAX, f64::MAX).mid(), f64::MAX);
+        assert_eq!(Param::Range(1.0, 2.0).mid(), 1.5);
+    }
+}
