@@ -8,6 +8,8 @@ pub mod export;
 pub mod interval;
 pub mod plot;
 pub mod spec;
+pub mod threshold;
+pub mod threshold_plot;
 pub mod verify;
 
 pub use affine::Affine;
