@@ -46,17 +46,6 @@ fn rel_of(f: f64) -> f64 {
     }
 }
 
-/// A fresh coefficient buffer of length `n`, filled in place (so the loops vectorise).
-#[inline]
-fn coefs(n: usize, fill: impl FnOnce(&mut [f64])) -> Arc<[f64]> {
-    // SAFETY: the all-zero bit pattern is the f64 0.0, so the zeroed slice is initialised.
-    let mut a: Arc<[f64]> = unsafe { Arc::<[f64]>::new_zeroed_slice(n).assume_init() };
-    if let Some(g) = Arc::get_mut(&mut a) {
-        fill(g);
-    }
-    a
-}
-
 /// A fresh coefficient buffer of length `n` whose every element `fill` writes, with the
 /// sum of their magnitudes (one pass: the loops vectorise, nothing is zeroed first).
 #[inline]
@@ -95,7 +84,13 @@ impl Affine {
     /// The value `lo + (hi - lo)/2 + rad ε_id`, covering `[lo, hi]`.
     pub fn symbol(id: usize, lo: f64, hi: f64) -> Affine {
         let (c, r) = centre_radius(lo, hi);
-        let g = coefs(id + 1, |g| g[id] = r);
+        let (g, _) = coefs_written(id + 1, |g| {
+            for x in g.iter_mut() {
+                x.write(0.0);
+            }
+            g[id].write(r);
+            r
+        });
         Affine { c, g, s: r, e: 0.0 }
     }
 
@@ -347,11 +342,13 @@ impl Domain for Affine {
                 Some(g) => g.iter_mut().for_each(|g| *g *= k),
                 None => {
                     let old = self.g.clone();
-                    self.g = coefs(old.len(), |g| {
+                    self.g = coefs_written(old.len(), |g| {
                         for (o, &x) in g.iter_mut().zip(old.iter()) {
-                            *o = x * k;
+                            o.write(x * k);
                         }
-                    });
+                        0.0
+                    })
+                    .0;
                 }
             }
         }
@@ -378,10 +375,11 @@ impl Domain for Affine {
             return x.clone().scale(y.c);
         }
         let n = x.g.len().max(y.g.len());
-        let g = coefs(n, |g| {
+        let (g, _) = coefs_written(n, |g| {
             for (j, o) in g.iter_mut().enumerate() {
-                *o = x.c * y.coefficient(j) + y.c * x.coefficient(j);
+                o.write(x.c * y.coefficient(j) + y.c * x.coefficient(j));
             }
+            0.0
         });
         let s = Affine::sum_abs(&g);
         let (rx, ry) = (x.s + x.e, y.s + y.e);
@@ -465,7 +463,7 @@ mod tests {
         );
         let (lo, hi) = z.bounds();
         assert!(lo <= 6.0 - 5.5 && lo > 0.5 - 1e-12, "{lo}");
-        assert!(hi >= 11.5 && hi < 11.5 + 1e-12, "{hi}");
+        assert!((11.5..11.5 + 1e-12).contains(&hi), "{hi}");
         // x - x is exactly zero in an affine form (no wrapping), unlike intervals.
         let d = x.sub(&x);
         assert!(d.radius() < 1e-14);

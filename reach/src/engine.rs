@@ -347,7 +347,7 @@ pub trait Algorithm: Sync {
 }
 
 /// Affine forms, with the rounding re-expression of [`SymDomain::after_step`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[must_use]
 pub struct AffineReach {
     pub rounding: Option<Rounding>,
@@ -373,11 +373,6 @@ impl AffineReach {
     }
 }
 
-impl Default for AffineReach {
-    fn default() -> Self {
-        AffineReach { rounding: None }
-    }
-}
 
 /// Plain interval boxes: the baseline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
