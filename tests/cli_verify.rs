@@ -285,11 +285,12 @@ fn interval_domain_wraps_on_long_horizons() {
     let r = &d["results"][0];
     assert_eq!(d["domain"], "interval");
     assert_eq!(r["outcome"], "UNKNOWN");
-    assert_eq!(r["stop"], "split-budget");
-    assert_eq!(r["splits"], 2);
+    // A diverged enclosure is not bisected: the split budget is left unused.
+    assert_eq!(r["stop"], "diverged");
+    assert_eq!(r["splits"], 0);
     let reason = r["reason"].as_str().unwrap();
     assert!(reason.contains("wrapping effect"), "{reason}");
-    assert_eq!(r["undecided"].as_array().unwrap().len(), 3);
+    assert_eq!(r["undecided"].as_array().unwrap().len(), 1);
     // The enclosure is astronomically off, at the end of the run.
     let b = &r["smallest_bound"];
     assert!(
@@ -387,6 +388,8 @@ fn json_document_keys_and_a_degenerate_box() {
             "elapsed_ms",
             "formula",
             "margin",
+            "margin_atom",
+            "margin_time",
             "outcome",
             "property",
             "reason",

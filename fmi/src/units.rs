@@ -292,9 +292,11 @@ impl Engine {
                     let m = platoon_model::load("cacc parameters", &text, &[]).map_err(|e| {
                         let mut e = e;
                         e.origin = platoon_model::Origin::Nowhere;
-                        e.field = e
-                            .field
-                            .map(|f| f.trim_start_matches("car1.gains.").to_string());
+                        e.field = e.field.map(|f| {
+                            f.trim_start_matches("car1.gains.")
+                                .trim_start_matches("gains.")
+                                .to_string()
+                        });
                         e.to_string()
                     })?;
                     m.caccs[0].gains

@@ -106,8 +106,9 @@ impl Automaton {
                 if k < s {
                     return false;
                 }
-                if k >= s + self.c * p {
-                    if k >= s + (self.c + 1) * p {
+                // Saturating: a period longer than the run never ends its first "on" phase.
+                if k >= s.saturating_add(self.c.saturating_mul(p)) {
+                    if k >= s.saturating_add((self.c + 1).saturating_mul(p)) {
                         self.c += 2;
                     }
                     true
@@ -257,6 +258,15 @@ mod tests {
             assert!((14..=16).contains(&on), "{r:?}");
             assert!((29..=31).contains(&period), "{r:?}");
         }
+    }
+
+    #[test]
+    fn a_period_longer_than_the_run_stays_on() {
+        let mut t = timing(AttackKind::Periodic, AttackSemantics::PaperListing);
+        t.period = 1e300;
+        let s = Schedule::build(t, 1000);
+        assert_eq!(s.first_active(), Some(100));
+        assert_eq!(s.active_steps(), 901);
     }
 
     #[test]

@@ -106,6 +106,8 @@ pub enum StopReason {
     Timeout,
     /// Undecided boxes that cannot be split (no constant uncertain parameter left to bisect).
     NothingToSplit,
+    /// The enclosure blew up (beyond [`DIVERGED_BOUND`]); bisection would not help.
+    Diverged,
 }
 
 /// One uncertain parameter of the box.
@@ -211,6 +213,8 @@ pub struct VerifyReport {
     pub reason: Option<String>,
     /// Smallest certified lower bound of the property's atoms over the proved boxes.
     pub margin: Option<f64>,
+    /// Where that margin is attained: (atom, time), when it is one atom's bound.
+    pub margin_at: Option<(usize, f64)>,
     pub boxes_proved: usize,
     pub splits: usize,
     pub undecided: Vec<Undecided>,
@@ -344,6 +348,7 @@ pub fn verify_with_progress<S: Spec>(
         stop: StopReason::Decided,
         reason: None,
         margin: None,
+        margin_at: None,
         boxes_proved: 0,
         splits: 0,
         undecided: Vec::new(),
@@ -363,9 +368,10 @@ pub fn verify_with_progress<S: Spec>(
             },
         ));
     }
-    let mut queue: Vec<SubBox> = roots.into_iter().rev().collect();
+    // Breadth first: a split budget refines the whole box evenly, not one corner.
+    let mut queue: std::collections::VecDeque<SubBox> = roots.into_iter().collect();
     let mut done = 0;
-    while let Some(b) = queue.pop() {
+    while let Some(b) = queue.pop_front() {
         progress(done, queue.len() + 1);
         if opts.timeout.is_some_and(|t| t0.elapsed() > t) {
             report.stop = StopReason::Timeout;
@@ -398,11 +404,11 @@ pub fn verify_with_progress<S: Spec>(
         done += 1;
         if check.truth == Truth::True {
             report.boxes_proved += 1;
-            report.margin = Some(
-                report
-                    .margin
-                    .map_or(check.margin, |m: f64| m.min(check.margin)),
-            );
+            if report.margin.is_none_or(|m| check.margin < m) {
+                report.margin = Some(check.margin);
+                report.margin_at =
+                    margin_location(&fp.atoms, check.margin).map(|(a, k)| (a, model.time(k)));
+            }
             continue;
         }
         // Look for a counterexample around the most falsifying atom, with affine forms.
@@ -415,13 +421,24 @@ pub fn verify_with_progress<S: Spec>(
             report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
             return Ok(report);
         }
-        let dim = choose_split(&b, form.as_ref(), &mb);
+        // An enclosure that has blown up (the interval domain's wrapping effect) is not
+        // rescued by bisecting a parameter: stop splitting it.
+        let bound = undecided_bound(&check, &fp.atoms);
+        let diverged = !(bound.abs() < DIVERGED_BOUND);
+        let dim = if diverged {
+            None
+        } else {
+            choose_split(&b, form.as_ref(), &mb)
+        };
+        if diverged && report.stop == StopReason::Decided {
+            report.stop = StopReason::Diverged;
+        }
         match dim {
             Some(d) if report.splits < opts.max_splits => {
                 report.splits += 1;
                 let (lo, hi) = b.split(d);
-                queue.push(hi);
-                queue.push(lo);
+                queue.push_back(lo);
+                queue.push_back(hi);
             }
             _ => {
                 if dim.is_none() && report.stop == StopReason::Decided {
@@ -431,7 +448,7 @@ pub fn verify_with_progress<S: Spec>(
                 }
                 report.undecided.push(Undecided {
                     subbox: b,
-                    margin: undecided_bound(&check, &fp.atoms),
+                    margin: bound,
                     atom: check.critical.map(|c| c.0),
                     time: check.critical.map(|c| model.time(c.1)),
                 });
@@ -450,6 +467,16 @@ pub fn verify_with_progress<S: Spec>(
     }
     report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(report)
+}
+
+/// Enclosure bounds beyond this magnitude mean the enclosure diverged.
+pub const DIVERGED_BOUND: f64 = 1e9;
+
+/// The (atom, step) whose lower bound is the certified margin, when one is.
+fn margin_location(atoms: &Tube, margin: f64) -> Option<(usize, usize)> {
+    (0..atoms.steps)
+        .flat_map(|k| (0..atoms.atoms).map(move |a| (a, k)))
+        .find(|&(a, k)| atoms.get(k, a).0 == margin)
 }
 
 /// The certified robustness lower bound of an undecided box: the bound of its
@@ -481,6 +508,9 @@ fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
         StopReason::NothingToSplit => {
             "the enclosure reaches the violation but no simulated point violates it, and no constant parameter is left to bisect".to_string()
         }
+        StopReason::Diverged => format!(
+            "the enclosure diverged (bounds beyond {DIVERGED_BOUND:e}), which bisecting a parameter does not repair"
+        ),
         StopReason::Decided => "undecided".to_string(),
     };
     if let Some(w) = worst {

@@ -196,6 +196,7 @@ fn stop_name(s: StopReason) -> &'static str {
         StopReason::SplitBudget => "split-budget",
         StopReason::Timeout => "timeout",
         StopReason::NothingToSplit => "nothing-to-split",
+        StopReason::Diverged => "diverged",
     }
 }
 
@@ -422,6 +423,9 @@ struct ResultDoc {
     reason: Option<String>,
     /// PROVED: the smallest certified lower bound of the robustness over the box.
     margin: Option<f64>,
+    /// PROVED: where the margin is attained: the atom's text and the time.
+    margin_atom: Option<String>,
+    margin_time: Option<f64>,
     counterexample: Option<CexDoc>,
     smallest_bound: Option<BoundDoc>,
     undecided: Vec<UndecidedDoc>,
@@ -584,6 +588,14 @@ fn result_doc(a: &VerifyArgs, model: &Model, v: &Verified) -> ResultDoc {
         stop: stop_name(r.stop),
         reason: r.reason.clone(),
         margin: r.margin.filter(|_| r.outcome == Outcome::Proved),
+        margin_atom: r
+            .margin_at
+            .filter(|_| r.outcome == Outcome::Proved)
+            .and_then(|(a, _)| atom_text(p, Some(a))),
+        margin_time: r
+            .margin_at
+            .filter(|_| r.outcome == Outcome::Proved)
+            .map(|(_, t)| t),
         counterexample,
         smallest_bound,
         undecided,
@@ -641,6 +653,7 @@ fn headline(model: &Model, v: &Verified) -> String {
                 StopReason::NothingToSplit => {
                     "the enclosure reaches the violation, no simulated run does".to_string()
                 }
+                StopReason::Diverged => "the enclosure diverged".to_string(),
                 StopReason::Decided => "undecided".to_string(),
             };
             let bound = v
@@ -713,9 +726,16 @@ fn details(o: &mut String, a: &VerifyArgs, model: &Model, v: &Verified) {
                 r.domain
             );
             if let Some(m) = r.margin {
+                let at = r
+                    .margin_at
+                    .and_then(|(a, t)| {
+                        atom_text(&v.property, Some(a))
+                            .map(|x| format!(", attained by `{x}` at t = {} s", clean_time(t)))
+                    })
+                    .unwrap_or_default();
                 let _ = writeln!(
                     o,
-                    "margin     {} (certified lower bound of the robustness over the box, in the atoms' units: m for gaps)",
+                    "margin     {} (certified lower bound of the robustness over the box, in the atoms' units: m for gaps{at})",
                     num(m)
                 );
             }

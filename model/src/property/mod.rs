@@ -72,8 +72,8 @@
 //! authors' Accident.py, lengths ignored); `safe-distance` is the half-second
 //! rule `always (gap.carN - 0.5*carN.v >= 0 and ...)`; `platoon-intact` is
 //! `always[T - window, T] (abs(spacing.carN) <= tolerance and ...)` with the
-//! scenario's `broken` settings (T - window is rounded up to the grid; the
-//! simulator's broken metric rounds window/h, which agrees on grid windows).
+//! scenario's `broken` settings (T - window is rounded up to the grid, the same
+//! rule as the simulator's broken metric, `Model::broken_window_start`).
 //!
 //! # Semantics on a trace ([`Property::evaluate`])
 //! Standard discrete-time STL robustness at step 0: an atom's value, `min`/`max`
