@@ -37,10 +37,15 @@ pub struct ThresholdArgs {
     #[arg(long, value_name = "NAME|FORMULA", default_value = "no-collision")]
     pub property: String,
     /// Largest width of the certified bracket [safe, unsafe].
-    #[arg(long, value_name = "E", default_value_t = 1e-3)]
+    #[arg(
+        long,
+        value_name = "E",
+        default_value_t = 1e-3,
+        allow_negative_numbers = true
+    )]
     pub eps: f64,
     /// Largest |value| searched (default: speed 50 m/s, acceleration 10 m/s^2, position 100 m).
-    #[arg(long, value_name = "VALUE")]
+    #[arg(long, value_name = "VALUE", allow_negative_numbers = true)]
     pub max: Option<f64>,
     /// Map the threshold against one or two parameters: KEY=START:STOP:STEP or KEY=v1,v2,...
     #[arg(long, value_name = "KEY=RANGE")]
