@@ -153,6 +153,9 @@ pub fn rebox(state: &mut [Affine], first: usize, n: usize, base: usize) {
     }
 }
 
+/// Rounding generations of large float32 platoons (their rounding is 2^29 times an f64's).
+const GEN_BIG_F32: usize = 4;
+
 /// Above this many states, re-boxing stays axis-aligned (the SVD costs n^3).
 pub const REBOX_PRINCIPAL_MAX: usize = 64;
 
@@ -356,6 +359,17 @@ pub struct AffineReach {
 impl AffineReach {
     /// A rounding scheme suited to the model: float32 controllers round far more.
     pub fn rounding_for(m: &Model) -> Rounding {
+        // Rounding symbols cost 2 N per generation: large platoons keep fewer.
+        if m.cars.len() > 16 {
+            return Rounding {
+                window: 16,
+                generations: if m.precision == platoon_model::Precision::F64 {
+                    2
+                } else {
+                    GEN_BIG_F32
+                },
+            };
+        }
         match m.precision {
             platoon_model::Precision::F64 => Rounding {
                 window: 16,
@@ -372,7 +386,6 @@ impl AffineReach {
         AffineReach { rounding: Some(r) }
     }
 }
-
 
 /// Plain interval boxes: the baseline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
