@@ -38,8 +38,12 @@ struct Case {
 }
 
 fn scenario() -> impl Strategy<Value = Case> {
+    scenario_of(1..=4)
+}
+
+fn scenario_of(followers: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Case> {
     (
-        1usize..=4,
+        followers,
         prop_oneof![Just(0.1), Just(0.05), Just(0.2)],
         20usize..=160,
         any::<bool>(),
@@ -48,7 +52,7 @@ fn scenario() -> impl Strategy<Value = Case> {
         (0.0f64..2.0, -0.2f64..0.2, 5.0f64..20.0),
         (0.2f64..0.8, 1.0f64..1.6, 0.1f64..0.6, 5.0f64..20.0),
         proptest::option::of((-9.0f64..-2.0, 1.0f64..5.0)),
-        proptest::collection::vec((8.0f64..25.0, 0.0f64..20.0), 4),
+        proptest::collection::vec((8.0f64..25.0, 0.0f64..20.0), 20),
         (0usize..8, 0usize..4, any::<bool>(), 0.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0, 0u8..4),
         proptest::collection::vec(0.0f64..1.0, 64),
     )
@@ -270,6 +274,18 @@ fn verdicts_agree_with_simulation() {
         ..Config::default()
     });
     runner.run(&scenario(), |c| check_verdicts(&c)).unwrap();
+}
+
+/// Large platoons take another rounding scheme (fewer symbol generations).
+#[test]
+fn large_platoons_lie_inside_the_enclosures() {
+    let mut runner = TestRunner::new(Config {
+        cases: cases(2000) / 20,
+        ..Config::default()
+    });
+    runner
+        .run(&scenario_of(17..=20), |c| check_containment(&c))
+        .unwrap();
 }
 
 #[test]
