@@ -53,6 +53,8 @@ pub struct Metrics {
     collision: Option<Collision>,
     authors: Option<Collision>,
     min_gaps: Vec<MinGap>,
+    /// Step of each minimum gap (its time is computed once, at the end: not in the hot loop).
+    min_steps: Vec<usize>,
     outside: Vec<bool>,
     last_spacing: Vec<f64>,
     last_step: usize,
@@ -78,6 +80,7 @@ impl Metrics {
                     time: 0.0,
                 })
                 .collect(),
+            min_steps: vec![0; n],
             outside: vec![true; n],
             last_spacing: vec![0.0; n],
             last_step: 0,
@@ -85,9 +88,12 @@ impl Metrics {
         }
     }
 
-    pub fn finish(self, m: &Model) -> Result<Summary, SimError> {
+    pub fn finish(mut self, m: &Model) -> Result<Summary, SimError> {
         if let Some(e) = self.diverged {
             return Err(e);
+        }
+        for (g, &k) in self.min_gaps.iter_mut().zip(&self.min_steps) {
+            g.time = m.time(k);
         }
         let reached_window = self.last_step >= m.steps;
         let broken_cars: Vec<usize> = if reached_window {
@@ -144,7 +150,7 @@ impl Observer for Metrics {
             let mg = &mut self.min_gaps[i];
             if g < mg.gap {
                 mg.gap = g;
-                mg.time = m.time(k);
+                self.min_steps[i] = k;
             }
             if g <= 0.0 && self.collision.is_none() {
                 self.collision = Some(self.contact(m, k, i, g));
