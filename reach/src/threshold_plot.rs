@@ -74,7 +74,7 @@ fn line(
             .map_err(err)?;
         title
             .draw(&Text::new(
-                "|value| <= safe PROVED (band bottom), |value| = unsafe REFUTED by a replayed simulation (band top); ^ nothing fails up to the maximum".to_string(),
+                "blue: |value| <= safe PROVED; red: |value| = unsafe REFUTED by a replayed simulation; triangle: nothing fails up to the maximum; x: undecided".to_string(),
                 (12, 34),
                 (FONT, 13),
             ))
