@@ -2,43 +2,15 @@
 //! table and paper.json, certified brackets checked against `platoon
 //! simulate`, threshold maps, exit codes and input errors.
 
+mod common;
+use common::*;
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::Command;
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn platoon(dir: &std::path::Path, args: &[&str]) -> Out {
-    let out = Command::new(env!("CARGO_BIN_EXE_platoon"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the platoon binary runs");
-    Out {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-fn json(o: &Out) -> Value {
-    serde_json::from_str(&o.stdout)
-        .unwrap_or_else(|e| panic!("not one JSON document ({e}):\n{}\n{}", o.stdout, o.stderr))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 #[test]
 fn paper_study_table_json_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     // Runs from a folder with no scenario files: everything it needs is bundled.
-    let o = platoon(dir.path(), &["paper", "--format", "json", "--out", "study"]);
+    let o = platoon_in(dir.path(), &["paper", "--format", "json", "--out", "study"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let d = json(&o);
     let cells = d.as_array().expect("a list");
@@ -136,7 +108,7 @@ fn paper_study_table_json_and_figures() {
         serde_json::json!([2, 3])
     );
 
-    let text = platoon(dir.path(), &["paper", "--out", "study2"]);
+    let text = platoon_in(dir.path(), &["paper", "--out", "study2"]);
     assert_eq!(text.code, 0);
     assert!(
         text.stdout.contains("| attacked signal | sign | kind |"),
@@ -159,7 +131,7 @@ fn paper_study_table_json_and_figures() {
 #[test]
 fn synchronous_semantics_moves_the_thresholds_to_the_steady_state_values() {
     let dir = tempfile::tempdir().unwrap();
-    let o = platoon(
+    let o = platoon_in(
         dir.path(),
         &["paper", "--semantics", "synchronous", "--format", "json"],
     );
@@ -192,7 +164,7 @@ fn synchronous_semantics_moves_the_thresholds_to_the_steady_state_values() {
 #[test]
 fn threshold_brackets_replay_in_simulate() {
     let dir = root();
-    let o = platoon(
+    let o = platoon_in(
         &dir,
         &[
             "threshold",
@@ -208,7 +180,7 @@ fn threshold_brackets_replay_in_simulate() {
     let (safe, unsafe_) = (r["safe"].as_f64().unwrap(), r["unsafe_"].as_f64().unwrap());
     assert!(unsafe_ - safe <= 1e-3 && unsafe_ > safe);
     let sim = |v: f64| {
-        platoon(
+        platoon_in(
             &dir,
             &[
                 "simulate",
@@ -223,7 +195,7 @@ fn threshold_brackets_replay_in_simulate() {
     assert_eq!(sim(-safe), 0, "the safe side does not");
     assert_eq!(sim(-safe / 2.0), 0);
 
-    let t = platoon(
+    let t = platoon_in(
         &dir,
         &["threshold", "paper/speed-plus-permanent", "--eps", "0.01"],
     );
@@ -235,7 +207,7 @@ fn threshold_brackets_replay_in_simulate() {
     );
     assert!(t.stdout.contains("car1 hit leader"), "{}", t.stdout);
 
-    let none = platoon(&dir, &["threshold", "paper/position-minus-permanent"]);
+    let none = platoon_in(&dir, &["threshold", "paper/position-minus-permanent"]);
     assert_eq!(none.code, 0);
     assert!(
         none.stdout
@@ -251,7 +223,7 @@ fn threshold_map_against_a_parameter() {
     let tmp = tempfile::tempdir().unwrap();
     let csv = tmp.path().join("map.csv");
     let svg = tmp.path().join("map.svg");
-    let o = platoon(
+    let o = platoon_in(
         &root(),
         &[
             "threshold",
@@ -317,7 +289,7 @@ fn threshold_input_errors() {
             "--vary",
         ),
     ] {
-        let o = platoon(&dir, &args);
+        let o = platoon_in(&dir, &args);
         assert_eq!(o.code, 2, "{args:?}: {}", o.stderr);
         assert!(o.stderr.contains(needle), "{args:?}: {}", o.stderr);
         assert!(o.stdout.is_empty());

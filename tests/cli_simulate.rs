@@ -1,76 +1,14 @@
 //! `platoon simulate` and `platoon sweep` as users run them: the built binary,
 //! its exit codes, stdout, and the files it writes.
 
+mod common;
+use common::*;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn platoon(args: &[&str]) -> Out {
-    let out = Command::new(env!("CARGO_BIN_EXE_platoon"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the platoon binary runs");
-    Out {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-fn path_arg(p: &Path) -> &str {
-    p.to_str().expect("temporary paths are UTF-8")
-}
-
-/// (header, rows) of a CSV of numbers.
-fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or_else(|_| panic!("not a number: {v}")))
-                .collect()
-        })
-        .collect();
-    (header, rows)
-}
-
-fn json(s: &str) -> Value {
-    serde_json::from_str(s).unwrap_or_else(|e| panic!("not one JSON document ({e}):\n{s}"))
-}
-
-/// Maestro column name -> ours, for the columns compared.
+/// Maestro column -> ours, for the x, speed and accdes columns compared.
 fn ours(col: &str) -> Option<String> {
-    let (_, inst_port) = col.split_once("}.")?;
-    let (inst, port) = inst_port.split_once('.')?;
-    let unit = if inst == "LeadCar" {
-        "leader".to_string()
-    } else if let Some(n) = inst.strip_prefix("SimpleCar") {
-        format!("car{n}")
-    } else if let Some(n) = inst.strip_prefix("Controller") {
-        format!("cacc{n}")
-    } else {
-        return None;
-    };
-    let port = match port {
-        "x" => "x",
-        "speed" => "v",
-        "accdes" => "accdes",
-        _ => return None,
-    };
-    Some(format!("{unit}.{port}"))
+    platoon_sim::maestro::our_column(col)
+        .filter(|c| c.ends_with(".x") || c.ends_with(".v") || c.ends_with(".accdes"))
 }
 
 /// The CSV written by `simulate --csv` reproduces the authors' Maestro trace.
@@ -230,7 +168,7 @@ fn known_collisions_in_text_and_json() {
         "json",
     ]);
     assert_eq!(j.code, 10);
-    let v = json(&j.stdout);
+    let v = parse_json(&j.stdout);
     let c = &v["summary"]["collision"];
     assert_eq!(c["step"], 187);
     assert_eq!(c["time"], 18.7);
@@ -247,7 +185,7 @@ fn known_collisions_in_text_and_json() {
         .as_str()
         .unwrap()
         .starts_with("master jacobi"));
-    let n = json(&platoon(&["simulate", "paper/nominal", "--format", "json"]).stdout);
+    let n = parse_json(&platoon(&["simulate", "paper/nominal", "--format", "json"]).stdout);
     assert_eq!(n["summary"]["collision"], Value::Null);
     assert_eq!(n["summary"]["broken"], false);
     assert_eq!(n["summary"]["min_gaps"].as_array().unwrap().len(), 3);
@@ -269,9 +207,9 @@ fn json_file_matches_csv() {
     ]);
     assert_eq!(out.code, 10, "{}", out.stderr);
     // stdout is the summary document alone.
-    let stdout = json(&out.stdout);
+    let stdout = parse_json(&out.stdout);
     assert_eq!(stdout["summary"]["collision"]["time"], 27.6);
-    let doc = json(&std::fs::read_to_string(&js).unwrap());
+    let doc = parse_json(&std::fs::read_to_string(&js).unwrap());
     for key in [
         "scenario",
         "source",
@@ -372,7 +310,7 @@ fn sweep_json(args: &[&str]) -> (i32, Vec<Value>) {
     a.extend(["--format", "json"]);
     let out = platoon(&a);
     assert!(out.code == 0 || out.code == 10, "{}", out.stderr);
-    let v = json(&out.stdout);
+    let v = parse_json(&out.stdout);
     (out.code, v.as_array().unwrap().clone())
 }
 
@@ -435,7 +373,7 @@ fn sweep_agrees_with_simulate_and_is_monotone() {
         .map(|r| r["min_gap"].as_f64().unwrap())
         .collect();
     // Value 0 is the scenario with a harmless attack: the same min gap as simulate gives.
-    let sim = json(
+    let sim = parse_json(
         &platoon(&[
             "simulate",
             "paper/speed-plus-permanent",

@@ -2,57 +2,9 @@
 //! codes, the JSON document, and the counterexample and enclosure files,
 //! cross-checked against `platoon simulate`.
 
+mod common;
+use common::*;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn platoon(args: &[&str]) -> Out {
-    let out = Command::new(env!("CARGO_BIN_EXE_platoon"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the platoon binary runs");
-    Out {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-fn path_arg(p: &Path) -> &str {
-    p.to_str().expect("temporary paths are UTF-8")
-}
-
-/// The whole of stdout as one JSON document (fails on anything else printed).
-fn json(o: &Out) -> Value {
-    serde_json::from_str(&o.stdout)
-        .unwrap_or_else(|e| panic!("not one JSON document ({e}):\n{}", o.stdout))
-}
-
-/// (header, rows) of a CSV of numbers, `#` comment lines skipped.
-fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or_else(|_| panic!("not a number: {v}")))
-                .collect()
-        })
-        .collect();
-    (header, rows)
-}
 
 fn col(header: &[String], name: &str) -> usize {
     header

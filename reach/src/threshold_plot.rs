@@ -3,6 +3,7 @@
 //! paper leaves as future work.
 
 use crate::threshold::{ThresholdOutcome, ThresholdReport};
+use platoon_sim::plot::{cell_edges, sorted_distinct};
 use plotters::prelude::*;
 
 const FONT: &str = "sans-serif";
@@ -147,26 +148,6 @@ fn line(
     Ok(svg)
 }
 
-fn distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut v: Vec<f64> = v.collect();
-    v.sort_by(|a, b| a.total_cmp(b));
-    v.dedup();
-    v
-}
-
-fn edges(v: &[f64]) -> Vec<f64> {
-    if v.len() == 1 {
-        return vec![v[0] - 0.5, v[0] + 0.5];
-    }
-    let mut e = vec![v[0] - (v[1] - v[0]) / 2.0];
-    for w in v.windows(2) {
-        e.push((w[0] + w[1]) / 2.0);
-    }
-    let n = v.len();
-    e.push(v[n - 1] + (v[n - 1] - v[n - 2]) / 2.0);
-    e
-}
-
 /// White (0) to blue (the largest threshold): darker is safer.
 fn shade(t: f64, max: f64) -> RGBColor {
     let f = if max > 0.0 {
@@ -184,12 +165,12 @@ fn heat(
     points: &[Vec<f64>],
     reports: &[ThresholdReport],
 ) -> Result<String, String> {
-    let xs = distinct(points.iter().map(|p| p[0]));
-    let ys = distinct(points.iter().map(|p| p[1]));
+    let xs = sorted_distinct(points.iter().map(|p| p[0]));
+    let ys = sorted_distinct(points.iter().map(|p| p[1]));
     if xs.is_empty() || ys.is_empty() {
         return Err("nothing to draw".into());
     }
-    let (ex, ey) = (edges(&xs), edges(&ys));
+    let (ex, ey) = (cell_edges(&xs), cell_edges(&ys));
     let max = reports.iter().filter_map(shown).fold(0.0f64, f64::max);
     let index = |v: &[f64], x: f64| v.partition_point(|&a| a < x);
     let mut svg = String::new();

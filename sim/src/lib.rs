@@ -2,6 +2,7 @@
 //! master algorithms, traces, metrics, export, plots and sweeps.
 
 pub mod export;
+pub mod maestro;
 pub mod metrics;
 pub mod plot;
 pub mod run;

@@ -508,7 +508,8 @@ pub fn gap_color(g: f64, lo: f64, hi: f64) -> RGBColor {
 }
 
 /// Bounds of cells centred on sorted distinct values.
-fn cell_edges(values: &[f64]) -> Vec<f64> {
+/// Edges of heat-map cells centred on sorted distinct `values`.
+pub fn cell_edges(values: &[f64]) -> Vec<f64> {
     let n = values.len();
     if n == 1 {
         return vec![values[0] - 0.5, values[0] + 0.5];
@@ -522,7 +523,8 @@ fn cell_edges(values: &[f64]) -> Vec<f64> {
     e
 }
 
-fn sorted_distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
+/// The distinct values, sorted.
+pub fn sorted_distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
     let mut v: Vec<f64> = v.collect();
     v.sort_by(|a, b| a.total_cmp(b));
     v.dedup();

@@ -2,37 +2,12 @@
 //! speed and accdes column of every row, within 1e-9 (xprec_SC_inf: 1e-5, one
 //! float32 rounding tie).
 
+use platoon_sim::maestro::our_column as ours;
 use platoon_sim::record;
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// Maestro column name -> ours.
-fn ours(col: &str) -> Option<String> {
-    let (_, inst_port) = col.split_once("}.")?;
-    let (inst, port) = inst_port.split_once('.')?;
-    let unit = if inst == "LeadCar" {
-        "leader".to_string()
-    } else if let Some(n) = inst.strip_prefix("SimpleCar") {
-        format!("car{n}")
-    } else if let Some(n) = inst.strip_prefix("Controller") {
-        format!("cacc{n}")
-    } else if inst == "Attack" {
-        "attack1".to_string()
-    } else {
-        return None;
-    };
-    let port = match port {
-        "x" => "x",
-        "speed" => "v",
-        "accel" => "a",
-        "accdes" => "accdes",
-        "output" => "output",
-        _ => return None,
-    };
-    Some(format!("{unit}.{port}"))
 }
 
 fn check(name: &str, tol: f64) {
