@@ -53,7 +53,7 @@ fn scenario_of(followers: std::ops::RangeInclusive<usize>) -> impl Strategy<Valu
         (0.2f64..0.8, 1.0f64..1.6, 0.1f64..0.6, 5.0f64..20.0),
         proptest::option::of((-9.0f64..-2.0, 1.0f64..5.0)),
         proptest::collection::vec((8.0f64..25.0, 0.0f64..20.0), 20),
-        (0usize..8, 0usize..4, any::<bool>(), 0.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0, 0u8..4),
+        (0usize..8, 0usize..4, any::<bool>(), 0.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0, 0u8..6),
         proptest::collection::vec(0.0f64..1.0, 64),
     )
         .prop_map(|(n, h, steps, sync, zoh, f32, leader, gains, limits, cars, attack, picks)| {
@@ -69,6 +69,7 @@ fn scenario_of(followers: std::ops::RangeInclusive<usize>) -> impl Strategy<Valu
             let (choice, kind, each, start, sign, width, unc) = attack;
             let lv0s = if unc == 1 { format!("[{}, {}]", lv0, lv0 + 1.0) } else { format!("{lv0}") };
             let amps = if unc == 2 { format!("[{}, {}]", amp * 0.5, amp) } else { format!("{amp}") };
+            let off = if unc == 4 { format!("[{}, {}]", off - 0.1, off) } else { format!("{off}") };
             t += &format!(
                 "[leader]\nx0 = 60.0\nv0 = {lv0s}\nprofile = {{ kind = \"sine\", amplitude = {amps}, frequency = 0.05, offset = {off} }}\n"
             );
@@ -90,6 +91,12 @@ fn scenario_of(followers: std::ops::RangeInclusive<usize>) -> impl Strategy<Valu
                 let kind = kinds[kind];
                 let start_step = ((start * steps as f64) as usize).min(steps);
                 let start_t = start_step as f64 * h;
+                // An uncertain start: every grid time in a 3-step range.
+                let start_t = if unc == 5 && start_step + 2 <= steps {
+                    format!("[{start_t}, {}]", (start_step + 2) as f64 * h)
+                } else {
+                    format!("{start_t}")
+                };
                 let lo = sign * scale;
                 let hi = lo + width * scale;
                 let value = if each {
@@ -131,6 +138,12 @@ fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
                     u if u > 0.85 => p.hi(),
                     u => p.lo() + u * (p.hi() - p.lo()),
                 };
+                // Attack starts are grid times.
+                let v = if matches!(id, ParamId::AttackTime(_)) {
+                    (v / m.h).round() * m.h
+                } else {
+                    v
+                };
                 c.set_param(id, Param::Point(v));
             }
         }
@@ -141,6 +154,10 @@ fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
 fn check_containment(case: &Case) -> Result<(), TestCaseError> {
     let m = platoon_model::load("case.toml", &case.text, &[])
         .map_err(|e| TestCaseError::fail(format!("{e}\n{}", case.text)))?;
+    // A flowpipe is for one attack start: take one of the enumerated choices.
+    let boxes = platoon_reach::verify::root_boxes(&m).map_err(TestCaseError::fail)?;
+    let pick = (case.picks[0] * boxes.len() as f64) as usize;
+    let m = boxes[pick.min(boxes.len() - 1)].apply(&m);
     let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
     let shapes = shape_table(&m);
     let opts = RunOptions {
