@@ -424,7 +424,7 @@ pub fn verify_with_progress<S: Spec>(
         // An enclosure that has blown up (the interval domain's wrapping effect) is not
         // rescued by bisecting a parameter: stop splitting it.
         let bound = undecided_bound(&check, &fp.atoms);
-        let diverged = !(bound.abs() < DIVERGED_BOUND);
+        let diverged = bound.is_nan() || bound.abs() >= DIVERGED_BOUND;
         let dim = if diverged {
             None
         } else {
