@@ -300,31 +300,39 @@ pub enum Capture {
     At(usize, usize),
     /// The (atom, step) with the smallest lower bound.
     MinLower,
-    /// For every (atom, step): the centre, the coefficient of this symbol, and a
-    /// rigorous bound of everything else (see [`Linear`]).
-    Linear(usize),
+    /// For every (atom, step): its dependence on the symbols `first..end` taken
+    /// together, and a rigorous bound of everything else (see [`Linear`]).
+    Linear { first: usize, end: usize },
 }
 
-/// An atom's affine form seen as a function of one symbol ε ∈ [-1, 1]:
-/// `value ∈ c + g ε ± rest` for every value of the other symbols.
+/// An atom's affine form seen as a function of a set of symbols that all range
+/// over one interval (one attack value, or the values of an each-step attacker):
+/// `value ∈ c + Σ g_j ε_j ± rest` for every value of the other symbols, kept as
+/// the sums of the positive and of the negative coefficients.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Linear {
     pub c: f64,
-    pub g: f64,
+    /// Σ max(g_j, 0), Σ min(g_j, 0) over the set.
+    pub gpos: f64,
+    pub gneg: f64,
+    /// Everything else, including the rounding of the two sums.
     pub rest: f64,
 }
 
 impl Linear {
-    /// Rigorous bounds of the value for ε in `[e0, e1]` ⊆ [-1, 1].
+    /// Rigorous bounds of the value when every symbol of the set lies in `[e0, e1]` ⊆ [-1, 1].
     pub fn bounds(&self, e0: f64, e1: f64) -> (f64, f64) {
         let pt = |x: f64| Interval::try_from((x, x)).unwrap_or(Interval::ENTIRE);
-        let eps = Interval::try_from((e0.max(-1.0), e1.min(1.0))).unwrap_or(Interval::ENTIRE);
+        let (e0, e1) = (pt(e0.max(-1.0)), pt(e1.min(1.0)));
         let rest = Interval::try_from((-self.rest, self.rest)).unwrap_or(Interval::ENTIRE);
-        let v = pt(self.c) + pt(self.g) * eps + rest;
-        if v.is_empty() {
+        let (c, p, n) = (pt(self.c), pt(self.gpos), pt(self.gneg));
+        // Σ g_j ε_j is smallest with ε_j = e0 where g_j > 0, e1 where g_j < 0, and largest the other way.
+        let lo = (c + p * e0 + n * e1 + rest).inf();
+        let hi = (c + p * e1 + n * e0 + rest).sup();
+        if lo.is_nan() || hi.is_nan() {
             (f64::NEG_INFINITY, f64::INFINITY)
         } else {
-            (v.inf(), v.sup())
+            (lo, hi)
         }
     }
 }
@@ -513,16 +521,27 @@ pub fn run<D: SymDomain, S: Spec>(
                 Capture::None => false,
                 Capture::At(ca, ck) => (ca, ck) == (a, k),
                 Capture::MinLower => lo < lowest,
-                Capture::Linear(id) => {
+                Capture::Linear { first, end } => {
                     linear.push(match v.clone().into_affine() {
                         Some(f) => {
-                            let g = f.coefficient(id);
-                            let rest = (f.radius() - g.abs()).max(0.0).next_up();
-                            Linear { c: f.c, g, rest }
+                            let set = &f.g[first.min(f.g.len())..end.min(f.g.len())];
+                            let gpos: f64 = set.iter().filter(|g| **g > 0.0).sum();
+                            let gneg: f64 = set.iter().filter(|g| **g < 0.0).sum();
+                            let abs = gpos - gneg;
+                            // The sums round: at most (n + 2) u relative each.
+                            let slack = (set.len() as f64 + 2.0) * f64::EPSILON * abs;
+                            let rest = ((f.radius() - abs).max(0.0) + 3.0 * slack).next_up();
+                            Linear {
+                                c: f.c,
+                                gpos,
+                                gneg,
+                                rest,
+                            }
                         }
                         None => Linear {
                             c: 0.0,
-                            g: 0.0,
+                            gpos: 0.0,
+                            gneg: 0.0,
                             rest: f64::INFINITY,
                         },
                     });

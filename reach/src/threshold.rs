@@ -116,6 +116,8 @@ pub struct ThresholdReport {
     pub horizon: f64,
     pub attack: String,
     pub connection: String,
+    /// The attacker chooses a value afresh at every active step (the bracket bounds those values).
+    pub each_step: bool,
     pub property: String,
     pub formula: String,
     pub direction: Direction,
@@ -193,11 +195,13 @@ pub fn threshold<S: Spec>(
             a.name
         ));
     }
-    let (lo, hi) = match &a.value {
-        AttackValue::Const(p) => (p.lo(), p.hi()),
-        AttackValue::EachStep(..) | AttackValue::Sequence(_) => {
+    // A constant value, or an each-step attacker: the bound of what it may choose at every step.
+    let (lo, hi, each_step) = match &a.value {
+        AttackValue::Const(p) => (p.lo(), p.hi(), false),
+        AttackValue::EachStep(lo, hi) => (*lo, *hi, true),
+        AttackValue::Sequence(_) => {
             return Err(format!(
-                "{}: thresholds are for a constant attack value; give `value` as a number",
+                "{}: a replayed sequence of values has no threshold; give `value` as a number or {{ each_step = [lo, hi] }}",
                 a.name
             ))
         }
@@ -223,6 +227,7 @@ pub fn threshold<S: Spec>(
         horizon: model.horizon(),
         attack: a.name.clone(),
         connection: connection_name(model, attack),
+        each_step,
         property: spec.name(),
         formula: spec.formula(),
         direction,
@@ -240,9 +245,25 @@ pub fn threshold<S: Spec>(
     };
     let sign = direction.sign();
     let uncertain: Vec<ParamId> = vec![ParamId::AttackValue(attack)];
+    // A violation at magnitude t: a simulation at the value, or, for an each-step
+    // attacker, a verification of the range [0, t] that finds a violating sequence.
+    let refute_opts = VerifyOptions::default().max_splits(0);
     let sim_at = |t: f64, report: &mut ThresholdReport| -> Option<Counterexample> {
         report.simulations += 1;
+        if each_step && t > 0.0 {
+            let m = with_value(model, attack, range(direction, t));
+            return verify(&m, spec, &refute_opts)
+                .ok()
+                .and_then(|r| r.counterexample);
+        }
         let m = with_value(model, attack, Param::Point(sign * t));
+        let m = if each_step {
+            let mut m = m;
+            m.attacks[attack].value = AttackValue::Const(Param::Point(0.0));
+            m
+        } else {
+            m
+        };
         replay(&m, spec, &uncertain)
     };
 
@@ -265,22 +286,36 @@ pub fn threshold<S: Spec>(
         .rounding
         .unwrap_or_else(|| AffineReach::rounding_for(&boxed));
     let symbols = Symbols::new(&boxed, rounding);
-    let id = symbols
-        .param_symbol(ParamId::AttackValue(attack))
-        .ok_or("internal: the attack value has no symbol")?;
-    let (_, _, slo, shi) = symbols
-        .params
-        .iter()
-        .copied()
-        .find(|p| p.1 == id)
-        .expect("found above");
+    let (slo, shi) = match range(direction, max) {
+        Param::Range(lo, hi) => (lo, hi),
+        Param::Point(x) => (x, x),
+    };
+    // The symbols of the attack's value: one, or one per active step (contiguous ids).
+    let (first, end) = if each_step {
+        let ids: Vec<usize> = symbols
+            .each_step
+            .iter()
+            .filter(|((j, _), _)| *j == attack)
+            .map(|(_, &id)| id)
+            .collect();
+        match (ids.iter().min(), ids.iter().max()) {
+            (Some(&a), Some(&b)) if b + 1 - a == ids.len() => (a, b + 1),
+            (None, _) => (0, 0),
+            _ => return Err("internal: each-step symbols are not contiguous".into()),
+        }
+    } else {
+        let id = symbols
+            .param_symbol(ParamId::AttackValue(attack))
+            .ok_or("internal: the attack value has no symbol")?;
+        (id, id + 1)
+    };
     let fp = AffineReach::default().with_rounding(rounding).flowpipe(
         &boxed,
         spec,
         &shape_table(&boxed),
         RunOptions {
             record_outputs: false,
-            capture: Capture::Linear(id),
+            capture: Capture::Linear { first, end },
         },
     );
     report.reach_passes += 1;
@@ -381,7 +416,11 @@ pub fn threshold<S: Spec>(
                 Outcome::Refuted => {
                     // A violation below u: it becomes the unsafe side.
                     if let Some(c) = r.counterexample {
-                        let v = c.point.first().map(|p| p.1.abs()).unwrap_or(target);
+                        let v = if each_step {
+                            target
+                        } else {
+                            c.point.first().map(|p| p.1.abs()).unwrap_or(target)
+                        };
                         if v < u {
                             u = v;
                             report.unsafe_ = Some(u);

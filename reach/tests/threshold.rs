@@ -101,3 +101,60 @@ fn a_nominal_collision_is_reported_as_such() {
     assert_eq!(r.outcome, ThresholdOutcome::ViolatedWithoutAttack);
     assert_eq!(r.unsafe_, Some(0.0));
 }
+
+#[test]
+fn an_each_step_attacker_is_at_least_as_strong_as_a_constant_one() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/paper");
+    let text = std::fs::read_to_string(dir.join("acceleration-minus-permanent.toml")).unwrap();
+    let constant = platoon_model::load("c", &text, &[]).unwrap();
+    let each = platoon_model::load(
+        "e",
+        &text,
+        &[("attack1.value".into(), "{ each_step = [-1, 0] }".into())],
+    )
+    .unwrap();
+    let p = resolve("no-collision", &constant).unwrap();
+    let rc = threshold(&constant, &p, 0, &ThresholdOptions::default()).unwrap();
+    let re = threshold(&each, &p, 0, &ThresholdOptions::default()).unwrap();
+    assert_eq!(
+        (rc.outcome, re.outcome),
+        (ThresholdOutcome::Certified, ThresholdOutcome::Certified)
+    );
+    assert!(re.each_step && !rc.each_step);
+    // Constant sequences are among the each-step attacker's choices.
+    assert!(
+        re.safe.unwrap() <= rc.unsafe_.unwrap(),
+        "{:?} vs {:?}",
+        re.safe,
+        rc.unsafe_
+    );
+    // Here it is strictly stronger: varying the value crashes earlier (8.699 < 8.858 m/s^2).
+    assert!(re.unsafe_.unwrap() < rc.safe.unwrap() - 0.1);
+    // Its counterexample is a sequence within the unsafe bound that really collides.
+    let c = re.counterexample.as_ref().unwrap();
+    let (name, values) = &c.each_step[0];
+    assert_eq!(name, "attack1");
+    let u = re.unsafe_.unwrap();
+    assert!(values.iter().all(|&(_, v)| (-u..=0.0).contains(&v)));
+    let s = platoon_sim::summarize(&c.model, false).unwrap();
+    assert!(s.collision.is_some());
+    // Below the safe bound, random sequences do not collide.
+    let safe = re.safe.unwrap();
+    let mut seed = 12345u64;
+    for _ in 0..20 {
+        let mut m = each.clone();
+        let seq: Vec<f64> = (0..=m.steps)
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                -safe * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+            })
+            .collect();
+        m.attacks[0].value = platoon_model::AttackValue::Sequence(std::sync::Arc::new(seq));
+        assert!(platoon_sim::summarize(&m, false)
+            .unwrap()
+            .collision
+            .is_none());
+    }
+}

@@ -179,8 +179,13 @@ pub fn text(r: &ThresholdReport) -> String {
             Direction::Up => format!("[0, {safe}]"),
             Direction::Down => format!("[-{safe}, 0]"),
         };
+        let what = if r.each_step {
+            "every sequence of per-step values"
+        } else {
+            "every value"
+        };
         s += &format!(
-            "  PROVED:  every value in {range} keeps `{}` for the whole horizon\n",
+            "  PROVED:  {what} in {range} keeps `{}` for the whole horizon\n",
             r.property
         );
     }
@@ -192,9 +197,13 @@ pub fn text(r: &ThresholdReport) -> String {
                 platoon_sim::export::vehicle_name(f)
             )
         });
+        let what = if r.each_step {
+            format!("a sequence of {} values within {sign}{u}", r.attack)
+        } else {
+            format!("{} = {sign}{u}", r.attack)
+        };
         s += &format!(
-            "  REFUTED: {} = {sign}{u} violates it at t = {} s{}{} (replayed by the simulator)\n",
-            r.attack,
+            "  REFUTED: {what} violates it at t = {} s{}{} (replayed by the simulator)\n",
             c.time,
             c.after_attack.map_or(String::new(), |t| format!(
                 ", {} s after the attack started",
