@@ -76,6 +76,16 @@ fn the_worked_example_commands_say_what_the_readme_says() {
     let (code, out) = run(&["threshold", "paper/acceleration-plus-permanent"]);
     assert_eq!(code, 0);
     assert!(text.contains(out.lines().next().unwrap()), "{out}");
+    let (code, out) = run(&[
+        "threshold",
+        "paper/acceleration-minus-permanent",
+        "--set",
+        "attack1.value={ each_step = [-1, 0] }",
+    ]);
+    assert_eq!(code, 0);
+    for line in out.lines().take(3) {
+        assert!(text.contains(line), "README lacks: {line}");
+    }
 }
 
 #[test]
