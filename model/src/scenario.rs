@@ -1532,7 +1532,6 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         }
         let out = layout.attack(j) as u32;
         // Reroute: A.p -> attack.input, attack.output -> B.q (every other consumer of A.p is untouched).
-        let from = remap(from, layout0, layout);
         match to {
             InPort::CarAccel(i) => car_accel[i] = Some(out),
             InPort::Cacc(i, s) => cacc_in[i][s] = Some(out),
@@ -1566,12 +1565,12 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         .zip(gains)
         .map(|(inp, gains)| Cacc {
             gains,
-            inputs: inp.map(|s| remap(s.expect("checked above"), layout0, layout)),
+            inputs: inp.map(|s| s.expect("checked above")),
         })
         .collect();
     let car_accel: Vec<u32> = car_accel
         .into_iter()
-        .map(|s| remap(s.expect("checked above"), layout0, layout))
+        .map(|s| s.expect("checked above"))
         .collect();
     for (j, a) in attacks.iter_mut().enumerate() {
         a.input = att_input[j];
@@ -1731,11 +1730,6 @@ fn check_property_name(c: &Ctx, name: &S<String>, field: &str) -> Result<(), Sce
         ));
     }
     Ok(())
-}
-
-/// Output indices of leader/car/cacc ports do not move when attacks are added (they come last).
-fn remap(s: u32, _before: Layout, _after: Layout) -> u32 {
-    s
 }
 
 fn compile_profile(c: &Ctx, p: &S<RawProfile>) -> Result<Profile, ScenarioError> {
