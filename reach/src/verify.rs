@@ -40,8 +40,6 @@ pub struct VerifyOptions {
     /// Bisections of the parameter box allowed before giving up with UNKNOWN.
     pub max_splits: usize,
     pub timeout: Option<Duration>,
-    /// Keep the output enclosures of the whole box (for the tube CSV and plot).
-    pub record_tube: bool,
     /// Affine rounding scheme (None: chosen from the model's precision).
     pub affine: AffineReach,
 }
@@ -52,7 +50,6 @@ impl Default for VerifyOptions {
             domain: DomainKind::Affine,
             max_splits: 64,
             timeout: None,
-            record_tube: false,
             affine: AffineReach::default(),
         }
     }
@@ -69,10 +66,6 @@ impl VerifyOptions {
     }
     pub fn timeout(mut self, t: Option<Duration>) -> Self {
         self.timeout = t;
-        self
-    }
-    pub fn record_tube(mut self, yes: bool) -> Self {
-        self.record_tube = yes;
         self
     }
 }
@@ -220,9 +213,6 @@ pub struct VerifyReport {
     pub undecided: Vec<Undecided>,
     pub counterexample: Option<Counterexample>,
     pub elapsed_ms: f64,
-    /// Enclosures of the whole box (with `record_tube`), not serialized.
-    #[serde(skip)]
-    pub tube: Option<Flowpipe>,
 }
 
 /// An undecided box whose certified bound is below minus this (in the atom's
@@ -354,20 +344,7 @@ pub fn verify_with_progress<S: Spec>(
         undecided: Vec::new(),
         counterexample: None,
         elapsed_ms: 0.0,
-        tube: None,
     };
-    if opts.record_tube && roots.len() == 1 {
-        report.tube = Some(flowpipe(
-            opts,
-            &roots[0].apply(model),
-            spec,
-            &shapes,
-            RunOptions {
-                record_outputs: true,
-                capture: Capture::None,
-            },
-        ));
-    }
     // Breadth first: a split budget refines the whole box evenly, not one corner.
     let mut queue: std::collections::VecDeque<SubBox> = roots.into_iter().collect();
     let mut done = 0;
