@@ -498,9 +498,7 @@ pub fn run<D: SymDomain, S: Spec>(
         shapes,
     };
     let n_atoms = spec.atoms();
-    let mut tube = Tube::new(n_atoms);
-    tube.lo.reserve((m.steps + 1) * n_atoms);
-    tube.hi.reserve((m.steps + 1) * n_atoms);
+    let mut tube = Tube::with_atoms(n_atoms);
     let n_out = m.layout.len();
     let mut outputs = Vec::new();
     if opts.record_outputs {

@@ -192,7 +192,7 @@ impl TubeTable {
         let one = |fp: Flowpipe| -> (Vec<f64>, Vec<f64>) {
             let mut lo = Vec::with_capacity(rows * width);
             let mut hi = Vec::with_capacity(rows * width);
-            for k in 0..rows.min(fp.atoms.steps) {
+            for k in 0..rows.min(fp.atoms.steps()) {
                 let mut push = |(l, h): (f64, f64)| {
                     let (l, h) = bound(l, h);
                     lo.push(l);

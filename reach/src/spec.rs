@@ -1,44 +1,12 @@
 //! What a verdict is about: a property over atoms (linear inequalities over
 //! the outputs), decided three-valued on a tube or boolean on a trace.
 
-use platoon_model::property::{AtomBounds, AtomTrace, Direction, Property};
+use platoon_model::property::{AtomBounds, AtomTrace, AtomTube, Direction, Property};
 use platoon_model::{Domain, Model};
 
 /// Per (step, atom) enclosures `[lo, hi]` of the atoms' expressions, for the
-/// first `steps` steps (the rest is unknown).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Tube {
-    pub atoms: usize,
-    pub steps: usize,
-    pub lo: Vec<f64>,
-    pub hi: Vec<f64>,
-}
-
-impl Tube {
-    pub fn new(atoms: usize) -> Tube {
-        Tube {
-            atoms,
-            steps: 0,
-            lo: Vec::new(),
-            hi: Vec::new(),
-        }
-    }
-
-    pub fn push_step(&mut self, bounds: impl IntoIterator<Item = (f64, f64)>) {
-        for (lo, hi) in bounds {
-            self.lo.push(lo);
-            self.hi.push(hi);
-        }
-        self.steps += 1;
-        debug_assert_eq!(self.lo.len(), self.steps * self.atoms);
-    }
-
-    #[inline]
-    pub fn get(&self, k: usize, a: usize) -> (f64, f64) {
-        let i = k * self.atoms + a;
-        (self.lo[i], self.hi[i])
-    }
-}
+/// first steps (the rest is unknown): the property language's own tube.
+pub type Tube = AtomTube;
 
 pub use platoon_model::property::Truth;
 
@@ -70,18 +38,6 @@ pub trait Spec: Sync {
     fn vehicles(&self, atom: usize, m: &Model) -> Option<(usize, usize)>;
 }
 
-impl AtomBounds for Tube {
-    fn atoms(&self) -> usize {
-        self.atoms
-    }
-    fn len(&self) -> usize {
-        self.steps
-    }
-    fn bounds(&self, atom: usize, step: usize) -> (f64, f64) {
-        self.get(step, atom)
-    }
-}
-
 /// Properties of the property language: the one semantics, for every engine.
 impl Spec for Property {
     fn name(&self) -> String {
@@ -111,9 +67,9 @@ impl Spec for Property {
         }
     }
     fn violated_at(&self, trace: &Tube) -> Option<usize> {
-        let mut t = AtomTrace::with_atoms(trace.atoms);
-        for k in 0..trace.steps {
-            let row: Vec<f64> = (0..trace.atoms).map(|a| trace.get(k, a).0).collect();
+        let mut t = AtomTrace::with_atoms(trace.atoms());
+        for k in 0..trace.steps() {
+            let row: Vec<f64> = (0..trace.atoms()).map(|a| trace.get(k, a).0).collect();
             t.push_values(&row);
         }
         let e = self.evaluate(&t);

@@ -466,7 +466,7 @@ fn sub_tube(linear: &[Linear], atoms: usize, v_end: f64, slo: f64, shi: f64, d: 
     // Outward: a little wider than the exact ε range (the division rounds).
     let e0 = (to_eps(v0) - 4.0 * f64::EPSILON).max(-1.0);
     let e1 = (to_eps(v1) + 4.0 * f64::EPSILON).min(1.0);
-    let mut t = Tube::new(atoms);
+    let mut t = Tube::with_atoms(atoms);
     for row in linear.chunks(atoms) {
         t.push_step(row.iter().map(|l| l.bounds(e0, e1)));
     }

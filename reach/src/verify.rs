@@ -8,6 +8,7 @@ use crate::engine::{
 };
 use crate::spec::{Check, Spec, Truth, Tube};
 use inari::Interval;
+use platoon_model::property::AtomBounds;
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_sim::Trace;
 use serde::Serialize;
@@ -451,8 +452,8 @@ pub const DIVERGED_BOUND: f64 = 1e9;
 
 /// The (atom, step) whose lower bound is the certified margin, when one is.
 fn margin_location(atoms: &Tube, margin: f64) -> Option<(usize, usize)> {
-    (0..atoms.steps)
-        .flat_map(|k| (0..atoms.atoms).map(move |a| (a, k)))
+    (0..atoms.steps())
+        .flat_map(|k| (0..atoms.atoms()).map(move |a| (a, k)))
         .find(|&(a, k)| atoms.get(k, a).0 == margin)
 }
 
@@ -460,7 +461,7 @@ fn margin_location(atoms: &Tube, margin: f64) -> Option<(usize, usize)> {
 /// critical atom at the critical step (the check states a margin only when TRUE).
 fn undecided_bound(check: &Check, atoms: &Tube) -> f64 {
     match check.critical {
-        Some((a, k)) if !check.margin.is_finite() && k < atoms.steps => {
+        Some((a, k)) if !check.margin.is_finite() && k < atoms.steps() => {
             let (lo, hi) = atoms.get(k, a);
             let b = if check.minimize { lo } else { -hi };
             if b.is_nan() {
@@ -627,7 +628,7 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
     let (trace, _) = platoon_sim::record(m, false).ok()?;
     let atoms = atom_trace(m, spec, &trace);
     let k = spec.violated_at(&atoms)?;
-    let (atom, value) = (0..atoms.atoms)
+    let (atom, value) = (0..atoms.atoms())
         .map(|a| (a, atoms.get(k, a).0))
         .min_by(|x, y| x.1.total_cmp(&y.1))
         .unwrap_or((0, f64::NAN));
@@ -667,7 +668,7 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
 /// The atoms of `spec` along a simulated trace, as a point tube.
 pub fn atom_trace<S: Spec>(m: &Model, spec: &S, trace: &Trace) -> Tube {
     let n_out = m.layout.len();
-    let mut t = Tube::new(spec.atoms());
+    let mut t = Tube::with_atoms(spec.atoms());
     for r in 0..trace.rows() {
         let o = &trace.row(r)[1..1 + n_out];
         t.push_step((0..spec.atoms()).map(|a| {

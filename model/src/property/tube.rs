@@ -99,6 +99,29 @@ impl AtomTube {
         self.steps += 1;
     }
 
+    /// Appends the next step's bounds, one `(lo, hi)` per atom, from an iterator.
+    pub fn push_step(&mut self, bounds: impl IntoIterator<Item = (f64, f64)>) {
+        let before = self.bounds.len();
+        self.bounds.extend(bounds);
+        assert_eq!(
+            self.bounds.len() - before,
+            self.atoms,
+            "one (lo, hi) per atom"
+        );
+        self.steps += 1;
+    }
+
+    /// `[lo, hi]` of atom `atom` at step `step`.
+    #[inline]
+    pub fn get(&self, step: usize, atom: usize) -> (f64, f64) {
+        self.bounds[step * self.atoms + atom]
+    }
+
+    /// Steps held.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
     /// Appends the next step's bounds, one `(lo, hi)` per atom.
     pub fn push_bounds(&mut self, bounds: &[(f64, f64)]) {
         assert_eq!(bounds.len(), self.atoms, "one (lo, hi) per atom");
