@@ -231,6 +231,15 @@ impl Symbols {
     }
 }
 
+/// A value anywhere in `[lo, hi]`, correlated with nothing (sound, if imprecise).
+fn anywhere<D: SymDomain>(lo: f64, hi: f64) -> D {
+    let mid = lo + (hi - lo) / 2.0;
+    D::enclosing(
+        mid,
+        Interval::try_from((lo, hi)).unwrap_or(Interval::ENTIRE),
+    )
+}
+
 /// Exact-arithmetic enclosures of the leader's profile shape, step by step.
 pub fn shape_table(m: &Model) -> Arc<Vec<Interval>> {
     Arc::new(
@@ -257,7 +266,8 @@ impl<D: SymDomain> Drive<D> for ReachDrive<'_, D> {
             (Some(v), _) => v.clone(),
             (None, AttackValue::EachStep(lo, hi)) => match self.symbols.each_step.get(&(j, k)) {
                 Some(&id) => D::symbol(id, *lo, *hi),
-                None => D::symbol(usize::MAX / 4, *lo, *hi),
+                // No symbol for this step (never, with a consistent schedule): an independent range.
+                None => anywhere(*lo, *hi),
             },
             (None, AttackValue::Sequence(v)) => D::constant(v[k]),
             (None, AttackValue::Const(p)) => D::constant(p.lo()),
@@ -445,7 +455,7 @@ fn param_value<D: SymDomain>(symbols: &Symbols, pid: ParamId, p: Param) -> D {
     match (p.point(), symbols.param_symbol(pid)) {
         (Some(x), _) => D::constant(x),
         (None, Some(id)) => D::symbol(id, p.lo(), p.hi()),
-        (None, None) => D::symbol(usize::MAX / 4, p.lo(), p.hi()),
+        (None, None) => anywhere(p.lo(), p.hi()),
     }
 }
 
@@ -472,15 +482,22 @@ pub fn run<D: SymDomain, S: Spec>(
 ) -> Flowpipe {
     let symbols = Symbols::new(m, rounding);
     let inst = instance::<D>(m, &symbols);
-    let schedules = m
+    // Uncertain attack starts are enumerated by the caller (`verify::root_boxes`);
+    // without a schedule nothing is known: an empty tube, which decides nothing.
+    let Some(schedules) = m
         .attacks
         .iter()
-        .map(|a| {
-            a.schedule
-                .clone()
-                .expect("attack times are enumerated before reachability")
-        })
-        .collect();
+        .map(|a| a.schedule.clone())
+        .collect::<Option<Vec<_>>>()
+    else {
+        return Flowpipe {
+            atoms: Tube::with_atoms(spec.atoms()),
+            outputs: Vec::new(),
+            outputs_per_step: 0,
+            captured: None,
+            linear: Vec::new(),
+        };
+    };
     let values = m
         .attacks
         .iter()

@@ -118,6 +118,8 @@ pub struct ThresholdReport {
     pub connection: String,
     /// The attacker chooses a value afresh at every active step (the bracket bounds those values).
     pub each_step: bool,
+    /// The other uncertain parameters: the bracket holds for every value of them.
+    pub over: Vec<(String, f64, f64)>,
     pub property: String,
     pub formula: String,
     pub direction: Direction,
@@ -228,6 +230,15 @@ pub fn threshold<S: Spec>(
         attack: a.name.clone(),
         connection: connection_name(model, attack),
         each_step,
+        over: model
+            .uncertain()
+            .into_iter()
+            .filter(|&id| id != ParamId::AttackValue(attack))
+            .map(|id| {
+                let p = model.param(id);
+                (model.param_name(id), p.lo(), p.hi())
+            })
+            .collect(),
         property: spec.name(),
         formula: spec.formula(),
         direction,
@@ -245,26 +256,30 @@ pub fn threshold<S: Spec>(
     };
     let sign = direction.sign();
     let uncertain: Vec<ParamId> = vec![ParamId::AttackValue(attack)];
-    // A violation at magnitude t: a simulation at the value, or, for an each-step
-    // attacker, a verification of the range [0, t] that finds a violating sequence.
+    // The attack's value at magnitude t: a point, or the range [0, t] of an each-step attacker.
+    let value_at = |t: f64| -> Param {
+        if each_step && t > 0.0 {
+            range(direction, t)
+        } else {
+            Param::Point(sign * t)
+        }
+    };
     let refute_opts = VerifyOptions::default().max_splits(0);
+    let value_name = model.param_name(ParamId::AttackValue(attack));
     let sim_at = |t: f64, report: &mut ThresholdReport| -> Option<Counterexample> {
         report.simulations += 1;
-        if each_step && t > 0.0 {
-            let m = with_value(model, attack, range(direction, t));
-            return verify(&m, spec, &refute_opts)
-                .ok()
-                .and_then(|r| r.counterexample);
-        }
-        let m = with_value(model, attack, Param::Point(sign * t));
-        let m = if each_step {
-            let mut m = m;
+        let mut m = with_value(model, attack, value_at(t));
+        if each_step && t == 0.0 {
             m.attacks[attack].value = AttackValue::Const(Param::Point(0.0));
-            m
-        } else {
-            m
-        };
-        replay(&m, spec, &uncertain)
+        }
+        // Anything still uncertain (an each-step attacker, initial states, attack
+        // starts, ...) makes the violation at t a question for `verify`, not one run.
+        if m.uncertain().is_empty() {
+            return replay(&m, spec, &uncertain);
+        }
+        verify(&m, spec, &refute_opts)
+            .ok()
+            .and_then(|r| r.counterexample)
     };
 
     // Without the attack.
@@ -278,58 +293,66 @@ pub fn threshold<S: Spec>(
         return Ok(report);
     }
 
-    // One affine pass over [0, max]: every sub-range [0, t] is decided from it.
+    // One affine pass over [0, max] per attack-start choice: every sub-range [0, t]
+    // is decided from them.
     let boxed = with_value(model, attack, range(direction, max));
-    let rounding = opts
-        .verify
-        .affine
-        .rounding
-        .unwrap_or_else(|| AffineReach::rounding_for(&boxed));
-    let symbols = Symbols::new(&boxed, rounding);
     let (slo, shi) = match range(direction, max) {
         Param::Range(lo, hi) => (lo, hi),
         Param::Point(x) => (x, x),
     };
-    // The symbols of the attack's value: one, or one per active step (contiguous ids).
-    let (first, end) = if each_step {
-        let ids: Vec<usize> = symbols
-            .each_step
-            .iter()
-            .filter(|((j, _), _)| *j == attack)
-            .map(|(_, &id)| id)
-            .collect();
-        match (ids.iter().min(), ids.iter().max()) {
-            (Some(&a), Some(&b)) if b + 1 - a == ids.len() => (a, b + 1),
-            (None, _) => (0, 0),
-            _ => return Err("internal: each-step symbols are not contiguous".into()),
-        }
-    } else {
-        let id = symbols
-            .param_symbol(ParamId::AttackValue(attack))
-            .ok_or("internal: the attack value has no symbol")?;
-        (id, id + 1)
-    };
-    let fp = AffineReach::default().with_rounding(rounding).flowpipe(
-        &boxed,
-        spec,
-        &shape_table(&boxed),
-        RunOptions {
-            record_outputs: false,
-            capture: Capture::Linear { first, end },
-        },
-    );
-    report.reach_passes += 1;
+    let mut tubes: Vec<Vec<Linear>> = Vec::new();
+    for b in crate::verify::root_boxes(&boxed)? {
+        let mb = b.apply(&boxed);
+        let rounding = opts
+            .verify
+            .affine
+            .rounding
+            .unwrap_or_else(|| AffineReach::rounding_for(&mb));
+        let symbols = Symbols::new(&mb, rounding);
+        // The symbols of the attack's value: one, or one per active step (contiguous ids).
+        let (first, end) = if each_step {
+            let ids: Vec<usize> = symbols
+                .each_step
+                .iter()
+                .filter(|((j, _), _)| *j == attack)
+                .map(|(_, &id)| id)
+                .collect();
+            match (ids.iter().min(), ids.iter().max()) {
+                (Some(&a), Some(&b)) if b + 1 - a == ids.len() => (a, b + 1),
+                (None, _) => (0, 0),
+                _ => return Err("internal: each-step symbols are not contiguous".into()),
+            }
+        } else {
+            let id = symbols
+                .param_symbol(ParamId::AttackValue(attack))
+                .ok_or("internal: the attack value has no symbol")?;
+            (id, id + 1)
+        };
+        let fp = AffineReach::default().with_rounding(rounding).flowpipe(
+            &mb,
+            spec,
+            &shape_table(&mb),
+            RunOptions {
+                record_outputs: false,
+                capture: Capture::Linear { first, end },
+            },
+        );
+        report.reach_passes += 1;
+        tubes.push(fp.linear);
+    }
     let proves = |t: f64| -> bool {
-        spec.check(&sub_tube(
-            &fp.linear,
-            spec.atoms(),
-            sign * t,
-            slo,
-            shi,
-            direction,
-        ))
-        .truth
-            == Truth::True
+        tubes.iter().all(|linear| {
+            spec.check(&sub_tube(
+                linear,
+                spec.atoms(),
+                sign * t,
+                slo,
+                shi,
+                direction,
+            ))
+            .truth
+                == Truth::True
+        })
     };
 
     if proves(max) {
@@ -419,7 +442,10 @@ pub fn threshold<S: Spec>(
                         let v = if each_step {
                             target
                         } else {
-                            c.point.first().map(|p| p.1.abs()).unwrap_or(target)
+                            c.point
+                                .iter()
+                                .find(|p| p.0 == value_name)
+                                .map_or(target, |p| p.1.abs())
                         };
                         if v < u {
                             u = v;

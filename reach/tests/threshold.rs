@@ -158,3 +158,49 @@ fn an_each_step_attacker_is_at_least_as_strong_as_a_constant_one() {
             .is_none());
     }
 }
+
+#[test]
+fn thresholds_hold_over_the_rest_of_the_box() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/paper");
+    let text = std::fs::read_to_string(dir.join("acceleration-plus-permanent.toml")).unwrap();
+    let sets = vec![
+        ("car1.x0".to_string(), "[24, 26]".to_string()),
+        ("attack1.attack_time".to_string(), "[10, 10.5]".to_string()),
+    ];
+    let m = platoon_model::load("box", &text, &sets).unwrap();
+    let p = resolve("no-collision", &m).unwrap();
+    let r = threshold(&m, &p, 0, &ThresholdOptions::default()).unwrap();
+    assert_eq!(r.outcome, ThresholdOutcome::Certified, "{:?}", r.reason);
+    assert_eq!(r.over.len(), 2);
+    // One affine pass per attack start (6 grid times), each proving its whole sub-box.
+    assert!(r.reach_passes >= 6);
+    let c = r.counterexample.as_ref().unwrap();
+    let x0 = c.point.iter().find(|p| p.0 == "car1.x0").unwrap().1;
+    assert!((24.0..=26.0).contains(&x0));
+    assert!(platoon_sim::summarize(&c.model, false)
+        .unwrap()
+        .collision
+        .is_some());
+    // Points of the box below `safe` do not collide.
+    let safe = r.safe.unwrap();
+    for (x0, start, v) in [
+        (24.0, 10.0, safe),
+        (26.0, 10.5, safe),
+        (25.0, 10.2, safe / 2.0),
+    ] {
+        let pm = platoon_model::load(
+            "pt",
+            &text,
+            &[
+                ("car1.x0".into(), format!("{x0}")),
+                ("attack1.attack_time".into(), format!("{start}")),
+                ("attack1.value".into(), format!("{v}")),
+            ],
+        )
+        .unwrap();
+        assert!(platoon_sim::summarize(&pm, false)
+            .unwrap()
+            .collision
+            .is_none());
+    }
+}

@@ -215,6 +215,17 @@ pub fn text(r: &ThresholdReport) -> String {
     if let Some(reason) = &r.reason {
         s += &format!("  reason:  {reason}\n");
     }
+    if !r.over.is_empty() {
+        let over: Vec<String> = r
+            .over
+            .iter()
+            .map(|(n, lo, hi)| format!("{n} in [{lo}, {hi}]"))
+            .collect();
+        s += &format!(
+            "  box:       {} (proved for all of it; the counterexample is one point of it)\n",
+            over.join(", ")
+        );
+    }
     s += &format!(
         "  attack:    {} on {}, direction {}\n",
         r.attack,
