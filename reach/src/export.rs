@@ -352,20 +352,8 @@ fn csv_name(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::speed_plus_permanent as model;
     use platoon_model::property::resolve;
-
-    fn model(sets: &[(&str, &str)]) -> Model {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../specs/paper/speed-plus-permanent.toml"
-        ))
-        .unwrap();
-        let sets: Vec<(String, String)> = sets
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect();
-        platoon_model::load("speed-plus-permanent", &text, &sets).unwrap()
-    }
 
     #[test]
     fn table_encloses_simulations_of_the_box() {

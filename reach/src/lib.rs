@@ -19,3 +19,18 @@ pub use spec::{Check, Spec, Truth, Tube};
 pub use verify::{
     verify, Counterexample, DomainKind, Outcome, StopReason, VerifyOptions, VerifyReport,
 };
+
+#[cfg(test)]
+mod testing {
+    use platoon_model::Model;
+
+    /// The paper's speed +14 m/s permanent cell with `sets` overrides (for unit tests).
+    pub fn speed_plus_permanent(sets: &[(&str, &str)]) -> Model {
+        let text = include_str!("../../specs/paper/speed-plus-permanent.toml");
+        let sets: Vec<(String, String)> = sets
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        platoon_model::load("speed-plus-permanent", text, &sets).unwrap()
+    }
+}

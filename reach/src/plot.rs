@@ -480,19 +480,7 @@ pub fn tube_svg(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn model(sets: &[(&str, &str)]) -> Model {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../specs/paper/speed-plus-permanent.toml"
-        ))
-        .unwrap();
-        let sets: Vec<(String, String)> = sets
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect();
-        platoon_model::load("speed-plus-permanent", &text, &sets).unwrap()
-    }
+    use crate::testing::speed_plus_permanent as model;
 
     #[test]
     fn samples_are_the_centre_and_corners() {

@@ -53,7 +53,7 @@ fn scenario_of(followers: std::ops::RangeInclusive<usize>) -> impl Strategy<Valu
         (0.2f64..0.8, 1.0f64..1.6, 0.1f64..0.6, 5.0f64..20.0),
         proptest::option::of((-9.0f64..-2.0, 1.0f64..5.0)),
         proptest::collection::vec((8.0f64..25.0, 0.0f64..20.0), 20),
-        (0usize..8, 0usize..4, any::<bool>(), 0.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0, 0u8..6),
+        (0usize..8, 0usize..4, any::<bool>(), 0.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0, 0u8..7),
         proptest::collection::vec(0.0f64..1.0, 64),
     )
         .prop_map(|(n, h, steps, sync, zoh, f32, leader, gains, limits, cars, attack, picks)| {
@@ -82,7 +82,8 @@ fn scenario_of(followers: std::ops::RangeInclusive<usize>) -> impl Strategy<Valu
             for (i, (gap, v0)) in cars.iter().take(n).enumerate() {
                 x -= gap + 4.0;
                 let xs = if unc == 3 && i == 0 { format!("[{}, {}]", x - 1.0, x) } else { format!("{x}") };
-                t += &format!("[[car]]\nx0 = {xs}\nv0 = {v0}\n");
+                let vs = if unc == 6 && i == n - 1 { format!("[{v0}, {}]", v0 + 0.5) } else { format!("{v0}") };
+                t += &format!("[[car]]\nx0 = {xs}\nv0 = {vs}\n");
             }
             let conns = connections(n);
             if choice < conns.len() {
