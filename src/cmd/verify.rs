@@ -958,49 +958,41 @@ fn cex_files(
             )
         })
     };
-    if let Some(p) = &a.cex_csv {
-        match refuted {
+    // Each counterexample file: written from the first refuted property, or said absent.
+    let mut cex_file = |flag: &'static str,
+                        path: &Option<PathBuf>,
+                        write: &dyn Fn(&Path, &Counterexample) -> Result<(), CliError>|
+     -> Result<(), CliError> {
+        let Some(p) = path else { return Ok(()) };
+        let (written, note) = match refuted {
             Some((v, c)) => {
-                written(export::write_atomic_with(p, |w| {
-                    export::write_trace_csv(&c.trace, w)
-                }))?;
-                files.push(FileDoc {
-                    flag: "--cex-csv",
-                    path: p.display().to_string(),
-                    written: true,
-                    note: note(v),
-                });
+                write(p, c)?;
+                (true, note(v))
             }
-            None => files.push(FileDoc {
-                flag: "--cex-csv",
-                path: p.display().to_string(),
-                written: false,
-                note: Some("no property was refuted, so there is no counterexample".into()),
-            }),
-        }
-    }
-    if let Some(p) = &a.cex_plot {
-        match refuted {
-            Some((v, c)) => {
-                let summary = platoon_sim::summarize(&c.model, false)?;
-                let svg = platoon_sim::plot::trace_svg(&c.model, &c.trace, &summary)
-                    .map_err(|e| CliError::other(format!("{}: {e}", p.display())))?;
-                written(export::write_atomic(p, svg.as_bytes()))?;
-                files.push(FileDoc {
-                    flag: "--cex-plot",
-                    path: p.display().to_string(),
-                    written: true,
-                    note: note(v),
-                });
-            }
-            None => files.push(FileDoc {
-                flag: "--cex-plot",
-                path: p.display().to_string(),
-                written: false,
-                note: Some("no property was refuted, so there is no counterexample".into()),
-            }),
-        }
-    }
+            None => (
+                false,
+                Some("no property was refuted, so there is no counterexample".into()),
+            ),
+        };
+        files.push(FileDoc {
+            flag,
+            path: p.display().to_string(),
+            written,
+            note,
+        });
+        Ok(())
+    };
+    cex_file("--cex-csv", &a.cex_csv, &|p, c| {
+        written(export::write_atomic_with(p, |w| {
+            export::write_trace_csv(&c.trace, w)
+        }))
+    })?;
+    cex_file("--cex-plot", &a.cex_plot, &|p, c| {
+        let summary = platoon_sim::summarize(&c.model, false)?;
+        let svg = platoon_sim::plot::trace_svg(&c.model, &c.trace, &summary)
+            .map_err(|e| CliError::other(format!("{}: {e}", p.display())))?;
+        written(export::write_atomic(p, svg.as_bytes()))
+    })?;
     Ok(())
 }
 
