@@ -331,14 +331,21 @@ pub struct Linear {
 
 impl Linear {
     /// Rigorous bounds of the value when every symbol of the set lies in `[e0, e1]` ⊆ [-1, 1].
+    ///
+    /// Σ g_j ε_j is smallest with ε_j = e0 where g_j > 0, e1 where g_j < 0, and
+    /// largest the other way. Each bound is four f64 operations, so it errs by at
+    /// most γ_4 S ≤ 5u S with S the sum of the magnitudes involved; 8u S (plus the
+    /// smallest normal, for underflow) is subtracted or added. This runs for every
+    /// atom, step and candidate t of a threshold search: plain f64, not intervals.
+    #[inline]
     pub fn bounds(&self, e0: f64, e1: f64) -> (f64, f64) {
-        let pt = |x: f64| Interval::try_from((x, x)).unwrap_or(Interval::ENTIRE);
-        let (e0, e1) = (pt(e0.max(-1.0)), pt(e1.min(1.0)));
-        let rest = Interval::try_from((-self.rest, self.rest)).unwrap_or(Interval::ENTIRE);
-        let (c, p, n) = (pt(self.c), pt(self.gpos), pt(self.gneg));
-        // Σ g_j ε_j is smallest with ε_j = e0 where g_j > 0, e1 where g_j < 0, and largest the other way.
-        let lo = (c + p * e0 + n * e1 + rest).inf();
-        let hi = (c + p * e1 + n * e0 + rest).sup();
+        let (e0, e1) = (e0.max(-1.0), e1.min(1.0));
+        let (c, p, n, r) = (self.c, self.gpos, self.gneg, self.rest);
+        let lo = c + p * e0 + n * e1 - r;
+        let hi = c + p * e1 + n * e0 + r;
+        let size = c.abs() + (p - n) * e0.abs().max(e1.abs()) + r;
+        let slack = 4.0 * f64::EPSILON * size + f64::MIN_POSITIVE;
+        let (lo, hi) = (lo - slack, hi + slack);
         if lo.is_nan() || hi.is_nan() {
             (f64::NEG_INFINITY, f64::INFINITY)
         } else {
