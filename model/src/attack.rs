@@ -139,8 +139,129 @@ impl Automaton {
     }
 }
 
+impl Timing {
+    /// One start time for every distinct schedule that a start `t` in
+    /// `[lo, hi]` (both ends included, every real, i.e. every f64, in between)
+    /// produces over `0..=steps`, ascending; each is a start in `[lo, hi]`.
+    ///
+    /// Every automaton tests the start only through predicates of the form
+    /// `fl(t + c) > tau` that are monotone in `t`: the listing and windows
+    /// through `grid(t) >= s`, the authors' FMU through its accumulated time
+    /// `tau_k` against `t` (permanent, c = 0) and `t + i*period` (periodic,
+    /// c the float32 products). The schedule is therefore constant between
+    /// consecutive flip points of those predicates, and `lo` plus every flip
+    /// point in `(lo, hi]` meets each schedule at least once. Starts are
+    /// never rounded to the grid: 18.9 is first active at step 189 under the
+    /// authors' FMU, whose clock reaches 18.9 there, not at 189 h's step.
+    ///
+    /// `None` when more than `limit` flip points would have to be tried.
+    pub fn start_representatives(
+        self,
+        lo: f64,
+        hi: f64,
+        steps: usize,
+        limit: usize,
+    ) -> Option<Vec<f64>> {
+        // +0.0 (never -0.0): the bisection orders non-negative bit patterns.
+        let lo = if lo > 0.0 { lo } else { 0.0 };
+        let hi = hi.max(lo);
+        let mut starts = vec![lo];
+        starts.extend(self.start_flips(lo, hi, steps));
+        if starts.len() > limit {
+            return None;
+        }
+        starts.sort_by(f64::total_cmp);
+        starts.dedup();
+        let mut seen = std::collections::HashSet::new();
+        starts.retain(|&t| seen.insert(Schedule::build(Timing { attack_time: t, ..self }, steps)));
+        Some(starts)
+    }
+
+    /// The starts in `(lo, hi]` where one of the automaton's start predicates flips.
+    fn start_flips(self, lo: f64, hi: f64, steps: usize) -> Vec<f64> {
+        match (self.kind, self.semantics) {
+            (AttackKind::None, _) => Vec::new(),
+            (AttackKind::Window, _) | (_, AttackSemantics::PaperListing) => {
+                let (a, b) = (grid(lo, self.h), grid(hi, self.h));
+                (a + 1..=b)
+                    .filter_map(|s| first_start(lo, hi, |t| grid(t, self.h) >= s))
+                    .collect()
+            }
+            (_, AttackSemantics::AuthorsFmu) => {
+                let taus = fmu_clock(self.h, steps + 2);
+                let offsets = match self.kind {
+                    AttackKind::Periodic => fmu_period_offsets(self.period, taus[taus.len() - 1]),
+                    _ => vec![0.0],
+                };
+                let mut flips = Vec::new();
+                for c in offsets {
+                    // The taus a start in [lo, hi] can cross: fl(lo + c) <= tau < fl(hi + c).
+                    let from = taus.partition_point(|&tau| tau < lo + c);
+                    let to = taus.partition_point(|&tau| tau < hi + c);
+                    flips.extend(
+                        taus[from..to]
+                            .iter()
+                            .filter_map(|&tau| first_start(lo, hi, |t| t + c > tau)),
+                    );
+                }
+                flips
+            }
+        }
+    }
+}
+
+/// The authors' FMU clock: 0, h, h + h, ... by repeated addition, `n + 1` values.
+fn fmu_clock(h: f64, n: usize) -> Vec<f64> {
+    let mut tau = 0.0;
+    (0..=n)
+        .map(|_| {
+            let t = tau;
+            tau += h;
+            t
+        })
+        .collect()
+}
+
+/// Every `f64(j * period)` (float32 product) the periodic FMU can add to its start, up to `limit`.
+fn fmu_period_offsets(period: f64, limit: f64) -> Vec<f64> {
+    let p = period as f32;
+    if !(p > 0.0) {
+        return vec![0.0];
+    }
+    let mut out = Vec::new();
+    let mut j: u32 = 0;
+    loop {
+        let c = f64::from(j as f32 * p);
+        out.push(c);
+        // Past the clock's end every comparison with a larger offset is alike.
+        if !(c <= limit) || j >= 1 << 24 {
+            return out;
+        }
+        j += 1;
+    }
+}
+
+/// The smallest `t` in `(lo, hi]` with `pred(t)`, for `pred` monotone in `t`
+/// (false at `lo`, true at `hi`): a bisection over the ordered bit patterns
+/// of non-negative doubles, so every double in between is considered.
+fn first_start(lo: f64, hi: f64, pred: impl Fn(f64) -> bool) -> Option<f64> {
+    if pred(lo) || !pred(hi) {
+        return None;
+    }
+    let (mut a, mut b) = (lo.to_bits(), hi.to_bits());
+    while b - a > 1 {
+        let m = a + (b - a) / 2;
+        if pred(f64::from_bits(m)) {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    Some(f64::from_bits(b))
+}
+
 /// Whether an attack is active at each step `0..=steps`.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Schedule {
     bits: Vec<u64>,
     len: usize,

@@ -315,6 +315,12 @@ impl Layout {
     pub fn len(self) -> usize {
         3 + 3 * self.followers + self.attacks
     }
+    /// The followers' positions and speeds, contiguous: the states that
+    /// carry values from step to step (controller and attack outputs are
+    /// recomputed from them).
+    pub fn car_states(self) -> std::ops::Range<usize> {
+        self.car_x(0)..self.car_x(self.followers)
+    }
     pub fn is_empty(self) -> bool {
         false
     }
@@ -408,8 +414,9 @@ impl Model {
         (a as usize).min(self.steps)
     }
 
+    /// The last step's time, rounded for reports like [`Model::time`] (27.4, not 27.400000000000002).
     pub fn horizon(&self) -> f64 {
-        self.steps as f64 * self.h
+        self.time(self.steps)
     }
 
     pub fn followers(&self) -> usize {

@@ -21,7 +21,7 @@ pub trait SymDomain: Domain {
     /// A value anywhere in `[lo, hi]`, named by symbol `id` (shared by every use).
     fn symbol(id: usize, lo: f64, hi: f64) -> Self;
     /// Called after each step: a chance to re-express accumulated rounding.
-    fn after_step(_k: usize, _state: &mut [Self], _rounding: Rounding) {}
+    fn after_step(_k: usize, _state: &mut [Self], _plan: &RoundingPlan) {}
     /// The value as an affine form, where the domain has them.
     fn into_affine(self) -> Option<Affine> {
         None
@@ -53,13 +53,10 @@ impl SymDomain for Affine {
     /// principal axes of its generators (Lohner's idea: an axis-aligned box would
     /// turn the platoon's common-mode rounding, which cancels in every gap, into
     /// gap error). See [`rebox`].
-    fn after_step(k: usize, state: &mut [Self], r: Rounding) {
-        if r.window == 0 || (k + 1) % r.window != 0 {
-            return;
+    fn after_step(k: usize, state: &mut [Self], plan: &RoundingPlan) {
+        if let Some(slot) = plan.slot_due(k) {
+            rebox(state, plan.states.start, plan.states.len(), plan.slot_base(slot));
         }
-        let n = rounded_states(state.len(), r);
-        let slot = ((k + 1) / r.window) % r.generations.max(1);
-        rebox(state, 3, n, slot * n);
     }
 }
 
@@ -159,14 +156,6 @@ const GEN_BIG_F32: usize = 4;
 /// Above this many states, re-boxing stays axis-aligned (the SVD costs n^3).
 pub const REBOX_PRINCIPAL_MAX: usize = 64;
 
-/// Number of outputs that get rounding symbols: every follower's x and v
-/// (outputs 3 .. 3 + 2N in the layout, N = (len - 3 - attacks) / 3).
-fn rounded_states(outputs: usize, r: Rounding) -> usize {
-    let _ = r;
-    let followers = (outputs - 3) / 3;
-    2 * followers
-}
-
 /// How the affine domain re-expresses rounding (see [`SymDomain::after_step`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Rounding {
@@ -174,10 +163,60 @@ pub struct Rounding {
     pub generations: usize,
 }
 
-/// Symbol ids of a run: 0..n_outputs for rounding, then the uncertain
-/// parameters, then one per active step of each each-step attack.
+/// Which states carry rounding symbols, and which symbol ids those are.
+///
+/// The one place that ties the rounding slots to the model's [`Layout`]
+/// (platoon_model::Layout): [`Symbols`] reserves exactly [`Self::symbols`] ids
+/// from 0, and re-boxing writes only ids below that, so rounding can never
+/// overwrite the symbol of an uncertain parameter or an each-step value.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RoundingPlan {
+    pub rounding: Rounding,
+    /// Outputs re-expressed: every follower's position and speed.
+    pub states: std::ops::Range<usize>,
+}
+
+impl RoundingPlan {
+    pub fn new(m: &Model, rounding: Rounding) -> RoundingPlan {
+        RoundingPlan {
+            rounding,
+            states: m.layout.car_states(),
+        }
+    }
+
+    /// Symbol ids reserved for rounding: one slot of one symbol per state, per generation.
+    pub fn symbols(&self) -> usize {
+        if self.rounding.window == 0 {
+            0
+        } else {
+            self.states.len() * self.rounding.generations.max(1)
+        }
+    }
+
+    /// The slot re-expressed after step `k`, if any.
+    fn slot_due(&self, k: usize) -> Option<usize> {
+        let r = self.rounding;
+        if r.window == 0 || (k + 1) % r.window != 0 || self.states.is_empty() {
+            return None;
+        }
+        Some(((k + 1) / r.window) % r.generations.max(1))
+    }
+
+    fn slot_base(&self, slot: usize) -> usize {
+        let base = slot * self.states.len();
+        assert!(
+            base + self.states.len() <= self.symbols(),
+            "rounding slot {slot} outside the reserved symbols"
+        );
+        base
+    }
+}
+
+/// Symbol ids of a run: 0..[`RoundingPlan::symbols`] for rounding, then the
+/// uncertain parameters, then one per active step of each each-step attack.
 #[derive(Clone, Debug)]
 pub struct Symbols {
+    pub plan: RoundingPlan,
     pub rounding: usize,
     pub params: Vec<(ParamId, usize, f64, f64)>,
     /// (attack, step) -> id
@@ -187,11 +226,8 @@ pub struct Symbols {
 
 impl Symbols {
     pub fn new(m: &Model, rounding: Rounding) -> Symbols {
-        let rounding = if rounding.window == 0 {
-            0
-        } else {
-            2 * m.cars.len() * rounding.generations.max(1)
-        };
+        let plan = RoundingPlan::new(m, rounding);
+        let rounding = plan.symbols();
         let mut id = rounding;
         let mut params = Vec::new();
         for pid in m.uncertain() {
@@ -219,6 +255,7 @@ impl Symbols {
             }
         }
         Symbols {
+            plan,
             rounding,
             params,
             each_step,
@@ -582,7 +619,7 @@ pub fn run<D: SymDomain, S: Spec>(
         if k < m.steps {
             step::step(m, k, &cur, &mut next, &inst, &mut drive);
             std::mem::swap(&mut cur, &mut next);
-            D::after_step(k, &mut cur, rounding);
+            D::after_step(k, &mut cur, &symbols.plan);
         }
     }
     Flowpipe {

@@ -8,6 +8,7 @@
 //! simulator and the verifier evaluate them; runs are joined by their hull,
 //! which stays an enclosure of every run of the box.
 
+use crate::error::ReachError;
 use crate::engine::{shape_table, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions};
 use crate::spec::{Check, Spec, Tube};
 use crate::verify::{root_boxes, DomainKind, VerifyOptions};
@@ -173,7 +174,7 @@ impl TubeTable {
         model: &Model,
         properties: &[&Property],
         opts: &VerifyOptions,
-    ) -> Result<TubeTable, String> {
+    ) -> Result<TubeTable, ReachError> {
         let roots = root_boxes(model)?;
         let shapes = shape_table(model);
         let joint = Joint::new(properties, model.cars.len());
@@ -235,7 +236,7 @@ impl TubeTable {
                 }
                 (lo, hi)
             });
-        let (lo, hi) = hull.ok_or("the parameter box is empty")?;
+        let (lo, hi) = hull.ok_or(ReachError::Internal("the parameter box has no start"))?;
         Ok(TubeTable {
             columns,
             outputs: n_out,

@@ -4,15 +4,18 @@
 
 pub mod affine;
 pub mod engine;
+pub mod error;
 pub mod export;
 pub mod interval;
 pub mod plot;
+pub mod selfcheck;
 pub mod spec;
 pub mod threshold;
 pub mod threshold_plot;
 pub mod verify;
 
 pub use affine::Affine;
+pub use error::{Escape, ReachError};
 pub use engine::{AffineReach, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions};
 pub use interval::Iv;
 pub use spec::{Check, Spec, Truth, Tube};

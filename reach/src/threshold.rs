@@ -12,8 +12,9 @@
 //! narrowed by bisection with full verifications.
 
 use crate::engine::{shape_table, AffineReach, Algorithm, Capture, Linear, RunOptions, Symbols};
+use crate::error::ReachError;
 use crate::spec::{Spec, Truth, Tube};
-use crate::verify::{replay, verify, Counterexample, Outcome, VerifyOptions};
+use crate::verify::{replay, verify, Counterexample, Outcome, StopReason, VerifyOptions};
 use platoon_model::{AttackKind, AttackValue, InPort, Model, Param, ParamId, CACC_INPUTS};
 use serde::Serialize;
 use std::time::Instant;
@@ -54,6 +55,9 @@ pub struct ThresholdOptions {
     pub verify: VerifyOptions,
     /// Bisection steps of the fallback.
     pub max_bisections: usize,
+    /// Wall-clock budget of the whole search (None: unlimited); past it the
+    /// report is UNKNOWN with what was established so far.
+    pub timeout: Option<std::time::Duration>,
 }
 
 impl Default for ThresholdOptions {
@@ -64,6 +68,7 @@ impl Default for ThresholdOptions {
             max: None,
             verify: VerifyOptions::default().max_splits(0),
             max_bisections: 40,
+            timeout: None,
         }
     }
 }
@@ -79,6 +84,10 @@ impl ThresholdOptions {
     }
     pub fn max(mut self, m: Option<f64>) -> Self {
         self.max = m;
+        self
+    }
+    pub fn timeout(mut self, t: Option<std::time::Duration>) -> Self {
+        self.timeout = t;
         self
     }
 }
@@ -188,265 +197,413 @@ pub fn threshold<S: Spec>(
     spec: &S,
     attack: usize,
     opts: &ThresholdOptions,
-) -> Result<ThresholdReport, String> {
+) -> Result<ThresholdReport, ReachError> {
     let t0 = Instant::now();
-    let a = model.attacks.get(attack).ok_or("no such attack")?;
-    if a.timing.kind == AttackKind::None {
-        return Err(format!(
-            "{} is of kind \"none\": it never alters its input",
-            a.name
-        ));
+    let search = Search::new(model, spec, attack, opts, t0)?;
+    let mut report = search.empty_report();
+    search.run(&mut report)?;
+    report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(report)
+}
+
+/// One threshold search: the question and its budget.
+struct Search<'a, S> {
+    model: &'a Model,
+    spec: &'a S,
+    attack: usize,
+    opts: &'a ThresholdOptions,
+    each_step: bool,
+    direction: Direction,
+    max: f64,
+    deadline: Option<Instant>,
+    /// The parameters a counterexample reports.
+    reported: Vec<ParamId>,
+}
+
+/// The affine passes over `[0, max]`, one per attack-start choice.
+struct Passes {
+    /// (the box's model, its per-step per-atom forms in the value's symbols)
+    tubes: Vec<(Model, Vec<Linear>)>,
+    /// The value range of the passes.
+    slo: f64,
+    shi: f64,
+}
+
+/// Why a search phase stopped early.
+enum Halt {
+    Timeout,
+    Failed(ReachError),
+}
+
+impl From<ReachError> for Halt {
+    fn from(e: ReachError) -> Self {
+        Halt::Failed(e)
     }
-    // A constant value, or an each-step attacker: the bound of what it may choose at every step.
-    let (lo, hi, each_step) = match &a.value {
-        AttackValue::Const(p) => (p.lo(), p.hi(), false),
-        AttackValue::EachStep(lo, hi) => (*lo, *hi, true),
-        AttackValue::Sequence(_) => {
-            return Err(format!(
-                "{}: a replayed sequence of values has no threshold; give `value` as a number or {{ each_step = [lo, hi] }}",
-                a.name
-            ))
+}
+
+impl<'a, S: Spec> Search<'a, S> {
+    fn new(
+        model: &'a Model,
+        spec: &'a S,
+        attack: usize,
+        opts: &'a ThresholdOptions,
+        t0: Instant,
+    ) -> Result<Self, ReachError> {
+        let a = model
+            .attacks
+            .get(attack)
+            .ok_or(ReachError::NoSuchAttack(attack))?;
+        if a.timing.kind == AttackKind::None {
+            return Err(ReachError::NeverActive(a.name.clone()));
         }
-    };
-    if !(opts.eps > 0.0 && opts.eps.is_finite()) {
-        return Err(format!("eps must be a positive number, found {}", opts.eps));
-    }
-    let direction = opts.direction.unwrap_or(if lo < 0.0 || hi < 0.0 {
-        Direction::Down
-    } else {
-        Direction::Up
-    });
-    let max = opts.max.unwrap_or_else(|| default_max(model, attack));
-    if !(max > 0.0 && max.is_finite()) {
-        return Err(format!(
-            "the search maximum must be a positive number, found {max}"
-        ));
-    }
-    let mut report = ThresholdReport {
-        scenario: model.name.clone(),
-        source: model.source.clone(),
-        semantics: model.semantics_line(),
-        horizon: model.horizon(),
-        attack: a.name.clone(),
-        connection: connection_name(model, attack),
-        each_step,
-        over: model
-            .uncertain()
-            .into_iter()
-            .filter(|&id| id != ParamId::AttackValue(attack))
-            .map(|id| {
-                let p = model.param(id);
-                (model.param_name(id), p.lo(), p.hi())
-            })
-            .collect(),
-        property: spec.name(),
-        formula: spec.formula(),
-        direction,
-        eps: opts.eps,
-        max,
-        outcome: ThresholdOutcome::Unknown,
-        safe: None,
-        unsafe_: None,
-        counterexample: None,
-        method: "affine",
-        reach_passes: 0,
-        simulations: 0,
-        reason: None,
-        elapsed_ms: 0.0,
-    };
-    let sign = direction.sign();
-    let uncertain: Vec<ParamId> = vec![ParamId::AttackValue(attack)];
-    // The attack's value at magnitude t: a point, or the range [0, t] of an each-step attacker.
-    let value_at = |t: f64| -> Param {
-        if each_step && t > 0.0 {
-            range(direction, t)
+        // A constant value, or an each-step attacker: the bound of what it may choose at every step.
+        let (lo, hi, each_step) = match &a.value {
+            AttackValue::Const(p) => (p.lo(), p.hi(), false),
+            AttackValue::EachStep(lo, hi) => (*lo, *hi, true),
+            AttackValue::Sequence(_) => return Err(ReachError::SequenceValue(a.name.clone())),
+        };
+        if !(opts.eps > 0.0 && opts.eps.is_finite()) {
+            return Err(ReachError::BadEps(opts.eps));
+        }
+        let direction = opts.direction.unwrap_or(if lo < 0.0 || hi < 0.0 {
+            Direction::Down
         } else {
-            Param::Point(sign * t)
+            Direction::Up
+        });
+        let max = opts.max.unwrap_or_else(|| default_max(model, attack));
+        if !(max > 0.0 && max.is_finite()) {
+            return Err(ReachError::BadMax(max));
         }
-    };
-    let refute_opts = VerifyOptions::default().max_splits(0);
-    let value_name = model.param_name(ParamId::AttackValue(attack));
-    let sim_at = |t: f64, report: &mut ThresholdReport| -> Option<Counterexample> {
-        report.simulations += 1;
-        let mut m = with_value(model, attack, value_at(t));
-        if each_step && t == 0.0 {
-            m.attacks[attack].value = AttackValue::Const(Param::Point(0.0));
-        }
-        // Anything still uncertain (an each-step attacker, initial states, attack
-        // starts, ...) makes the violation at t a question for `verify`, not one run.
-        if m.uncertain().is_empty() {
-            return replay(&m, spec, &uncertain);
-        }
-        verify(&m, spec, &refute_opts)
-            .ok()
-            .and_then(|r| r.counterexample)
-    };
-
-    // Without the attack.
-    if let Some(c) = sim_at(0.0, &mut report) {
-        report.outcome = ThresholdOutcome::ViolatedWithoutAttack;
-        report.safe = None;
-        report.unsafe_ = Some(0.0);
-        report.counterexample = Some(c);
-        report.reason = Some("the property fails with the attack value 0".into());
-        report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-        return Ok(report);
+        let mut reported = crate::verify::reported_params(model);
+        reported.retain(|&id| id != ParamId::AttackValue(attack));
+        reported.insert(0, ParamId::AttackValue(attack));
+        Ok(Search {
+            model,
+            spec,
+            attack,
+            opts,
+            each_step,
+            direction,
+            max,
+            deadline: opts.timeout.map(|d| t0 + d),
+            reported,
+        })
     }
 
-    // One affine pass over [0, max] per attack-start choice: every sub-range [0, t]
-    // is decided from them.
-    let boxed = with_value(model, attack, range(direction, max));
-    let (slo, shi) = match range(direction, max) {
-        Param::Range(lo, hi) => (lo, hi),
-        Param::Point(x) => (x, x),
-    };
-    let mut tubes: Vec<Vec<Linear>> = Vec::new();
-    for b in crate::verify::root_boxes(&boxed)? {
-        let mb = b.apply(&boxed);
-        let rounding = opts
+    fn empty_report(&self) -> ThresholdReport {
+        let (model, attack) = (self.model, self.attack);
+        ThresholdReport {
+            scenario: model.name.clone(),
+            source: model.source.clone(),
+            semantics: model.semantics_line(),
+            horizon: model.horizon(),
+            attack: model.attacks[attack].name.clone(),
+            connection: connection_name(model, attack),
+            each_step: self.each_step,
+            over: model
+                .uncertain()
+                .into_iter()
+                .filter(|&id| id != ParamId::AttackValue(attack))
+                .map(|id| {
+                    let p = model.param(id);
+                    (model.param_name(id), p.lo(), p.hi())
+                })
+                .collect(),
+            property: self.spec.name(),
+            formula: self.spec.formula(),
+            direction: self.direction,
+            eps: self.opts.eps,
+            max: self.max,
+            outcome: ThresholdOutcome::Unknown,
+            safe: None,
+            unsafe_: None,
+            counterexample: None,
+            method: "affine",
+            reach_passes: 0,
+            simulations: 0,
+            reason: None,
+            elapsed_ms: 0.0,
+        }
+    }
+
+    /// The phases: without the attack, the affine passes, the proved side, the
+    /// simulated side, the bisection fallback. A timeout ends any phase with UNKNOWN.
+    fn run(&self, report: &mut ThresholdReport) -> Result<(), ReachError> {
+        match self.phases(report) {
+            Ok(()) => Ok(()),
+            Err(Halt::Failed(e)) => Err(e),
+            Err(Halt::Timeout) => {
+                report.outcome = ThresholdOutcome::Unknown;
+                report.reason = Some(format!(
+                    "the timeout ({} s) expired before the bracket was closed to eps = {}",
+                    self.opts.timeout.map_or(0.0, |d| d.as_secs_f64()),
+                    self.opts.eps
+                ));
+                Ok(())
+            }
+        }
+    }
+
+    fn phases(&self, report: &mut ThresholdReport) -> Result<(), Halt> {
+        if let Some(c) = self.sim_at(0.0, report)? {
+            report.outcome = ThresholdOutcome::ViolatedWithoutAttack;
+            report.unsafe_ = Some(0.0);
+            report.counterexample = Some(c);
+            report.reason = Some("the property fails with the attack value 0".into());
+            return Ok(());
+        }
+        let passes = self.affine_passes(report)?;
+        let safe = self.largest_proved(&passes);
+        if let Some(s) = safe {
+            self.self_check(&passes, s)?;
+        }
+        if safe == Some(self.max) {
+            report.outcome = ThresholdOutcome::NoViolation;
+            report.safe = safe;
+            return Ok(());
+        }
+        report.safe = safe;
+        let Some((below, u, cex)) = self.first_violation(safe.unwrap_or(0.0), report)? else {
+            report.reason = Some(format!(
+                "no simulated violation up to {}, but the enclosure does not prove [0, {}] either",
+                self.max, self.max
+            ));
+            return Ok(());
+        };
+        let (u, cex) = self.narrow_violation(below, u, cex, report)?;
+        report.unsafe_ = Some(u);
+        report.counterexample = Some(cex);
+        self.close_proof(report)?;
+        self.conclude(report);
+        Ok(())
+    }
+
+    fn check_time(&self) -> Result<(), Halt> {
+        match self.deadline {
+            Some(d) if Instant::now() > d => Err(Halt::Timeout),
+            _ => Ok(()),
+        }
+    }
+
+    /// The verify options of a fallback run, within what is left of the timeout.
+    fn verify_opts(&self, base: &VerifyOptions) -> VerifyOptions {
+        let left = self
+            .deadline
+            .map(|d| d.saturating_duration_since(Instant::now()));
+        base.clone().timeout(match (base.timeout, left) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        })
+    }
+
+    /// The attack's value at magnitude t: a point, or the range [0, t] of an each-step attacker.
+    fn value_at(&self, t: f64) -> Param {
+        if self.each_step && t > 0.0 {
+            range(self.direction, t)
+        } else {
+            Param::Point(self.direction.sign() * t)
+        }
+    }
+
+    /// A violation at magnitude `t`: one replayed run, or a verification of
+    /// whatever else is still uncertain (each-step values, starts, states).
+    fn sim_at(
+        &self,
+        t: f64,
+        report: &mut ThresholdReport,
+    ) -> Result<Option<Counterexample>, Halt> {
+        self.check_time()?;
+        report.simulations += 1;
+        let mut m = with_value(self.model, self.attack, self.value_at(t));
+        if self.each_step && t == 0.0 {
+            m.attacks[self.attack].value = AttackValue::Const(Param::Point(0.0));
+        }
+        if m.uncertain().is_empty() {
+            return Ok(replay(&m, self.spec, &self.reported));
+        }
+        let refute = self.verify_opts(&VerifyOptions::default().max_splits(0));
+        let r = verify(&m, self.spec, &refute)?;
+        if r.counterexample.is_none() && r.stop == StopReason::Timeout {
+            self.check_time()?;
+        }
+        Ok(r.counterexample)
+    }
+
+    /// One affine pass over `[0, max]` per attack-start choice: every sub-range
+    /// `[0, t]` is decided from them.
+    fn affine_passes(&self, report: &mut ThresholdReport) -> Result<Passes, Halt> {
+        let boxed = with_value(self.model, self.attack, range(self.direction, self.max));
+        let (slo, shi) = match range(self.direction, self.max) {
+            Param::Range(lo, hi) => (lo, hi),
+            Param::Point(x) => (x, x),
+        };
+        let mut tubes = Vec::new();
+        for b in crate::verify::root_boxes(&boxed)? {
+            self.check_time()?;
+            let mb = b.apply(&boxed);
+            let linear = self.affine_pass(&mb)?;
+            report.reach_passes += 1;
+            tubes.push((mb, linear));
+        }
+        Ok(Passes { tubes, slo, shi })
+    }
+
+    fn affine_pass(&self, mb: &Model) -> Result<Vec<Linear>, ReachError> {
+        let rounding = self
+            .opts
             .verify
             .affine
             .rounding
-            .unwrap_or_else(|| AffineReach::rounding_for(&mb));
-        let symbols = Symbols::new(&mb, rounding);
-        // The symbols of the attack's value: one, or one per active step (contiguous ids).
-        let (first, end) = if each_step {
-            let ids: Vec<usize> = symbols
-                .each_step
-                .iter()
-                .filter(|((j, _), _)| *j == attack)
-                .map(|(_, &id)| id)
-                .collect();
-            match (ids.iter().min(), ids.iter().max()) {
-                (Some(&a), Some(&b)) if b + 1 - a == ids.len() => (a, b + 1),
-                (None, _) => (0, 0),
-                _ => return Err("internal: each-step symbols are not contiguous".into()),
-            }
-        } else {
-            let id = symbols
-                .param_symbol(ParamId::AttackValue(attack))
-                .ok_or("internal: the attack value has no symbol")?;
-            (id, id + 1)
-        };
+            .unwrap_or_else(|| AffineReach::rounding_for(mb));
+        let (first, end) = self.value_symbols(&Symbols::new(mb, rounding))?;
         let fp = AffineReach::default().with_rounding(rounding).flowpipe(
-            &mb,
-            spec,
-            &shape_table(&mb),
+            mb,
+            self.spec,
+            &shape_table(mb),
             RunOptions {
                 record_outputs: false,
                 capture: Capture::Linear { first, end },
             },
         );
-        report.reach_passes += 1;
-        tubes.push(fp.linear);
+        Ok(fp.linear)
     }
-    let proves = |t: f64| -> bool {
-        tubes.iter().all(|linear| {
-            spec.check(&sub_tube(
-                linear,
-                spec.atoms(),
-                sign * t,
-                slo,
-                shi,
-                direction,
-            ))
-            .truth
-                == Truth::True
-        })
-    };
 
-    if proves(max) {
-        report.outcome = ThresholdOutcome::NoViolation;
-        report.safe = Some(max);
-        report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-        return Ok(report);
+    /// The symbols of the attack's value: one, or one per active step (contiguous ids).
+    fn value_symbols(&self, symbols: &Symbols) -> Result<(usize, usize), ReachError> {
+        if !self.each_step {
+            let id = symbols
+                .param_symbol(ParamId::AttackValue(self.attack))
+                .ok_or(ReachError::Internal("the attack value has no symbol"))?;
+            return Ok((id, id + 1));
+        }
+        let ids: Vec<usize> = symbols
+            .each_step
+            .iter()
+            .filter(|((j, _), _)| *j == self.attack)
+            .map(|(_, &id)| id)
+            .collect();
+        match (ids.iter().min(), ids.iter().max()) {
+            (Some(&a), Some(&b)) if b + 1 - a == ids.len() => Ok((a, b + 1)),
+            (None, _) => Ok((0, 0)),
+            _ => Err(ReachError::Internal("each-step symbols are not contiguous")),
+        }
     }
-    // Largest proved t (to within eps / 16): proved(0) may fail if the enclosure is too loose.
-    let mut safe = if proves(0.0) { Some(0.0) } else { None };
-    if let Some(mut lo_t) = safe {
-        let mut hi_t = max;
-        while hi_t - lo_t > opts.eps / 16.0 {
-            let mid = lo_t + (hi_t - lo_t) / 2.0;
-            if proves(mid) {
-                lo_t = mid;
+
+    /// The tube of every pass restricted to magnitudes `[0, t]`.
+    fn sub_tubes<'p>(&self, passes: &'p Passes, t: f64) -> impl Iterator<Item = (&'p Model, Tube)> + 'p {
+        let (atoms, v_end, d) = (self.spec.atoms(), self.direction.sign() * t, self.direction);
+        passes
+            .tubes
+            .iter()
+            .map(move |(m, linear)| (m, sub_tube(linear, atoms, v_end, passes.slo, passes.shi, d)))
+    }
+
+    fn proves(&self, passes: &Passes, t: f64) -> bool {
+        self.sub_tubes(passes, t)
+            .all(|(_, tube)| self.spec.check(&tube).truth == Truth::True)
+    }
+
+    /// The largest t (to within eps / 16) whose `[0, t]` the passes prove;
+    /// none when even 0 is not proved (the enclosure is too loose there).
+    fn largest_proved(&self, passes: &Passes) -> Option<f64> {
+        if self.proves(passes, self.max) {
+            return Some(self.max);
+        }
+        if !self.proves(passes, 0.0) {
+            return None;
+        }
+        let (mut lo, mut hi) = (0.0, self.max);
+        while hi - lo > self.opts.eps / 16.0 {
+            let mid = lo + (hi - lo) / 2.0;
+            if self.proves(passes, mid) {
+                lo = mid;
             } else {
-                hi_t = mid;
+                hi = mid;
             }
         }
-        safe = Some(lo_t);
+        Some(lo)
     }
 
-    // The unsafe side: the first simulated violation above `safe`, searched outward.
-    let base = safe.unwrap_or(0.0);
-    let mut step = opts.eps / 2.0;
-    let mut below = base;
-    let mut found: Option<(f64, Counterexample)> = None;
-    while base + step <= max * (1.0 + 1e-12) {
-        let t = (base + step).min(max);
-        if let Some(c) = sim_at(t, &mut report) {
-            found = Some((t, c));
-            break;
+    /// Sampled runs of the proved range `[0, safe]` lie inside its tubes.
+    fn self_check(&self, passes: &Passes, safe: f64) -> Result<(), ReachError> {
+        for (i, (mb, tube)) in self.sub_tubes(passes, safe).enumerate() {
+            let proved = with_value(mb, self.attack, self.value_at(safe));
+            crate::selfcheck::check_box(&proved, self.spec, &tube, i as u64)
+                .map_err(ReachError::Escape)?;
         }
-        below = t;
-        step *= 2.0;
+        Ok(())
     }
-    if found.is_none() {
-        if let Some(c) = sim_at(max, &mut report) {
-            found = Some((max, c));
-        }
-    }
-    let Some((mut u, mut cex)) = found else {
-        report.safe = safe;
-        report.reason = Some(format!(
-            "no simulated violation up to {max}, but the enclosure does not prove [0, {max}] either"
-        ));
-        report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-        return Ok(report);
-    };
-    // Narrow the simulated side to eps / 4 by bisection between `below` (holds) and `u` (fails).
-    while u - below > opts.eps / 4.0 {
-        let mid = below + (u - below) / 2.0;
-        match sim_at(mid, &mut report) {
-            Some(c) => {
-                u = mid;
-                cex = c;
+
+    /// The first simulated violation above `base`, searched outward in
+    /// doubling steps: (the last magnitude that held, the violating one, its run).
+    fn first_violation(
+        &self,
+        base: f64,
+        report: &mut ThresholdReport,
+    ) -> Result<Option<(f64, f64, Counterexample)>, Halt> {
+        let (max, mut step, mut below) = (self.max, self.opts.eps / 2.0, base);
+        while base + step <= max * (1.0 + 1e-12) {
+            let t = (base + step).min(max);
+            if let Some(c) = self.sim_at(t, report)? {
+                return Ok(Some((below, t, c)));
             }
-            None => below = mid,
+            below = t;
+            step *= 2.0;
         }
+        Ok(self.sim_at(max, report)?.map(|c| (below, max, c)))
     }
-    report.unsafe_ = Some(u);
-    report.counterexample = Some(cex);
 
-    // Close the proof side if the affine pass left it short: bisection with full verifications.
-    let mut s = safe.unwrap_or(f64::NEG_INFINITY);
-    if u - s > opts.eps {
+    /// Bisection of the simulated side to eps / 4 between `below` (holds) and `u` (fails).
+    fn narrow_violation(
+        &self,
+        mut below: f64,
+        mut u: f64,
+        mut cex: Counterexample,
+        report: &mut ThresholdReport,
+    ) -> Result<(f64, Counterexample), Halt> {
+        while u - below > self.opts.eps / 4.0 {
+            let mid = below + (u - below) / 2.0;
+            match self.sim_at(mid, report)? {
+                Some(c) => {
+                    u = mid;
+                    cex = c;
+                }
+                None => below = mid,
+            }
+        }
+        Ok((u, cex))
+    }
+
+    /// Closes the proof side if the affine passes left it short of `unsafe - eps`:
+    /// bisection with full verifications.
+    fn close_proof(&self, report: &mut ThresholdReport) -> Result<(), Halt> {
+        let eps = self.opts.eps;
+        let mut u = report.unsafe_.unwrap_or(self.max);
+        let mut s = report.safe.unwrap_or(f64::NEG_INFINITY);
+        if u - s <= eps {
+            return Ok(());
+        }
         report.method = "bisection";
         let mut lo_t = s.max(0.0);
-        let mut target = u - opts.eps / 2.0;
-        for _ in 0..opts.max_bisections {
-            if target <= lo_t || u - s <= opts.eps {
+        let mut target = u - eps / 2.0;
+        for _ in 0..self.opts.max_bisections {
+            if target <= lo_t || u - s <= eps {
                 break;
             }
-            let m = with_value(model, attack, range(direction, target));
+            self.check_time()?;
+            let m = with_value(self.model, self.attack, range(self.direction, target));
             report.reach_passes += 1;
-            let r = verify(&m, spec, &opts.verify)?;
+            let r = verify(&m, self.spec, &self.verify_opts(&self.opts.verify))?;
             match r.outcome {
                 Outcome::Proved => {
                     s = target;
+                    report.safe = Some(s);
                     lo_t = target;
-                    target = u - opts.eps / 2.0;
+                    target = u - eps / 2.0;
                 }
                 Outcome::Refuted => {
-                    // A violation below u: it becomes the unsafe side.
                     if let Some(c) = r.counterexample {
-                        let v = if each_step {
-                            target
-                        } else {
-                            c.point
-                                .iter()
-                                .find(|p| p.0 == value_name)
-                                .map_or(target, |p| p.1.abs())
-                        };
+                        let v = self.violating_magnitude(&c, target);
                         if v < u {
                             u = v;
                             report.unsafe_ = Some(u);
@@ -458,26 +615,35 @@ pub fn threshold<S: Spec>(
                 Outcome::Unknown => target = lo_t + (target - lo_t) / 2.0,
             }
         }
+        Ok(())
     }
-    if s.is_finite() && s >= 0.0 {
-        report.safe = Some(s);
+
+    /// The magnitude of a counterexample of a verification over `[0, target]`.
+    fn violating_magnitude(&self, c: &Counterexample, target: f64) -> f64 {
+        if self.each_step {
+            return target;
+        }
+        let name = self.model.param_name(ParamId::AttackValue(self.attack));
+        c.point
+            .iter()
+            .find(|p| p.0 == name)
+            .map_or(target, |p| p.1.abs())
     }
-    if report
-        .safe
-        .is_some_and(|s| u - s <= opts.eps * (1.0 + 1e-9))
-    {
-        report.outcome = ThresholdOutcome::Certified;
-    } else {
+
+    fn conclude(&self, report: &mut ThresholdReport) {
+        let eps = self.opts.eps;
+        let u = report.unsafe_.unwrap_or(self.max);
+        if report.safe.is_some_and(|s| u - s <= eps * (1.0 + 1e-9)) {
+            report.outcome = ThresholdOutcome::Certified;
+            return;
+        }
         report.reason = Some(match report.safe {
             Some(s) => format!(
-                "the bracket [{s}, {u}] is wider than eps = {}: the enclosure of this model is not tight enough near the threshold",
-                opts.eps
+                "the bracket [{s}, {u}] is wider than eps = {eps}: the enclosure of this model is not tight enough near the threshold"
             ),
             None => "no range [0, t] could be proved (the property may fail, or the enclosure is too loose, near value 0)".into(),
         });
     }
-    report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-    Ok(report)
 }
 
 /// The tube of the sub-box "value magnitude in [0, t]" from one pass over the whole range.

@@ -6,6 +6,7 @@ use crate::affine::Affine;
 use crate::engine::{
     shape_table, AffineReach, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions, Symbols,
 };
+use crate::error::ReachError;
 use crate::spec::{Check, Spec, Truth, Tube};
 use inari::Interval;
 use platoon_model::property::AtomBounds;
@@ -199,7 +200,7 @@ pub struct VerifyReport {
     pub parameters: Vec<Dim>,
     /// Attacks whose value is chosen afresh every active step: (name, lo, hi).
     pub each_step: Vec<(String, f64, f64)>,
-    /// Attacks whose start is uncertain: (name, lo, hi, grid points enumerated).
+    /// Attacks whose start is uncertain: (name, lo, hi, distinct schedules enumerated).
     pub attack_times: Vec<(String, f64, f64, usize)>,
     pub outcome: Outcome,
     pub stop: StopReason,
@@ -223,17 +224,15 @@ pub const WRAPPING_BOUND: f64 = 1e3;
 /// Largest number of attack-start combinations enumerated.
 pub const MAX_START_CHOICES: usize = 100_000;
 
-/// The box of a model: its constant uncertain parameters and attack-start grid.
-pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, String> {
+/// The box of a model: its constant uncertain parameters, and one start for
+/// every distinct schedule of each attack whose start is uncertain (see
+/// [`Timing::start_representatives`](platoon_model::attack::Timing::start_representatives)).
+pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, ReachError> {
     let mut dims = Vec::new();
     let mut start_sets: Vec<(usize, Vec<f64>)> = Vec::new();
     for id in m.uncertain() {
         match id {
-            ParamId::AttackTime(j) => {
-                let p = m.param(id);
-                let (a, b) = ((p.lo() / m.h).round() as u64, (p.hi() / m.h).round() as u64);
-                start_sets.push((j, (a..=b).map(|s| s as f64 * m.h).collect()));
-            }
+            ParamId::AttackTime(j) => start_sets.push((j, start_choices(m, j)?)),
             ParamId::AttackValue(j) if matches!(m.attacks[j].value, AttackValue::EachStep(..)) => {}
             id => {
                 let p = m.param(id);
@@ -246,11 +245,14 @@ pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, String> {
             }
         }
     }
-    let total: usize = start_sets.iter().map(|(_, v)| v.len()).product();
-    if total > MAX_START_CHOICES {
-        return Err(format!(
-            "the attack starts give {total} combinations; at most {MAX_START_CHOICES} are enumerated"
-        ));
+    let total = start_sets
+        .iter()
+        .try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()))
+        .filter(|&n| n <= MAX_START_CHOICES);
+    if total.is_none() {
+        return Err(ReachError::TooManyStartCombinations {
+            limit: MAX_START_CHOICES,
+        });
     }
     let mut boxes = vec![SubBox {
         dims,
@@ -271,6 +273,31 @@ pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, String> {
     Ok(boxes)
 }
 
+/// How many distinct starts of attack `j` the boxes enumerate.
+fn distinct_starts(boxes: &[SubBox], j: usize) -> usize {
+    let mut t: Vec<f64> = boxes
+        .iter()
+        .flat_map(|b| b.starts.iter().filter(|s| s.0 == j).map(|s| s.1))
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t.dedup();
+    t.len()
+}
+
+/// One start of attack `j` per distinct schedule its `attack_time` range produces.
+pub fn start_choices(m: &Model, j: usize) -> Result<Vec<f64>, ReachError> {
+    let a = &m.attacks[j];
+    let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
+    a.timing
+        .start_representatives(lo, hi, m.steps, MAX_START_CHOICES)
+        .ok_or_else(|| ReachError::TooManyStarts {
+            attack: a.name.clone(),
+            lo,
+            hi,
+            limit: MAX_START_CHOICES,
+        })
+}
+
 fn flowpipe<S: Spec>(
     opts: &VerifyOptions,
     m: &Model,
@@ -289,7 +316,7 @@ pub fn verify<S: Spec>(
     model: &Model,
     spec: &S,
     opts: &VerifyOptions,
-) -> Result<VerifyReport, String> {
+) -> Result<VerifyReport, ReachError> {
     verify_with_progress(model, spec, opts, &mut |_, _| {})
 }
 
@@ -299,7 +326,7 @@ pub fn verify_with_progress<S: Spec>(
     spec: &S,
     opts: &VerifyOptions,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<VerifyReport, String> {
+) -> Result<VerifyReport, ReachError> {
     let t0 = Instant::now();
     let roots = root_boxes(model)?;
     let shapes = shape_table(model);
@@ -324,15 +351,11 @@ pub fn verify_with_progress<S: Spec>(
         attack_times: model
             .attacks
             .iter()
-            .filter(|a| a.attack_time.point().is_none())
-            .map(|a| {
+            .enumerate()
+            .filter(|(_, a)| a.attack_time.point().is_none())
+            .map(|(j, a)| {
                 let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
-                (
-                    a.name.clone(),
-                    lo,
-                    hi,
-                    ((hi - lo) / model.h).round() as usize + 1,
-                )
+                (a.name.clone(), lo, hi, distinct_starts(&roots, j))
             })
             .collect(),
         outcome: Outcome::Unknown,
@@ -346,6 +369,8 @@ pub fn verify_with_progress<S: Spec>(
         counterexample: None,
         elapsed_ms: 0.0,
     };
+    // A counterexample names every parameter the user gave as a range, starts included.
+    let reported = reported_params(model);
     // Breadth first: a split budget refines the whole box evenly, not one corner.
     let mut queue: std::collections::VecDeque<SubBox> = roots.into_iter().collect();
     let mut done = 0;
@@ -381,6 +406,8 @@ pub fn verify_with_progress<S: Spec>(
         let check = spec.check(&fp.atoms);
         done += 1;
         if check.truth == Truth::True {
+            crate::selfcheck::check_box(&mb, spec, &fp.atoms, done as u64)
+                .map_err(ReachError::Escape)?;
             report.boxes_proved += 1;
             if report.margin.is_none_or(|m| check.margin < m) {
                 report.margin = Some(check.margin);
@@ -390,7 +417,8 @@ pub fn verify_with_progress<S: Spec>(
             continue;
         }
         // Look for a counterexample around the most falsifying atom, with affine forms.
-        let (cex, form) = search_counterexample(&mb, spec, &shapes, &check, opts, fp.captured);
+        let (cex, form) =
+            search_counterexample(&mb, spec, &shapes, &check, opts, fp.captured, &reported);
         if let Some(cex) = cex {
             report.outcome = Outcome::Refuted;
             report.counterexample = Some(cex);
@@ -555,6 +583,7 @@ fn search_counterexample<S: Spec>(
     check: &Check,
     opts: &VerifyOptions,
     captured: Option<(usize, usize, Affine)>,
+    reported: &[ParamId],
 ) -> (Option<Counterexample>, Option<Affine>) {
     let Some((atom, k)) = check.critical else {
         return (None, None);
@@ -584,17 +613,21 @@ fn search_counterexample<S: Spec>(
     let symbols = Symbols::new(m, rounding);
     let vertex =
         |sign: f64| -> Model { concrete(m, &symbols, |id| -sign * form.coefficient(id).signum()) };
-    let uncertain: Vec<ParamId> = m
-        .uncertain()
-        .into_iter()
-        .filter(|id| !matches!(id, ParamId::AttackValue(j) if matches!(m.attacks[*j].value, AttackValue::EachStep(..))))
-        .collect();
     for candidate in [vertex(1.0), concrete(m, &symbols, |_| 0.0), vertex(-1.0)] {
-        if let Some(c) = replay(&candidate, spec, &uncertain) {
+        if let Some(c) = replay(&candidate, spec, reported) {
             return (Some(c), Some(form));
         }
     }
     (None, Some(form))
+}
+
+/// The parameters a counterexample reports: every range of `m` but the
+/// each-step values (reported as their sequences).
+pub fn reported_params(m: &Model) -> Vec<ParamId> {
+    m.uncertain()
+        .into_iter()
+        .filter(|id| !matches!(id, ParamId::AttackValue(j) if matches!(m.attacks[*j].value, AttackValue::EachStep(..))))
+        .collect()
 }
 
 /// The concrete model at ε (per symbol id) in [-1, 1].

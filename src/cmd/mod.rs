@@ -66,6 +66,28 @@ impl From<platoon_sim::SimError> for CliError {
     }
 }
 
+impl From<platoon_reach::ReachError> for CliError {
+    /// A question the engine cannot take is an input error; a defect of the
+    /// engine (a sampled run outside its own enclosure) is another failure.
+    fn from(e: platoon_reach::ReachError) -> Self {
+        CliError {
+            code: if e.is_input() { EXIT_INPUT } else { EXIT_FAILURE },
+            message: e.to_string(),
+            help: None,
+        }
+    }
+}
+
+impl CliError {
+    /// The same error, its message prefixed with what was being done.
+    pub fn context(self, what: impl std::fmt::Display) -> Self {
+        CliError {
+            message: format!("{what}: {}", self.message),
+            ..self
+        }
+    }
+}
+
 pub type CliResult = Result<i32, CliError>;
 
 pub fn run(cli: Cli) -> CliResult {

@@ -126,7 +126,7 @@ fn cell(
             .eps(eps)
             .direction(Some(direction)),
     )
-    .map_err(CliError::other)?;
+    .map_err(CliError::from)?;
     let bracket = match (t.outcome, t.safe, t.unsafe_) {
         (ThresholdOutcome::Certified | ThresholdOutcome::Unknown, Some(s), Some(u)) => {
             Some(Bracket {

@@ -47,6 +47,10 @@ pub struct ThresholdArgs {
     /// Largest |value| searched (default: speed 50 m/s, acceleration 10 m/s^2, position 100 m).
     #[arg(long, value_name = "VALUE", allow_negative_numbers = true)]
     pub max: Option<f64>,
+    /// Give up after this many seconds (per point of --vary) with UNKNOWN and
+    /// the bracket established so far (exit 5). Default: no limit.
+    #[arg(long, value_name = "SECONDS", value_parser = super::verify::parse_timeout)]
+    pub timeout: Option<f64>,
     /// Map the threshold against one or two parameters: KEY=START:STOP:STEP or KEY=v1,v2,...
     #[arg(long, value_name = "KEY=RANGE")]
     pub vary: Vec<String>,
@@ -78,6 +82,7 @@ fn options(a: &ThresholdArgs) -> Result<ThresholdOptions, CliError> {
     Ok(ThresholdOptions::default()
         .eps(a.eps)
         .max(a.max)
+        .timeout(a.timeout.map(std::time::Duration::from_secs_f64))
         .direction(a.direction.map(|d| match d {
             DirectionArg::Up => Direction::Up,
             DirectionArg::Down => Direction::Down,
@@ -119,8 +124,7 @@ fn compute(
     let j = attack_index(m, a.attack.as_deref())?;
     let property = platoon_model::property::resolve(&a.property, m)
         .map_err(|e| CliError::input(e.to_string(), None))?;
-    threshold(m, &property, j, opts)
-        .map_err(|e| CliError::input(format!("{}: {e}", m.attacks[j].name), None))
+    threshold(m, &property, j, opts).map_err(|e| CliError::from(e).context(&m.attacks[j].name))
 }
 
 fn exit_code(outcome: ThresholdOutcome) -> i32 {

@@ -76,7 +76,7 @@ impl From<DomainArg> for DomainKind {
 }
 
 /// Seconds, finite and positive (clap reports the error with exit 2).
-fn parse_timeout(s: &str) -> Result<f64, String> {
+pub fn parse_timeout(s: &str) -> Result<f64, String> {
     let t: f64 = s
         .trim()
         .parse()
@@ -271,7 +271,7 @@ struct StartDoc {
     attack: String,
     lo: f64,
     hi: f64,
-    grid_points: usize,
+    schedules: usize,
 }
 
 #[derive(Serialize)]
@@ -314,7 +314,7 @@ impl BoxDoc {
                     attack: a.clone(),
                     lo: *lo,
                     hi: *hi,
-                    grid_points: *n,
+                    schedules: *n,
                 })
                 .collect(),
         }
@@ -676,7 +676,7 @@ fn headline(model: &Model, v: &Verified) -> String {
     }
 }
 
-fn box_lines(o: &mut String, model: &Model, b: &BoxDoc) {
+fn box_lines(o: &mut String, b: &BoxDoc) {
     if b.degenerate {
         let _ = writeln!(
             o,
@@ -705,8 +705,8 @@ fn box_lines(o: &mut String, model: &Model, b: &BoxDoc) {
         line(
             o,
             format!(
-                "{}.attack_time in [{}, {}]: {} grid starts (h = {} s), each verified",
-                s.attack, s.lo, s.hi, s.grid_points, model.h
+                "{}.attack_time in [{}, {}]: every start in it, {} distinct schedules, each verified",
+                s.attack, s.lo, s.hi, s.schedules
             ),
         );
     }
@@ -898,7 +898,7 @@ fn text_report(
         model.h
     );
     if let Some(first) = results.first() {
-        box_lines(&mut o, model, &BoxDoc::new(&first.report));
+        box_lines(&mut o, &BoxDoc::new(&first.report));
     }
     let _ = writeln!(
         o,
@@ -1009,7 +1009,7 @@ fn tube_files(
         return Ok(());
     }
     let props: Vec<&Property> = results.iter().map(|v| &v.property).collect();
-    let table = TubeTable::compute(model, &props, opts).map_err(|e| CliError::input(e, None))?;
+    let table = TubeTable::compute(model, &props, opts)?;
     let samples: Vec<(String, platoon_sim::Trace)> =
         platoon_reach::plot::samples(model, SAMPLES, 1)
             .into_iter()
@@ -1134,12 +1134,8 @@ pub fn run(a: VerifyArgs) -> CliResult {
             bar.set_position(done as u64);
         });
         bar.finish_and_clear();
-        let report = report.map_err(|e| {
-            CliError::input(
-                format!("cannot verify {}: {e}", model.name),
-                Some("narrow the uncertain attack start(s)".to_string()),
-            )
-        })?;
+        let report =
+            report.map_err(|e| CliError::from(e).context(format!("cannot verify {}", model.name)))?;
         results.push(Verified { property, report });
     }
 

@@ -1,0 +1,56 @@
+//! Why a verification or a threshold search could not run, or must not be believed.
+
+use thiserror::Error;
+
+/// A reach failure. [`ReachError::is_input`] tells a problem of the question
+/// (too many start schedules, an attack that never acts) from a defect of the
+/// tool (a sampled run outside its own enclosure).
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum ReachError {
+    #[error("{attack}.attack_time in [{lo}, {hi}] has more than {limit} distinct schedules to enumerate; narrow the range")]
+    TooManyStarts {
+        attack: String,
+        lo: f64,
+        hi: f64,
+        limit: usize,
+    },
+    #[error("the uncertain attack starts give more than {limit} combinations of schedules; narrow the attack_time ranges")]
+    TooManyStartCombinations { limit: usize },
+    #[error("no attack number {0} in the scenario")]
+    NoSuchAttack(usize),
+    #[error("{0} is of kind \"none\": it never alters its input")]
+    NeverActive(String),
+    #[error("{0}: a replayed sequence of values has no threshold; give `value` as a number or {{ each_step = [lo, hi] }}")]
+    SequenceValue(String),
+    #[error("eps must be a positive number, found {0}")]
+    BadEps(f64),
+    #[error("the search maximum must be a positive number, found {0}")]
+    BadMax(f64),
+    #[error(transparent)]
+    Escape(Box<Escape>),
+    #[error("internal error: {0}; please report this bug")]
+    Internal(&'static str),
+}
+
+impl ReachError {
+    /// Whether the question, not the tool, is at fault (a usage or input error).
+    pub fn is_input(&self) -> bool {
+        !matches!(self, ReachError::Escape(_) | ReachError::Internal(_))
+    }
+}
+
+/// A simulated run of a box that leaves the box's enclosure: a soundness bug.
+/// Reported instead of any verdict, since a verdict from that enclosure is void.
+#[derive(Clone, Debug, Error, PartialEq)]
+#[error("internal error: the simulated run at the {sample} of a box leaves the enclosure: atom {atom} ({formula}) = {value} at t = {time} s, outside [{lo}, {hi}] (point: {point}); no verdict is given; please report this soundness bug")]
+pub struct Escape {
+    pub sample: String,
+    pub formula: String,
+    pub atom: usize,
+    pub time: f64,
+    pub value: f64,
+    pub lo: f64,
+    pub hi: f64,
+    /// The sampled point, as `name = value` pairs.
+    pub point: String,
+}
