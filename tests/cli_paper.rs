@@ -177,7 +177,7 @@ fn threshold_brackets_replay_in_simulate() {
     let r = json(&o);
     assert_eq!(r["outcome"], "certified");
     assert_eq!(r["direction"], "down");
-    let (safe, unsafe_) = (r["safe"].as_f64().unwrap(), r["unsafe_"].as_f64().unwrap());
+    let (safe, unsafe_) = (r["safe"].as_f64().unwrap(), r["unsafe"].as_f64().unwrap());
     assert!(unsafe_ - safe <= 1e-3 && unsafe_ > safe);
     let sim = |v: f64| {
         platoon_in(

@@ -138,6 +138,7 @@ pub struct ThresholdReport {
     /// Largest magnitude t with `[0, t]` proved (in the direction).
     pub safe: Option<f64>,
     /// Smallest magnitude found whose simulation violates the property.
+    #[serde(rename = "unsafe")]
     pub unsafe_: Option<f64>,
     /// The violation at `unsafe`.
     pub counterexample: Option<Counterexample>,
@@ -426,7 +427,14 @@ impl<'a, S: Spec> Search<'a, S> {
         if r.counterexample.is_none() && r.stop == StopReason::Timeout {
             self.check_time()?;
         }
-        Ok(r.counterexample)
+        Ok(r.counterexample.map(|mut c| {
+            // The value is a point here, so verify did not name it: the point is all of it.
+            if !self.each_step {
+                let name = self.model.param_name(ParamId::AttackValue(self.attack));
+                c.point.insert(0, (name, self.direction.sign() * t));
+            }
+            c
+        }))
     }
 
     /// One affine pass over `[0, max]` per attack-start choice: every sub-range

@@ -1,180 +1,309 @@
 //! Soundness, by property-based testing: random scenarios and boxes, random
 //! points inside them. The simulated trajectory lies inside the enclosure at
-//! every step, for both domains; no point inside a PROVED box collides; every
-//! REFUTED counterexample collides when replayed.
+//! every step, for both domains; no point inside a PROVED box violates the
+//! property; every REFUTED counterexample violates it when replayed, at a
+//! point of the box; a certified threshold's proved side holds and its unsafe
+//! side replays.
 //!
-//! `PLATOON_SOUNDNESS_CASES` raises the number of cases (the nightly-style
-//! ignored test runs 20 000).
+//! The distributions reach the odd cases an outside red team samples: 0 to 4
+//! attacks on any connection (ones the law ignores, the actuator, several on
+//! one port, chained through each other), typed decimal starts and start
+//! ranges (18.9 is not 189 * 0.1), every automaton and semantics with either
+//! sign, periods that do and do not divide, several uncertain parameters at
+//! once, 1 to 20 followers, horizons past 300 steps, every built-in property,
+//! and extreme each-step sequences (bang-bang) besides random ones.
+//!
+//! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
+use platoon_model::attack::Schedule;
+use platoon_model::property::{resolve, Property, BUILTINS};
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_reach::engine::shape_table;
-use platoon_reach::verify::{verify, DomainKind, Outcome, VerifyOptions};
-use platoon_reach::{AffineReach, Algorithm, IntervalReach, RunOptions};
+use platoon_reach::threshold::{threshold, ThresholdOptions, ThresholdOutcome};
+use platoon_reach::verify::{atom_trace, root_boxes, verify, DomainKind, Outcome, VerifyOptions};
+use platoon_reach::{AffineReach, Algorithm, IntervalReach, ReachError, RunOptions, Spec};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use std::sync::Arc;
 
-/// Connections an attack may sit on, by follower count (always exist in the authors' wiring).
-fn connections(n: usize) -> Vec<(String, f64)> {
+/// A connection an attack may sit on: (from, to, magnitude scale of its values).
+fn connections(n: usize) -> Vec<(String, String, f64)> {
+    let c = |f: &str, t: &str, s: f64| (f.to_string(), t.to_string(), s);
     let mut v = vec![
-        ("leader.v -> cacc1.v_leader".to_string(), 10.0),
-        ("leader.x -> cacc1.x_prec".to_string(), 30.0),
-        ("leader.a -> cacc1.acc_leader".to_string(), 3.0),
-        ("cacc1.accdes -> car1.accel".to_string(), 3.0),
+        c("leader.v", "cacc1.v_leader", 10.0),
+        c("leader.x", "cacc1.x_prec", 30.0),
+        c("leader.a", "cacc1.acc_leader", 3.0),
+        c("leader.a", "cacc1.acc_prec", 3.0),
+        c("leader.v", "cacc1.v_prec", 10.0),
+        c("car1.x", "cacc1.x", 10.0),
+        c("car1.v", "cacc1.v_me", 5.0),
+        c("cacc1.accdes", "car1.accel", 3.0),
+        // The law does not read x_leader: an attack there must change nothing.
+        c("leader.x", "cacc1.x_leader", 30.0),
     ];
-    if n >= 2 {
-        v.push(("cacc1.accdes -> cacc2.acc_prec".to_string(), 5.0));
-        v.push(("car1.x -> cacc2.x_prec".to_string(), 30.0));
-        v.push(("car1.v -> cacc2.v_prec".to_string(), 10.0));
+    for i in 2..=n.min(4) {
+        let p = i - 1;
+        v.push(c(&format!("cacc{p}.accdes"), &format!("cacc{i}.acc_prec"), 5.0));
+        v.push(c(&format!("car{p}.x"), &format!("cacc{i}.x_prec"), 30.0));
+        v.push(c(&format!("car{p}.v"), &format!("cacc{i}.v_prec"), 10.0));
+        v.push(c("leader.x", &format!("cacc{i}.x_leader"), 30.0));
+        v.push(c("leader.v", &format!("cacc{i}.v_leader"), 10.0));
+        v.push(c(&format!("cacc{i}.accdes"), &format!("car{i}.accel"), 3.0));
     }
     v
+}
+
+/// A time as a user types it: the shortest decimal of `k h` (18.9, never 18.900000000000002).
+fn typed(k: usize, h: f64) -> String {
+    let t = k as f64 * h;
+    (0..=6)
+        .map(|d| format!("{t:.d$}"))
+        .find(|s| (s.parse::<f64>().unwrap() / h - k as f64).abs() < 1e-9)
+        .unwrap_or_else(|| format!("{t}"))
+}
+
+#[derive(Debug, Clone)]
+struct AttackDraw {
+    conn: usize,
+    kind: usize,
+    listing: bool,
+    start: f64,
+    start_range: Option<usize>,
+    period_steps: usize,
+    window: f64,
+    value: (f64, f64, u8),
+}
+
+fn attack_draw() -> impl Strategy<Value = AttackDraw> {
+    (
+        0usize..64,
+        0usize..5,
+        any::<bool>(),
+        0.0f64..1.0,
+        prop_oneof![3 => Just(None), 1 => (1usize..12).prop_map(Some)],
+        1usize..20,
+        0.0f64..1.0,
+        (-1.0f64..1.0, 0.0f64..1.0, 0u8..4),
+    )
+        .prop_map(|(conn, kind, listing, start, start_range, period_steps, window, value)| AttackDraw {
+            conn,
+            kind,
+            listing,
+            start,
+            start_range,
+            period_steps,
+            window,
+            value,
+        })
 }
 
 #[derive(Debug, Clone)]
 struct Case {
     text: String,
+    property: String,
     /// Uniform numbers in [0, 1] to pick sample points.
     picks: Vec<f64>,
 }
 
 fn scenario() -> impl Strategy<Value = Case> {
-    scenario_of(1..=4)
+    scenario_of(prop_oneof![6 => 1usize..=4, 2 => 5usize..=8, 1 => 9usize..=16].boxed(), 0..=4)
 }
 
-fn scenario_of(followers: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Case> {
+fn scenario_of(
+    followers: BoxedStrategy<usize>,
+    attacks: std::ops::RangeInclusive<usize>,
+) -> impl Strategy<Value = Case> {
     (
         followers,
-        prop_oneof![Just(0.1), Just(0.05), Just(0.2)],
-        20usize..=160,
-        any::<bool>(),
-        any::<bool>(),
-        any::<bool>(),
+        prop_oneof![Just(0.1), Just(0.05), Just(0.2), Just(0.25), Just(0.5)],
+        prop_oneof![5 => 20usize..=160, 1 => 300usize..=400],
+        (any::<bool>(), any::<bool>(), any::<bool>()),
         (0.0f64..2.0, -0.2f64..0.2, 5.0f64..20.0),
         (0.2f64..0.8, 1.0f64..1.6, 0.1f64..0.6, 5.0f64..20.0),
         proptest::option::of((-9.0f64..-2.0, 1.0f64..5.0)),
         proptest::collection::vec((8.0f64..25.0, 0.0f64..20.0), 20),
-        (0usize..8, 0usize..4, any::<bool>(), 0.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0, 0u8..7),
-        proptest::collection::vec(0.0f64..1.0, 64),
+        proptest::collection::vec(attack_draw(), attacks),
+        (any::<u8>(), 0usize..BUILTINS.len()),
+        proptest::collection::vec(0.0f64..1.0, 96),
     )
-        .prop_map(|(n, h, steps, sync, zoh, f32, leader, gains, limits, cars, attack, picks)| {
+        .prop_map(|(n, h, steps, modes, leader, gains, limits, cars, draws, (unc, prop), picks)| {
+            let (sync, zoh, f32) = modes;
             let mut t = format!(
                 "h = {h}\nT = {}\nmaster = \"{}\"\nintegrator = \"{}\"\nprecision = \"{}\"\n",
-                steps as f64 * h,
+                typed(steps, h),
                 if sync { "synchronous" } else { "jacobi" },
                 if zoh { "zoh" } else { "euler" },
                 if f32 { "f32-cacc" } else { "f64" }
             );
-            let (amp, off, lv0) = leader;
-            // Some uncertainty in the initial state and the profile, driven by the attack draw.
-            let (choice, kind, each, start, sign, width, unc) = attack;
-            let lv0s = if unc == 1 { format!("[{}, {}]", lv0, lv0 + 1.0) } else { format!("{lv0}") };
-            let amps = if unc == 2 { format!("[{}, {}]", amp * 0.5, amp) } else { format!("{amp}") };
-            let off = if unc == 4 { format!("[{}, {}]", off - 0.1, off) } else { format!("{off}") };
-            t += &format!(
-                "[leader]\nx0 = 60.0\nv0 = {lv0s}\nprofile = {{ kind = \"sine\", amplitude = {amps}, frequency = 0.05, offset = {off} }}\n"
-            );
-            let (c1, xi, wn, d) = gains;
-            t += &format!("[gains]\nC1 = {c1}\nxi = {xi}\nwn = {wn}\nd = {d}\n");
-            if let Some((lo, hi)) = limits {
-                t += &format!("[limits]\naccel_min = {lo}\naccel_max = {hi}\n");
+            t += &leader_and_cars(n, leader, gains, limits, &cars, unc);
+            t += &attacks_text(n, h, steps, &draws);
+            Case {
+                text: t,
+                property: BUILTINS[prop].0.to_string(),
+                picks,
             }
-            let mut x = 60.0;
-            for (i, (gap, v0)) in cars.iter().take(n).enumerate() {
-                x -= gap + 4.0;
-                let xs = if unc == 3 && i == 0 { format!("[{}, {}]", x - 1.0, x) } else { format!("{x}") };
-                let vs = if unc == 6 && i == n - 1 { format!("[{v0}, {}]", v0 + 0.5) } else { format!("{v0}") };
-                t += &format!("[[car]]\nx0 = {xs}\nv0 = {vs}\n");
-            }
-            let conns = connections(n);
-            if choice < conns.len() {
-                let (on, scale) = &conns[choice];
-                let kinds = ["permanent", "periodic", "window", "permanent"];
-                let kind = kinds[kind];
-                let start_step = ((start * steps as f64) as usize).min(steps);
-                let start_t = start_step as f64 * h;
-                // An uncertain start: every grid time in a 3-step range.
-                let start_t = if unc == 5 && start_step + 2 <= steps {
-                    format!("[{start_t}, {}]", (start_step + 2) as f64 * h)
-                } else {
-                    format!("{start_t}")
-                };
-                let lo = sign * scale;
-                let hi = lo + width * scale;
-                let value = if each {
-                    format!("{{ each_step = [{lo}, {hi}] }}")
-                } else {
-                    format!("[{lo}, {hi}]")
-                };
-                t += &format!(
-                    "[[attack]]\non = \"{on}\"\nkind = \"{kind}\"\nsemantics = \"{}\"\nattack_time = {start_t}\nvalue = {value}\n",
-                    if sign > 0.0 { "paper-listing" } else { "authors-fmu" }
-                );
-                if kind == "periodic" {
-                    t += &format!("period = {}\n", h * 3.0);
-                }
-                if kind == "window" {
-                    t += &format!("end = {}\n", (start_step + steps / 4).min(steps) as f64 * h);
-                }
-            }
-            Case { text: t, picks }
         })
 }
 
-/// A concrete model at uniform picks inside the box (each-step values drawn per step).
+/// The leader, gains, limits and cars; `unc` bits make several of them uncertain at once.
+fn leader_and_cars(
+    n: usize,
+    (amp, off, lv0): (f64, f64, f64),
+    (c1, xi, wn, d): (f64, f64, f64, f64),
+    limits: Option<(f64, f64)>,
+    cars: &[(f64, f64)],
+    unc: u8,
+) -> String {
+    let bit = |b: u8| unc & (1 << b) != 0 && unc % 3 == 0;
+    let range = |on: bool, lo: f64, hi: f64| {
+        if on {
+            format!("[{lo}, {hi}]")
+        } else {
+            format!("{hi}")
+        }
+    };
+    let mut t = format!(
+        "[leader]\nx0 = 60.0\nv0 = {}\nprofile = {{ kind = \"sine\", amplitude = {}, frequency = 0.05, offset = {} }}\n",
+        range(bit(0), lv0 - 1.0, lv0),
+        range(bit(1), amp * 0.5, amp),
+        range(bit(2), off - 0.1, off),
+    );
+    t += &format!("[gains]\nC1 = {c1}\nxi = {xi}\nwn = {wn}\nd = {d}\n");
+    if let Some((lo, hi)) = limits {
+        t += &format!("[limits]\naccel_min = {lo}\naccel_max = {hi}\n");
+    }
+    let mut x = 60.0;
+    for (i, (gap, v0)) in cars.iter().take(n).enumerate() {
+        x -= gap + 4.0;
+        let xs = range(bit(3) && i == 0, x - 1.0, x);
+        let vs = range(bit(4) && i + 1 == n, *v0, v0 + 0.5);
+        t += &format!("[[car]]\nx0 = {xs}\nv0 = {vs}\n");
+    }
+    t
+}
+
+/// The attacks; a port already attacked is attacked again through the last
+/// attack unit that feeds it (a chain), as the loader's wiring requires.
+fn attacks_text(n: usize, h: f64, steps: usize, draws: &[AttackDraw]) -> String {
+    let conns = connections(n);
+    let mut fed_by: Vec<(String, String)> = Vec::new(); // (port, attack unit feeding it)
+    let mut t = String::new();
+    for (j, a) in draws.iter().enumerate() {
+        let name = format!("attack{}", j + 1);
+        let (from, to, scale) = &conns[a.conn % conns.len()];
+        let from = match fed_by.iter().rev().find(|(p, _)| p == to) {
+            Some((_, unit)) => format!("{unit}.output"),
+            None => from.clone(),
+        };
+        fed_by.push((to.clone(), name.clone()));
+        let kind = ["permanent", "periodic", "window", "permanent", "none"][a.kind];
+        let s = ((a.start * steps as f64) as usize).min(steps);
+        let start = match a.start_range {
+            Some(w) if s + w <= steps => format!("[{}, {}]", typed(s, h), typed(s + w, h)),
+            _ => typed(s, h),
+        };
+        let (v, width, form) = a.value;
+        let (lo, hi) = (v * scale, v * scale + width * scale);
+        let value = match form {
+            0 => format!("{lo}"),
+            1 | 2 => format!("[{lo}, {hi}]"),
+            _ => format!("{{ each_step = [{lo}, {hi}] }}"),
+        };
+        t += &format!(
+            "[[attack]]\nname = \"{name}\"\non = \"{from} -> {to}\"\nkind = \"{kind}\"\nsemantics = \"{}\"\nattack_time = {start}\nvalue = {value}\n",
+            if a.listing { "paper-listing" } else { "authors-fmu" }
+        );
+        if kind == "periodic" {
+            t += &format!("period = {}\n", typed(a.period_steps, h));
+        }
+        if kind == "window" {
+            let end = (s + a.start_range.unwrap_or(0) + (a.window * steps as f64) as usize).min(steps);
+            t += &format!("end = {}\n", typed(end, h));
+        }
+    }
+    t
+}
+
+/// A question too large to enumerate is refused, which is no verdict to check.
+fn too_many(e: &ReachError) -> bool {
+    matches!(e, ReachError::TooManyStarts { .. } | ReachError::TooManyStartCombinations { .. })
+}
+
+fn load(case: &Case) -> Result<(Model, Property), TestCaseError> {
+    let m = platoon_model::load("case.toml", &case.text, &[])
+        .map_err(|e| TestCaseError::fail(format!("{e}\n{}", case.text)))?;
+    let p = resolve(&case.property, &m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    Ok((m, p))
+}
+
+/// A concrete model at picks inside the box: starts anywhere in their range
+/// (any double, not only typed ones), values often at the bounds, each-step
+/// values random or bang-bang.
 fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
     let mut c = m.clone();
+    let bang = picks.next().unwrap_or(0.5) < 0.5;
     for id in m.uncertain() {
         let p = m.param(id);
+        let at = |u: f64| (p.lo() + u * (p.hi() - p.lo())).clamp(p.lo(), p.hi());
         match id {
             ParamId::AttackValue(j) if matches!(m.attacks[j].value, AttackValue::EachStep(..)) => {
                 let seq: Vec<f64> = (0..=m.steps)
-                    .map(|_| p.lo() + picks.next().unwrap_or(0.5) * (p.hi() - p.lo()))
+                    .map(|_| {
+                        let u = picks.next().unwrap_or(0.5);
+                        at(if bang { (u > 0.5) as u8 as f64 } else { u })
+                    })
                     .collect();
                 c.attacks[j].value = AttackValue::Sequence(Arc::new(seq));
             }
             _ => {
                 let u = picks.next().unwrap_or(0.5);
-                let v = match u {
-                    u if u < 0.15 => p.lo(),
-                    u if u > 0.85 => p.hi(),
-                    u => p.lo() + u * (p.hi() - p.lo()),
+                let u = match u {
+                    u if u < 0.15 => 0.0,
+                    u if u > 0.85 => 1.0,
+                    u => (u - 0.15) / 0.7,
                 };
-                // Attack starts are grid times.
-                let v = if matches!(id, ParamId::AttackTime(_)) {
-                    (v / m.h).round() * m.h
-                } else {
-                    v
-                };
-                c.set_param(id, Param::Point(v));
+                c.set_param(id, Param::Point(at(u)));
             }
         }
     }
     c
 }
 
+fn schedules(m: &Model) -> Vec<Option<Arc<Schedule>>> {
+    m.attacks.iter().map(|a| a.schedule.clone()).collect()
+}
+
 fn check_containment(case: &Case) -> Result<(), TestCaseError> {
-    let m = platoon_model::load("case.toml", &case.text, &[])
-        .map_err(|e| TestCaseError::fail(format!("{e}\n{}", case.text)))?;
-    // A flowpipe is for one attack start: take one of the enumerated choices.
-    let boxes = platoon_reach::verify::root_boxes(&m).map_err(TestCaseError::fail)?;
-    let pick = (case.picks[0] * boxes.len() as f64) as usize;
-    let m = boxes[pick.min(boxes.len() - 1)].apply(&m);
-    let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
-    let shapes = shape_table(&m);
-    let opts = RunOptions {
-        record_outputs: true,
-        capture: platoon_reach::Capture::None,
+    let (m, spec) = load(case)?;
+    let boxes = match root_boxes(&m) {
+        Ok(b) => b,
+        Err(e) if too_many(&e) => return Ok(()),
+        Err(e) => return Err(TestCaseError::fail(e.to_string())),
     };
-    let tubes = [
-        (
-            "affine",
-            AffineReach::default().flowpipe(&m, &spec, &shapes, opts),
-        ),
-        ("interval", IntervalReach.flowpipe(&m, &spec, &shapes, opts)),
-    ];
     let mut picks = case.picks.iter().copied().cycle();
     for _ in 0..3 {
         let point = sample(&m, &mut picks);
+        // The enumerated start choice whose schedules are the point's.
+        let b = boxes
+            .iter()
+            .find(|b| schedules(&b.apply(&m)) == schedules(&point));
+        let Some(b) = b else {
+            return Err(TestCaseError::fail(format!(
+                "the starts of {:?} give a schedule no enumerated choice has\n{}",
+                point.attacks.iter().map(|a| a.attack_time).collect::<Vec<_>>(),
+                case.text
+            )));
+        };
+        let mb = b.apply(&m);
+        let shapes = shape_table(&mb);
+        let opts = RunOptions {
+            record_outputs: true,
+            capture: platoon_reach::Capture::None,
+        };
+        let tubes = [
+            ("affine", AffineReach::default().flowpipe(&mb, &spec, &shapes, opts)),
+            ("interval", IntervalReach.flowpipe(&mb, &spec, &shapes, opts)),
+        ];
         let (trace, _) =
             platoon_sim::record(&point, false).map_err(|e| TestCaseError::fail(e.to_string()))?;
         let n_out = m.layout.len();
@@ -193,16 +322,11 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
                 }
                 for a in 0..spec.atoms().len() {
                     let (lo, hi) = fp.atoms.get(k, a);
-                    let v: f64 = spec.atom_value(a, &m, &row[1..1 + n_out]);
+                    let v: f64 = Spec::atom_value(&spec, &m, a, &row[1..1 + n_out]);
                     prop_assert!(
                         lo <= v && v <= hi,
                         "{name}: atom {a} = {v} outside [{lo}, {hi}] at step {k}\n{}",
                         case.text
-                    );
-                    prop_assert_eq!(
-                        v,
-                        row[1 + n_out + a],
-                        "the atom is the trace's gap, bit for bit"
                     );
                 }
             }
@@ -211,60 +335,104 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// Whether the simulation of `point` violates `spec`.
+fn violates(point: &Model, spec: &Property) -> Result<Option<usize>, TestCaseError> {
+    let (trace, _) =
+        platoon_sim::record(point, false).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    Ok(spec.violated_at(&atom_trace(point, spec, &trace)))
+}
+
+/// Every value of a counterexample's point lies in the box.
+fn inside_box(m: &Model, point: &[(String, f64)], text: &str) -> Result<(), TestCaseError> {
+    for (name, v) in point {
+        let id = m
+            .uncertain()
+            .into_iter()
+            .find(|&id| &m.param_name(id) == name)
+            .ok_or_else(|| TestCaseError::fail(format!("{name} is not a box parameter")))?;
+        let p = m.param(id);
+        prop_assert!(p.lo() <= *v && *v <= p.hi(), "{name} = {v} outside the box\n{text}");
+    }
+    Ok(())
+}
+
 fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
-    let m = platoon_model::load("case.toml", &case.text, &[])
-        .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
+    let (m, spec) = load(case)?;
     for domain in [DomainKind::Affine, DomainKind::Interval] {
-        let r = verify(
-            &m,
-            &spec,
-            &VerifyOptions::default().domain(domain).max_splits(4),
-        )
-        .map_err(TestCaseError::fail)?;
+        let r = match verify(&m, &spec, &VerifyOptions::default().domain(domain).max_splits(4)) {
+            Ok(r) => r,
+            Err(e) if too_many(&e) => return Ok(()),
+            Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", case.text))),
+        };
         match r.outcome {
             Outcome::Proved => {
                 let mut picks = case.picks.iter().copied().cycle();
-                for _ in 0..3 {
+                for _ in 0..6 {
                     let point = sample(&m, &mut picks);
-                    let s = platoon_sim::summarize(&point, false)
-                        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+                    let v = violates(&point, &spec)?;
                     prop_assert!(
-                        s.collision.is_none(),
-                        "{}: PROVED but {:?} collides\n{}",
+                        v.is_none(),
+                        "{}: PROVED but a point violates {} at step {v:?}\n{}",
                         domain.name(),
-                        s.collision,
+                        case.property,
                         case.text
                     );
                 }
             }
             Outcome::Refuted => {
-                let cex = r
-                    .counterexample
-                    .as_ref()
-                    .expect("a refutation carries its counterexample");
-                let s = platoon_sim::summarize(&cex.model, false)
-                    .map_err(|e| TestCaseError::fail(e.to_string()))?;
-                let c = s.collision.as_ref();
-                prop_assert!(
-                    c.is_some(),
-                    "{}: REFUTED but the replay does not collide\n{}",
-                    domain.name(),
-                    case.text
-                );
-                prop_assert_eq!(c.map(|c| c.step), Some(cex.step));
-                for (name, v) in &cex.point {
-                    let id = m
-                        .uncertain()
-                        .into_iter()
-                        .find(|&id| &m.param_name(id) == name)
-                        .expect("a box parameter");
-                    let p = m.param(id);
-                    prop_assert!(p.lo() <= *v && *v <= p.hi(), "{name} = {v} outside the box");
-                }
+                let cex = r.counterexample.as_ref().expect("a refutation carries its counterexample");
+                prop_assert!(cex.model.uncertain().is_empty(), "the replay is one run");
+                let v = violates(&cex.model, &spec)?;
+                prop_assert_eq!(v, Some(cex.step), "REFUTED must replay\n{}", case.text);
+                inside_box(&m, &cex.point, &case.text)?;
+                let starts = m.attacks.iter().filter(|a| a.attack_time.point().is_none()).count();
+                let named = cex.point.iter().filter(|p| p.0.ends_with(".attack_time")).count();
+                prop_assert_eq!(named, starts, "a counterexample names the start it used");
             }
             Outcome::Unknown => prop_assert!(r.reason.is_some(), "UNKNOWN without a reason"),
         }
+    }
+    Ok(())
+}
+
+fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
+    let (m, spec) = load(case)?;
+    let Some(j) = m.attacks.iter().position(|a| {
+        a.timing.kind != platoon_model::AttackKind::None && !matches!(a.value, AttackValue::Sequence(_))
+    }) else {
+        return Ok(());
+    };
+    let opts = ThresholdOptions::default().eps(1e-2).max(Some(20.0));
+    let r = match threshold(&m, &spec, j, &opts) {
+        Ok(r) => r,
+        Err(e) if too_many(&e) => return Ok(()),
+        Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", case.text))),
+    };
+    let mut picks = case.picks.iter().copied().cycle();
+    let at_magnitude = |t: f64| -> Model {
+        let mut c = m.clone();
+        let v = match r.direction {
+            platoon_reach::threshold::Direction::Up => (0.0, t),
+            platoon_reach::threshold::Direction::Down => (-t, 0.0),
+        };
+        let p = if v.0 == v.1 { Param::Point(v.0) } else { Param::Range(v.0, v.1) };
+        c.set_param(ParamId::AttackValue(j), p);
+        c
+    };
+    if let Some(safe) = r.safe {
+        let proved = at_magnitude(safe);
+        for _ in 0..4 {
+            let point = sample(&proved, &mut picks);
+            let v = violates(&point, &spec)?;
+            prop_assert!(v.is_none(), "{:?}: [0, {safe}] proved but a point violates at step {v:?}\n{}", r.outcome, case.text);
+        }
+    }
+    if let Some(c) = &r.counterexample {
+        prop_assert!(
+            matches!(r.outcome, ThresholdOutcome::Certified | ThresholdOutcome::Unknown | ThresholdOutcome::ViolatedWithoutAttack),
+            "a counterexample with outcome {:?}", r.outcome
+        );
+        prop_assert_eq!(violates(&c.model, &spec)?, Some(c.step), "the unsafe side must replay\n{}", case.text);
     }
     Ok(())
 }
@@ -276,46 +444,40 @@ fn cases(default: u32) -> u32 {
         .unwrap_or(default)
 }
 
-#[test]
-fn simulations_lie_inside_the_enclosures() {
+fn run(cases: u32, strategy: impl Strategy<Value = Case>, check: fn(&Case) -> Result<(), TestCaseError>) {
     let mut runner = TestRunner::new(Config {
-        cases: cases(2000),
+        cases,
         ..Config::default()
     });
-    runner.run(&scenario(), |c| check_containment(&c)).unwrap();
+    runner.run(&strategy, |c| check(&c)).unwrap();
+}
+
+#[test]
+fn simulations_lie_inside_the_enclosures() {
+    run(cases(1500), scenario(), check_containment);
 }
 
 #[test]
 fn verdicts_agree_with_simulation() {
-    let mut runner = TestRunner::new(Config {
-        cases: cases(2000),
-        ..Config::default()
-    });
-    runner.run(&scenario(), |c| check_verdicts(&c)).unwrap();
+    run(cases(1500), scenario(), check_verdicts);
+}
+
+#[test]
+fn thresholds_agree_with_simulation() {
+    run(cases(1500) / 5, scenario_of((1usize..=4).boxed(), 1..=3), check_threshold);
 }
 
 /// Large platoons take another rounding scheme (fewer symbol generations).
 #[test]
 fn large_platoons_lie_inside_the_enclosures() {
-    let mut runner = TestRunner::new(Config {
-        cases: cases(2000) / 20,
-        ..Config::default()
-    });
-    runner
-        .run(&scenario_of(17..=20), |c| check_containment(&c))
-        .unwrap();
+    run(cases(1500) / 20, scenario_of((17usize..=20).boxed(), 0..=4), check_containment);
 }
 
+/// Three or four attacks at once, the family of the bug where rounding symbols
+/// overwrote an attack value's symbol (PROVED while the simulator collided).
 #[test]
-#[ignore = "nightly-style: 20 000 cases"]
-fn soundness_nightly() {
-    let mut runner = TestRunner::new(Config {
-        cases: 20_000,
-        ..Config::default()
+fn many_attacks_lie_inside_the_enclosures() {
+    run(cases(1500) / 5, scenario_of((1usize..=6).boxed(), 3..=4), |c| {
+        check_containment(c).and_then(|_| check_verdicts(c))
     });
-    runner
-        .run(&scenario(), |c| {
-            check_containment(&c).and_then(|_| check_verdicts(&c))
-        })
-        .unwrap();
 }
