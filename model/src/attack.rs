@@ -29,6 +29,14 @@ pub enum AttackSemantics {
 }
 
 impl AttackKind {
+    pub const ALL: [AttackKind; 4] = [
+        AttackKind::Permanent,
+        AttackKind::Periodic,
+        AttackKind::Window,
+        AttackKind::None,
+    ];
+
+    /// The name in scenarios, FMU parameters and reports (the serde name).
     pub fn name(self) -> &'static str {
         match self {
             AttackKind::Permanent => "permanent",
@@ -40,6 +48,9 @@ impl AttackKind {
 }
 
 impl AttackSemantics {
+    pub const ALL: [AttackSemantics; 2] = [AttackSemantics::PaperListing, AttackSemantics::AuthorsFmu];
+
+    /// The name in scenarios, FMU parameters and reports (the serde name).
     pub fn name(self) -> &'static str {
         match self {
             AttackSemantics::PaperListing => "paper-listing",
@@ -47,6 +58,44 @@ impl AttackSemantics {
         }
     }
 }
+
+/// A name that is none of an enum's names; says which ones there are.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{given}` is not one of {}", expected.join(", "))]
+pub struct UnknownName {
+    pub given: String,
+    pub expected: Vec<&'static str>,
+}
+
+/// `Display` and `FromStr` of an enum with `ALL` and `name()`: the one
+/// mapping between its values and their names (serde's names too, by test).
+macro_rules! named_enum {
+    ($t:ty) => {
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $t {
+            type Err = $crate::attack::UnknownName;
+            fn from_str(s: &str) -> Result<Self, $crate::attack::UnknownName> {
+                <$t>::ALL
+                    .into_iter()
+                    .find(|k| k.name() == s)
+                    .ok_or_else(|| $crate::attack::UnknownName {
+                        given: s.to_string(),
+                        expected: <$t>::ALL.iter().map(|k| k.name()).collect(),
+                    })
+            }
+        }
+    };
+}
+
+pub(crate) use named_enum;
+
+named_enum!(AttackKind);
+named_enum!(AttackSemantics);
 
 /// The time parameters of one attack automaton.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -388,6 +437,31 @@ mod tests {
         let s = Schedule::build(t, 1000);
         assert_eq!(s.first_active(), Some(100));
         assert_eq!(s.active_steps(), 901);
+    }
+
+    #[test]
+    fn names_round_trip_through_display_fromstr_and_serde() {
+        for k in AttackKind::ALL {
+            assert_eq!(k.to_string().parse::<AttackKind>(), Ok(k));
+            assert_eq!(serde_json::to_string(&k).unwrap(), format!("\"{k}\""));
+        }
+        for s in AttackSemantics::ALL {
+            assert_eq!(s.to_string().parse::<AttackSemantics>(), Ok(s));
+            assert_eq!(serde_json::to_string(&s).unwrap(), format!("\"{s}\""));
+        }
+        use crate::model::{Integrator, Master, Precision};
+        for m in Master::ALL {
+            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{m}\""));
+            assert_eq!(m.to_string().parse::<Master>(), Ok(m));
+        }
+        for i in Integrator::ALL {
+            assert_eq!(serde_json::to_string(&i).unwrap(), format!("\"{i}\""));
+        }
+        for p in Precision::ALL {
+            assert_eq!(serde_json::to_string(&p).unwrap(), format!("\"{p}\""));
+        }
+        let e = "sometimes".parse::<AttackKind>().unwrap_err();
+        assert_eq!(e.to_string(), "`sometimes` is not one of permanent, periodic, window, none");
     }
 
     #[test]

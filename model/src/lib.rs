@@ -4,6 +4,7 @@
 //! the very same model code.
 
 pub mod attack;
+pub mod control;
 pub mod domain;
 pub mod error;
 pub mod model;

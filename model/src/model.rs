@@ -33,6 +33,7 @@ pub enum Precision {
 }
 
 impl Master {
+    pub const ALL: [Master; 2] = [Master::Jacobi, Master::Synchronous];
     pub fn name(self) -> &'static str {
         match self {
             Master::Jacobi => "jacobi",
@@ -42,6 +43,7 @@ impl Master {
 }
 
 impl Integrator {
+    pub const ALL: [Integrator; 2] = [Integrator::Euler, Integrator::Zoh];
     pub fn name(self) -> &'static str {
         match self {
             Integrator::Euler => "euler",
@@ -51,6 +53,7 @@ impl Integrator {
 }
 
 impl Precision {
+    pub const ALL: [Precision; 2] = [Precision::F64, Precision::F32Cacc];
     pub fn name(self) -> &'static str {
         match self {
             Precision::F64 => "f64",
@@ -58,6 +61,10 @@ impl Precision {
         }
     }
 }
+
+crate::attack::named_enum!(Master);
+crate::attack::named_enum!(Integrator);
+crate::attack::named_enum!(Precision);
 
 /// `t` rounded to 1e-9 s when `h` >= 1e-6 s (the grid of any such h is far
 /// coarser), `-0` as `0`; finer grids and huge times are returned as they are.
@@ -192,39 +199,7 @@ pub struct Car {
     pub length: f64,
 }
 
-/// The control law's constants, as the law uses them (already float32 where the precision says so).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Gains {
-    /// Weights of acc_prec, acc_leader, (v_me - v_prec), (v_me - v_leader), (x - x_prec + len + d).
-    pub a: [f64; 5],
-    /// The preceding vehicle's length as the controller assumes it.
-    pub len: f64,
-    /// Target gap.
-    pub d: f64,
-}
-
-/// The eight CACC inputs, in this order (model.md).
-pub const CACC_INPUTS: [&str; 8] = [
-    "acc_leader",
-    "acc_prec",
-    "x",
-    "x_leader",
-    "x_prec",
-    "v_leader",
-    "v_me",
-    "v_prec",
-];
-
-pub mod slot {
-    pub const ACC_LEADER: usize = 0;
-    pub const ACC_PREC: usize = 1;
-    pub const X: usize = 2;
-    pub const X_LEADER: usize = 3;
-    pub const X_PREC: usize = 4;
-    pub const V_LEADER: usize = 5;
-    pub const V_ME: usize = 6;
-    pub const V_PREC: usize = 7;
-}
+pub use crate::control::{slot, Gains, CACC_INPUTS};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cacc {

@@ -2055,47 +2055,31 @@ fn compile_gains(
         let c1 = opt("C1", 0.5)?;
         let xi = opt("xi", 1.0)?;
         let wn = opt("wn", 0.2)?;
-        if xi < 1.0 {
-            let s = g.xi.as_ref().map_or(0..0, |v| v.span());
-            return Err(c.err(
-                s,
-                &field("xi"),
-                format!(
-                    "the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {}",
-                    Num(xi)
-                ),
-                Some("or give the five gains a1..a5 directly".into()),
-            ));
+        match crate::control::rajamani_weights(c1, xi, wn) {
+            Ok(a) => a,
+            Err(e @ crate::control::GainsError::DampingBelowOne(_)) => {
+                let s = g.xi.as_ref().map_or(0..0, |v| v.span());
+                return Err(c.err(
+                    s,
+                    &field("xi"),
+                    e.to_string(),
+                    Some("or give the five gains a1..a5 directly".into()),
+                ));
+            }
+            Err(e) => {
+                // The defaults give finite gains, so one of these was given.
+                let (name, span) = ["xi", "wn", "C1"]
+                    .into_iter()
+                    .find_map(|f| g.get(f).map(|v| (f, v.span())))
+                    .unwrap_or(("xi", 0..0));
+                return Err(c.err(
+                    span,
+                    &field(name),
+                    e.to_string(),
+                    Some("use smaller C1, xi and wn, or give a1..a5 directly".into()),
+                ));
+            }
         }
-        // The authors' cacc(): computed in double from (float32) parameters.
-        let opt3 = c1 * (xi + (xi * xi - 1.0).sqrt());
-        let a = [
-            1.0 - c1,
-            c1,
-            -(2.0 * xi - opt3) * wn,
-            -(opt3 * wn),
-            -(wn * wn),
-        ];
-        if a.iter().any(|x| !x.is_finite()) {
-            // The defaults give finite gains, so one of these was given.
-            let (name, span) = ["xi", "wn", "C1"]
-                .into_iter()
-                .find_map(|f| g.get(f).map(|v| (f, v.span())))
-                .unwrap_or(("xi", 0..0));
-            return Err(c.err(
-                span,
-                &field(name),
-                format!(
-                    "C1 = {}, xi = {}, wn = {} give gains that are not finite numbers: a1..a5 = [{}]",
-                    Num(c1),
-                    Num(xi),
-                    Num(wn),
-                    a.map(|x| Num(x).to_string()).join(", ")
-                ),
-                Some("use smaller C1, xi and wn, or give a1..a5 directly".into()),
-            ));
-        }
-        a
     };
     let len = opt("len", prec.value)?;
     if !len.is_finite() {

@@ -5,7 +5,8 @@
 //! law, a unit's dynamics or an attack's effect.
 
 use crate::domain::Domain;
-use crate::model::{slot, Algebraic, Gains, Integrator, Layout, Master, Model, Precision};
+use crate::control::cacc_law;
+use crate::model::{Algebraic, Integrator, Layout, Master, Model};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.
 #[derive(Clone, Debug)]
@@ -27,45 +28,6 @@ pub trait Drive<D: Domain> {
     fn attack_value(&mut self, j: usize, k: usize) -> D;
     /// The leader profile's shape at step `k`.
     fn shape(&mut self, k: usize) -> D;
-}
-
-/// Rajamani's CACC law in the authors' evaluation order (their `cacc()` C function).
-#[inline(always)]
-pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D {
-    let f32 = precision == Precision::F32Cacc;
-    let rounded: [D; 8];
-    let i: [&D; 8] = if f32 {
-        rounded = input.map(|x| x.clone().round_f32());
-        [
-            &rounded[0],
-            &rounded[1],
-            &rounded[2],
-            &rounded[3],
-            &rounded[4],
-            &rounded[5],
-            &rounded[6],
-            &rounded[7],
-        ]
-    } else {
-        input
-    };
-    let [a1, a2, a3, a4, a5] = g.a;
-    // epsilon_i = x_i - x_prec + l_prec + targetDistance
-    let eps = i[slot::X]
-        .sub(i[slot::X_PREC])
-        .add_const(g.len)
-        .add_const(g.d);
-    let de = i[slot::V_ME].sub(i[slot::V_PREC]);
-    let dv0 = i[slot::V_ME].sub(i[slot::V_LEADER]);
-    let acc = D::lin2(a1, i[slot::ACC_PREC], a2, i[slot::ACC_LEADER])
-        .axpy(a3, &de)
-        .axpy(a4, &dv0)
-        .axpy(a5, &eps);
-    if f32 {
-        acc.round_f32()
-    } else {
-        acc
-    }
 }
 
 /// One step of a vehicle (leader or car) with applied acceleration `u`:

@@ -1,0 +1,143 @@
+//! The controller: Rajamani's CACC as the paper's authors coded it. Its
+//! constants ([`Gains`]), its inputs ([`CACC_INPUTS`], [`slot`]), the design
+//! rule that derives its weights ([`rajamani_weights`]) and the law itself
+//! ([`cacc_law`]) live here together, so that a new controller is a sibling
+//! module, not a special case spread over the scenario loader, the model and
+//! the step function.
+
+use crate::domain::Domain;
+use crate::model::Precision;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// The control law's constants, as the law uses them (already float32 where the precision says so).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gains {
+    /// Weights of acc_prec, acc_leader, (v_me - v_prec), (v_me - v_leader), (x - x_prec + len + d).
+    pub a: [f64; 5],
+    /// The preceding vehicle's length as the controller assumes it.
+    pub len: f64,
+    /// Target gap.
+    pub d: f64,
+}
+
+/// The eight CACC inputs, in this order (model.md).
+pub const CACC_INPUTS: [&str; 8] = [
+    "acc_leader",
+    "acc_prec",
+    "x",
+    "x_leader",
+    "x_prec",
+    "v_leader",
+    "v_me",
+    "v_prec",
+];
+
+pub mod slot {
+    pub const ACC_LEADER: usize = 0;
+    pub const ACC_PREC: usize = 1;
+    pub const X: usize = 2;
+    pub const X_LEADER: usize = 3;
+    pub const X_PREC: usize = 4;
+    pub const V_LEADER: usize = 5;
+    pub const V_ME: usize = 6;
+    pub const V_PREC: usize = 7;
+}
+
+/// Why a design (C1, xi, wn) gives no usable weights.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum GainsError {
+    #[error("the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {0}")]
+    DampingBelowOne(f64),
+    #[error("C1 = {c1}, xi = {xi}, wn = {wn} give gains that are not finite numbers: a1..a5 = {a:?}")]
+    NotFinite {
+        c1: f64,
+        xi: f64,
+        wn: f64,
+        a: [f64; 5],
+    },
+}
+
+/// Rajamani's weights a1..a5 from the design parameters (model.md):
+/// a1 = 1 - C1, a2 = C1, c = C1 (xi + sqrt(xi^2 - 1)), a3 = -(2 xi - c) wn,
+/// a4 = -c wn, a5 = -wn^2, in double as the authors' `cacc()` computes them
+/// (from parameters already rounded to float32 where the precision says so).
+pub fn rajamani_weights(c1: f64, xi: f64, wn: f64) -> Result<[f64; 5], GainsError> {
+    if xi < 1.0 {
+        return Err(GainsError::DampingBelowOne(xi));
+    }
+    let c = c1 * (xi + (xi * xi - 1.0).sqrt());
+    let a = [1.0 - c1, c1, -(2.0 * xi - c) * wn, -(c * wn), -(wn * wn)];
+    if a.iter().all(|x| x.is_finite()) {
+        Ok(a)
+    } else {
+        Err(GainsError::NotFinite { c1, xi, wn, a })
+    }
+}
+
+/// Rajamani's CACC law in the authors' evaluation order (their `cacc()` C function).
+#[inline(always)]
+pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D {
+    let f32 = precision == Precision::F32Cacc;
+    let rounded: [D; 8];
+    let i: [&D; 8] = if f32 {
+        rounded = input.map(|x| x.clone().round_f32());
+        [
+            &rounded[0],
+            &rounded[1],
+            &rounded[2],
+            &rounded[3],
+            &rounded[4],
+            &rounded[5],
+            &rounded[6],
+            &rounded[7],
+        ]
+    } else {
+        input
+    };
+    let [a1, a2, a3, a4, a5] = g.a;
+    // epsilon_i = x_i - x_prec + l_prec + targetDistance
+    let eps = i[slot::X]
+        .sub(i[slot::X_PREC])
+        .add_const(g.len)
+        .add_const(g.d);
+    let de = i[slot::V_ME].sub(i[slot::V_PREC]);
+    let dv0 = i[slot::V_ME].sub(i[slot::V_LEADER]);
+    let acc = D::lin2(a1, i[slot::ACC_PREC], a2, i[slot::ACC_LEADER])
+        .axpy(a3, &de)
+        .axpy(a4, &dv0)
+        .axpy(a5, &eps);
+    if f32 {
+        acc.round_f32()
+    } else {
+        acc
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_authors_design_gives_model_md_weights() {
+        // model.md: C1 = 0.5, xi = 1, wn = 0.2 give (0.5, 0.5, -0.3, -0.1, -0.04).
+        let a = rajamani_weights(0.5, 1.0, 0.2).unwrap();
+        let want = [0.5, 0.5, -0.3, -0.1, -0.04];
+        for (x, w) in a.iter().zip(want) {
+            assert!((x - w).abs() <= 1e-15, "{a:?}");
+        }
+    }
+
+    #[test]
+    fn designs_without_weights_are_refused() {
+        assert_eq!(
+            rajamani_weights(0.5, 0.9, 0.2),
+            Err(GainsError::DampingBelowOne(0.9))
+        );
+        assert!(matches!(
+            rajamani_weights(0.5, 1e200, 1e200),
+            Err(GainsError::NotFinite { .. })
+        ));
+    }
+}
