@@ -5,7 +5,7 @@
 //! law, a unit's dynamics or an attack's effect.
 
 use crate::domain::Domain;
-use crate::control::cacc_law;
+pub use crate::control::cacc_law;
 use crate::model::{Algebraic, Integrator, Layout, Master, Model};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.
