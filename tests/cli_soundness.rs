@@ -65,14 +65,30 @@ fn shell_words(s: &str) -> Vec<String> {
 #[test]
 fn a_typed_start_range_covers_its_own_start() {
     for (spec, t, range) in [
-        ("specs/paper/acceleration-plus-permanent.toml", "T=27.4", "attack1.attack_time=[18.9,19]"),
-        ("specs/paper/speed-plus-periodic.toml", "T=35.3", "attack1.attack_time=[18.9,19.5]"),
+        (
+            "specs/paper/acceleration-plus-permanent.toml",
+            "T=27.4",
+            "attack1.attack_time=[18.9,19]",
+        ),
+        (
+            "specs/paper/speed-plus-periodic.toml",
+            "T=35.3",
+            "attack1.attack_time=[18.9,19.5]",
+        ),
     ] {
         let o = platoon(&["verify", spec, "--set", t, "--set", range]);
         assert_eq!(o.code, 10, "REFUTED, not PROVED:\n{}{}", o.stdout, o.stderr);
         assert!(o.stdout.starts_with("REFUTED"), "{}", o.stdout);
-        assert!(o.stdout.contains("point    attack1.attack_time = 18.9"), "{}", o.stdout);
-        assert!(o.stdout.contains("distinct schedules, each verified"), "{}", o.stdout);
+        assert!(
+            o.stdout.contains("point    attack1.attack_time = 18.9"),
+            "{}",
+            o.stdout
+        );
+        assert!(
+            o.stdout.contains("distinct schedules, each verified"),
+            "{}",
+            o.stdout
+        );
         replay_collides(&o);
     }
 }
@@ -116,12 +132,19 @@ fn three_attacks_threshold_is_below_the_colliding_point() {
     let safe = r["safe"].as_f64().expect("a proved side");
     let unsafe_ = r["unsafe"].as_f64().expect("an unsafe side");
     assert!(safe < 1.2 && safe < unsafe_, "{r}");
-    assert!(unsafe_ <= 1.2 + 1e-3, "1.2 collides, so the threshold is at most that: {r}");
+    assert!(
+        unsafe_ <= 1.2 + 1e-3,
+        "1.2 collides, so the threshold is at most that: {r}"
+    );
     // Every value up to `safe` is collision-free in simulation.
     for v in [0.0, safe / 2.0, safe] {
         let set = format!("attack1.value={v}");
         let sim = platoon(&["simulate", &s, "--set", &set]);
-        assert_eq!(sim.code, 0, "value {v} <= safe {safe} collides:\n{}", sim.stdout);
+        assert_eq!(
+            sim.code, 0,
+            "value {v} <= safe {safe} collides:\n{}",
+            sim.stdout
+        );
     }
     let set = format!("attack1.value={unsafe_}");
     assert_eq!(platoon(&["simulate", &s, "--set", &set]).code, 10);
@@ -139,6 +162,14 @@ fn threshold_stops_at_its_timeout() {
     )
     .unwrap();
     let o = platoon(&["threshold", path_arg(&p), "--timeout", "0.3"]);
-    assert_eq!(o.code, 5, "UNKNOWN at the timeout:\n{}{}", o.stdout, o.stderr);
-    assert!(o.stdout.contains("the timeout (0.3 s) expired"), "{}", o.stdout);
+    assert_eq!(
+        o.code, 5,
+        "UNKNOWN at the timeout:\n{}{}",
+        o.stdout, o.stderr
+    );
+    assert!(
+        o.stdout.contains("the timeout (0.3 s) expired"),
+        "{}",
+        o.stdout
+    );
 }

@@ -48,7 +48,8 @@ impl AttackKind {
 }
 
 impl AttackSemantics {
-    pub const ALL: [AttackSemantics; 2] = [AttackSemantics::PaperListing, AttackSemantics::AuthorsFmu];
+    pub const ALL: [AttackSemantics; 2] =
+        [AttackSemantics::PaperListing, AttackSemantics::AuthorsFmu];
 
     /// The name in scenarios, FMU parameters and reports (the serde name).
     pub fn name(self) -> &'static str {
@@ -222,7 +223,15 @@ impl Timing {
         starts.sort_by(f64::total_cmp);
         starts.dedup();
         let mut seen = std::collections::HashSet::new();
-        starts.retain(|&t| seen.insert(Schedule::build(Timing { attack_time: t, ..self }, steps)));
+        starts.retain(|&t| {
+            seen.insert(Schedule::build(
+                Timing {
+                    attack_time: t,
+                    ..self
+                },
+                steps,
+            ))
+        });
         Some(starts)
     }
 
@@ -274,7 +283,7 @@ fn fmu_clock(h: f64, n: usize) -> Vec<f64> {
 /// Every `f64(j * period)` (float32 product) the periodic FMU can add to its start, up to `limit`.
 fn fmu_period_offsets(period: f64, limit: f64) -> Vec<f64> {
     let p = period as f32;
-    if !(p > 0.0) {
+    if p.is_nan() || p <= 0.0 {
         return vec![0.0];
     }
     let mut out = Vec::new();
@@ -283,7 +292,7 @@ fn fmu_period_offsets(period: f64, limit: f64) -> Vec<f64> {
         let c = f64::from(j as f32 * p);
         out.push(c);
         // Past the clock's end every comparison with a larger offset is alike.
-        if !(c <= limit) || j >= 1 << 24 {
+        if c.is_nan() || c > limit || j >= 1 << 24 {
             return out;
         }
         j += 1;
@@ -461,7 +470,10 @@ mod tests {
             assert_eq!(serde_json::to_string(&p).unwrap(), format!("\"{p}\""));
         }
         let e = "sometimes".parse::<AttackKind>().unwrap_err();
-        assert_eq!(e.to_string(), "`sometimes` is not one of permanent, periodic, window, none");
+        assert_eq!(
+            e.to_string(),
+            "`sometimes` is not one of permanent, periodic, window, none"
+        );
     }
 
     #[test]

@@ -49,7 +49,9 @@ pub mod slot {
 pub enum GainsError {
     #[error("the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {0}")]
     DampingBelowOne(f64),
-    #[error("C1 = {c1}, xi = {xi}, wn = {wn} give gains that are not finite numbers: a1..a5 = {a:?}")]
+    #[error(
+        "C1 = {c1}, xi = {xi}, wn = {wn} give gains that are not finite numbers: a1..a5 = {a:?}"
+    )]
     NotFinite {
         c1: f64,
         xi: f64,
@@ -113,7 +115,6 @@ pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D
         acc
     }
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -4,8 +4,8 @@
 //! forms) all run this code; nothing else in the project computes the control
 //! law, a unit's dynamics or an attack's effect.
 
-use crate::domain::Domain;
 pub use crate::control::cacc_law;
+use crate::domain::Domain;
 use crate::model::{Algebraic, Integrator, Layout, Master, Model};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.

@@ -34,9 +34,16 @@ fn represented(t: Timing, lo: f64, hi: f64, steps: usize) -> HashSet<Schedule> {
         .start_representatives(lo, hi, steps, 1_000_000)
         .expect("few enough");
     let set: HashSet<Schedule> = reps.iter().map(|&s| schedule(t, s, steps)).collect();
-    assert_eq!(set.len(), reps.len(), "representatives with equal schedules");
+    assert_eq!(
+        set.len(),
+        reps.len(),
+        "representatives with equal schedules"
+    );
     for &s in &reps {
-        assert!(lo <= s && s <= hi, "representative {s} outside [{lo}, {hi}]");
+        assert!(
+            lo <= s && s <= hi,
+            "representative {s} outside [{lo}, {hi}]"
+        );
     }
     set
 }
@@ -91,7 +98,13 @@ fn typed_decimal_starts_are_all_met() {
             for period in [1.5, 3.0 * h, 0.7] {
                 let t = timing(kind, sem, h, period.max(h));
                 let steps = (40.0 / h) as usize;
-                for (lo, hi) in [(0.0, 0.0), (0.0, 2.0), (18.9, 19.5), (10.0, 10.0), (3.3, 7.7)] {
+                for (lo, hi) in [
+                    (0.0, 0.0),
+                    (0.0, 2.0),
+                    (18.9, 19.5),
+                    (10.0, 10.0),
+                    (3.3, 7.7),
+                ] {
                     let set = represented(t, lo, hi, steps);
                     for s in probes(lo, hi, h) {
                         assert!(

@@ -19,13 +19,19 @@ fn main() {
     for (name, fp) in [
         ("affine", {
             let t = Instant::now();
-            let f = AffineReach::default().flowpipe(&m, &spec, &shapes, RunOptions::default());
+            let f = AffineReach::default().flowpipe(
+                &platoon_reach::Problem::new(&m, &spec, &shapes),
+                RunOptions::default(),
+            );
             println!("affine {:?}", t.elapsed());
             f
         }),
         ("interval", {
             let t = Instant::now();
-            let f = IntervalReach.flowpipe(&m, &spec, &shapes, RunOptions::default());
+            let f = IntervalReach.flowpipe(
+                &platoon_reach::Problem::new(&m, &spec, &shapes),
+                RunOptions::default(),
+            );
             println!("interval {:?}", t.elapsed());
             f
         }),

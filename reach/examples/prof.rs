@@ -13,7 +13,10 @@ fn main() {
     println!("shapes {:?}", t.elapsed());
     let t = std::time::Instant::now();
     for _ in 0..n {
-        let fp = AffineReach::default().flowpipe(&m, &spec, &shapes, RunOptions::default());
+        let fp = AffineReach::default().flowpipe(
+            &platoon_reach::Problem::new(&m, &spec, &shapes),
+            RunOptions::default(),
+        );
         std::hint::black_box(fp);
     }
     println!("flowpipe {:?}", t.elapsed() / n as u32);
@@ -22,7 +25,10 @@ fn main() {
     }
     let t = std::time::Instant::now();
     for _ in 0..n {
-        let fp = IntervalReach.flowpipe(&m, &spec, &shapes, RunOptions::default());
+        let fp = IntervalReach.flowpipe(
+            &platoon_reach::Problem::new(&m, &spec, &shapes),
+            RunOptions::default(),
+        );
         std::hint::black_box(fp);
     }
     println!("interval {:?}", t.elapsed() / n as u32);

@@ -21,8 +21,14 @@ fn main() {
         let m = platoon_model::load(cell, &text, &sets(range)).unwrap();
         let p = platoon_model::property::resolve("no-collision", &m).unwrap();
         let sh = shape_table(&m);
-        let a = AffineReach::default().flowpipe(&m, &p, &sh, RunOptions::default());
-        let i = IntervalReach.flowpipe(&m, &p, &sh, RunOptions::default());
+        let a = AffineReach::default().flowpipe(
+            &platoon_reach::Problem::new(&m, &p, &sh),
+            RunOptions::default(),
+        );
+        let i = IntervalReach.flowpipe(
+            &platoon_reach::Problem::new(&m, &p, &sh),
+            RunOptions::default(),
+        );
         let bounds: Vec<f64> = range
             .trim_matches(|c| c == '[' || c == ']')
             .split(',')

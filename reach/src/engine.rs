@@ -1,12 +1,11 @@
-//! Reachability algorithms over the model's own step function.
-//!
-//! Problem, algorithm and solution are kept apart (as in
-//! ReachabilityAnalysis.jl): a [`Problem`] is a model with a box of uncertain
-//! parameters and a property; an [`Algorithm`] is a parameter struct; the
-//! solution is a [`Flowpipe`]: per-step enclosures of every output and atom.
+//! The reach engine: the model's own step function interpreted over a
+//! symbolic domain ([`run`]), with the symbols of a run ([`Symbols`]), the
+//! re-expression of rounding ([`RoundingPlan`], [`rebox`]) and the solution
+//! type ([`Flowpipe`]). The problem and the methods are in [`crate::method`].
 
 use crate::affine::Affine;
 use crate::interval::Iv;
+pub use crate::method::{AffineReach, Algorithm, DomainKind, IntervalReach, Method, Problem};
 use crate::spec::{Spec, Tube};
 use inari::Interval;
 use nalgebra::DMatrix;
@@ -55,7 +54,12 @@ impl SymDomain for Affine {
     /// gap error). See [`rebox`].
     fn after_step(k: usize, state: &mut [Self], plan: &RoundingPlan) {
         if let Some(slot) = plan.slot_due(k) {
-            rebox(state, plan.states.start, plan.states.len(), plan.slot_base(slot));
+            rebox(
+                state,
+                plan.states.start,
+                plan.states.len(),
+                plan.slot_base(slot),
+            );
         }
     }
 }
@@ -151,7 +155,7 @@ pub fn rebox(state: &mut [Affine], first: usize, n: usize, base: usize) {
 }
 
 /// Rounding generations of large float32 platoons (their rounding is 2^29 times an f64's).
-const GEN_BIG_F32: usize = 4;
+pub(crate) const GEN_BIG_F32: usize = 4;
 
 /// Above this many states, re-boxing stays axis-aligned (the SVD costs n^3).
 pub const REBOX_PRINCIPAL_MAX: usize = 64;
@@ -321,6 +325,8 @@ impl<D: SymDomain> Drive<D> for ReachDrive<'_, D> {
 /// The per-step solution of a reach problem.
 #[derive(Clone, Debug)]
 pub struct Flowpipe {
+    /// The method that computed it.
+    pub method: Method,
     /// Atom enclosures per step.
     pub atoms: Tube,
     /// Output enclosures per step (row-major, `outputs_per_step` wide), when recorded.
@@ -398,103 +404,6 @@ pub struct RunOptions {
     pub capture: Capture,
 }
 
-/// A reachability algorithm: interprets the step function over one domain.
-pub trait Algorithm: Sync {
-    fn name(&self) -> &'static str;
-    /// The flowpipe of `model` (whose ranges are the box) for the atoms of `spec`.
-    fn flowpipe<S: Spec>(
-        &self,
-        model: &Model,
-        spec: &S,
-        shapes: &[Interval],
-        opts: RunOptions,
-    ) -> Flowpipe;
-}
-
-/// Affine forms, with the rounding re-expression of [`SymDomain::after_step`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-#[must_use]
-pub struct AffineReach {
-    pub rounding: Option<Rounding>,
-}
-
-impl AffineReach {
-    /// A rounding scheme suited to the model: float32 controllers round far more.
-    pub fn rounding_for(m: &Model) -> Rounding {
-        // Rounding symbols cost 2 N per generation: large platoons keep fewer.
-        if m.cars.len() > 16 {
-            return Rounding {
-                window: 16,
-                generations: if m.precision == platoon_model::Precision::F64 {
-                    2
-                } else {
-                    GEN_BIG_F32
-                },
-            };
-        }
-        match m.precision {
-            platoon_model::Precision::F64 => Rounding {
-                window: 16,
-                generations: 4,
-            },
-            platoon_model::Precision::F32Cacc => Rounding {
-                window: 16,
-                generations: 16,
-            },
-        }
-    }
-
-    pub fn with_rounding(self, r: Rounding) -> Self {
-        AffineReach { rounding: Some(r) }
-    }
-}
-
-/// Plain interval boxes: the baseline.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct IntervalReach;
-
-impl Algorithm for AffineReach {
-    fn name(&self) -> &'static str {
-        "affine"
-    }
-    fn flowpipe<S: Spec>(
-        &self,
-        model: &Model,
-        spec: &S,
-        shapes: &[Interval],
-        opts: RunOptions,
-    ) -> Flowpipe {
-        let r = self
-            .rounding
-            .unwrap_or_else(|| AffineReach::rounding_for(model));
-        run::<Affine, S>(model, spec, shapes, opts, r)
-    }
-}
-
-impl Algorithm for IntervalReach {
-    fn name(&self) -> &'static str {
-        "interval"
-    }
-    fn flowpipe<S: Spec>(
-        &self,
-        model: &Model,
-        spec: &S,
-        shapes: &[Interval],
-        opts: RunOptions,
-    ) -> Flowpipe {
-        run::<Iv, S>(
-            model,
-            spec,
-            shapes,
-            opts,
-            Rounding {
-                window: 0,
-                generations: 0,
-            },
-        )
-    }
-}
-
 fn param_value<D: SymDomain>(symbols: &Symbols, pid: ParamId, p: Param) -> D {
     match (p.point(), symbols.param_symbol(pid)) {
         (Some(x), _) => D::constant(x),
@@ -518,12 +427,12 @@ pub fn instance<D: SymDomain>(m: &Model, symbols: &Symbols) -> Instance<D> {
 
 /// Interprets the model over `D`. Every attack must have a point `attack_time` (enumerate first).
 pub fn run<D: SymDomain, S: Spec>(
-    m: &Model,
-    spec: &S,
-    shapes: &[Interval],
+    problem: &Problem<'_, S>,
     opts: RunOptions,
     rounding: Rounding,
+    method: Method,
 ) -> Flowpipe {
+    let (m, spec, shapes) = (problem.model, problem.spec, problem.shapes);
     let symbols = Symbols::new(m, rounding);
     let inst = instance::<D>(m, &symbols);
     // Uncertain attack starts are enumerated by the caller (`verify::root_boxes`);
@@ -535,6 +444,7 @@ pub fn run<D: SymDomain, S: Spec>(
         .collect::<Option<Vec<_>>>()
     else {
         return Flowpipe {
+            method,
             atoms: Tube::with_atoms(spec.atoms()),
             outputs: Vec::new(),
             outputs_per_step: 0,
@@ -623,6 +533,7 @@ pub fn run<D: SymDomain, S: Spec>(
         }
     }
     Flowpipe {
+        method,
         atoms: tube,
         outputs,
         outputs_per_step: if opts.record_outputs { n_out } else { 0 },

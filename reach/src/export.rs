@@ -8,10 +8,11 @@
 //! simulator and the verifier evaluate them; runs are joined by their hull,
 //! which stays an enclosure of every run of the box.
 
+use crate::engine::{shape_table, Capture, Flowpipe, RunOptions};
 use crate::error::ReachError;
-use crate::engine::{shape_table, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions};
+use crate::method::{Algorithm, Problem};
 use crate::spec::{Check, Spec, Tube};
-use crate::verify::{root_boxes, DomainKind, VerifyOptions};
+use crate::verify::{root_boxes, VerifyOptions};
 use platoon_model::property::{fmt_num, Property};
 use platoon_model::{step, Domain, Model};
 use platoon_sim::Trace;
@@ -169,7 +170,7 @@ fn bound(lo: f64, hi: f64) -> (f64, f64) {
 }
 
 impl TubeTable {
-    /// Encloses every run of `model`'s box with `opts.domain` (and `opts.affine`).
+    /// Encloses every run of `model`'s box with `opts.method`.
     pub fn compute(
         model: &Model,
         properties: &[&Property],
@@ -222,10 +223,9 @@ impl TubeTable {
             .par_iter()
             .map(|b| {
                 let mb = b.apply(model);
-                one(match opts.domain {
-                    DomainKind::Affine => opts.affine.flowpipe(&mb, &joint, &shapes, ro),
-                    DomainKind::Interval => IntervalReach.flowpipe(&mb, &joint, &shapes, ro),
-                })
+                one(opts
+                    .method
+                    .flowpipe(&Problem::new(&mb, &joint, &shapes), ro))
             })
             .reduce_with(|(mut lo, mut hi), (l2, h2)| {
                 for (a, b) in lo.iter_mut().zip(l2) {
@@ -245,7 +245,7 @@ impl TubeTable {
             times: (0..rows).map(|k| model.time(k)).collect(),
             lo,
             hi,
-            domain: opts.domain.name(),
+            domain: opts.method.name(),
             runs: roots.len(),
         })
     }

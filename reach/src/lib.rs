@@ -7,6 +7,7 @@ pub mod engine;
 pub mod error;
 pub mod export;
 pub mod interval;
+pub mod method;
 pub mod plot;
 pub mod selfcheck;
 pub mod spec;
@@ -15,13 +16,12 @@ pub mod threshold_plot;
 pub mod verify;
 
 pub use affine::Affine;
+pub use engine::{Capture, Flowpipe, RunOptions};
 pub use error::{Escape, ReachError};
-pub use engine::{AffineReach, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions};
 pub use interval::Iv;
+pub use method::{AffineReach, Algorithm, DomainKind, IntervalReach, Method, Problem};
 pub use spec::{Check, Spec, Truth, Tube};
-pub use verify::{
-    verify, Counterexample, DomainKind, Outcome, StopReason, VerifyOptions, VerifyReport,
-};
+pub use verify::{verify, Counterexample, Outcome, StopReason, VerifyOptions, VerifyReport};
 
 #[cfg(test)]
 mod testing {

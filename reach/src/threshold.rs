@@ -11,8 +11,9 @@
 //! is not affine enough for that (float32 rounding, limits), the bracket is
 //! narrowed by bisection with full verifications.
 
-use crate::engine::{shape_table, AffineReach, Algorithm, Capture, Linear, RunOptions, Symbols};
+use crate::engine::{shape_table, Capture, Linear, RunOptions, Symbols};
 use crate::error::ReachError;
+use crate::method::{AffineReach, Algorithm, Problem};
 use crate::spec::{Spec, Truth, Tube};
 use crate::verify::{replay, verify, Counterexample, Outcome, StopReason, VerifyOptions};
 use platoon_model::{AttackKind, AttackValue, InPort, Model, Param, ParamId, CACC_INPUTS};
@@ -408,11 +409,7 @@ impl<'a, S: Spec> Search<'a, S> {
 
     /// A violation at magnitude `t`: one replayed run, or a verification of
     /// whatever else is still uncertain (each-step values, starts, states).
-    fn sim_at(
-        &self,
-        t: f64,
-        report: &mut ThresholdReport,
-    ) -> Result<Option<Counterexample>, Halt> {
+    fn sim_at(&self, t: f64, report: &mut ThresholdReport) -> Result<Option<Counterexample>, Halt> {
         self.check_time()?;
         report.simulations += 1;
         let mut m = with_value(self.model, self.attack, self.value_at(t));
@@ -424,7 +421,7 @@ impl<'a, S: Spec> Search<'a, S> {
         }
         let refute = self.verify_opts(&VerifyOptions::default().max_splits(0));
         let r = verify(&m, self.spec, &refute)?;
-        if r.counterexample.is_none() && r.stop == StopReason::Timeout {
+        if r.counterexample.is_none() && matches!(r.stop, StopReason::Timeout { .. }) {
             self.check_time()?;
         }
         Ok(r.counterexample.map(|mut c| {
@@ -460,14 +457,14 @@ impl<'a, S: Spec> Search<'a, S> {
         let rounding = self
             .opts
             .verify
-            .affine
-            .rounding
+            .method
+            .affine()
+            .and_then(|a| a.rounding)
             .unwrap_or_else(|| AffineReach::rounding_for(mb));
         let (first, end) = self.value_symbols(&Symbols::new(mb, rounding))?;
+        let shapes = shape_table(mb);
         let fp = AffineReach::default().with_rounding(rounding).flowpipe(
-            mb,
-            self.spec,
-            &shape_table(mb),
+            &Problem::new(mb, self.spec, &shapes),
             RunOptions {
                 record_outputs: false,
                 capture: Capture::Linear { first, end },
@@ -498,7 +495,11 @@ impl<'a, S: Spec> Search<'a, S> {
     }
 
     /// The tube of every pass restricted to magnitudes `[0, t]`.
-    fn sub_tubes<'p>(&self, passes: &'p Passes, t: f64) -> impl Iterator<Item = (&'p Model, Tube)> + 'p {
+    fn sub_tubes<'p>(
+        &self,
+        passes: &'p Passes,
+        t: f64,
+    ) -> impl Iterator<Item = (&'p Model, Tube)> + 'p {
         let (atoms, v_end, d) = (self.spec.atoms(), self.direction.sign() * t, self.direction);
         passes
             .tubes

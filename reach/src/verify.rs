@@ -3,10 +3,9 @@
 //! otherwise UNKNOWN with the reason. Refinement bisects the parameter box.
 
 use crate::affine::Affine;
-use crate::engine::{
-    shape_table, AffineReach, Algorithm, Capture, Flowpipe, IntervalReach, RunOptions, Symbols,
-};
+use crate::engine::{shape_table, Capture, RunOptions, Symbols};
 use crate::error::ReachError;
+use crate::method::{AffineReach, Algorithm, Method, Problem};
 use crate::spec::{Check, Spec, Truth, Tube};
 use inari::Interval;
 use platoon_model::property::AtomBounds;
@@ -16,50 +15,37 @@ use serde::Serialize;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Which sound domain encloses the reachable states.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum DomainKind {
-    #[default]
-    Affine,
-    Interval,
-}
-
-impl DomainKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            DomainKind::Affine => "affine",
-            DomainKind::Interval => "interval",
-        }
-    }
-}
+pub use crate::method::DomainKind;
 
 /// How hard to try.
 #[derive(Clone, Debug)]
 #[must_use]
 pub struct VerifyOptions {
-    pub domain: DomainKind,
+    /// The domain and its parameters.
+    pub method: Method,
     /// Bisections of the parameter box allowed before giving up with UNKNOWN.
     pub max_splits: usize,
     pub timeout: Option<Duration>,
-    /// Affine rounding scheme (None: chosen from the model's precision).
-    pub affine: AffineReach,
 }
 
 impl Default for VerifyOptions {
     fn default() -> Self {
         VerifyOptions {
-            domain: DomainKind::Affine,
+            method: Method::default(),
             max_splits: 64,
             timeout: None,
-            affine: AffineReach::default(),
         }
     }
 }
 
 impl VerifyOptions {
+    /// The domain with its default parameters.
     pub fn domain(mut self, d: DomainKind) -> Self {
-        self.domain = d;
+        self.method = Method::of(d);
+        self
+    }
+    pub fn method(mut self, m: Method) -> Self {
+        self.method = m;
         self
     }
     pub fn max_splits(mut self, n: usize) -> Self {
@@ -90,19 +76,56 @@ impl Outcome {
     }
 }
 
-/// Why the search ended (explicit, as in argmin/egg).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
+/// Why the search ended (as egg's `StopReason`): each reason carries its data
+/// and has one wording, its `Display`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum StopReason {
     /// Every box proved, or a counterexample confirmed.
     Decided,
-    /// `--max-splits` bisections were used.
-    SplitBudget,
-    Timeout,
+    /// The allowed bisections were all used.
+    SplitBudget { splits: usize },
+    /// The wall-clock budget expired.
+    Timeout { seconds: f64 },
     /// Undecided boxes that cannot be split (no constant uncertain parameter left to bisect).
     NothingToSplit,
-    /// The enclosure blew up (beyond [`DIVERGED_BOUND`]); bisection would not help.
-    Diverged,
+    /// The enclosure blew up: its critical bound reached `bound` (beyond [`DIVERGED_BOUND`]);
+    /// bisection would not help.
+    Diverged { bound: f64 },
+}
+
+impl StopReason {
+    /// The reason's name in reports (`decided`, `split-budget`, ...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            StopReason::Decided => "decided",
+            StopReason::SplitBudget { .. } => "split-budget",
+            StopReason::Timeout { .. } => "timeout",
+            StopReason::NothingToSplit => "nothing-to-split",
+            StopReason::Diverged { .. } => "diverged",
+        }
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::Decided => f.write_str("every box was decided"),
+            StopReason::SplitBudget { splits } => {
+                write!(f, "{splits} bisections did not decide every box")
+            }
+            StopReason::Timeout { seconds } => {
+                write!(f, "the timeout ({seconds} s) expired before every box was decided")
+            }
+            StopReason::NothingToSplit => f.write_str(
+                "the enclosure reaches the violation but no simulated point violates it, and no constant parameter is left to bisect",
+            ),
+            StopReason::Diverged { bound } => write!(
+                f,
+                "the enclosure diverged (a bound of {bound:e}, beyond {DIVERGED_BOUND:e}), which bisecting a parameter does not repair"
+            ),
+        }
+    }
 }
 
 /// One uncertain parameter of the box.
@@ -193,7 +216,7 @@ pub struct VerifyReport {
     pub semantics: String,
     pub horizon: f64,
     pub steps: usize,
-    pub domain: &'static str,
+    pub method: Method,
     pub property: String,
     pub formula: String,
     /// The whole box verified.
@@ -298,19 +321,6 @@ pub fn start_choices(m: &Model, j: usize) -> Result<Vec<f64>, ReachError> {
         })
 }
 
-fn flowpipe<S: Spec>(
-    opts: &VerifyOptions,
-    m: &Model,
-    spec: &S,
-    shapes: &[Interval],
-    ro: RunOptions,
-) -> Flowpipe {
-    match opts.domain {
-        DomainKind::Affine => opts.affine.flowpipe(m, spec, shapes, ro),
-        DomainKind::Interval => IntervalReach.flowpipe(m, spec, shapes, ro),
-    }
-}
-
 /// Verifies `spec` on `model` for every parameter value in its ranges.
 pub fn verify<S: Spec>(
     model: &Model,
@@ -336,7 +346,7 @@ pub fn verify_with_progress<S: Spec>(
         semantics: model.semantics_line(),
         horizon: model.horizon(),
         steps: model.steps,
-        domain: opts.domain.name(),
+        method: opts.method,
         property: spec.name(),
         formula: spec.formula(),
         parameters: roots.first().map(|b| b.dims.clone()).unwrap_or_default(),
@@ -377,7 +387,9 @@ pub fn verify_with_progress<S: Spec>(
     while let Some(b) = queue.pop_front() {
         progress(done, queue.len() + 1);
         if opts.timeout.is_some_and(|t| t0.elapsed() > t) {
-            report.stop = StopReason::Timeout;
+            report.stop = StopReason::Timeout {
+                seconds: opts.timeout.map_or(0.0, |t| t.as_secs_f64()),
+            };
             report.undecided.push(Undecided {
                 subbox: b,
                 margin: f64::NEG_INFINITY,
@@ -393,11 +405,8 @@ pub fn verify_with_progress<S: Spec>(
             break;
         }
         let mb = b.apply(model);
-        let fp = flowpipe(
-            opts,
-            &mb,
-            spec,
-            &shapes,
+        let fp = opts.method.flowpipe(
+            &Problem::new(&mb, spec, &shapes),
             RunOptions {
                 record_outputs: false,
                 capture: Capture::MinLower,
@@ -437,7 +446,7 @@ pub fn verify_with_progress<S: Spec>(
             choose_split(&b, form.as_ref(), &mb)
         };
         if diverged && report.stop == StopReason::Decided {
-            report.stop = StopReason::Diverged;
+            report.stop = StopReason::Diverged { bound };
         }
         match dim {
             Some(d) if report.splits < opts.max_splits => {
@@ -450,7 +459,9 @@ pub fn verify_with_progress<S: Spec>(
                 if dim.is_none() && report.stop == StopReason::Decided {
                     report.stop = StopReason::NothingToSplit;
                 } else if dim.is_some() {
-                    report.stop = StopReason::SplitBudget;
+                    report.stop = StopReason::SplitBudget {
+                        splits: report.splits,
+                    };
                 }
                 report.undecided.push(Undecided {
                     subbox: b,
@@ -508,17 +519,7 @@ fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
         .iter()
         .filter(|u| u.margin.is_finite())
         .min_by(|a, b| a.margin.total_cmp(&b.margin));
-    let mut s = match r.stop {
-        StopReason::Timeout => "the timeout expired before every box was decided".to_string(),
-        StopReason::SplitBudget => format!("{} bisections did not decide every box (raise --max-splits)", r.splits),
-        StopReason::NothingToSplit => {
-            "the enclosure reaches the violation but no simulated point violates it, and no constant parameter is left to bisect".to_string()
-        }
-        StopReason::Diverged => format!(
-            "the enclosure diverged (bounds beyond {DIVERGED_BOUND:e}), which bisecting a parameter does not repair"
-        ),
-        StopReason::Decided => "undecided".to_string(),
-    };
+    let mut s = r.stop.to_string();
     if let Some(w) = worst {
         if let (Some(a), Some(t)) = (w.atom, w.time) {
             let b = if w.margin.abs() < 1e6 {
@@ -534,8 +535,8 @@ fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
         .undecided
         .iter()
         .any(|u| u.atom.is_some() && (u.margin.is_nan() || u.margin <= -WRAPPING_BOUND));
-    if r.domain == DomainKind::Interval.name() && diverged {
-        s += "; the interval enclosure diverges (the wrapping effect: an interval box of the state widens by a constant factor at every step, so its bounds grow exponentially with the horizon and no practical bisection recovers them); --domain affine keeps the correlations";
+    if r.method.kind() == DomainKind::Interval && diverged {
+        s += "; the interval enclosure diverges (the wrapping effect: an interval box of the state widens by a constant factor at every step, so its bounds grow exponentially with the horizon and no practical bisection recovers them); the affine domain keeps the correlations";
     }
     if m.precision == platoon_model::Precision::F32Cacc || m.limits.is_some() {
         s += "; the model has nonlinear parts (float32 rounding or actuator limits), enclosed with extra error terms";
@@ -589,16 +590,15 @@ fn search_counterexample<S: Spec>(
         return (None, None);
     };
     let rounding = opts
-        .affine
-        .rounding
+        .method
+        .affine()
+        .and_then(|a| a.rounding)
         .unwrap_or_else(|| AffineReach::rounding_for(m));
     let form = match captured {
         Some((a, s, f)) if (a, s) == (atom, k) => f,
         _ => {
             let fp = AffineReach::default().with_rounding(rounding).flowpipe(
-                m,
-                spec,
-                shapes,
+                &Problem::new(m, spec, shapes),
                 RunOptions {
                     record_outputs: false,
                     capture: Capture::At(atom, k),

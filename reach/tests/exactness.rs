@@ -53,8 +53,10 @@ fn affine_gap_enclosures_are_the_vertex_hull() {
         };
         let m = platoon_model::load(name, &text, &sets(format!("[{lo}, {hi}]"))).unwrap();
         let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
-        let fp =
-            AffineReach::default().flowpipe(&m, &spec, &shape_table(&m), RunOptions::default());
+        let fp = AffineReach::default().flowpipe(
+            &platoon_reach::Problem::new(&m, &spec, &shape_table(&m)),
+            RunOptions::default(),
+        );
         let vertex = |v: f64| {
             let mv = platoon_model::load(name, &text, &sets(format!("{v}"))).unwrap();
             platoon_sim::record(&mv, false).unwrap().0
@@ -95,8 +97,14 @@ fn intervals_are_wider_at_the_horizon() {
     .unwrap();
     let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
     let shapes = shape_table(&m);
-    let aff = AffineReach::default().flowpipe(&m, &spec, &shapes, RunOptions::default());
-    let iv = IntervalReach.flowpipe(&m, &spec, &shapes, RunOptions::default());
+    let aff = AffineReach::default().flowpipe(
+        &platoon_reach::Problem::new(&m, &spec, &shapes),
+        RunOptions::default(),
+    );
+    let iv = IntervalReach.flowpipe(
+        &platoon_reach::Problem::new(&m, &spec, &shapes),
+        RunOptions::default(),
+    );
     let w = |fp: &platoon_reach::Flowpipe, k: usize, a: usize| {
         let (lo, hi) = fp.atoms.get(k, a);
         hi - lo

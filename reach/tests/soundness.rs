@@ -43,7 +43,11 @@ fn connections(n: usize) -> Vec<(String, String, f64)> {
     ];
     for i in 2..=n.min(4) {
         let p = i - 1;
-        v.push(c(&format!("cacc{p}.accdes"), &format!("cacc{i}.acc_prec"), 5.0));
+        v.push(c(
+            &format!("cacc{p}.accdes"),
+            &format!("cacc{i}.acc_prec"),
+            5.0,
+        ));
         v.push(c(&format!("car{p}.x"), &format!("cacc{i}.x_prec"), 30.0));
         v.push(c(&format!("car{p}.v"), &format!("cacc{i}.v_prec"), 10.0));
         v.push(c("leader.x", &format!("cacc{i}.x_leader"), 30.0));
@@ -85,16 +89,18 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
         0.0f64..1.0,
         (-1.0f64..1.0, 0.0f64..1.0, 0u8..4),
     )
-        .prop_map(|(conn, kind, listing, start, start_range, period_steps, window, value)| AttackDraw {
-            conn,
-            kind,
-            listing,
-            start,
-            start_range,
-            period_steps,
-            window,
-            value,
-        })
+        .prop_map(
+            |(conn, kind, listing, start, start_range, period_steps, window, value)| AttackDraw {
+                conn,
+                kind,
+                listing,
+                start,
+                start_range,
+                period_steps,
+                window,
+                value,
+            },
+        )
 }
 
 #[derive(Debug, Clone)]
@@ -106,7 +112,10 @@ struct Case {
 }
 
 fn scenario() -> impl Strategy<Value = Case> {
-    scenario_of(prop_oneof![6 => 1usize..=4, 2 => 5usize..=8, 1 => 9usize..=16].boxed(), 0..=4)
+    scenario_of(
+        prop_oneof![6 => 1usize..=4, 2 => 5usize..=8, 1 => 9usize..=16].boxed(),
+        0..=4,
+    )
 }
 
 fn scenario_of(
@@ -126,23 +135,25 @@ fn scenario_of(
         (any::<u8>(), 0usize..BUILTINS.len()),
         proptest::collection::vec(0.0f64..1.0, 96),
     )
-        .prop_map(|(n, h, steps, modes, leader, gains, limits, cars, draws, (unc, prop), picks)| {
-            let (sync, zoh, f32) = modes;
-            let mut t = format!(
-                "h = {h}\nT = {}\nmaster = \"{}\"\nintegrator = \"{}\"\nprecision = \"{}\"\n",
-                typed(steps, h),
-                if sync { "synchronous" } else { "jacobi" },
-                if zoh { "zoh" } else { "euler" },
-                if f32 { "f32-cacc" } else { "f64" }
-            );
-            t += &leader_and_cars(n, leader, gains, limits, &cars, unc);
-            t += &attacks_text(n, h, steps, &draws);
-            Case {
-                text: t,
-                property: BUILTINS[prop].0.to_string(),
-                picks,
-            }
-        })
+        .prop_map(
+            |(n, h, steps, modes, leader, gains, limits, cars, draws, (unc, prop), picks)| {
+                let (sync, zoh, f32) = modes;
+                let mut t = format!(
+                    "h = {h}\nT = {}\nmaster = \"{}\"\nintegrator = \"{}\"\nprecision = \"{}\"\n",
+                    typed(steps, h),
+                    if sync { "synchronous" } else { "jacobi" },
+                    if zoh { "zoh" } else { "euler" },
+                    if f32 { "f32-cacc" } else { "f64" }
+                );
+                t += &leader_and_cars(n, leader, gains, limits, &cars, unc);
+                t += &attacks_text(n, h, steps, &draws);
+                Case {
+                    text: t,
+                    property: BUILTINS[prop].0.to_string(),
+                    picks,
+                }
+            },
+        )
 }
 
 /// The leader, gains, limits and cars; `unc` bits make several of them uncertain at once.
@@ -217,7 +228,8 @@ fn attacks_text(n: usize, h: f64, steps: usize, draws: &[AttackDraw]) -> String 
             t += &format!("period = {}\n", typed(a.period_steps, h));
         }
         if kind == "window" {
-            let end = (s + a.start_range.unwrap_or(0) + (a.window * steps as f64) as usize).min(steps);
+            let end =
+                (s + a.start_range.unwrap_or(0) + (a.window * steps as f64) as usize).min(steps);
             t += &format!("end = {}\n", typed(end, h));
         }
     }
@@ -226,7 +238,10 @@ fn attacks_text(n: usize, h: f64, steps: usize, draws: &[AttackDraw]) -> String 
 
 /// A question too large to enumerate is refused, which is no verdict to check.
 fn too_many(e: &ReachError) -> bool {
-    matches!(e, ReachError::TooManyStarts { .. } | ReachError::TooManyStartCombinations { .. })
+    matches!(
+        e,
+        ReachError::TooManyStarts { .. } | ReachError::TooManyStartCombinations { .. }
+    )
 }
 
 fn load(case: &Case) -> Result<(Model, Property), TestCaseError> {
@@ -290,7 +305,11 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
         let Some(b) = b else {
             return Err(TestCaseError::fail(format!(
                 "the starts of {:?} give a schedule no enumerated choice has\n{}",
-                point.attacks.iter().map(|a| a.attack_time).collect::<Vec<_>>(),
+                point
+                    .attacks
+                    .iter()
+                    .map(|a| a.attack_time)
+                    .collect::<Vec<_>>(),
                 case.text
             )));
         };
@@ -301,8 +320,15 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
             capture: platoon_reach::Capture::None,
         };
         let tubes = [
-            ("affine", AffineReach::default().flowpipe(&mb, &spec, &shapes, opts)),
-            ("interval", IntervalReach.flowpipe(&mb, &spec, &shapes, opts)),
+            (
+                "affine",
+                AffineReach::default()
+                    .flowpipe(&platoon_reach::Problem::new(&mb, &spec, &shapes), opts),
+            ),
+            (
+                "interval",
+                IntervalReach.flowpipe(&platoon_reach::Problem::new(&mb, &spec, &shapes), opts),
+            ),
         ];
         let (trace, _) =
             platoon_sim::record(&point, false).map_err(|e| TestCaseError::fail(e.to_string()))?;
@@ -351,7 +377,10 @@ fn inside_box(m: &Model, point: &[(String, f64)], text: &str) -> Result<(), Test
             .find(|&id| &m.param_name(id) == name)
             .ok_or_else(|| TestCaseError::fail(format!("{name} is not a box parameter")))?;
         let p = m.param(id);
-        prop_assert!(p.lo() <= *v && *v <= p.hi(), "{name} = {v} outside the box\n{text}");
+        prop_assert!(
+            p.lo() <= *v && *v <= p.hi(),
+            "{name} = {v} outside the box\n{text}"
+        );
     }
     Ok(())
 }
@@ -359,7 +388,11 @@ fn inside_box(m: &Model, point: &[(String, f64)], text: &str) -> Result<(), Test
 fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
     let (m, spec) = load(case)?;
     for domain in [DomainKind::Affine, DomainKind::Interval] {
-        let r = match verify(&m, &spec, &VerifyOptions::default().domain(domain).max_splits(4)) {
+        let r = match verify(
+            &m,
+            &spec,
+            &VerifyOptions::default().domain(domain).max_splits(4),
+        ) {
             Ok(r) => r,
             Err(e) if too_many(&e) => return Ok(()),
             Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", case.text))),
@@ -380,13 +413,24 @@ fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
                 }
             }
             Outcome::Refuted => {
-                let cex = r.counterexample.as_ref().expect("a refutation carries its counterexample");
+                let cex = r
+                    .counterexample
+                    .as_ref()
+                    .expect("a refutation carries its counterexample");
                 prop_assert!(cex.model.uncertain().is_empty(), "the replay is one run");
                 let v = violates(&cex.model, &spec)?;
                 prop_assert_eq!(v, Some(cex.step), "REFUTED must replay\n{}", case.text);
                 inside_box(&m, &cex.point, &case.text)?;
-                let starts = m.attacks.iter().filter(|a| a.attack_time.point().is_none()).count();
-                let named = cex.point.iter().filter(|p| p.0.ends_with(".attack_time")).count();
+                let starts = m
+                    .attacks
+                    .iter()
+                    .filter(|a| a.attack_time.point().is_none())
+                    .count();
+                let named = cex
+                    .point
+                    .iter()
+                    .filter(|p| p.0.ends_with(".attack_time"))
+                    .count();
                 prop_assert_eq!(named, starts, "a counterexample names the start it used");
             }
             Outcome::Unknown => prop_assert!(r.reason.is_some(), "UNKNOWN without a reason"),
@@ -398,7 +442,8 @@ fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
 fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
     let (m, spec) = load(case)?;
     let Some(j) = m.attacks.iter().position(|a| {
-        a.timing.kind != platoon_model::AttackKind::None && !matches!(a.value, AttackValue::Sequence(_))
+        a.timing.kind != platoon_model::AttackKind::None
+            && !matches!(a.value, AttackValue::Sequence(_))
     }) else {
         return Ok(());
     };
@@ -415,7 +460,11 @@ fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
             platoon_reach::threshold::Direction::Up => (0.0, t),
             platoon_reach::threshold::Direction::Down => (-t, 0.0),
         };
-        let p = if v.0 == v.1 { Param::Point(v.0) } else { Param::Range(v.0, v.1) };
+        let p = if v.0 == v.1 {
+            Param::Point(v.0)
+        } else {
+            Param::Range(v.0, v.1)
+        };
         c.set_param(ParamId::AttackValue(j), p);
         c
     };
@@ -424,15 +473,31 @@ fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
         for _ in 0..4 {
             let point = sample(&proved, &mut picks);
             let v = violates(&point, &spec)?;
-            prop_assert!(v.is_none(), "{:?}: [0, {safe}] proved but a point violates at step {v:?}\n{}", r.outcome, case.text);
+            prop_assert!(
+                v.is_none(),
+                "{:?}: [0, {safe}] proved but a point violates at step {v:?}\n{}",
+                r.outcome,
+                case.text
+            );
         }
     }
     if let Some(c) = &r.counterexample {
         prop_assert!(
-            matches!(r.outcome, ThresholdOutcome::Certified | ThresholdOutcome::Unknown | ThresholdOutcome::ViolatedWithoutAttack),
-            "a counterexample with outcome {:?}", r.outcome
+            matches!(
+                r.outcome,
+                ThresholdOutcome::Certified
+                    | ThresholdOutcome::Unknown
+                    | ThresholdOutcome::ViolatedWithoutAttack
+            ),
+            "a counterexample with outcome {:?}",
+            r.outcome
         );
-        prop_assert_eq!(violates(&c.model, &spec)?, Some(c.step), "the unsafe side must replay\n{}", case.text);
+        prop_assert_eq!(
+            violates(&c.model, &spec)?,
+            Some(c.step),
+            "the unsafe side must replay\n{}",
+            case.text
+        );
     }
     Ok(())
 }
@@ -444,7 +509,11 @@ fn cases(default: u32) -> u32 {
         .unwrap_or(default)
 }
 
-fn run(cases: u32, strategy: impl Strategy<Value = Case>, check: fn(&Case) -> Result<(), TestCaseError>) {
+fn run(
+    cases: u32,
+    strategy: impl Strategy<Value = Case>,
+    check: fn(&Case) -> Result<(), TestCaseError>,
+) {
     let mut runner = TestRunner::new(Config {
         cases,
         ..Config::default()
@@ -464,20 +533,30 @@ fn verdicts_agree_with_simulation() {
 
 #[test]
 fn thresholds_agree_with_simulation() {
-    run(cases(1500) / 5, scenario_of((1usize..=4).boxed(), 1..=3), check_threshold);
+    run(
+        cases(1500) / 5,
+        scenario_of((1usize..=4).boxed(), 1..=3),
+        check_threshold,
+    );
 }
 
 /// Large platoons take another rounding scheme (fewer symbol generations).
 #[test]
 fn large_platoons_lie_inside_the_enclosures() {
-    run(cases(1500) / 20, scenario_of((17usize..=20).boxed(), 0..=4), check_containment);
+    run(
+        cases(1500) / 20,
+        scenario_of((17usize..=20).boxed(), 0..=4),
+        check_containment,
+    );
 }
 
 /// Three or four attacks at once, the family of the bug where rounding symbols
 /// overwrote an attack value's symbol (PROVED while the simulator collided).
 #[test]
 fn many_attacks_lie_inside_the_enclosures() {
-    run(cases(1500) / 5, scenario_of((1usize..=6).boxed(), 3..=4), |c| {
-        check_containment(c).and_then(|_| check_verdicts(c))
-    });
+    run(
+        cases(1500) / 5,
+        scenario_of((1usize..=6).boxed(), 3..=4),
+        |c| check_containment(c).and_then(|_| check_verdicts(c)),
+    );
 }

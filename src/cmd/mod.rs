@@ -71,7 +71,11 @@ impl From<platoon_reach::ReachError> for CliError {
     /// engine (a sampled run outside its own enclosure) is another failure.
     fn from(e: platoon_reach::ReachError) -> Self {
         CliError {
-            code: if e.is_input() { EXIT_INPUT } else { EXIT_FAILURE },
+            code: if e.is_input() {
+                EXIT_INPUT
+            } else {
+                EXIT_FAILURE
+            },
             message: e.to_string(),
             help: None,
         }

@@ -191,12 +191,15 @@ fn progress_bar(property: &str) -> ProgressBar {
 }
 
 fn stop_name(s: StopReason) -> &'static str {
+    s.name()
+}
+
+/// The library's reason, with the flag that changes it (only the binary knows the flags).
+fn stop_hint(s: StopReason) -> String {
     match s {
-        StopReason::Decided => "decided",
-        StopReason::SplitBudget => "split-budget",
-        StopReason::Timeout => "timeout",
-        StopReason::NothingToSplit => "nothing-to-split",
-        StopReason::Diverged => "diverged",
+        StopReason::SplitBudget { .. } => format!("{s} (raise --max-splits)"),
+        StopReason::Timeout { .. } => format!("{s} (raise --timeout)"),
+        _ => s.to_string(),
     }
 }
 
@@ -639,7 +642,7 @@ fn headline(model: &Model, v: &Verified) -> String {
             )
         }
         Outcome::Unknown => {
-            let wrapped = r.domain == DomainKind::Interval.name()
+            let wrapped = r.method.kind() == DomainKind::Interval
                 && v.smallest_bound().is_some_and(|u| {
                     u.margin.is_nan() || u.margin <= -platoon_reach::verify::WRAPPING_BOUND
                 });
@@ -648,13 +651,7 @@ fn headline(model: &Model, v: &Verified) -> String {
                     "the interval enclosure diverges (wrapping effect; try --domain affine)"
                         .to_string()
                 }
-                StopReason::Timeout => "the timeout expired".to_string(),
-                StopReason::SplitBudget => format!("{} bisections did not decide it", r.splits),
-                StopReason::NothingToSplit => {
-                    "the enclosure reaches the violation, no simulated run does".to_string()
-                }
-                StopReason::Diverged => "the enclosure diverged".to_string(),
-                StopReason::Decided => "undecided".to_string(),
+                s => stop_hint(s),
             };
             let bound = v
                 .smallest_bound()
@@ -723,7 +720,7 @@ fn details(o: &mut String, a: &VerifyArgs, model: &Model, v: &Verified) {
             let _ = writeln!(
                 o,
                 "verdict    PROVED: every run of the box satisfies it (certified enclosure, {} domain)",
-                r.domain
+                r.method.name()
             );
             if let Some(m) = r.margin {
                 let at = r
@@ -1134,8 +1131,8 @@ pub fn run(a: VerifyArgs) -> CliResult {
             bar.set_position(done as u64);
         });
         bar.finish_and_clear();
-        let report =
-            report.map_err(|e| CliError::from(e).context(format!("cannot verify {}", model.name)))?;
+        let report = report
+            .map_err(|e| CliError::from(e).context(format!("cannot verify {}", model.name)))?;
         results.push(Verified { property, report });
     }
 
@@ -1163,7 +1160,7 @@ pub fn run(a: VerifyArgs) -> CliResult {
                 h: model.h,
                 horizon: model.horizon(),
                 steps: model.steps,
-                domain: first.domain,
+                domain: first.method.name(),
                 max_splits: a.max_splits,
                 timeout_s: a.timeout,
                 box_: BoxDoc::new(first),
