@@ -335,7 +335,7 @@ pub struct Flowpipe {
     /// The affine form asked for with [`RunOptions::capture`], and its (atom, step).
     pub captured: Option<(usize, usize, Affine)>,
     /// With [`Capture::Linear`]: per step, per atom (row-major like `atoms`).
-    pub linear: Vec<Linear>,
+    pub linear: Vec<LinearEnclosure>,
 }
 
 impl Flowpipe {
@@ -354,7 +354,7 @@ pub enum Capture {
     /// The (atom, step) with the smallest lower bound.
     MinLower,
     /// For every (atom, step): its dependence on the symbols `first..end` taken
-    /// together, and a rigorous bound of everything else (see [`Linear`]).
+    /// together, and a rigorous bound of everything else (see [`LinearEnclosure`]).
     Linear { first: usize, end: usize },
 }
 
@@ -363,7 +363,7 @@ pub enum Capture {
 /// `value ∈ c + Σ g_j ε_j ± rest` for every value of the other symbols, kept as
 /// the sums of the positive and of the negative coefficients.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Linear {
+pub struct LinearEnclosure {
     pub c: f64,
     /// Σ max(g_j, 0), Σ min(g_j, 0) over the set.
     pub gpos: f64,
@@ -372,7 +372,7 @@ pub struct Linear {
     pub rest: f64,
 }
 
-impl Linear {
+impl LinearEnclosure {
     /// Rigorous bounds of the value when every symbol of the set lies in `[e0, e1]` ⊆ [-1, 1].
     ///
     /// Σ g_j ε_j is smallest with ε_j = e0 where g_j > 0, e1 where g_j < 0, and
@@ -500,14 +500,14 @@ pub fn run<D: SymDomain, S: Spec>(
                             // The sums round: at most (n + 2) u relative each.
                             let slack = (set.len() as f64 + 2.0) * f64::EPSILON * abs;
                             let rest = ((f.radius() - abs).max(0.0) + 3.0 * slack).next_up();
-                            Linear {
+                            LinearEnclosure {
                                 c: f.c,
                                 gpos,
                                 gneg,
                                 rest,
                             }
                         }
-                        None => Linear {
+                        None => LinearEnclosure {
                             c: 0.0,
                             gpos: 0.0,
                             gneg: 0.0,

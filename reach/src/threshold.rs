@@ -11,7 +11,7 @@
 //! is not affine enough for that (float32 rounding, limits), the bracket is
 //! narrowed by bisection with full verifications.
 
-use crate::engine::{shape_table, Capture, Linear, RunOptions, Symbols};
+use crate::engine::{shape_table, Capture, LinearEnclosure, RunOptions, Symbols};
 use crate::error::ReachError;
 use crate::method::{AffineReach, Algorithm, Problem};
 use crate::spec::{Spec, Truth, Tube};
@@ -225,7 +225,7 @@ struct Search<'a, S> {
 /// The affine passes over `[0, max]`, one per attack-start choice.
 struct Passes {
     /// (the box's model, its per-step per-atom forms in the value's symbols)
-    tubes: Vec<(Model, Vec<Linear>)>,
+    tubes: Vec<(Model, Vec<LinearEnclosure>)>,
     /// The value range of the passes.
     slo: f64,
     shi: f64,
@@ -453,7 +453,7 @@ impl<'a, S: Spec> Search<'a, S> {
         Ok(Passes { tubes, slo, shi })
     }
 
-    fn affine_pass(&self, mb: &Model) -> Result<Vec<Linear>, ReachError> {
+    fn affine_pass(&self, mb: &Model) -> Result<Vec<LinearEnclosure>, ReachError> {
         let rounding = self
             .opts
             .verify
@@ -656,7 +656,14 @@ impl<'a, S: Spec> Search<'a, S> {
 }
 
 /// The tube of the sub-box "value magnitude in [0, t]" from one pass over the whole range.
-fn sub_tube(linear: &[Linear], atoms: usize, v_end: f64, slo: f64, shi: f64, d: Direction) -> Tube {
+fn sub_tube(
+    linear: &[LinearEnclosure],
+    atoms: usize,
+    v_end: f64,
+    slo: f64,
+    shi: f64,
+    d: Direction,
+) -> Tube {
     // The symbol maps ε ∈ [-1, 1] onto [slo, shi] through c + r ε (centre and radius as the engine made them).
     let (c, r) = crate::affine::centre_radius(slo, shi);
     let to_eps = |v: f64| if r > 0.0 { (v - c) / r } else { 0.0 };
