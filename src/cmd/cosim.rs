@@ -2,10 +2,10 @@
 //! with a Maestro-like fixed-step Jacobi master, optionally rerouting
 //! connections through our attack automata.
 
-use super::{CliError, CliResult, EXIT_OK};
+use super::{CliError, CliResult, EXIT_FAILURE, EXIT_OK};
 use crate::cli::Format;
 use clap::Args;
-use platoon_fmi::import::{AttackSpec, Coe, Cosim, CsvSink, MultiModel, Sink};
+use platoon_fmi::import::{AttackSpec, Coe, Cosim, CosimError, CsvSink, MultiModel, Sink};
 use platoon_model::attack::{AttackKind, AttackSemantics};
 use std::path::{Path, PathBuf};
 
@@ -321,6 +321,26 @@ impl Sink for Count {
     }
 }
 
+/// Exit 2 for a failing FMU call (as for bad input), 1 for a non-finite output.
+fn run_error(e: CosimError, kept: String) -> CliError {
+    match e {
+        CosimError::Fmi(e) => {
+            let help = match e.help {
+                Some(h) => format!("{h}; {kept}"),
+                None => kept,
+            };
+            CliError::input(e.message, Some(help))
+        }
+        e @ CosimError::NonFinite { .. } => CliError {
+            code: EXIT_FAILURE,
+            message: e.to_string(),
+            help: Some(format!(
+                "{kept}; check that instance's parameters and inputs (--verbose echoes what the FMUs log)"
+            )),
+        },
+    }
+}
+
 pub fn run(a: CosimArgs) -> CliResult {
     let text = read(&a.mm, "multi-model")?;
     let what = a.mm.display().to_string();
@@ -388,11 +408,7 @@ pub fn run(a: CosimArgs) -> CliResult {
             Some(p) => format!("{} holds no row", p.display()),
             None => "no CSV was asked for (--csv FILE keeps the rows)".to_string(),
         };
-        let help = match e.help {
-            Some(h) => format!("{h}; {kept}"),
-            None => kept,
-        };
-        return Err(CliError::input(e.message, Some(help)));
+        return Err(run_error(e, kept));
     }
     let last = cosim.last_row();
     match a.format {

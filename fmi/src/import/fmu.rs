@@ -46,6 +46,8 @@ pub struct ScalarVar {
     pub kind: VarKind,
     pub causality: String,
     pub variability: String,
+    /// The `initial` attribute, when given.
+    pub initial: Option<String>,
     pub start: Option<String>,
 }
 
@@ -146,6 +148,7 @@ impl ModelDescription {
                         .attribute("variability")
                         .unwrap_or("continuous")
                         .to_string(),
+                    initial: sv.attribute("initial").map(str::to_string),
                     start: ty.attribute("start").map(str::to_string),
                 });
             }

@@ -4,14 +4,18 @@
 //!
 //! Order of calls (as Maestro's fixed-step Jacobi algorithm):
 //! instantiate every instance (each from its own unpacked copy of its FMU);
-//! fmi2SetupExperiment(start, stop); set the multi-model's parameters;
-//! fmi2EnterInitializationMode; one exchange of outputs to inputs;
-//! fmi2ExitInitializationMode; row at t = start. Then every step: get all
-//! outputs, set all inputs, fmi2DoStep(t, h) on every instance, t += h, row.
-//! So every connection delays by one step, and a link through an attack by
-//! two, exactly as the model's `jacobi` master (model.md).
+//! fmi2SetupExperiment(start, stop); set the start value of every parameter
+//! that has one (modelDescription.xml, see [`start`]); set the multi-model's
+//! parameters; fmi2EnterInitializationMode; set the start value of every input
+//! that has one; one exchange of outputs to inputs; fmi2ExitInitializationMode;
+//! row at t = start. Then every step: get all outputs, set all inputs,
+//! fmi2DoStep(t, h) on every instance, t += h, row. So every connection delays
+//! by one step, and a link through an attack by two, exactly as the model's
+//! `jacobi` master (model.md). A NaN or infinite output stops the run
+//! ([`CosimError::NonFinite`]) after its row.
 
 pub mod fmu;
+pub mod start;
 
 use crate::Error;
 use fmu::{Instance, VarKind};
@@ -20,6 +24,23 @@ use serde_json::Value as Json;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// Why a co-simulation stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CosimError {
+    /// An FMU call failed, or the results could not be written.
+    #[error(transparent)]
+    Fmi(#[from] Error),
+    /// An output is NaN or infinite (its row was still written).
+    #[error("{instance}: output `{variable}` is {value} at t = {time} s (step {step}); the co-simulation stopped there")]
+    NonFinite {
+        instance: String,
+        variable: String,
+        value: f64,
+        time: f64,
+        step: usize,
+    },
+}
 
 /// `coe.json`: the co-simulation configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -253,6 +274,8 @@ enum Src {
 #[derive(Default)]
 struct Outputs {
     real_vr: Vec<u32>,
+    /// Variable names of the Real outputs (for errors).
+    real_name: Vec<String>,
     real: Vec<f64>,
     int_vr: Vec<u32>,
     int: Vec<i32>,
@@ -525,6 +548,7 @@ impl Cosim {
                 let slot = match kind {
                     VarKind::Real => {
                         o.real_vr.push(v.vr);
+                        o.real_name.push(v.name.clone());
                         o.real.push(0.0);
                         o.real.len() - 1
                     }
@@ -714,7 +738,8 @@ impl Cosim {
         self.k
     }
 
-    fn set_param(&mut self, i: usize, port: &str, val: &Json) -> Result<(), Error> {
+    /// Sets one variable of instance `i`; `what` names it in errors ("parameter").
+    fn set_param(&mut self, i: usize, port: &str, val: &Json, what: &str) -> Result<(), Error> {
         let inst = &mut self.instances[i];
         let v = inst
             .md
@@ -725,13 +750,13 @@ impl Cosim {
         let bad = |want: &str| {
             Error::new(
                 format!(
-                    "parameter `{label}.{port}` is {}; {val} is not {want}",
+                    "{what} `{label}.{port}` is {}; {val} is not {want}",
                     v.kind.name()
                 ),
                 None,
             )
         };
-        let ctx = |e: Error| Error::new(format!("parameter {label}.{port}: {}", e.message), e.help);
+        let ctx = |e: Error| Error::new(format!("{what} {label}.{port}: {}", e.message), e.help);
         match v.kind {
             VarKind::Real => {
                 let x = val.as_f64().ok_or_else(|| bad("a number"))?;
@@ -758,6 +783,46 @@ impl Cosim {
                 inst.set_string(v.vr, s).map_err(ctx)
             }
         }
+    }
+
+    /// Sets the start value of every variable of every instance that takes one
+    /// in `phase` (see [`start`]), except those the multi-model sets.
+    fn apply_starts(
+        &mut self,
+        phase: start::Phase,
+        params: &[(usize, String, Json)],
+    ) -> Result<(), Error> {
+        for i in 0..self.instances.len() {
+            let inst = &self.instances[i];
+            let list = start::starts(&inst.md, phase).map_err(|e| {
+                Error::new(
+                    format!("{}: {e}", inst.label),
+                    Some("fix the FMU's modelDescription.xml, or set that variable in the multi-model's \"parameters\"".to_string()),
+                )
+            })?;
+            for (name, val) in list {
+                if !params.iter().any(|(j, p, _)| *j == i && *p == name) {
+                    self.set_param(i, &name, &val, "start value of")?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Fails on the first NaN or infinite Real output (in column order of instances).
+    fn check_finite(&self) -> Result<(), CosimError> {
+        for (inst, o) in self.instances.iter().zip(&self.outputs) {
+            if let Some(j) = o.real.iter().position(|x| !x.is_finite()) {
+                return Err(CosimError::NonFinite {
+                    instance: inst.label.clone(),
+                    variable: o.real_name[j].clone(),
+                    value: o.real[j],
+                    time: self.t,
+                    step: self.k,
+                });
+            }
+        }
+        Ok(())
     }
 
     fn get_outputs(&mut self) -> Result<(), Error> {
@@ -814,18 +879,21 @@ impl Cosim {
     }
 
     /// Initialises every instance and writes the row at the start time.
-    pub fn initialize(&mut self, sink: &mut dyn Sink) -> Result<(), Error> {
+    pub fn initialize(&mut self, sink: &mut dyn Sink) -> Result<(), CosimError> {
         sink.header(&self.columns())?;
         let (start, end) = (self.coe.start, self.coe.end);
         for inst in &mut self.instances {
             inst.setup_experiment(start, Some(end))?;
         }
-        for (i, port, val) in std::mem::take(&mut self.params) {
-            self.set_param(i, &port, &val)?;
+        let params = std::mem::take(&mut self.params);
+        self.apply_starts(start::Phase::Instantiated, &params)?;
+        for (i, port, val) in &params {
+            self.set_param(*i, port, val, "parameter")?;
         }
         for inst in &mut self.instances {
             inst.enter_initialization_mode()?;
         }
+        self.apply_starts(start::Phase::Initialization, &params)?;
         self.get_outputs()?;
         self.set_inputs()?;
         for inst in &mut self.instances {
@@ -834,12 +902,13 @@ impl Cosim {
         self.get_outputs()?;
         self.t = start;
         self.k = 0;
-        self.emit(sink, 0.0)
+        self.emit(sink, 0.0)?;
+        self.check_finite()
     }
 
     /// One step of the Jacobi master: inputs from the outputs at t, every
     /// instance and attack steps, outputs at t + h.
-    pub fn step(&mut self, sink: &mut dyn Sink) -> Result<(), Error> {
+    pub fn step(&mut self, sink: &mut dyn Sink) -> Result<(), CosimError> {
         let h = self.coe.h;
         self.set_inputs()?;
         for j in 0..self.attacks.len() {
@@ -856,11 +925,12 @@ impl Cosim {
         self.t += h;
         self.k += 1;
         self.get_outputs()?;
-        self.emit(sink, h)
+        self.emit(sink, h)?;
+        self.check_finite()
     }
 
     /// Runs from start to end time; stops at the first error (rows so far are in the sink).
-    pub fn run(&mut self, sink: &mut dyn Sink) -> Result<(), Error> {
+    pub fn run(&mut self, sink: &mut dyn Sink) -> Result<(), CosimError> {
         self.initialize(sink)?;
         for _ in 0..self.coe.steps() {
             self.step(sink)?;
