@@ -24,7 +24,8 @@ use std::path::{Path, PathBuf};
 pub struct Resource {
     pub kind: Kind,
     /// For `platoon`: the scenario file in resources/, the name it was loaded
-    /// under and the overrides given at export.
+    /// under and the overrides given at export; for a unit, its parameters'
+    /// start values given at export.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -54,7 +55,10 @@ pub fn spec_from_resources(dir: &Path) -> Result<Spec, String> {
                 sets: r.sets,
             })
         }
-        k => spec::unit(k).ok_or_else(|| "internal: unit without a spec".to_string()),
+        k => spec::unit(k)
+            .ok_or_else(|| "internal: unit without a spec".to_string())?
+            .with_starts(&r.sets)
+            .map_err(|e| format!("{}: {e}", file.display())),
     }
 }
 

@@ -8,6 +8,7 @@
 //!   Jacobi master that behaves like Maestro, and can reroute connections
 //!   through our attack automata.
 
+pub mod elf;
 pub mod export;
 pub mod fmi2;
 pub mod import;

@@ -122,11 +122,10 @@ pub fn write_fmu(spec: &Spec, model_identifier: &str, lib: &Path, out: &Path) ->
         kind: spec.kind,
         scenario: spec.scenario.as_ref().map(|_| "scenario.toml".to_string()),
         source: spec.scenario.as_ref().map(|s| s.source.clone()),
-        sets: spec
-            .scenario
-            .as_ref()
-            .map(|s| s.sets.clone())
-            .unwrap_or_default(),
+        sets: match &spec.scenario {
+            Some(s) => s.sets.clone(),
+            None => spec.overrides.clone(),
+        },
     };
     let res_json = serde_json::to_string_pretty(&resource).unwrap_or_default();
     let mut entries = vec![

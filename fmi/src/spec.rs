@@ -355,9 +355,80 @@ pub struct Spec {
     pub stop: f64,
     /// The scenario of a whole-platoon FMU.
     pub scenario: Option<ScenarioSource>,
+    /// Parameter start values given at export (`platoon fmu attack --start
+    /// kind=periodic`), already applied to `vars`; kept for resources/.
+    pub overrides: Vec<(String, String)>,
+}
+
+/// A `--start NAME=VALUE` that does not fit the FMU.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum StartError {
+    #[error("`{name}` is not a parameter of this FMU; its parameters: {have}")]
+    NoParameter { name: String, have: String },
+    #[error("`{name}={value}`: expected {expected}")]
+    BadValue {
+        name: String,
+        value: String,
+        expected: String,
+    },
+}
+
+impl Var {
+    /// `text` as a value of this variable (an enumeration takes an item's name or number).
+    fn parse(&self, text: &str) -> Result<Value, StartError> {
+        let t = text.trim();
+        let bad = |expected: String| StartError::BadValue {
+            name: self.name.clone(),
+            value: text.to_string(),
+            expected,
+        };
+        match self.ty {
+            VarType::Real => t
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .map(Value::Real)
+                .ok_or_else(|| bad("a finite number".into())),
+            VarType::Integer => t
+                .parse()
+                .map(Value::Int)
+                .map_err(|_| bad("an integer".into())),
+            VarType::Boolean => match t {
+                "true" | "1" => Ok(Value::Bool(true)),
+                "false" | "0" => Ok(Value::Bool(false)),
+                _ => Err(bad("true or false".into())),
+            },
+            VarType::Enum(e) => e
+                .value(t)
+                .or_else(|| t.parse().ok().filter(|v| e.item(*v).is_some()))
+                .map(Value::Int)
+                .ok_or_else(|| {
+                    let items: Vec<&str> = e.items.iter().map(|i| i.0).collect();
+                    bad(format!("one of {}", items.join(", ")))
+                }),
+        }
+    }
 }
 
 impl Spec {
+    /// The same FMU with other start values for some parameters.
+    pub fn with_starts(mut self, starts: &[(String, String)]) -> Result<Spec, StartError> {
+        for (name, text) in starts {
+            let i = self
+                .vars
+                .iter()
+                .position(|v| v.name == *name && v.causality == Causality::Parameter)
+                .ok_or_else(|| StartError::NoParameter {
+                    name: name.clone(),
+                    have: self_params(&self.vars),
+                })?;
+            let value = self.vars[i].parse(text)?;
+            self.vars[i].start = Some(value);
+            self.overrides.push((name.clone(), text.clone()));
+        }
+        Ok(self)
+    }
+
     pub fn index(&self, name: &str) -> Option<usize> {
         self.vars.iter().position(|v| v.name == name)
     }
@@ -411,6 +482,15 @@ impl Spec {
             &x[20..32]
         )
     }
+}
+
+fn self_params(vars: &[Var]) -> String {
+    let names: Vec<&str> = vars
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .map(|v| v.name.as_str())
+        .collect();
+    names.join(", ")
 }
 
 const M: Option<&str> = Some("m");
@@ -474,6 +554,7 @@ pub fn attack() -> Spec {
         h: 0.1,
         stop: 100.0,
         scenario: None,
+        overrides: vec![],
     }
 }
 
@@ -520,6 +601,7 @@ pub fn leader() -> Spec {
         h: 0.1,
         stop: 100.0,
         scenario: None,
+        overrides: vec![],
     }
 }
 
@@ -570,6 +652,7 @@ pub fn car() -> Spec {
         h: 0.1,
         stop: 100.0,
         scenario: None,
+        overrides: vec![],
     }
 }
 
@@ -638,6 +721,7 @@ pub fn cacc() -> Spec {
         h: 0.1,
         stop: 100.0,
         scenario: None,
+        overrides: vec![],
     }
 }
 
@@ -743,6 +827,7 @@ pub fn platoon(scenario: ScenarioSource) -> Result<Spec, String> {
         h: m.h,
         stop: m.horizon(),
         scenario: Some(scenario),
+        overrides: vec![],
     })
 }
 

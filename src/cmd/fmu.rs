@@ -21,6 +21,8 @@ pub enum FmuCommand {
     Attack {
         #[command(flatten)]
         out: OutArgs,
+        #[command(flatten)]
+        starts: StartArgs,
     },
     /// One unit of the platoon as an FMU (ports and parameters named as in the model).
     Unit {
@@ -28,6 +30,8 @@ pub enum FmuCommand {
         unit: UnitKind,
         #[command(flatten)]
         out: OutArgs,
+        #[command(flatten)]
+        starts: StartArgs,
     },
     /// A whole scenario as one FMU: outputs are every trace column of `platoon simulate`.
     Platoon {
@@ -64,16 +68,56 @@ pub struct OutArgs {
     pub model_identifier: Option<String>,
 }
 
+#[derive(Args, Debug)]
+pub struct StartArgs {
+    /// Another start value for a parameter, in modelDescription.xml and in the
+    /// binary, e.g. --start kind=periodic --start period=1.5 (a drop-in for
+    /// the authors' periodic Attack_fmu.fmu, whose multi-models set only
+    /// attack_time, attack_value and step_size). Repeatable.
+    #[arg(long = "start", value_name = "NAME=VALUE")]
+    pub start: Vec<String>,
+}
+
+impl StartArgs {
+    fn apply(&self, spec: spec::Spec) -> Result<spec::Spec, CliError> {
+        let mut pairs = vec![];
+        for s in &self.start {
+            let (k, v) = s.split_once('=').ok_or_else(|| {
+                CliError::input(
+                    format!("--start {s}: expected NAME=VALUE"),
+                    Some("e.g. --start kind=periodic".to_string()),
+                )
+            })?;
+            pairs.push((k.trim().to_string(), v.trim().to_string()));
+        }
+        spec.with_starts(&pairs)
+            .map_err(|e| CliError::input(format!("--start: {e}"), None))
+    }
+}
+
 fn fmi_err(e: platoon_fmi::Error) -> CliError {
     CliError::input(e.message, e.help)
 }
 
+/// The FMU binary: exit 1 when none is found, 2 when the one given is no
+/// x86-64 shared library exporting the fmi2 functions.
 fn library() -> Result<PathBuf, CliError> {
-    package::locate_library().map_err(|e| CliError {
+    let lib = package::locate_library().map_err(|e| CliError {
         code: super::EXIT_FAILURE,
         message: e.message,
         help: e.help,
-    })
+    })?;
+    platoon_fmi::elf::check_fmu_binary(&lib).map_err(|e| {
+        CliError::input(
+            format!("the FMU binary {e}"),
+            Some(format!(
+                "point {} at {} (cargo builds it in target/release/deps/), or unset it",
+                package::LIB_ENV,
+                package::LIB_NAME
+            )),
+        )
+    })?;
+    Ok(lib)
 }
 
 fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
@@ -122,15 +166,15 @@ fn check_out(out: &Path) -> Result<(), CliError> {
 
 pub fn run(a: FmuArgs) -> CliResult {
     match a.what {
-        FmuCommand::Attack { out } => write(&spec::attack(), &out),
-        FmuCommand::Unit { unit, out } => {
+        FmuCommand::Attack { out, starts } => write(&starts.apply(spec::attack())?, &out),
+        FmuCommand::Unit { unit, out, starts } => {
             let kind = match unit {
                 UnitKind::Leader => Kind::Leader,
                 UnitKind::Car => Kind::Car,
                 UnitKind::Cacc => Kind::Cacc,
             };
             let spec = spec::unit(kind).ok_or_else(|| CliError::other("internal: no spec"))?;
-            write(&spec, &out)
+            write(&starts.apply(spec)?, &out)
         }
         FmuCommand::Platoon { scenario, out } => {
             // Load once here so that a bad scenario fails now, with locations.
