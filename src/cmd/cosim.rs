@@ -2,11 +2,15 @@
 //! with a Maestro-like fixed-step Jacobi master, optionally rerouting
 //! connections through our attack automata.
 
-use super::{CliError, CliResult, EXIT_FAILURE, EXIT_OK};
+use super::{CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::Format;
 use clap::Args;
+use platoon_fmi::import::platoon::NotAPlatoon;
 use platoon_fmi::import::{AttackSpec, Coe, Cosim, CosimError, CsvSink, MultiModel, Sink};
 use platoon_model::attack::{AttackKind, AttackSemantics};
+use platoon_model::Model;
+use platoon_sim::export::{clean_time, hit_text, pair_text};
+use platoon_sim::Summary;
 use std::path::{Path, PathBuf};
 
 const ATTACK_HELP: &str = "\
@@ -39,10 +43,10 @@ pub struct CosimArgs {
     #[arg(long, value_name = "DIR")]
     pub fmus: Option<PathBuf>,
     /// Override the end time (s).
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = finite)]
     pub end: Option<f64>,
     /// Override the step size (s).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", value_parser = finite)]
     pub step: Option<f64>,
     #[command(flatten)]
     pub attacks: Box<AttackFlags>,
@@ -70,16 +74,16 @@ pub struct AttackFlags {
     #[arg(long = "attack-kind", value_name = "KIND")]
     pub attack_kind: Vec<String>,
     /// What the attack adds to its input while active.
-    #[arg(long = "attack-value", value_name = "V", allow_hyphen_values = true)]
+    #[arg(long = "attack-value", value_name = "V", allow_hyphen_values = true, value_parser = finite)]
     pub attack_value: Vec<f64>,
     /// When the attack starts (s).
-    #[arg(long = "attack-time", value_name = "T")]
+    #[arg(long = "attack-time", value_name = "T", value_parser = finite)]
     pub attack_time: Vec<f64>,
     /// On/off time of a periodic attack (s).
-    #[arg(long = "attack-period", value_name = "P")]
+    #[arg(long = "attack-period", value_name = "P", value_parser = finite)]
     pub attack_period: Vec<f64>,
     /// Last active time of a window attack (s).
-    #[arg(long = "attack-end", value_name = "T")]
+    #[arg(long = "attack-end", value_name = "T", value_parser = finite)]
     pub attack_end: Vec<f64>,
     /// authors-fmu (default) | paper-listing.
     #[arg(long = "attack-semantics", value_name = "S")]
@@ -87,6 +91,15 @@ pub struct AttackFlags {
     /// Instance name of the attack in the results.
     #[arg(long = "attack-name", value_name = "NAME")]
     pub attack_name: Vec<String>,
+}
+
+/// A finite number (clap names the flag when this fails; exit 2).
+fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) => Err(format!("{x} is not a finite number")),
+        Err(e) => Err(format!("not a number ({e})")),
+    }
 }
 
 fn input(e: platoon_fmi::Error) -> CliError {
@@ -141,7 +154,12 @@ fn number(key: &str, v: &str) -> Result<f64, CliError> {
         .parse::<f64>()
         .ok()
         .filter(|x| x.is_finite())
-        .ok_or_else(|| CliError::input(format!("attack {key}={v}: not a number"), None))
+        .ok_or_else(|| {
+            CliError::input(
+                format!("--attack ...; {key}={v}: not a finite number"),
+                None,
+            )
+        })
 }
 
 fn attacks(a: &AttackFlags) -> Result<Vec<AttackSpec>, CliError> {
@@ -410,59 +428,143 @@ pub fn run(a: CosimArgs) -> CliResult {
         };
         return Err(run_error(e, kept));
     }
-    let last = cosim.last_row();
-    match a.format {
-        Format::Json => {
-            let report = serde_json::json!({
-                "multimodel": a.mm,
-                "start": coe.start,
-                "end": cosim.time(),
-                "step": coe.h,
-                "steps": cosim.step_index(),
-                "rows": rows,
-                "instances": cosim.instances().iter().map(|(l, m)| serde_json::json!({"instance": l, "model": m})).collect::<Vec<_>>(),
-                "attacks": attacks.iter().map(|x| serde_json::json!({
-                    "name": x.name, "from": x.from, "to": x.to, "kind": x.kind.name(),
-                    "semantics": x.semantics.name(), "attack_time": x.attack_time,
-                    "period": x.period, "end": x.end, "value": x.value,
-                })).collect::<Vec<_>>(),
-                "csv": a.csv,
-                "final": last.iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-            });
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&report).unwrap_or_default()
-            );
+    let platoon = cosim.platoon_summary();
+    let collided = matches!(&platoon, Ok((_, s)) if s.collision.is_some());
+    let text = match a.format {
+        Format::Json => report_json(&a, &cosim, coe, rows, &attacks, &platoon)?,
+        Format::Text => report_text(&a, &cosim, coe, rows, &attacks, &platoon),
+    };
+    super::simulate::print_stdout(&text)?;
+    Ok(if collided { EXIT_VIOLATED } else { EXIT_OK })
+}
+
+type PlatoonResult = Result<(Model, Summary), NotAPlatoon>;
+
+/// The collision lines, worded as `platoon simulate` words them.
+fn collision_text(platoon: &PlatoonResult) -> String {
+    let (model, s) = match platoon {
+        Ok(p) => p,
+        Err(e) => {
+            return format!(
+                "collision  not checked: the multi-model's cars were not recognised ({e})\n"
+            )
         }
-        Format::Text => {
-            println!(
-                "co-simulated {} instances, {} steps of {} s from t = {} to {} s (fixed-step Jacobi)",
-                cosim.instances().len(),
-                cosim.step_index(),
-                coe.h,
-                coe.start,
-                platoon_fmi::import::fmt_real(cosim.time())
-            );
-            for x in &attacks {
-                println!(
-                    "attack {}: {} -> {}, {} ({}), from {} s, value {}",
-                    x.name,
-                    x.from,
-                    x.to,
-                    x.kind.name(),
-                    x.semantics.name(),
-                    x.attack_time,
-                    x.value
-                );
-            }
-            if let Some(p) = &a.csv {
-                println!("{} rows written to {}", rows, p.display());
-            }
-            println!("final values:");
-            for (n, v) in last {
-                println!("  {n} = {v}");
-            }
+    };
+    let mut o = match &s.collision {
+        Some(c) => {
+            let after = match c.after_attack {
+                Some(a) => format!(", {} s after the attack started", clean_time(a)),
+                None => String::new(),
+            };
+            format!(
+                "collision  YES at t = {} s (step {}){after}: {} (gap {:.4} m)\n",
+                clean_time(c.time),
+                c.step,
+                hit_text(c),
+                c.gap
+            )
         }
+        None => "collision  no\n".to_string(),
+    };
+    o += &format!(
+        "minimum gap (bumper to bumper; lengths of leader..car N-1: {})\n",
+        lengths(model)
+    );
+    for g in &s.min_gaps {
+        o += &format!(
+            "  {:<14} {:>12.4} m at t = {} s\n",
+            pair_text(g.front, g.rear),
+            g.gap,
+            clean_time(g.time)
+        );
     }
-    Ok(EXIT_OK)
+    o
+}
+
+fn lengths(m: &Model) -> String {
+    let l: Vec<String> = (0..m.cars.len())
+        .map(|v| format!("{} m", m.vehicle_length(v)))
+        .collect();
+    l.join(", ")
+}
+
+fn report_text(
+    a: &CosimArgs,
+    cosim: &Cosim,
+    coe: Coe,
+    rows: usize,
+    attacks: &[AttackSpec],
+    platoon: &PlatoonResult,
+) -> String {
+    let mut o = format!(
+        "co-simulated {} instances, {} steps of {} s from t = {} to {} s (fixed-step Jacobi)\n",
+        cosim.instances().len(),
+        cosim.step_index(),
+        coe.h,
+        coe.start,
+        platoon_fmi::import::fmt_real(cosim.time())
+    );
+    for x in attacks {
+        o += &format!(
+            "attack {}: {} -> {}, {} ({}), from {} s, value {}\n",
+            x.name,
+            x.from,
+            x.to,
+            x.kind.name(),
+            x.semantics.name(),
+            x.attack_time,
+            x.value
+        );
+    }
+    if let Some(p) = &a.csv {
+        o += &format!("{} rows written to {}\n", rows, p.display());
+    }
+    o += &collision_text(platoon);
+    o += "final values:\n";
+    for (n, v) in cosim.last_row() {
+        o += &format!("  {n} = {v}\n");
+    }
+    o
+}
+
+fn report_json(
+    a: &CosimArgs,
+    cosim: &Cosim,
+    coe: Coe,
+    rows: usize,
+    attacks: &[AttackSpec],
+    platoon: &PlatoonResult,
+) -> Result<String, CliError> {
+    let (collision, not_checked) = match platoon {
+        Ok((_, s)) => (
+            serde_json::json!({
+                "collision": s.collision,
+                "min_gaps": s.min_gaps,
+                "authors_accident": s.authors_accident,
+            }),
+            None,
+        ),
+        Err(e) => (serde_json::Value::Null, Some(e.to_string())),
+    };
+    let report = serde_json::json!({
+        "multimodel": a.mm,
+        "start": coe.start,
+        "end": cosim.time(),
+        "step": coe.h,
+        "steps": cosim.step_index(),
+        "rows": rows,
+        "instances": cosim.instances().iter().map(|(l, m)| serde_json::json!({"instance": l, "model": m})).collect::<Vec<_>>(),
+        "attacks": attacks.iter().map(|x| serde_json::json!({
+            "name": x.name, "from": x.from, "to": x.to, "kind": x.kind.name(),
+            "semantics": x.semantics.name(), "attack_time": x.attack_time,
+            "period": x.period, "end": x.end, "value": x.value,
+        })).collect::<Vec<_>>(),
+        "csv": a.csv,
+        "collisions": collision,
+        "collision_not_checked": not_checked,
+        "final": cosim.last_row().iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+    });
+    serde_json::to_string_pretty(&report)
+        .map(|t| t + "\n")
+        .map_err(|e| CliError::other(format!("cannot print the report: {e}")))
 }

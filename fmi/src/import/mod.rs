@@ -15,11 +15,14 @@
 //! ([`CosimError::NonFinite`]) after its row.
 
 pub mod fmu;
+pub mod platoon;
 pub mod start;
 
 use crate::Error;
 use fmu::{Instance, VarKind};
 use platoon_model::attack::{AttackKind, AttackSemantics, Automaton, Timing};
+use platoon_model::Model;
+use platoon_sim::Summary;
 use serde_json::Value as Json;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -448,10 +451,134 @@ pub struct Cosim {
     t: f64,
     k: usize,
     row: Vec<f64>,
+    /// Collision check on the rows (None once taken).
+    watch: Option<Result<platoon::Watch, platoon::NotAPlatoon>>,
+}
+
+/// A Real parameter of the instance named `instance`: as the multi-model sets
+/// it, else its start value.
+fn real_param(instances: &[Instance], mm: &MultiModel, instance: &str, var: &str) -> Option<f64> {
+    let set = mm
+        .parameters
+        .iter()
+        .find(|(p, _)| p.instance == instance && p.port == var)
+        .and_then(|(_, v)| v.as_f64());
+    set.or_else(|| {
+        let inst = instances
+            .iter()
+            .find(|i| i.label.ends_with(&format!("}}.{instance}")))?;
+        inst.md.var(var)?.start.as_deref()?.trim().parse().ok()
+    })
+}
+
+/// Controller i's (length of vehicle i - 1, car i's target gap), ours or the authors'.
+fn geometry(instances: &[Instance], mm: &MultiModel) -> platoon::Geometry {
+    (1..)
+        .map(|i| {
+            let ours = format!("cacc{i}");
+            let theirs = format!("Controller{i}");
+            let len = real_param(instances, mm, &ours, "len")
+                .or_else(|| real_param(instances, mm, &theirs, "precVehicleLenght"));
+            let d = real_param(instances, mm, &ours, "d")
+                .or_else(|| real_param(instances, mm, &theirs, "targetDistance"));
+            (len, d)
+        })
+        .take_while(|g| g.0.is_some() || g.1.is_some())
+        .collect()
+}
+
+/// The earliest start of an attack: a native one, or a multi-model's `attack_time`.
+fn first_attack_time(mm: &MultiModel, attacks: &[AttackSpec]) -> Option<f64> {
+    let set = mm
+        .parameters
+        .iter()
+        .filter(|(p, _)| p.port == "attack_time")
+        .filter_map(|(_, v)| v.as_f64());
+    set.chain(attacks.iter().map(|a| a.attack_time))
+        .min_by(f64::total_cmp)
 }
 
 fn suggest<'a>(word: &str, names: impl IntoIterator<Item = &'a str>) -> Option<String> {
     platoon_model::error::did_you_mean(word, names).map(|c| format!("did you mean `{c}`?"))
+}
+
+/// `--fmus DIR` must be a folder (else every FMU would silently come from elsewhere).
+fn check_fmus_dir(dir: Option<&Path>) -> Result<(), Error> {
+    match dir {
+        Some(d) if !d.is_dir() => Err(Error::new(
+            format!(
+                "the FMU folder {} does not exist or is not a folder",
+                d.display()
+            ),
+            Some("give the folder that holds the multi-model's .fmu files".to_string()),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// An attack adds a finite value (NaN would silently poison the whole run).
+fn check_attack_values(attacks: &[AttackSpec]) -> Result<(), Error> {
+    for a in attacks {
+        let times = [Some(a.attack_time), Some(a.period), a.end];
+        if !a.value.is_finite() || times.iter().flatten().any(|t| !t.is_finite()) {
+            return Err(Error::new(
+                format!(
+                    "attack {} ({} -> {}): its value and times must be finite numbers",
+                    a.name, a.from, a.to
+                ),
+                None,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Instances are implied by mm.json: every instance a connection feeds must
+/// also be a connection's source or have a parameter, and (when there are
+/// connections) every parameter's instance must be connected. Otherwise a typo
+/// (`{Cacc}.cac2.x_prec`) would silently create a new instance.
+fn check_instances(mm: &MultiModel) -> Result<(), Error> {
+    let sources: Vec<String> = mm.connections.iter().map(|(f, _)| f.label()).collect();
+    let targets: Vec<String> = mm
+        .connections
+        .iter()
+        .flat_map(|(_, t)| t.iter().map(PortName::label))
+        .collect();
+    let params: Vec<String> = mm.parameters.iter().map(|(p, _)| p.label()).collect();
+    let mut known: Vec<&str> = sources.iter().chain(&params).map(String::as_str).collect();
+    known.sort();
+    known.dedup();
+    let unknown = |what: String, label: &str, known: &[&str]| {
+        let list = known.join(", ");
+        let help = suggest(label, known.iter().copied())
+            .map(|d| format!("{d} (instances: {list})"))
+            .unwrap_or_else(|| format!("the multi-model's instances: {list}"));
+        Error::new(what, Some(help))
+    };
+    for (from, to) in &mm.connections {
+        if let Some(t) = to.iter().find(|t| !known.contains(&t.label().as_str())) {
+            return Err(unknown(
+                format!("connection {from} -> {t}: no instance {} (no connection comes from it and no parameter sets it)", t.label()),
+                &t.label(),
+                &known,
+            ));
+        }
+    }
+    let mut connected: Vec<&str> = sources.iter().chain(&targets).map(String::as_str).collect();
+    connected.sort();
+    connected.dedup();
+    if let Some((p, _)) = mm
+        .parameters
+        .iter()
+        .find(|(p, _)| !connected.is_empty() && !connected.contains(&p.label().as_str()))
+    {
+        return Err(unknown(
+            format!("parameter {p}: no connected instance {}", p.label()),
+            &p.label(),
+            &connected,
+        ));
+    }
+    Ok(())
 }
 
 impl Cosim {
@@ -466,6 +593,9 @@ impl Cosim {
         echo_log: bool,
     ) -> Result<Cosim, Error> {
         coe.check("coe")?;
+        check_fmus_dir(fmus_dir)?;
+        check_instances(mm)?;
+        check_attack_values(attacks)?;
         // Instances, in order of first mention (connections, then parameters).
         let mut labels: Vec<(String, String)> = vec![];
         let mut note = |p: &PortName| {
@@ -705,7 +835,16 @@ impl Cosim {
         }
         columns.sort_by(|a, b| a.0.name.cmp(&b.0.name));
         let n = columns.len();
+        let cols: Vec<Column> = columns.iter().map(|c| c.0.clone()).collect();
+        let watch = platoon::Watch::new(
+            &cols,
+            coe.h,
+            coe.steps(),
+            &geometry(&instances, mm),
+            first_attack_time(mm, attacks),
+        );
         Ok(Cosim {
+            watch: Some(watch),
             coe,
             instances,
             outputs,
@@ -875,6 +1014,9 @@ impl Cosim {
         for c in 0..self.columns.len() {
             self.row[c] = self.value(self.columns[c].1);
         }
+        if let Some(Ok(w)) = &mut self.watch {
+            w.observe(self.k, &self.row);
+        }
         sink.row(self.t, step, &self.row)
     }
 
@@ -939,6 +1081,21 @@ impl Cosim {
             inst.terminate()?;
         }
         Ok(())
+    }
+
+    /// Collisions, minimum gaps and spacing errors of the rows so far (as
+    /// `platoon simulate` reports them), with the platoon's model; or why the
+    /// multi-model's cars were not recognised. Once.
+    pub fn platoon_summary(&mut self) -> Result<(Model, Summary), platoon::NotAPlatoon> {
+        let w = self
+            .watch
+            .take()
+            .unwrap_or(Err(platoon::NotAPlatoon::Taken))?;
+        let model = w.model.clone();
+        let s = w
+            .finish()
+            .map_err(|e| platoon::NotAPlatoon::Model(e.to_string()))?;
+        Ok((model, s))
     }
 
     /// The latest row: column name and value.
