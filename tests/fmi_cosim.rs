@@ -20,6 +20,25 @@ const CONFORMANCE: [&str; 8] = [
     "xprec_SC_inf",
 ];
 
+/// Runs `platoon cosim`, insisting on the exit code `platoon simulate` of
+/// `scenario` gives (10 with a collision, else 0) and on the same collision line.
+fn cosim_expecting(args: &[&str], scenario: &Path) -> String {
+    let (code, out, err) = platoon_code(args);
+    let sim = platoon(&["simulate", s(scenario)]);
+    let sim_out = String::from_utf8_lossy(&sim.stdout);
+    assert_eq!(
+        code,
+        sim.status.code(),
+        "{args:?}:\n{out}\n{err}\nsimulate:\n{sim_out}"
+    );
+    let line = sim_out
+        .lines()
+        .find(|l| l.starts_with("collision"))
+        .expect("simulate's collision line");
+    assert!(out.lines().any(|l| l == line), "`{line}` not in:\n{out}");
+    out
+}
+
 /// Every output column of the co-simulation against the same trace column of the simulator.
 fn compare_with_trace(csv: &Csv, trace: &platoon_sim::Trace, rename: &[(&str, &str)]) -> f64 {
     let mut worst: f64 = 0.0;
@@ -87,14 +106,17 @@ fn cosim_of_exported_units_reproduces_simulate_and_maestro() {
         let mm = dir.path().join(name);
         ok(&["fmu", "multimodel", s(&scenario), "--out", s(&mm)]);
         let csv_path = dir.path().join(format!("{name}.csv"));
-        ok(&[
-            "cosim",
-            s(&mm.join("mm.json")),
-            "--coe",
-            s(&mm.join("coe.json")),
-            "--csv",
-            s(&csv_path),
-        ]);
+        cosim_expecting(
+            &[
+                "cosim",
+                s(&mm.join("mm.json")),
+                "--coe",
+                s(&mm.join("coe.json")),
+                "--csv",
+                s(&csv_path),
+            ],
+            &scenario,
+        );
         let csv = Csv::read(&csv_path);
         assert_eq!(csv.rows.len(), 1001, "{name}");
         assert_eq!(&csv.header[..2], ["time", "step-size"]);
@@ -161,11 +183,11 @@ fn cosim_attack_flags_reproduce_the_scenario_attacks() {
         let csv_path = dir.path().join(format!("{name}.csv"));
         let mut args = vec!["cosim", s(&mmj), "--coe", s(&coe), "--csv", s(&csv_path)];
         args.extend(flags.iter().copied());
-        let out = ok(&args);
+        let scenario = root().join(format!("specs/conformance/{name}.toml"));
+        let out = cosim_expecting(&args, &scenario);
         assert!(out.contains("attack Attack"), "{out}");
         let csv = Csv::read(&csv_path);
         assert!(csv.header.contains(&"{Attack}.Attack.output".to_string()));
-        let scenario = root().join(format!("specs/conformance/{name}.toml"));
         compare_with_trace(
             &csv,
             &record(&scenario, &[]),
@@ -331,5 +353,162 @@ fn fmu_export_errors() {
             s(&dir.path().join("mm")),
         ],
         &["synchronous", "Jacobi"],
+    );
+}
+
+/// Issue 8, item 5: non-finite attack numbers, a missing FMU folder and a
+/// connection to an instance that exists nowhere else are refused (exit 2).
+#[test]
+fn cosim_refuses_non_finite_attacks_missing_folders_and_unknown_instances() {
+    let dir = tmp();
+    let mm = export_nominal(dir.path());
+    let mmj = mm.join("mm.json");
+    let conn = "{Car}.car1.x -> {Cacc}.cacc2.x_prec";
+    for v in ["nan", "NaN", "inf", "-inf"] {
+        expect_input_error(
+            &[
+                "cosim",
+                s(&mmj),
+                "--attack",
+                conn,
+                "--attack-value",
+                v,
+                "--attack-time",
+                "10",
+            ],
+            &["--attack-value", "finite"],
+        );
+    }
+    expect_input_error(
+        &[
+            "cosim",
+            s(&mmj),
+            "--attack",
+            &format!("{conn}; value=nan; time=10"),
+        ],
+        &["value=nan", "finite"],
+    );
+    expect_input_error(
+        &[
+            "cosim",
+            s(&mmj),
+            "--attack",
+            conn,
+            "--attack-value",
+            "1",
+            "--attack-time",
+            "inf",
+        ],
+        &["--attack-time", "finite"],
+    );
+    expect_input_error(&["cosim", s(&mmj), "--end", "nan"], &["--end", "finite"]);
+    expect_input_error(
+        &["cosim", s(&mmj), "--fmus", "/nope"],
+        &["/nope", "does not exist"],
+    );
+
+    // A typo in a connection's target instance.
+    let text = std::fs::read_to_string(&mmj).expect("mm.json");
+    assert!(text.contains("\"{Cacc}.cacc2.x_prec\""), "{text}");
+    let typo = mm.join("typo.json");
+    std::fs::write(
+        &typo,
+        text.replace("\"{Cacc}.cacc2.x_prec\"", "\"{Cacc}.cac2.x_prec\""),
+    )
+    .expect("write");
+    expect_input_error(
+        &["cosim", s(&typo)],
+        &[
+            "{Car}.car1.x -> {Cacc}.cac2.x_prec",
+            "no instance {Cacc}.cac2",
+            "did you mean `{Cacc}.cacc2`?",
+            "{Leader}.leader",
+        ],
+    );
+    // A parameter of an instance that nothing connects.
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    v["parameters"]["{Car}.car9.x0"] = 3.into();
+    let lone = mm.join("lone.json");
+    std::fs::write(&lone, v.to_string()).expect("write");
+    expect_input_error(
+        &["cosim", s(&lone)],
+        &["{Car}.car9.x0", "no connected instance"],
+    );
+}
+
+/// Issue 8, item 8: the FMU binary must be an x86-64 shared library that
+/// exports the fmi2 functions; a text file is refused before anything is written.
+#[test]
+fn fmu_refuses_a_binary_that_is_no_fmi_library() {
+    let dir = tmp();
+    let props = dir.path().join("props.toml");
+    std::fs::write(&props, "[a]\nb = 1\n").expect("write");
+    let libc = [
+        "/lib/x86_64-linux-gnu/libc.so.6",
+        "/usr/lib/x86_64-linux-gnu/libc.so.6",
+    ]
+    .into_iter()
+    .find(|p| Path::new(p).is_file())
+    .expect("libc.so.6 (a shared library without fmi2 symbols)");
+    let cases = [
+        (s(&props).to_string(), "not an ELF file"),
+        (libc.to_string(), "does not export fmi2Instantiate"),
+    ];
+    for (lib, needle) in cases {
+        let out_fmu = dir.path().join("V.fmu");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_platoon"))
+            .args(["fmu", "attack", "--out", s(&out_fmu)])
+            .env("PLATOON_FMI_LIB", &lib)
+            .output()
+            .expect("run");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{lib}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("PLATOON_FMI_LIB"),
+            "{err}"
+        );
+        assert!(!out_fmu.exists(), "{lib}: an FMU was written");
+    }
+}
+
+#[test]
+fn fmu_start_values_are_checked_and_baked_in() {
+    let dir = tmp();
+    let a = dir.path().join("A.fmu");
+    expect_input_error(
+        &["fmu", "attack", "--out", s(&a), "--start", "kind=weekly"],
+        &["kind=weekly", "periodic"],
+    );
+    expect_input_error(
+        &["fmu", "attack", "--out", s(&a), "--start", "input=1"],
+        &["`input` is not a parameter", "attack_value"],
+    );
+    expect_input_error(
+        &[
+            "fmu",
+            "attack",
+            "--out",
+            s(&a),
+            "--start",
+            "attack_value=nan",
+        ],
+        &["attack_value=nan", "finite"],
+    );
+    ok(&[
+        "fmu",
+        "attack",
+        "--out",
+        s(&a),
+        "--start",
+        "kind=periodic",
+        "--start",
+        "period=2",
+    ]);
+    let u = platoon_fmi::import::fmu::unpack(&a, "A").expect("unpack");
+    let start = |n: &str| u.md.var(n).and_then(|v| v.start.clone());
+    assert_eq!(start("kind").as_deref(), Some("2"));
+    assert_eq!(
+        start("period").and_then(|p| p.parse::<f64>().ok()),
+        Some(2.0)
     );
 }

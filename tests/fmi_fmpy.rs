@@ -137,3 +137,61 @@ fn fmpy_validates_and_simulates_every_exported_fmu() {
         .count();
     assert!((400..=500).contains(&active), "{active} active steps");
 }
+
+/// Our attack FMU in place of the authors' two attack FMUs, inside their
+/// multi-models, under an FMPy-driven Jacobi master (tests/fmi/fmpy_master.py):
+/// Maestro's results within 1e-12. And the periodic one holds its baked-in
+/// start values in its binary (FMPy's simulate_fmu sets only what it is given).
+#[test]
+fn our_attack_fmu_drops_into_the_authors_multimodels_under_fmpy() {
+    let Some(py) = python() else { return };
+    let dir = tmp();
+    let p = pisa();
+    let fmus = drop_in_folder(dir.path());
+    let master = root().join("tests/fmi/fmpy_master.py");
+    for name in PISA.iter().filter(|n| **n != "standardplatooning") {
+        let out = dir.path().join(format!("{name}.csv"));
+        let mm = p.join(name).join("mm.json");
+        run_python(
+            &py,
+            &[
+                s(&master),
+                s(&mm),
+                s(&p.join("coe.json")),
+                s(&fmus),
+                s(&out),
+            ],
+        );
+        let maestro = Csv::read(&p.join(name).join("outputs.csv"));
+        let ours = Csv::read(&out);
+        let d = worst_against_maestro(name, &ours, &maestro);
+        eprintln!("FMPy master, our attack FMU in {name}: worst difference {d:e}");
+    }
+
+    let maestro = Csv::read(&p.join("acc_C1C2_period/outputs.csv"));
+    let input = maestro.col("{Controller1}.Controller1.accdes");
+    let jobs = json!({ "jobs": [
+        { "fmu": fmus.join("Attack_fmu.fmu"), "out": dir.path().join("alone.csv"),
+          "stop_time": 100.0, "step": 0.1,
+          "start_values": { "attack_value": -9.0, "attack_time": 10.0 },
+          "inputs": { "input": input } },
+    ]});
+    let job_file = dir.path().join("jobs.json");
+    std::fs::write(&job_file, jobs.to_string()).expect("jobs");
+    let out = run_python(
+        &py,
+        &[s(&root().join("tests/fmi/fmpy_check.py")), s(&job_file)],
+    );
+    let problems: serde_json::Value =
+        serde_json::from_str(out.lines().last().unwrap_or("{}")).expect("problems json");
+    for (f, pr) in problems.as_object().expect("object") {
+        assert_eq!(pr, &json!([]), "fmpy validate {f}");
+    }
+    let alone = Csv::read(&dir.path().join("alone.csv"));
+    let d = worst_diff(
+        "output",
+        &alone.col("output"),
+        &maestro.col("{Attack}.Attack.output"),
+    );
+    assert!(d <= 1e-12, "the periodic drop-in alone under FMPy: {d}");
+}

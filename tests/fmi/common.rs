@@ -160,3 +160,95 @@ pub fn libpython(py: &str) -> String {
     .trim()
     .to_string()
 }
+
+/// Largest |a - b| over two equally long series, NaN when any difference is
+/// NaN or infinite (so `assert!(d <= tol)` fails on it).
+pub fn worst_diff(what: &str, a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "{what}: {} vs {} rows", a.len(), b.len());
+    let mut worst: f64 = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        let e = (x - y).abs();
+        if !e.is_finite() {
+            return f64::NAN;
+        }
+        worst = worst.max(e);
+    }
+    worst
+}
+
+/// The authors' Maestro results and FMUs: `../shared/conformance/pisa-maestro`
+/// beside the repository (CI clones the repository beside a copy of shared/).
+pub fn pisa() -> PathBuf {
+    let dir = root().join("../shared/conformance/pisa-maestro");
+    assert!(
+        dir.join("fmus/LeadCar.fmu").is_file(),
+        "the authors' fixtures are missing: expected {} (shared/ beside the repository)",
+        dir.display()
+    );
+    dir
+}
+
+/// The 8 multi-models of the authors' repository.
+pub const PISA: [&str; 8] = [
+    "standardplatooning",
+    "acc_C1C2_inf",
+    "acc_C1C2_period",
+    "acc_SC_period",
+    "acc_SC_inf",
+    "acc_LC_period",
+    "xprec_LC_period",
+    "xprec_SC_inf",
+];
+
+/// Every column and row of Maestro's `outputs.csv` against ours (same column
+/// names); the worst difference (NaN if any value is not finite).
+pub fn worst_against_maestro(what: &str, ours: &Csv, maestro: &Csv) -> f64 {
+    assert_eq!(ours.rows.len(), maestro.rows.len(), "{what}: rows");
+    assert_eq!(
+        ours.text_col("time"),
+        maestro.text_col("time"),
+        "{what}: accumulated time as Maestro prints it"
+    );
+    let mut worst: f64 = 0.0;
+    for col in maestro.header.iter() {
+        let d = worst_diff(col, &ours.col(col), &maestro.col(col));
+        assert!(d <= 1e-12, "{what}: {col} differs from Maestro by {d}");
+        worst = worst.max(d);
+    }
+    worst
+}
+
+/// `platoon` with its exit code, stdout and stderr.
+pub fn platoon_code(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = platoon(args);
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The authors' FMUs with our attack FMU written as their two attack FMUs.
+pub fn drop_in_folder(dir: &Path) -> PathBuf {
+    let d = dir.join("fmus");
+    std::fs::create_dir_all(&d).expect("mkdir");
+    for entry in std::fs::read_dir(pisa().join("fmus")).expect("fmus") {
+        let path = entry.expect("entry").path();
+        let name = path.file_name().expect("name").to_owned();
+        if !name.to_string_lossy().starts_with("Attack") {
+            std::fs::copy(&path, d.join(name)).expect("copy");
+        }
+    }
+    ok(&["fmu", "attack", "--out", s(&d.join("Attack_fmu_inf.fmu"))]);
+    ok(&[
+        "fmu",
+        "attack",
+        "--out",
+        s(&d.join("Attack_fmu.fmu")),
+        "--start",
+        "kind=periodic",
+        "--start",
+        "period=1.5",
+    ]);
+    d
+}
