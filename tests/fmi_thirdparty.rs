@@ -278,3 +278,26 @@ fn cosim_reports_the_collision_simulate_reports() {
     );
     assert!(out.lines().any(|l| l == line), "`{line}` not in:\n{out}");
 }
+
+#[test]
+fn what_the_authors_fmus_print_stays_off_the_json_on_stdout() {
+    let p = pisa();
+    let (code, out, err) = platoon_code(&[
+        "cosim",
+        s(&p.join("xprec_SC_inf/mm.json")),
+        "--fmus",
+        s(&p.join("fmus")),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("CACC: A1: 0.500000"),
+        "their printf goes to stderr"
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).expect("stdout is one JSON document");
+    assert_eq!(v["rows"], 1001);
+    assert_eq!(v["collisions"]["collision"], serde_json::Value::Null);
+    let gap = v["collisions"]["min_gaps"][0]["gap"].as_f64().expect("gap");
+    assert!(gap > 0.0 && gap.is_finite(), "{gap}");
+}

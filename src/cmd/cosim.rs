@@ -379,6 +379,7 @@ pub fn run(a: CosimArgs) -> CliResult {
     }
     coe.check("--end/--step").map_err(input)?;
     let attacks = attacks(&a.attacks)?;
+    let mut report_out = platoon_fmi::import::fmu_stdout_to_stderr().map_err(input)?;
     let _preloaded = a
         .preload
         .iter()
@@ -434,8 +435,19 @@ pub fn run(a: CosimArgs) -> CliResult {
         Format::Json => report_json(&a, &cosim, coe, rows, &attacks, &platoon)?,
         Format::Text => report_text(&a, &cosim, coe, rows, &attacks, &platoon),
     };
-    super::simulate::print_stdout(&text)?;
+    print_to(&mut report_out, &text)?;
     Ok(if collided { EXIT_VIOLATED } else { EXIT_OK })
+}
+
+/// Writes the report to the original stdout; a closed pipe is a quiet end.
+fn print_to(out: &mut std::fs::File, text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::other(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
 }
 
 type PlatoonResult = Result<(Model, Summary), NotAPlatoon>;

@@ -394,6 +394,33 @@ impl Sink for Table {
     }
 }
 
+extern "C" {
+    fn dup(fd: i32) -> i32;
+    fn dup2(from: i32, to: i32) -> i32;
+}
+
+/// Points file descriptor 1 at stderr for the rest of the process, so that
+/// what FMUs print (the authors' controllers printf their gains every step)
+/// cannot mix with a report on stdout; returns the original stdout.
+pub fn fmu_stdout_to_stderr() -> Result<std::fs::File, Error> {
+    use std::os::fd::FromRawFd;
+    std::io::stdout()
+        .flush()
+        .map_err(|e| Error::new(format!("cannot flush stdout: {e}"), None))?;
+    // SAFETY: dup and dup2 only duplicate descriptors; 1 and 2 are open in a
+    // CLI process, and the new descriptor is owned by the File returned.
+    unsafe {
+        let saved = dup(1);
+        if saved < 0 || dup2(2, 1) < 0 {
+            return Err(Error::new(
+                "cannot redirect the FMUs' stdout to stderr",
+                None,
+            ));
+        }
+        Ok(std::fs::File::from_raw_fd(saved))
+    }
+}
+
 /// A library loaded with RTLD_GLOBAL for the rest of the process, so that FMUs
 /// loaded later resolve their undefined symbols against it. PythonFMU's Linux
 /// binaries need this for libpython (they do not link it; PythonFMU issue #202).

@@ -79,8 +79,8 @@ fn scenario_text(h: f64, steps: usize, geometry: &Geometry) -> String {
         steps as f64 * h,
         len(0)
     );
-    for i in 0..geometry.len() {
-        let d = geometry[i].1.unwrap_or(15.0);
+    for (i, g) in geometry.iter().enumerate() {
+        let d = g.1.unwrap_or(15.0);
         t += &format!(
             "[[car]]\nx0 = {:?}\nv0 = 0.0\nlength = {:?}\ngains = {{ d = {d:?} }}\n",
             -10.0 * (i as f64 + 1.0),
