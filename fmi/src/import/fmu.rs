@@ -331,6 +331,41 @@ fn foreign_binary(path: &Path) -> Option<String> {
     }
 }
 
+/// Unzips what an instance can use: everything but `sources/` and
+/// `documentation/` (an OpenModelica FMU has hundreds of source files, whose
+/// writing and removal cost seconds per run on a busy disk).
+fn extract_for_instance<R: std::io::Read + std::io::Seek>(
+    zip: &mut zip::ZipArchive<R>,
+    dir: &Path,
+) -> std::io::Result<()> {
+    for i in 0..zip.len() {
+        let mut entry = zip.by_index(i).map_err(std::io::Error::other)?;
+        let Some(rel) = entry.enclosed_name() else {
+            let name = entry.name().map(|n| n.to_string()).unwrap_or_default();
+            return Err(std::io::Error::other(format!(
+                "unsafe path `{name}` in the archive"
+            )));
+        };
+        let top = rel.components().next().map(|c| c.as_os_str().to_owned());
+        if top.is_some_and(|t| t == "sources" || t == "documentation") {
+            continue;
+        }
+        let path = dir.join(&rel);
+        let at =
+            |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+        if entry.is_dir() {
+            std::fs::create_dir_all(&path).map_err(at)?;
+            continue;
+        }
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(at)?;
+        }
+        let mut out = std::fs::File::create(&path).map_err(at)?;
+        std::io::copy(&mut entry, &mut out).map_err(at)?;
+    }
+    Ok(())
+}
+
 /// Unzips `fmu` into a fresh temporary folder and reads what an instance needs.
 pub fn unpack(fmu: &Path, what: &str) -> Result<Unpacked, Error> {
     let file = std::fs::File::open(fmu)
@@ -345,7 +380,7 @@ pub fn unpack(fmu: &Path, what: &str) -> Result<Unpacked, Error> {
         .prefix("platoon-fmu-")
         .tempdir()
         .map_err(|e| Error::new(format!("cannot create a temporary folder: {e}"), None))?;
-    zip.extract(dir.path()).map_err(|e| {
+    extract_for_instance(&mut zip, dir.path()).map_err(|e| {
         Error::new(
             format!("{what}: cannot unpack {}: {e}", fmu.display()),
             None,
