@@ -116,3 +116,23 @@ fn python_attack_fmu_under_our_master(b: divan::Bencher) {
     let mut c = self_loop("PyAttack.fmu", "");
     b.bench_local(|| c.step(&mut Discard).expect("step"));
 }
+
+/// `platoon cosim` of the authors' 8-FMU multi-model with their own FMUs
+/// (../shared/conformance/pisa-maestro, xprec_SC_inf): one 100 s run, loading
+/// and unpacking included. The FMPy side: tests/fmi/fmpy_master.py.
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn authors_multimodel_per_100s_run(b: divan::Bencher) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/conformance/pisa-maestro");
+    let Ok(text) = std::fs::read_to_string(dir.join("xprec_SC_inf/mm.json")) else {
+        eprintln!("skipped: no {}", dir.display());
+        return;
+    };
+    let mm = MultiModel::parse(&text, "mm.json").expect("mm");
+    let mm_dir = dir.join("xprec_SC_inf");
+    let fmus = dir.join("fmus");
+    b.bench_local(|| {
+        let mut c =
+            Cosim::load(&mm, &mm_dir, Some(&fmus), Coe::default(), &[], false).expect("load");
+        c.run(&mut Discard).expect("run")
+    });
+}
