@@ -512,3 +512,45 @@ fn fmu_start_values_are_checked_and_baked_in() {
         Some(2.0)
     );
 }
+
+/// Issue 8, items 1 and 4 for cosim and fmu: `--csv` onto the multi-model (also
+/// through a symlink) is refused, and a closed stdout is a quiet exit.
+#[test]
+fn cosim_keeps_its_inputs_and_a_closed_stdout_is_quiet() {
+    let dir = tmp();
+    let mm = export_nominal(dir.path());
+    let mmj = mm.join("mm.json");
+    let before = std::fs::read(&mmj).expect("mm.json");
+    let link = dir.path().join("out.csv");
+    std::os::unix::fs::symlink(&mmj, &link).expect("symlink");
+    for csv in [&mmj, &link] {
+        expect_input_error(
+            &["cosim", s(&mmj), "--csv", s(csv)],
+            &["--csv", "is the multi-model"],
+        );
+    }
+    let coe = mm.join("coe.json");
+    expect_input_error(
+        &["cosim", s(&mmj), "--coe", s(&coe), "--csv", s(&coe)],
+        &["is --coe"],
+    );
+    assert_eq!(std::fs::read(&mmj).expect("mm.json"), before);
+
+    let fmu = dir.path().join("q.fmu");
+    for args in [
+        vec!["cosim", s(&mmj)],
+        vec!["fmu", "attack", "--out", s(&fmu)],
+    ] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_platoon"))
+            .args(&args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("wait");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

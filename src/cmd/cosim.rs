@@ -339,6 +339,27 @@ impl Sink for Count {
     }
 }
 
+/// `--csv` onto the multi-model or the configuration would destroy an input
+/// (compared as canonical paths, so also through symlinks).
+fn refuse_overwriting_inputs(a: &CosimArgs) -> Result<(), CliError> {
+    let Some(csv) = a.csv.as_deref().and_then(|p| p.canonicalize().ok()) else {
+        return Ok(());
+    };
+    let inputs = [("the multi-model", Some(&a.mm)), ("--coe", a.coe.as_ref())];
+    for (what, p) in inputs {
+        if p.and_then(|p| p.canonicalize().ok()).as_deref() == Some(csv.as_path()) {
+            return Err(CliError::input(
+                format!(
+                    "--csv {} is {what}: writing it would destroy an input",
+                    csv.display()
+                ),
+                Some("give the CSV its own file name".to_string()),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Exit 2 for a failing FMU call (as for bad input), 1 for a non-finite output.
 fn run_error(e: CosimError, kept: String) -> CliError {
     match e {
@@ -360,6 +381,7 @@ fn run_error(e: CosimError, kept: String) -> CliError {
 }
 
 pub fn run(a: CosimArgs) -> CliResult {
+    refuse_overwriting_inputs(&a)?;
     let text = read(&a.mm, "multi-model")?;
     let what = a.mm.display().to_string();
     let mm = MultiModel::parse(&text, &what).map_err(input)?;

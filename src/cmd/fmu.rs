@@ -1,6 +1,7 @@
 //! `platoon fmu`: export attack automata, units and whole scenarios as FMI 2.0
 //! Co-Simulation FMUs (Linux x86_64), and scenarios as INTO-CPS multi-models.
 
+use super::simulate::print_stdout;
 use super::{load, CliError, CliResult, EXIT_OK};
 use crate::cli::ScenarioArgs;
 use clap::{Args, Subcommand, ValueEnum};
@@ -138,13 +139,13 @@ fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
     check_out(&out.out)?;
     let lib = library()?;
     package::write_fmu(spec, &id, &lib, &out.out).map_err(fmi_err)?;
-    println!(
-        "wrote {} ({} FMU, modelIdentifier {id}, GUID {}, {} variables)",
+    print_stdout(&format!(
+        "wrote {} ({} FMU, modelIdentifier {id}, GUID {}, {} variables)\n",
         out.out.display(),
         spec.kind.name(),
         spec.guid(),
         spec.vars.len()
-    );
+    ))?;
     Ok(EXIT_OK)
 }
 
@@ -191,14 +192,16 @@ pub fn run(a: FmuArgs) -> CliResult {
             let model = load(&scenario, &[])?;
             let lib = library()?;
             let files = package::write_multimodel(&model, &lib, &out).map_err(fmi_err)?;
+            let mut text = String::new();
             for f in &files {
-                println!("wrote {}", f.display());
+                text += &format!("wrote {}\n", f.display());
             }
-            println!(
-                "run it with: platoon cosim {} --coe {}",
+            text += &format!(
+                "run it with: platoon cosim {} --coe {}\n",
                 out.join("mm.json").display(),
                 out.join("coe.json").display()
             );
+            print_stdout(&text)?;
             Ok(EXIT_OK)
         }
     }
