@@ -24,6 +24,10 @@ can also follow the connection: \"{A}.a.p -> {B}.b.q; kind=periodic; value=-9;
 time=10; period=1.5\". Attack i appears in the CSV as {NAME}.NAME.output
 (default names Attack, Attack2, ...).
 
+Exit codes: 0 done; 10 a collision (when the outputs name a platoon: the
+leader's and the followers' x); 1 a NaN or infinite output (the run stops
+there, naming instance, variable and time); 2 bad input or a failing FMU call.
+
 Example (the authors' acc_C1C2_period cell on our exported platoon):
   platoon fmu multimodel paper/nominal --out mm/
   platoon cosim mm/mm.json --coe mm/coe.json --csv out.csv \\
@@ -380,11 +384,8 @@ fn run_error(e: CosimError, kept: String) -> CliError {
     }
 }
 
-pub fn run(a: CosimArgs) -> CliResult {
-    refuse_overwriting_inputs(&a)?;
-    let text = read(&a.mm, "multi-model")?;
-    let what = a.mm.display().to_string();
-    let mm = MultiModel::parse(&text, &what).map_err(input)?;
+/// coe.json (or the defaults) with --end/--step applied.
+fn configuration(a: &CosimArgs) -> Result<Coe, CliError> {
     let mut coe = match &a.coe {
         Some(p) => Coe::parse(
             &read(p, "co-simulation configuration")?,
@@ -400,21 +401,12 @@ pub fn run(a: CosimArgs) -> CliResult {
         coe.h = h;
     }
     coe.check("--end/--step").map_err(input)?;
-    let attacks = attacks(&a.attacks)?;
-    let mut report_out = platoon_fmi::import::fmu_stdout_to_stderr().map_err(input)?;
-    let _preloaded = a
-        .preload
-        .iter()
-        .map(|p| platoon_fmi::import::preload(p))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(input)?;
-    let mm_dir =
-        a.mm.parent()
-            .map(Path::to_path_buf)
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or_else(|| PathBuf::from("."));
-    let mut cosim =
-        Cosim::load(&mm, &mm_dir, a.fmus.as_deref(), coe, &attacks, a.verbose).map_err(input)?;
+    Ok(coe)
+}
+
+/// Runs to the end (or the first failure), into --csv when asked; the number
+/// of rows. A failure says which rows were kept.
+fn execute(a: &CosimArgs, cosim: &mut Cosim, coe: Coe) -> Result<usize, CliError> {
     let (result, rows, last_t) = match &a.csv {
         Some(path) => {
             let tmp = PathBuf::from(format!("{}.partial", path.display()));
@@ -438,7 +430,7 @@ pub fn run(a: CosimArgs) -> CliResult {
             (r, c.rows, c.last_t)
         }
     };
-    if let Err(e) = result {
+    result.map_err(|e| {
         let kept = match &a.csv {
             Some(p) if rows > 0 => format!(
                 "{} rows (t = {} .. {last_t} s) are in {}",
@@ -449,8 +441,32 @@ pub fn run(a: CosimArgs) -> CliResult {
             Some(p) => format!("{} holds no row", p.display()),
             None => "no CSV was asked for (--csv FILE keeps the rows)".to_string(),
         };
-        return Err(run_error(e, kept));
-    }
+        run_error(e, kept)
+    })?;
+    Ok(rows)
+}
+
+pub fn run(a: CosimArgs) -> CliResult {
+    refuse_overwriting_inputs(&a)?;
+    let text = read(&a.mm, "multi-model")?;
+    let mm = MultiModel::parse(&text, &a.mm.display().to_string()).map_err(input)?;
+    let coe = configuration(&a)?;
+    let attacks = attacks(&a.attacks)?;
+    let mut report_out = platoon_fmi::import::fmu_stdout_to_stderr().map_err(input)?;
+    let _preloaded = a
+        .preload
+        .iter()
+        .map(|p| platoon_fmi::import::preload(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(input)?;
+    let mm_dir =
+        a.mm.parent()
+            .map(Path::to_path_buf)
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or_else(|| PathBuf::from("."));
+    let mut cosim =
+        Cosim::load(&mm, &mm_dir, a.fmus.as_deref(), coe, &attacks, a.verbose).map_err(input)?;
+    let rows = execute(&a, &mut cosim, coe)?;
     let platoon = cosim.platoon_summary();
     let collided = matches!(&platoon, Ok((_, s)) if s.collision.is_some());
     let text = match a.format {
