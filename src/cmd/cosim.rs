@@ -2,11 +2,15 @@
 //! with a Maestro-like fixed-step Jacobi master, optionally rerouting
 //! connections through our attack automata.
 
-use super::{CliError, CliResult, EXIT_OK};
+use super::{CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::Format;
 use clap::Args;
-use platoon_fmi::import::{AttackSpec, Coe, Cosim, CsvSink, MultiModel, Sink};
+use platoon_fmi::import::platoon::NotAPlatoon;
+use platoon_fmi::import::{AttackSpec, Coe, Cosim, CosimError, CsvSink, MultiModel, Sink};
 use platoon_model::attack::{AttackKind, AttackSemantics};
+use platoon_model::Model;
+use platoon_sim::export::{clean_time, hit_text, pair_text};
+use platoon_sim::Summary;
 use std::path::{Path, PathBuf};
 
 const ATTACK_HELP: &str = "\
@@ -19,6 +23,10 @@ attack) or once per --attack (the i-th applies to the i-th attack). Settings
 can also follow the connection: \"{A}.a.p -> {B}.b.q; kind=periodic; value=-9;
 time=10; period=1.5\". Attack i appears in the CSV as {NAME}.NAME.output
 (default names Attack, Attack2, ...).
+
+Exit codes: 0 done; 10 a collision (when the outputs name a platoon: the
+leader's and the followers' x); 1 a NaN or infinite output (the run stops
+there, naming instance, variable and time); 2 bad input or a failing FMU call.
 
 Example (the authors' acc_C1C2_period cell on our exported platoon):
   platoon fmu multimodel paper/nominal --out mm/
@@ -39,10 +47,10 @@ pub struct CosimArgs {
     #[arg(long, value_name = "DIR")]
     pub fmus: Option<PathBuf>,
     /// Override the end time (s).
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = finite)]
     pub end: Option<f64>,
     /// Override the step size (s).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", value_parser = finite)]
     pub step: Option<f64>,
     #[command(flatten)]
     pub attacks: Box<AttackFlags>,
@@ -70,16 +78,16 @@ pub struct AttackFlags {
     #[arg(long = "attack-kind", value_name = "KIND")]
     pub attack_kind: Vec<String>,
     /// What the attack adds to its input while active.
-    #[arg(long = "attack-value", value_name = "V", allow_hyphen_values = true)]
+    #[arg(long = "attack-value", value_name = "V", allow_hyphen_values = true, value_parser = finite)]
     pub attack_value: Vec<f64>,
     /// When the attack starts (s).
-    #[arg(long = "attack-time", value_name = "T")]
+    #[arg(long = "attack-time", value_name = "T", value_parser = finite)]
     pub attack_time: Vec<f64>,
     /// On/off time of a periodic attack (s).
-    #[arg(long = "attack-period", value_name = "P")]
+    #[arg(long = "attack-period", value_name = "P", value_parser = finite)]
     pub attack_period: Vec<f64>,
     /// Last active time of a window attack (s).
-    #[arg(long = "attack-end", value_name = "T")]
+    #[arg(long = "attack-end", value_name = "T", value_parser = finite)]
     pub attack_end: Vec<f64>,
     /// authors-fmu (default) | paper-listing.
     #[arg(long = "attack-semantics", value_name = "S")]
@@ -87,6 +95,15 @@ pub struct AttackFlags {
     /// Instance name of the attack in the results.
     #[arg(long = "attack-name", value_name = "NAME")]
     pub attack_name: Vec<String>,
+}
+
+/// A finite number (clap names the flag when this fails; exit 2).
+fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) => Err(format!("{x} is not a finite number")),
+        Err(e) => Err(format!("not a number ({e})")),
+    }
 }
 
 fn input(e: platoon_fmi::Error) -> CliError {
@@ -141,7 +158,12 @@ fn number(key: &str, v: &str) -> Result<f64, CliError> {
         .parse::<f64>()
         .ok()
         .filter(|x| x.is_finite())
-        .ok_or_else(|| CliError::input(format!("attack {key}={v}: not a number"), None))
+        .ok_or_else(|| {
+            CliError::input(
+                format!("--attack ...; {key}={v}: not a finite number"),
+                None,
+            )
+        })
 }
 
 fn attacks(a: &AttackFlags) -> Result<Vec<AttackSpec>, CliError> {
@@ -321,10 +343,49 @@ impl Sink for Count {
     }
 }
 
-pub fn run(a: CosimArgs) -> CliResult {
-    let text = read(&a.mm, "multi-model")?;
-    let what = a.mm.display().to_string();
-    let mm = MultiModel::parse(&text, &what).map_err(input)?;
+/// `--csv` onto the multi-model or the configuration would destroy an input
+/// (compared as canonical paths, so also through symlinks).
+fn refuse_overwriting_inputs(a: &CosimArgs) -> Result<(), CliError> {
+    let Some(csv) = a.csv.as_deref().and_then(|p| p.canonicalize().ok()) else {
+        return Ok(());
+    };
+    let inputs = [("the multi-model", Some(&a.mm)), ("--coe", a.coe.as_ref())];
+    for (what, p) in inputs {
+        if p.and_then(|p| p.canonicalize().ok()).as_deref() == Some(csv.as_path()) {
+            return Err(CliError::input(
+                format!(
+                    "--csv {} is {what}: writing it would destroy an input",
+                    csv.display()
+                ),
+                Some("give the CSV its own file name".to_string()),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Exit 2 for a failing FMU call (as for bad input), 1 for a non-finite output.
+fn run_error(e: CosimError, kept: String) -> CliError {
+    match e {
+        CosimError::Fmi(e) => {
+            let help = match e.help {
+                Some(h) => format!("{h}; {kept}"),
+                None => kept,
+            };
+            CliError::input(e.message, Some(help))
+        }
+        e @ CosimError::NonFinite { .. } => CliError {
+            code: EXIT_FAILURE,
+            message: e.to_string(),
+            help: Some(format!(
+                "{kept}; check that instance's parameters and inputs (--verbose echoes what the FMUs log)"
+            )),
+        },
+    }
+}
+
+/// coe.json (or the defaults) with --end/--step applied.
+fn configuration(a: &CosimArgs) -> Result<Coe, CliError> {
     let mut coe = match &a.coe {
         Some(p) => Coe::parse(
             &read(p, "co-simulation configuration")?,
@@ -340,20 +401,12 @@ pub fn run(a: CosimArgs) -> CliResult {
         coe.h = h;
     }
     coe.check("--end/--step").map_err(input)?;
-    let attacks = attacks(&a.attacks)?;
-    let _preloaded = a
-        .preload
-        .iter()
-        .map(|p| platoon_fmi::import::preload(p))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(input)?;
-    let mm_dir =
-        a.mm.parent()
-            .map(Path::to_path_buf)
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or_else(|| PathBuf::from("."));
-    let mut cosim =
-        Cosim::load(&mm, &mm_dir, a.fmus.as_deref(), coe, &attacks, a.verbose).map_err(input)?;
+    Ok(coe)
+}
+
+/// Runs to the end (or the first failure), into --csv when asked; the number
+/// of rows. A failure says which rows were kept.
+fn execute(a: &CosimArgs, cosim: &mut Cosim, coe: Coe) -> Result<usize, CliError> {
     let (result, rows, last_t) = match &a.csv {
         Some(path) => {
             let tmp = PathBuf::from(format!("{}.partial", path.display()));
@@ -377,7 +430,7 @@ pub fn run(a: CosimArgs) -> CliResult {
             (r, c.rows, c.last_t)
         }
     };
-    if let Err(e) = result {
+    result.map_err(|e| {
         let kept = match &a.csv {
             Some(p) if rows > 0 => format!(
                 "{} rows (t = {} .. {last_t} s) are in {}",
@@ -388,65 +441,180 @@ pub fn run(a: CosimArgs) -> CliResult {
             Some(p) => format!("{} holds no row", p.display()),
             None => "no CSV was asked for (--csv FILE keeps the rows)".to_string(),
         };
-        let help = match e.help {
-            Some(h) => format!("{h}; {kept}"),
-            None => kept,
-        };
-        return Err(CliError::input(e.message, Some(help)));
-    }
-    let last = cosim.last_row();
-    match a.format {
-        Format::Json => {
-            let report = serde_json::json!({
-                "multimodel": a.mm,
-                "start": coe.start,
-                "end": cosim.time(),
-                "step": coe.h,
-                "steps": cosim.step_index(),
-                "rows": rows,
-                "instances": cosim.instances().iter().map(|(l, m)| serde_json::json!({"instance": l, "model": m})).collect::<Vec<_>>(),
-                "attacks": attacks.iter().map(|x| serde_json::json!({
-                    "name": x.name, "from": x.from, "to": x.to, "kind": x.kind.name(),
-                    "semantics": x.semantics.name(), "attack_time": x.attack_time,
-                    "period": x.period, "end": x.end, "value": x.value,
-                })).collect::<Vec<_>>(),
-                "csv": a.csv,
-                "final": last.iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-            });
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&report).unwrap_or_default()
-            );
+        run_error(e, kept)
+    })?;
+    Ok(rows)
+}
+
+pub fn run(a: CosimArgs) -> CliResult {
+    refuse_overwriting_inputs(&a)?;
+    let text = read(&a.mm, "multi-model")?;
+    let mm = MultiModel::parse(&text, &a.mm.display().to_string()).map_err(input)?;
+    let coe = configuration(&a)?;
+    let attacks = attacks(&a.attacks)?;
+    let mut report_out = platoon_fmi::import::fmu_stdout_to_stderr().map_err(input)?;
+    let _preloaded = a
+        .preload
+        .iter()
+        .map(|p| platoon_fmi::import::preload(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(input)?;
+    let mm_dir =
+        a.mm.parent()
+            .map(Path::to_path_buf)
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or_else(|| PathBuf::from("."));
+    let mut cosim =
+        Cosim::load(&mm, &mm_dir, a.fmus.as_deref(), coe, &attacks, a.verbose).map_err(input)?;
+    let rows = execute(&a, &mut cosim, coe)?;
+    let platoon = cosim.platoon_summary();
+    let collided = matches!(&platoon, Ok((_, s)) if s.collision.is_some());
+    let text = match a.format {
+        Format::Json => report_json(&a, &cosim, coe, rows, &attacks, &platoon)?,
+        Format::Text => report_text(&a, &cosim, coe, rows, &attacks, &platoon),
+    };
+    print_to(&mut report_out, &text)?;
+    Ok(if collided { EXIT_VIOLATED } else { EXIT_OK })
+}
+
+/// Writes the report to the original stdout; a closed pipe is a quiet end.
+fn print_to(out: &mut std::fs::File, text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::other(format!("cannot write to stdout: {e}")))
         }
-        Format::Text => {
-            println!(
-                "co-simulated {} instances, {} steps of {} s from t = {} to {} s (fixed-step Jacobi)",
-                cosim.instances().len(),
-                cosim.step_index(),
-                coe.h,
-                coe.start,
-                platoon_fmi::import::fmt_real(cosim.time())
-            );
-            for x in &attacks {
-                println!(
-                    "attack {}: {} -> {}, {} ({}), from {} s, value {}",
-                    x.name,
-                    x.from,
-                    x.to,
-                    x.kind.name(),
-                    x.semantics.name(),
-                    x.attack_time,
-                    x.value
-                );
-            }
-            if let Some(p) = &a.csv {
-                println!("{} rows written to {}", rows, p.display());
-            }
-            println!("final values:");
-            for (n, v) in last {
-                println!("  {n} = {v}");
-            }
-        }
+        _ => Ok(()),
     }
-    Ok(EXIT_OK)
+}
+
+type PlatoonResult = Result<(Model, Summary), NotAPlatoon>;
+
+/// The collision lines, worded as `platoon simulate` words them.
+fn collision_text(platoon: &PlatoonResult) -> String {
+    let (model, s) = match platoon {
+        Ok(p) => p,
+        Err(e) => {
+            return format!(
+                "collision  not checked: the multi-model's cars were not recognised ({e})\n"
+            )
+        }
+    };
+    let mut o = match &s.collision {
+        Some(c) => {
+            let after = match c.after_attack {
+                Some(a) => format!(", {} s after the attack started", clean_time(a)),
+                None => String::new(),
+            };
+            format!(
+                "collision  YES at t = {} s (step {}){after}: {} (gap {:.4} m)\n",
+                clean_time(c.time),
+                c.step,
+                hit_text(c),
+                c.gap
+            )
+        }
+        None => "collision  no\n".to_string(),
+    };
+    o += &format!(
+        "minimum gap (bumper to bumper; lengths of leader..car N-1: {})\n",
+        lengths(model)
+    );
+    for g in &s.min_gaps {
+        o += &format!(
+            "  {:<14} {:>12.4} m at t = {} s\n",
+            pair_text(g.front, g.rear),
+            g.gap,
+            clean_time(g.time)
+        );
+    }
+    o
+}
+
+fn lengths(m: &Model) -> String {
+    let l: Vec<String> = (0..m.cars.len())
+        .map(|v| format!("{} m", m.vehicle_length(v)))
+        .collect();
+    l.join(", ")
+}
+
+fn report_text(
+    a: &CosimArgs,
+    cosim: &Cosim,
+    coe: Coe,
+    rows: usize,
+    attacks: &[AttackSpec],
+    platoon: &PlatoonResult,
+) -> String {
+    let mut o = format!(
+        "co-simulated {} instances, {} steps of {} s from t = {} to {} s (fixed-step Jacobi)\n",
+        cosim.instances().len(),
+        cosim.step_index(),
+        coe.h,
+        coe.start,
+        platoon_fmi::import::fmt_real(cosim.time())
+    );
+    for x in attacks {
+        o += &format!(
+            "attack {}: {} -> {}, {} ({}), from {} s, value {}\n",
+            x.name,
+            x.from,
+            x.to,
+            x.kind.name(),
+            x.semantics.name(),
+            x.attack_time,
+            x.value
+        );
+    }
+    if let Some(p) = &a.csv {
+        o += &format!("{} rows written to {}\n", rows, p.display());
+    }
+    o += &collision_text(platoon);
+    o += "final values:\n";
+    for (n, v) in cosim.last_row() {
+        o += &format!("  {n} = {v}\n");
+    }
+    o
+}
+
+fn report_json(
+    a: &CosimArgs,
+    cosim: &Cosim,
+    coe: Coe,
+    rows: usize,
+    attacks: &[AttackSpec],
+    platoon: &PlatoonResult,
+) -> Result<String, CliError> {
+    let (collision, not_checked) = match platoon {
+        Ok((_, s)) => (
+            serde_json::json!({
+                "collision": s.collision,
+                "min_gaps": s.min_gaps,
+                "authors_accident": s.authors_accident,
+            }),
+            None,
+        ),
+        Err(e) => (serde_json::Value::Null, Some(e.to_string())),
+    };
+    let report = serde_json::json!({
+        "multimodel": a.mm,
+        "start": coe.start,
+        "end": cosim.time(),
+        "step": coe.h,
+        "steps": cosim.step_index(),
+        "rows": rows,
+        "instances": cosim.instances().iter().map(|(l, m)| serde_json::json!({"instance": l, "model": m})).collect::<Vec<_>>(),
+        "attacks": attacks.iter().map(|x| serde_json::json!({
+            "name": x.name, "from": x.from, "to": x.to, "kind": x.kind.name(),
+            "semantics": x.semantics.name(), "attack_time": x.attack_time,
+            "period": x.period, "end": x.end, "value": x.value,
+        })).collect::<Vec<_>>(),
+        "csv": a.csv,
+        "collisions": collision,
+        "collision_not_checked": not_checked,
+        "final": cosim.last_row().iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+    });
+    serde_json::to_string_pretty(&report)
+        .map(|t| t + "\n")
+        .map_err(|e| CliError::other(format!("cannot print the report: {e}")))
 }

@@ -1,6 +1,7 @@
 //! `platoon fmu`: export attack automata, units and whole scenarios as FMI 2.0
 //! Co-Simulation FMUs (Linux x86_64), and scenarios as INTO-CPS multi-models.
 
+use super::simulate::print_stdout;
 use super::{load, CliError, CliResult, EXIT_OK};
 use crate::cli::ScenarioArgs;
 use clap::{Args, Subcommand, ValueEnum};
@@ -21,6 +22,8 @@ pub enum FmuCommand {
     Attack {
         #[command(flatten)]
         out: OutArgs,
+        #[command(flatten)]
+        starts: StartArgs,
     },
     /// One unit of the platoon as an FMU (ports and parameters named as in the model).
     Unit {
@@ -28,6 +31,8 @@ pub enum FmuCommand {
         unit: UnitKind,
         #[command(flatten)]
         out: OutArgs,
+        #[command(flatten)]
+        starts: StartArgs,
     },
     /// A whole scenario as one FMU: outputs are every trace column of `platoon simulate`.
     Platoon {
@@ -64,16 +69,56 @@ pub struct OutArgs {
     pub model_identifier: Option<String>,
 }
 
+#[derive(Args, Debug)]
+pub struct StartArgs {
+    /// Another start value for a parameter, in modelDescription.xml and in the
+    /// binary, e.g. --start kind=periodic --start period=1.5 (a drop-in for
+    /// the authors' periodic Attack_fmu.fmu, whose multi-models set only
+    /// attack_time, attack_value and step_size). Repeatable.
+    #[arg(long = "start", value_name = "NAME=VALUE")]
+    pub start: Vec<String>,
+}
+
+impl StartArgs {
+    fn apply(&self, spec: spec::Spec) -> Result<spec::Spec, CliError> {
+        let mut pairs = vec![];
+        for s in &self.start {
+            let (k, v) = s.split_once('=').ok_or_else(|| {
+                CliError::input(
+                    format!("--start {s}: expected NAME=VALUE"),
+                    Some("e.g. --start kind=periodic".to_string()),
+                )
+            })?;
+            pairs.push((k.trim().to_string(), v.trim().to_string()));
+        }
+        spec.with_starts(&pairs)
+            .map_err(|e| CliError::input(format!("--start: {e}"), None))
+    }
+}
+
 fn fmi_err(e: platoon_fmi::Error) -> CliError {
     CliError::input(e.message, e.help)
 }
 
+/// The FMU binary: exit 1 when none is found, 2 when the one given is no
+/// x86-64 shared library exporting the fmi2 functions.
 fn library() -> Result<PathBuf, CliError> {
-    package::locate_library().map_err(|e| CliError {
+    let lib = package::locate_library().map_err(|e| CliError {
         code: super::EXIT_FAILURE,
         message: e.message,
         help: e.help,
-    })
+    })?;
+    platoon_fmi::elf::check_fmu_binary(&lib).map_err(|e| {
+        CliError::input(
+            format!("the FMU binary {e}"),
+            Some(format!(
+                "point {} at {} (cargo builds it in target/release/deps/), or unset it",
+                package::LIB_ENV,
+                package::LIB_NAME
+            )),
+        )
+    })?;
+    Ok(lib)
 }
 
 fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
@@ -94,13 +139,13 @@ fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
     check_out(&out.out)?;
     let lib = library()?;
     package::write_fmu(spec, &id, &lib, &out.out).map_err(fmi_err)?;
-    println!(
-        "wrote {} ({} FMU, modelIdentifier {id}, GUID {}, {} variables)",
+    print_stdout(&format!(
+        "wrote {} ({} FMU, modelIdentifier {id}, GUID {}, {} variables)\n",
         out.out.display(),
         spec.kind.name(),
         spec.guid(),
         spec.vars.len()
-    );
+    ))?;
     Ok(EXIT_OK)
 }
 
@@ -122,15 +167,15 @@ fn check_out(out: &Path) -> Result<(), CliError> {
 
 pub fn run(a: FmuArgs) -> CliResult {
     match a.what {
-        FmuCommand::Attack { out } => write(&spec::attack(), &out),
-        FmuCommand::Unit { unit, out } => {
+        FmuCommand::Attack { out, starts } => write(&starts.apply(spec::attack())?, &out),
+        FmuCommand::Unit { unit, out, starts } => {
             let kind = match unit {
                 UnitKind::Leader => Kind::Leader,
                 UnitKind::Car => Kind::Car,
                 UnitKind::Cacc => Kind::Cacc,
             };
             let spec = spec::unit(kind).ok_or_else(|| CliError::other("internal: no spec"))?;
-            write(&spec, &out)
+            write(&starts.apply(spec)?, &out)
         }
         FmuCommand::Platoon { scenario, out } => {
             // Load once here so that a bad scenario fails now, with locations.
@@ -147,14 +192,16 @@ pub fn run(a: FmuArgs) -> CliResult {
             let model = load(&scenario, &[])?;
             let lib = library()?;
             let files = package::write_multimodel(&model, &lib, &out).map_err(fmi_err)?;
+            let mut text = String::new();
             for f in &files {
-                println!("wrote {}", f.display());
+                text += &format!("wrote {}\n", f.display());
             }
-            println!(
-                "run it with: platoon cosim {} --coe {}",
+            text += &format!(
+                "run it with: platoon cosim {} --coe {}\n",
                 out.join("mm.json").display(),
                 out.join("coe.json").display()
             );
+            print_stdout(&text)?;
             Ok(EXIT_OK)
         }
     }

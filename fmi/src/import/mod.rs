@@ -4,22 +4,46 @@
 //!
 //! Order of calls (as Maestro's fixed-step Jacobi algorithm):
 //! instantiate every instance (each from its own unpacked copy of its FMU);
-//! fmi2SetupExperiment(start, stop); set the multi-model's parameters;
-//! fmi2EnterInitializationMode; one exchange of outputs to inputs;
-//! fmi2ExitInitializationMode; row at t = start. Then every step: get all
-//! outputs, set all inputs, fmi2DoStep(t, h) on every instance, t += h, row.
-//! So every connection delays by one step, and a link through an attack by
-//! two, exactly as the model's `jacobi` master (model.md).
+//! fmi2SetupExperiment(start, stop); set the start value of every parameter
+//! that has one (modelDescription.xml, see [`start`]); set the multi-model's
+//! parameters; fmi2EnterInitializationMode; set the start value of every input
+//! that has one; one exchange of outputs to inputs; fmi2ExitInitializationMode;
+//! row at t = start. Then every step: get all outputs, set all inputs,
+//! fmi2DoStep(t, h) on every instance, t += h, row. So every connection delays
+//! by one step, and a link through an attack by two, exactly as the model's
+//! `jacobi` master (model.md). A NaN or infinite output stops the run
+//! ([`CosimError::NonFinite`]) after its row.
 
 pub mod fmu;
+pub mod platoon;
+pub mod start;
 
 use crate::Error;
 use fmu::{Instance, VarKind};
 use platoon_model::attack::{AttackKind, AttackSemantics, Automaton, Timing};
+use platoon_model::Model;
+use platoon_sim::Summary;
 use serde_json::Value as Json;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// Why a co-simulation stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CosimError {
+    /// An FMU call failed, or the results could not be written.
+    #[error(transparent)]
+    Fmi(#[from] Error),
+    /// An output is NaN or infinite (its row was still written).
+    #[error("{instance}: output `{variable}` is {value} at t = {time} s (step {step}); the co-simulation stopped there")]
+    NonFinite {
+        instance: String,
+        variable: String,
+        value: f64,
+        time: f64,
+        step: usize,
+    },
+}
 
 /// `coe.json`: the co-simulation configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -253,6 +277,8 @@ enum Src {
 #[derive(Default)]
 struct Outputs {
     real_vr: Vec<u32>,
+    /// Variable names of the Real outputs (for errors).
+    real_name: Vec<String>,
     real: Vec<f64>,
     int_vr: Vec<u32>,
     int: Vec<i32>,
@@ -368,6 +394,33 @@ impl Sink for Table {
     }
 }
 
+extern "C" {
+    fn dup(fd: i32) -> i32;
+    fn dup2(from: i32, to: i32) -> i32;
+}
+
+/// Points file descriptor 1 at stderr for the rest of the process, so that
+/// what FMUs print (the authors' controllers printf their gains every step)
+/// cannot mix with a report on stdout; returns the original stdout.
+pub fn fmu_stdout_to_stderr() -> Result<std::fs::File, Error> {
+    use std::os::fd::FromRawFd;
+    std::io::stdout()
+        .flush()
+        .map_err(|e| Error::new(format!("cannot flush stdout: {e}"), None))?;
+    // SAFETY: dup and dup2 only duplicate descriptors; 1 and 2 are open in a
+    // CLI process, and the new descriptor is owned by the File returned.
+    unsafe {
+        let saved = dup(1);
+        if saved < 0 || dup2(2, 1) < 0 {
+            return Err(Error::new(
+                "cannot redirect the FMUs' stdout to stderr",
+                None,
+            ));
+        }
+        Ok(std::fs::File::from_raw_fd(saved))
+    }
+}
+
 /// A library loaded with RTLD_GLOBAL for the rest of the process, so that FMUs
 /// loaded later resolve their undefined symbols against it. PythonFMU's Linux
 /// binaries need this for libpython (they do not link it; PythonFMU issue #202).
@@ -425,10 +478,134 @@ pub struct Cosim {
     t: f64,
     k: usize,
     row: Vec<f64>,
+    /// Collision check on the rows (None once taken).
+    watch: Option<Result<platoon::Watch, platoon::NotAPlatoon>>,
+}
+
+/// A Real parameter of the instance named `instance`: as the multi-model sets
+/// it, else its start value.
+fn real_param(instances: &[Instance], mm: &MultiModel, instance: &str, var: &str) -> Option<f64> {
+    let set = mm
+        .parameters
+        .iter()
+        .find(|(p, _)| p.instance == instance && p.port == var)
+        .and_then(|(_, v)| v.as_f64());
+    set.or_else(|| {
+        let inst = instances
+            .iter()
+            .find(|i| i.label.ends_with(&format!("}}.{instance}")))?;
+        inst.md.var(var)?.start.as_deref()?.trim().parse().ok()
+    })
+}
+
+/// Controller i's (length of vehicle i - 1, car i's target gap), ours or the authors'.
+fn geometry(instances: &[Instance], mm: &MultiModel) -> platoon::Geometry {
+    (1..)
+        .map(|i| {
+            let ours = format!("cacc{i}");
+            let theirs = format!("Controller{i}");
+            let len = real_param(instances, mm, &ours, "len")
+                .or_else(|| real_param(instances, mm, &theirs, "precVehicleLenght"));
+            let d = real_param(instances, mm, &ours, "d")
+                .or_else(|| real_param(instances, mm, &theirs, "targetDistance"));
+            (len, d)
+        })
+        .take_while(|g| g.0.is_some() || g.1.is_some())
+        .collect()
+}
+
+/// The earliest start of an attack: a native one, or a multi-model's `attack_time`.
+fn first_attack_time(mm: &MultiModel, attacks: &[AttackSpec]) -> Option<f64> {
+    let set = mm
+        .parameters
+        .iter()
+        .filter(|(p, _)| p.port == "attack_time")
+        .filter_map(|(_, v)| v.as_f64());
+    set.chain(attacks.iter().map(|a| a.attack_time))
+        .min_by(f64::total_cmp)
 }
 
 fn suggest<'a>(word: &str, names: impl IntoIterator<Item = &'a str>) -> Option<String> {
     platoon_model::error::did_you_mean(word, names).map(|c| format!("did you mean `{c}`?"))
+}
+
+/// `--fmus DIR` must be a folder (else every FMU would silently come from elsewhere).
+fn check_fmus_dir(dir: Option<&Path>) -> Result<(), Error> {
+    match dir {
+        Some(d) if !d.is_dir() => Err(Error::new(
+            format!(
+                "the FMU folder {} does not exist or is not a folder",
+                d.display()
+            ),
+            Some("give the folder that holds the multi-model's .fmu files".to_string()),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// An attack adds a finite value (NaN would silently poison the whole run).
+fn check_attack_values(attacks: &[AttackSpec]) -> Result<(), Error> {
+    for a in attacks {
+        let times = [Some(a.attack_time), Some(a.period), a.end];
+        if !a.value.is_finite() || times.iter().flatten().any(|t| !t.is_finite()) {
+            return Err(Error::new(
+                format!(
+                    "attack {} ({} -> {}): its value and times must be finite numbers",
+                    a.name, a.from, a.to
+                ),
+                None,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Instances are implied by mm.json: every instance a connection feeds must
+/// also be a connection's source or have a parameter, and (when there are
+/// connections) every parameter's instance must be connected. Otherwise a typo
+/// (`{Cacc}.cac2.x_prec`) would silently create a new instance.
+fn check_instances(mm: &MultiModel) -> Result<(), Error> {
+    let sources: Vec<String> = mm.connections.iter().map(|(f, _)| f.label()).collect();
+    let targets: Vec<String> = mm
+        .connections
+        .iter()
+        .flat_map(|(_, t)| t.iter().map(PortName::label))
+        .collect();
+    let params: Vec<String> = mm.parameters.iter().map(|(p, _)| p.label()).collect();
+    let mut known: Vec<&str> = sources.iter().chain(&params).map(String::as_str).collect();
+    known.sort();
+    known.dedup();
+    let unknown = |what: String, label: &str, known: &[&str]| {
+        let list = known.join(", ");
+        let help = suggest(label, known.iter().copied())
+            .map(|d| format!("{d} (instances: {list})"))
+            .unwrap_or_else(|| format!("the multi-model's instances: {list}"));
+        Error::new(what, Some(help))
+    };
+    for (from, to) in &mm.connections {
+        if let Some(t) = to.iter().find(|t| !known.contains(&t.label().as_str())) {
+            return Err(unknown(
+                format!("connection {from} -> {t}: no instance {} (no connection comes from it and no parameter sets it)", t.label()),
+                &t.label(),
+                &known,
+            ));
+        }
+    }
+    let mut connected: Vec<&str> = sources.iter().chain(&targets).map(String::as_str).collect();
+    connected.sort();
+    connected.dedup();
+    if let Some((p, _)) = mm
+        .parameters
+        .iter()
+        .find(|(p, _)| !connected.is_empty() && !connected.contains(&p.label().as_str()))
+    {
+        return Err(unknown(
+            format!("parameter {p}: no connected instance {}", p.label()),
+            &p.label(),
+            &connected,
+        ));
+    }
+    Ok(())
 }
 
 impl Cosim {
@@ -443,6 +620,9 @@ impl Cosim {
         echo_log: bool,
     ) -> Result<Cosim, Error> {
         coe.check("coe")?;
+        check_fmus_dir(fmus_dir)?;
+        check_instances(mm)?;
+        check_attack_values(attacks)?;
         // Instances, in order of first mention (connections, then parameters).
         let mut labels: Vec<(String, String)> = vec![];
         let mut note = |p: &PortName| {
@@ -525,6 +705,7 @@ impl Cosim {
                 let slot = match kind {
                     VarKind::Real => {
                         o.real_vr.push(v.vr);
+                        o.real_name.push(v.name.clone());
                         o.real.push(0.0);
                         o.real.len() - 1
                     }
@@ -681,7 +862,16 @@ impl Cosim {
         }
         columns.sort_by(|a, b| a.0.name.cmp(&b.0.name));
         let n = columns.len();
+        let cols: Vec<Column> = columns.iter().map(|c| c.0.clone()).collect();
+        let watch = platoon::Watch::new(
+            &cols,
+            coe.h,
+            coe.steps(),
+            &geometry(&instances, mm),
+            first_attack_time(mm, attacks),
+        );
         Ok(Cosim {
+            watch: Some(watch),
             coe,
             instances,
             outputs,
@@ -714,7 +904,8 @@ impl Cosim {
         self.k
     }
 
-    fn set_param(&mut self, i: usize, port: &str, val: &Json) -> Result<(), Error> {
+    /// Sets one variable of instance `i`; `what` names it in errors ("parameter").
+    fn set_param(&mut self, i: usize, port: &str, val: &Json, what: &str) -> Result<(), Error> {
         let inst = &mut self.instances[i];
         let v = inst
             .md
@@ -725,13 +916,13 @@ impl Cosim {
         let bad = |want: &str| {
             Error::new(
                 format!(
-                    "parameter `{label}.{port}` is {}; {val} is not {want}",
+                    "{what} `{label}.{port}` is {}; {val} is not {want}",
                     v.kind.name()
                 ),
                 None,
             )
         };
-        let ctx = |e: Error| Error::new(format!("parameter {label}.{port}: {}", e.message), e.help);
+        let ctx = |e: Error| Error::new(format!("{what} {label}.{port}: {}", e.message), e.help);
         match v.kind {
             VarKind::Real => {
                 let x = val.as_f64().ok_or_else(|| bad("a number"))?;
@@ -758,6 +949,46 @@ impl Cosim {
                 inst.set_string(v.vr, s).map_err(ctx)
             }
         }
+    }
+
+    /// Sets the start value of every variable of every instance that takes one
+    /// in `phase` (see [`start`]), except those the multi-model sets.
+    fn apply_starts(
+        &mut self,
+        phase: start::Phase,
+        params: &[(usize, String, Json)],
+    ) -> Result<(), Error> {
+        for i in 0..self.instances.len() {
+            let inst = &self.instances[i];
+            let list = start::starts(&inst.md, phase).map_err(|e| {
+                Error::new(
+                    format!("{}: {e}", inst.label),
+                    Some("fix the FMU's modelDescription.xml, or set that variable in the multi-model's \"parameters\"".to_string()),
+                )
+            })?;
+            for (name, val) in list {
+                if !params.iter().any(|(j, p, _)| *j == i && *p == name) {
+                    self.set_param(i, &name, &val, "start value of")?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Fails on the first NaN or infinite Real output (in column order of instances).
+    fn check_finite(&self) -> Result<(), CosimError> {
+        for (inst, o) in self.instances.iter().zip(&self.outputs) {
+            if let Some(j) = o.real.iter().position(|x| !x.is_finite()) {
+                return Err(CosimError::NonFinite {
+                    instance: inst.label.clone(),
+                    variable: o.real_name[j].clone(),
+                    value: o.real[j],
+                    time: self.t,
+                    step: self.k,
+                });
+            }
+        }
+        Ok(())
     }
 
     fn get_outputs(&mut self) -> Result<(), Error> {
@@ -810,22 +1041,28 @@ impl Cosim {
         for c in 0..self.columns.len() {
             self.row[c] = self.value(self.columns[c].1);
         }
+        if let Some(Ok(w)) = &mut self.watch {
+            w.observe(self.k, &self.row);
+        }
         sink.row(self.t, step, &self.row)
     }
 
     /// Initialises every instance and writes the row at the start time.
-    pub fn initialize(&mut self, sink: &mut dyn Sink) -> Result<(), Error> {
+    pub fn initialize(&mut self, sink: &mut dyn Sink) -> Result<(), CosimError> {
         sink.header(&self.columns())?;
         let (start, end) = (self.coe.start, self.coe.end);
         for inst in &mut self.instances {
             inst.setup_experiment(start, Some(end))?;
         }
-        for (i, port, val) in std::mem::take(&mut self.params) {
-            self.set_param(i, &port, &val)?;
+        let params = std::mem::take(&mut self.params);
+        self.apply_starts(start::Phase::Instantiated, &params)?;
+        for (i, port, val) in &params {
+            self.set_param(*i, port, val, "parameter")?;
         }
         for inst in &mut self.instances {
             inst.enter_initialization_mode()?;
         }
+        self.apply_starts(start::Phase::Initialization, &params)?;
         self.get_outputs()?;
         self.set_inputs()?;
         for inst in &mut self.instances {
@@ -834,12 +1071,13 @@ impl Cosim {
         self.get_outputs()?;
         self.t = start;
         self.k = 0;
-        self.emit(sink, 0.0)
+        self.emit(sink, 0.0)?;
+        self.check_finite()
     }
 
     /// One step of the Jacobi master: inputs from the outputs at t, every
     /// instance and attack steps, outputs at t + h.
-    pub fn step(&mut self, sink: &mut dyn Sink) -> Result<(), Error> {
+    pub fn step(&mut self, sink: &mut dyn Sink) -> Result<(), CosimError> {
         let h = self.coe.h;
         self.set_inputs()?;
         for j in 0..self.attacks.len() {
@@ -856,11 +1094,12 @@ impl Cosim {
         self.t += h;
         self.k += 1;
         self.get_outputs()?;
-        self.emit(sink, h)
+        self.emit(sink, h)?;
+        self.check_finite()
     }
 
     /// Runs from start to end time; stops at the first error (rows so far are in the sink).
-    pub fn run(&mut self, sink: &mut dyn Sink) -> Result<(), Error> {
+    pub fn run(&mut self, sink: &mut dyn Sink) -> Result<(), CosimError> {
         self.initialize(sink)?;
         for _ in 0..self.coe.steps() {
             self.step(sink)?;
@@ -869,6 +1108,21 @@ impl Cosim {
             inst.terminate()?;
         }
         Ok(())
+    }
+
+    /// Collisions, minimum gaps and spacing errors of the rows so far (as
+    /// `platoon simulate` reports them), with the platoon's model; or why the
+    /// multi-model's cars were not recognised. Once.
+    pub fn platoon_summary(&mut self) -> Result<(Model, Summary), platoon::NotAPlatoon> {
+        let w = self
+            .watch
+            .take()
+            .unwrap_or(Err(platoon::NotAPlatoon::Taken))?;
+        let model = w.model.clone();
+        let s = w
+            .finish()
+            .map_err(|e| platoon::NotAPlatoon::Model(e.to_string()))?;
+        Ok((model, s))
     }
 
     /// The latest row: column name and value.
