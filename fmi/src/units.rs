@@ -3,7 +3,9 @@
 //! attack [`Automaton`], and for whole scenarios the generic `step`.
 
 use crate::spec::{self, Kind, Spec, Value};
+use platoon_model::attack::UnknownName;
 use platoon_model::attack::{AttackKind, AttackSemantics, Automaton, Timing};
+use platoon_model::control::rajamani_weights;
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{Gains, Integrator, Model, Param, Precision, Profile, Shape};
 
@@ -71,6 +73,43 @@ fn integrator(p: &Params, name: &str) -> Result<Integrator, String> {
 /// Shortest round-trip form of a finite double, valid TOML.
 fn toml_f64(x: f64) -> String {
     format!("{x:?}")
+}
+
+/// The law's constants from a controller unit's parameters, by the control
+/// module's design rule; float32 precision rounds what the authors' C code
+/// keeps in float32 (every given parameter but compiled weights).
+fn cacc_gains(p: &Params, precision: Precision, form: &str) -> Result<Gains, String> {
+    let f32 = precision == Precision::F32Cacc;
+    let r = |name: &str| -> Result<f64, String> {
+        let x = p.real(name)?;
+        let y = if f32 { x as f32 as f64 } else { x };
+        if y.is_finite() {
+            Ok(y)
+        } else {
+            Err(format!(
+                "{name} = {x}: expected a finite number within float32's range (precision f32-cacc)"
+            ))
+        }
+    };
+    let mut a = [0.0; 5];
+    match form {
+        "compiled" => {
+            for (k, a) in a.iter_mut().enumerate() {
+                *a = p.real(&format!("a{}", k + 1))?;
+            }
+        }
+        "direct" => {
+            for (k, a) in a.iter_mut().enumerate() {
+                *a = r(&format!("a{}", k + 1))?;
+            }
+        }
+        _ => a = rajamani_weights(r("C1")?, r("xi")?, r("wn")?).map_err(|e| e.to_string())?,
+    }
+    Ok(Gains {
+        a,
+        len: r("len")?,
+        d: r("d")?,
+    })
 }
 
 #[derive(Clone, Debug)]
@@ -160,16 +199,14 @@ impl Engine {
         let p = Params { spec, values };
         match spec.kind {
             Kind::Attack => {
-                let kind = match p.choice("kind", &spec::ATTACK_KIND)? {
-                    "none" => AttackKind::None,
-                    "periodic" => AttackKind::Periodic,
-                    "window" => AttackKind::Window,
-                    _ => AttackKind::Permanent,
-                };
-                let semantics = match p.choice("semantics", &spec::ATTACK_SEMANTICS)? {
-                    "paper-listing" => AttackSemantics::PaperListing,
-                    _ => AttackSemantics::AuthorsFmu,
-                };
+                let kind: AttackKind = p
+                    .choice("kind", &spec::ATTACK_KIND)?
+                    .parse()
+                    .map_err(|e: UnknownName| e.to_string())?;
+                let semantics: AttackSemantics = p
+                    .choice("semantics", &spec::ATTACK_SEMANTICS)?
+                    .parse()
+                    .map_err(|e: UnknownName| e.to_string())?;
                 let h = p.positive("step_size")?;
                 let timing = Timing {
                     kind,
@@ -252,55 +289,7 @@ impl Engine {
                     _ => Precision::F64,
                 };
                 let form = p.choice("gains", &spec::GAIN_FORM)?;
-                let (len, d) = (p.real("len")?, p.real("d")?);
-                let gains = if form == "compiled" {
-                    let r = |x: f64| {
-                        if precision == Precision::F32Cacc {
-                            x as f32 as f64
-                        } else {
-                            x
-                        }
-                    };
-                    let mut a = [0.0; 5];
-                    for (k, a) in a.iter_mut().enumerate() {
-                        *a = p.real(&format!("a{}", k + 1))?;
-                    }
-                    Gains {
-                        a,
-                        len: r(len),
-                        d: r(d),
-                    }
-                } else {
-                    // The scenario compiler is the one place the law's constants are derived.
-                    let mut g = format!("[gains]\nd = {}\nlen = {}\n", toml_f64(d), toml_f64(len));
-                    if form == "direct" {
-                        for k in 1..=5 {
-                            g.push_str(&format!(
-                                "a{k} = {}\n",
-                                toml_f64(p.real(&format!("a{k}"))?)
-                            ));
-                        }
-                    } else {
-                        for n in ["C1", "xi", "wn"] {
-                            g.push_str(&format!("{n} = {}\n", toml_f64(p.real(n)?)));
-                        }
-                    }
-                    let text = format!(
-                        "precision = \"{}\"\n{g}[[car]]\nx0 = 0.0\nv0 = 0.0\n",
-                        precision.name()
-                    );
-                    let m = platoon_model::load("cacc parameters", &text, &[]).map_err(|e| {
-                        let mut e = e;
-                        e.origin = platoon_model::Origin::Nowhere;
-                        e.field = e.field.map(|f| {
-                            f.trim_start_matches("car1.gains.")
-                                .trim_start_matches("gains.")
-                                .to_string()
-                        });
-                        e.to_string()
-                    })?;
-                    m.caccs[0].gains
-                };
+                let gains = cacc_gains(&p, precision, form)?;
                 let mut inputs = [0; 8];
                 for (s, name) in platoon_model::CACC_INPUTS.iter().enumerate() {
                     inputs[s] = p.idx(name)?;

@@ -126,31 +126,15 @@ fn pick<T: Clone>(flag: &str, v: &[T], i: usize, n: usize) -> Result<Option<T>, 
 }
 
 fn kind(s: &str) -> Result<AttackKind, CliError> {
-    Ok(match s.trim() {
-        "permanent" => AttackKind::Permanent,
-        "periodic" => AttackKind::Periodic,
-        "window" => AttackKind::Window,
-        "none" => AttackKind::None,
-        other => {
-            return Err(CliError::input(
-                format!("attack kind `{other}`"),
-                Some("use permanent, periodic, window or none".to_string()),
-            ))
-        }
-    })
+    s.trim()
+        .parse()
+        .map_err(|e| CliError::input(format!("attack kind: {e}"), None))
 }
 
 fn semantics(s: &str) -> Result<AttackSemantics, CliError> {
-    Ok(match s.trim() {
-        "authors-fmu" => AttackSemantics::AuthorsFmu,
-        "paper-listing" => AttackSemantics::PaperListing,
-        other => {
-            return Err(CliError::input(
-                format!("attack semantics `{other}`"),
-                Some("use authors-fmu or paper-listing".to_string()),
-            ))
-        }
-    })
+    s.trim()
+        .parse()
+        .map_err(|e| CliError::input(format!("attack semantics: {e}"), None))
 }
 
 fn number(key: &str, v: &str) -> Result<f64, CliError> {
