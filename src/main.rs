@@ -2,12 +2,14 @@
 
 mod cli;
 mod cmd;
+mod interrupt;
 mod specs;
 
 use clap::Parser;
 
 fn main() {
     let args = cli::Cli::parse();
+    interrupt::install();
     let code = match cmd::run(args) {
         Ok(code) => code,
         Err(e) => {

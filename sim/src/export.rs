@@ -15,6 +15,7 @@ use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard};
 
 /// A file that could not be written; the message names the file.
 #[derive(Debug, thiserror::Error)]
@@ -31,8 +32,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
 }
 
 /// Like [`write_atomic`], streaming: `fill` writes the content (buffered) to a
-/// temporary file in the same directory, which is synced and then renamed over
-/// `path`. On any error the temporary file is removed and `path` is untouched.
+/// temporary file in the same directory, which gets the mode of the file it
+/// replaces, is synced and then renamed over `path`. On any error the
+/// temporary file is removed and `path` is untouched. Where no temporary file
+/// can be made (a writable file in a folder that is not), the file is written
+/// in place instead, which is not atomic.
 pub fn write_atomic_with<F>(path: &Path, fill: F) -> Result<(), WriteError>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
@@ -43,7 +47,7 @@ where
     };
     if path.is_dir() {
         return Err(err(io::Error::new(
-            io::ErrorKind::InvalidInput,
+            io::ErrorKind::IsADirectory,
             "it is a directory",
         )));
     }
@@ -52,7 +56,8 @@ where
     // is replaced atomically when it resolves to a regular file).
     let is_link = fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
     let resolved;
-    let path = match fs::metadata(path) {
+    let existing = fs::metadata(path);
+    let path = match &existing {
         Ok(m) if !m.is_file() => return write_in_place(path, false, fill).map_err(err),
         Ok(_) if is_link => match fs::canonicalize(path) {
             Ok(real) => {
@@ -74,17 +79,25 @@ where
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let (tmp, file) = create_temp(dir, &name.to_string_lossy()).map_err(err)?;
+    let (tmp, file) = match create_temp(dir, &name.to_string_lossy()) {
+        Ok(t) => t,
+        // The folder takes no new file: an existing file is still written.
+        Err(_) if existing.is_ok() => return write_in_place(path, true, fill).map_err(err),
+        Err(e) => return Err(err(e)),
+    };
     let result = (|| {
+        if let Ok(m) = &existing {
+            file.set_permissions(m.permissions())?;
+        }
         let mut w = BufWriter::new(file);
         fill(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         drop(file);
-        fs::rename(&tmp, path)
+        fs::rename(&tmp.0, path)
     })();
     if let Err(e) = result {
-        let _ = fs::remove_file(&tmp);
+        let _ = fs::remove_file(&tmp.0);
         return Err(err(e));
     }
     Ok(())
@@ -105,16 +118,61 @@ where
     w.flush()
 }
 
-/// A new file `.NAME.PID.N.tmp` next to the target (same file system, so the rename is atomic).
-fn create_temp(dir: &Path, name: &str) -> io::Result<(PathBuf, File)> {
+/// Temporary files being written, removed by [`remove_temporaries`] when the
+/// process is interrupted.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A temporary file registered for removal on interruption; unregistered when dropped.
+#[derive(Debug)]
+pub struct TempGuard(PathBuf);
+
+impl Drop for TempGuard {
+    fn drop(&mut self) {
+        let mut l = live();
+        if let Some(i) = l.iter().position(|p| *p == self.0) {
+            l.swap_remove(i);
+        }
+    }
+}
+
+/// Registers a temporary file that another writer makes (e.g. `FILE.partial`),
+/// so that an interruption removes it; keep the guard while the file is temporary.
+pub fn track_temp(path: &Path) -> TempGuard {
+    live().push(path.to_path_buf());
+    TempGuard(path.to_path_buf())
+}
+
+/// Removes every temporary file still being written and ends the process
+/// with `code`, the registry still locked so that no new temporary file
+/// appears meanwhile. For SIGINT/SIGTERM.
+pub fn remove_temporaries_and_exit(code: i32) -> ! {
+    let l = live();
+    for p in l.iter() {
+        let _ = fs::remove_file(p);
+    }
+    std::process::exit(code)
+}
+
+/// A new file `.NAME.PID.N.tmp` next to the target (same file system, so the
+/// rename is atomic), registered for removal on interruption.
+fn create_temp(dir: &Path, name: &str) -> io::Result<(TempGuard, File)> {
     static SEQ: AtomicU64 = AtomicU64::new(0);
     let pid = std::process::id();
     let mut last = None;
     for _ in 0..100 {
         let n = SEQ.fetch_add(1, Ordering::Relaxed);
         let tmp = dir.join(format!(".{name}.{pid}.{n}.tmp"));
+        // Created and registered under the lock: an interruption sees every temporary file.
+        let mut l = live();
         match OpenOptions::new().write(true).create_new(true).open(&tmp) {
-            Ok(f) => return Ok((tmp, f)),
+            Ok(f) => {
+                l.push(tmp.clone());
+                return Ok((TempGuard(tmp), f));
+            }
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last = Some(e),
             Err(e) => return Err(e),
         }
@@ -290,10 +348,20 @@ pub fn summary_text(model: &Model, s: &Summary) -> String {
     } else {
         let _ = writeln!(o, "run        0 to {ran} s, {} steps", s.last_step);
     }
+    if let Some(d) = &s.diverged {
+        let _ = writeln!(
+            o,
+            "diverged   at t = {} s ({} = {}): the model left the range of f64 there, so the run ends at that step",
+            clean_time(d.time),
+            d.signal,
+            d.value
+        );
+    }
     match &s.collision {
         Some(c) => {
             let after = match c.after_attack {
-                Some(a) => format!(", {} s after the attack started", clean_time(a)),
+                Some(a) if a >= 0.0 => format!(", {} s after the attack started", clean_time(a)),
+                Some(a) => format!(", {} s before the attack started", clean_time(-a)),
                 None => String::new(),
             };
             let _ = writeln!(
@@ -444,6 +512,34 @@ mod tests {
             assert!(fs::symlink_metadata(&dev).unwrap().file_type().is_symlink());
             fs::remove_file(&dev).unwrap();
         }
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn atomic_write_keeps_the_mode_and_registers_its_temporary() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = std::env::temp_dir().join(format!("platoon-mode-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("secret.csv");
+        fs::write(&p, "old").unwrap();
+        fs::set_permissions(&p, fs::Permissions::from_mode(0o600)).unwrap();
+        write_atomic_with(&p, |w| {
+            // While it is written, the temporary file is registered for interruptions.
+            let n = live().iter().filter(|t| t.starts_with(&dir)).count();
+            assert_eq!(n, 1);
+            w.write_all(b"new")
+        })
+        .unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "new");
+        let mode = fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600);
+        assert!(live().iter().all(|t| !t.starts_with(&dir)));
+        {
+            let _g = track_temp(&dir.join("x.partial"));
+            assert!(live().contains(&dir.join("x.partial")));
+        }
+        assert!(!live().contains(&dir.join("x.partial")));
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -19,6 +19,15 @@ pub struct Collision {
     pub after_attack: Option<f64>,
 }
 
+/// Where a run that collided then left the range of f64 (a gap of -inf is a
+/// collision; the run ends there).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Divergence {
+    pub time: f64,
+    pub signal: String,
+    pub value: f64,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MinGap {
     pub front: usize,
@@ -42,6 +51,8 @@ pub struct Summary {
     pub broken: Option<bool>,
     pub last_step: usize,
     pub stopped_at_collision: bool,
+    /// The run collided and then diverged there: it ends at that step.
+    pub diverged: Option<Divergence>,
 }
 
 /// Computes a [`Summary`] while a run goes.
@@ -89,9 +100,20 @@ impl Metrics {
     }
 
     pub fn finish(mut self, m: &Model) -> Result<Summary, SimError> {
-        if let Some(e) = self.diverged {
-            return Err(e);
-        }
+        let diverged = match self.diverged.take() {
+            // Without a collision before it, a diverged run has no answer.
+            Some(e) if self.collision.is_none() => return Err(e),
+            Some(SimError::Diverged {
+                time,
+                signal,
+                value,
+            }) => Some(Divergence {
+                time,
+                signal,
+                value,
+            }),
+            _ => None,
+        };
         for (g, &k) in self.min_gaps.iter_mut().zip(&self.min_steps) {
             g.time = m.time(k);
         }
@@ -115,6 +137,7 @@ impl Metrics {
             broken: reached_window.then_some(!broken_cars.is_empty()),
             broken_cars,
             last_step: self.last_step,
+            diverged,
         })
     }
 
@@ -140,6 +163,10 @@ impl Observer for Metrics {
         for i in 0..m.cars.len() {
             let g = step::gap(m, o, i);
             if !g.is_finite() {
+                // A gap of -inf is still a collision (cars ran into each other).
+                if g < 0.0 && self.collision.is_none() {
+                    self.collision = Some(self.contact(m, k, i, g));
+                }
                 self.diverged = Some(SimError::Diverged {
                     time: m.time(k),
                     signal: format!("gap.car{}", i + 1),

@@ -775,6 +775,7 @@ mod tests {
             broken: Some(false),
             last_step: 10,
             stopped_at_collision: false,
+            diverged: None,
         };
         let rows: Vec<SweepRow> = (0..g.len())
             .map(|i| SweepRow::new(g.point(i), &s))

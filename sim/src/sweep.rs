@@ -610,6 +610,7 @@ mod tests {
             broken: Some(true),
             last_step: 1000,
             stopped_at_collision: false,
+            diverged: None,
         }
     }
 

@@ -4,6 +4,7 @@
 
 use super::{CliError, CliResult, EXIT_OK};
 use crate::cli::Format;
+use crate::outln as println; // quiet on a closed stdout
 use clap::Args;
 use platoon_fmi::import::{AttackSpec, Coe, Cosim, CsvSink, MultiModel, Sink};
 use platoon_model::attack::{AttackKind, AttackSemantics};
@@ -357,6 +358,7 @@ pub fn run(a: CosimArgs) -> CliResult {
     let (result, rows, last_t) = match &a.csv {
         Some(path) => {
             let tmp = PathBuf::from(format!("{}.partial", path.display()));
+            let _partial = platoon_sim::export::track_temp(&tmp);
             let file = std::fs::File::create(&tmp).map_err(|e| {
                 CliError::input(format!("--csv {}: cannot write: {e}", path.display()), None)
             })?;

@@ -3,6 +3,7 @@
 
 use super::{load, CliError, CliResult, EXIT_OK};
 use crate::cli::ScenarioArgs;
+use crate::outln as println; // quiet on a closed stdout
 use clap::{Args, Subcommand, ValueEnum};
 use platoon_fmi::{package, spec, Kind};
 use std::path::{Path, PathBuf};
@@ -93,6 +94,7 @@ fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
     };
     check_out(&out.out)?;
     let lib = library()?;
+    let _partial = platoon_sim::export::track_temp(&super::outputs::partial(&out.out));
     package::write_fmu(spec, &id, &lib, &out.out).map_err(fmi_err)?;
     println!(
         "wrote {} ({} FMU, modelIdentifier {id}, GUID {}, {} variables)",

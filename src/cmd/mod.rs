@@ -5,6 +5,7 @@ use platoon_model::Model;
 
 pub mod cosim;
 pub mod fmu;
+pub mod outputs;
 pub mod paper;
 pub mod simulate;
 pub mod specs;
@@ -68,6 +69,38 @@ impl From<platoon_sim::SimError> for CliError {
 
 pub type CliResult = Result<i32, CliError>;
 
+/// Prints to stdout; a closed pipe (`| head`, `| true`) ends the output
+/// quietly (the command still exits with its verdict) instead of panicking.
+pub fn print_stdout(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::other(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// One line for [`outln!`]: a closed stdout is quiet, another failure is said on stderr.
+pub fn print_line(line: &str) {
+    if let Err(e) = print_stdout(&format!("{line}\n")) {
+        eprintln!("error: {}", e.message);
+    }
+}
+
+/// `println!` for commands: quiet when stdout is closed, never a panic.
+/// (`use crate::outln as println;` makes a module's `println!` this one.)
+#[macro_export]
+macro_rules! outln {
+    () => {
+        $crate::cmd::print_line("")
+    };
+    ($($t:tt)*) => {
+        $crate::cmd::print_line(&format!($($t)*))
+    };
+}
+
 pub fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Simulate(a) => simulate::run(a),
@@ -78,6 +111,18 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Fmu(a) => fmu::run(a),
         Command::Cosim(a) => cosim::run(a),
         Command::Specs(a) => specs::run(a),
+    }
+}
+
+/// Refuses a property whose window reaches past the horizon (it would be cut silently).
+pub fn refuse_cut_windows(p: &platoon_model::property::Property) -> Result<(), CliError> {
+    match p.cut_windows().first() {
+        None => Ok(()),
+        Some(e) => {
+            let mut e = e.clone();
+            let help = e.help.take();
+            Err(CliError::input(format!("--property: {e}"), help))
+        }
     }
 }
 
@@ -94,9 +139,24 @@ pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, CliError> {
         .collect()
 }
 
+/// The scenario argument as an input file (None for a bundled scenario).
+pub fn scenario_file(arg: &str) -> Option<&std::path::Path> {
+    let path = std::path::Path::new(arg);
+    path.is_file().then_some(path)
+}
+
 /// The text of a scenario argument: a file, or a bundled spec.
 pub fn scenario_text(arg: &str) -> Result<(String, String), CliError> {
     let path = std::path::Path::new(arg);
+    if path.is_dir() {
+        return Err(CliError::input(
+            format!("{arg}: is a directory, not a scenario file"),
+            Some(format!(
+                "give a TOML file in it (e.g. {}/scenario.toml), or a bundled scenario (`platoon specs` lists them)",
+                arg.trim_end_matches('/')
+            )),
+        ));
+    }
     if path.is_file() {
         return std::fs::read_to_string(path)
             .map(|t| (arg.to_string(), t))

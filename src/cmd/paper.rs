@@ -4,7 +4,7 @@
 //! long after the attack started, broken platoon or not; and the certified
 //! crash threshold of the cell.
 
-use super::simulate::print_stdout;
+use super::print_stdout;
 use super::{CliError, CliResult, EXIT_OK, EXIT_UNKNOWN};
 use crate::cli::Format;
 use clap::{Args, ValueEnum};

@@ -1,7 +1,8 @@
 //! `platoon simulate`: one run, its summary on stdout, and optionally the
 //! trace as CSV/JSON and the paper's figure as SVG (each written atomically).
 
-use super::{load, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
+use super::outputs::{self, written};
+use super::{load, print_stdout, scenario_file, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
 use platoon_model::property::{resolve, AtomTrace, Property};
@@ -38,7 +39,11 @@ fn properties(model: &Model, asked: &[String]) -> Result<Vec<Property>, CliError
     };
     names
         .iter()
-        .map(|n| resolve(n, model).map_err(|e| CliError::input(e.to_string(), None)))
+        .map(|n| {
+            let p = resolve(n, model).map_err(|e| CliError::input(e.to_string(), None))?;
+            super::refuse_cut_windows(&p)?;
+            Ok(p)
+        })
         .collect()
 }
 
@@ -101,44 +106,17 @@ pub struct SimulateArgs {
     pub format: Format,
 }
 
-/// Prints to stdout; a closed pipe (`| head`) ends the output quietly instead of panicking.
-pub(crate) fn print_stdout(text: &str) -> Result<(), CliError> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(CliError::other(format!("cannot write to stdout: {e}")))
-        }
-        _ => Ok(()),
-    }
-}
-
-/// Maps a failed write to exit 1 with the file named.
-fn written(r: Result<(), export::WriteError>) -> Result<(), CliError> {
-    r.map_err(|e| CliError::other(e.to_string()))
-}
-
-/// Two outputs to one path would silently keep only the last one.
-fn check_distinct(paths: &[(&str, &Option<PathBuf>)]) -> Result<(), CliError> {
-    let given: Vec<(&str, &Path)> = paths
-        .iter()
-        .filter_map(|(f, p)| p.as_deref().map(|p| (*f, p)))
-        .collect();
-    for (i, (fa, pa)) in given.iter().enumerate() {
-        for (fb, pb) in &given[..i] {
-            if pa == pb {
-                return Err(CliError::input(
-                    format!("{fb} and {fa} both write {}", pa.display()),
-                    Some("give each output its own file".to_string()),
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
 pub fn run(a: SimulateArgs) -> CliResult {
-    check_distinct(&[("--csv", &a.csv), ("--json", &a.json), ("--plot", &a.plot)])?;
+    let outs = outputs::given(&[
+        ("--csv", &a.csv, false),
+        ("--json", &a.json, false),
+        ("--plot", &a.plot, true),
+    ]);
+    let inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
+        .map(|p| ("scenario file", p))
+        .into_iter()
+        .collect();
+    outputs::check(&inputs, &outs)?;
     let model = load(&a.scenario, &[])?;
     let props = properties(&model, &a.property)?;
     let wants_trace = a.csv.is_some() || a.json.is_some() || a.plot.is_some() || !props.is_empty();

@@ -2,6 +2,7 @@
 
 use super::{CliError, CliResult, EXIT_OK};
 use crate::cli::SpecsArgs;
+use crate::outln as println; // quiet on a closed stdout
 
 pub fn run(a: SpecsArgs) -> CliResult {
     match a.name {

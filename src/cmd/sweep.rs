@@ -1,8 +1,11 @@
 //! `platoon sweep`: the scenario run at every point of a cartesian product of
 //! `--vary` values (each point = extra `--set` overrides), in parallel.
 
-use super::simulate::print_stdout;
-use super::{parse_sets, scenario_text, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
+use super::outputs::{self, written};
+use super::print_stdout;
+use super::{
+    parse_sets, scenario_file, scenario_text, CliError, CliResult, EXIT_OK, EXIT_VIOLATED,
+};
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -10,7 +13,7 @@ use platoon_model::{Origin, ScenarioError};
 use platoon_sim::export;
 use platoon_sim::sweep::{run_grid, Grid, VARY_SYNTAX};
 use platoon_sim::Summary;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -60,14 +63,14 @@ pub fn run(a: SweepArgs) -> CliResult {
             Some("drop --plot, or vary at most two keys".to_string()),
         ));
     }
-    if let (Some(c), Some(p)) = (&a.csv, &a.plot) {
-        if c == p {
-            return Err(CliError::input(
-                format!("--csv and --plot both write {}", c.display()),
-                Some("give each output its own file".to_string()),
-            ));
-        }
-    }
+    let inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
+        .map(|p| ("scenario file", p))
+        .into_iter()
+        .collect();
+    outputs::check(
+        &inputs,
+        &outputs::given(&[("--csv", &a.csv, false), ("--plot", &a.plot, true)]),
+    )?;
     // Read the scenario once: every run sees the same text.
     let (name, text) = scenario_text(&a.scenario.scenario)?;
     let sets = parse_sets(&a.scenario.set)?;
@@ -110,14 +113,13 @@ pub fn run(a: SweepArgs) -> CliResult {
     })?;
 
     if let Some(p) = &a.csv {
-        export::write_atomic(p, sweep.csv().as_bytes())
-            .map_err(|e| CliError::other(e.to_string()))?;
+        written(export::write_atomic(p, sweep.csv().as_bytes()))?;
     }
     if let Some(p) = &a.plot {
         let scenario = name.strip_prefix("bundled:").unwrap_or(&name);
         let svg = platoon_sim::plot::sweep_svg(&sweep, scenario)
             .map_err(|e| CliError::other(format!("{}: {e}", p.display())))?;
-        export::write_atomic(p, svg.as_bytes()).map_err(|e| CliError::other(e.to_string()))?;
+        written(export::write_atomic(p, svg.as_bytes()))?;
     }
     match a.format {
         Format::Text => print_stdout(&sweep.table())?,

@@ -2,20 +2,26 @@
 //! fail, certified by a proof below and a replayed counterexample above; with
 //! `--vary`, mapped against one or two parameters.
 
-use super::simulate::print_stdout;
-use super::{parse_sets, scenario_text, CliError, CliResult, EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED};
+use super::outputs::{self, written};
+use super::print_stdout;
+use super::verify::{atom_text, involved, num};
+use super::{
+    parse_sets, scenario_file, scenario_text, CliError, CliResult, EXIT_OK, EXIT_UNKNOWN,
+    EXIT_VIOLATED,
+};
 use crate::cli::{Format, ScenarioArgs};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use platoon_model::property::Property;
 use platoon_model::Model;
 use platoon_reach::threshold::{
-    threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+    default_max, threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
 };
 use platoon_sim::export;
 use platoon_sim::sweep::{Grid, VARY_SYNTAX};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum DirectionArg {
@@ -84,6 +90,46 @@ fn options(a: &ThresholdArgs) -> Result<ThresholdOptions, CliError> {
         })))
 }
 
+/// The smallest bracket width f64 bisection can reach over `[0, max]`: 64 ulps
+/// of `max` (below it, midpoints stop moving and the search would not end).
+pub fn min_eps(max: f64) -> f64 {
+    64.0 * f64::EPSILON * max
+}
+
+/// `x` rounded up to three significant digits (so that the printed smallest
+/// accepted value is accepted).
+fn round_up(x: f64) -> f64 {
+    let d = 10f64.powf(x.log10().floor() - 2.0);
+    (x / d).ceil() * d
+}
+
+/// Refuses an eps the arithmetic cannot separate over the search range `[0, max]`.
+pub fn check_eps(flag: &str, eps: f64, max: f64) -> Result<(), CliError> {
+    let min = min_eps(max);
+    if eps >= min {
+        return Ok(());
+    }
+    let smallest = round_up(min);
+    Err(CliError::input(
+        format!(
+            "{flag} {eps:e}: f64 arithmetic cannot separate values that close over the search range [0, {max}] (the search would not end); the smallest accepted is {smallest:.2e}"
+        ),
+        Some(format!(
+            "give {flag} {smallest:.2e} or more, or narrow the range with --max"
+        )),
+    ))
+}
+
+/// Decimals that show a bracket of width `eps` (at least 4, the paper's).
+pub fn decimals(eps: f64) -> usize {
+    let d = (-eps.log10()).ceil() + 1.0;
+    if d.is_finite() {
+        (d.max(4.0) as usize).min(17)
+    } else {
+        4
+    }
+}
+
 fn attack_index(m: &Model, name: Option<&str>) -> Result<usize, CliError> {
     let names: Vec<&str> = m.attacks.iter().map(|a| a.name.as_str()).collect();
     match name {
@@ -115,12 +161,33 @@ fn compute(
     m: &Model,
     a: &ThresholdArgs,
     opts: &ThresholdOptions,
-) -> Result<ThresholdReport, CliError> {
+) -> Result<(ThresholdReport, Property), CliError> {
     let j = attack_index(m, a.attack.as_deref())?;
+    check_eps("--eps", a.eps, a.max.unwrap_or_else(|| default_max(m, j)))?;
     let property = platoon_model::property::resolve(&a.property, m)
         .map_err(|e| CliError::input(e.to_string(), None))?;
-    threshold(m, &property, j, opts)
-        .map_err(|e| CliError::input(format!("{}: {e}", m.attacks[j].name), None))
+    super::refuse_cut_windows(&property)?;
+    let r = threshold(m, &property, j, opts)
+        .map_err(|e| CliError::input(format!("{}: {e}", m.attacks[j].name), None))?;
+    Ok((r, property))
+}
+
+/// Refuses `--vary` of the value whose threshold is searched: it would have no effect.
+fn check_vary(m: &Model, a: &ThresholdArgs, keys: &[String]) -> Result<(), CliError> {
+    let j = attack_index(m, a.attack.as_deref())?;
+    let name = &m.attacks[j].name;
+    let value = format!("{name}.value");
+    match keys.iter().find(|k| k.trim() == value) {
+        None => Ok(()),
+        Some(k) => Err(CliError::input(
+            format!(
+                "--vary {k}: that is the value whose threshold is searched (over [0, max]), so varying it has no effect"
+            ),
+            Some(format!(
+                "vary another parameter (e.g. --vary gains.wn=0.1:0.5:0.1), or use `platoon sweep --vary {k}=...` to simulate values of {name}"
+            )),
+        )),
+    }
 }
 
 fn exit_code(outcome: ThresholdOutcome) -> i32 {
@@ -131,8 +198,9 @@ fn exit_code(outcome: ThresholdOutcome) -> i32 {
     }
 }
 
-fn fmt(x: Option<f64>) -> String {
-    x.map_or("-".to_string(), |v| format!("{v:.6}"))
+fn fmt(x: Option<f64>, eps: f64) -> String {
+    let d = decimals(eps).max(6);
+    x.map_or("-".to_string(), |v| format!("{v:.d$}"))
 }
 
 /// Time after the attack started, rounded like reported times.
@@ -140,8 +208,26 @@ fn clean(t: f64) -> f64 {
     (t * 1e9).round() / 1e9
 }
 
+/// ", 8.4 s after the attack started"; before the start, no negative time.
+fn when(after_attack: Option<f64>) -> String {
+    match after_attack {
+        Some(t) if t >= 0.0 => format!(", {} s after the attack started", clean(t)),
+        Some(t) => format!(", {} s before the attack started", clean(-t)),
+        None => String::new(),
+    }
+}
+
+/// The property as users named it: its name, or the formula when it has none.
+fn label(r: &ThresholdReport) -> &str {
+    if r.property == "formula" {
+        &r.formula
+    } else {
+        &r.property
+    }
+}
+
 /// The human-readable report of one threshold.
-pub fn text(r: &ThresholdReport) -> String {
+pub fn text(r: &ThresholdReport, p: &Property) -> String {
     let unit = "";
     let sign = if r.direction == Direction::Down {
         "-"
@@ -153,23 +239,27 @@ pub fn text(r: &ThresholdReport) -> String {
         ThresholdOutcome::Certified => format!(
             "CERTIFIED threshold of {}: between {sign}{} and {sign}{}{unit} (bracket width {:.2e} <= {})",
             r.attack,
-            fmt(r.safe),
-            fmt(r.unsafe_),
+            fmt(r.safe, r.eps),
+            fmt(r.unsafe_, r.eps),
             r.unsafe_.zip(r.safe).map_or(f64::NAN, |(u, s)| u - s),
             r.eps
         ),
         ThresholdOutcome::NoViolation => format!(
             "PROVED: no value of {} up to {sign}{} makes `{}` fail",
-            r.attack, r.max, r.property
+            r.attack,
+            r.max,
+            label(r)
         ),
-        ThresholdOutcome::ViolatedWithoutAttack => {
-            format!("REFUTED without attack: `{}` fails with {} = 0", r.property, r.attack)
-        }
+        ThresholdOutcome::ViolatedWithoutAttack => format!(
+            "REFUTED without attack: `{}` fails with {} = 0, so it has no threshold",
+            label(r),
+            r.attack
+        ),
         ThresholdOutcome::Unknown => format!(
             "UNKNOWN threshold of {}: safe up to {sign}{}, fails at {sign}{}",
             r.attack,
-            fmt(r.safe),
-            fmt(r.unsafe_)
+            fmt(r.safe, r.eps),
+            fmt(r.unsafe_, r.eps)
         ),
     };
     s += &head;
@@ -186,31 +276,36 @@ pub fn text(r: &ThresholdReport) -> String {
         };
         s += &format!(
             "  PROVED:  {what} in {range} keeps `{}` for the whole horizon\n",
-            r.property
+            label(r)
         );
     }
     if let (Some(u), Some(c)) = (r.unsafe_, &r.counterexample) {
-        let who = c.vehicles.map(|(f, b)| {
-            format!(
-                ", {} hit {}",
-                platoon_sim::export::vehicle_name(b),
-                platoon_sim::export::vehicle_name(f)
-            )
-        });
         let what = if r.each_step {
             format!("a sequence of {} values within {sign}{u}", r.attack)
         } else {
             format!("{} = {sign}{u}", r.attack)
         };
+        // Only a gap atom is a collision; other atoms name what failed, below.
+        let who = involved(&c.model, p, c)
+            .filter(|w| w.contains(" hit "))
+            .map(|w| format!(", {w}"))
+            .unwrap_or_default();
         s += &format!(
-            "  REFUTED: {what} violates it at t = {} s{}{} (replayed by the simulator)\n",
-            c.time,
-            c.after_attack.map_or(String::new(), |t| format!(
-                ", {} s after the attack started",
-                clean(t)
-            )),
-            who.unwrap_or_default()
+            "  REFUTED: {what} violates it at t = {} s{}{who} (replayed by the simulator)\n",
+            clean(c.time),
+            when(c.after_attack)
         );
+        if let Some(atom) = atom_text(p, c.atom) {
+            s += &format!(
+                "  failed:    `{atom}` at t = {} s: left side minus right side = {}{}\n",
+                clean(c.time),
+                num(c.value),
+                involved(&c.model, p, c)
+                    .filter(|w| !w.contains(" hit "))
+                    .map(|w| format!(" ({w})"))
+                    .unwrap_or_default()
+            );
+        }
     }
     if let Some(reason) = &r.reason {
         s += &format!("  reason:  {reason}\n");
@@ -256,6 +351,14 @@ struct Row<'a> {
 
 pub fn run(a: ThresholdArgs) -> CliResult {
     let opts = options(&a)?;
+    let inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
+        .map(|p| ("scenario file", p))
+        .into_iter()
+        .collect();
+    outputs::check(
+        &inputs,
+        &outputs::given(&[("--csv", &a.csv, false), ("--plot", &a.plot, true)]),
+    )?;
     let (name, txt) = scenario_text(&a.scenario.scenario)?;
     let sets = parse_sets(&a.scenario.set)?;
     if a.vary.is_empty() {
@@ -266,9 +369,9 @@ pub fn run(a: ThresholdArgs) -> CliResult {
             ));
         }
         let model = platoon_model::load(&name, &txt, &sets)?;
-        let r = compute(&model, &a, &opts)?;
+        let (r, property) = compute(&model, &a, &opts)?;
         match a.format {
-            Format::Text => print_stdout(&text(&r))?,
+            Format::Text => print_stdout(&text(&r, &property))?,
             Format::Json => {
                 print_stdout(&(serde_json::to_string_pretty(&r).unwrap_or_default() + "\n"))?
             }
@@ -287,11 +390,12 @@ pub fn run(a: ThresholdArgs) -> CliResult {
             None,
         ));
     }
+    check_vary(&platoon_model::load(&name, &txt, &sets)?, &a, &grid.keys())?;
     let one = |i: usize| -> Result<ThresholdReport, CliError> {
         let mut all = sets.clone();
         all.extend(grid.overrides(i));
         let model = platoon_model::load(&name, &txt, &all)?;
-        compute(&model, &a, &opts)
+        compute(&model, &a, &opts).map(|(r, _)| r)
     };
     // An input error shows once, at the first point.
     let first = one(0)?;
@@ -342,13 +446,13 @@ pub fn run(a: ThresholdArgs) -> CliResult {
                     .map_or(String::new(), |v| v.1.to_string()),
             );
         }
-        export::write_atomic(p, csv.as_bytes()).map_err(|e| CliError::other(e.to_string()))?;
+        written(export::write_atomic(p, csv.as_bytes()))?;
     }
     if let Some(p) = &a.plot {
         let scenario = name.strip_prefix("bundled:").unwrap_or(&name);
         let svg = platoon_reach::threshold_plot::threshold_svg(scenario, &keys, &points, &reports)
             .map_err(|e| CliError::other(format!("{}: {e}", p.display())))?;
-        export::write_atomic(p, svg.as_bytes()).map_err(|e| CliError::other(e.to_string()))?;
+        written(export::write_atomic(p, svg.as_bytes()))?;
     }
     match a.format {
         Format::Json => {
@@ -376,8 +480,8 @@ pub fn run(a: ThresholdArgs) -> CliResult {
                     "{:>14}  {:>10}  {:>12}  {:>12}\n",
                     vals.join(" x "),
                     r.outcome.name(),
-                    fmt(r.safe),
-                    fmt(r.unsafe_)
+                    fmt(r.safe, r.eps),
+                    fmt(r.unsafe_, r.eps)
                 );
             }
             print_stdout(&s)?;

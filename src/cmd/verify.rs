@@ -3,8 +3,11 @@
 //! certified enclosure, REFUTED from a replayed counterexample), and optionally
 //! the counterexample's trace and the box's enclosure as CSV/SVG files.
 
-use super::simulate::print_stdout;
-use super::{load, CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED};
+use super::outputs::{self, written};
+use super::print_stdout;
+use super::{
+    load, scenario_file, CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED,
+};
 use crate::cli::{Format, ScenarioArgs};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -38,10 +41,15 @@ pub struct VerifyArgs {
     #[arg(long, value_enum, default_value_t = DomainArg::Affine)]
     pub domain: DomainArg,
     /// Bisections of the parameter box allowed per property before answering UNKNOWN.
-    #[arg(long, value_name = "N", default_value_t = 64)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 64,
+        allow_negative_numbers = true
+    )]
     pub max_splits: usize,
     /// Give up with UNKNOWN after this many seconds per property.
-    #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_timeout, allow_negative_numbers = true)]
     pub timeout: Option<f64>,
     /// Write the counterexample's trace (columns as `simulate --csv`).
     #[arg(long, value_name = "FILE")]
@@ -94,27 +102,6 @@ const TEXT_UNDECIDED: usize = 5;
 /// Simulated points of the box drawn on the tube plot and checked against the tube.
 const SAMPLES: usize = 9;
 
-/// Two outputs to one path would silently keep only the last one.
-fn check_distinct(paths: &[(&str, &Option<PathBuf>)]) -> Result<(), CliError> {
-    let given: Vec<(&str, &Path)> = paths
-        .iter()
-        .filter_map(|(f, p)| p.as_deref().map(|p| (*f, p)))
-        .collect();
-    for (i, (fa, pa)) in given.iter().enumerate() {
-        if let Some((fb, _)) = given[..i].iter().find(|(_, pb)| pb == pa) {
-            return Err(CliError::input(
-                format!("{fb} and {fa} both write {}", pa.display()),
-                Some("give each output its own file".to_string()),
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn written(r: Result<(), export::WriteError>) -> Result<(), CliError> {
-    r.map_err(|e| CliError::other(e.to_string()))
-}
-
 /// The scenario's properties followed by the file's (a name in both must mean the same).
 fn library(model: &Model, file: Option<&Path>) -> Result<Vec<PropertySource>, CliError> {
     let mut lib = model.properties.clone();
@@ -158,7 +145,7 @@ fn properties(
     wanted
         .iter()
         .map(|w| {
-            property::resolve_in(w, model, lib).map_err(|e| {
+            let p = property::resolve_in(w, model, lib).map_err(|e| {
                 // The error's own help (did you mean ...) is in its display.
                 let help =
                     (e.help.is_none() && e.message.starts_with("unknown property")).then(|| {
@@ -170,7 +157,9 @@ fn properties(
                         format!("properties known here: {}", names.join(", "))
                     });
                 CliError::input(format!("--property: {e}"), help)
-            })
+            })?;
+            super::refuse_cut_windows(&p)?;
+            Ok(p)
         })
         .collect()
 }
@@ -201,7 +190,7 @@ fn stop_name(s: StopReason) -> &'static str {
 }
 
 /// A number for people: 6 decimals at most, scientific when huge.
-fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     if x.is_finite() && x.abs() >= 1e6 {
         format!("{x:.3e}")
     } else if x.is_finite() {
@@ -214,14 +203,14 @@ fn num(x: f64) -> String {
     }
 }
 
-fn atom_text(p: &Property, atom: Option<usize>) -> Option<String> {
+pub(crate) fn atom_text(p: &Property, atom: Option<usize>) -> Option<String> {
     atom.and_then(|a| p.atoms().get(a))
         .map(|a| a.text().to_string())
 }
 
 /// "car2 hit car1" for a gap atom (the rear car ran into the front one), else
 /// the vehicles the atom compares.
-fn involved(model: &Model, p: &Property, c: &Counterexample) -> Option<String> {
+pub(crate) fn involved(model: &Model, p: &Property, c: &Counterexample) -> Option<String> {
     let (front, rear) = c.vehicles?;
     let atom = p.atoms().get(c.atom?)?;
     let l = model.layout;
@@ -1112,12 +1101,22 @@ fn tube_files(
 
 pub fn run(a: VerifyArgs) -> CliResult {
     let t0 = Instant::now();
-    check_distinct(&[
-        ("--cex-csv", &a.cex_csv),
-        ("--cex-plot", &a.cex_plot),
-        ("--tube-csv", &a.tube_csv),
-        ("--tube-plot", &a.tube_plot),
-    ])?;
+    let mut inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
+        .map(|p| ("scenario file", p))
+        .into_iter()
+        .collect();
+    if let Some(p) = &a.properties {
+        inputs.push(("--properties file", p));
+    }
+    outputs::check(
+        &inputs,
+        &outputs::given(&[
+            ("--cex-csv", &a.cex_csv, false),
+            ("--cex-plot", &a.cex_plot, true),
+            ("--tube-csv", &a.tube_csv, false),
+            ("--tube-plot", &a.tube_plot, true),
+        ]),
+    )?;
     let model = load(&a.scenario, &[])?;
     let lib = library(&model, a.properties.as_deref())?;
     let props = properties(&a, &model, &lib)?;

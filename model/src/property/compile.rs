@@ -171,6 +171,7 @@ pub struct Property {
     pub(crate) h: f64,
     pub(crate) steps: usize,
     outputs: usize,
+    cut: Vec<PropertyError>,
 }
 
 impl Property {
@@ -191,6 +192,13 @@ impl Property {
 
     pub fn atoms(&self) -> &[Atom] {
         &self.atoms
+    }
+
+    /// Windows that reach past the horizon and are cut there, located like
+    /// errors (`always[0, 1000]` on a 100 s run). The semantics cuts them; a
+    /// caller that takes formulas from users should refuse them.
+    pub fn cut_windows(&self) -> &[PropertyError] {
+        &self.cut
     }
 
     /// Steps of the run the windows were compiled for (the model's `steps`).
@@ -356,6 +364,8 @@ fn compile(
         stack: name.iter().cloned().collect(),
         text: text.clone(),
         prop: name.clone(),
+        offset: 0.0,
+        cut: Vec::new(),
     };
     c.compile(&formula, true)?;
     Ok(Property {
@@ -367,6 +377,7 @@ fn compile(
         h: m.h,
         steps: m.steps,
         outputs: m.layout.len(),
+        cut: c.cut,
     })
 }
 
@@ -399,6 +410,11 @@ struct Compiler<'a> {
     /// The text positions refer to, and whose property it is.
     text: String,
     prop: Option<String>,
+    /// Earliest time (s) at which the formula being compiled is evaluated:
+    /// the sum of the enclosing windows' starts.
+    offset: f64,
+    /// Windows cut at the horizon (see [`Property::cut_windows`]).
+    cut: Vec<PropertyError>,
 }
 
 type Help = (String, Option<String>);
@@ -446,7 +462,12 @@ impl Compiler<'_> {
             }
             Formula::Always(w, b) | Formula::Eventually(w, b) => {
                 let (a, bb) = self.window(w)?;
-                let body = self.compile(b, positive)?;
+                self.note_cut(w);
+                let saved = self.offset;
+                self.offset += w.as_ref().map_or(0.0, |w| w.from);
+                let body = self.compile(b, positive);
+                self.offset = saved;
+                let body = body?;
                 if matches!(f, Formula::Always(..)) == positive {
                     self.push(Node::Always { a, b: bb, body })
                 } else {
@@ -456,6 +477,44 @@ impl Compiler<'_> {
             Formula::Cmp(c) => self.comparison(c, positive)?,
             Formula::Name(n, pos) => self.reference(n, *pos, positive)?,
         })
+    }
+
+    /// Records a window whose end, from the earliest step it is evaluated at,
+    /// lies past the horizon.
+    fn note_cut(&mut self, w: &Option<Window>) {
+        let Some(w) = w else { return };
+        let Some(to) = w.to else { return };
+        let horizon = self.m.time(self.m.steps);
+        let end = self.offset + to;
+        if end <= horizon + STEP_TOLERANCE * self.m.h {
+            return;
+        }
+        let within = horizon - self.offset;
+        let message = if self.offset > 0.0 {
+            format!(
+                "the window {w} ends {} s after the enclosing windows start, at {} s, past the horizon T = {} s (it would be cut there)",
+                fmt_num(to),
+                fmt_num(end),
+                fmt_num(horizon)
+            )
+        } else {
+            format!(
+                "the window {w} ends past the horizon T = {} s (it would be cut there)",
+                fmt_num(horizon)
+            )
+        };
+        let help = if within >= w.from {
+            format!(
+                "end it at {} s at most, e.g. [{}, {}], or lengthen the run (--set T=...)",
+                fmt_num(within),
+                fmt_num(w.from),
+                fmt_num(within)
+            )
+        } else {
+            "the enclosing windows start too late for it; shorten them, or lengthen the run (--set T=...)".to_string()
+        };
+        let e = self.err(w.pos, (message, Some(help)));
+        self.cut.push(e);
     }
 
     /// A step window `[a, b]`: the grid steps whose time lies in `[from, to]`.
