@@ -333,6 +333,7 @@ pub fn load(
         ranges.push(start..start + value.len());
     }
     let mut root = DeTable::parse(&arena[..text.len()]).map_err(|e| toml_error(&map, e))?;
+    check_aliases(&map, root.get_ref())?;
     for ((key, _), r) in overrides.iter().zip(ranges) {
         apply_override(&map, root.get_mut(), key, &arena[r.clone()], r)?;
     }
@@ -546,6 +547,49 @@ fn shift<'a>(v: &mut Spanned<DeValue<'a>>, base: usize) {
 }
 
 const ALIASES: [(&str, &str); 2] = [("horizon", "T"), ("start", "attack_time")];
+
+/// A field given under both its names (`T` and `horizon`, `attack_time` and
+/// `start`): serde would say "duplicate field `T`" at 1:1; name both, with their lines.
+fn check_aliases(map: &SourceMap, root: &DeTable) -> Result<(), ScenarioError> {
+    let line = |span: Range<usize>| match map.origin(Some(span)) {
+        Origin::File { line, .. } => format!("line {line}"),
+        _ => "an override".to_string(),
+    };
+    let check = |table: &DeTable, prefix: &str| -> Result<(), ScenarioError> {
+        for (alias, name) in ALIASES {
+            let find = |k: &str| table.iter().find(|(key, _)| key.get_ref().as_ref() == k);
+            if let (Some((ka, _)), Some((kn, _))) = (find(alias), find(name)) {
+                let (first, second) = if ka.span().start < kn.span().start {
+                    ((alias, ka.span()), (name, kn.span()))
+                } else {
+                    ((name, kn.span()), (alias, ka.span()))
+                };
+                return Err(map.error(
+                    Some(second.1.clone()),
+                    None,
+                    format!(
+                        "both `{prefix}{}` ({}) and `{prefix}{}` ({}) are given; `{alias}` is another name for `{name}`",
+                        first.0,
+                        line(first.1),
+                        second.0,
+                        line(second.1)
+                    ),
+                    Some(format!("keep one of them (`{name}`)")),
+                ));
+            }
+        }
+        Ok(())
+    };
+    check(root, "")?;
+    if let Some(attacks) = root.get("attack").and_then(|a| a.get_ref().as_array()) {
+        for a in attacks.iter() {
+            if let Some(t) = a.get_ref().as_table() {
+                check(t, "attack.")?;
+            }
+        }
+    }
+    Ok(())
+}
 
 fn apply_override<'a>(
     map: &SourceMap,

@@ -46,11 +46,34 @@ impl CliError {
 
 impl From<platoon_model::ScenarioError> for CliError {
     fn from(e: platoon_model::ScenarioError) -> Self {
-        let help = e.help.clone();
+        let mut help = e.help.clone();
         let mut e = e;
         e.help = None;
-        CliError::input(e.to_string(), help)
+        let mut message = e.to_string();
+        // A huge `--set` key is shown shortened, not echoed in full.
+        if let platoon_model::Origin::Set { key } = &e.origin {
+            let parts = std::iter::once(key.as_str()).chain(key.split('.'));
+            for long in parts.filter(|p| p.chars().count() > MAX_ECHO) {
+                let short = shorten(long);
+                message = message.replace(long, &short);
+                help = help.map(|h| h.replace(long, &short));
+            }
+        }
+        CliError::input(message, help)
     }
+}
+
+/// Longest user text echoed in full in a message.
+const MAX_ECHO: usize = 60;
+
+/// `aaaa…(100000 characters)`: the start of a long text and its length.
+pub fn shorten(s: &str) -> String {
+    let n = s.chars().count();
+    if n <= MAX_ECHO {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(40).collect();
+    format!("{head}…({n} characters)")
 }
 
 impl From<platoon_sim::SimError> for CliError {
@@ -132,7 +155,7 @@ pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, CliError> {
         .map(|s| match s.split_once('=') {
             Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
             _ => Err(CliError::input(
-                format!("--set {s}: expected KEY=VALUE"),
+                format!("--set {}: expected KEY=VALUE", shorten(s)),
                 Some("e.g. --set attack1.value=14".to_string()),
             )),
         })

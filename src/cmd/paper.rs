@@ -4,18 +4,20 @@
 //! long after the attack started, broken platoon or not; and the certified
 //! crash threshold of the cell.
 
+use super::outputs::{bad_path, written};
 use super::print_stdout;
-use super::{CliError, CliResult, EXIT_OK, EXIT_UNKNOWN};
+use super::threshold::{check_eps, decimals};
+use super::{CliError, CliResult, EXIT_FAILURE, EXIT_INPUT, EXIT_OK, EXIT_UNKNOWN};
 use crate::cli::Format;
 use clap::{Args, ValueEnum};
 use platoon_model::Model;
 use platoon_reach::threshold::{
-    threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+    default_max, threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
 };
 use platoon_sim::export;
 use rayon::prelude::*;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
@@ -29,14 +31,19 @@ pub enum Semantics {
 
 #[derive(Args, Debug)]
 pub struct PaperArgs {
-    /// Folder for paper.json and one SVG figure per cell.
-    #[arg(long, value_name = "DIR", default_value = "paper-results")]
-    pub out: PathBuf,
+    /// Folder for paper.json and one SVG figure per cell [default: paper-results
+    /// for the authors' semantics, paper-results-synchronous for the synchronous one].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Replace the results of a study on the other semantics in --out.
+    #[arg(long)]
+    pub force: bool,
     /// Master semantics of the study.
     #[arg(long, value_enum, default_value_t)]
     pub semantics: Semantics,
-    /// Width of the certified threshold brackets.
-    #[arg(long, value_name = "E", default_value_t = 1e-3)]
+    /// Width of the certified threshold brackets (at least 64 ulps of the widest
+    /// search range, 100 m: 1.43e-12).
+    #[arg(long, value_name = "E", default_value_t = 1e-3, allow_negative_numbers = true)]
     pub eps: f64,
     /// `text`: a Markdown table; `json`: the paper.json document, and nothing else on stdout.
     #[arg(long, value_enum, default_value_t)]
@@ -94,13 +101,13 @@ pub struct Cell {
     study: String,
 }
 
-fn cell(
-    signal: &'static str,
-    sign: &'static str,
-    kind: &'static str,
+/// The bundled scenario of a cell, on the study's semantics.
+fn cell_model(
+    signal: &str,
+    sign: &str,
+    kind: &str,
     sem: Semantics,
-    eps: f64,
-) -> Result<Cell, CliError> {
+) -> Result<(String, Model), CliError> {
     let name = format!("paper/{signal}-{sign}-{kind}");
     let (_, text) = crate::specs::bundled(&name)
         .ok_or_else(|| CliError::other(format!("bundled scenario {name} is missing")))?;
@@ -108,7 +115,57 @@ fn cell(
         Semantics::Authors => vec![],
         Semantics::Synchronous => vec![("master".to_string(), "\"synchronous\"".to_string())],
     };
-    let model: Model = platoon_model::load(&format!("bundled:{name}"), text, &sets)?;
+    let model = platoon_model::load(&format!("bundled:{name}"), text, &sets)?;
+    Ok((name, model))
+}
+
+/// The widest threshold search range of the 12 cells (the bound for --eps).
+fn widest_range(sem: Semantics) -> Result<f64, CliError> {
+    CELLS.iter().try_fold(0.0f64, |w, &(sig, sign, kind)| {
+        let (_, m) = cell_model(sig, sign, kind, sem)?;
+        Ok(w.max(default_max(&m, 0)))
+    })
+}
+
+/// The folder of the results: --out, else one per semantics.
+fn out_dir(a: &PaperArgs) -> PathBuf {
+    a.out.clone().unwrap_or_else(|| {
+        PathBuf::from(match a.semantics {
+            Semantics::Authors => "paper-results",
+            Semantics::Synchronous => "paper-results-synchronous",
+        })
+    })
+}
+
+/// Refuses to replace the results of a study on other semantics without --force.
+fn check_previous(dir: &Path, semantics: &str, force: bool) -> Result<(), CliError> {
+    let file = dir.join("paper.json");
+    let Ok(text) = std::fs::read_to_string(&file) else {
+        return Ok(());
+    };
+    let previous = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v[0]["semantics"].as_str().map(str::to_string));
+    match previous {
+        Some(p) if p != semantics && !force => Err(CliError::input(
+            format!(
+                "{}: holds the results of a study on other semantics ({p}); this run would replace them",
+                file.display()
+            ),
+            Some("give another --out DIR, or --force to replace them".to_string()),
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn cell(
+    signal: &'static str,
+    sign: &'static str,
+    kind: &'static str,
+    sem: Semantics,
+    eps: f64,
+) -> Result<Cell, CliError> {
+    let (name, model) = cell_model(signal, sign, kind, sem)?;
     let probe = model.param(platoon_model::ParamId::AttackValue(0)).lo();
     let (trace, summary) = platoon_sim::record(&model, false)?;
     let property = platoon_model::property::resolve("no-collision", &model)
@@ -205,11 +262,12 @@ fn table(cells: &[Cell], sem: Semantics, eps: f64, elapsed: f64) -> String {
     s += "| attacked signal | sign | kind | probe value | collision | cars | after attack (s) | broken | certified threshold [safe, unsafe] |\n";
     s += "|---|---|---|---:|---|---|---:|---|---|\n";
     for c in cells {
+        let d = decimals(eps);
         let thr = match (c.threshold_outcome, c.threshold) {
-            ("CERTIFIED", Some(b)) => format!("[{:.4}, {:.4}]", b.safe, b.unsafe_),
+            ("CERTIFIED", Some(b)) => format!("[{:.d$}, {:.d$}]", b.safe, b.unsafe_),
             ("PROVED", _) => format!("none up to {}", c.threshold_max),
             ("REFUTED", _) => "0 (collides without attack)".into(),
-            (_, Some(b)) => format!("UNKNOWN in [{:.4}, {:.4}]", b.safe, b.unsafe_),
+            (_, Some(b)) => format!("UNKNOWN in [{:.d$}, {:.d$}]", b.safe, b.unsafe_),
             _ => "UNKNOWN".into(),
         };
         s += &format!(
@@ -237,28 +295,27 @@ pub fn run(a: PaperArgs) -> CliResult {
             None,
         ));
     }
+    check_eps("--eps", a.eps, widest_range(a.semantics)?, "")?;
+    let out = out_dir(&a);
+    let (_, first) = cell_model(CELLS[0].0, CELLS[0].1, CELLS[0].2, a.semantics)?;
+    check_previous(&out, &first.semantics_line(), a.force)?;
     let t0 = Instant::now();
     let cells: Vec<Cell> = CELLS
         .par_iter()
         .map(|&(sig, sign, kind)| cell(sig, sign, kind, a.semantics, a.eps))
         .collect::<Result<_, _>>()?;
     let elapsed = t0.elapsed().as_secs_f64() * 1e3;
-    std::fs::create_dir_all(&a.out).map_err(|e| {
-        CliError::other(format!(
-            "{}: cannot create the folder: {e}",
-            a.out.display()
-        ))
+    std::fs::create_dir_all(&out).map_err(|e| CliError {
+        code: if bad_path(&e) { EXIT_INPUT } else { EXIT_FAILURE },
+        message: format!("{}: cannot create the folder: {e}", out.display()),
+        help: None,
     })?;
     let json =
         serde_json::to_string_pretty(&cells).map_err(|e| CliError::other(e.to_string()))? + "\n";
-    export::write_atomic(&a.out.join("paper.json"), json.as_bytes())
-        .map_err(|e| CliError::other(e.to_string()))?;
+    written(export::write_atomic(&out.join("paper.json"), json.as_bytes()))?;
     for c in &cells {
-        let file = a
-            .out
-            .join(format!("{}-{}-{}.svg", c.signal, c.sign, c.kind));
-        export::write_atomic(&file, c.figure.as_bytes())
-            .map_err(|e| CliError::other(e.to_string()))?;
+        let file = out.join(format!("{}-{}-{}.svg", c.signal, c.sign, c.kind));
+        written(export::write_atomic(&file, c.figure.as_bytes()))?;
     }
     match a.format {
         Format::Json => print_stdout(&json)?,
@@ -266,7 +323,7 @@ pub fn run(a: PaperArgs) -> CliResult {
             print_stdout(&table(&cells, a.semantics, a.eps, elapsed))?;
             print_stdout(&format!(
                 "Wrote {} and 12 figures.\n",
-                a.out.join("paper.json").display()
+                out.join("paper.json").display()
             ))?;
         }
     }

@@ -104,7 +104,8 @@ fn round_up(x: f64) -> f64 {
 }
 
 /// Refuses an eps the arithmetic cannot separate over the search range `[0, max]`.
-pub fn check_eps(flag: &str, eps: f64, max: f64) -> Result<(), CliError> {
+/// `narrow` says how to narrow the range, where the command can.
+pub fn check_eps(flag: &str, eps: f64, max: f64, narrow: &str) -> Result<(), CliError> {
     let min = min_eps(max);
     if eps >= min {
         return Ok(());
@@ -114,9 +115,7 @@ pub fn check_eps(flag: &str, eps: f64, max: f64) -> Result<(), CliError> {
         format!(
             "{flag} {eps:e}: f64 arithmetic cannot separate values that close over the search range [0, {max}] (the search would not end); the smallest accepted is {smallest:.2e}"
         ),
-        Some(format!(
-            "give {flag} {smallest:.2e} or more, or narrow the range with --max"
-        )),
+        Some(format!("give {flag} {smallest:.2e} or more{narrow}")),
     ))
 }
 
@@ -163,7 +162,12 @@ fn compute(
     opts: &ThresholdOptions,
 ) -> Result<(ThresholdReport, Property), CliError> {
     let j = attack_index(m, a.attack.as_deref())?;
-    check_eps("--eps", a.eps, a.max.unwrap_or_else(|| default_max(m, j)))?;
+    check_eps(
+        "--eps",
+        a.eps,
+        a.max.unwrap_or_else(|| default_max(m, j)),
+        ", or narrow the range with --max",
+    )?;
     let property = platoon_model::property::resolve(&a.property, m)
         .map_err(|e| CliError::input(e.to_string(), None))?;
     super::refuse_cut_windows(&property)?;
