@@ -34,22 +34,61 @@ pub struct ScenarioArgs {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Simulate a scenario: trace, collisions, metrics (exit 10 when cars collide).
+    ///
+    /// Exit codes: 0 no collision and every property holds; 10 a collision or a
+    /// property violated (a run whose gap becomes -inf collided: 10, with the
+    /// divergence noted); 2 usage or input error; 1 other failure (the run left
+    /// the range of f64 without a collision).
+    #[command(after_help = AFTER_HELP)]
     Simulate(crate::cmd::simulate::SimulateArgs),
     /// Simulate the cartesian product of parameter values, in parallel.
+    ///
+    /// Exit codes: 0 no run collides; 10 a run collides; 2 usage or input error;
+    /// 1 other failure.
+    #[command(after_help = AFTER_HELP)]
     Sweep(crate::cmd::sweep::SweepArgs),
     /// Prove or refute collision-freedom (and other properties) for every value in the scenario's ranges.
+    ///
+    /// Exit codes: 0 every property PROVED; 10 a property REFUTED (with a
+    /// replayed counterexample); 5 UNKNOWN (and none refuted); 2 usage or input
+    /// error; 1 other failure (also an internal soundness check that failed).
+    #[command(after_help = AFTER_HELP)]
     Verify(crate::cmd::verify::VerifyArgs),
     /// Certified attack threshold: the smallest attack value that can make a property fail.
+    ///
+    /// Exit codes: 0 CERTIFIED, or PROVED up to --max (no threshold); 10 the
+    /// property fails without attack; 5 UNKNOWN (bracket wider than --eps); with
+    /// --vary the worst point decides (10, then 5, then 0); 2 usage or input
+    /// error; 1 other failure.
+    #[command(after_help = AFTER_HELP)]
     Threshold(crate::cmd::threshold::ThresholdArgs),
     /// Redo the paper's Section 4 study: 12 attack cells, collisions, certified thresholds.
+    ///
+    /// Exit codes: 0 every cell's threshold decided; 5 a threshold UNKNOWN; 2
+    /// usage or input error (also results of the other semantics in --out,
+    /// without --force); 1 other failure.
+    #[command(after_help = AFTER_HELP)]
     Paper(crate::cmd::paper::PaperArgs),
     /// Export attack automata, units or whole scenarios as FMI 2.0 Co-Simulation FMUs.
+    ///
+    /// Exit codes: 0 written; 2 usage or input error; 1 other failure (e.g. the
+    /// FMI library is not found).
+    #[command(after_help = AFTER_HELP)]
     Fmu(crate::cmd::fmu::FmuArgs),
     /// Run an INTO-CPS multi-model of FMUs with a Maestro-like Jacobi master (and our attacks).
+    ///
+    /// Exit codes: 0 the co-simulation ran to its end; 2 usage or input error
+    /// (also an FMU that fails); 1 other failure.
+    #[command(after_help = AFTER_HELP)]
     Cosim(crate::cmd::cosim::CosimArgs),
     /// List the bundled scenarios, or print one.
+    ///
+    /// Exit codes: 0 listed or printed; 2 no such bundled scenario.
     Specs(SpecsArgs),
 }
+
+/// What every writing subcommand's help ends with.
+const AFTER_HELP: &str = "Outputs: written atomically (a temporary file, then a rename; an existing file keeps its mode; a file in a folder that takes no new file is written in place), never onto an input file (refused with exit 2), figures as .svg only. An output that cannot be written exits with 2 when its path cannot be used (missing folder, no permission, a directory) and with 1 when writing fails midway (disk full, I/O error). SIGINT/SIGTERM remove the temporary files and exit with 130/143. A closed stdout (`| head`) ends the output quietly.";
 
 #[derive(Args, Debug)]
 pub struct SpecsArgs {

@@ -323,6 +323,10 @@ impl Sink for Count {
 }
 
 pub fn run(a: CosimArgs) -> CliResult {
+    super::outputs::check_inputs(
+        &[("multi-model", Some(&a.mm)), ("--coe file", a.coe.as_ref())],
+        &[("--csv", &a.csv, false)],
+    )?;
     let text = read(&a.mm, "multi-model")?;
     let what = a.mm.display().to_string();
     let mm = MultiModel::parse(&text, &what).map_err(input)?;

@@ -135,6 +135,11 @@ pub fn run(a: FmuArgs) -> CliResult {
             write(&spec, &out)
         }
         FmuCommand::Platoon { scenario, out } => {
+            let input = super::scenario_file(&scenario.scenario).map(PathBuf::from);
+            super::outputs::check_inputs(
+                &[("scenario file", input.as_ref())],
+                &[("--out", &Some(out.out.clone()), false)],
+            )?;
             // Load once here so that a bad scenario fails now, with locations.
             let model = load(&scenario, &[])?;
             platoon_sim::point_instance(&model)?;

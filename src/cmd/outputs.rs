@@ -10,32 +10,12 @@ use platoon_sim::export::WriteError;
 use std::io;
 use std::path::{Path, PathBuf};
 
-/// The rule printed in every `--help` and in the README.
-pub const EXIT_CODES_OUTPUT: &str = "An output that cannot be written exits with 2 when its path cannot be used (missing folder, no permission, a directory) and with 1 when writing fails midway (disk full, I/O error). An output onto an input file is refused with 2.";
-
 /// A file a command writes: the flag that names it, and whether it is a figure.
 #[derive(Clone, Copy, Debug)]
 pub struct Output<'a> {
     pub flag: &'static str,
     pub path: &'a Path,
     pub svg: bool,
-}
-
-impl<'a> Output<'a> {
-    pub fn file(flag: &'static str, path: &'a Path) -> Self {
-        Output {
-            flag,
-            path,
-            svg: false,
-        }
-    }
-    pub fn figure(flag: &'static str, path: &'a Path) -> Self {
-        Output {
-            flag,
-            path,
-            svg: true,
-        }
-    }
 }
 
 /// The outputs given, from optional flags.
@@ -108,6 +88,18 @@ pub fn check(inputs: &[(&str, &Path)], outputs: &[Output]) -> Result<(), CliErro
         }
     }
     Ok(())
+}
+
+/// [`check`] from optional inputs and optional output flags `(flag, path, is a figure)`.
+pub fn check_inputs(
+    inputs: &[(&str, Option<&PathBuf>)],
+    flags: &[(&'static str, &Option<PathBuf>, bool)],
+) -> Result<(), CliError> {
+    let inputs: Vec<(&str, &Path)> = inputs
+        .iter()
+        .filter_map(|(what, p)| p.map(|p| (*what, p.as_path())))
+        .collect();
+    check(&inputs, &given(flags))
 }
 
 /// Figures are SVG: a `.png` would hold SVG text under a PNG name.
@@ -202,13 +194,20 @@ mod tests {
         ));
     }
 
+    fn out(flag: &'static str, path: &str, svg: bool) -> Output<'_> {
+        Output {
+            flag,
+            path: Path::new(path),
+            svg,
+        }
+    }
+
     #[test]
     fn figures_must_be_svg() {
-        let p = Path::new("map.png");
-        let e = check(&[], &[Output::figure("--plot", p)]).unwrap_err();
+        let e = check(&[], &[out("--plot", "map.png", true)]).unwrap_err();
         assert_eq!(e.code, EXIT_INPUT);
         assert!(e.help.unwrap().contains("map.svg"));
-        assert!(check(&[], &[Output::figure("--plot", Path::new("m.SVG"))]).is_ok());
-        assert!(check(&[], &[Output::file("--csv", p)]).is_ok());
+        assert!(check(&[], &[out("--plot", "m.SVG", true)]).is_ok());
+        assert!(check(&[], &[out("--csv", "map.png", false)]).is_ok());
     }
 }

@@ -43,7 +43,12 @@ pub struct PaperArgs {
     pub semantics: Semantics,
     /// Width of the certified threshold brackets (at least 64 ulps of the widest
     /// search range, 100 m: 1.43e-12).
-    #[arg(long, value_name = "E", default_value_t = 1e-3, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "E",
+        default_value_t = 1e-3,
+        allow_negative_numbers = true
+    )]
     pub eps: f64,
     /// `text`: a Markdown table; `json`: the paper.json document, and nothing else on stdout.
     #[arg(long, value_enum, default_value_t)]
@@ -306,13 +311,20 @@ pub fn run(a: PaperArgs) -> CliResult {
         .collect::<Result<_, _>>()?;
     let elapsed = t0.elapsed().as_secs_f64() * 1e3;
     std::fs::create_dir_all(&out).map_err(|e| CliError {
-        code: if bad_path(&e) { EXIT_INPUT } else { EXIT_FAILURE },
+        code: if bad_path(&e) {
+            EXIT_INPUT
+        } else {
+            EXIT_FAILURE
+        },
         message: format!("{}: cannot create the folder: {e}", out.display()),
         help: None,
     })?;
     let json =
         serde_json::to_string_pretty(&cells).map_err(|e| CliError::other(e.to_string()))? + "\n";
-    written(export::write_atomic(&out.join("paper.json"), json.as_bytes()))?;
+    written(export::write_atomic(
+        &out.join("paper.json"),
+        json.as_bytes(),
+    ))?;
     for c in &cells {
         let file = out.join(format!("{}-{}-{}.svg", c.signal, c.sign, c.kind));
         written(export::write_atomic(&file, c.figure.as_bytes()))?;

@@ -42,7 +42,9 @@ pub struct ThresholdArgs {
     /// The property that must hold (a built-in, a scenario property, or a formula).
     #[arg(long, value_name = "NAME|FORMULA", default_value = "no-collision")]
     pub property: String,
-    /// Largest width of the certified bracket [safe, unsafe].
+    /// Largest width of the certified bracket [safe, unsafe]; at least 64 ulps
+    /// of the search range's maximum (1.43e-13 for 10), below which f64
+    /// bisection cannot separate values.
     #[arg(
         long,
         value_name = "E",
@@ -62,6 +64,8 @@ pub struct ThresholdArgs {
     /// With --vary: the threshold against the varied key (line) or keys (heat map).
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+    /// `text` for people; `json` prints one JSON document (with --vary, an
+    /// array of rows) and nothing else on stdout.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }

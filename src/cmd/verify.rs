@@ -48,7 +48,7 @@ pub struct VerifyArgs {
         allow_negative_numbers = true
     )]
     pub max_splits: usize,
-    /// Give up with UNKNOWN after this many seconds per property.
+    /// Give up with UNKNOWN after this many seconds per property (default: no limit).
     #[arg(long, value_name = "SECONDS", value_parser = parse_timeout, allow_negative_numbers = true)]
     pub timeout: Option<f64>,
     /// Write the counterexample's trace (columns as `simulate --csv`).
