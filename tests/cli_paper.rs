@@ -96,7 +96,11 @@ fn paper_study_table_json_and_figures() {
             })
             .unwrap()
     };
-    // Known facts of the authors' model (see the README's table).
+    // Regression snapshot, not independent facts: these are the tool's own
+    // outputs for the authors' model (the README's table), pinned so that a
+    // change is noticed and explained. The independent checks are elsewhere:
+    // the Maestro CSVs (tests/cli_simulate.rs) and the analytic synchronous
+    // thresholds 6 / 1.2 / 15 (the next test).
     let sp = cell("speed-plus-permanent");
     assert_eq!(sp["cars"], serde_json::json!([0, 1]));
     assert_eq!(sp["time_after_attack"].as_f64(), Some(8.2));
@@ -153,7 +157,8 @@ fn synchronous_semantics_moves_the_thresholds_to_the_steady_state_values() {
             .as_f64()
             .unwrap()
     };
-    // Without co-simulation delays a permanent offset is a static shift of car1's
+    // Independent facts (derived by hand from the control law, not from the tool):
+    // without co-simulation delays a permanent offset is a static shift of car1's
     // (or car2's) equilibrium gap: d = 15 m is eaten by a speed offset of
     // d a5 / a4 = 6 m/s, an acceleration offset of d a5 / a1 = 1.2 m/s^2, a position offset of d.
     assert!((safe("speed-plus-permanent") - 6.0).abs() < 2e-3);

@@ -16,7 +16,12 @@ fn col(header: &[String], name: &str) -> usize {
 /// For REFUTED: who hit whom, and when (s).
 type Hit = Option<(&'static str, f64)>;
 
-/// (cell, box, expected verdict, hit).
+/// (cell, box, expected verdict, hit). A regression snapshot: the verdicts,
+/// cars and times are the tool's own outputs (cross-checked below against
+/// `platoon simulate`, the same code), pinned so that a change is noticed;
+/// they are not independent facts of the authors' model. The independent
+/// checks are the Maestro CSVs (tests/cli_simulate.rs) and the analytic
+/// synchronous thresholds (tests/cli_paper.rs).
 const CELLS: [(&str, &str, &str, Hit); 12] = [
     (
         "speed-plus-permanent",

@@ -364,7 +364,7 @@ fn compile(
         stack: name.iter().cloned().collect(),
         text: text.clone(),
         prop: name.clone(),
-        offset: 0.0,
+        offset: Some(0.0),
         cut: Vec::new(),
     };
     c.compile(&formula, true)?;
@@ -410,9 +410,10 @@ struct Compiler<'a> {
     /// The text positions refer to, and whose property it is.
     text: String,
     prop: Option<String>,
-    /// Earliest time (s) at which the formula being compiled is evaluated:
-    /// the sum of the enclosing windows' starts.
-    offset: f64,
+    /// Latest time (s) at which the formula being compiled is evaluated: the
+    /// sum of the enclosing windows' ends; None inside an unbounded window
+    /// (`always φ` runs to the end of the trace: windows in it are cut there by design).
+    offset: Option<f64>,
     /// Windows cut at the horizon (see [`Property::cut_windows`]).
     cut: Vec<PropertyError>,
 }
@@ -464,7 +465,10 @@ impl Compiler<'_> {
                 let (a, bb) = self.window(w)?;
                 self.note_cut(w);
                 let saved = self.offset;
-                self.offset += w.as_ref().map_or(0.0, |w| w.from);
+                self.offset = match (self.offset, w) {
+                    (Some(o), Some(Window { to: Some(to), .. })) => Some(o + to),
+                    _ => None,
+                };
                 let body = self.compile(b, positive);
                 self.offset = saved;
                 let body = body?;
@@ -479,21 +483,23 @@ impl Compiler<'_> {
         })
     }
 
-    /// Records a window whose end, from the earliest step it is evaluated at,
-    /// lies past the horizon.
+    /// Records a window that reaches past the horizon from the latest step it
+    /// is evaluated at.
     fn note_cut(&mut self, w: &Option<Window>) {
-        let Some(w) = w else { return };
+        let (Some(w), Some(offset)) = (w, self.offset) else {
+            return;
+        };
         let Some(to) = w.to else { return };
         let horizon = self.m.time(self.m.steps);
-        let end = self.offset + to;
+        let end = offset + to;
         if end <= horizon + STEP_TOLERANCE * self.m.h {
             return;
         }
-        let within = horizon - self.offset;
-        let message = if self.offset > 0.0 {
+        let within = horizon - offset;
+        let message = if offset > 0.0 {
             format!(
-                "the window {w} ends {} s after the enclosing windows start, at {} s, past the horizon T = {} s (it would be cut there)",
-                fmt_num(to),
+                "the window {w}, inside windows that reach {} s, ends at {} s, past the horizon T = {} s (it would be cut there)",
+                fmt_num(offset),
                 fmt_num(end),
                 fmt_num(horizon)
             )
@@ -511,7 +517,7 @@ impl Compiler<'_> {
                 fmt_num(within)
             )
         } else {
-            "the enclosing windows start too late for it; shorten them, or lengthen the run (--set T=...)".to_string()
+            "the enclosing windows end too late for it; shorten them, or lengthen the run (--set T=...)".to_string()
         };
         let e = self.err(w.pos, (message, Some(help)));
         self.cut.push(e);
