@@ -296,12 +296,16 @@ fn stop_at_collision_ends_the_csv_at_the_collision_row() {
 }
 
 #[test]
-fn unwritable_output_is_exit_1_naming_the_file() {
+fn unwritable_output_is_exit_2_for_a_bad_path_and_1_for_a_failed_write() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("no-such-dir").join("t.csv");
     let out = platoon(&["simulate", "paper/nominal", "--csv", path_arg(&bad)]);
-    assert_eq!(out.code, 1);
+    assert_eq!(out.code, 2);
     assert!(out.stderr.contains(path_arg(&bad)), "{}", out.stderr);
+    // A device that is full: the path is fine, the write fails midway.
+    let out = platoon(&["simulate", "paper/nominal", "--csv", "/dev/full"]);
+    assert_eq!(out.code, 1, "{}", out.stderr);
+    assert!(out.stderr.contains("/dev/full"), "{}", out.stderr);
 }
 
 fn sweep_json(args: &[&str]) -> (i32, Vec<Value>) {
