@@ -194,7 +194,7 @@ mod tests {
         ));
     }
 
-    fn out(flag: &'static str, path: &str, svg: bool) -> Output<'_> {
+    fn out<'a>(flag: &'static str, path: &'a str, svg: bool) -> Output<'a> {
         Output {
             flag,
             path: Path::new(path),
