@@ -316,6 +316,7 @@ fn legend_row(
     area: &DrawingArea<SVGBackend, Shift>,
     domain: &str,
     attack_start: Option<f64>,
+    each_step: bool,
 ) -> Result<(), PlotError> {
     let y = HEADER as i32 - 16;
     let font = (FONT, 14).into_font().color(&BLACK);
@@ -354,7 +355,11 @@ fn legend_row(
     item(
         &mut x,
         &line(SAMPLE.mix(0.7), 1),
-        "simulated: corners (random each-step values at their bounds)".into(),
+        if each_step {
+            "simulated: corners (random each-step values at their bounds)".into()
+        } else {
+            "simulated: corners of the box".into()
+        },
     )?;
     item(
         &mut x,
@@ -467,7 +472,9 @@ pub fn tube_svg(
             (12, 36),
             (FONT, 13).into_font().color(&BLACK.mix(0.7)),
         ))?;
-        legend_row(&top, table.domain, attack_start)?;
+        let each_step =
+            (model.attacks.iter()).any(|a| matches!(a.value, AttackValue::EachStep(..)));
+        legend_row(&top, table.domain, attack_start, each_step)?;
         let areas = body.split_evenly((rows.len(), 3));
         for (area, p) in areas.iter().zip(rows.iter().flatten()) {
             draw_panel(area, t, p, attack_start)?;

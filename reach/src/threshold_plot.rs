@@ -3,7 +3,7 @@
 //! paper leaves as future work.
 
 use crate::threshold::{ThresholdOutcome, ThresholdReport};
-use platoon_sim::plot::{cell_edges, sorted_distinct};
+use platoon_sim::plot::{cell_edges, key_desc, sorted_distinct};
 use plotters::prelude::*;
 
 const FONT: &str = "sans-serif";
@@ -89,8 +89,11 @@ fn line(
             .map_err(err)?;
         chart
             .configure_mesh()
-            .x_desc(key)
-            .y_desc("|attack value| at which the property can fail")
+            .x_desc(key_desc(key))
+            .y_desc(format!(
+                "|attack value| at which the property can fail ({})",
+                reports.first().map_or("", value_unit)
+            ))
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
             .draw()
@@ -148,6 +151,20 @@ fn line(
     Ok(svg)
 }
 
+/// The unit of an attack value, from the port it alters (`x.. ` m, `v..` m/s, `acc..` m/s²).
+fn value_unit(r: &ThresholdReport) -> &'static str {
+    let port = r.connection.rsplit('.').next().unwrap_or("");
+    if port.starts_with('v') {
+        "m/s"
+    } else if port.starts_with("acc") {
+        "m/s²"
+    } else if port.starts_with('x') {
+        "m"
+    } else {
+        "unit of the attacked signal"
+    }
+}
+
 /// White (0) to blue (the largest threshold): darker is safer.
 fn shade(t: f64, max: f64) -> RGBColor {
     let f = if max > 0.0 {
@@ -195,7 +212,8 @@ fn heat(
                 (FONT, 13),
             ))
             .map_err(err)?;
-        let mut chart = ChartBuilder::on(&body)
+        let (main, bar) = body.split_horizontally(1100 - 170);
+        let mut chart = ChartBuilder::on(&main)
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(72)
@@ -204,8 +222,8 @@ fn heat(
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(keys[0].as_str())
-            .y_desc(keys[1].as_str())
+            .x_desc(key_desc(&keys[0]))
+            .y_desc(key_desc(&keys[1]))
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
             .draw()
@@ -239,7 +257,41 @@ fn heat(
                 )
                 .map_err(err)?;
         }
+        colour_bar(&bar, max, reports.first().map_or("", value_unit))?;
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+/// The scale of the heat map: proved-safe |value| from 0 to `max`.
+fn colour_bar(
+    area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    max: f64,
+    unit: &str,
+) -> Result<(), String> {
+    let top = if max > 0.0 { max } else { 1.0 };
+    let mut cb = ChartBuilder::on(area)
+        .margin_top(20)
+        .margin_bottom(56)
+        .margin_right(90)
+        .y_label_area_size(0)
+        .right_y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, 0.0..top)
+        .map_err(err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(format!("proved-safe |value| ({unit})"))
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 16))
+        .draw()
+        .map_err(err)?;
+    let steps = 120;
+    cb.draw_series((0..steps).map(|k| {
+        let a = top * k as f64 / steps as f64;
+        let b = top * (k + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], shade((a + b) / 2.0, max).filled())
+    }))
+    .map_err(err)?;
+    Ok(())
 }

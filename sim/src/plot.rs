@@ -531,6 +531,24 @@ pub fn sorted_distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
+/// A varied key with its unit, for axis labels: `gains.wn (rad/s)`. Keys
+/// whose unit depends on the scenario (an attack's `value`) stay bare.
+pub fn key_desc(key: &str) -> String {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let unit = match last {
+        "x0" | "d" | "length" | "tolerance" => "m",
+        "v0" => "m/s",
+        "h" | "T" | "horizon" | "attack_time" | "start" | "period" | "end" | "window" => "s",
+        "wn" => "rad/s",
+        "frequency" => "Hz",
+        "amplitude" | "offset" | "accel" | "accel_min" | "accel_max" => "m/s²",
+        "phase" => "rad",
+        "C1" | "xi" | "a1" | "a2" => "dimensionless",
+        _ => return key.to_string(),
+    };
+    format!("{key} ({unit})")
+}
+
 /// Minimum gap against the varied value(s): a line for one key, a heat map for two.
 pub fn sweep_svg(sweep: &Sweep, scenario: &str) -> Result<String, PlotError> {
     match sweep.keys.len() {
@@ -575,7 +593,7 @@ fn sweep_line(sweep: &Sweep, scenario: &str) -> Result<String, PlotError> {
             .build_cartesian_2d(x0 - pad..x1 + pad, y0..y1)?;
         chart
             .configure_mesh()
-            .x_desc(key.as_str())
+            .x_desc(key_desc(key))
             .y_desc("minimum gap over the run (m)")
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
@@ -657,8 +675,8 @@ fn sweep_heat(sweep: &Sweep, scenario: &str) -> Result<String, PlotError> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(kx.as_str())
-            .y_desc(ky.as_str())
+            .x_desc(key_desc(kx))
+            .y_desc(key_desc(ky))
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 16))
             .draw()?;
@@ -720,6 +738,15 @@ fn sweep_heat(sweep: &Sweep, scenario: &str) -> Result<String, PlotError> {
 mod tests {
     use super::*;
     use crate::sweep::{Grid, SweepRow};
+
+    #[test]
+    fn axis_labels_carry_units() {
+        assert_eq!(key_desc("gains.wn"), "gains.wn (rad/s)");
+        assert_eq!(key_desc("car2.x0"), "car2.x0 (m)");
+        assert_eq!(key_desc("attack1.attack_time"), "attack1.attack_time (s)");
+        assert_eq!(key_desc("gains.C1"), "gains.C1 (dimensionless)");
+        assert_eq!(key_desc("attack1.value"), "attack1.value");
+    }
 
     #[test]
     fn decimation_keeps_extremes_and_ends() {
