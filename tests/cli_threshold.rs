@@ -99,6 +99,38 @@ fn a_violation_without_attack_names_the_property_atom_and_time() {
 }
 
 #[test]
+fn verify_and_simulate_never_print_a_negative_time_after_the_attack() {
+    let o = platoon(&[
+        "verify",
+        "paper/acceleration-plus-permanent",
+        "--property",
+        "always gap.car1 > 100",
+    ]);
+    assert_eq!(o.code, 10, "{}", o.stderr);
+    assert!(
+        o.stdout.contains("10 s before the attack started"),
+        "{}",
+        o.stdout
+    );
+    assert!(!o.stdout.contains("-10 s"), "{}", o.stdout);
+    // A collision before the attack starts (car1 starts inside the leader).
+    let o = platoon(&[
+        "simulate",
+        "paper/acceleration-plus-permanent",
+        "--set",
+        "car1.x0=37",
+        "--set",
+        "attack1.attack_time=90",
+    ]);
+    assert_eq!(o.code, 10, "{}", o.stderr);
+    assert!(
+        o.stdout.contains("s before the attack started"),
+        "{}",
+        o.stdout
+    );
+}
+
+#[test]
 fn a_collision_counterexample_still_says_who_hit_whom() {
     let o = platoon(&["threshold", "paper/acceleration-plus-permanent"]);
     assert_eq!(o.code, 0, "{}", o.stderr);

@@ -1,5 +1,12 @@
 //! The README's promises, checked: its scenario example loads, and the commands
 //! it shows run with the exit codes it says.
+//!
+//! The numbers compared here (the paper table's 5.8824 and 8.2 s, the cars
+//! involved, the heat map's counts) are the tool's own outputs pasted into the
+//! README: these tests keep the README a faithful snapshot of what the tool
+//! prints, they do not check the model against independent facts. Those
+//! independent checks are the authors' Maestro CSVs (tests/cli_simulate.rs)
+//! and the analytic synchronous thresholds 6 / 1.2 / 15 (tests/cli_paper.rs).
 
 use std::process::Command;
 
@@ -42,10 +49,76 @@ fn the_scenario_example_is_a_valid_scenario() {
     );
 }
 
+/// The README's text with line breaks as spaces (sentences wrap).
+fn flat(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 #[test]
-fn the_minimal_scenario_is_minimal() {
+fn the_minimal_scenario_is_minimal_and_said_not_to_be_the_authors() {
     let m = platoon_model::load("min.toml", "[followers]\ncount = 3\n", &[]).unwrap();
     assert_eq!((m.cars.len(), m.steps, m.h), (3, 1000, 0.1));
+    // Not the authors' setup, as the README says: f64 controllers, other starts.
+    let text = flat(&readme());
+    assert!(
+        text.contains("`[followers] count = 3` is a valid scenario, but not the authors' setup")
+    );
+    assert_eq!(m.precision.name(), "f64");
+    let nominal = std::process::Command::new(env!("CARGO_BIN_EXE_platoon"))
+        .args(["specs", "paper/nominal"])
+        .output()
+        .unwrap();
+    let nominal = String::from_utf8_lossy(&nominal.stdout);
+    assert!(nominal.contains("precision = \"f32-cacc\""), "{nominal}");
+    assert!(text.contains("An `[[attack]]` needs `on`, `attack_time` and `value`"));
+    let e = platoon_model::load(
+        "a.toml",
+        "[followers]\ncount = 3\n[[attack]]\non = \"car1.x -> cacc2.x_prec\"\nvalue = 1\n",
+        &[],
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("attack_time"), "{e}");
+}
+
+#[test]
+fn the_conformance_command_names_its_csv_file() {
+    let text = readme();
+    assert!(
+        !text.contains(".toml --csv`"),
+        "a --csv without a file name"
+    );
+    assert!(text.contains("`platoon simulate specs/conformance/<name>.toml --csv out.csv`"));
+}
+
+#[test]
+fn the_heat_map_example_says_what_it_prints() {
+    let text = flat(&readme());
+    let o = Command::new(env!("CARGO_BIN_EXE_platoon"))
+        .args([
+            "threshold",
+            "paper/acceleration-plus-permanent",
+            "--vary",
+            "gains.C1=0.1:0.9:0.1",
+            "--vary",
+            "gains.wn=0.1:0.5:0.1",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    let count = |outcome: &str| rows.iter().filter(|r| r["outcome"] == outcome).count();
+    let (c, p, u) = (count("certified"), count("no-violation"), count("unknown"));
+    assert_eq!(c + p + u, rows.len());
+    let claim = format!(
+        "Of the {} points, {c} are CERTIFIED, at {p} no value up to 10 m/s² makes cars collide (PROVED, drawn at the top of the colour bar), and at {u} the float32 controller's rounding",
+        rows.len()
+    );
+    assert!(text.contains(&claim), "README should say: {claim}");
+    let code = if u > 0 { 5 } else { 0 };
+    assert_eq!(o.status.code(), Some(code));
+    assert!(text.contains(&format!("so the command exits with {code}")));
 }
 
 #[test]

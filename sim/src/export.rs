@@ -333,6 +333,16 @@ pub fn clean_time(t: f64) -> f64 {
     }
 }
 
+/// "8.4 s after the attack started", or "10 s before the attack started" for a
+/// negative time after the attack (never a negative time).
+pub fn since_attack(after: f64) -> String {
+    if after >= 0.0 {
+        format!("{} s after the attack started", clean_time(after))
+    } else {
+        format!("{} s before the attack started", clean_time(-after))
+    }
+}
+
 /// The human-readable summary of a run (`simulate` without `--format json`).
 pub fn summary_text(model: &Model, s: &Summary) -> String {
     let mut o = String::new();
@@ -359,11 +369,10 @@ pub fn summary_text(model: &Model, s: &Summary) -> String {
     }
     match &s.collision {
         Some(c) => {
-            let after = match c.after_attack {
-                Some(a) if a >= 0.0 => format!(", {} s after the attack started", clean_time(a)),
-                Some(a) => format!(", {} s before the attack started", clean_time(-a)),
-                None => String::new(),
-            };
+            let after = c
+                .after_attack
+                .map(|a| format!(", {}", since_attack(a)))
+                .unwrap_or_default();
             let _ = writeln!(
                 o,
                 "collision  YES at t = {} s (step {}){after}: {} (gap {:.4} m)",

@@ -218,11 +218,9 @@ fn clean(t: f64) -> f64 {
 
 /// ", 8.4 s after the attack started"; before the start, no negative time.
 fn when(after_attack: Option<f64>) -> String {
-    match after_attack {
-        Some(t) if t >= 0.0 => format!(", {} s after the attack started", clean(t)),
-        Some(t) => format!(", {} s before the attack started", clean(-t)),
-        None => String::new(),
-    }
+    after_attack
+        .map(|t| format!(", {}", export::since_attack(t)))
+        .unwrap_or_default()
 }
 
 /// The property as users named it: its name, or the formula when it has none.

@@ -614,7 +614,7 @@ fn headline(model: &Model, v: &Verified) -> String {
                 .unwrap_or_else(|| "violated ".to_string());
             let after = c
                 .after_attack
-                .map(|x| format!(" ({} s after the attack started)", clean_time(x)))
+                .map(|x| format!(" ({})", export::since_attack(x)))
                 .unwrap_or_default();
             let point: Vec<String> = c.point.iter().map(|(n, x)| format!("{n} = {x}")).collect();
             let with = match (point.is_empty(), c.each_step.is_empty()) {
@@ -774,7 +774,7 @@ fn details(o: &mut String, a: &VerifyArgs, model: &Model, v: &Verified) {
                 }
                 let after = c
                     .after_attack
-                    .map(|x| format!(", {} s after the attack started", clean_time(x)))
+                    .map(|x| format!(", {}", export::since_attack(x)))
                     .unwrap_or_default();
                 let _ = writeln!(
                     o,
