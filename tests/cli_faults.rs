@@ -342,8 +342,18 @@ fn a_closed_stdout_is_a_quiet_exit() {
         &["cosim", "mm/mm.json", "--coe", "mm/coe.json", "--end", "2"],
     );
     assert_eq!((code, err.as_str()), (0, ""));
-    let (code, err) = closed_stdout(d, &["specs"]);
-    assert_eq!((code, err.as_str()), (0, ""));
+    for args in [
+        vec!["specs"],
+        vec!["specs", "paper/nominal"],
+        vec!["--help"],
+        vec!["verify", "paper/nominal"],
+        vec!["threshold", "paper/acceleration-plus-permanent"],
+        vec!["sweep", "paper/nominal", "--vary", "gains.wn=0.1,0.2"],
+        vec!["paper", "--out", "study"],
+    ] {
+        let (code, err) = closed_stdout(d, &args);
+        assert_eq!((code, err.as_str()), (0, ""), "{args:?}");
+    }
     // The verdict still decides the exit code.
     let (code, err) = closed_stdout(d, &["simulate", "paper/speed-plus-permanent"]);
     assert_eq!((code, err.as_str()), (10, ""));

@@ -156,7 +156,7 @@ fn the_worked_example_commands_say_what_the_readme_says() {
         "attack1.value={ each_step = [-1, 0] }",
     ]);
     assert_eq!(code, 0);
-    for line in out.lines().take(3) {
+    for line in out.lines().take(4) {
         assert!(text.contains(line), "README lacks: {line}");
     }
 }

@@ -19,7 +19,7 @@ pub fn run(a: SpecsArgs) -> CliResult {
         }
         Some(n) => match crate::specs::bundled(&n) {
             Some((_, text)) => {
-                print!("{text}");
+                super::print_stdout(text)?;
                 Ok(EXIT_OK)
             }
             None => Err(CliError::input(
