@@ -7,7 +7,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 #[command(
     name = "platoon",
     version,
-    about = "Model checker and simulator for CACC platoons under data-alteration attacks"
+    about = "Model checker and simulator for CACC platoons under data-alteration attacks",
+    after_help = "Exit codes: 0 holds / proved, 10 violated / refuted (a collision), 5 unknown, 2 usage or input error, 1 other failure; 130 / 143 when interrupted by SIGINT / SIGTERM. `platoon COMMAND --help` says each command's codes and defaults."
 )]
 pub struct Cli {
     #[command(subcommand)]

@@ -472,8 +472,10 @@ pub fn tube_svg(
             (12, 36),
             (FONT, 13).into_font().color(&BLACK.mix(0.7)),
         ))?;
-        let each_step =
-            (model.attacks.iter()).any(|a| matches!(a.value, AttackValue::EachStep(..)));
+        let each_step = model
+            .attacks
+            .iter()
+            .any(|a| matches!(a.value, AttackValue::EachStep(..)));
         legend_row(&top, table.domain, attack_start, each_step)?;
         let areas = body.split_evenly((rows.len(), 3));
         for (area, p) in areas.iter().zip(rows.iter().flatten()) {

@@ -144,7 +144,12 @@ pub fn refuse_cut_windows(p: &platoon_model::property::Property) -> Result<(), C
         Some(e) => {
             let mut e = e.clone();
             let help = e.help.take();
-            Err(CliError::input(format!("--property: {e}"), help))
+            // A named property says its name itself ("in property `close`: ...").
+            let message = match e.property {
+                Some(_) => e.to_string(),
+                None => format!("--property: {e}"),
+            };
+            Err(CliError::input(message, help))
         }
     }
 }
