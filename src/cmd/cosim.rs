@@ -324,7 +324,10 @@ impl Sink for Count {
 
 pub fn run(a: CosimArgs) -> CliResult {
     super::outputs::check_inputs(
-        &[("multi-model", Some(&a.mm)), ("--coe file", a.coe.as_ref())],
+        &[
+            ("multi-model", Some(&a.mm)),
+            ("--coe file", a.coe.as_deref()),
+        ],
         &[("--csv", &a.csv, false)],
     )?;
     let text = read(&a.mm, "multi-model")?;

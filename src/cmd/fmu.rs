@@ -135,9 +135,8 @@ pub fn run(a: FmuArgs) -> CliResult {
             write(&spec, &out)
         }
         FmuCommand::Platoon { scenario, out } => {
-            let input = super::scenario_file(&scenario.scenario).map(PathBuf::from);
             super::outputs::check_inputs(
-                &[("scenario file", input.as_ref())],
+                &[("scenario file", super::scenario_file(&scenario.scenario))],
                 &[("--out", &Some(out.out.clone()), false)],
             )?;
             // Load once here so that a bad scenario fails now, with locations.

@@ -19,7 +19,7 @@ pub struct Output<'a> {
 }
 
 /// The outputs given, from optional flags.
-pub fn given<'a>(flags: &[(&'static str, &'a Option<PathBuf>, bool)]) -> Vec<Output<'a>> {
+fn given<'a>(flags: &[(&'static str, &'a Option<PathBuf>, bool)]) -> Vec<Output<'a>> {
     flags
         .iter()
         .filter_map(|(flag, p, svg)| {
@@ -90,14 +90,15 @@ pub fn check(inputs: &[(&str, &Path)], outputs: &[Output]) -> Result<(), CliErro
     Ok(())
 }
 
-/// [`check`] from optional inputs and optional output flags `(flag, path, is a figure)`.
+/// [`check`] from optional inputs `(what, path)` and optional output flags
+/// `(flag, path, is a figure)`.
 pub fn check_inputs(
-    inputs: &[(&str, Option<&PathBuf>)],
+    inputs: &[(&str, Option<&Path>)],
     flags: &[(&'static str, &Option<PathBuf>, bool)],
 ) -> Result<(), CliError> {
     let inputs: Vec<(&str, &Path)> = inputs
         .iter()
-        .filter_map(|(what, p)| p.map(|p| (*what, p.as_path())))
+        .filter_map(|(what, p)| p.map(|p| (*what, p)))
         .collect();
     check(&inputs, &given(flags))
 }

@@ -10,7 +10,7 @@ use platoon_model::Model;
 use platoon_sim::export::{self, SummaryDocument};
 use platoon_sim::Trace;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A property's verdict on the simulated run (quantitative robustness semantics).
 #[derive(Serialize)]
@@ -107,16 +107,14 @@ pub struct SimulateArgs {
 }
 
 pub fn run(a: SimulateArgs) -> CliResult {
-    let outs = outputs::given(&[
-        ("--csv", &a.csv, false),
-        ("--json", &a.json, false),
-        ("--plot", &a.plot, true),
-    ]);
-    let inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
-        .map(|p| ("scenario file", p))
-        .into_iter()
-        .collect();
-    outputs::check(&inputs, &outs)?;
+    outputs::check_inputs(
+        &[("scenario file", scenario_file(&a.scenario.scenario))],
+        &[
+            ("--csv", &a.csv, false),
+            ("--json", &a.json, false),
+            ("--plot", &a.plot, true),
+        ],
+    )?;
     let model = load(&a.scenario, &[])?;
     let props = properties(&model, &a.property)?;
     let wants_trace = a.csv.is_some() || a.json.is_some() || a.plot.is_some() || !props.is_empty();

@@ -13,7 +13,7 @@ use platoon_model::{Origin, ScenarioError};
 use platoon_sim::export;
 use platoon_sim::sweep::{run_grid, Grid, VARY_SYNTAX};
 use platoon_sim::Summary;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -63,13 +63,9 @@ pub fn run(a: SweepArgs) -> CliResult {
             Some("drop --plot, or vary at most two keys".to_string()),
         ));
     }
-    let inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
-        .map(|p| ("scenario file", p))
-        .into_iter()
-        .collect();
-    outputs::check(
-        &inputs,
-        &outputs::given(&[("--csv", &a.csv, false), ("--plot", &a.plot, true)]),
+    outputs::check_inputs(
+        &[("scenario file", scenario_file(&a.scenario.scenario))],
+        &[("--csv", &a.csv, false), ("--plot", &a.plot, true)],
     )?;
     // Read the scenario once: every run sees the same text.
     let (name, text) = scenario_text(&a.scenario.scenario)?;

@@ -21,7 +21,7 @@ use platoon_sim::export;
 use platoon_sim::sweep::{Grid, VARY_SYNTAX};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum DirectionArg {
@@ -357,13 +357,9 @@ struct Row<'a> {
 
 pub fn run(a: ThresholdArgs) -> CliResult {
     let opts = options(&a)?;
-    let inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
-        .map(|p| ("scenario file", p))
-        .into_iter()
-        .collect();
-    outputs::check(
-        &inputs,
-        &outputs::given(&[("--csv", &a.csv, false), ("--plot", &a.plot, true)]),
+    outputs::check_inputs(
+        &[("scenario file", scenario_file(&a.scenario.scenario))],
+        &[("--csv", &a.csv, false), ("--plot", &a.plot, true)],
     )?;
     let (name, txt) = scenario_text(&a.scenario.scenario)?;
     let sets = parse_sets(&a.scenario.set)?;
@@ -503,4 +499,30 @@ pub fn run(a: ThresholdArgs) -> CliResult {
         })
         .unwrap_or(EXIT_OK);
     Ok(worst)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_eps_floor_is_64_ulps_of_the_range_and_its_printed_value_is_accepted() {
+        assert_eq!(min_eps(10.0), 64.0 * f64::EPSILON * 10.0);
+        for max in [1.0, 10.0, 50.0, 100.0, 1e6] {
+            let shown: f64 = format!("{:.2e}", round_up(min_eps(max))).parse().unwrap();
+            assert!(check_eps("--eps", shown, max, "").is_ok(), "{max}: {shown}");
+            assert!(check_eps("--eps", min_eps(max) / 2.0, max, "").is_err());
+        }
+        let e = check_eps("--eps", 1e-15, 10.0, "").unwrap_err();
+        assert_eq!(e.code, crate::cmd::EXIT_INPUT);
+        assert!(e.message.contains("1.43e-13"), "{}", e.message);
+    }
+
+    #[test]
+    fn brackets_get_the_decimals_their_width_needs() {
+        assert_eq!(decimals(1e-3), 4);
+        assert_eq!(decimals(1e-9), 10);
+        assert_eq!(decimals(0.5), 4);
+        assert_eq!(decimals(1e-30), 17);
+    }
 }

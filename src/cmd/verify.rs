@@ -1101,21 +1101,17 @@ fn tube_files(
 
 pub fn run(a: VerifyArgs) -> CliResult {
     let t0 = Instant::now();
-    let mut inputs: Vec<(&str, &Path)> = scenario_file(&a.scenario.scenario)
-        .map(|p| ("scenario file", p))
-        .into_iter()
-        .collect();
-    if let Some(p) = &a.properties {
-        inputs.push(("--properties file", p));
-    }
-    outputs::check(
-        &inputs,
-        &outputs::given(&[
+    outputs::check_inputs(
+        &[
+            ("scenario file", scenario_file(&a.scenario.scenario)),
+            ("--properties file", a.properties.as_deref()),
+        ],
+        &[
             ("--cex-csv", &a.cex_csv, false),
             ("--cex-plot", &a.cex_plot, true),
             ("--tube-csv", &a.tube_csv, false),
             ("--tube-plot", &a.tube_plot, true),
-        ]),
+        ],
     )?;
     let model = load(&a.scenario, &[])?;
     let lib = library(&model, a.properties.as_deref())?;
