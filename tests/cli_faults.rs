@@ -440,3 +440,36 @@ fn messages_say_what_is_wrong() {
         assert!(o.stderr.contains("characters)"), "{}", o.stderr);
     }
 }
+
+// ---- README and help: every --help states exit codes and the output rule ---
+
+#[test]
+fn every_help_states_the_exit_codes_and_the_output_rule() {
+    for cmd in [
+        "simulate",
+        "sweep",
+        "verify",
+        "threshold",
+        "paper",
+        "fmu",
+        "cosim",
+        "specs",
+    ] {
+        let o = platoon(&[cmd, "--help"]);
+        assert_eq!(o.code, 0, "{cmd}");
+        assert!(o.stdout.contains("Exit codes: 0 "), "{cmd}: {}", o.stdout);
+        assert!(o.stdout.contains(" 2 "), "{cmd}");
+        if cmd != "specs" {
+            let short = platoon(&[cmd, "-h"]);
+            assert!(
+                short.stdout.contains("when its path cannot be used"),
+                "{cmd} -h: {}",
+                short.stdout
+            );
+        }
+    }
+    let o = platoon(&["--help"]);
+    assert!(o
+        .stdout
+        .contains("Exit codes: 0 holds / proved, 10 violated / refuted"));
+}
