@@ -439,6 +439,15 @@ fn messages_say_what_is_wrong() {
         assert!(o.stderr.len() < 2_000, "{} bytes", o.stderr.len());
         assert!(o.stderr.contains("characters)"), "{}", o.stderr);
     }
+    // Nor a huge --vary key or property name.
+    for args in [
+        vec!["sweep", "paper/nominal", "--vary", &key],
+        vec!["simulate", "paper/nominal", "--property", &key],
+    ] {
+        let o = platoon(&args);
+        assert_eq!(o.code, 2);
+        assert!(o.stderr.len() < 4_000, "{} bytes", o.stderr.len());
+    }
 }
 
 // ---- README and help: every --help states exit codes and the output rule ---
