@@ -327,27 +327,6 @@ impl Sink for Count {
     }
 }
 
-/// `--csv` onto the multi-model or the configuration would destroy an input
-/// (compared as canonical paths, so also through symlinks).
-fn refuse_overwriting_inputs(a: &CosimArgs) -> Result<(), CliError> {
-    let Some(csv) = a.csv.as_deref().and_then(|p| p.canonicalize().ok()) else {
-        return Ok(());
-    };
-    let inputs = [("the multi-model", Some(&a.mm)), ("--coe", a.coe.as_ref())];
-    for (what, p) in inputs {
-        if p.and_then(|p| p.canonicalize().ok()).as_deref() == Some(csv.as_path()) {
-            return Err(CliError::input(
-                format!(
-                    "--csv {} is {what}: writing it would destroy an input",
-                    csv.display()
-                ),
-                Some("give the CSV its own file name".to_string()),
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// Exit 2 for a failing FMU call (as for bad input), 1 for a non-finite output.
 fn run_error(e: CosimError, kept: String) -> CliError {
     match e {
@@ -394,6 +373,7 @@ fn execute(a: &CosimArgs, cosim: &mut Cosim, coe: Coe) -> Result<usize, CliError
     let (result, rows, last_t) = match &a.csv {
         Some(path) => {
             let tmp = PathBuf::from(format!("{}.partial", path.display()));
+            let _partial = platoon_sim::export::track_temp(&tmp);
             let file = std::fs::File::create(&tmp).map_err(|e| {
                 CliError::input(format!("--csv {}: cannot write: {e}", path.display()), None)
             })?;
@@ -431,7 +411,13 @@ fn execute(a: &CosimArgs, cosim: &mut Cosim, coe: Coe) -> Result<usize, CliError
 }
 
 pub fn run(a: CosimArgs) -> CliResult {
-    refuse_overwriting_inputs(&a)?;
+    super::outputs::check_inputs(
+        &[
+            ("multi-model", Some(&a.mm)),
+            ("--coe file", a.coe.as_deref()),
+        ],
+        &[("--csv", &a.csv, false)],
+    )?;
     let text = read(&a.mm, "multi-model")?;
     let mm = MultiModel::parse(&text, &a.mm.display().to_string()).map_err(input)?;
     let coe = configuration(&a)?;

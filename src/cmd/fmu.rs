@@ -1,7 +1,7 @@
 //! `platoon fmu`: export attack automata, units and whole scenarios as FMI 2.0
 //! Co-Simulation FMUs (Linux x86_64), and scenarios as INTO-CPS multi-models.
 
-use super::simulate::print_stdout;
+use super::print_stdout;
 use super::{load, CliError, CliResult, EXIT_OK};
 use crate::cli::ScenarioArgs;
 use clap::{Args, Subcommand, ValueEnum};
@@ -138,6 +138,7 @@ fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
     };
     check_out(&out.out)?;
     let lib = library()?;
+    let _partial = platoon_sim::export::track_temp(&super::outputs::partial(&out.out));
     package::write_fmu(spec, &id, &lib, &out.out).map_err(fmi_err)?;
     print_stdout(&format!(
         "wrote {} ({} FMU, modelIdentifier {id}, GUID {}, {} variables)\n",
@@ -178,6 +179,10 @@ pub fn run(a: FmuArgs) -> CliResult {
             write(&starts.apply(spec)?, &out)
         }
         FmuCommand::Platoon { scenario, out } => {
+            super::outputs::check_inputs(
+                &[("scenario file", super::scenario_file(&scenario.scenario))],
+                &[("--out", &Some(out.out.clone()), false)],
+            )?;
             // Load once here so that a bad scenario fails now, with locations.
             let model = load(&scenario, &[])?;
             platoon_sim::point_instance(&model)?;

@@ -5,6 +5,7 @@ use platoon_model::Model;
 
 pub mod cosim;
 pub mod fmu;
+pub mod outputs;
 pub mod paper;
 pub mod simulate;
 pub mod specs;
@@ -45,11 +46,34 @@ impl CliError {
 
 impl From<platoon_model::ScenarioError> for CliError {
     fn from(e: platoon_model::ScenarioError) -> Self {
-        let help = e.help.clone();
+        let mut help = e.help.clone();
         let mut e = e;
         e.help = None;
-        CliError::input(e.to_string(), help)
+        let mut message = e.to_string();
+        // A huge `--set` key is shown shortened, not echoed in full.
+        if let platoon_model::Origin::Set { key } = &e.origin {
+            let parts = std::iter::once(key.as_str()).chain(key.split('.'));
+            for long in parts.filter(|p| p.chars().count() > MAX_ECHO) {
+                let short = shorten(long);
+                message = message.replace(long, &short);
+                help = help.map(|h| h.replace(long, &short));
+            }
+        }
+        CliError::input(message, help)
     }
+}
+
+/// Longest user text echoed in full in a message.
+const MAX_ECHO: usize = 60;
+
+/// `aaaa…(100000 characters)`: the start of a long text and its length.
+pub fn shorten(s: &str) -> String {
+    let n = s.chars().count();
+    if n <= MAX_ECHO {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(40).collect();
+    format!("{head}…({n} characters)")
 }
 
 impl From<platoon_sim::SimError> for CliError {
@@ -94,6 +118,38 @@ impl CliError {
 
 pub type CliResult = Result<i32, CliError>;
 
+/// Prints to stdout; a closed pipe (`| head`, `| true`) ends the output
+/// quietly (the command still exits with its verdict) instead of panicking.
+pub fn print_stdout(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::other(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// One line for [`outln!`]: a closed stdout is quiet, another failure is said on stderr.
+pub fn print_line(line: &str) {
+    if let Err(e) = print_stdout(&format!("{line}\n")) {
+        eprintln!("error: {}", e.message);
+    }
+}
+
+/// `println!` for commands: quiet when stdout is closed, never a panic.
+/// (`use crate::outln as println;` makes a module's `println!` this one.)
+#[macro_export]
+macro_rules! outln {
+    () => {
+        $crate::cmd::print_line("")
+    };
+    ($($t:tt)*) => {
+        $crate::cmd::print_line(&format!($($t)*))
+    };
+}
+
 pub fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Simulate(a) => simulate::run(a),
@@ -107,22 +163,54 @@ pub fn run(cli: Cli) -> CliResult {
     }
 }
 
+/// Refuses a property whose window reaches past the horizon (it would be cut silently).
+pub fn refuse_cut_windows(p: &platoon_model::property::Property) -> Result<(), CliError> {
+    match p.cut_windows().first() {
+        None => Ok(()),
+        Some(e) => {
+            let mut e = e.clone();
+            let help = e.help.take();
+            // A named property says its name itself ("in property `close`: ...").
+            let message = match e.property {
+                Some(_) => e.to_string(),
+                None => format!("--property: {e}"),
+            };
+            Err(CliError::input(message, help))
+        }
+    }
+}
+
 /// Splits `--set KEY=VALUE` arguments.
 pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, CliError> {
     sets.iter()
         .map(|s| match s.split_once('=') {
             Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
             _ => Err(CliError::input(
-                format!("--set {s}: expected KEY=VALUE"),
+                format!("--set {}: expected KEY=VALUE", shorten(s)),
                 Some("e.g. --set attack1.value=14".to_string()),
             )),
         })
         .collect()
 }
 
+/// The scenario argument as an input file (None for a bundled scenario).
+pub fn scenario_file(arg: &str) -> Option<&std::path::Path> {
+    let path = std::path::Path::new(arg);
+    path.is_file().then_some(path)
+}
+
 /// The text of a scenario argument: a file, or a bundled spec.
 pub fn scenario_text(arg: &str) -> Result<(String, String), CliError> {
     let path = std::path::Path::new(arg);
+    if path.is_dir() {
+        return Err(CliError::input(
+            format!("{arg}: is a directory, not a scenario file"),
+            Some(format!(
+                "give a TOML file in it (e.g. {}/scenario.toml), or a bundled scenario (`platoon specs` lists them)",
+                arg.trim_end_matches('/')
+            )),
+        ));
+    }
     if path.is_file() {
         return std::fs::read_to_string(path)
             .map(|t| (arg.to_string(), t))

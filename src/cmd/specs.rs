@@ -2,6 +2,7 @@
 
 use super::{CliError, CliResult, EXIT_OK};
 use crate::cli::SpecsArgs;
+use crate::outln as println; // quiet on a closed stdout
 
 pub fn run(a: SpecsArgs) -> CliResult {
     match a.name {
@@ -18,7 +19,7 @@ pub fn run(a: SpecsArgs) -> CliResult {
         }
         Some(n) => match crate::specs::bundled(&n) {
             Some((_, text)) => {
-                print!("{text}");
+                super::print_stdout(text)?;
                 Ok(EXIT_OK)
             }
             None => Err(CliError::input(
