@@ -466,19 +466,25 @@ fn every_help_states_the_exit_codes_and_the_output_rule() {
     ] {
         let o = platoon(&[cmd, "--help"]);
         assert_eq!(o.code, 0, "{cmd}");
-        assert!(o.stdout.contains("Exit codes: 0 "), "{cmd}: {}", o.stdout);
-        assert!(o.stdout.contains(" 2 "), "{cmd}");
+        let words = o.stdout.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(words.contains("Exit codes: 0 "), "{cmd}: {}", o.stdout);
+        assert!(words.contains(" 2 "), "{cmd}");
         if cmd != "specs" {
             let short = platoon(&[cmd, "-h"]);
+            // Help text wraps with the terminal's width: compare words.
+            let words = short
+                .stdout
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ");
             assert!(
-                short.stdout.contains("when its path cannot be used"),
+                words.contains("when its path cannot be used"),
                 "{cmd} -h: {}",
                 short.stdout
             );
         }
     }
     let o = platoon(&["--help"]);
-    assert!(o
-        .stdout
-        .contains("Exit codes: 0 holds / proved, 10 violated / refuted"));
+    let words = o.stdout.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(words.contains("Exit codes: 0 holds / proved, 10 violated / refuted"));
 }
