@@ -3,6 +3,7 @@
 use crate::cli::{Cli, Command, ScenarioArgs};
 use platoon_model::Model;
 
+pub mod cex;
 pub mod cosim;
 pub mod fmu;
 pub mod outputs;

@@ -4,7 +4,8 @@
 
 use super::outputs::{self, written};
 use super::print_stdout;
-use super::verify::{atom_text, involved, num};
+use super::cex::{atom_text, involved};
+use super::verify::num;
 use super::{
     parse_sets, scenario_file, scenario_text, CliError, CliResult, EXIT_OK, EXIT_UNKNOWN,
     EXIT_VIOLATED,
