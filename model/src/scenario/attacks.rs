@@ -1,0 +1,405 @@
+//! Attacks, in file order: each reroutes one existing connection through
+//! itself (`A.p -> attack.input`, `attack.output -> B.q`), with its timing
+//! on the step grid and the value it adds.
+
+use super::ctx::{check_param, on_grid, Ctx, Num};
+use super::grid::Grid;
+use super::raw::{RawAttack, RawValue};
+use super::wiring::{Names, Wires};
+use super::{MAX_ATTACKS, MAX_ATTACK_STEPS, S};
+use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
+use crate::error::ScenarioError;
+use crate::model::{AttackUnit, AttackValue, InPort, Layout, Param};
+use std::ops::Range;
+use std::sync::Arc;
+
+/// The compiled attacks and the output layout with them in it.
+pub(super) struct Attacks {
+    pub(super) units: Vec<AttackUnit>,
+    pub(super) layout: Layout,
+}
+
+pub(super) fn compile_attacks(
+    c: &Ctx,
+    raw_attacks: &[S<RawAttack>],
+    grid: &Grid,
+    n_cars: usize,
+    wires: &mut Wires,
+) -> Result<Attacks, ScenarioError> {
+    let steps = grid.steps;
+    if raw_attacks.len() > MAX_ATTACKS {
+        return Err(c.err(
+            raw_attacks[MAX_ATTACKS].span(),
+            &format!("attack[{}]", MAX_ATTACKS + 1),
+            format!(
+                "{} attacks is more than this tool holds (at most {MAX_ATTACKS})",
+                raw_attacks.len()
+            ),
+            Some(format!("this is [[attack]] table {}", MAX_ATTACKS + 1)),
+        ));
+    }
+    // Each attack's schedule holds a bit per step and is built here: bound the total.
+    if let Some(extra) = raw_attacks.get(MAX_ATTACK_STEPS / steps) {
+        return Err(c.err(
+            extra.span(),
+            &format!("attack[{}]", MAX_ATTACK_STEPS / steps + 1),
+            format!(
+                "{} attacks over {steps} steps is more than this tool holds (steps x attacks at most {MAX_ATTACK_STEPS}, so at most {} at this h and T)",
+                raw_attacks.len(),
+                MAX_ATTACK_STEPS / steps
+            ),
+            Some("increase h, shorten T, or use fewer attacks".into()),
+        ));
+    }
+    let m_att = raw_attacks.len();
+    let layout = Layout {
+        followers: n_cars,
+        attacks: m_att,
+    };
+    let mut names = Names {
+        n: n_cars,
+        attacks: Vec::new(),
+    };
+    let mut attacks = Vec::with_capacity(m_att);
+    for (j, ra) in raw_attacks.iter().enumerate() {
+        let unit = compile_attack(c, j, ra, &names, grid, layout, wires)?;
+        names.attacks.push(unit.name.clone());
+        attacks.push(unit);
+    }
+    Ok(Attacks {
+        units: attacks,
+        layout,
+    })
+}
+
+/// One `[[attack]]` table: what it is called, where it is, and its kind.
+struct Table<'r> {
+    raw: &'r RawAttack,
+    /// The whole table, blamed for a field it lacks.
+    span: Range<usize>,
+    name: String,
+    kind: AttackKind,
+}
+
+fn compile_attack(
+    c: &Ctx,
+    j: usize,
+    ra: &S<RawAttack>,
+    names: &Names,
+    grid: &Grid,
+    layout: Layout,
+    wires: &mut Wires,
+) -> Result<AttackUnit, ScenarioError> {
+    let (h, steps) = (grid.h, grid.steps);
+    let span = ra.span();
+    let ra = ra.get_ref();
+    let name = attack_name(c, j, &ra.name, names)?;
+    let field = |f: &str| format!("{name}.{f}");
+    let kind = c.choice(&ra.kind, &field("kind"), AttackKind::Permanent)?;
+    let semantics = c.choice(
+        &ra.semantics,
+        &field("semantics"),
+        AttackSemantics::AuthorsFmu,
+    )?;
+    let t = Table {
+        raw: ra,
+        span,
+        name,
+        kind,
+    };
+    let at = attack_start(c, &t, grid)?;
+    let period = attack_period(c, &t, grid)?;
+    let end = attack_end(c, &t, grid, at)?;
+    let value = attack_value(c, &t)?;
+    let (from, to) = reroute(c, &t, j, names, layout, wires)?;
+    let timing = Timing {
+        kind,
+        semantics,
+        attack_time: at.lo(),
+        period,
+        end,
+        h,
+    };
+    let schedule = at.point().map(|_| Arc::new(Schedule::build(timing, steps)));
+    Ok(AttackUnit {
+        name: t.name,
+        from,
+        to,
+        input: from,
+        timing,
+        attack_time: at,
+        schedule,
+        value,
+    })
+}
+
+/// The attack's `name`, checked, or the first free `attackN` from its position.
+fn attack_name(
+    c: &Ctx,
+    j: usize,
+    name: &Option<S<String>>,
+    names: &Names,
+) -> Result<String, ScenarioError> {
+    Ok(match name {
+        Some(n) => {
+            let s = n.get_ref().clone();
+            let field = format!("attack[{}].name", j + 1);
+            if s.is_empty()
+                || !s
+                    .chars()
+                    .next()
+                    .is_some_and(|ch| ch.is_ascii_alphabetic() || ch == '_')
+                || !s
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+            {
+                return Err(c.err(
+                    n.span(),
+                    &field,
+                    format!("`{s}` is not a unit name"),
+                    Some("use letters, digits, _ and -, starting with a letter".into()),
+                ));
+            }
+            if names.is_builtin(&s) || names.attacks.contains(&s) {
+                return Err(c.err(
+                    n.span(),
+                    &field,
+                    format!("the name `{s}` is already taken by another unit"),
+                    Some("give every attack its own name".into()),
+                ));
+            }
+            s
+        }
+        None => {
+            let mut k = j + 1;
+            let mut s = format!("attack{k}");
+            while names.attacks.contains(&s) {
+                k += 1;
+                s = format!("attack{k}");
+            }
+            s
+        }
+    })
+}
+
+/// `attack_time`: a point or an interval of starts, on the grid and within the horizon.
+fn attack_start(c: &Ctx, t: &Table, grid: &Grid) -> Result<Param, ScenarioError> {
+    let (ra, span, name, kind) = (t.raw, &t.span, &t.name, t.kind);
+    let (h, horizon) = (grid.h, grid.horizon);
+    let field = |f: &str| format!("{name}.{f}");
+    let at = match &ra.attack_time {
+        Some(v) => c.param(v, &field("attack_time"))?,
+        None if kind == AttackKind::None => Param::Point(0.0),
+        None => {
+            return Err(c.err(
+                span.clone(),
+                name,
+                "missing field `attack_time`",
+                Some("give the time (s) the attack starts, e.g. attack_time = 10".into()),
+            ))
+        }
+    };
+    if let Some(v) = &ra.attack_time {
+        on_grid(c, at.lo(), h, v.span(), &field("attack_time"))?;
+        on_grid(c, at.hi(), h, v.span(), &field("attack_time"))?;
+        if at.hi() > horizon {
+            return Err(c.err(
+                v.span(),
+                &field("attack_time"),
+                format!(
+                    "the attack starts at {} s, after the horizon T = {} s",
+                    Num(at.hi()),
+                    Num(horizon)
+                ),
+                None,
+            ));
+        }
+    }
+    Ok(at)
+}
+
+/// A periodic attack's `period` (1.5 s, unused, for the others).
+fn attack_period(c: &Ctx, t: &Table, grid: &Grid) -> Result<f64, ScenarioError> {
+    let (ra, span, name, kind) = (t.raw, &t.span, &t.name, t.kind);
+    let (h, horizon) = (grid.h, grid.horizon);
+    let field = |f: &str| format!("{name}.{f}");
+    let period = match &ra.period {
+        Some(p) => {
+            let x = c.finite(p, &field("period"))?;
+            if x < h * (1.0 - 1e-9) {
+                return Err(c.err(
+                    p.span(),
+                    &field("period"),
+                    format!(
+                        "a period of {} s is shorter than one step h = {} s",
+                        Num(x),
+                        Num(h)
+                    ),
+                    None,
+                ));
+            }
+            // Also keeps the listing's step arithmetic s + (c + 1) P far from overflow.
+            if x > horizon {
+                return Err(c.err(
+                    p.span(),
+                    &field("period"),
+                    format!(
+                        "a period of {} s is longer than the horizon T = {} s",
+                        Num(x),
+                        Num(horizon)
+                    ),
+                    Some("with a period that long the attack never switches off: use kind = \"permanent\" or a shorter period".into()),
+                ));
+            }
+            on_grid(c, x, h, p.span(), &field("period"))?;
+            if kind != AttackKind::Periodic {
+                return Err(c.err(
+                    p.span(),
+                    &field("period"),
+                    format!("a {} attack has no period", kind.name()),
+                    Some("set kind = \"periodic\" or drop period".into()),
+                ));
+            }
+            x
+        }
+        None if kind == AttackKind::Periodic => {
+            return Err(c.err(
+                span.clone(),
+                name,
+                "a periodic attack needs `period`",
+                Some("e.g. period = 1.5 (the authors' value)".into()),
+            ))
+        }
+        None => 1.5,
+    };
+    Ok(period)
+}
+
+/// A window attack's `end` (the horizon for the others).
+fn attack_end(c: &Ctx, t: &Table, grid: &Grid, at: Param) -> Result<f64, ScenarioError> {
+    let (ra, span, name, kind) = (t.raw, &t.span, &t.name, t.kind);
+    let (h, horizon) = (grid.h, grid.horizon);
+    let field = |f: &str| format!("{name}.{f}");
+    let end = match &ra.end {
+        Some(e) => {
+            let x = c.finite(e, &field("end"))?;
+            if kind != AttackKind::Window {
+                return Err(c.err(
+                    e.span(),
+                    &field("end"),
+                    format!("a {} attack has no end", kind.name()),
+                    Some("set kind = \"window\" or drop end".into()),
+                ));
+            }
+            on_grid(c, x, h, e.span(), &field("end"))?;
+            if x < at.hi() {
+                return Err(c.err(
+                    e.span(),
+                    &field("end"),
+                    format!(
+                        "the window ends at {} s, before it starts at {} s",
+                        Num(x),
+                        Num(at.hi())
+                    ),
+                    None,
+                ));
+            }
+            x
+        }
+        None if kind == AttackKind::Window => {
+            return Err(c.err(
+                span.clone(),
+                name,
+                "a window attack needs `end`",
+                Some("e.g. end = 20: active on [attack_time, end]".into()),
+            ))
+        }
+        None => horizon,
+    };
+    Ok(end)
+}
+
+/// What the attack adds: a constant (point or interval) or a value chosen each step.
+fn attack_value(c: &Ctx, t: &Table) -> Result<AttackValue, ScenarioError> {
+    let (ra, span, name, kind) = (t.raw, &t.span, &t.name, t.kind);
+    let field = |f: &str| format!("{name}.{f}");
+    let value = match &ra.value {
+        Some(v) => match v.get_ref() {
+            RawValue::Param(p) => AttackValue::Const(
+                check_param(*p).map_err(|m| c.err(v.span(), &field("value"), m, None))?,
+            ),
+            RawValue::EachStep(lo, hi) => {
+                check_param(Param::Range(*lo, *hi))
+                    .map_err(|m| c.err(v.span(), &field("value"), m, None))?;
+                AttackValue::EachStep(*lo, *hi)
+            }
+        },
+        None if kind == AttackKind::None => AttackValue::Const(Param::Point(0.0)),
+        None => {
+            return Err(c.err(
+                span.clone(),
+                name,
+                "missing field `value`",
+                Some(
+                    "give what the attack adds, e.g. value = 14, or value = [0, 14] to verify"
+                        .into(),
+                ),
+            ))
+        }
+    };
+    Ok(value)
+}
+
+/// Puts the attack on its connection `on`, which must exist as the wiring
+/// (and the earlier attacks) left it; returns the connection's ends.
+fn reroute(
+    c: &Ctx,
+    t: &Table,
+    j: usize,
+    names: &Names,
+    layout: Layout,
+    wires: &mut Wires,
+) -> Result<(u32, InPort), ScenarioError> {
+    let (ra, name) = (t.raw, &t.name);
+    let field = |f: &str| format!("{name}.{f}");
+    let Wires {
+        car_accel,
+        cacc_in,
+        attack_in: att_input,
+    } = wires;
+    let (from, to) = names
+        .connection(ra.on.get_ref())
+        .map_err(|(m, hl)| c.err(ra.on.span(), &field("on"), m, hl))?;
+    let current = match to {
+        InPort::CarAccel(i) => car_accel[i],
+        InPort::Cacc(i, s) => cacc_in[i][s],
+        InPort::Attack(k) => Some(att_input[k]),
+    };
+    if current != Some(from) {
+        let fed = current.map_or("nothing".to_string(), |s| {
+            names.output_name(s as usize, layout)
+        });
+        return Err(c.err(
+            ra.on.span(),
+            &field("on"),
+            format!(
+                "there is no connection {}: {} is fed by {fed}",
+                ra.on.get_ref().trim(),
+                names.input_name(to)
+            ),
+            Some(format!(
+                "attack an existing connection, e.g. on = \"{fed} -> {}\"",
+                names.input_name(to)
+            )),
+        ));
+    }
+    let out = layout.attack(j) as u32;
+    // Reroute: A.p -> attack.input, attack.output -> B.q (every other consumer of A.p is untouched).
+    match to {
+        InPort::CarAccel(i) => car_accel[i] = Some(out),
+        InPort::Cacc(i, s) => cacc_in[i][s] = Some(out),
+        InPort::Attack(k) => att_input[k] = out,
+    }
+    att_input.push(from);
+    Ok((from, to))
+}

@@ -1,0 +1,305 @@
+//! The scenario file as serde reads it: every field optional and spanned,
+//! with the deserializers for numbers-or-intervals (`RawParam`, `RawValue`,
+//! `RawAccel`). Compilation into a [`crate::Model`] checks the values.
+
+use super::S;
+use crate::model::Param;
+use serde::de::{self, IgnoredAny, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScenario {
+    pub(super) name: Option<S<String>>,
+    pub(super) description: Option<String>,
+    pub(super) h: Option<S<f64>>,
+    #[serde(rename = "T", alias = "horizon")]
+    pub(super) horizon: Option<S<f64>>,
+    // Named choices are read as strings and matched in `Ctx::choice`: serde's
+    // own enum errors for a non-string ("wanted string or table") say nothing useful.
+    pub(super) master: Option<S<String>>,
+    pub(super) integrator: Option<S<String>>,
+    pub(super) precision: Option<S<String>>,
+    pub(super) wiring: Option<S<String>>,
+    pub(super) leader: Option<S<RawLeader>>,
+    pub(super) followers: Option<S<RawFollowers>>,
+    pub(super) car: Option<Vec<S<RawCar>>>,
+    pub(super) gains: Option<S<RawGains>>,
+    pub(super) limits: Option<S<RawLimits>>,
+    pub(super) connections: Option<Vec<S<String>>>,
+    pub(super) attack: Option<Vec<S<RawAttack>>>,
+    pub(super) broken: Option<S<RawBroken>>,
+    pub(super) property: Option<Vec<S<RawProperty>>>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum Wiring {
+    /// The authors' multi-model wiring (model.md).
+    Authors,
+    /// No connection but those listed: every input must be connected explicitly.
+    None,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLeader {
+    pub(super) x0: Option<S<RawParam>>,
+    pub(super) v0: Option<S<RawParam>>,
+    pub(super) length: Option<S<f64>>,
+    pub(super) profile: Option<S<RawProfile>>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum ProfileKind {
+    Sine,
+    Constant,
+    Piecewise,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawProfile {
+    pub(super) kind: S<String>,
+    pub(super) amplitude: Option<S<RawParam>>,
+    pub(super) frequency: Option<S<f64>>,
+    pub(super) phase: Option<S<f64>>,
+    pub(super) offset: Option<S<RawParam>>,
+    pub(super) accel: Option<S<RawAccel>>,
+    pub(super) times: Option<S<Vec<f64>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawFollowers {
+    pub(super) count: Option<S<i64>>,
+    pub(super) x0: Option<S<f64>>,
+    pub(super) spacing: Option<S<f64>>,
+    pub(super) v0: Option<S<RawParam>>,
+    pub(super) length: Option<S<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCar {
+    pub(super) x0: Option<S<RawParam>>,
+    pub(super) v0: Option<S<RawParam>>,
+    pub(super) length: Option<S<f64>>,
+    pub(super) gains: Option<S<RawGains>>,
+}
+
+#[derive(Debug, Default, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawGains {
+    #[serde(rename = "C1", alias = "c1")]
+    pub(super) c1: Option<S<f64>>,
+    pub(super) xi: Option<S<f64>>,
+    pub(super) wn: Option<S<f64>>,
+    pub(super) a1: Option<S<f64>>,
+    pub(super) a2: Option<S<f64>>,
+    pub(super) a3: Option<S<f64>>,
+    pub(super) a4: Option<S<f64>>,
+    pub(super) a5: Option<S<f64>>,
+    pub(super) d: Option<S<f64>>,
+    pub(super) len: Option<S<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLimits {
+    pub(super) accel_min: Option<S<f64>>,
+    pub(super) accel_max: Option<S<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawAttack {
+    pub(super) name: Option<S<String>>,
+    pub(super) on: S<String>,
+    pub(super) kind: Option<S<String>>,
+    pub(super) semantics: Option<S<String>>,
+    #[serde(alias = "start")]
+    pub(super) attack_time: Option<S<RawParam>>,
+    pub(super) period: Option<S<f64>>,
+    pub(super) end: Option<S<f64>>,
+    pub(super) value: Option<S<RawValue>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBroken {
+    pub(super) window: Option<S<f64>>,
+    pub(super) tolerance: Option<S<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawProperty {
+    pub(super) name: S<String>,
+    pub(super) formula: S<String>,
+}
+
+/// A number, or an interval `[lo, hi]` of possible values.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RawParam(pub(super) Param);
+
+/// `value = 14`, `value = [0, 14]`, or `value = { each_step = [lo, hi] }`.
+#[derive(Debug, Clone)]
+pub(super) enum RawValue {
+    Param(Param),
+    EachStep(f64, f64),
+}
+
+/// A piecewise profile's accelerations (a list), or a constant profile's (a number).
+#[derive(Debug, Clone)]
+pub(super) enum RawAccel {
+    One(Param),
+    Many(Vec<f64>),
+}
+
+fn interval_from_seq<'de, A: SeqAccess<'de>>(mut seq: A) -> Result<(f64, f64), A::Error> {
+    let lo: f64 = seq
+        .next_element()?
+        .ok_or_else(|| de::Error::custom("an interval needs two numbers [lo, hi], found []"))?;
+    let hi: f64 = seq
+        .next_element()?
+        .ok_or_else(|| de::Error::custom("an interval needs two numbers [lo, hi], found one"))?;
+    if seq.next_element::<IgnoredAny>()?.is_some() {
+        return Err(de::Error::custom(
+            "an interval has exactly two numbers [lo, hi], found more",
+        ));
+    }
+    Ok((lo, hi))
+}
+
+impl<'de> Deserialize<'de> for RawParam {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawParam;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an interval [lo, hi]")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<RawParam, E> {
+                Ok(RawParam(Param::Point(v)))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<RawParam, E> {
+                Ok(RawParam(Param::Point(v as f64)))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<RawParam, E> {
+                Ok(RawParam(Param::Point(v as f64)))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RawParam, A::Error> {
+                let (lo, hi) = interval_from_seq(seq)?;
+                Ok(RawParam(Param::Range(lo, hi)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawValue {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawValue;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number, an interval [lo, hi], or { each_step = [lo, hi] }")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<RawValue, E> {
+                Ok(RawValue::Param(Param::Point(v)))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<RawValue, E> {
+                Ok(RawValue::Param(Param::Point(v as f64)))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<RawValue, E> {
+                Ok(RawValue::Param(Param::Point(v as f64)))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RawValue, A::Error> {
+                let (lo, hi) = interval_from_seq(seq)?;
+                Ok(RawValue::Param(Param::Range(lo, hi)))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawValue, A::Error> {
+                struct Pair(f64, f64);
+                impl<'de> Deserialize<'de> for Pair {
+                    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                        struct PV;
+                        impl<'de> Visitor<'de> for PV {
+                            type Value = Pair;
+                            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                                f.write_str("an interval [lo, hi]")
+                            }
+                            fn visit_seq<A: SeqAccess<'de>>(
+                                self,
+                                seq: A,
+                            ) -> Result<Pair, A::Error> {
+                                let (lo, hi) = interval_from_seq(seq)?;
+                                Ok(Pair(lo, hi))
+                            }
+                        }
+                        d.deserialize_seq(PV)
+                    }
+                }
+                let mut out = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    if key != "each_step" {
+                        return Err(de::Error::unknown_field(&key, &["each_step"]));
+                    }
+                    let Pair(lo, hi) = map.next_value()?;
+                    out = Some(RawValue::EachStep(lo, hi));
+                }
+                out.ok_or_else(|| de::Error::missing_field("each_step"))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawAccel {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawAccel;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number (constant profile) or a list of numbers (piecewise profile)")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<RawAccel, E> {
+                Ok(RawAccel::One(Param::Point(v)))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<RawAccel, E> {
+                Ok(RawAccel::One(Param::Point(v as f64)))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<RawAccel, E> {
+                Ok(RawAccel::One(Param::Point(v as f64)))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawAccel, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(RawAccel::Many(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl RawGains {
+    /// The field named as in the file (`C1`, `a3`, ...).
+    pub(super) fn get(&self, name: &str) -> Option<&S<f64>> {
+        match name {
+            "C1" => self.c1.as_ref(),
+            "xi" => self.xi.as_ref(),
+            "wn" => self.wn.as_ref(),
+            "a1" => self.a1.as_ref(),
+            "a2" => self.a2.as_ref(),
+            "a3" => self.a3.as_ref(),
+            "a4" => self.a4.as_ref(),
+            "a5" => self.a5.as_ref(),
+            "d" => self.d.as_ref(),
+            "len" => self.len.as_ref(),
+            _ => None,
+        }
+    }
+}
