@@ -15,6 +15,7 @@ pub(super) struct Followers {
     pub(super) target_spacing: Vec<f64>,
 }
 
+/// `[followers]`, `[[car]]` and `[gains]` (with each car's own `gains`).
 pub(super) fn compile_followers(
     c: &Ctx,
     raw: &RawScenario,
@@ -178,6 +179,8 @@ fn given(v: Option<&S<f64>>, field: &str, otherwise: &Length) -> Length {
     })
 }
 
+/// Each car in turn: its initial state, its controller's gains, and its
+/// target spacing behind the vehicle ahead (`prec`: that vehicle's length).
 fn compile_cars(
     c: &Ctx,
     cars_raw: &[S<RawCar>],

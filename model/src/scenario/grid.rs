@@ -25,6 +25,7 @@ impl Grid {
     }
 }
 
+/// `h`, `T` (blamed with care: see below), `master`, `integrator`, `precision`.
 pub(super) fn compile_grid(c: &Ctx, raw: &RawScenario) -> Result<Grid, ScenarioError> {
     let map = c.map;
     let h = raw.h.as_ref().map_or(Ok(0.1), |v| c.positive(v, "h"))?;
