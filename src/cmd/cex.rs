@@ -70,7 +70,6 @@ pub struct CexDoc {
     replay: Option<String>,
 }
 
-
 impl CexDoc {
     pub fn new(model: &Model, p: &Property, c: &Counterexample, scenario: &ScenarioArgs) -> Self {
         CexDoc {
@@ -103,7 +102,6 @@ pub(crate) fn atom_text(p: &Property, atom: Option<usize>) -> Option<String> {
     atom.and_then(|a| p.atoms().get(a))
         .map(|a| a.text().to_string())
 }
-
 
 /// "car2 hit car1" for a gap atom (the rear car ran into the front one), else
 /// the vehicles the atom compares.
@@ -141,11 +139,7 @@ pub fn replay_command(a: &ScenarioArgs, c: &Counterexample) -> Option<String> {
     if !c.each_step.is_empty() {
         return None;
     }
-    let mut words = vec![
-        "platoon".to_string(),
-        "simulate".into(),
-        quote(&a.scenario),
-    ];
+    let mut words = vec!["platoon".to_string(), "simulate".into(), quote(&a.scenario)];
     for s in &a.set {
         let key = s.split_once('=').map_or(s.as_str(), |(k, _)| k.trim());
         if !c.point.iter().any(|(n, _)| n == key) {
@@ -171,4 +165,3 @@ fn quote(s: &str) -> String {
         format!("'{}'", s.replace('\'', "'\\''"))
     }
 }
-

@@ -2,9 +2,9 @@
 //! fail, certified by a proof below and a replayed counterexample above; with
 //! `--vary`, mapped against one or two parameters.
 
+use super::cex::{atom_text, involved};
 use super::outputs::{self, written};
 use super::print_stdout;
-use super::cex::{atom_text, involved};
 use super::verify::num;
 use super::{
     parse_sets, scenario_file, scenario_text, CliError, CliResult, EXIT_OK, EXIT_UNKNOWN,

@@ -3,8 +3,8 @@
 //! certified enclosure, REFUTED from a replayed counterexample), and optionally
 //! the counterexample's trace and the box's enclosure as CSV/SVG files.
 
-use super::outputs::{self, written};
 use super::cex::{atom_text, involved, replay_command, CexDoc, Played};
+use super::outputs::{self, written};
 use super::print_stdout;
 use super::{
     load, scenario_file, CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED,
@@ -206,9 +206,6 @@ pub(crate) fn num(x: f64) -> String {
         x.to_string()
     }
 }
-
-
-
 
 // ---- JSON document -------------------------------------------------------
 
