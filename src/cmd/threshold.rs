@@ -2,7 +2,7 @@
 //! fail, certified by a proof below and a replayed counterexample above; with
 //! `--vary`, mapped against one or two parameters.
 
-use super::cex::{atom_text, involved};
+use super::cex::{atom_text, involved, CexDoc};
 use super::outputs::{self, written};
 use super::print_stdout;
 use super::verify::num;
@@ -355,10 +355,39 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
 }
 
 #[derive(Serialize)]
-struct Row<'a> {
+struct Row {
     values: Vec<f64>,
     #[serde(flatten)]
-    report: &'a ThresholdReport,
+    report: serde_json::Value,
+}
+
+/// The report as JSON, its counterexample in the one form every command
+/// writes ([`CexDoc`], as `verify`'s), replayed from `scenario`.
+fn report_json(r: &ThresholdReport, property: &str, scenario: &ScenarioArgs) -> serde_json::Value {
+    let mut v = serde_json::to_value(r).unwrap_or_default();
+    let Some(c) = &r.counterexample else {
+        return v;
+    };
+    let doc = platoon_model::property::resolve(property, &c.model)
+        .ok()
+        .map(|p| CexDoc::new(&c.model, &p, c, scenario));
+    if let (Some(doc), Some(obj)) = (doc, v.as_object_mut()) {
+        obj.insert(
+            "counterexample".into(),
+            serde_json::to_value(doc).unwrap_or_default(),
+        );
+    }
+    v
+}
+
+/// The scenario arguments of one point of a map (its keys set to its values).
+fn at_point(scenario: &ScenarioArgs, keys: &[String], values: &[f64]) -> ScenarioArgs {
+    let mut set = scenario.set.clone();
+    set.extend(keys.iter().zip(values).map(|(k, v)| format!("{k}={v}")));
+    ScenarioArgs {
+        scenario: scenario.scenario.clone(),
+        set,
+    }
 }
 
 pub fn run(a: ThresholdArgs) -> CliResult {
@@ -381,7 +410,8 @@ pub fn run(a: ThresholdArgs) -> CliResult {
         match a.format {
             Format::Text => print_stdout(&text(&r, &property))?,
             Format::Json => {
-                print_stdout(&(serde_json::to_string_pretty(&r).unwrap_or_default() + "\n"))?
+                let doc = report_json(&r, &a.property, &a.scenario);
+                print_stdout(&(serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n"))?
             }
         }
         return Ok(exit_code(r.outcome));
@@ -469,7 +499,7 @@ pub fn run(a: ThresholdArgs) -> CliResult {
                 .zip(&reports)
                 .map(|(v, r)| Row {
                     values: v.clone(),
-                    report: r,
+                    report: report_json(r, &a.property, &at_point(&a.scenario, &keys, v)),
                 })
                 .collect();
             print_stdout(&(serde_json::to_string_pretty(&rows).unwrap_or_default() + "\n"))?;
