@@ -526,13 +526,13 @@ fn cosim_keeps_its_inputs_and_a_closed_stdout_is_quiet() {
     for csv in [&mmj, &link] {
         expect_input_error(
             &["cosim", s(&mmj), "--csv", s(csv)],
-            &["--csv", "is the multi-model"],
+            &["--csv", "that is the multi-model"],
         );
     }
     let coe = mm.join("coe.json");
     expect_input_error(
         &["cosim", s(&mmj), "--coe", s(&coe), "--csv", s(&coe)],
-        &["is --coe"],
+        &["that is the --coe file"],
     );
     assert_eq!(std::fs::read(&mmj).expect("mm.json"), before);
 

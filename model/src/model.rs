@@ -299,6 +299,19 @@ impl Layout {
     pub fn is_empty(self) -> bool {
         false
     }
+    /// What output `o` is: the inverse of the index functions above.
+    pub fn port(self, o: usize) -> Option<OutPort> {
+        Some(match o {
+            Self::LEADER_X => OutPort::LeaderX,
+            Self::LEADER_V => OutPort::LeaderV,
+            Self::LEADER_A => OutPort::LeaderA,
+            o if o < self.accdes(0) && (o - 3) % 2 == 0 => OutPort::CarX((o - 3) / 2),
+            o if o < self.accdes(0) => OutPort::CarV((o - 3) / 2),
+            o if o < self.attack(0) => OutPort::Accdes(o - self.accdes(0)),
+            o if o < self.len() => OutPort::Attack(o - self.attack(0)),
+            _ => return None,
+        })
+    }
     /// Position output of vehicle `v` (0 = leader, i = car i).
     #[inline(always)]
     pub fn vehicle_x(self, v: usize) -> usize {
@@ -314,6 +327,44 @@ impl Layout {
             Self::LEADER_V
         } else {
             self.car_v(v - 1)
+        }
+    }
+}
+
+/// An output of the layout, by unit and port (0-based unit indices).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutPort {
+    LeaderX,
+    LeaderV,
+    LeaderA,
+    CarX(usize),
+    CarV(usize),
+    Accdes(usize),
+    Attack(usize),
+}
+
+impl InPort {
+    /// `car1.accel`, `cacc2.x_prec`, or `NAME.input` with `attack` naming attack units.
+    pub fn name(self, attack: impl Fn(usize) -> String) -> String {
+        match self {
+            InPort::CarAccel(i) => format!("car{}.accel", i + 1),
+            InPort::Cacc(i, s) => format!("cacc{}.{}", i + 1, CACC_INPUTS[s]),
+            InPort::Attack(j) => format!("{}.input", attack(j)),
+        }
+    }
+}
+
+impl OutPort {
+    /// `leader.x`, `car2.v`, `cacc1.accdes`, or `NAME.output` with `attack` naming attack units.
+    pub fn name(self, attack: impl Fn(usize) -> String) -> String {
+        match self {
+            OutPort::LeaderX => "leader.x".into(),
+            OutPort::LeaderV => "leader.v".into(),
+            OutPort::LeaderA => "leader.a".into(),
+            OutPort::CarX(i) => format!("car{}.x", i + 1),
+            OutPort::CarV(i) => format!("car{}.v", i + 1),
+            OutPort::Accdes(i) => format!("cacc{}.accdes", i + 1),
+            OutPort::Attack(j) => format!("{}.output", attack(j)),
         }
     }
 }
@@ -418,27 +469,14 @@ impl Model {
 
     /// Name of output port `o`.
     pub fn output_name(&self, o: usize) -> String {
-        let l = self.layout;
-        let n = l.followers;
-        match o {
-            0 => "leader.x".into(),
-            1 => "leader.v".into(),
-            2 => "leader.a".into(),
-            o if o < 3 + 2 * n => {
-                let i = (o - 3) / 2;
-                format!("car{}.{}", i + 1, if (o - 3) % 2 == 0 { "x" } else { "v" })
-            }
-            o if o < 3 + 3 * n => format!("cacc{}.accdes", o - 3 - 2 * n + 1),
-            o => format!("{}.output", self.attacks[o - 3 - 3 * n].name),
+        match self.layout.port(o) {
+            Some(p) => p.name(|j| self.attacks[j].name.clone()),
+            None => format!("output{o}"),
         }
     }
 
     pub fn input_name(&self, p: InPort) -> String {
-        match p {
-            InPort::CarAccel(i) => format!("car{}.accel", i + 1),
-            InPort::Cacc(i, s) => format!("cacc{}.{}", i + 1, CACC_INPUTS[s]),
-            InPort::Attack(j) => format!("{}.input", self.attacks[j].name),
-        }
+        p.name(|j| self.attacks[j].name.clone())
     }
 
     pub fn param(&self, id: ParamId) -> Param {
@@ -597,5 +635,35 @@ mod tests {
         assert_eq!(Param::Range(-1e308, 1e308).mid(), 0.0);
         assert_eq!(Param::Range(f64::MAX, f64::MAX).mid(), f64::MAX);
         assert_eq!(Param::Range(1.0, 2.0).mid(), 1.5);
+    }
+}
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+
+    #[test]
+    fn port_inverts_the_index_functions() {
+        let l = Layout {
+            followers: 3,
+            attacks: 2,
+        };
+        let mut seen = vec![];
+        for i in 0..3 {
+            assert_eq!(l.port(l.car_x(i)), Some(OutPort::CarX(i)));
+            assert_eq!(l.port(l.car_v(i)), Some(OutPort::CarV(i)));
+            assert_eq!(l.port(l.accdes(i)), Some(OutPort::Accdes(i)));
+            seen.extend([l.car_x(i), l.car_v(i), l.accdes(i)]);
+        }
+        for j in 0..2 {
+            assert_eq!(l.port(l.attack(j)), Some(OutPort::Attack(j)));
+            seen.push(l.attack(j));
+        }
+        assert_eq!(l.port(Layout::LEADER_A), Some(OutPort::LeaderA));
+        seen.extend([0, 1, 2]);
+        seen.sort();
+        assert_eq!(seen, (0..l.len()).collect::<Vec<_>>(), "every index once");
+        assert_eq!(l.port(l.len()), None);
+        assert_eq!(l.car_states(), 3..9);
     }
 }

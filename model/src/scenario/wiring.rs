@@ -391,30 +391,19 @@ impl Names {
     }
 
     pub(super) fn input_name(&self, p: InPort) -> String {
-        match p {
-            InPort::CarAccel(i) => format!("car{}.accel", i + 1),
-            InPort::Cacc(i, s) => format!("cacc{}.{}", i + 1, CACC_INPUTS[s]),
-            InPort::Attack(j) => format!("{}.input", self.attacks[j]),
-        }
+        p.name(|j| self.attacks[j].clone())
     }
 
+    /// The output's name while attacks are still being named (an attack's
+    /// output can only be wired once that attack is named).
     pub(super) fn output_name(&self, o: usize, l: Layout) -> String {
-        let n = self.n;
-        match o {
-            0 => "leader.x".into(),
-            1 => "leader.v".into(),
-            2 => "leader.a".into(),
-            o if o < 3 + 2 * n => format!(
-                "car{}.{}",
-                (o - 3) / 2 + 1,
-                if (o - 3) % 2 == 0 { "x" } else { "v" }
-            ),
-            o if o < 3 + 3 * n => format!("cacc{}.accdes", o - 3 - 2 * n + 1),
-            o => self
+        if o >= l.attack(0) {
+            return self
                 .attacks
                 .get(o - l.attack(0))
-                .map_or("?".into(), |a| format!("{a}.output")),
+                .map_or("?".into(), |a| format!("{a}.output"));
         }
+        l.port(o).map_or("?".into(), |p| p.name(|_| String::new()))
     }
 }
 
