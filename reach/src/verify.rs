@@ -340,7 +340,40 @@ pub fn verify_with_progress<S: Spec>(
     let t0 = Instant::now();
     let roots = root_boxes(model)?;
     let shapes = shape_table(model);
-    let mut report = VerifyReport {
+    let mut r = Refinement {
+        problem: Problem::new(model, spec, &shapes),
+        opts,
+        // A counterexample names every parameter the user gave as a range, starts included.
+        reported: reported_params(model),
+        report: new_report(model, spec, opts, &roots),
+        // Breadth first: a split budget refines the whole box evenly, not one corner.
+        queue: roots.into_iter().collect(),
+    };
+    let mut done = 0;
+    while let Some(b) = r.queue.pop_front() {
+        progress(done, r.queue.len() + 1);
+        if opts.timeout.is_some_and(|t| t0.elapsed() > t) {
+            r.time_out(b);
+            break;
+        }
+        done += 1;
+        if r.decide(b, done)? {
+            break;
+        }
+    }
+    let mut report = r.finish();
+    report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(report)
+}
+
+/// What a verification says before any box is decided.
+fn new_report<S: Spec>(
+    model: &Model,
+    spec: &S,
+    opts: &VerifyOptions,
+    roots: &[SubBox],
+) -> VerifyReport {
+    VerifyReport {
         scenario: model.name.clone(),
         source: model.source.clone(),
         semantics: model.semantics_line(),
@@ -365,7 +398,7 @@ pub fn verify_with_progress<S: Spec>(
             .filter(|(_, a)| a.attack_time.point().is_none())
             .map(|(j, a)| {
                 let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
-                (a.name.clone(), lo, hi, distinct_starts(&roots, j))
+                (a.name.clone(), lo, hi, distinct_starts(roots, j))
             })
             .collect(),
         outcome: Outcome::Unknown,
@@ -378,92 +411,124 @@ pub fn verify_with_progress<S: Spec>(
         undecided: Vec::new(),
         counterexample: None,
         elapsed_ms: 0.0,
-    };
-    // A counterexample names every parameter the user gave as a range, starts included.
-    let reported = reported_params(model);
-    // Breadth first: a split budget refines the whole box evenly, not one corner.
-    let mut queue: std::collections::VecDeque<SubBox> = roots.into_iter().collect();
-    let mut done = 0;
-    while let Some(b) = queue.pop_front() {
-        progress(done, queue.len() + 1);
-        if opts.timeout.is_some_and(|t| t0.elapsed() > t) {
-            report.stop = StopReason::Timeout {
-                seconds: opts.timeout.map_or(0.0, |t| t.as_secs_f64()),
-            };
-            report.undecided.push(Undecided {
-                subbox: b,
-                margin: f64::NEG_INFINITY,
-                atom: None,
-                time: None,
-            });
-            report.undecided.extend(queue.drain(..).map(|b| Undecided {
-                subbox: b,
-                margin: f64::NEG_INFINITY,
-                atom: None,
-                time: None,
-            }));
-            break;
-        }
+    }
+}
+
+/// The state of one verification: the boxes left and what is established.
+struct Refinement<'a, S> {
+    problem: Problem<'a, S>,
+    opts: &'a VerifyOptions,
+    reported: Vec<ParamId>,
+    report: VerifyReport,
+    queue: std::collections::VecDeque<SubBox>,
+}
+
+impl<S: Spec> Refinement<'_, S> {
+    /// The timeout expired: this box and every queued one are left undecided.
+    fn time_out(&mut self, b: SubBox) {
+        self.report.stop = StopReason::Timeout {
+            seconds: self.opts.timeout.map_or(0.0, |t| t.as_secs_f64()),
+        };
+        let unanalysed = |subbox| Undecided {
+            subbox,
+            margin: f64::NEG_INFINITY,
+            atom: None,
+            time: None,
+        };
+        self.report.undecided.push(unanalysed(b));
+        let rest: Vec<SubBox> = self.queue.drain(..).collect();
+        self.report
+            .undecided
+            .extend(rest.into_iter().map(unanalysed));
+    }
+
+    /// Encloses box `b` (the `n`-th decided): proved, refuted (returns true:
+    /// the search is over), or split or left undecided.
+    fn decide(&mut self, b: SubBox, n: usize) -> Result<bool, ReachError> {
+        let (model, spec) = (self.problem.model, self.problem.spec);
         let mb = b.apply(model);
-        let fp = opts.method.flowpipe(
-            &Problem::new(&mb, spec, &shapes),
+        let fp = self.opts.method.flowpipe(
+            &self.problem.on(&mb),
             RunOptions {
                 record_outputs: false,
                 capture: Capture::MinLower,
             },
         );
         let check = spec.check(&fp.atoms);
-        done += 1;
         if check.truth == Truth::True {
-            crate::selfcheck::check_box(&mb, spec, &fp.atoms, done as u64)
+            crate::selfcheck::check_box(&mb, spec, &fp.atoms, n as u64)
                 .map_err(ReachError::Escape)?;
-            report.boxes_proved += 1;
-            if report.margin.is_none_or(|m| check.margin < m) {
-                report.margin = Some(check.margin);
-                report.margin_at =
-                    margin_location(&fp.atoms, check.margin).map(|(a, k)| (a, model.time(k)));
-            }
-            continue;
+            self.proved(&check, &fp.atoms);
+            return Ok(false);
         }
         // Look for a counterexample around the most falsifying atom, with affine forms.
-        let (cex, form) =
-            search_counterexample(&mb, spec, &shapes, &check, opts, fp.captured, &reported);
+        let (cex, form) = search_counterexample(
+            &mb,
+            spec,
+            self.problem.shapes,
+            &check,
+            self.opts,
+            fp.captured,
+            &self.reported,
+        );
         if let Some(cex) = cex {
-            report.outcome = Outcome::Refuted;
-            report.counterexample = Some(cex);
-            report.stop = StopReason::Decided;
-            report.undecided.clear();
-            report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-            return Ok(report);
+            self.report.outcome = Outcome::Refuted;
+            self.report.counterexample = Some(cex);
+            self.report.stop = StopReason::Decided;
+            self.report.undecided.clear();
+            return Ok(true);
         }
+        self.refine(b, &mb, &check, &fp.atoms, form.as_ref());
+        Ok(false)
+    }
+
+    fn proved(&mut self, check: &Check, atoms: &Tube) {
+        let r = &mut self.report;
+        r.boxes_proved += 1;
+        if r.margin.is_none_or(|m| check.margin < m) {
+            r.margin = Some(check.margin);
+            r.margin_at =
+                margin_location(atoms, check.margin).map(|(a, k)| (a, self.problem.model.time(k)));
+        }
+    }
+
+    /// Bisects an undecided box, or keeps it undecided with why.
+    fn refine(
+        &mut self,
+        b: SubBox,
+        mb: &Model,
+        check: &Check,
+        atoms: &Tube,
+        form: Option<&Affine>,
+    ) {
         // An enclosure that has blown up (the interval domain's wrapping effect) is not
         // rescued by bisecting a parameter: stop splitting it.
-        let bound = undecided_bound(&check, &fp.atoms);
+        let bound = undecided_bound(check, atoms);
         let diverged = bound.is_nan() || bound.abs() >= DIVERGED_BOUND;
         let dim = if diverged {
             None
         } else {
-            choose_split(&b, form.as_ref(), &mb)
+            choose_split(&b, form, mb)
         };
-        if diverged && report.stop == StopReason::Decided {
-            report.stop = StopReason::Diverged { bound };
+        let r = &mut self.report;
+        if diverged && r.stop == StopReason::Decided {
+            r.stop = StopReason::Diverged { bound };
         }
         match dim {
-            Some(d) if report.splits < opts.max_splits => {
-                report.splits += 1;
+            Some(d) if r.splits < self.opts.max_splits => {
+                r.splits += 1;
                 let (lo, hi) = b.split(d);
-                queue.push_back(lo);
-                queue.push_back(hi);
+                self.queue.push_back(lo);
+                self.queue.push_back(hi);
             }
             _ => {
-                if dim.is_none() && report.stop == StopReason::Decided {
-                    report.stop = StopReason::NothingToSplit;
+                if dim.is_none() && r.stop == StopReason::Decided {
+                    r.stop = StopReason::NothingToSplit;
                 } else if dim.is_some() {
-                    report.stop = StopReason::SplitBudget {
-                        splits: report.splits,
-                    };
+                    r.stop = StopReason::SplitBudget { splits: r.splits };
                 }
-                report.undecided.push(Undecided {
+                let model = self.problem.model;
+                r.undecided.push(Undecided {
                     subbox: b,
                     margin: bound,
                     atom: check.critical.map(|c| c.0),
@@ -472,18 +537,22 @@ pub fn verify_with_progress<S: Spec>(
             }
         }
     }
-    report.outcome = if report.undecided.is_empty() {
-        Outcome::Proved
-    } else {
-        Outcome::Unknown
-    };
-    if report.outcome == Outcome::Proved {
-        report.stop = StopReason::Decided;
-    } else {
-        report.reason = Some(unknown_reason(&report, model));
+
+    /// PROVED when no box is left undecided (and none refuted), else UNKNOWN with the reason.
+    fn finish(self) -> VerifyReport {
+        let mut report = self.report;
+        if report.outcome == Outcome::Refuted {
+            return report;
+        }
+        if report.undecided.is_empty() {
+            report.outcome = Outcome::Proved;
+            report.stop = StopReason::Decided;
+        } else {
+            report.outcome = Outcome::Unknown;
+            report.reason = Some(unknown_reason(&report, self.problem.model));
+        }
+        report
     }
-    report.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-    Ok(report)
 }
 
 /// Enclosure bounds beyond this magnitude mean the enclosure diverged.
