@@ -23,22 +23,22 @@ use std::time::Instant;
 /// Which way the attack value grows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Direction {
+pub enum SearchDirection {
     Up,
     Down,
 }
 
-impl Direction {
+impl SearchDirection {
     pub fn name(self) -> &'static str {
         match self {
-            Direction::Up => "up",
-            Direction::Down => "down",
+            SearchDirection::Up => "up",
+            SearchDirection::Down => "down",
         }
     }
     fn sign(self) -> f64 {
         match self {
-            Direction::Up => 1.0,
-            Direction::Down => -1.0,
+            SearchDirection::Up => 1.0,
+            SearchDirection::Down => -1.0,
         }
     }
 }
@@ -47,7 +47,7 @@ impl Direction {
 #[must_use]
 pub struct ThresholdOptions {
     /// None: the sign of the scenario's value (up when it is 0).
-    pub direction: Option<Direction>,
+    pub direction: Option<SearchDirection>,
     /// Largest bracket width `unsafe - safe`.
     pub eps: f64,
     /// Largest |value| searched (None: by the attacked signal, see [`default_max`]).
@@ -75,7 +75,7 @@ impl Default for ThresholdOptions {
 }
 
 impl ThresholdOptions {
-    pub fn direction(mut self, d: Option<Direction>) -> Self {
+    pub fn direction(mut self, d: Option<SearchDirection>) -> Self {
         self.direction = d;
         self
     }
@@ -132,7 +132,7 @@ pub struct ThresholdReport {
     pub over: Vec<(String, f64, f64)>,
     pub property: String,
     pub formula: String,
-    pub direction: Direction,
+    pub direction: SearchDirection,
     pub eps: f64,
     pub max: f64,
     pub outcome: ThresholdOutcome,
@@ -186,10 +186,10 @@ fn with_value(m: &Model, j: usize, v: Param) -> Model {
 }
 
 /// Magnitude range `[0, t]` in direction `d` as a value range.
-fn range(d: Direction, t: f64) -> Param {
+fn range(d: SearchDirection, t: f64) -> Param {
     match d {
-        Direction::Up => Param::Range(0.0, t),
-        Direction::Down => Param::Range(-t, 0.0),
+        SearchDirection::Up => Param::Range(0.0, t),
+        SearchDirection::Down => Param::Range(-t, 0.0),
     }
 }
 
@@ -215,7 +215,7 @@ struct Search<'a, S> {
     attack: usize,
     opts: &'a ThresholdOptions,
     each_step: bool,
-    direction: Direction,
+    direction: SearchDirection,
     max: f64,
     deadline: Option<Instant>,
     /// The parameters a counterexample reports.
@@ -268,9 +268,9 @@ impl<'a, S: Spec> Search<'a, S> {
             return Err(ReachError::BadEps(opts.eps));
         }
         let direction = opts.direction.unwrap_or(if lo < 0.0 || hi < 0.0 {
-            Direction::Down
+            SearchDirection::Down
         } else {
-            Direction::Up
+            SearchDirection::Up
         });
         let max = opts.max.unwrap_or_else(|| default_max(model, attack));
         if !(max > 0.0 && max.is_finite()) {
@@ -662,14 +662,14 @@ fn sub_tube(
     v_end: f64,
     slo: f64,
     shi: f64,
-    d: Direction,
+    d: SearchDirection,
 ) -> Tube {
     // The symbol maps ε ∈ [-1, 1] onto [slo, shi] through c + r ε (centre and radius as the engine made them).
     let (c, r) = crate::affine::centre_radius(slo, shi);
     let to_eps = |v: f64| if r > 0.0 { (v - c) / r } else { 0.0 };
     let (v0, v1) = match d {
-        Direction::Up => (0.0, v_end),
-        Direction::Down => (v_end, 0.0),
+        SearchDirection::Up => (0.0, v_end),
+        SearchDirection::Down => (v_end, 0.0),
     };
     // Outward: a little wider than the exact ε range (the division rounds).
     let e0 = (to_eps(v0) - 4.0 * f64::EPSILON).max(-1.0);

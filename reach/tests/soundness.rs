@@ -457,8 +457,8 @@ fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
     let at_magnitude = |t: f64| -> Model {
         let mut c = m.clone();
         let v = match r.direction {
-            platoon_reach::threshold::Direction::Up => (0.0, t),
-            platoon_reach::threshold::Direction::Down => (-t, 0.0),
+            platoon_reach::threshold::SearchDirection::Up => (0.0, t),
+            platoon_reach::threshold::SearchDirection::Down => (-t, 0.0),
         };
         let p = if v.0 == v.1 {
             Param::Point(v.0)

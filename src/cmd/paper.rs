@@ -12,7 +12,7 @@ use crate::cli::Format;
 use clap::{Args, ValueEnum};
 use platoon_model::Model;
 use platoon_reach::threshold::{
-    default_max, threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+    default_max, threshold, SearchDirection, ThresholdOptions, ThresholdOutcome, ThresholdReport,
 };
 use platoon_sim::export;
 use rayon::prelude::*;
@@ -176,9 +176,9 @@ fn cell(
     let property = platoon_model::property::resolve("no-collision", &model)
         .map_err(|e| CliError::other(e.to_string()))?;
     let direction = if sign == "minus" {
-        Direction::Down
+        SearchDirection::Down
     } else {
-        Direction::Up
+        SearchDirection::Up
     };
     let t: ThresholdReport = threshold(
         &model,

@@ -16,7 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use platoon_model::property::Property;
 use platoon_model::Model;
 use platoon_reach::threshold::{
-    default_max, threshold, Direction, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+    default_max, threshold, SearchDirection, ThresholdOptions, ThresholdOutcome, ThresholdReport,
 };
 use platoon_sim::export;
 use platoon_sim::sweep::{Grid, VARY_SYNTAX};
@@ -95,8 +95,8 @@ fn options(a: &ThresholdArgs) -> Result<ThresholdOptions, CliError> {
         .max(a.max)
         .timeout(a.timeout.map(std::time::Duration::from_secs_f64))
         .direction(a.direction.map(|d| match d {
-            DirectionArg::Up => Direction::Up,
-            DirectionArg::Down => Direction::Down,
+            DirectionArg::Up => SearchDirection::Up,
+            DirectionArg::Down => SearchDirection::Down,
         })))
 }
 
@@ -241,7 +241,7 @@ fn label(r: &ThresholdReport) -> &str {
 /// The human-readable report of one threshold.
 pub fn text(r: &ThresholdReport, p: &Property) -> String {
     let unit = "";
-    let sign = if r.direction == Direction::Down {
+    let sign = if r.direction == SearchDirection::Down {
         "-"
     } else {
         ""
@@ -278,8 +278,8 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
     s += "\n";
     if let Some(safe) = r.safe {
         let range = match r.direction {
-            Direction::Up => format!("[0, {safe}]"),
-            Direction::Down => format!("[-{safe}, 0]"),
+            SearchDirection::Up => format!("[0, {safe}]"),
+            SearchDirection::Down => format!("[-{safe}, 0]"),
         };
         let what = if r.each_step {
             "every sequence of per-step values"
