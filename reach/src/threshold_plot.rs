@@ -3,15 +3,15 @@
 //! paper leaves as future work.
 
 use crate::threshold::{ThresholdOutcome, ThresholdReport};
-use platoon_sim::plot::{cell_edges, key_desc, sorted_distinct};
+use platoon_sim::plot::{cell_edges, key_desc, sorted_distinct, PlotError};
 use plotters::prelude::*;
 
 const FONT: &str = "sans-serif";
 const SAFE: RGBColor = RGBColor(31, 119, 180);
 const UNSAFE: RGBColor = RGBColor(200, 0, 0);
 
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+fn err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError(e.to_string())
 }
 
 /// An SVG of the thresholds of `reports` at `points` (one or two varied `keys`).
@@ -20,13 +20,13 @@ pub fn threshold_svg(
     keys: &[String],
     points: &[Vec<f64>],
     reports: &[ThresholdReport],
-) -> Result<String, String> {
+) -> Result<String, PlotError> {
     match keys.len() {
         1 => line(scenario, &keys[0], points, reports),
         2 => heat(scenario, keys, points, reports),
-        k => Err(format!(
+        k => Err(PlotError(format!(
             "a threshold map shows one or two varied keys, found {k}"
-        )),
+        ))),
     }
 }
 
@@ -44,11 +44,11 @@ fn line(
     key: &str,
     points: &[Vec<f64>],
     reports: &[ThresholdReport],
-) -> Result<String, String> {
+) -> Result<String, PlotError> {
     let mut pts: Vec<(f64, &ThresholdReport)> = points.iter().map(|p| p[0]).zip(reports).collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     if pts.is_empty() {
-        return Err("nothing to draw".into());
+        return Err(PlotError("nothing to draw".into()));
     }
     let (x0, x1) = (pts[0].0, pts[pts.len() - 1].0);
     let pad = if x1 > x0 { (x1 - x0) * 0.02 } else { 0.5 };
@@ -181,11 +181,11 @@ fn heat(
     keys: &[String],
     points: &[Vec<f64>],
     reports: &[ThresholdReport],
-) -> Result<String, String> {
+) -> Result<String, PlotError> {
     let xs = sorted_distinct(points.iter().map(|p| p[0]));
     let ys = sorted_distinct(points.iter().map(|p| p[1]));
     if xs.is_empty() || ys.is_empty() {
-        return Err("nothing to draw".into());
+        return Err(PlotError("nothing to draw".into()));
     }
     let (ex, ey) = (cell_edges(&xs), cell_edges(&ys));
     let max = reports.iter().filter_map(shown).fold(0.0f64, f64::max);
@@ -268,7 +268,7 @@ fn colour_bar(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     max: f64,
     unit: &str,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let top = if max > 0.0 { max } else { 1.0 };
     let mut cb = ChartBuilder::on(area)
         .margin_top(20)
