@@ -9,6 +9,7 @@ pub mod export;
 pub mod interval;
 pub mod method;
 pub mod plot;
+pub mod samples;
 pub mod selfcheck;
 pub mod spec;
 pub mod threshold;
