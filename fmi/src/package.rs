@@ -191,9 +191,52 @@ fn enum_value(e: &spec::EnumType, item: &str) -> Json {
     json!(e.value(item).unwrap_or(e.items[0].1))
 }
 
+fn integrator(i: Integrator) -> Json {
+    enum_value(&spec::INTEGRATOR, i.name())
+}
+
+/// The one value of a parameter a multi-model sets; `what` names it in errors.
+fn point(x: platoon_model::Param, what: &str) -> Result<f64, Error> {
+    x.point().ok_or_else(|| {
+        Error::new(
+            format!(
+                "{what} is a range [{}, {}]; a multi-model needs one value",
+                x.lo(),
+                x.hi()
+            ),
+            Some(format!("give a number, e.g. --set {what}=...")),
+        )
+    })
+}
+
 /// The INTO-CPS multi-model (mm.json) and co-simulation configuration
 /// (coe.json) of a scenario, wired as the scenario wires its units.
 pub fn multimodel_json(m: &Model) -> Result<(Json, Json), Error> {
+    check_jacobi(m)?;
+    let mut p = Map::new();
+    leader_parameters(m, &mut p)?;
+    for i in 0..m.cars.len() {
+        follower_parameters(m, i, &mut p)?;
+    }
+    attack_parameters(m, &mut p)?;
+    let mm = json!({ "fmus": fmus(m), "connections": connections(m), "parameters": p });
+    let coe = json!({
+        "startTime": 0.0,
+        "endTime": m.horizon(),
+        "multimodel_path": "mm.json",
+        "algorithm": { "type": "fixed-step", "size": m.h },
+        "parallelSimulation": false,
+        "stabalizationEnabled": false,
+        "global_absolute_tolerance": 0.0,
+        "global_relative_tolerance": 0.01,
+        "loggingOn": false,
+        "visible": false,
+    });
+    Ok((mm, coe))
+}
+
+/// INTO-CPS's fixed-step master is Jacobi: other masters are refused.
+fn check_jacobi(m: &Model) -> Result<(), Error> {
     if m.master != Master::Jacobi {
         return Err(Error::new(
             format!(
@@ -204,7 +247,11 @@ pub fn multimodel_json(m: &Model) -> Result<(Json, Json), Error> {
             Some("set master = \"jacobi\" (or --set master=jacobi) to export it as a multi-model".into()),
         ));
     }
-    let integrator = |i: Integrator| enum_value(&spec::INTEGRATOR, i.name());
+    Ok(())
+}
+
+/// mm.json's "fmus": the unit FMUs the scenario uses.
+fn fmus(m: &Model) -> Map<String, Json> {
     let mut fmus = Map::new();
     fmus.insert("{Leader}".into(), json!("Leader.fmu"));
     fmus.insert("{Car}".into(), json!("Car.fmu"));
@@ -212,6 +259,11 @@ pub fn multimodel_json(m: &Model) -> Result<(Json, Json), Error> {
     if !m.attacks.is_empty() {
         fmus.insert("{Attack}".into(), json!("Attack.fmu"));
     }
+    fmus
+}
+
+/// mm.json's "connections": every unit input from the output the scenario wires to it.
+fn connections(m: &Model) -> Map<String, Json> {
     let mut conns: Map<String, Json> = Map::new();
     let mut connect = |from: String, to: String| {
         if let Json::Array(a) = conns.entry(from).or_insert_with(|| json!([])) {
@@ -236,19 +288,11 @@ pub fn multimodel_json(m: &Model) -> Result<(Json, Json), Error> {
             input_port(m, InPort::Attack(j)),
         );
     }
-    let mut p = Map::new();
-    let point = |x: platoon_model::Param, what: &str| {
-        x.point().ok_or_else(|| {
-            Error::new(
-                format!(
-                    "{what} is a range [{}, {}]; a multi-model needs one value",
-                    x.lo(),
-                    x.hi()
-                ),
-                Some(format!("give a number, e.g. --set {what}=...")),
-            )
-        })
-    };
+    conns
+}
+
+/// The leader's parameters: start, profile, integrator, step.
+fn leader_parameters(m: &Model, p: &mut Map<String, Json>) -> Result<(), Error> {
     let l = &m.leader;
     p.insert(
         "{Leader}.leader.x0".into(),
@@ -293,40 +337,49 @@ pub fn multimodel_json(m: &Model) -> Result<(Json, Json), Error> {
         integrator(m.integrator),
     );
     p.insert("{Leader}.leader.step_size".into(), json!(m.h));
-    for (i, c) in m.cars.iter().enumerate() {
-        let k = format!("{{Car}}.car{}", i + 1);
-        p.insert(
-            format!("{k}.x0"),
-            json!(point(c.x0, &format!("car{}.x0", i + 1))?),
-        );
-        p.insert(
-            format!("{k}.v0"),
-            json!(point(c.v0, &format!("car{}.v0", i + 1))?),
-        );
-        p.insert(format!("{k}.integrator"), integrator(m.integrator));
-        p.insert(format!("{k}.step_size"), json!(m.h));
-        if let Some((lo, hi)) = m.limits {
-            p.insert(format!("{k}.limits"), json!(true));
-            p.insert(format!("{k}.accel_min"), json!(lo));
-            p.insert(format!("{k}.accel_max"), json!(hi));
-        }
-        let k = format!("{{Cacc}}.cacc{}", i + 1);
-        let g = &m.caccs[i].gains;
-        let prec = match m.precision {
-            Precision::F64 => "f64",
-            Precision::F32Cacc => "f32-cacc",
-        };
-        p.insert(format!("{k}.precision"), enum_value(&spec::PRECISION, prec));
-        p.insert(
-            format!("{k}.gains"),
-            enum_value(&spec::GAIN_FORM, "compiled"),
-        );
-        for (n, a) in g.a.iter().enumerate() {
-            p.insert(format!("{k}.a{}", n + 1), json!(a));
-        }
-        p.insert(format!("{k}.len"), json!(g.len));
-        p.insert(format!("{k}.d"), json!(g.d));
+    Ok(())
+}
+
+/// Follower `i`'s parameters: its car's, then its controller's.
+fn follower_parameters(m: &Model, i: usize, p: &mut Map<String, Json>) -> Result<(), Error> {
+    let c = &m.cars[i];
+    let k = format!("{{Car}}.car{}", i + 1);
+    p.insert(
+        format!("{k}.x0"),
+        json!(point(c.x0, &format!("car{}.x0", i + 1))?),
+    );
+    p.insert(
+        format!("{k}.v0"),
+        json!(point(c.v0, &format!("car{}.v0", i + 1))?),
+    );
+    p.insert(format!("{k}.integrator"), integrator(m.integrator));
+    p.insert(format!("{k}.step_size"), json!(m.h));
+    if let Some((lo, hi)) = m.limits {
+        p.insert(format!("{k}.limits"), json!(true));
+        p.insert(format!("{k}.accel_min"), json!(lo));
+        p.insert(format!("{k}.accel_max"), json!(hi));
     }
+    let k = format!("{{Cacc}}.cacc{}", i + 1);
+    let g = &m.caccs[i].gains;
+    let prec = match m.precision {
+        Precision::F64 => "f64",
+        Precision::F32Cacc => "f32-cacc",
+    };
+    p.insert(format!("{k}.precision"), enum_value(&spec::PRECISION, prec));
+    p.insert(
+        format!("{k}.gains"),
+        enum_value(&spec::GAIN_FORM, "compiled"),
+    );
+    for (n, a) in g.a.iter().enumerate() {
+        p.insert(format!("{k}.a{}", n + 1), json!(a));
+    }
+    p.insert(format!("{k}.len"), json!(g.len));
+    p.insert(format!("{k}.d"), json!(g.d));
+    Ok(())
+}
+
+/// Each attack's parameters (a constant value only: the attack FMU adds one).
+fn attack_parameters(m: &Model, p: &mut Map<String, Json>) -> Result<(), Error> {
     for a in &m.attacks {
         let k = format!("{{Attack}}.{}", instance_name(&a.name));
         let value = match &a.value {
@@ -359,20 +412,7 @@ pub fn multimodel_json(m: &Model) -> Result<(Json, Json), Error> {
         p.insert(format!("{k}.period"), json!(t.period));
         p.insert(format!("{k}.end"), json!(t.end));
     }
-    let mm = json!({ "fmus": fmus, "connections": conns, "parameters": p });
-    let coe = json!({
-        "startTime": 0.0,
-        "endTime": m.horizon(),
-        "multimodel_path": "mm.json",
-        "algorithm": { "type": "fixed-step", "size": m.h },
-        "parallelSimulation": false,
-        "stabalizationEnabled": false,
-        "global_absolute_tolerance": 0.0,
-        "global_relative_tolerance": 0.01,
-        "loggingOn": false,
-        "visible": false,
-    });
-    Ok((mm, coe))
+    Ok(())
 }
 
 /// Writes the unit FMUs, mm.json and coe.json of a scenario into `dir`.

@@ -198,140 +198,11 @@ impl Engine {
     pub fn build(spec: &Spec, values: &[Value], stop: Option<f64>) -> Result<Engine, String> {
         let p = Params { spec, values };
         match spec.kind {
-            Kind::Attack => {
-                let kind: AttackKind = p
-                    .choice("kind", &spec::ATTACK_KIND)?
-                    .parse()
-                    .map_err(|e: UnknownName| e.to_string())?;
-                let semantics: AttackSemantics = p
-                    .choice("semantics", &spec::ATTACK_SEMANTICS)?
-                    .parse()
-                    .map_err(|e: UnknownName| e.to_string())?;
-                let h = p.positive("step_size")?;
-                let timing = Timing {
-                    kind,
-                    semantics,
-                    attack_time: p.real("attack_time")?,
-                    period: p.positive("period")?,
-                    end: p.real("end")?,
-                    h,
-                };
-                Ok(Engine::Attack(AttackUnit {
-                    h,
-                    automaton: Automaton::new(timing),
-                    value: p.real("attack_value")?,
-                    input: p.idx("input")?,
-                    output: p.idx("output")?,
-                    active: p.idx("active")?,
-                }))
-            }
-            Kind::Leader => {
-                let shape = match p.choice("profile", &spec::PROFILE)? {
-                    "constant" => Shape::Zero,
-                    _ => {
-                        let frequency = p.real("frequency")?;
-                        if frequency < 0.0 {
-                            return Err(format!("frequency must be >= 0 Hz, found {frequency}"));
-                        }
-                        Shape::Sine {
-                            frequency,
-                            phase: p.real("phase")?,
-                        }
-                    }
-                };
-                let amplitude = if shape == Shape::Zero {
-                    0.0
-                } else {
-                    p.real("amplitude")?
-                };
-                let offset = p.real("offset")?;
-                Ok(Engine::Leader(LeaderUnit {
-                    inst: Instance {
-                        leader_x0: p.real("x0")?,
-                        leader_v0: p.real("v0")?,
-                        amplitude,
-                        offset,
-                        car_x0: vec![],
-                        car_v0: vec![],
-                    },
-                    profile: Profile {
-                        shape,
-                        amplitude: Param::Point(amplitude),
-                        offset: Param::Point(offset),
-                    },
-                    integrator: integrator(&p, "integrator")?,
-                    h: p.positive("step_size")?,
-                    k: 0,
-                }))
-            }
-            Kind::Car => {
-                let limits = if p.bool("limits")? {
-                    let (lo, hi) = (p.real("accel_min")?, p.real("accel_max")?);
-                    if lo > hi {
-                        return Err(format!("accel_min = {lo} is above accel_max = {hi}"));
-                    }
-                    Some((lo, hi))
-                } else {
-                    None
-                };
-                p.real("x0")?;
-                p.real("v0")?;
-                Ok(Engine::Car(CarUnit {
-                    integrator: integrator(&p, "integrator")?,
-                    limits,
-                    h: p.positive("step_size")?,
-                    accel: p.idx("accel")?,
-                }))
-            }
-            Kind::Cacc => {
-                let precision = match p.choice("precision", &spec::PRECISION)? {
-                    "f32-cacc" => Precision::F32Cacc,
-                    _ => Precision::F64,
-                };
-                let form = p.choice("gains", &spec::GAIN_FORM)?;
-                let gains = cacc_gains(&p, precision, form)?;
-                let mut inputs = [0; 8];
-                for (s, name) in platoon_model::CACC_INPUTS.iter().enumerate() {
-                    inputs[s] = p.idx(name)?;
-                }
-                Ok(Engine::Cacc(CaccUnit {
-                    gains,
-                    precision,
-                    inputs,
-                    output: p.idx("accdes")?,
-                }))
-            }
-            Kind::Platoon => {
-                let scenario = spec
-                    .scenario
-                    .as_ref()
-                    .ok_or("internal: a platoon FMU without its scenario")?;
-                let base = scenario.load(&[])?;
-                let mut sets = vec![];
-                if let Some(stop) = stop {
-                    if stop > base.horizon() * (1.0 + 1e-12) {
-                        let steps = (stop / base.h - 1e-9).ceil();
-                        sets.push(("T".to_string(), toml_f64(steps * base.h)));
-                    }
-                }
-                let mut model = scenario.load(&sets)?;
-                let params = spec::platoon_params(&base);
-                for (vr, (id, _)) in params.iter().enumerate() {
-                    model.set_param(*id, Param::Point(p.real(&spec.vars[vr].name)?));
-                }
-                let inst = platoon_sim::point_instance(&model).map_err(|e| e.to_string())?;
-                let mut drive = platoon_sim::SimDrive::new(&model).map_err(|e| e.to_string())?;
-                let cur = step::initial(&model, &inst, &mut drive);
-                let next = cur.clone();
-                Ok(Engine::Platoon(Box::new(PlatoonUnit {
-                    model,
-                    inst,
-                    cur,
-                    next,
-                    k: 0,
-                    first_output: params.len(),
-                })))
-            }
+            Kind::Attack => attack_unit(&p),
+            Kind::Leader => leader_unit(&p),
+            Kind::Car => car_unit(&p),
+            Kind::Cacc => cacc_unit(&p),
+            Kind::Platoon => platoon_unit(spec, &p, stop),
         }
     }
 
@@ -415,6 +286,151 @@ impl Engine {
         }
         Ok(())
     }
+}
+
+/// An attack unit: its automaton's timing, the value it adds, its ports.
+fn attack_unit(p: &Params) -> Result<Engine, String> {
+    let kind: AttackKind = p
+        .choice("kind", &spec::ATTACK_KIND)?
+        .parse()
+        .map_err(|e: UnknownName| e.to_string())?;
+    let semantics: AttackSemantics = p
+        .choice("semantics", &spec::ATTACK_SEMANTICS)?
+        .parse()
+        .map_err(|e: UnknownName| e.to_string())?;
+    let h = p.positive("step_size")?;
+    let timing = Timing {
+        kind,
+        semantics,
+        attack_time: p.real("attack_time")?,
+        period: p.positive("period")?,
+        end: p.real("end")?,
+        h,
+    };
+    Ok(Engine::Attack(AttackUnit {
+        h,
+        automaton: Automaton::new(timing),
+        value: p.real("attack_value")?,
+        input: p.idx("input")?,
+        output: p.idx("output")?,
+        active: p.idx("active")?,
+    }))
+}
+
+/// A leader unit: its start, profile shape and integrator.
+fn leader_unit(p: &Params) -> Result<Engine, String> {
+    let shape = match p.choice("profile", &spec::PROFILE)? {
+        "constant" => Shape::Zero,
+        _ => {
+            let frequency = p.real("frequency")?;
+            if frequency < 0.0 {
+                return Err(format!("frequency must be >= 0 Hz, found {frequency}"));
+            }
+            Shape::Sine {
+                frequency,
+                phase: p.real("phase")?,
+            }
+        }
+    };
+    let amplitude = if shape == Shape::Zero {
+        0.0
+    } else {
+        p.real("amplitude")?
+    };
+    let offset = p.real("offset")?;
+    Ok(Engine::Leader(LeaderUnit {
+        inst: Instance {
+            leader_x0: p.real("x0")?,
+            leader_v0: p.real("v0")?,
+            amplitude,
+            offset,
+            car_x0: vec![],
+            car_v0: vec![],
+        },
+        profile: Profile {
+            shape,
+            amplitude: Param::Point(amplitude),
+            offset: Param::Point(offset),
+        },
+        integrator: integrator(p, "integrator")?,
+        h: p.positive("step_size")?,
+        k: 0,
+    }))
+}
+
+/// A car unit: its integrator and acceleration limits.
+fn car_unit(p: &Params) -> Result<Engine, String> {
+    let limits = if p.bool("limits")? {
+        let (lo, hi) = (p.real("accel_min")?, p.real("accel_max")?);
+        if lo > hi {
+            return Err(format!("accel_min = {lo} is above accel_max = {hi}"));
+        }
+        Some((lo, hi))
+    } else {
+        None
+    };
+    p.real("x0")?;
+    p.real("v0")?;
+    Ok(Engine::Car(CarUnit {
+        integrator: integrator(p, "integrator")?,
+        limits,
+        h: p.positive("step_size")?,
+        accel: p.idx("accel")?,
+    }))
+}
+
+/// A controller unit: its precision, gains and input slots.
+fn cacc_unit(p: &Params) -> Result<Engine, String> {
+    let precision = match p.choice("precision", &spec::PRECISION)? {
+        "f32-cacc" => Precision::F32Cacc,
+        _ => Precision::F64,
+    };
+    let form = p.choice("gains", &spec::GAIN_FORM)?;
+    let gains = cacc_gains(p, precision, form)?;
+    let mut inputs = [0; 8];
+    for (s, name) in platoon_model::CACC_INPUTS.iter().enumerate() {
+        inputs[s] = p.idx(name)?;
+    }
+    Ok(Engine::Cacc(CaccUnit {
+        gains,
+        precision,
+        inputs,
+        output: p.idx("accdes")?,
+    }))
+}
+
+/// A whole scenario: its model with the FMU's parameter values, horizon
+/// extended to `stop`, and its state at step 0.
+fn platoon_unit(spec: &Spec, p: &Params, stop: Option<f64>) -> Result<Engine, String> {
+    let scenario = spec
+        .scenario
+        .as_ref()
+        .ok_or("internal: a platoon FMU without its scenario")?;
+    let base = scenario.load(&[])?;
+    let mut sets = vec![];
+    if let Some(stop) = stop {
+        if stop > base.horizon() * (1.0 + 1e-12) {
+            let steps = (stop / base.h - 1e-9).ceil();
+            sets.push(("T".to_string(), toml_f64(steps * base.h)));
+        }
+    }
+    let mut model = scenario.load(&sets)?;
+    let params = spec::platoon_params(&base);
+    for (vr, (id, _)) in params.iter().enumerate() {
+        model.set_param(*id, Param::Point(p.real(&spec.vars[vr].name)?));
+    }
+    let inst = platoon_sim::point_instance(&model).map_err(|e| e.to_string())?;
+    let mut drive = platoon_sim::SimDrive::new(&model).map_err(|e| e.to_string())?;
+    let cur = step::initial(&model, &inst, &mut drive);
+    let next = cur.clone();
+    Ok(Engine::Platoon(Box::new(PlatoonUnit {
+        model,
+        inst,
+        cur,
+        next,
+        k: 0,
+        first_output: params.len(),
+    })))
 }
 
 impl PlatoonUnit {

@@ -1,7 +1,7 @@
 //! modelDescription.xml for a [`Spec`] (FMI 2.0, Co-Simulation), in the
 //! element order of fmi2ModelDescription.xsd.
 
-use crate::spec::{Causality, Initial, Spec, Value, VarType};
+use crate::spec::{Causality, Initial, Spec, Value, Var, VarType};
 use std::fmt::Write;
 
 /// Escapes text for an XML attribute value.
@@ -45,8 +45,27 @@ const UNITS: [(&str, &str); 6] = [
     ("rad", r#"rad="1""#),
 ];
 
+/// modelDescription.xml of `spec`, its binary named `model_identifier`.
 pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
     let mut x = String::new();
+    root_and_cosimulation(&mut x, spec, model_identifier);
+    unit_definitions(&mut x, spec);
+    type_definitions(&mut x, spec);
+    log_categories(&mut x);
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
+        real(spec.stop),
+        real(spec.h)
+    );
+    model_variables(&mut x, spec);
+    model_structure(&mut x, spec);
+    let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}
+
+/// The XML declaration, the opening root element and `<CoSimulation>`.
+fn root_and_cosimulation(x: &mut String, spec: &Spec, model_identifier: &str) {
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
@@ -61,6 +80,10 @@ pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="false" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>"#,
         escape(model_identifier)
     );
+}
+
+/// `<UnitDefinitions>` of the units the variables use (none when none do).
+fn unit_definitions(x: &mut String, spec: &Spec) {
     let used: Vec<&str> = UNITS
         .iter()
         .map(|u| u.0)
@@ -77,6 +100,10 @@ pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
         }
         let _ = writeln!(x, "  </UnitDefinitions>");
     }
+}
+
+/// `<TypeDefinitions>`: each enumeration type the variables use, once.
+fn type_definitions(x: &mut String, spec: &Spec) {
     let mut enums = Vec::new();
     for v in &spec.vars {
         if let VarType::Enum(e) = v.ty {
@@ -106,6 +133,9 @@ pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
         }
         let _ = writeln!(x, "  </TypeDefinitions>");
     }
+}
+
+fn log_categories(x: &mut String) {
     let _ = writeln!(x, "  <LogCategories>");
     let _ = writeln!(
         x,
@@ -120,49 +150,55 @@ pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
         r#"    <Category name="logAll" description="every call (debug logging)"/>"#
     );
     let _ = writeln!(x, "  </LogCategories>");
-    let _ = writeln!(
-        x,
-        r#"  <DefaultExperiment startTime="0.0" stopTime="{}" stepSize="{}"/>"#,
-        real(spec.stop),
-        real(spec.h)
-    );
+}
+
+/// `<ModelVariables>`: one `<ScalarVariable>` per variable, value reference = index.
+fn model_variables(x: &mut String, spec: &Spec) {
     let _ = writeln!(x, "  <ModelVariables>");
     for (vr, v) in spec.vars.iter().enumerate() {
-        let _ = write!(
-            x,
-            r#"    <ScalarVariable name="{}" valueReference="{vr}" description="{}" causality="{}" variability="{}""#,
-            escape(&v.name),
-            escape(&v.description),
-            v.causality.name(),
-            v.variability.name()
-        );
-        if let Some(i) = v.initial {
-            let _ = write!(x, r#" initial="{}""#, i.name());
-        }
-        let _ = write!(x, ">");
-        let start = match v.start {
-            Some(Value::Real(r)) => format!(r#" start="{}""#, real(r)),
-            Some(Value::Int(i)) => format!(r#" start="{i}""#),
-            Some(Value::Bool(b)) => format!(r#" start="{b}""#),
-            None => String::new(),
-        };
-        let unit = v
-            .unit
-            .map(|u| format!(r#" unit="{}""#, escape(u)))
-            .unwrap_or_default();
-        let _ = match v.ty {
-            VarType::Real => write!(x, "<Real{unit}{start}/>"),
-            VarType::Integer => write!(x, "<Integer{start}/>"),
-            VarType::Boolean => write!(x, "<Boolean{start}/>"),
-            VarType::Enum(e) => write!(
-                x,
-                r#"<Enumeration declaredType="{}"{start}/>"#,
-                escape(e.name)
-            ),
-        };
-        let _ = writeln!(x, "</ScalarVariable>");
+        scalar_variable(x, vr, v);
     }
     let _ = writeln!(x, "  </ModelVariables>");
+}
+
+fn scalar_variable(x: &mut String, vr: usize, v: &Var) {
+    let _ = write!(
+        x,
+        r#"    <ScalarVariable name="{}" valueReference="{vr}" description="{}" causality="{}" variability="{}""#,
+        escape(&v.name),
+        escape(&v.description),
+        v.causality.name(),
+        v.variability.name()
+    );
+    if let Some(i) = v.initial {
+        let _ = write!(x, r#" initial="{}""#, i.name());
+    }
+    let _ = write!(x, ">");
+    let start = match v.start {
+        Some(Value::Real(r)) => format!(r#" start="{}""#, real(r)),
+        Some(Value::Int(i)) => format!(r#" start="{i}""#),
+        Some(Value::Bool(b)) => format!(r#" start="{b}""#),
+        None => String::new(),
+    };
+    let unit = v
+        .unit
+        .map(|u| format!(r#" unit="{}""#, escape(u)))
+        .unwrap_or_default();
+    let _ = match v.ty {
+        VarType::Real => write!(x, "<Real{unit}{start}/>"),
+        VarType::Integer => write!(x, "<Integer{start}/>"),
+        VarType::Boolean => write!(x, "<Boolean{start}/>"),
+        VarType::Enum(e) => write!(
+            x,
+            r#"<Enumeration declaredType="{}"{start}/>"#,
+            escape(e.name)
+        ),
+    };
+    let _ = writeln!(x, "</ScalarVariable>");
+}
+
+/// `<ModelStructure>`: the outputs, and the initial unknowns with their dependencies.
+fn model_structure(x: &mut String, spec: &Spec) {
     let _ = writeln!(x, "  <ModelStructure>");
     let outputs: Vec<usize> = (0..spec.vars.len())
         .filter(|&i| spec.vars[i].causality == Causality::Output)
@@ -208,6 +244,4 @@ pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
         let _ = writeln!(x, "    </InitialUnknowns>");
     }
     let _ = writeln!(x, "  </ModelStructure>");
-    let _ = writeln!(x, "</fmiModelDescription>");
-    x
 }
