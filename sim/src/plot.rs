@@ -295,34 +295,47 @@ fn column(trace: &Trace, name: &str) -> Result<Vec<f64>, PlotError> {
         .ok_or_else(|| PlotError(format!("the trace has no column `{name}`")))
 }
 
-/// The figure of one run as an SVG document.
-pub fn trace_svg(model: &Model, trace: &Trace, summary: &Summary) -> Result<String, PlotError> {
-    let t = column(trace, "time")?;
-    if t.is_empty() {
-        return Err(PlotError("the trace is empty".into()));
-    }
-    let x = (t[0], t[t.len() - 1].max(t[0] + model.h));
-    let n = model.cars.len();
-    let mut must: Vec<usize> = Vec::new();
-    if let Some(c) = &summary.collision {
-        must.extend([c.front, c.rear]);
-    }
-    if let Some(g) = summary
-        .min_gaps
-        .iter()
-        .min_by(|a, b| a.gap.total_cmp(&b.gap))
-    {
-        must.extend([g.front, g.rear]);
-    }
-    let vehicles = shown_vehicles(n + 1, &must, MAX_VEHICLES);
-    let subset = if vehicles.len() < n + 1 {
-        format!(" ({} of {} vehicles shown)", vehicles.len(), n + 1)
-    } else {
-        String::new()
-    };
-    let legend = vehicles.len() <= 12;
+/// The vehicles a run's figure draws, and how it says so.
+struct Shown {
+    vehicles: Vec<usize>,
+    /// " (k of n vehicles shown)" when not all are, else empty.
+    subset: String,
+    /// Whether lines get a legend entry (few vehicles).
+    legend: bool,
+}
 
-    // Markers shared by all panels: the attack's start and the collision.
+impl Shown {
+    /// All vehicles when few, else an even subset with the colliding and the closest ones.
+    fn of(model: &Model, summary: &Summary) -> Shown {
+        let n = model.cars.len();
+        let mut must: Vec<usize> = Vec::new();
+        if let Some(c) = &summary.collision {
+            must.extend([c.front, c.rear]);
+        }
+        if let Some(g) = summary
+            .min_gaps
+            .iter()
+            .min_by(|a, b| a.gap.total_cmp(&b.gap))
+        {
+            must.extend([g.front, g.rear]);
+        }
+        let vehicles = shown_vehicles(n + 1, &must, MAX_VEHICLES);
+        let subset = if vehicles.len() < n + 1 {
+            format!(" ({} of {} vehicles shown)", vehicles.len(), n + 1)
+        } else {
+            String::new()
+        };
+        let legend = vehicles.len() <= 12;
+        Shown {
+            vehicles,
+            subset,
+            legend,
+        }
+    }
+}
+
+/// Markers shared by all panels: the attack's start and the collision.
+fn markers(model: &Model, summary: &Summary, t: &[f64]) -> Vec<VLine> {
     let mut vlines = Vec::new();
     let starts: Vec<f64> = model
         .attacks
@@ -349,62 +362,94 @@ pub fn trace_svg(model: &Model, trace: &Trace, summary: &Summary) -> Result<Stri
             )),
         });
     }
-    let unlabelled = |v: &Vec<VLine>| -> Vec<VLine> {
-        v.iter()
-            .map(|l| VLine {
-                t: l.t,
-                color: l.color,
-                label: None,
-            })
-            .collect()
-    };
+    vlines
+}
 
+/// The same markers without legend entries (only the gap panel labels them).
+fn unlabelled(v: &[VLine]) -> Vec<VLine> {
+    v.iter()
+        .map(|l| VLine {
+            t: l.t,
+            color: l.color,
+            label: None,
+        })
+        .collect()
+}
+
+/// One line per shown vehicle of the trace column `col(v)` of vehicle `v`.
+fn vehicle_lines(
+    trace: &Trace,
+    t: &[f64],
+    shown: &Shown,
+    col: &dyn Fn(usize) -> usize,
+) -> Vec<Line> {
+    shown
+        .vehicles
+        .iter()
+        .map(|&v| {
+            let c = 1 + col(v);
+            let y: Vec<f64> = (0..trace.rows()).map(|r| trace.row(r)[c]).collect();
+            Line {
+                label: shown.legend.then(|| vehicle_name(v)),
+                color: color(v),
+                width: if v == 0 { 2 } else { 1 },
+                points: decimate(t, &y, MAX_POINTS),
+            }
+        })
+        .collect()
+}
+
+/// The positions and speeds panels.
+fn vehicle_panels(
+    trace: &Trace,
+    t: &[f64],
+    shown: &Shown,
+    model: &Model,
+    vlines: &[VLine],
+) -> Vec<Panel> {
     let l = model.layout;
-    let vehicle_lines = |col: &dyn Fn(usize) -> usize| -> Vec<Line> {
-        vehicles
-            .iter()
-            .map(|&v| {
-                let c = 1 + col(v);
-                let y: Vec<f64> = (0..trace.rows()).map(|r| trace.row(r)[c]).collect();
-                Line {
-                    label: legend.then(|| vehicle_name(v)),
-                    color: color(v),
-                    width: if v == 0 { 2 } else { 1 },
-                    points: decimate(&t, &y, MAX_POINTS),
-                }
-            })
-            .collect()
-    };
-    let mut panels = vec![
+    let subset = &shown.subset;
+    vec![
         Panel {
             title: format!("Positions of the vehicles (front bumper){subset}"),
             y_desc: "position x (m)".into(),
-            lines: vehicle_lines(&|v| l.vehicle_x(v)),
+            lines: vehicle_lines(trace, t, shown, &|v| l.vehicle_x(v)),
             shade: Vec::new(),
-            vlines: unlabelled(&vlines),
+            vlines: unlabelled(vlines),
             zero_line: false,
             cross: None,
         },
         Panel {
             title: format!("Speeds{subset}"),
             y_desc: "speed v (m/s)".into(),
-            lines: vehicle_lines(&|v| l.vehicle_v(v)),
+            lines: vehicle_lines(trace, t, shown, &|v| l.vehicle_v(v)),
             shade: Vec::new(),
-            vlines: unlabelled(&vlines),
+            vlines: unlabelled(vlines),
             zero_line: false,
             cross: None,
         },
-    ];
-    let gap_lines = vehicles
+    ]
+}
+
+/// The gaps panel, with the collision's markers, labelled, and its cross.
+fn gap_panel(
+    trace: &Trace,
+    t: &[f64],
+    shown: &Shown,
+    summary: &Summary,
+    vlines: Vec<VLine>,
+) -> Result<Panel, PlotError> {
+    let gap_lines = shown
+        .vehicles
         .iter()
         .filter(|&&v| v >= 1)
         .map(|&v| {
             let y = column(trace, &format!("gap.car{v}"))?;
             Ok(Line {
-                label: legend.then(|| pair_text(v - 1, v)),
+                label: shown.legend.then(|| pair_text(v - 1, v)),
                 color: color(v),
                 width: 1,
-                points: decimate(&t, &y, MAX_POINTS),
+                points: decimate(t, &y, MAX_POINTS),
             })
         })
         .collect::<Result<Vec<_>, PlotError>>()?;
@@ -416,7 +461,7 @@ pub fn trace_svg(model: &Model, trace: &Trace, summary: &Summary) -> Result<Stri
         ),
         None => "Gaps x_prec - x - len_prec: no collision".to_string(),
     };
-    panels.push(Panel {
+    Ok(Panel {
         title: gap_title,
         y_desc: "gap (m)".into(),
         lines: gap_lines,
@@ -424,43 +469,58 @@ pub fn trace_svg(model: &Model, trace: &Trace, summary: &Summary) -> Result<Stri
         vlines,
         zero_line: true,
         cross: summary.collision.as_ref().map(|c| (c.time, c.gap)),
-    });
-    for a in &model.attacks {
-        let input = model.output_name(a.input as usize);
-        let output = format!("{}.output", a.name);
-        let truth = column(trace, &input)?;
-        let altered = column(trace, &output)?;
-        let active = column(trace, &format!("{}.active", a.name))?;
-        let target = model.input_name(a.to);
-        panels.push(Panel {
-            title: format!(
-                "{} on {} -> {}: true vs altered (shaded: attack active)",
-                a.name,
-                model.output_name(a.from as usize),
-                target
-            ),
-            y_desc: unit_of(&input).into(),
-            lines: vec![
-                Line {
-                    label: Some(format!("true: {input}")),
-                    color: color(0),
-                    width: 2,
-                    points: decimate(&t, &truth, MAX_POINTS),
-                },
-                Line {
-                    label: Some(format!("altered: {output} (seen by {target})")),
-                    color: COLLISION,
-                    width: 1,
-                    points: decimate(&t, &altered, MAX_POINTS),
-                },
-            ],
-            shade: active_intervals(&t, &active, model.h),
-            vlines: Vec::new(),
-            zero_line: false,
-            cross: None,
-        });
-    }
+    })
+}
 
+/// One attack's panel: the true signal against the altered one, its active steps shaded.
+fn attack_panel(
+    model: &Model,
+    trace: &Trace,
+    t: &[f64],
+    a: &platoon_model::AttackUnit,
+) -> Result<Panel, PlotError> {
+    let input = model.output_name(a.input as usize);
+    let output = format!("{}.output", a.name);
+    let truth = column(trace, &input)?;
+    let altered = column(trace, &output)?;
+    let active = column(trace, &format!("{}.active", a.name))?;
+    let target = model.input_name(a.to);
+    Ok(Panel {
+        title: format!(
+            "{} on {} -> {}: true vs altered (shaded: attack active)",
+            a.name,
+            model.output_name(a.from as usize),
+            target
+        ),
+        y_desc: unit_of(&input).into(),
+        lines: vec![
+            Line {
+                label: Some(format!("true: {input}")),
+                color: color(0),
+                width: 2,
+                points: decimate(t, &truth, MAX_POINTS),
+            },
+            Line {
+                label: Some(format!("altered: {output} (seen by {target})")),
+                color: COLLISION,
+                width: 1,
+                points: decimate(t, &altered, MAX_POINTS),
+            },
+        ],
+        shade: active_intervals(t, &active, model.h),
+        vlines: Vec::new(),
+        zero_line: false,
+        cross: None,
+    })
+}
+
+/// The figure: a header with the run's outcome above the panels, stacked.
+fn render(
+    model: &Model,
+    summary: &Summary,
+    x: (f64, f64),
+    panels: &[Panel],
+) -> Result<String, PlotError> {
     let height = HEADER + PANEL_HEIGHT * panels.len() as u32;
     let mut svg = String::new();
     {
@@ -480,12 +540,29 @@ pub fn trace_svg(model: &Model, trace: &Trace, summary: &Summary) -> Result<Stri
             &model.semantics_line(),
         )?;
         let areas = body.split_evenly((panels.len(), 1));
-        for (area, p) in areas.iter().zip(&panels) {
+        for (area, p) in areas.iter().zip(panels) {
             draw_panel(area, x, p)?;
         }
         root.present()?;
     }
     Ok(svg)
+}
+
+/// The figure of one run as an SVG document.
+pub fn trace_svg(model: &Model, trace: &Trace, summary: &Summary) -> Result<String, PlotError> {
+    let t = column(trace, "time")?;
+    if t.is_empty() {
+        return Err(PlotError("the trace is empty".into()));
+    }
+    let x = (t[0], t[t.len() - 1].max(t[0] + model.h));
+    let shown = Shown::of(model, summary);
+    let vlines = markers(model, summary, &t);
+    let mut panels = vehicle_panels(trace, &t, &shown, model, &vlines);
+    panels.push(gap_panel(trace, &t, &shown, summary, vlines)?);
+    for a in &model.attacks {
+        panels.push(attack_panel(model, trace, &t, a)?);
+    }
+    render(model, summary, x, &panels)
 }
 
 /// A colour for a minimum gap: reds below 0 (collision), yellow to blue above.
@@ -507,7 +584,6 @@ pub fn gap_color(g: f64, lo: f64, hi: f64) -> RGBColor {
     }
 }
 
-/// Bounds of cells centred on sorted distinct values.
 /// Edges of heat-map cells centred on sorted distinct `values`.
 pub fn cell_edges(values: &[f64]) -> Vec<f64> {
     let n = values.len();
