@@ -1,4 +1,4 @@
-//! Writing FMUs (zip: modelDescription.xml, binaries/linux64/<id>.so,
+//! Writing FMUs (zip: modelDescription.xml, `binaries/linux64/<id>.so`,
 //! resources/) and INTO-CPS multi-models of them.
 
 use crate::export::{Resource, RESOURCE_FILE};

@@ -1,5 +1,5 @@
 //! The master: Maestro's fixed-step Jacobi algorithm over the loaded
-//! instances (the order of calls is in the module's doc), with the native
+//! instances (the order of calls is in the `import` module's doc), with the native
 //! attacks stepped between.
 
 use super::fmu::VarKind;
