@@ -12,7 +12,7 @@
 
 use crate::fmi2::{self, *};
 
-use crate::spec::{self, Causality, Kind, Spec, Value, VarType};
+use crate::spec::{self, Causality, FmuSpec, Kind, Value, VarType};
 use crate::units::Engine;
 use serde::{Deserialize, Serialize};
 use std::ffi::{CStr, CString};
@@ -37,7 +37,7 @@ pub struct Resource {
 pub const RESOURCE_FILE: &str = "platoon-fmu.json";
 
 /// Reads the spec an FMU was generated from, out of its resources folder.
-pub fn spec_from_resources(dir: &Path) -> Result<Spec, String> {
+pub fn spec_from_resources(dir: &Path) -> Result<FmuSpec, String> {
     let file = dir.join(RESOURCE_FILE);
     let text = std::fs::read_to_string(&file)
         .map_err(|e| format!("cannot read {}: {e}", file.display()))?;
@@ -103,7 +103,7 @@ pub struct Instance {
     name: CString,
     callbacks: CallbackFunctions,
     logging_on: bool,
-    spec: Spec,
+    spec: FmuSpec,
     values: Vec<Value>,
     mode: Mode,
     engine: Option<Engine>,

@@ -17,7 +17,7 @@ pub mod spec;
 pub mod units;
 pub mod xml;
 
-pub use spec::{Kind, Spec};
+pub use spec::{FmuSpec, Kind};
 
 /// A failure with a message for the user and, where there is one, how to fix it.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]

@@ -2,7 +2,7 @@
 //! resources/) and INTO-CPS multi-models of them.
 
 use crate::export::{Resource, RESOURCE_FILE};
-use crate::spec::{self, Kind, Spec};
+use crate::spec::{self, FmuSpec, Kind};
 use crate::Error;
 use platoon_model::{AttackValue, InPort, Integrator, Layout, Master, Model, Precision, Shape};
 use serde_json::{json, Map, Value as Json};
@@ -110,7 +110,12 @@ pub fn write_zip(out: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), Error>
 }
 
 /// Writes one FMU: modelDescription.xml, the binary, and resources/.
-pub fn write_fmu(spec: &Spec, model_identifier: &str, lib: &Path, out: &Path) -> Result<(), Error> {
+pub fn write_fmu(
+    spec: &FmuSpec,
+    model_identifier: &str,
+    lib: &Path,
+    out: &Path,
+) -> Result<(), Error> {
     let so = std::fs::read(lib).map_err(|e| {
         Error::new(
             format!("cannot read the FMU binary {}: {e}", lib.display()),

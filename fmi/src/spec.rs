@@ -345,7 +345,7 @@ impl ScenarioSource {
 
 /// Everything an FMU of one kind exposes.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Spec {
+pub struct FmuSpec {
     pub kind: Kind,
     pub model_name: String,
     pub description: String,
@@ -410,9 +410,9 @@ impl Var {
     }
 }
 
-impl Spec {
+impl FmuSpec {
     /// The same FMU with other start values for some parameters.
-    pub fn with_starts(mut self, starts: &[(String, String)]) -> Result<Spec, StartError> {
+    pub fn with_starts(mut self, starts: &[(String, String)]) -> Result<FmuSpec, StartError> {
         for (name, text) in starts {
             let i = self
                 .vars
@@ -498,7 +498,7 @@ const MS: Option<&str> = Some("m/s");
 const MS2: Option<&str> = Some("m/s2");
 const S: Option<&str> = Some("s");
 
-pub fn attack() -> Spec {
+pub fn attack() -> FmuSpec {
     let vars = vec![
         Var::input("input", None, "the true value on the attacked connection"),
         Var::exact_output(
@@ -546,7 +546,7 @@ pub fn attack() -> Spec {
             depends: None,
         },
     ];
-    Spec {
+    FmuSpec {
         kind: Kind::Attack,
         model_name: "platoon.Attack".into(),
         description: "Data-alteration attack on one connection: output = input + attack_value while the attack automaton is active".into(),
@@ -558,7 +558,7 @@ pub fn attack() -> Spec {
     }
 }
 
-pub fn leader() -> Spec {
+pub fn leader() -> FmuSpec {
     let vars = vec![
         Var::calculated("x", M, "front bumper position", Some(&["x0"])),
         Var::calculated("v", MS, "speed", Some(&["v0"])),
@@ -593,7 +593,7 @@ pub fn leader() -> Spec {
             "the unit's step h (must equal the communication step)",
         ),
     ];
-    Spec {
+    FmuSpec {
         kind: Kind::Leader,
         model_name: "platoon.Leader".into(),
         description: "The platoon leader: a(t) = offset + amplitude sin(2 pi f t + phase); x, v integrated with step h".into(),
@@ -605,7 +605,7 @@ pub fn leader() -> Spec {
     }
 }
 
-pub fn car() -> Spec {
+pub fn car() -> FmuSpec {
     let vars = vec![
         Var::input("accel", MS2, "commanded acceleration"),
         Var::calculated("x", M, "front bumper position", Some(&["x0"])),
@@ -644,7 +644,7 @@ pub fn car() -> Spec {
             "the unit's step h (must equal the communication step)",
         ),
     ];
-    Spec {
+    FmuSpec {
         kind: Kind::Car,
         model_name: "platoon.Car".into(),
         description: "A follower vehicle: applies its input acceleration over each step".into(),
@@ -656,7 +656,7 @@ pub fn car() -> Spec {
     }
 }
 
-pub fn cacc() -> Spec {
+pub fn cacc() -> FmuSpec {
     let units = [MS2, MS2, M, M, M, MS, MS, MS];
     let mut vars: Vec<Var> = platoon_model::CACC_INPUTS
         .iter()
@@ -713,7 +713,7 @@ pub fn cacc() -> Spec {
         Var::real("len", 4.0, M, "length of the preceding vehicle"),
         Var::real("d", 15.0, M, "target gap"),
     ]);
-    Spec {
+    FmuSpec {
         kind: Kind::Cacc,
         model_name: "platoon.Cacc".into(),
         description: "Rajamani's CACC law as the authors implement it (model.md)".into(),
@@ -780,7 +780,7 @@ fn column_unit(name: &str) -> Option<&'static str> {
 }
 
 /// The whole scenario as one FMU: its scalar parameters, and every trace column as an output.
-pub fn platoon(scenario: ScenarioSource) -> Result<Spec, String> {
+pub fn platoon(scenario: ScenarioSource) -> Result<FmuSpec, String> {
     let m = scenario.load(&[])?;
     let mut vars = Vec::new();
     for (id, p) in platoon_params(&m) {
@@ -814,7 +814,7 @@ pub fn platoon(scenario: ScenarioSource) -> Result<Spec, String> {
         Shape::Zero => "constant",
         Shape::Piecewise { .. } => "piecewise",
     };
-    Ok(Spec {
+    Ok(FmuSpec {
         kind: Kind::Platoon,
         model_name: format!("platoon.{}", m.name),
         description: format!(
@@ -832,7 +832,7 @@ pub fn platoon(scenario: ScenarioSource) -> Result<Spec, String> {
 }
 
 /// The spec of a unit kind (not `platoon`, which needs a scenario).
-pub fn unit(kind: Kind) -> Option<Spec> {
+pub fn unit(kind: Kind) -> Option<FmuSpec> {
     match kind {
         Kind::Attack => Some(attack()),
         Kind::Leader => Some(leader()),

@@ -2,7 +2,7 @@
 //! the model's own: `vehicle_step`, `cacc_law`, `leader_accel`, `alter`, the
 //! attack [`Automaton`], and for whole scenarios the generic `step`.
 
-use crate::spec::{self, Kind, Spec, Value};
+use crate::spec::{self, FmuSpec, Kind, Value};
 use platoon_model::attack::UnknownName;
 use platoon_model::attack::{AttackKind, AttackSemantics, Automaton, Timing};
 use platoon_model::control::rajamani_weights;
@@ -21,7 +21,7 @@ pub enum Engine {
 
 /// Reads parameters by name from the current values.
 struct Params<'a> {
-    spec: &'a Spec,
+    spec: &'a FmuSpec,
     values: &'a [Value],
 }
 
@@ -177,7 +177,7 @@ impl Drive<f64> for ShapeDrive<'_> {
 }
 
 /// The unit's own step size: the automaton and integrators count in it.
-pub fn step_size(spec: &Spec, values: &[Value]) -> Option<f64> {
+pub fn step_size(spec: &FmuSpec, values: &[Value]) -> Option<f64> {
     spec.index("step_size").map(|i| values[i].real())
 }
 
@@ -195,7 +195,7 @@ impl Engine {
     }
 
     /// Builds the unit from its parameters; `stop` extends a scenario's horizon.
-    pub fn build(spec: &Spec, values: &[Value], stop: Option<f64>) -> Result<Engine, String> {
+    pub fn build(spec: &FmuSpec, values: &[Value], stop: Option<f64>) -> Result<Engine, String> {
         let p = Params { spec, values };
         match spec.kind {
             Kind::Attack => attack_unit(&p),
@@ -207,7 +207,7 @@ impl Engine {
     }
 
     /// Writes the outputs at step 0.
-    pub fn initial_outputs(&mut self, spec: &Spec, values: &mut [Value]) {
+    pub fn initial_outputs(&mut self, spec: &FmuSpec, values: &mut [Value]) {
         match self {
             Engine::Attack(a) => values[a.active] = Value::Bool(false),
             Engine::Leader(l) => {
@@ -231,7 +231,7 @@ impl Engine {
     }
 
     /// One step: outputs at k + 1 from the inputs and state at k.
-    pub fn step(&mut self, spec: &Spec, values: &mut [Value]) -> Result<(), String> {
+    pub fn step(&mut self, spec: &FmuSpec, values: &mut [Value]) -> Result<(), String> {
         match self {
             Engine::Attack(a) => {
                 let active = a.automaton.tick();
@@ -401,7 +401,7 @@ fn cacc_unit(p: &Params) -> Result<Engine, String> {
 
 /// A whole scenario: its model with the FMU's parameter values, horizon
 /// extended to `stop`, and its state at step 0.
-fn platoon_unit(spec: &Spec, p: &Params, stop: Option<f64>) -> Result<Engine, String> {
+fn platoon_unit(spec: &FmuSpec, p: &Params, stop: Option<f64>) -> Result<Engine, String> {
     let scenario = spec
         .scenario
         .as_ref()
@@ -454,11 +454,11 @@ impl PlatoonUnit {
     }
 }
 
-fn get_real(values: &[Value], spec: &Spec, name: &str) -> f64 {
+fn get_real(values: &[Value], spec: &FmuSpec, name: &str) -> f64 {
     spec.index(name).map_or(0.0, |i| values[i].real())
 }
 
-fn set_real(values: &mut [Value], spec: &Spec, name: &str, x: f64) {
+fn set_real(values: &mut [Value], spec: &FmuSpec, name: &str, x: f64) {
     if let Some(i) = spec.index(name) {
         values[i] = Value::Real(x);
     }

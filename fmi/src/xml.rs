@@ -1,7 +1,7 @@
-//! modelDescription.xml for a [`Spec`] (FMI 2.0, Co-Simulation), in the
+//! modelDescription.xml for a [`FmuSpec`] (FMI 2.0, Co-Simulation), in the
 //! element order of fmi2ModelDescription.xsd.
 
-use crate::spec::{Causality, Initial, Spec, Value, Var, VarType};
+use crate::spec::{Causality, FmuSpec, Initial, Value, Var, VarType};
 use std::fmt::Write;
 
 /// Escapes text for an XML attribute value.
@@ -46,7 +46,7 @@ const UNITS: [(&str, &str); 6] = [
 ];
 
 /// modelDescription.xml of `spec`, its binary named `model_identifier`.
-pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
+pub fn model_description(spec: &FmuSpec, model_identifier: &str) -> String {
     let mut x = String::new();
     root_and_cosimulation(&mut x, spec, model_identifier);
     unit_definitions(&mut x, spec);
@@ -65,7 +65,7 @@ pub fn model_description(spec: &Spec, model_identifier: &str) -> String {
 }
 
 /// The XML declaration, the opening root element and `<CoSimulation>`.
-fn root_and_cosimulation(x: &mut String, spec: &Spec, model_identifier: &str) {
+fn root_and_cosimulation(x: &mut String, spec: &FmuSpec, model_identifier: &str) {
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
@@ -83,7 +83,7 @@ fn root_and_cosimulation(x: &mut String, spec: &Spec, model_identifier: &str) {
 }
 
 /// `<UnitDefinitions>` of the units the variables use (none when none do).
-fn unit_definitions(x: &mut String, spec: &Spec) {
+fn unit_definitions(x: &mut String, spec: &FmuSpec) {
     let used: Vec<&str> = UNITS
         .iter()
         .map(|u| u.0)
@@ -103,7 +103,7 @@ fn unit_definitions(x: &mut String, spec: &Spec) {
 }
 
 /// `<TypeDefinitions>`: each enumeration type the variables use, once.
-fn type_definitions(x: &mut String, spec: &Spec) {
+fn type_definitions(x: &mut String, spec: &FmuSpec) {
     let mut enums = Vec::new();
     for v in &spec.vars {
         if let VarType::Enum(e) = v.ty {
@@ -153,7 +153,7 @@ fn log_categories(x: &mut String) {
 }
 
 /// `<ModelVariables>`: one `<ScalarVariable>` per variable, value reference = index.
-fn model_variables(x: &mut String, spec: &Spec) {
+fn model_variables(x: &mut String, spec: &FmuSpec) {
     let _ = writeln!(x, "  <ModelVariables>");
     for (vr, v) in spec.vars.iter().enumerate() {
         scalar_variable(x, vr, v);
@@ -198,7 +198,7 @@ fn scalar_variable(x: &mut String, vr: usize, v: &Var) {
 }
 
 /// `<ModelStructure>`: the outputs, and the initial unknowns with their dependencies.
-fn model_structure(x: &mut String, spec: &Spec) {
+fn model_structure(x: &mut String, spec: &FmuSpec) {
     let _ = writeln!(x, "  <ModelStructure>");
     let outputs: Vec<usize> = (0..spec.vars.len())
         .filter(|&i| spec.vars[i].causality == Causality::Output)

@@ -80,7 +80,7 @@ pub struct StartArgs {
 }
 
 impl StartArgs {
-    fn apply(&self, spec: spec::Spec) -> Result<spec::Spec, CliError> {
+    fn apply(&self, spec: spec::FmuSpec) -> Result<spec::FmuSpec, CliError> {
         let mut pairs = vec![];
         for s in &self.start {
             let (k, v) = s.split_once('=').ok_or_else(|| {
@@ -121,7 +121,7 @@ fn library() -> Result<PathBuf, CliError> {
     Ok(lib)
 }
 
-fn write(spec: &spec::Spec, out: &OutArgs) -> CliResult {
+fn write(spec: &spec::FmuSpec, out: &OutArgs) -> CliResult {
     let id = match &out.model_identifier {
         Some(id) => {
             let ok = id.starts_with(|c: char| c == '_' || c.is_ascii_alphabetic())
