@@ -4,13 +4,24 @@
 
 use platoon_sim::maestro::our_column as ours;
 use platoon_sim::record;
+use platoon_testkit::compare::assert_close;
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn check(name: &str, tol: f64) {
+/// One compared column: its name, our values and the Maestro values, row by row.
+#[derive(Clone)]
+struct Pair {
+    name: String,
+    ours: Vec<f64>,
+    theirs: Vec<f64>,
+}
+
+/// Our trace of `specs/conformance/<name>.toml` and the authors' Maestro CSV,
+/// paired column by column (time first).
+fn pairs(name: &str) -> Vec<Pair> {
     let spec = root()
         .join("specs/conformance")
         .join(format!("{name}.toml"));
@@ -26,46 +37,65 @@ fn check(name: &str, tol: f64) {
     .unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let map: Vec<(usize, usize, String)> = header
-        .iter()
-        .enumerate()
-        .filter_map(|(i, c)| {
-            let o = ours(c)?;
+    let rows: Vec<Vec<f64>> = lines
+        .map(|line| line.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 1001, "{name}");
+    assert_eq!(trace.rows(), 1001, "{name}");
+    let pair = |name: String, i: usize, j: usize| Pair {
+        name,
+        ours: (0..rows.len()).map(|r| trace.row(r)[j]).collect(),
+        theirs: rows.iter().map(|f| f[i]).collect(),
+    };
+    let mut out = vec![pair("time".into(), 0, 0)];
+    for (i, c) in header.iter().enumerate() {
+        if let Some(o) = ours(c) {
             let j = trace
                 .column_index(&o)
                 .unwrap_or_else(|| panic!("{name}: no column {o}"));
-            Some((i, j, o))
-        })
-        .collect();
+            out.push(pair(o, i, j));
+        }
+    }
     // x, speed and accdes of every unit must be compared.
-    let compared = map
+    let compared = out
         .iter()
-        .filter(|(_, _, o)| o.ends_with(".x") || o.ends_with(".v") || o.ends_with(".accdes"))
+        .filter(|p| p.name.ends_with(".x") || p.name.ends_with(".v") || p.name.ends_with(".accdes"))
         .count();
     assert_eq!(compared, 4 * 2 + 3, "{name}");
-    let mut rows = 0;
-    let mut worst = (0.0f64, String::new(), 0.0);
-    for (r, line) in lines.enumerate() {
-        let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
-        let ours = trace.row(r);
-        assert!((ours[0] - f[0]).abs() < 1e-9, "{name}: time row {r}");
-        for (i, j, o) in &map {
-            let e = (ours[*j] - f[*i]).abs();
-            if e > worst.0 {
-                worst = (e, o.clone(), f[0]);
-            }
-        }
-        rows += 1;
+    out
+}
+
+/// Every pair within `tol` (time within 1e-9), NaN-safe: a non-finite value fails.
+fn compare(name: &str, pairs: &[Pair], tol: f64) {
+    for p in pairs {
+        let tol = if p.name == "time" { 1e-9 } else { tol };
+        assert_close(&format!("{name}: {}", p.name), &p.ours, &p.theirs, tol);
     }
-    assert_eq!(rows, 1001, "{name}");
-    assert_eq!(trace.rows(), 1001, "{name}");
-    assert!(
-        worst.0 <= tol,
-        "{name}: {} differs by {:e} at t = {}",
-        worst.1,
-        worst.0,
-        worst.2
-    );
+}
+
+fn check(name: &str, tol: f64) {
+    compare(name, &pairs(name), tol);
+}
+
+/// The comparison cannot be fooled by a NaN: one injected into any compared
+/// column, on either side, fails it (a fold with `e > worst` would pass).
+#[test]
+fn a_nan_in_any_compared_column_fails() {
+    let clean = pairs("acc_SC_period");
+    compare("clean", &clean, 1e-9);
+    for k in 0..clean.len() {
+        for side in 0..2 {
+            let mut bad = clean.clone();
+            let col = if side == 0 {
+                &mut bad[k].ours
+            } else {
+                &mut bad[k].theirs
+            };
+            col[500] = f64::NAN;
+            let failed = std::panic::catch_unwind(|| compare("nan", &bad, 1e-9)).is_err();
+            assert!(failed, "a NaN in {} (side {side}) passed", clean[k].name);
+        }
+    }
 }
 
 #[test]

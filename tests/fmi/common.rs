@@ -96,13 +96,10 @@ impl Csv {
     }
 }
 
-/// Largest |a - b| over two equally long series (panics on length mismatch).
+/// Largest |a - b| over two equally long series (panics on length mismatch, and
+/// on a NaN or infinite value on either side: `f64::max` would skip a NaN).
 pub fn max_diff(what: &str, a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len(), "{what}: {} vs {} rows", a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+    platoon_testkit::compare::max_abs_diff(what, a, b).diff
 }
 
 /// The trace column an INTO-CPS column `{Key}.instance.port` of our multi-model is.
