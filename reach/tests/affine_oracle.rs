@@ -1,0 +1,268 @@
+//! Every affine-form operation against exact rational arithmetic.
+//!
+//! Soundness of an affine result `r` of an operation on forms `x`, `y` (shared
+//! symbols ε, independent errors δ): for every ε ∈ [-1, 1]^n and every |δx| <=
+//! x.e, |δy| <= y.e, both the exact result and the simulator's f64 result on
+//! f64 points of the operands lie in `r(ε) ± r.e`, with `r(ε) = r.c + Σ r.g_j ε_j`
+//! computed exactly. Operands are adversarial (binade edges, float32 ties,
+//! huge, tiny and subnormal magnitudes, cancellation), so a weakened rounding
+//! bound (say 2u instead of 4u per operation) is caught, not only a wrong formula.
+
+mod oracle;
+
+use oracle::{apply, assignments, exact, factor, value, Op, Rng, SCALES};
+use platoon_reach::Affine;
+use platoon_testkit::dyadic::Dy;
+use std::sync::Arc;
+
+/// The form `c + Σ g_j ε_j ± e` (with its coefficient sum as the engine computes it).
+fn form(c: f64, g: &[f64], e: f64) -> Affine {
+    Affine {
+        c,
+        g: Arc::from(g),
+        s: Affine::sum_abs(g),
+        e,
+    }
+}
+
+/// `a.c + Σ a.g_j ε_j` in exact arithmetic (symbols past `eps` are 0).
+fn centre_at(a: &Affine, eps: &[f64]) -> Dy {
+    let mut v = Dy::of(a.c);
+    for (g, e) in a.g.iter().zip(eps) {
+        v = &v + &(&Dy::of(*g) * &Dy::of(*e));
+    }
+    v
+}
+
+/// Whether the exact value `v` is within `e` of the exact centre `at`.
+fn within(at: &Dy, e: f64, v: &Dy) -> bool {
+    e == f64::INFINITY || (v - at).abs() <= Dy::of(e)
+}
+
+/// The exact value `centre + σ e`.
+fn shifted(centre: &Dy, e: f64, sigma: i32) -> Dy {
+    centre + &Dy::of(e * f64::from(sigma))
+}
+
+/// An f64 value of a form at ε (centre `at`, error `e`) near `at + σ e`, if one exists.
+fn point(at: &Dy, e: f64, sigma: i32) -> Option<f64> {
+    let p = shifted(at, e, sigma).approx();
+    [p, p.next_down(), p.next_up(), at.approx()]
+        .into_iter()
+        .find(|p| p.is_finite() && within(at, e, &Dy::of(*p)))
+}
+
+/// Checks `op` on (x, y) at every assignment and error corner; returns the number
+/// of simulator points checked (those where both operands have an f64 point).
+fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
+    let res = apply(op, x, y);
+    if res.e == f64::INFINITY {
+        return 0; // the form claims nothing
+    }
+    assert!(
+        res.c.is_finite() && res.g.iter().all(|g| g.is_finite()) && res.e.is_finite(),
+        "{op:?}: a bounded form with a non-finite part\n x {x:?}\n y {y:?}\n = {res:?}"
+    );
+    let n = x.g.len().max(y.g.len());
+    let mut sims = 0;
+    for eps in assignments(r, n) {
+        let (xc, yc, rc) = (
+            centre_at(x, &eps),
+            centre_at(y, &eps),
+            centre_at(&res, &eps),
+        );
+        for sx in -1..=1 {
+            for sy in -1..=1 {
+                let (xv, yv) = (shifted(&xc, x.e, sx), shifted(&yc, y.e, sy));
+                let v = exact(op, &xv, &yv);
+                assert!(
+                    within(&rc, res.e, &v),
+                    "{op:?} exact at {eps:?} ({sx},{sy})\n x {x:?}\n y {y:?}\n = {res:?}\n v {}",
+                    v.approx()
+                );
+                let (Some(xp), Some(yp)) = (point(&xc, x.e, sx), point(&yc, y.e, sy)) else {
+                    continue;
+                };
+                let s: f64 = apply(op, &xp, &yp);
+                if s.is_finite() {
+                    assert!(
+                        within(&rc, res.e, &Dy::of(s)),
+                        "{op:?} sim {xp} {yp} -> {s} at {eps:?}\n x {x:?}\n y {y:?}\n = {res:?}"
+                    );
+                    sims += 1;
+                } else {
+                    panic!(
+                        "{op:?}: the simulator overflows ({xp} {yp}), the form is bounded: {res:?}"
+                    );
+                }
+            }
+        }
+    }
+    sims
+}
+
+/// An adversarial operand with `n` symbols at binary scale `k`.
+fn operand(r: &mut Rng, n: usize, k: i32) -> Affine {
+    let c = if r.below(6) == 0 { 0.0 } else { value(r, k) };
+    let g: Vec<f64> = (0..n)
+        .map(|_| {
+            let d = r.below(3) as i32 * 26;
+            value(r, k - d)
+        })
+        .collect();
+    let e = match r.below(4) {
+        0 => 0.0,
+        1 => value(r, k - 50).abs(),
+        2 => value(r, k - 20).abs(),
+        _ => value(r, k - 1000).abs(),
+    };
+    form(c, &g, e)
+}
+
+/// A second operand: independent, or nearly cancelling the first (same symbols, negated).
+fn partner(r: &mut Rng, x: &Affine, n: usize, k: i32) -> Affine {
+    if r.below(3) == 0 {
+        let nudge = |v: f64| -v * (1.0 + (r_small(v)));
+        let g: Vec<f64> = x.g.iter().map(|&v| nudge(v)).collect();
+        form(nudge(x.c), &g, x.e)
+    } else {
+        operand(r, n, k)
+    }
+}
+
+fn r_small(v: f64) -> f64 {
+    if v.to_bits() % 3 == 0 {
+        0.0
+    } else {
+        f64::EPSILON
+    }
+}
+
+/// Runs `cases` random adversarial cases of the operation `make` builds.
+fn run(seed: u64, cases: usize, make: impl Fn(&mut Rng, &Affine) -> Op) -> usize {
+    let mut r = Rng::new(seed);
+    let mut sims = 0;
+    for _ in 0..cases {
+        let n = r.below(3) as usize;
+        let k = r.pick(&SCALES);
+        let x = operand(&mut r, n, k);
+        let y = partner(&mut r, &x, n, k);
+        let op = make(&mut r, &x);
+        sims += check(op, &x, &y, &mut r);
+    }
+    sims
+}
+
+#[test]
+fn add_and_sub() {
+    assert!(run(1, 2000, |_, _| Op::Add) > 5000);
+    assert!(run(2, 2000, |_, _| Op::Sub) > 5000);
+}
+
+#[test]
+fn add_const_and_scale() {
+    assert!(run(3, 2000, |r, x| Op::AddConst(factor(r) * x.c)) > 5000);
+    assert!(run(4, 2000, |r, _| Op::Scale(factor(r))) > 5000);
+}
+
+#[test]
+fn axpy_and_lin2() {
+    assert!(run(5, 2000, |r, _| Op::Axpy(factor(r))) > 5000);
+    assert!(run(6, 2000, |r, _| Op::Lin2(factor(r), factor(r))) > 5000);
+}
+
+#[test]
+fn mul() {
+    assert!(run(7, 2000, |_, _| Op::Mul) > 3000);
+}
+
+#[test]
+fn round_f32() {
+    // Within the float32 range (beyond it the form is unbounded, checked by `check`).
+    let mut r = Rng::new(8);
+    let mut sims = 0;
+    for _ in 0..2000 {
+        let n = r.below(3) as usize;
+        let k = r.pick(&[0, 0, 5, -20, -126, -140, 100]);
+        let x = operand(&mut r, n, k);
+        sims += check(Op::RoundF32, &x, &x, &mut r);
+    }
+    assert!(sims > 5000, "{sims}");
+}
+
+#[test]
+fn clamp() {
+    assert!(
+        run(9, 2000, |r, x| {
+            let (lo, hi) = x.bounds();
+            let t = |r: &mut Rng| {
+                if lo.is_finite() && hi.is_finite() {
+                    lo + (hi - lo) * r.unit()
+                } else {
+                    0.0
+                }
+            };
+            let (a, b) = (t(r), t(r));
+            match r.below(3) {
+                0 => Op::Clamp(a.min(b), a.max(b)),
+                1 => Op::Clamp(f64::NEG_INFINITY, a),
+                _ => Op::Clamp(a, f64::INFINITY),
+            }
+        }) > 5000
+    );
+}
+
+/// round_f32 adds half a float32 ulp to the error radius: `e + 2^-24` must be
+/// rounded up. Here it is a tie that rounds down in f64 (e = 2^-24 + 2^-76), and
+/// the exact value c + g + e sits 2^-77 above a float32 midpoint, so its float32
+/// is 2^-23 + 2^-77 from the form's centre: outside a radius of fl(e + 2^-24) = 2^-23.
+#[test]
+fn round_f32_rounds_its_new_radius_up() {
+    let two = |k: i32| 2f64.powi(k);
+    let x = form(1.0 + two(-23), &[-two(-77)], two(-24) + two(-76));
+    let mut r = Rng::new(10);
+    check(Op::RoundF32, &x, &x, &mut r);
+    let v = &centre_at(&x, &[1.0]) + &Dy::of(x.e);
+    let rounded = platoon_testkit::dyadic::rn32(&v);
+    assert_eq!(rounded, 1.0 + 2.0 * two(-23));
+    let res = platoon_model::Domain::round_f32(x);
+    assert!(res.e > two(-23), "{res:?}");
+}
+
+/// The pinned worst case of a search: the simulator's rounding and the form's own
+/// (centre and coefficient) add up to 1.87 times 2u T, so a charge of 2u per
+/// operand (half the bound of the module docs) leaves the f64 result outside.
+#[test]
+fn add_charges_both_roundings() {
+    let x = form(-0.5, &[-1.0000000000000018], 0.0);
+    let y = form(-0.21746354288107383, &[-15.406200272076283], 0.0);
+    let mut r = Rng::new(11);
+    assert!(check(Op::Add, &x, &y, &mut r) > 0);
+}
+
+/// mul bounds the product of the two noise parts by (x.s + x.e)(y.s + y.e), with
+/// s the f64 sum of |g_j|, which may lie below the exact sum (here 1 + 99u summed
+/// as 1: every 2^-53 added to 1 is a tie that rounds to even). The exact square at
+/// ε = 1 is then (1 + 99u)^2 = 1 + 198u, far above the radius 1 + 12u.
+#[test]
+#[ignore = "known unsoundness of Affine::mul: its nonlinear term uses the f64 sum s without slack (reported, not mine to fix)"]
+fn mul_bounds_the_exact_sum_of_coefficients() {
+    let m = 100;
+    let mut g = vec![0.0; 8 * m];
+    g[0] = 1.0;
+    for k in 1..m {
+        g[8 * k] = 2f64.powi(-53);
+    }
+    let x = form(0.0, &g, 0.0);
+    assert_eq!(x.s, 1.0, "the f64 sum rounds every 2^-53 away");
+    let eps = vec![1.0; g.len()];
+    let res = platoon_model::Domain::mul(&x, &x);
+    let xv = centre_at(&x, &eps);
+    let v = &xv * &xv;
+    assert!(
+        within(&centre_at(&res, &eps), res.e, &v),
+        "x^2 = {:e} + 1 not within ± {}",
+        (&v - &Dy::of(1.0)).approx(),
+        res.e
+    );
+}
