@@ -5,22 +5,11 @@ use platoon_model::property::*;
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{AttackValue, Model, ParamId};
 
+mod support;
+use support::{attacked, nominal};
+
 fn load(path: &str, text: &str) -> Model {
     platoon_model::load(path, text, &[]).unwrap()
-}
-
-fn nominal() -> Model {
-    load(
-        "nominal.toml",
-        include_str!("../../specs/paper/nominal.toml"),
-    )
-}
-
-fn attacked() -> Model {
-    load(
-        "position-plus-permanent.toml",
-        include_str!("../../specs/paper/position-plus-permanent.toml"),
-    )
 }
 
 /// Point attacks and the leader's sine, as the simulator supplies them.

@@ -5,15 +5,8 @@ use platoon_model::property::*;
 use platoon_model::{step, Layout, Model, PropertySource};
 use proptest::prelude::*;
 
-fn nominal() -> Model {
-    let text = include_str!("../../specs/paper/nominal.toml");
-    platoon_model::load("nominal.toml", text, &[]).unwrap()
-}
-
-fn attacked() -> Model {
-    let text = include_str!("../../specs/paper/position-plus-permanent.toml");
-    platoon_model::load("position-plus-permanent.toml", text, &[]).unwrap()
-}
+mod support;
+use support::{attacked, check_error, nominal};
 
 fn res(s: &str, m: &Model) -> Property {
     resolve(s, m).unwrap_or_else(|e| panic!("{s:?}:\n{e}"))
@@ -27,16 +20,7 @@ fn err(s: &str, m: &Model) -> PropertyError {
 }
 
 fn check(s: &str, m: &Model, column: usize, message: &str, help: Option<&str>) {
-    let e = err(s, m);
-    assert_eq!(e.column, column, "{s:?}: {e}");
-    assert!(e.message.contains(message), "{s:?}: {e}");
-    match help {
-        Some(h) => assert!(
-            e.help.as_deref().is_some_and(|x| x.contains(h)),
-            "{s:?}: {e}"
-        ),
-        None => assert_eq!(e.help, None, "{s:?}: {e}"),
-    }
+    check_error(s, &err(s, m), column, message, help);
 }
 
 #[test]

@@ -6,20 +6,8 @@ use platoon_model::property::*;
 use platoon_model::Model;
 use proptest::prelude::*;
 
-fn nominal() -> Model {
-    let text = include_str!("../../specs/paper/nominal.toml");
-    platoon_model::load("nominal.toml", text, &[]).unwrap()
-}
-
-/// 3 followers, h = 0.1, T = 1 s: 11 steps.
-fn short() -> Model {
-    platoon_model::load(
-        "short.toml",
-        "h = 0.1\nT = 1\n[followers]\ncount = 3\n",
-        &[],
-    )
-    .unwrap()
-}
+mod support;
+use support::{nominal, short};
 
 /// Outputs where car i's speed is `v[i]` and everything else 0.
 fn outputs(m: &Model, v: &[f64]) -> Vec<f64> {

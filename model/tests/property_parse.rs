@@ -2,6 +2,9 @@
 
 use platoon_model::property::*;
 
+mod support;
+use support::check_error;
+
 fn p(s: &str) -> Formula {
     parse(s).unwrap_or_else(|e| panic!("{s:?} should parse:\n{e}"))
 }
@@ -51,15 +54,7 @@ fn err(s: &str) -> PropertyError {
 /// The error at `column` says `message` (a substring) and, if given, `help`.
 fn check(s: &str, column: usize, message: &str, help: Option<&str>) {
     let e = err(s);
-    assert_eq!(e.column, column, "{s:?}: {e}");
-    assert!(e.message.contains(message), "{s:?}: {e}");
-    match help {
-        Some(h) => assert!(
-            e.help.as_deref().is_some_and(|x| x.contains(h)),
-            "{s:?}: {e}"
-        ),
-        None => assert_eq!(e.help, None, "{s:?}: {e}"),
-    }
+    check_error(s, &e, column, message, help);
     assert_eq!(e.formula, s);
 }
 

@@ -6,16 +6,10 @@ use platoon_model::property::*;
 use platoon_model::{Domain, Model};
 use proptest::prelude::*;
 
-/// 3 followers, h = 0.1, T = 1 s: steps 0..=10.
-fn short() -> Model {
-    platoon_model::load(
-        "short.toml",
-        "h = 0.1\nT = 1\n[followers]\ncount = 3\n",
-        &[],
-    )
-    .unwrap()
-}
+mod support;
+use support::short;
 
+/// A property resolved on the 11-step model `short`.
 fn prop(s: &str) -> (Model, Property) {
     let m = short();
     let p = resolve(s, &m).unwrap_or_else(|e| panic!("{e}"));
