@@ -18,7 +18,7 @@ command -v cargo-mutants >/dev/null || cargo install --locked cargo-mutants
 # group | file | test package | cargo test args | mutant regex ('' = all)
 GROUPS_TABLE='
 attack   |model/src/attack.rs    |platoon-model|--lib --test schedule_oracle --test attack_api|
-step     |model/src/step.rs      |platoon-sim  |--test conformance --test collision_edge --test integrators --test masters|
+step     |model/src/step.rs      |platoon-sim  |--test conformance --test collision_edge --test integrators --test masters --test metrics_summary|
 metrics  |sim/src/metrics.rs     |platoon-sim  |--lib --test collision_edge --test metrics_summary|
 interval |reach/src/interval.rs  |platoon-reach|--test interval_oracle|
 affine   |reach/src/affine.rs    |platoon-reach|--test affine_oracle|
