@@ -69,7 +69,9 @@ fn fmu_periodic(at: f64, period: f64, h: f64, n: usize) -> Vec<bool> {
     let mut i = 0.0f32;
     let mut out = Vec::with_capacity(n);
     for tau in taus(h, n) {
-        let on = !(tau < at + f64::from(i) * period);
+        // model.md: "inactive iff tau < attack_time + i*period".
+        let inactive = tau < at + f64::from(i) * period;
+        let on = !inactive;
         if on && tau + h >= at + f64::from(i + 1.0) * period {
             i += 2.0;
         }

@@ -23,6 +23,8 @@ pub fn assert_finite(what: &str, xs: &[f64]) {
 ///
 /// Panics on a length mismatch or a non-finite value on either side; an error
 /// that is not `<=` the running worst (a NaN) can therefore never be skipped.
+// `!(e <= worst)` on purpose: unlike `e > worst` it is true for a NaN error.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn max_abs_diff(what: &str, a: &[f64], b: &[f64]) -> Worst {
     assert_eq!(a.len(), b.len(), "{what}: {} vs {} rows", a.len(), b.len());
     assert_finite(&format!("{what} (left)"), a);

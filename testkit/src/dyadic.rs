@@ -177,7 +177,7 @@ mod tests {
         );
         assert_eq!(&Dy::of(3.0) * &Dy::of(-0.5), Dy::of(-1.5));
         assert_eq!(Dy::of(f64::from_bits(1)), Dy::of(two(-1074)));
-        assert_eq!(&Dy::of(1e300) * &Dy::of(1e-300) > Dy::of(0.5), true);
+        assert!(&Dy::of(1e300) * &Dy::of(1e-300) > Dy::of(0.5));
         assert!(Dy::of(-2.0).is_negative() && Dy::of(-2.0).abs() == Dy::of(2.0));
         assert_eq!(Dy::zero(), Dy::of(-0.0));
     }
