@@ -85,9 +85,22 @@ fn symbols_are_clipped_to_their_range() {
     assert_eq!((lo, hi), l.bounds(-1.0, 1.0));
 }
 
+/// The rest counts in the size the slack is relative to: c + rest = 1 + 3e-17
+/// rounds to 1, below the exact upper end, and c alone is far too small to cover it.
+#[test]
+fn the_rest_is_part_of_the_size() {
+    check(&linear(3e-17, 0.0, 0.0, 1.0), -1.0, 1.0);
+    check(&linear(-3e-17, 0.0, 0.0, 1.0), -1.0, 1.0);
+}
+
 /// A NaN anywhere makes the bounds the whole line (never a NaN bound).
 #[test]
 fn nan_gives_no_information() {
+    // inf * 0 is NaN in the lower bound only; the upper one is +inf.
+    let l = linear(0.0, f64::INFINITY, 0.0, 0.0);
+    assert_eq!(l.bounds(0.0, 1.0), (f64::NEG_INFINITY, f64::INFINITY));
+    let l = linear(0.0, 0.0, f64::NEG_INFINITY, 0.0);
+    assert_eq!(l.bounds(0.0, 1.0), (f64::NEG_INFINITY, f64::INFINITY));
     let l = linear(f64::NAN, 1.0, 0.0, 0.0);
     assert_eq!(l.bounds(-1.0, 1.0), (f64::NEG_INFINITY, f64::INFINITY));
     let l = linear(0.0, 0.0, 0.0, f64::NAN);
