@@ -42,7 +42,8 @@ run_group() {
     --output "target/mutants/$name")
   [ -n "$re" ] && cmd+=(--re "$re")
   [ -n "${ITERATE:-}" ] && cmd+=(--iterate)
-  for a in $args; do cmd+=(--cargo-test-arg="$a"); done
+  # As cargo args (not only test args), so that the build, too, is only of these targets.
+  for a in $args; do cmd+=(--cargo-arg="$a"); done
   mkdir -p "target/mutants/$name"
   echo "== $name: ${cmd[*]}"
   # cargo-mutants exits non-zero when mutants are missed; the summary says which.

@@ -63,6 +63,7 @@ fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
         res.c.is_finite() && res.g.iter().all(|g| g.is_finite()) && res.e.is_finite(),
         "{op:?}: a bounded form with a non-finite part\n x {x:?}\n y {y:?}\n = {res:?}"
     );
+    assert_tight(op, x, y, &res);
     let n = x.g.len().max(y.g.len());
     let mut sims = 0;
     for eps in assignments(r, n) {
@@ -99,6 +100,65 @@ fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
         }
     }
     sims
+}
+
+/// u (1 + 2^-28): the module docs' unit of charge (4 of them per rounded product
+/// and sum, 2 when a factor is ±1 and the product is exact).
+const U: f64 = (1.0 + 1.0 / (1u64 << 28) as f64) / (1u64 << 53) as f64;
+
+fn mag(a: &Affine) -> f64 {
+    a.c.abs() + a.s + a.e
+}
+
+/// The charge for an operand scaled by `f`: 2u when exact (|f| = 1), else 4u.
+fn charge(f: f64, m: f64) -> f64 {
+    let f = f.abs();
+    (if f == 1.0 { 2.0 } else { 4.0 }) * U * f * m
+}
+
+/// The error radius the module docs promise for `op` (propagated errors plus the
+/// charges), or None where the docs give no closed form (clamp's chords).
+fn documented(op: Op, x: &Affine, y: &Affine) -> Option<f64> {
+    let (mx, my) = (mag(x), mag(y));
+    let konst = |a: &Affine| a.g.is_empty() && a.e == 0.0;
+    Some(match op {
+        Op::Add | Op::Sub => x.e + y.e + charge(1.0, mx) + charge(1.0, my),
+        Op::AddConst(k) => x.e + 2.0 * U * (mx + k.abs()),
+        Op::Scale(k) => k.abs() * x.e + 2.0 * U * k.abs() * mx,
+        Op::Axpy(a) => x.e + a.abs() * y.e + charge(1.0, mx) + charge(a, my),
+        Op::Lin2(a, b) => a.abs() * x.e + b.abs() * y.e + charge(a, mx) + charge(b, my),
+        Op::Mul if konst(x) => x.c.abs() * y.e + 2.0 * U * x.c.abs() * my,
+        Op::Mul if konst(y) => y.c.abs() * x.e + 2.0 * U * y.c.abs() * mx,
+        Op::Mul => {
+            let (cx, cy) = (x.c.abs(), y.c.abs());
+            cx * y.e
+                + cy * x.e
+                + (x.s + x.e) * (y.s + y.e)
+                + 4.0 * U * (cx * my + cy * mx + mx * my)
+        }
+        Op::RoundF32 => {
+            let (lo, hi) = x.bounds();
+            let m = lo.abs().max(hi.abs()) as f32;
+            let binade = f64::from(f32::from_bits(m.to_bits() & 0x7f80_0000));
+            x.e + binade * 2f64.powi(-24) + 2f64.powi(-148)
+        }
+        Op::Clamp(..) => return None,
+    })
+}
+
+/// The radius is no larger than documented: a few f64 roundings of the bound
+/// itself, and the underflow allowance (a multiple of 2^-1000 per coefficient).
+fn assert_tight(op: Op, x: &Affine, y: &Affine, res: &Affine) {
+    let Some(doc) = documented(op, x, y) else {
+        return;
+    };
+    let n = x.g.len().max(y.g.len()) as f64;
+    let allowed = doc * (1.0 + 2f64.powi(-40)) + (n + 4.0) * 4.0 * 2f64.powi(-1000);
+    assert!(
+        res.e <= allowed,
+        "{op:?}: radius {} > documented {doc}\n x {x:?}\n y {y:?}",
+        res.e
+    );
 }
 
 /// An adversarial operand with `n` symbols at binary scale `k`.
