@@ -10,11 +10,16 @@ use platoon_sim::{record, Trace};
 const H: f64 = 0.1;
 
 fn trace(master: &str) -> Trace {
+    trace_with(master, "")
+}
+
+/// The two-car platoon under `master`, with `extra` scenario text appended.
+fn trace_with(master: &str, extra: &str) -> Trace {
     let text = format!(
         "h = {H}\nT = 5\nmaster = \"{master}\"\nintegrator = \"euler\"\nprecision = \"f64\"\n\
          [leader]\nx0 = 40.0\nv0 = 10.0\nlength = 4.0\n\
          [gains]\nC1 = 0.5\nxi = 1.0\nwn = 0.2\nd = 15.0\n\
-         [[car]]\nx0 = 25.0\nv0 = 5.0\n[[car]]\nx0 = 15.0\nv0 = 7.0\n"
+         [[car]]\nx0 = 25.0\nv0 = 5.0\n[[car]]\nx0 = 15.0\nv0 = 7.0\n{extra}"
     );
     let m = platoon_model::load("t.toml", &text, &[]).unwrap();
     record(&m, false).unwrap().0
@@ -83,5 +88,28 @@ fn synchronous_applies_this_steps_command() {
                 col(&t, "car2.v")[k] + H * a2[k],
             );
         }
+    }
+}
+
+/// An attack unit of the synchronous master alters its input of the same step:
+/// permanent from 1.0 s (step 10, paper listing), output_k = leader.v_k + 2 from k = 10.
+/// Under jacobi it is output_{k+1} = input_k (+ 2 if active at k).
+#[test]
+fn attack_units_follow_the_master() {
+    let attack =
+        "[[attack]]\non = \"leader.v -> cacc1.v_leader\"\nattack_time = 1.0\nvalue = 2.0\n\
+                  semantics = \"paper-listing\"\n";
+    let t = trace_with("synchronous", attack);
+    let (out, v) = (col(&t, "attack1.output"), col(&t, "leader.v"));
+    for k in 0..t.rows() {
+        let want = if k >= 10 { v[k] + 2.0 } else { v[k] };
+        assert_eq!(out[k], want, "synchronous step {k}");
+    }
+    let t = trace_with("jacobi", attack);
+    let (out, v) = (col(&t, "attack1.output"), col(&t, "leader.v"));
+    assert_eq!(out[0], 0.0);
+    for k in 0..t.rows() - 1 {
+        let want = if k >= 10 { v[k] + 2.0 } else { v[k] };
+        assert_eq!(out[k + 1], want, "jacobi step {k}");
     }
 }
