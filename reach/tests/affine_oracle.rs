@@ -1,4 +1,4 @@
-//! Every affine-form operation against exact rational arithmetic.
+//! Every affine-form operation against exact (dyadic) arithmetic.
 //!
 //! Soundness of an affine result `r` of an operation on forms `x`, `y` (shared
 //! symbols ε, independent errors δ): for every ε ∈ [-1, 1]^n and every |δx| <=
