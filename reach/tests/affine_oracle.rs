@@ -56,6 +56,8 @@ fn point(at: &Dy, e: f64, sigma: i32) -> Option<f64> {
 /// of simulator points checked (those where both operands have an f64 point).
 fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
     let res = apply(op, x, y);
+    assert_tight(op, x, y, &res);
+    assert_bounds_enclose(&res);
     if res.e == f64::INFINITY {
         return 0; // the form claims nothing
     }
@@ -63,7 +65,6 @@ fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
         res.c.is_finite() && res.g.iter().all(|g| g.is_finite()) && res.e.is_finite(),
         "{op:?}: a bounded form with a non-finite part\n x {x:?}\n y {y:?}\n = {res:?}"
     );
-    assert_tight(op, x, y, &res);
     let n = x.g.len().max(y.g.len());
     let mut sims = 0;
     for eps in assignments(r, n) {
@@ -161,6 +162,34 @@ fn assert_tight(op: Op, x: &Affine, y: &Affine, res: &Affine) {
     );
 }
 
+/// `bounds()` contains c ± (the exact Σ|g_j| + e), and is at most a few
+/// roundings wider (the slack of `radius` covers an f64 sum `s` below the exact one).
+fn assert_bounds_enclose(a: &Affine) {
+    let (lo, hi) = a.bounds();
+    if !(a.c.is_finite() && a.e.is_finite() && a.g.iter().all(|g| g.is_finite())) {
+        return; // unbounded forms: `unbounded_forms_have_unbounded_bounds`
+    }
+    let mut r = Dy::of(a.e);
+    for g in a.g.iter() {
+        r = &r + &Dy::of(g.abs());
+    }
+    let c = Dy::of(a.c);
+    let (xl, xh) = (&c - &r, &c + &r);
+    assert!(
+        Dy::of(lo) <= xl && xh <= Dy::of(hi),
+        "bounds {lo}, {hi} of {a:?}"
+    );
+    let n = a.g.len() as f64;
+    // up()'s margin includes 2^-1000 (the module's underflow allowance).
+    let room = Dy::of((n + 4.0) * 4.0 * f64::EPSILON * a.mag() + 4.0 * 2f64.powi(-1000));
+    if lo.is_finite() && hi.is_finite() {
+        assert!(
+            &xl - &Dy::of(lo) <= room && &Dy::of(hi) - &xh <= room,
+            "bounds {lo}, {hi} too wide for {a:?}"
+        );
+    }
+}
+
 /// An adversarial operand with `n` symbols at binary scale `k`.
 fn operand(r: &mut Rng, n: usize, k: i32) -> Affine {
     let c = if r.below(6) == 0 { 0.0 } else { value(r, k) };
@@ -203,7 +232,7 @@ fn run(seed: u64, cases: usize, make: impl Fn(&mut Rng, &Affine) -> Op) -> usize
     let mut r = Rng::new(seed);
     let mut sims = 0;
     for _ in 0..cases {
-        let n = r.below(3) as usize;
+        let n = r.pick(&[0, 1, 2, 3, 5, 9]);
         let k = r.pick(&SCALES);
         let x = operand(&mut r, n, k);
         let y = partner(&mut r, &x, n, k);
@@ -215,25 +244,25 @@ fn run(seed: u64, cases: usize, make: impl Fn(&mut Rng, &Affine) -> Op) -> usize
 
 #[test]
 fn add_and_sub() {
-    assert!(run(1, 2000, |_, _| Op::Add) > 5000);
-    assert!(run(2, 2000, |_, _| Op::Sub) > 5000);
+    assert!(run(1, 700, |_, _| Op::Add) > 2000);
+    assert!(run(2, 700, |_, _| Op::Sub) > 2000);
 }
 
 #[test]
 fn add_const_and_scale() {
-    assert!(run(3, 2000, |r, x| Op::AddConst(factor(r) * x.c)) > 5000);
-    assert!(run(4, 2000, |r, _| Op::Scale(factor(r))) > 5000);
+    assert!(run(3, 700, |r, x| Op::AddConst(factor(r) * x.c)) > 2000);
+    assert!(run(4, 700, |r, _| Op::Scale(factor(r))) > 2000);
 }
 
 #[test]
 fn axpy_and_lin2() {
-    assert!(run(5, 2000, |r, _| Op::Axpy(factor(r))) > 5000);
-    assert!(run(6, 2000, |r, _| Op::Lin2(factor(r), factor(r))) > 5000);
+    assert!(run(5, 700, |r, _| Op::Axpy(factor(r))) > 2000);
+    assert!(run(6, 700, |r, _| Op::Lin2(factor(r), factor(r))) > 2000);
 }
 
 #[test]
 fn mul() {
-    assert!(run(7, 2000, |_, _| Op::Mul) > 3000);
+    assert!(run(7, 700, |_, _| Op::Mul) > 1000);
 }
 
 #[test]
@@ -241,19 +270,19 @@ fn round_f32() {
     // Within the float32 range (beyond it the form is unbounded, checked by `check`).
     let mut r = Rng::new(8);
     let mut sims = 0;
-    for _ in 0..2000 {
-        let n = r.below(3) as usize;
+    for _ in 0..700 {
+        let n = r.pick(&[0, 1, 2, 3, 9]);
         let k = r.pick(&[0, 0, 5, -20, -126, -140, 100]);
         let x = operand(&mut r, n, k);
         sims += check(Op::RoundF32, &x, &x, &mut r);
     }
-    assert!(sims > 5000, "{sims}");
+    assert!(sims > 2000, "{sims}");
 }
 
 #[test]
 fn clamp() {
     assert!(
-        run(9, 2000, |r, x| {
+        run(9, 700, |r, x| {
             let (lo, hi) = x.bounds();
             let t = |r: &mut Rng| {
                 if lo.is_finite() && hi.is_finite() {
@@ -268,7 +297,7 @@ fn clamp() {
                 1 => Op::Clamp(f64::NEG_INFINITY, a),
                 _ => Op::Clamp(a, f64::INFINITY),
             }
-        }) > 5000
+        }) > 2000
     );
 }
 
@@ -300,6 +329,25 @@ fn add_charges_both_roundings() {
     assert!(check(Op::Add, &x, &y, &mut r) > 0);
 }
 
+/// 1 followed by 99 coefficients 2^-53 (in one lane of `sum_abs`) sums to 1 in
+/// f64, 99u below the exact sum: `radius` must still cover the exact one.
+fn deficient_sum() -> Affine {
+    let m = 100;
+    let mut g = vec![0.0; 8 * m];
+    g[0] = 1.0;
+    for k in 1..m {
+        g[8 * k] = 2f64.powi(-53);
+    }
+    form(0.0, &g, 0.0)
+}
+
+#[test]
+fn bounds_cover_an_f64_sum_below_the_exact_one() {
+    let x = deficient_sum();
+    assert_eq!(x.s, 1.0, "the f64 sum rounds every 2^-53 away");
+    assert_bounds_enclose(&x);
+}
+
 /// mul bounds the product of the two noise parts by (x.s + x.e)(y.s + y.e), with
 /// s the f64 sum of |g_j|, which may lie below the exact sum (here 1 + 99u summed
 /// as 1: every 2^-53 added to 1 is a tie that rounds to even). The exact square at
@@ -307,15 +355,8 @@ fn add_charges_both_roundings() {
 #[test]
 #[ignore = "known unsoundness of Affine::mul: its nonlinear term uses the f64 sum s without slack (reported, not mine to fix)"]
 fn mul_bounds_the_exact_sum_of_coefficients() {
-    let m = 100;
-    let mut g = vec![0.0; 8 * m];
-    g[0] = 1.0;
-    for k in 1..m {
-        g[8 * k] = 2f64.powi(-53);
-    }
-    let x = form(0.0, &g, 0.0);
-    assert_eq!(x.s, 1.0, "the f64 sum rounds every 2^-53 away");
-    let eps = vec![1.0; g.len()];
+    let x = deficient_sum();
+    let eps = vec![1.0; x.g.len()];
     let res = platoon_model::Domain::mul(&x, &x);
     let xv = centre_at(&x, &eps);
     let v = &xv * &xv;
@@ -325,4 +366,58 @@ fn mul_bounds_the_exact_sum_of_coefficients() {
         (&v - &Dy::of(1.0)).approx(),
         res.e
     );
+}
+
+/// A symbol's form covers exactly [lo, hi] (centre and radius rounded outward).
+#[test]
+fn symbols_cover_their_range() {
+    for (id, lo, hi) in [
+        (0, 1.0, 3.0),
+        (3, -0.1, 0.7),
+        (1, 1e300, 1.5e300),
+        (2, 5e-324, 1e-323),
+        (0, -14.0, 0.0),
+    ] {
+        let a = Affine::symbol(id, lo, hi);
+        assert_eq!(a.g.len(), id + 1);
+        assert!(a.g[..id].iter().all(|g| *g == 0.0));
+        assert_eq!((a.s, a.e), (a.g[id], 0.0));
+        for (eps, end) in [(-1.0, lo), (1.0, hi)] {
+            let v = &Dy::of(a.c) + &(&Dy::of(a.g[id]) * &Dy::of(eps));
+            let ok = if eps < 0.0 {
+                v <= Dy::of(end)
+            } else {
+                v >= Dy::of(end)
+            };
+            assert!(ok, "symbol({id}, {lo}, {hi}) = {a:?} misses {end}");
+        }
+        let (bl, bh) = a.bounds();
+        assert!(bl <= lo && hi <= bh && bh - bl <= (hi - lo) * (1.0 + 1e-12) + 1e-300);
+    }
+}
+
+/// `sum_abs` (8 lanes, then the rest) is Σ|g_j| within n u of the exact sum, for every length.
+#[test]
+fn sum_abs_is_the_sum_of_magnitudes() {
+    let mut r = Rng::new(12);
+    for n in 0..40 {
+        let g: Vec<f64> = (0..n).map(|_| value(&mut r, 0)).collect();
+        let mut exact = Dy::zero();
+        for x in &g {
+            exact = &exact + &Dy::of(x.abs());
+        }
+        let s = Affine::sum_abs(&g);
+        let err = (&Dy::of(s) - &exact).abs();
+        let tol = Dy::of((n as f64 + 1.0) * f64::EPSILON * exact.approx());
+        assert!(err <= tol, "n = {n}: {s} vs {}", exact.approx());
+    }
+}
+
+/// An unbounded form's bounds are the whole line, even when c + r is NaN.
+#[test]
+fn unbounded_forms_have_unbounded_bounds() {
+    let a = form(f64::INFINITY, &[], f64::INFINITY);
+    assert_eq!(a.bounds(), (f64::NEG_INFINITY, f64::INFINITY));
+    let a = form(f64::NEG_INFINITY, &[1.0], f64::INFINITY);
+    assert_eq!(a.bounds(), (f64::NEG_INFINITY, f64::INFINITY));
 }

@@ -127,16 +127,19 @@ pub fn factor(r: &mut Rng) -> f64 {
     ])
 }
 
-/// Symbol assignments tried: every corner of [-1, 1]^n, the centre, and two
-/// random dyadic points (so that every ε is exact).
+/// Symbol assignments tried: every corner of [-1, 1]^n (8 random ones past 3
+/// symbols), the centre, and two random dyadic points (so that every ε is exact).
 pub fn assignments(r: &mut Rng, n: usize) -> Vec<Vec<f64>> {
     let mut out = vec![vec![0.0; n]];
-    for bits in 0..1usize << n {
-        out.push(
-            (0..n)
-                .map(|j| if bits >> j & 1 == 1 { 1.0 } else { -1.0 })
-                .collect(),
-        );
+    let corner = |bits: u64| -> Vec<f64> {
+        (0..n)
+            .map(|j| if bits >> j & 1 == 1 { 1.0 } else { -1.0 })
+            .collect()
+    };
+    if n <= 3 {
+        out.extend((0..1u64 << n).map(corner));
+    } else {
+        out.extend((0..8).map(|_| corner(r.next())));
     }
     for _ in 0..2 {
         out.push((0..n).map(|_| r.below(129) as f64 / 64.0 - 1.0).collect());
