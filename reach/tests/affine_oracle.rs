@@ -209,13 +209,17 @@ fn operand(r: &mut Rng, n: usize, k: i32) -> Affine {
 }
 
 /// A second operand: independent, or nearly cancelling the first (same symbols, negated).
+/// Or independent with as many symbols, or with another number of them.
 fn partner(r: &mut Rng, x: &Affine, n: usize, k: i32) -> Affine {
     if r.below(3) == 0 {
         let nudge = |v: f64| -v * (1.0 + (r_small(v)));
         let g: Vec<f64> = x.g.iter().map(|&v| nudge(v)).collect();
         form(nudge(x.c), &g, x.e)
-    } else {
+    } else if r.below(2) == 0 {
         operand(r, n, k)
+    } else {
+        let other = r.pick(&[0, 1, 2, 5, 9]);
+        operand(r, other, k)
     }
 }
 
