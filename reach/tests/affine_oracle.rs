@@ -57,6 +57,7 @@ fn point(at: &Dy, e: f64, sigma: i32) -> Option<f64> {
 fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
     let res = apply(op, x, y);
     assert_tight(op, x, y, &res);
+    assert_clamp_tight(op, x, &res);
     assert_bounds_enclose(&res);
     if res.e == f64::INFINITY {
         return 0; // the form claims nothing
@@ -145,6 +146,40 @@ fn documented(op: Op, x: &Affine, y: &Affine) -> Option<f64> {
         }
         Op::Clamp(..) => return None,
     })
+}
+
+/// A one-sided clamp of a form straddling its bound is the secant chord: slope
+/// λ = (f(zh) - f(zl)) / (zh - zl) over the form's bounds [zl, zh], coefficients
+/// λ g_j, and an error radius of λ e plus half the spread of f(z) - λ z, which is
+/// (hi - zl)(zh - hi) / (zh - zl) for min(z, hi) (and alike for max(z, lo)).
+fn assert_clamp_tight(op: Op, x: &Affine, res: &Affine) {
+    let (zl, zh) = x.bounds();
+    let (b, upper) = match op {
+        Op::Clamp(lo, hi) if lo == f64::NEG_INFINITY => (hi, true),
+        Op::Clamp(lo, hi) if hi == f64::INFINITY => (lo, false),
+        _ => return,
+    };
+    if !(zl < b && b < zh && zl.is_finite() && zh.is_finite()) {
+        return;
+    }
+    let f = |z: f64| if upper { z.min(b) } else { z.max(b) };
+    let lambda = (f(zh) - f(zl)) / (zh - zl);
+    let spread = (b - zl) * ((zh - b) / (zh - zl)); // (no underflow of the product)
+                                                    // Relative roundings, and the underflow allowance 2^-1000 per coefficient.
+    let tol = 1e-12 * (x.mag() + b.abs()) + (x.g.len() as f64 + 8.0) * 8.0 * 2f64.powi(-1000);
+    for (j, g) in x.g.iter().enumerate() {
+        let want = lambda * g;
+        assert!(
+            (res.coefficient(j) - want).abs() <= 1e-12 * g.abs() + 1e-300,
+            "{op:?}: slope of {x:?} -> {res:?}, λ = {lambda}"
+        );
+    }
+    assert!(
+        res.e <= lambda * x.e + spread / 2.0 + tol,
+        "{op:?}: radius {} > {} for {x:?}",
+        res.e,
+        lambda * x.e + spread / 2.0
+    );
 }
 
 /// The radius is no larger than documented: a few f64 roundings of the bound
@@ -424,4 +459,32 @@ fn unbounded_forms_have_unbounded_bounds() {
     assert_eq!(a.bounds(), (f64::NEG_INFINITY, f64::INFINITY));
     let a = form(f64::NEG_INFINITY, &[1.0], f64::INFINITY);
     assert_eq!(a.bounds(), (f64::NEG_INFINITY, f64::INFINITY));
+}
+
+/// `centre_radius(lo, hi)`: [lo, hi] within c ± r exactly, r at most an ulp over half
+/// the width, 0 for a point, and (0, inf) for an unbounded range.
+#[test]
+fn centre_radius_encloses_tightly() {
+    use platoon_reach::affine::centre_radius;
+    let mut r = Rng::new(13);
+    for _ in 0..3000 {
+        let k = r.pick(&SCALES).clamp(-1070, 1000);
+        let a = value(&mut r, k);
+        let d = r.below(60) as i32;
+        let b = a + value(&mut r, k - d).abs();
+        let (lo, hi) = (a.min(b), a.max(b));
+        let (c, rad) = centre_radius(lo, hi);
+        let (cq, rq) = (Dy::of(c), Dy::of(rad));
+        assert!(
+            &cq - &rq <= Dy::of(lo) && Dy::of(hi) <= &cq + &rq,
+            "[{lo}, {hi}] -> {c} ± {rad}"
+        );
+        let half = (&Dy::of(hi) - &Dy::of(lo)).approx() / 2.0;
+        let room =
+            half * 4.0 * f64::EPSILON + 4.0 * c.abs() * f64::EPSILON + 2.0 * f64::from_bits(1);
+        assert!(rad <= half + room, "[{lo}, {hi}]: radius {rad} vs {half}");
+    }
+    assert_eq!(centre_radius(2.5, 2.5), (2.5, 0.0));
+    assert_eq!(centre_radius(f64::NEG_INFINITY, 1.0), (0.0, f64::INFINITY));
+    assert_eq!(centre_radius(0.0, f64::NAN), (0.0, f64::INFINITY));
 }
