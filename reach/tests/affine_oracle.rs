@@ -55,7 +55,35 @@ fn point(at: &Dy, e: f64, sigma: i32) -> Option<f64> {
 /// Checks `op` on (x, y) at every assignment and error corner; returns the number
 /// of simulator points checked (those where both operands have an f64 point).
 fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
-    let res = apply(op, x, y);
+    // Shared coefficients (a clone) take the copying path, a fresh form the in-place one.
+    let shared = check_result(op, x, y, apply(op, x, y), r);
+    let unique = check_result(op, x, y, apply_owned(op, fresh(x), y), r);
+    shared + unique
+}
+
+/// `op` with `x` moved in (its coefficients unshared), for the operations that take self.
+fn apply_owned(op: Op, x: Affine, y: &Affine) -> Affine {
+    use platoon_model::Domain;
+    match op {
+        Op::AddConst(k) => x.add_const(k),
+        Op::Scale(k) => x.scale(k),
+        Op::Axpy(a) => x.axpy(a, y),
+        Op::RoundF32 => x.round_f32(),
+        Op::Clamp(lo, hi) => x.clamp(lo, hi),
+        _ => apply(op, &x, y),
+    }
+}
+
+/// A copy of `a` whose coefficients nothing else shares (so updates happen in place).
+fn fresh(a: &Affine) -> Affine {
+    Affine {
+        g: Arc::from(&a.g[..]),
+        ..a.clone()
+    }
+}
+
+/// `check` for one computed result `res` of `op` on (x, y).
+fn check_result(op: Op, x: &Affine, y: &Affine, res: Affine, r: &mut Rng) -> usize {
     assert_tight(op, x, y, &res);
     assert_clamp_tight(op, x, &res);
     assert_bounds_enclose(&res);
