@@ -31,9 +31,11 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target/mutants-build}"
 run_group() {
   local name=$1 file=$2 pkg=$3 args=$4 re=$5
   # Our own baseline: the selected tests must pass unmutated. (cargo-mutants' baseline
-  # builds the mutated package's tests, not --test-package's, so it is skipped.)
+  # builds the mutated package's tests, not --test-package's, so it is skipped.) In its
+  # own target dir: artifacts of the mutated copies are newer than this tree's sources,
+  # and cargo would take one of them as up to date here.
   # shellcheck disable=SC2086
-  if ! cargo test --profile mutants -p "$pkg" $args -q >/dev/null 2>&1; then
+  if ! CARGO_TARGET_DIR="$PWD/target/mutants-baseline" cargo test --profile mutants -p "$pkg" $args -q >/dev/null 2>&1; then
     echo "== $name: the selected tests fail unmutated: cargo test --profile mutants -p $pkg $args" >&2
     return 1
   fi
