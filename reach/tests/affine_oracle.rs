@@ -243,8 +243,11 @@ fn assert_bounds_enclose(a: &Affine) {
         "bounds {lo}, {hi} of {a:?}"
     );
     let n = a.g.len() as f64;
-    // up()'s margin includes 2^-1000 (the module's underflow allowance).
-    let room = Dy::of((n + 4.0) * 4.0 * f64::EPSILON * a.mag() + 4.0 * 2f64.powi(-1000));
+    // radius' slack (n + 2) 2u, up() (4u and 2^-1000, the underflow allowance), the
+    // outward steps of `bounds`, and an f64 sum s up to (n - 1) u above the exact one.
+    let u = f64::EPSILON / 2.0;
+    let room =
+        Dy::of(((n + 2.0) * f64::EPSILON + (n + 16.0) * u) * a.mag() + 4.0 * 2f64.powi(-1000));
     if lo.is_finite() && hi.is_finite() {
         assert!(
             &xl - &Dy::of(lo) <= room && &Dy::of(hi) - &xh <= room,
