@@ -11,6 +11,7 @@
 mod oracle;
 
 use oracle::{apply, assignments, exact, factor, value, Op, Rng, SCALES};
+use platoon_model::Domain;
 use platoon_reach::Affine;
 use platoon_testkit::dyadic::Dy;
 use std::sync::Arc;
@@ -63,7 +64,6 @@ fn check(op: Op, x: &Affine, y: &Affine, r: &mut Rng) -> usize {
 
 /// `op` with `x` moved in (its coefficients unshared), for the operations that take self.
 fn apply_owned(op: Op, x: Affine, y: &Affine) -> Affine {
-    use platoon_model::Domain;
     match op {
         Op::AddConst(k) => x.add_const(k),
         Op::Scale(k) => x.scale(k),
@@ -229,6 +229,8 @@ fn assert_tight(op: Op, x: &Affine, y: &Affine, res: &Affine) {
 /// roundings wider (the slack of `radius` covers an f64 sum `s` below the exact one).
 fn assert_bounds_enclose(a: &Affine) {
     let (lo, hi) = a.bounds();
+    // The Domain view of the same bounds (what the engine's atoms read).
+    assert_eq!((Domain::inf(a), Domain::sup(a)), (lo, hi), "{a:?}");
     if !(a.c.is_finite() && a.e.is_finite() && a.g.iter().all(|g| g.is_finite())) {
         return; // unbounded forms: `unbounded_forms_have_unbounded_bounds`
     }
@@ -342,7 +344,8 @@ fn round_f32() {
     let mut sims = 0;
     for _ in 0..700 {
         let n = r.pick(&[0, 1, 2, 3, 9]);
-        let k = r.pick(&[0, 0, 5, -20, -126, -140, 100]);
+        // 128: some forms reach past the float32 range (then unbounded).
+        let k = r.pick(&[0, 0, 5, -20, -126, -140, 100, 128]);
         let x = operand(&mut r, n, k);
         sims += check(Op::RoundF32, &x, &x, &mut r);
     }
@@ -384,7 +387,7 @@ fn round_f32_rounds_its_new_radius_up() {
     let v = &centre_at(&x, &[1.0]) + &Dy::of(x.e);
     let rounded = platoon_testkit::dyadic::rn32(&v);
     assert_eq!(rounded, 1.0 + 2.0 * two(-23));
-    let res = platoon_model::Domain::round_f32(x);
+    let res = x.round_f32();
     assert!(res.e > two(-23), "{res:?}");
 }
 
@@ -427,7 +430,7 @@ fn bounds_cover_an_f64_sum_below_the_exact_one() {
 fn mul_bounds_the_exact_sum_of_coefficients() {
     let x = deficient_sum();
     let eps = vec![1.0; x.g.len()];
-    let res = platoon_model::Domain::mul(&x, &x);
+    let res = x.mul(&x);
     let xv = centre_at(&x, &eps);
     let v = &xv * &xv;
     assert!(
@@ -518,4 +521,32 @@ fn centre_radius_encloses_tightly() {
     assert_eq!(centre_radius(2.5, 2.5), (2.5, 0.0));
     assert_eq!(centre_radius(f64::NEG_INFINITY, 1.0), (0.0, f64::INFINITY));
     assert_eq!(centre_radius(0.0, f64::NAN), (0.0, f64::INFINITY));
+}
+
+/// A form whose lower bound overflows to -inf (but not its upper one) clamps to
+/// an unbounded form with a number for a centre, never a NaN.
+#[test]
+fn clamps_of_half_unbounded_forms_are_unbounded() {
+    let x = form(-1.7e308, &[1e308], 0.0);
+    let (lo, hi) = x.bounds();
+    assert!(lo == f64::NEG_INFINITY && hi.is_finite(), "{lo} {hi}");
+    // Both bounds straddle -1e308: a chord over an infinite range is no chord.
+    for res in [
+        x.clone().clamp(f64::NEG_INFINITY, -1e308),
+        x.clamp(-1e308, f64::INFINITY),
+    ] {
+        assert!(
+            !res.c.is_nan() && res.g.iter().all(|g| !g.is_nan()),
+            "{res:?}"
+        );
+        assert_eq!(res.bounds(), (f64::NEG_INFINITY, f64::INFINITY), "{res:?}");
+    }
+    let y = form(1.7e308, &[1e308], 0.0);
+    for res in [
+        y.clone().clamp(f64::NEG_INFINITY, 1e308),
+        y.clamp(1e308, f64::INFINITY),
+    ] {
+        assert!(!res.c.is_nan(), "{res:?}");
+        assert_eq!(res.bounds(), (f64::NEG_INFINITY, f64::INFINITY), "{res:?}");
+    }
 }
