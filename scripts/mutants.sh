@@ -10,7 +10,7 @@
 # build of one crate plus a few seconds of tests. One job: the machine is small.
 # Results: target/mutants/<group>/mutants.out/{caught,missed,unviable,timeout}.txt
 # (the README's "Mutation testing" section summarises them). Not part of CI:
-# the full run takes about an hour or more on two cores.
+# the full run takes about 30 minutes on two cores (reach/src/affine.rs most of it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo-mutants >/dev/null || cargo install --locked cargo-mutants
