@@ -94,7 +94,9 @@ impl Affine {
         Affine { c, g, s: r, e: 0.0 }
     }
 
-    /// An upper bound on |value|.
+    /// |value| at most, up to the rounding of the f64 sum `s` (n u relative):
+    /// only for rounding charges, whose constants carry that margin; rigorous
+    /// bounds use [`Affine::radius`].
     #[inline(always)]
     pub fn mag(&self) -> f64 {
         self.c.abs() + self.s + self.e
@@ -382,7 +384,9 @@ impl Domain for Affine {
             0.0
         });
         let s = Affine::sum_abs(&g);
-        let (rx, ry) = (x.s + x.e, y.s + y.e);
+        // The nonlinear term needs rigorous radii: the f64 sum `s` can fall below
+        // the exact sum of the magnitudes (by up to n u relative).
+        let (rx, ry) = (x.radius(), y.radius());
         let (cx, cy) = (x.c.abs(), y.c.abs());
         let charge =
             REL * (cx * y.mag() + cy * x.mag() + x.mag() * y.mag()) + (n as f64 + 2.0) * ETA;

@@ -161,10 +161,7 @@ fn documented(op: Op, x: &Affine, y: &Affine) -> Option<f64> {
         Op::Mul if konst(y) => y.c.abs() * x.e + 2.0 * U * y.c.abs() * mx,
         Op::Mul => {
             let (cx, cy) = (x.c.abs(), y.c.abs());
-            cx * y.e
-                + cy * x.e
-                + (x.s + x.e) * (y.s + y.e)
-                + 4.0 * U * (cx * my + cy * mx + mx * my)
+            cx * y.e + cy * x.e + x.radius() * y.radius() + 4.0 * U * (cx * my + cy * mx + mx * my)
         }
         Op::RoundF32 => {
             let (lo, hi) = x.bounds();
@@ -421,12 +418,12 @@ fn bounds_cover_an_f64_sum_below_the_exact_one() {
     assert_bounds_enclose(&x);
 }
 
-/// mul bounds the product of the two noise parts by (x.s + x.e)(y.s + y.e), with
+/// mul bounded the product of the two noise parts by (x.s + x.e)(y.s + y.e), with
 /// s the f64 sum of |g_j|, which may lie below the exact sum (here 1 + 99u summed
 /// as 1: every 2^-53 added to 1 is a tie that rounds to even). The exact square at
-/// ε = 1 is then (1 + 99u)^2 = 1 + 198u, far above the radius 1 + 12u.
+/// ε = 1 was then (1 + 99u)^2 = 1 + 198u, far above the radius 1 + 12u; it now
+/// takes the rigorous radii (`radius()`, with the summation slack).
 #[test]
-#[ignore = "known unsoundness of Affine::mul: its nonlinear term uses the f64 sum s without slack (reported, not mine to fix)"]
 fn mul_bounds_the_exact_sum_of_coefficients() {
     let x = deficient_sum();
     let eps = vec![1.0; x.g.len()];

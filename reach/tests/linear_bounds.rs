@@ -1,4 +1,4 @@
-//! `Linear::bounds` (the threshold search's per-sub-box bounds, plain f64)
+//! `LinearEnclosure::bounds` (the threshold search's per-sub-box bounds, plain f64)
 //! against exact dyadic arithmetic: for symbols in [e0, e1] ∩ [-1, 1] the value
 //! c + Σ g_j ε_j ± rest ranges exactly over [c + P e0 + N e1 - rest,
 //! c + P e1 + N e0 + rest] (P, N the sums of the positive and negative g_j). The
@@ -7,7 +7,7 @@
 mod oracle;
 
 use oracle::{value, Rng, SCALES};
-use platoon_reach::engine::Linear;
+use platoon_reach::engine::LinearEnclosure as Linear;
 use platoon_testkit::dyadic::Dy;
 
 /// The exact range of `l` for symbols in [e0, e1] (already within [-1, 1]).

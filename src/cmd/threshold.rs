@@ -417,7 +417,11 @@ fn report_json(r: &ThresholdReport, property: &str, scenario: &ScenarioArgs) -> 
         over: r
             .over
             .iter()
-            .map(|(name, lo, hi)| RangeDoc { name, lo: *lo, hi: *hi })
+            .map(|(name, lo, hi)| RangeDoc {
+                name,
+                lo: *lo,
+                hi: *hi,
+            })
             .collect(),
         property: &r.property,
         formula: &r.formula,
