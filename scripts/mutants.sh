@@ -22,7 +22,7 @@ step     |model/src/step.rs      |platoon-sim  |--test conformance --test collis
 metrics  |sim/src/metrics.rs     |platoon-sim  |--lib --test collision_edge --test metrics_summary|
 interval |reach/src/interval.rs  |platoon-reach|--test interval_oracle|
 affine   |reach/src/affine.rs    |platoon-reach|--test affine_oracle|
-linear   |reach/src/engine.rs    |platoon-reach|--test linear_bounds|Linear::bounds
+linear   |reach/src/engine.rs    |platoon-reach|--test linear_bounds|LinearEnclosure::bounds
 '
 
 # Mutants share one build directory across groups, so dependencies build once.
