@@ -118,7 +118,7 @@ where
     w.flush()
 }
 
-/// Temporary files being written, removed by [`remove_temporaries`] when the
+/// Temporary files being written, removed by [`remove_temporaries_and_exit`] when the
 /// process is interrupted.
 static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
