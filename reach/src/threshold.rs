@@ -118,6 +118,25 @@ impl ThresholdOutcome {
     }
 }
 
+/// How the proved side of a bracket was established.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SearchMethod {
+    /// One affine pass per start choice decides every sub-range `[0, t]`.
+    Affine,
+    /// The passes fell short: bisection with full verifications closed it.
+    Bisection,
+}
+
+impl SearchMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            SearchMethod::Affine => "affine",
+            SearchMethod::Bisection => "bisection",
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct ThresholdReport {
     pub scenario: String,
@@ -143,8 +162,8 @@ pub struct ThresholdReport {
     pub unsafe_: Option<f64>,
     /// The violation at `unsafe`.
     pub counterexample: Option<Counterexample>,
-    /// "affine" (one enclosure pass) or "bisection" (fallback), as used.
-    pub method: &'static str,
+    /// How the proved side was established.
+    pub method: SearchMethod,
     pub reach_passes: usize,
     pub simulations: usize,
     pub reason: Option<String>,
@@ -320,7 +339,7 @@ impl<'a, S: Spec> Search<'a, S> {
             safe: None,
             unsafe_: None,
             counterexample: None,
-            method: "affine",
+            method: SearchMethod::Affine,
             reach_passes: 0,
             simulations: 0,
             reason: None,
@@ -592,7 +611,7 @@ impl<'a, S: Spec> Search<'a, S> {
         if u - s <= eps {
             return Ok(());
         }
-        report.method = "bisection";
+        report.method = SearchMethod::Bisection;
         let mut lo_t = s.max(0.0);
         let mut target = u - eps / 2.0;
         for _ in 0..self.opts.max_bisections {

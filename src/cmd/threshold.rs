@@ -344,7 +344,7 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
     s += &format!("  semantics: {}\n", r.semantics);
     s += &format!(
         "  method:    {} ({} reach pass{}, {} simulation{}), {:.1} ms\n",
-        r.method,
+        r.method.name(),
         r.reach_passes,
         if r.reach_passes == 1 { "" } else { "es" },
         r.simulations,
@@ -432,7 +432,7 @@ fn report_json(r: &ThresholdReport, property: &str, scenario: &ScenarioArgs) -> 
         safe: r.safe,
         unsafe_: r.unsafe_,
         counterexample,
-        method: r.method,
+        method: r.method.name(),
         reach_passes: r.reach_passes,
         simulations: r.simulations,
         reason: r.reason.as_deref(),
