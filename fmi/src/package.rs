@@ -4,7 +4,7 @@
 use crate::export::{Resource, RESOURCE_FILE};
 use crate::spec::{self, FmuSpec, Kind};
 use crate::Error;
-use platoon_model::{AttackValue, InPort, Integrator, Layout, Master, Model, Precision, Shape};
+use platoon_model::{AttackValue, InPort, Integrator, Layout, Master, Model, Shape};
 use serde_json::{json, Map, Value as Json};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -366,10 +366,7 @@ fn follower_parameters(m: &Model, i: usize, p: &mut Map<String, Json>) -> Result
     }
     let k = format!("{{Cacc}}.cacc{}", i + 1);
     let g = &m.caccs[i].gains;
-    let prec = match m.precision {
-        Precision::F64 => "f64",
-        Precision::F32Cacc => "f32-cacc",
-    };
+    let prec = m.precision.name();
     p.insert(format!("{k}.precision"), enum_value(&spec::PRECISION, prec));
     p.insert(
         format!("{k}.gains"),

@@ -64,10 +64,9 @@ impl Params<'_> {
 }
 
 fn integrator(p: &Params, name: &str) -> Result<Integrator, String> {
-    Ok(match p.choice(name, &spec::INTEGRATOR)? {
-        "zoh" => Integrator::Zoh,
-        _ => Integrator::Euler,
-    })
+    p.choice(name, &spec::INTEGRATOR)?
+        .parse()
+        .map_err(|e: UnknownName| e.to_string())
 }
 
 /// Shortest round-trip form of a finite double, valid TOML.
@@ -381,10 +380,10 @@ fn car_unit(p: &Params) -> Result<Engine, String> {
 
 /// A controller unit: its precision, gains and input slots.
 fn cacc_unit(p: &Params) -> Result<Engine, String> {
-    let precision = match p.choice("precision", &spec::PRECISION)? {
-        "f32-cacc" => Precision::F32Cacc,
-        _ => Precision::F64,
-    };
+    let precision: Precision = p
+        .choice("precision", &spec::PRECISION)?
+        .parse()
+        .map_err(|e: UnknownName| e.to_string())?;
     let form = p.choice("gains", &spec::GAIN_FORM)?;
     let gains = cacc_gains(p, precision, form)?;
     let mut inputs = [0; 8];
