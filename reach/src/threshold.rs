@@ -137,6 +137,12 @@ impl SearchMethod {
     }
 }
 
+impl std::fmt::Display for SearchMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct ThresholdReport {
     pub scenario: String,

@@ -13,12 +13,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// More runs than this is almost certainly a typo in a step.
 pub const MAX_RUNS: usize = 10_000_000;
 
-/// What a `--vary` argument looks like, for error messages.
-pub const VARY_SYNTAX: &str = "expected KEY=START:STOP:STEP (both ends included, STEP > 0) or KEY=V1,V2,..., e.g. --vary attack1.value=0:40:0.5 or --vary attack1.attack_time=10,20,30";
+/// What a varied key looks like, for error messages (the binary names its flag).
+pub const VARY_SYNTAX: &str = "expected KEY=START:STOP:STEP (both ends included, STEP > 0) or KEY=V1,V2,..., e.g. attack1.value=0:40:0.5 or attack1.attack_time=10,20,30";
 
-/// A `--vary` argument that cannot be used; says which and why.
+/// A varied key (`KEY=RANGE`) that cannot be used; says which and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("--vary {arg}: {message}")]
+#[error("{arg}: {message}")]
 pub struct VaryError {
     pub arg: String,
     pub message: String,
@@ -545,7 +545,7 @@ mod tests {
     #[test]
     fn bad_syntax_is_explained() {
         let msg = |s: &str| Axis::parse(s).unwrap_err().to_string();
-        assert_eq!(msg("attack1.value"), "--vary attack1.value: missing `=`");
+        assert_eq!(msg("attack1.value"), "attack1.value: missing `=`");
         assert!(msg("=1,2").contains("missing KEY"));
         assert!(msg("x=").contains("no values"));
         assert!(msg("x=0:1:0").contains("STEP must be > 0"));

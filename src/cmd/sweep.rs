@@ -52,8 +52,12 @@ fn scenario_error(e: ScenarioError, vary_keys: &[String]) -> CliError {
 }
 
 pub fn run(a: SweepArgs) -> CliResult {
-    let grid = Grid::parse(&a.vary)
-        .map_err(|e| CliError::input(e.to_string(), Some(VARY_SYNTAX.to_string())))?;
+    let grid = Grid::parse(&a.vary).map_err(|e| {
+        CliError::input(
+            format!("--vary {e}"),
+            Some(format!("--vary: {VARY_SYNTAX}")),
+        )
+    })?;
     if a.plot.is_some() && grid.axes.len() > 2 {
         return Err(CliError::input(
             format!(

@@ -478,8 +478,12 @@ pub fn run(a: ThresholdArgs) -> CliResult {
         return Ok(exit_code(r.outcome));
     }
 
-    let grid = Grid::parse(&a.vary)
-        .map_err(|e| CliError::input(e.to_string(), Some(VARY_SYNTAX.to_string())))?;
+    let grid = Grid::parse(&a.vary).map_err(|e| {
+        CliError::input(
+            format!("--vary {e}"),
+            Some(format!("--vary: {VARY_SYNTAX}")),
+        )
+    })?;
     if grid.axes.len() > 2 {
         return Err(CliError::input(
             format!(
