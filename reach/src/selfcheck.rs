@@ -6,9 +6,10 @@
 use crate::error::Escape;
 use crate::samples::samples;
 use crate::spec::{Spec, Tube};
-use crate::verify::atom_trace;
 use platoon_model::property::AtomBounds;
 use platoon_model::Model;
+use platoon_sim::Observer;
+use std::ops::ControlFlow;
 
 /// How many points of a proved box are simulated: its centre and corners
 /// (all of them for up to two parameters, else the two extreme corners and
@@ -31,34 +32,55 @@ fn check_sample<S: Spec>(
     spec: &S,
     atoms: &Tube,
 ) -> Result<(), Box<Escape>> {
-    let escape = |atom: usize, k: usize, value: f64, (lo, hi): (f64, f64)| {
-        Box::new(Escape {
-            sample: label.to_string(),
-            formula: spec.formula(),
-            atom,
-            time: sample.time(k),
-            value,
-            lo,
-            hi,
-            point: describe(sample, boxed),
-        })
+    let mut inside = Inside {
+        spec,
+        atoms,
+        escape: None,
     };
-    let trace = match platoon_sim::record(sample, false) {
-        Ok((trace, _)) => trace,
-        // A run that cannot complete (it diverged) cannot lie inside a finite enclosure.
-        Err(_) => return Err(escape(0, 0, f64::NAN, atoms.get(0, 0))),
+    // A run that cannot complete (it diverged) cannot lie inside a finite enclosure.
+    let ran = platoon_sim::run(sample, &mut inside);
+    let found = match (ran, inside.escape) {
+        (Ok(_), None) => return Ok(()),
+        (_, Some(e)) => e,
+        (Err(_), None) => (0, 0, f64::NAN, (f64::NAN, f64::NAN)),
     };
-    let run = atom_trace(sample, spec, &trace);
-    for k in 0..atoms.steps().min(run.steps()) {
-        for a in 0..atoms.atoms() {
-            let v = run.get(k, a).0;
-            let (lo, hi) = atoms.get(k, a);
+    let (atom, k, value, (lo, hi)) = found;
+    Err(Box::new(Escape {
+        sample: label.to_string(),
+        formula: spec.formula(),
+        atom,
+        time: sample.time(k),
+        value,
+        lo,
+        hi,
+        point: describe(sample, boxed),
+    }))
+}
+
+/// Checks a run's atoms against the tube step by step as the run goes (no
+/// trace is kept, so a check costs what a summary run costs).
+struct Inside<'a, S> {
+    spec: &'a S,
+    atoms: &'a Tube,
+    /// (atom, step, value, its enclosure) of the first value outside.
+    escape: Option<(usize, usize, f64, (f64, f64))>,
+}
+
+impl<S: Spec> Observer for Inside<'_, S> {
+    fn observe(&mut self, m: &Model, k: usize, outputs: &[f64]) -> ControlFlow<()> {
+        if k >= self.atoms.steps() {
+            return ControlFlow::Break(());
+        }
+        for a in 0..self.atoms.atoms() {
+            let v: f64 = self.spec.atom_value(m, a, outputs);
+            let (lo, hi) = self.atoms.get(k, a);
             if !(lo <= v && v <= hi) {
-                return Err(escape(a, k, v, (lo, hi)));
+                self.escape = Some((a, k, v, (lo, hi)));
+                return ControlFlow::Break(());
             }
         }
+        ControlFlow::Continue(())
     }
-    Ok(())
 }
 
 /// `name = value` of every parameter that is a range in the box.
@@ -75,5 +97,41 @@ fn describe(sample: &Model, boxed: &Model) -> String {
         "the box is a point".into()
     } else {
         parts.join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::{shape_table, Capture, RunOptions};
+    use crate::method::{AffineReach, Algorithm, Problem};
+    use crate::testing::speed_plus_permanent as model;
+    use platoon_model::property::AtomBounds;
+
+    #[test]
+    fn a_box_inside_its_enclosure_passes_and_a_narrowed_one_escapes() {
+        let m = model(&[("attack1.value", "[0, 2]"), ("T", "30")]);
+        let spec = platoon_model::property::resolve("no-collision", &m).unwrap();
+        let shapes = shape_table(&m);
+        let fp = AffineReach::default().flowpipe(
+            &Problem::new(&m, &spec, &shapes),
+            RunOptions {
+                record_outputs: false,
+                capture: Capture::None,
+            },
+        );
+        assert_eq!(check_box(&m, &spec, &fp.atoms, 1), Ok(()));
+        // The same tube with every upper bound lowered below its lower bound's
+        // midpoint: the runs must leave it.
+        let mut narrow = Tube::with_atoms(fp.atoms.atoms());
+        for k in 0..fp.atoms.steps() {
+            narrow.push_step((0..fp.atoms.atoms()).map(|a| {
+                let (lo, hi) = fp.atoms.get(k, a);
+                (lo, lo + (hi - lo) / 4.0)
+            }));
+        }
+        let e = check_box(&m, &spec, &narrow, 1).expect_err("an escape");
+        assert!(e.value > e.hi && e.lo <= e.hi, "{e}");
+        assert!(e.to_string().contains("soundness bug"), "{e}");
     }
 }
