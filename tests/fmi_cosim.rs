@@ -9,17 +9,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-const CONFORMANCE: [&str; 8] = [
-    "standardplatooning",
-    "acc_C1C2_inf",
-    "acc_C1C2_period",
-    "acc_SC_period",
-    "acc_SC_inf",
-    "acc_LC_period",
-    "xprec_LC_period",
-    "xprec_SC_inf",
-];
-
 /// Runs `platoon cosim`, insisting on the exit code `platoon simulate` of
 /// `scenario` gives (10 with a collision, else 0) and on the same collision line.
 fn cosim_expecting(args: &[&str], scenario: &Path) -> String {
@@ -101,7 +90,7 @@ fn ours(maestro: &str) -> String {
 #[test]
 fn cosim_of_exported_units_reproduces_simulate_and_maestro() {
     let dir = tmp();
-    for name in CONFORMANCE {
+    for name in PISA {
         let scenario = root().join(format!("specs/conformance/{name}.toml"));
         let mm = dir.path().join(name);
         ok(&["fmu", "multimodel", s(&scenario), "--out", s(&mm)]);
