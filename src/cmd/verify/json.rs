@@ -201,7 +201,7 @@ pub(super) fn result_doc(a: &VerifyArgs, model: &Model, v: &Verified) -> ResultD
         formula: r.formula.clone(),
         atoms: p.atoms().iter().map(|x| x.text().to_string()).collect(),
         outcome: r.outcome.name(),
-        stop: stop_name(r.stop),
+        stop: r.stop.name(),
         reason: r.reason.clone(),
         margin: r.margin.filter(|_| r.outcome == Outcome::Proved),
         margin_atom: r

@@ -188,10 +188,6 @@ fn progress_bar(property: &str) -> ProgressBar {
     bar
 }
 
-fn stop_name(s: StopReason) -> &'static str {
-    s.name()
-}
-
 /// The library's reason, with the flag that changes it (only the binary knows the flags).
 fn stop_hint(s: StopReason) -> String {
     match s {

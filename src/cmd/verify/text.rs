@@ -220,7 +220,7 @@ fn unknown_lines(o: &mut String, model: &Model, v: &Verified) {
     let _ = writeln!(
         o,
         "verdict    UNKNOWN: neither proved nor refuted (stop: {})",
-        stop_name(r.stop)
+        r.stop.name()
     );
     if let Some(reason) = &r.reason {
         let _ = writeln!(o, "reason     {reason}");
