@@ -218,6 +218,7 @@ fn point(x: platoon_model::Param, what: &str) -> Result<f64, Error> {
 /// (coe.json) of a scenario, wired as the scenario wires its units.
 pub fn multimodel_json(m: &Model) -> Result<(Json, Json), Error> {
     check_jacobi(m)?;
+    check_unit_fmus(m)?;
     let mut p = Map::new();
     leader_parameters(m, &mut p)?;
     for i in 0..m.cars.len() {
@@ -250,6 +251,27 @@ fn check_jacobi(m: &Model) -> Result<(), Error> {
                 m.master.name()
             ),
             Some("set master = \"jacobi\" (or --set master=jacobi) to export it as a multi-model".into()),
+        ));
+    }
+    Ok(())
+}
+
+/// The unit FMUs are the authors' units: point-mass cars and Rajamani's CACC.
+fn check_unit_fmus(m: &Model) -> Result<(), Error> {
+    let plexe = m.layout.engine
+        || m
+            .caccs
+            .iter()
+            .any(|c| c.law.kind() != platoon_model::ControllerKind::Rajamani);
+    if plexe {
+        return Err(Error::new(
+            format!(
+                "scenario {} uses {} with controllers {}; the unit FMUs are the authors' point-mass cars and Rajamani CACC",
+                m.name,
+                if m.layout.engine { "Plexe's vehicles" } else { "point-mass cars" },
+                m.controller_kinds().join(", ")
+            ),
+            Some("export the whole scenario as one FMU with `platoon fmu platoon`".into()),
         ));
     }
     Ok(())
@@ -365,7 +387,12 @@ fn follower_parameters(m: &Model, i: usize, p: &mut Map<String, Json>) -> Result
         p.insert(format!("{k}.accel_max"), json!(hi));
     }
     let k = format!("{{Cacc}}.cacc{}", i + 1);
-    let g = &m.caccs[i].gains;
+    let Some(g) = m.caccs[i].law.rajamani() else {
+        return Err(Error::new(
+            format!("cacc{} is not Rajamani's CACC", i + 1),
+            None,
+        ));
+    };
     let prec = m.precision.name();
     p.insert(format!("{k}.precision"), enum_value(&spec::PRECISION, prec));
     p.insert(

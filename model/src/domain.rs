@@ -34,6 +34,16 @@ pub trait Domain: Clone + core::fmt::Debug + Send + Sync + 'static {
     fn round_f32(self) -> Self;
     /// `self.clamp(lo, hi)`, with `lo <= hi`.
     fn clamp(self, lo: f64, hi: f64) -> Self;
+    /// `self / c`, evaluated as `fl(self / c)` (not `self * (1 / c)`: SUMO
+    /// recovers an acceleration from a speed by dividing by the step).
+    fn div_const(self, c: f64) -> Self;
+    /// `min(self, rhs)`: `self` when `self < rhs`, else `rhs` (C++'s
+    /// `std::min(rhs, self)`, exact in f64).
+    fn min(&self, rhs: &Self) -> Self;
+    /// `then` where `self > threshold`, else `otherwise`: a branch on a model
+    /// value (a radar's range). Sound domains join both where `self` may lie on
+    /// either side.
+    fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self;
     /// Greatest lower bound of the values this can take.
     fn inf(&self) -> f64;
     /// Least upper bound of the values this can take.
@@ -90,6 +100,26 @@ impl Domain for f64 {
             hi
         } else {
             self
+        }
+    }
+    #[inline(always)]
+    fn div_const(self, c: f64) -> Self {
+        self / c
+    }
+    #[inline(always)]
+    fn min(&self, rhs: &Self) -> Self {
+        if *self < *rhs {
+            *self
+        } else {
+            *rhs
+        }
+    }
+    #[inline(always)]
+    fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
+        if *self > threshold {
+            then
+        } else {
+            otherwise
         }
     }
     #[inline(always)]

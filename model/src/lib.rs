@@ -12,6 +12,7 @@ pub mod property;
 pub mod rigorous;
 pub mod scenario;
 pub mod step;
+pub mod vehicle;
 
 pub use attack::{AttackKind, AttackSemantics, Schedule, Timing};
 pub use domain::Domain;

@@ -190,6 +190,11 @@ pub struct Leader {
     pub v0: Param,
     pub length: f64,
     pub profile: Profile,
+    /// Plexe's vehicle: the profile is the commanded acceleration, behind an engine lag.
+    pub engine: Option<Engine>,
+    /// Initial actual and commanded acceleration (with an engine).
+    pub a0: f64,
+    pub u0: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -197,13 +202,20 @@ pub struct Car {
     pub x0: Param,
     pub v0: Param,
     pub length: f64,
+    /// Plexe's vehicle (an engine lag, SUMO's update) or, without, a point mass.
+    pub engine: Option<Engine>,
+    /// Initial actual and commanded acceleration (with an engine).
+    pub a0: f64,
+    pub u0: f64,
 }
 
-pub use crate::control::{slot, Gains, CACC_INPUTS};
+pub use crate::control::{slot, ControllerKind, Gains, Law, CACC_INPUTS};
+pub use crate::vehicle::Engine;
 
+/// A controller unit (`caccN`, whatever its law).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cacc {
-    pub gains: Gains,
+    pub law: Law,
     /// Output index feeding each input of [`CACC_INPUTS`].
     pub inputs: [u32; 8],
 }
@@ -260,11 +272,15 @@ pub struct PropertySource {
     pub formula: String,
 }
 
-/// Where each output port lives in the output vector.
+/// Where each output port lives in the output vector: the leader's x, v, a;
+/// every car's x, v; with engines, the leader's u then every car's a, u; the
+/// controllers' outputs; the attacks' outputs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Layout {
     pub followers: usize,
     pub attacks: usize,
+    /// Every vehicle is Plexe's (an engine lag): the accelerations are states.
+    pub engine: bool,
 }
 
 impl Layout {
@@ -279,22 +295,46 @@ impl Layout {
     pub fn car_v(self, i: usize) -> usize {
         4 + 2 * i
     }
+    /// Outputs of the engines' accelerations (0 without engines).
+    #[inline(always)]
+    fn engine_outputs(self) -> usize {
+        if self.engine {
+            1 + 2 * self.followers
+        } else {
+            0
+        }
+    }
+    /// The leader's commanded acceleration (with engines).
+    #[inline(always)]
+    pub fn leader_u(self) -> usize {
+        3 + 2 * self.followers
+    }
+    /// Car `i`'s actual acceleration (with engines).
+    #[inline(always)]
+    pub fn car_a(self, i: usize) -> usize {
+        4 + 2 * self.followers + 2 * i
+    }
+    /// Car `i`'s commanded acceleration (with engines).
+    #[inline(always)]
+    pub fn car_u(self, i: usize) -> usize {
+        5 + 2 * self.followers + 2 * i
+    }
     #[inline(always)]
     pub fn accdes(self, i: usize) -> usize {
-        3 + 2 * self.followers + i
+        3 + 2 * self.followers + self.engine_outputs() + i
     }
     #[inline(always)]
     pub fn attack(self, j: usize) -> usize {
-        3 + 3 * self.followers + j
+        3 + 3 * self.followers + self.engine_outputs() + j
     }
     pub fn len(self) -> usize {
-        3 + 3 * self.followers + self.attacks
+        3 + 3 * self.followers + self.engine_outputs() + self.attacks
     }
-    /// The followers' positions and speeds, contiguous: the states that
-    /// carry values from step to step (controller and attack outputs are
-    /// recomputed from them).
+    /// The followers' positions and speeds (and with engines the
+    /// accelerations), contiguous: the states that carry values from step to
+    /// step (controller and attack outputs are recomputed from them).
     pub fn car_states(self) -> std::ops::Range<usize> {
-        self.car_x(0)..self.car_x(self.followers)
+        self.car_x(0)..self.accdes(0)
     }
     pub fn is_empty(self) -> bool {
         false
@@ -305,8 +345,13 @@ impl Layout {
             Self::LEADER_X => OutPort::LeaderX,
             Self::LEADER_V => OutPort::LeaderV,
             Self::LEADER_A => OutPort::LeaderA,
-            o if o < self.accdes(0) && (o - 3) % 2 == 0 => OutPort::CarX((o - 3) / 2),
-            o if o < self.accdes(0) => OutPort::CarV((o - 3) / 2),
+            o if o < self.car_x(self.followers) && (o - 3) % 2 == 0 => OutPort::CarX((o - 3) / 2),
+            o if o < self.car_x(self.followers) => OutPort::CarV((o - 3) / 2),
+            o if o == self.leader_u() && self.engine => OutPort::LeaderU,
+            o if o < self.accdes(0) && (o - self.leader_u()) % 2 == 1 => {
+                OutPort::CarA((o - self.car_a(0)) / 2)
+            }
+            o if o < self.accdes(0) => OutPort::CarU((o - self.car_u(0)) / 2),
             o if o < self.attack(0) => OutPort::Accdes(o - self.accdes(0)),
             o if o < self.len() => OutPort::Attack(o - self.attack(0)),
             _ => return None,
@@ -337,8 +382,11 @@ pub enum OutPort {
     LeaderX,
     LeaderV,
     LeaderA,
+    LeaderU,
     CarX(usize),
     CarV(usize),
+    CarA(usize),
+    CarU(usize),
     Accdes(usize),
     Attack(usize),
 }
@@ -361,8 +409,11 @@ impl OutPort {
             OutPort::LeaderX => "leader.x".into(),
             OutPort::LeaderV => "leader.v".into(),
             OutPort::LeaderA => "leader.a".into(),
+            OutPort::LeaderU => "leader.u".into(),
             OutPort::CarX(i) => format!("car{}.x", i + 1),
             OutPort::CarV(i) => format!("car{}.v", i + 1),
+            OutPort::CarA(i) => format!("car{}.a", i + 1),
+            OutPort::CarU(i) => format!("car{}.u", i + 1),
             OutPort::Accdes(i) => format!("cacc{}.accdes", i + 1),
             OutPort::Attack(j) => format!("{}.output", attack(j)),
         }
@@ -412,6 +463,9 @@ pub struct Model {
     pub order: Vec<Algebraic>,
     /// Desired x_prec - x of each car: preceding length + target gap.
     pub target_spacing: Vec<f64>,
+    /// Time gap of each car's law (s): its desired spacing grows by this
+    /// times its own speed (0 for constant-spacing laws).
+    pub time_gap: Vec<f64>,
     pub broken: BrokenSpec,
     pub properties: Vec<PropertySource>,
     pub layout: Layout,
@@ -583,6 +637,18 @@ impl Model {
             .reduce(f64::min)
     }
 
+    /// The controllers' laws, each named once, in car order.
+    pub fn controller_kinds(&self) -> Vec<&'static str> {
+        let mut kinds: Vec<&'static str> = Vec::new();
+        for c in &self.caccs {
+            let k = c.law.kind().name();
+            if !kinds.contains(&k) {
+                kinds.push(k);
+            }
+        }
+        kinds
+    }
+
     /// One line that says exactly which model and semantics a result is about.
     pub fn semantics_line(&self) -> String {
         let attacks: Vec<String> = self
@@ -597,8 +663,13 @@ impl Model {
                 )
             })
             .collect();
+        let vehicles = if self.layout.engine {
+            "Plexe vehicles (engine lag, SUMO's update)"
+        } else {
+            "point-mass cars"
+        };
         format!(
-            "master {}, integrator {}, precision {}, h = {} s, horizon {} s ({} steps), {} followers{}",
+            "master {}, integrator {}, precision {}, h = {} s, horizon {} s ({} steps), {} followers, {vehicles}, controllers {}{}",
             self.master.name(),
             self.integrator.name(),
             self.precision.name(),
@@ -606,6 +677,7 @@ impl Model {
             self.horizon(),
             self.steps,
             self.cars.len(),
+            self.controller_kinds().join(", "),
             if attacks.is_empty() {
                 String::new()
             } else {
@@ -647,6 +719,7 @@ mod layout_tests {
         let l = Layout {
             followers: 3,
             attacks: 2,
+            engine: false,
         };
         let mut seen = vec![];
         for i in 0..3 {

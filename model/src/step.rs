@@ -5,8 +5,10 @@
 //! law, a unit's dynamics or an attack's effect.
 
 pub use crate::control::cacc_law;
+use crate::control::{law_output, Own};
 use crate::domain::Domain;
 use crate::model::{Algebraic, Integrator, Layout, Master, Model};
+use crate::vehicle::{plexe_move, Engine, Moved};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.
 #[derive(Clone, Debug)]
@@ -75,8 +77,13 @@ pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
 #[inline(always)]
 fn cacc_output<D: Domain>(m: &Model, i: usize, from: &[D]) -> D {
     let c = &m.caccs[i];
+    let l = m.layout;
     let inp = c.inputs.map(|s| &from[s as usize]);
-    cacc_law(&c.gains, m.precision, inp)
+    let own = l.engine.then(|| Own {
+        a: &from[l.car_a(i)],
+        u: &from[l.car_u(i)],
+    });
+    law_output(&c.law, m.precision, m.h, m.vehicle_length(i), inp, own)
 }
 
 #[inline(always)]
@@ -115,6 +122,14 @@ pub fn initial<D: Domain, R: Drive<D>>(m: &Model, inst: &Instance<D>, drive: &mu
         o[l.car_x(i)] = inst.car_x0[i].clone();
         o[l.car_v(i)] = inst.car_v0[i].clone();
     }
+    if l.engine {
+        o[Layout::LEADER_A] = D::constant(m.leader.a0);
+        o[l.leader_u()] = D::constant(m.leader.u0);
+        for (i, car) in m.cars.iter().enumerate() {
+            o[l.car_a(i)] = D::constant(car.a0);
+            o[l.car_u(i)] = D::constant(car.u0);
+        }
+    }
     if m.master == Master::Synchronous {
         algebraic(m, 0, &mut o, drive);
     }
@@ -123,6 +138,35 @@ pub fn initial<D: Domain, R: Drive<D>>(m: &Model, inst: &Instance<D>, drive: &mu
 
 /// Outputs at step `k + 1` from outputs `cur` at step `k`.
 pub fn step<D: Domain, R: Drive<D>>(
+    m: &Model,
+    k: usize,
+    cur: &[D],
+    next: &mut [D],
+    inst: &Instance<D>,
+    drive: &mut R,
+) {
+    if m.layout.engine {
+        move_plexe_vehicles(m, k, cur, next, inst, drive);
+    } else {
+        move_point_masses(m, k, cur, next, inst, drive);
+    }
+    let l = m.layout;
+    match m.master {
+        Master::Jacobi => {
+            for i in 0..m.caccs.len() {
+                next[l.accdes(i)] = cacc_output(m, i, cur);
+            }
+            for j in 0..m.attacks.len() {
+                next[l.attack(j)] = attack_output(m, j, k, cur, drive);
+            }
+        }
+        Master::Synchronous => algebraic(m, k + 1, next, drive),
+    }
+}
+
+/// The leader and the cars as point masses: the leader's acceleration is
+/// its profile, a car's is its input (limited); Euler or zero-order hold.
+fn move_point_masses<D: Domain, R: Drive<D>>(
     m: &Model,
     k: usize,
     cur: &[D],
@@ -156,17 +200,57 @@ pub fn step<D: Domain, R: Drive<D>>(
         next[l.car_x(i)] = x;
         next[l.car_v(i)] = v;
     }
-    match m.master {
-        Master::Jacobi => {
-            for i in 0..m.caccs.len() {
-                next[l.accdes(i)] = cacc_output(m, i, cur);
-            }
-            for j in 0..m.attacks.len() {
-                next[l.attack(j)] = attack_output(m, j, k, cur, drive);
-            }
-        }
-        Master::Synchronous => algebraic(m, k + 1, next, drive),
+}
+
+/// Every vehicle as Plexe's (SUMO's `CC` model): the leader commands its
+/// profile, a car its input; both through their engine ([`plexe_move`]).
+fn move_plexe_vehicles<D: Domain, R: Drive<D>>(
+    m: &Model,
+    k: usize,
+    cur: &[D],
+    next: &mut [D],
+    inst: &Instance<D>,
+    drive: &mut R,
+) {
+    let l = m.layout;
+    let u = leader_accel(inst, drive, k);
+    let leader = engine_of(m.leader.engine);
+    let moved = plexe_move(
+        &leader,
+        m.h,
+        true,
+        &cur[Layout::LEADER_X],
+        &cur[Layout::LEADER_V],
+        &cur[Layout::LEADER_A],
+        &u,
+    );
+    store(next, Layout::LEADER_X, Layout::LEADER_V, Layout::LEADER_A, l.leader_u(), moved);
+    for (i, car) in m.cars.iter().enumerate() {
+        let moved = plexe_move(
+            &engine_of(car.engine),
+            m.h,
+            false,
+            &cur[l.car_x(i)],
+            &cur[l.car_v(i)],
+            &cur[l.car_a(i)],
+            &cur[m.car_accel[i] as usize],
+        );
+        store(next, l.car_x(i), l.car_v(i), l.car_a(i), l.car_u(i), moved);
     }
+}
+
+/// A vehicle's engine in an engine layout (every vehicle has one there).
+#[inline(always)]
+fn engine_of(e: Option<Engine>) -> Engine {
+    e.expect("the loader gives every vehicle an engine when the layout has engines")
+}
+
+#[inline(always)]
+fn store<D: Domain>(o: &mut [D], x: usize, v: usize, a: usize, u: usize, moved: Moved<D>) {
+    o[x] = moved.x;
+    o[v] = moved.v;
+    o[a] = moved.a;
+    o[u] = moved.u;
 }
 
 /// Bumper gap in front of car `i` (0-based): x_prec - x - len_prec.
@@ -178,13 +262,18 @@ pub fn gap<D: Domain>(m: &Model, o: &[D], i: usize) -> D {
         .add_const(-m.vehicle_length(i))
 }
 
-/// Spacing error of car `i` (0-based): x_prec - x - (len + d).
+/// Spacing error of car `i` (0-based): x_prec - x - (len + d), and minus
+/// the time gap times its speed for time-gap laws.
 #[inline(always)]
 pub fn spacing<D: Domain>(m: &Model, o: &[D], i: usize) -> D {
     let l = m.layout;
-    o[l.vehicle_x(i)]
+    let s = o[l.vehicle_x(i)]
         .sub(&o[l.car_x(i)])
-        .add_const(-m.target_spacing[i])
+        .add_const(-m.target_spacing[i]);
+    match m.time_gap[i] {
+        0.0 => s,
+        t => s.axpy(-t, &o[l.car_v(i)]),
+    }
 }
 
 /// x_prec - x of car `i` (the authors' accident metric ignores the length).

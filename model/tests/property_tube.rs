@@ -281,6 +281,15 @@ impl Domain for Iv {
     fn clamp(self, _lo: f64, _hi: f64) -> Self {
         self
     }
+    fn div_const(self, c: f64) -> Self {
+        Iv(self.0 / pt(c))
+    }
+    fn min(&self, rhs: &Self) -> Self {
+        Iv(self.0.min(rhs.0))
+    }
+    fn select_gt(&self, _threshold: f64, then: Self, otherwise: Self) -> Self {
+        Iv(then.0.convex_hull(otherwise.0))
+    }
     fn inf(&self) -> f64 {
         self.0.inf()
     }

@@ -436,6 +436,54 @@ impl Domain for Affine {
         }
     }
 
+    /// x / c as x (1/c) with the division's own error charged: |x/c - x fl(1/c)|
+    /// <= u |x| / |c| for the exact quotient, and the simulator's fl(x / c) errs by
+    /// u |x / c| more; `scale` has charged the rest.
+    fn div_const(self, c: f64) -> Self {
+        let inv = 1.0 / c;
+        let extra = REL * self.mag() / c.abs();
+        let mut z = self.scale(inv);
+        z.e = up(z.e + extra);
+        if !inv.is_finite() || !z.e.is_finite() {
+            z.e = f64::INFINITY;
+        }
+        z
+    }
+
+    /// min(a, b) = b + min(a - b, 0): the concave chord of `min_const` on the
+    /// difference keeps the correlation of both operands (exact in f64, so
+    /// only the enclosure's own operations are charged).
+    fn min(&self, rhs: &Self) -> Self {
+        let (al, ah) = self.bounds();
+        let (bl, bh) = rhs.bounds();
+        if ah < bl {
+            return self.clone();
+        }
+        if bh <= al {
+            return rhs.clone();
+        }
+        rhs.add(&self.sub(rhs).min_const(0.0))
+    }
+
+    fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
+        let (lo, hi) = self.bounds();
+        if lo > threshold {
+            return then;
+        }
+        if hi <= threshold {
+            return otherwise;
+        }
+        let (tl, th) = then.bounds();
+        let (ol, oh) = otherwise.bounds();
+        let (c, r) = centre_radius(tl.min(ol), th.max(oh));
+        Affine {
+            c,
+            g: Arc::default(),
+            s: 0.0,
+            e: up(r),
+        }
+    }
+
     fn inf(&self) -> f64 {
         self.bounds().0
     }

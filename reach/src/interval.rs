@@ -60,6 +60,21 @@ impl Domain for Iv {
         }
         Iv::new(self.0.inf().clamp(lo, hi), self.0.sup().clamp(lo, hi))
     }
+    fn div_const(self, c: f64) -> Self {
+        Iv(self.0 / point(c))
+    }
+    fn min(&self, rhs: &Self) -> Self {
+        Iv(self.0.min(rhs.0))
+    }
+    fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
+        if self.0.inf() > threshold {
+            then
+        } else if self.0.sup() <= threshold {
+            otherwise
+        } else {
+            Iv(then.0.convex_hull(otherwise.0))
+        }
+    }
     fn inf(&self) -> f64 {
         self.0.inf()
     }

@@ -396,9 +396,14 @@ pub fn summary_text(model: &Model, s: &Summary) -> String {
             clean_time(g.time)
         );
     }
+    let target = if model.time_gap.iter().any(|&t| t != 0.0) {
+        "len + d + T_h v"
+    } else {
+        "len + d"
+    };
     let _ = writeln!(
         o,
-        "final spacing error (x_prec - x - (len + d)), t = {ran} s"
+        "final spacing error (x_prec - x - ({target})), t = {ran} s"
     );
     for (i, e) in s.final_spacing.iter().enumerate() {
         let _ = writeln!(o, "  {:<14} {:>12.4} m", vehicle_name(i + 1), e);

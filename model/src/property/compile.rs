@@ -738,6 +738,8 @@ impl Compiler<'_> {
                     "x" => Ok(one(Layout::LEADER_X)),
                     "v" => Ok(one(Layout::LEADER_V)),
                     "a" => Ok(one(Layout::LEADER_A)),
+                    "u" if l.engine => Ok(one(l.leader_u())),
+                    _ if l.engine => Err(bad_port(&["x", "v", "a", "u"])),
                     _ => Err(bad_port(&["x", "v", "a"])),
                 }
             }
@@ -763,6 +765,9 @@ impl Compiler<'_> {
                     "spacing" => -m.target_spacing[i],
                     _ => 0.0,
                 };
+                if unit == "spacing" && m.time_gap[i] != 0.0 {
+                    s.terms.push((-m.time_gap[i], l.car_v(i)));
+                }
                 return Ok(s);
             }
             _ => {}
@@ -772,6 +777,9 @@ impl Compiler<'_> {
             return match port {
                 "x" => Ok(one(l.car_x(i))),
                 "v" => Ok(one(l.car_v(i))),
+                "a" if l.engine => Ok(one(l.car_a(i))),
+                "u" if l.engine => Ok(one(l.car_u(i))),
+                _ if l.engine => Err(bad_port(&["x", "v", "a", "u"])),
                 "a" | "accel" => Err((
                     format!("`{unit}` has no output `{port}`"),
                     Some(format!(

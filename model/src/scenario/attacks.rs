@@ -55,10 +55,12 @@ pub(super) fn compile_attacks(
     let layout = Layout {
         followers: n_cars,
         attacks: m_att,
+        engine: wires.engine,
     };
     let mut names = Names {
         n: n_cars,
         attacks: Vec::new(),
+        engine: wires.engine,
     };
     let mut attacks = Vec::with_capacity(m_att);
     for (j, ra) in raw_attacks.iter().enumerate() {
@@ -366,6 +368,7 @@ fn reroute(
         car_accel,
         cacc_in,
         attack_in: att_input,
+        ..
     } = wires;
     let (from, to) = names
         .connection(ra.on.get_ref())

@@ -107,7 +107,15 @@ pub(super) fn check_shapes(map: &SourceMap, root: &DeTable) -> Result<(), Scenar
             ))
         }
     };
-    for key in ["leader", "followers", "gains", "limits", "broken"] {
+    for key in [
+        "leader",
+        "followers",
+        "gains",
+        "limits",
+        "broken",
+        "engine",
+        "controller",
+    ] {
         if let Some(v) = root.get(key) {
             table(v, key, &format!("write a [{key}] table"))?;
         }

@@ -267,7 +267,14 @@ fn compile_cars(
             &field("length"),
             &def_length,
         );
-        cars.push(Car { x0, v0, length });
+        cars.push(Car {
+            x0,
+            v0,
+            length,
+            engine: None,
+            a0: 0.0,
+            u0: 0.0,
+        });
     }
     Ok(Followers {
         cars,

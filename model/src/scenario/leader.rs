@@ -15,6 +15,9 @@ pub(super) fn compile_leader(c: &Ctx, raw: &Option<S<RawLeader>>) -> Result<Lead
             v0: Param::Point(10.0),
             length: 4.0,
             profile: default_profile(),
+            engine: None,
+            a0: 0.0,
+            u0: 0.0,
         }),
         Some(l) => {
             let l = l.get_ref();
@@ -36,6 +39,9 @@ pub(super) fn compile_leader(c: &Ctx, raw: &Option<S<RawLeader>>) -> Result<Lead
                     .as_ref()
                     .map_or(Ok(4.0), |v| c.positive(v, "leader.length"))?,
                 profile,
+                engine: None,
+                a0: 0.0,
+                u0: 0.0,
             })
         }
     }

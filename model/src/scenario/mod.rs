@@ -12,6 +12,7 @@
 //! `attacks`.
 
 mod attacks;
+mod controllers;
 mod ctx;
 mod diagnostics;
 mod followers;
@@ -20,6 +21,7 @@ mod leader;
 mod overrides;
 mod properties;
 mod raw;
+mod vehicles;
 mod wiring;
 
 #[cfg(test)]
@@ -89,16 +91,35 @@ pub fn load(
 fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     let c = Ctx { map };
     let grid = grid::compile_grid(&c, &raw)?;
-    let leader = leader::compile_leader(&c, &raw.leader)?;
-    let fleet = followers::compile_followers(&c, &raw, &leader, grid.f32())?;
+    let mut leader = leader::compile_leader(&c, &raw.leader)?;
+    let mut fleet = followers::compile_followers(&c, &raw, &leader, grid.f32())?;
+    let engine = vehicles::compile_vehicles(&c, &raw, &mut leader, &mut fleet.cars)?;
+    let lengths: Vec<f64> = std::iter::once(leader.length)
+        .chain(fleet.cars.iter().map(|car| car.length))
+        .collect();
+    let fit = controllers::Fit {
+        engine,
+        precision: grid.precision,
+        lengths: &lengths,
+    };
+    let mut time_gap = Vec::with_capacity(fleet.cars.len());
+    let laws = controllers::compile_controllers(
+        &c,
+        &raw,
+        fleet.gains,
+        &fit,
+        &mut fleet.target_spacing,
+        &mut time_gap,
+    )?;
     let limits = properties::compile_limits(&c, &raw.limits)?;
-    let mut wires = wiring::compile_wiring(&c, &raw, fleet.cars.len())?;
+    vehicles::check_point_mass_options(&c, &raw, engine)?;
+    let mut wires = wiring::compile_wiring(&c, &raw, fleet.cars.len(), engine)?;
     let raw_attacks = raw.attack.as_deref().unwrap_or(&[]);
     let attacks::Attacks {
         units: mut attacks,
         layout,
     } = attacks::compile_attacks(&c, raw_attacks, &grid, fleet.cars.len(), &mut wires)?;
-    let (caccs, car_accel) = wiring::assemble(wires, fleet.gains, &mut attacks);
+    let (caccs, car_accel) = wiring::assemble(wires, laws, &mut attacks);
     let order = wiring::master_order(&c, &raw, grid.master, &caccs, &attacks, layout)?;
     let broken = properties::compile_broken(&c, &raw.broken, grid.horizon)?;
     let properties = properties::compile_properties(&c, &raw.property)?;
@@ -128,6 +149,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         limits,
         order,
         target_spacing: fleet.target_spacing,
+        time_gap,
         broken,
         properties,
         layout,

@@ -293,4 +293,13 @@ fn attack_table<'t, 'a>(
 const MAX_KEY_DEPTH: usize = 8;
 
 /// Tables a dotted `--set` key may start with (anything else names an attack).
-const TOP_LEVEL_TABLES: [&str; 6] = ["leader", "followers", "gains", "limits", "broken", "car"];
+const TOP_LEVEL_TABLES: [&str; 8] = [
+    "leader",
+    "followers",
+    "gains",
+    "limits",
+    "broken",
+    "car",
+    "engine",
+    "controller",
+];

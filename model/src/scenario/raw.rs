@@ -21,6 +21,9 @@ pub(super) struct RawScenario {
     pub(super) integrator: Option<S<String>>,
     pub(super) precision: Option<S<String>>,
     pub(super) wiring: Option<S<String>>,
+    pub(super) topology: Option<S<String>>,
+    pub(super) engine: Option<S<RawEngine>>,
+    pub(super) controller: Option<S<RawController>>,
     pub(super) leader: Option<S<RawLeader>>,
     pub(super) followers: Option<S<RawFollowers>>,
     pub(super) car: Option<Vec<S<RawCar>>>,
@@ -41,6 +44,18 @@ pub(super) enum Wiring {
     None,
 }
 
+/// Which vehicle the controllers' `*_leader` inputs read.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum Topology {
+    /// The platoon's leader (the authors' and Plexe's CACC).
+    LeaderPredecessor,
+    /// The predecessor (predecessor following).
+    Predecessor,
+    /// The vehicle two ahead (the leader for the first two cars).
+    TwoPredecessor,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLeader {
@@ -48,6 +63,9 @@ pub(super) struct RawLeader {
     pub(super) v0: Option<S<RawParam>>,
     pub(super) length: Option<S<f64>>,
     pub(super) profile: Option<S<RawProfile>>,
+    pub(super) engine: Option<S<RawEngine>>,
+    pub(super) a0: Option<S<f64>>,
+    pub(super) u0: Option<S<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
@@ -87,6 +105,77 @@ pub(super) struct RawCar {
     pub(super) v0: Option<S<RawParam>>,
     pub(super) length: Option<S<f64>>,
     pub(super) gains: Option<S<RawGains>>,
+    pub(super) engine: Option<S<RawEngine>>,
+    pub(super) controller: Option<S<RawController>>,
+    pub(super) a0: Option<S<f64>>,
+    pub(super) u0: Option<S<f64>>,
+}
+
+/// `[engine]` (every vehicle's) or a vehicle's own `engine = { ... }`.
+#[derive(Debug, Default, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawEngine {
+    pub(super) tau: Option<S<f64>>,
+    pub(super) accel: Option<S<f64>>,
+    pub(super) decel: Option<S<f64>>,
+    pub(super) u_min: Option<S<f64>>,
+    pub(super) u_max: Option<S<f64>>,
+}
+
+/// `[controller]` (every car's) or a car's own `controller = { ... }`: the
+/// law's kind and its gains (which gains a kind takes: `scenario/controllers.rs`).
+#[derive(Debug, Default, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawController {
+    pub(super) kind: Option<S<String>>,
+    pub(super) headway: Option<S<f64>>,
+    pub(super) lambda: Option<S<f64>>,
+    pub(super) cruise_speed: Option<S<f64>>,
+    pub(super) cruise_kp: Option<S<f64>>,
+    pub(super) cruise_accel: Option<S<f64>>,
+    pub(super) cruise_decel: Option<S<f64>>,
+    pub(super) radar_range: Option<S<f64>>,
+    #[serde(rename = "C1", alias = "c1")]
+    pub(super) c1: Option<S<f64>>,
+    pub(super) xi: Option<S<f64>>,
+    pub(super) wn: Option<S<f64>>,
+    pub(super) spacing: Option<S<f64>>,
+    pub(super) kp: Option<S<f64>>,
+    pub(super) kd: Option<S<f64>>,
+    pub(super) ka: Option<S<f64>>,
+    pub(super) kv: Option<S<f64>>,
+    pub(super) d: Option<S<f64>>,
+}
+
+impl RawController {
+    /// Every gain field, by its name in the file.
+    pub(super) fn fields(&self) -> [(&'static str, &Option<S<f64>>); 16] {
+        [
+            ("headway", &self.headway),
+            ("lambda", &self.lambda),
+            ("cruise_speed", &self.cruise_speed),
+            ("cruise_kp", &self.cruise_kp),
+            ("cruise_accel", &self.cruise_accel),
+            ("cruise_decel", &self.cruise_decel),
+            ("radar_range", &self.radar_range),
+            ("C1", &self.c1),
+            ("xi", &self.xi),
+            ("wn", &self.wn),
+            ("spacing", &self.spacing),
+            ("kp", &self.kp),
+            ("kd", &self.kd),
+            ("ka", &self.ka),
+            ("kv", &self.kv),
+            ("d", &self.d),
+        ]
+    }
+
+    pub(super) fn get(&self, name: &str) -> Option<&S<f64>> {
+        self.fields()
+            .into_iter()
+            .find(|(n, _)| *n == name)
+            .and_then(|(_, v)| v.as_ref())
+    }
 }
 
 #[derive(Debug, Default, Deserialize, Clone)]

@@ -3,7 +3,7 @@
 //! synchronous master's evaluation order.
 
 use super::ctx::{Ctx, WHOLE};
-use super::raw::{RawScenario, Wiring};
+use super::raw::{RawScenario, Topology, Wiring};
 use crate::error::{did_you_mean, Origin, ScenarioError};
 use crate::model::*;
 use std::collections::HashMap;
@@ -12,6 +12,8 @@ use std::ops::Range;
 /// The source of every input as far as it is known: the controllers' and
 /// cars' inputs (`None` until something feeds them) and the attacks' inputs.
 pub(super) struct Wires {
+    /// The vehicles have engines (their accelerations are outputs).
+    pub(super) engine: bool,
     pub(super) car_accel: Vec<Option<u32>>,
     pub(super) cacc_in: Vec<[Option<u32>; 8]>,
     pub(super) attack_in: Vec<u32>,
@@ -22,15 +24,27 @@ pub(super) fn compile_wiring(
     c: &Ctx,
     raw: &RawScenario,
     n_cars: usize,
+    engine: bool,
 ) -> Result<Wires, ScenarioError> {
     let wiring = c.choice(&raw.wiring, "wiring", Wiring::Authors)?;
+    let topology = c.choice(&raw.topology, "topology", Topology::LeaderPredecessor)?;
     let mut wires = Wires {
+        engine,
         car_accel: vec![None; n_cars],
         cacc_in: vec![[None; 8]; n_cars],
         attack_in: Vec::new(),
     };
-    if wiring == Wiring::Authors {
-        authors_wiring(&mut wires);
+    match (wiring, &raw.topology) {
+        (Wiring::Authors, _) => authors_wiring(&mut wires, topology),
+        (Wiring::None, Some(t)) => {
+            return Err(c.err(
+                t.span(),
+                "topology",
+                "a topology is a wiring; wiring = \"none\" connects only the listed connections",
+                Some("drop topology, or wiring = \"none\"".to_string()),
+            ))
+        }
+        (Wiring::None, None) => {}
     }
     connect(c, raw, &mut wires)?;
     check_complete(c, raw, &wires)?;
@@ -38,31 +52,50 @@ pub(super) fn compile_wiring(
 }
 
 /// The authors' multi-model wiring (model.md): every controller reads the
-/// leader, the vehicle ahead and its own car; every car applies its controller's output.
-fn authors_wiring(wires: &mut Wires) {
+/// leader, the vehicle ahead and its own car; every car applies its
+/// controller's output. The topology says which vehicle the `*_leader` inputs
+/// read: the leader, the predecessor, or the vehicle two ahead. A vehicle's
+/// acceleration as a controller receives it is, without engines, the
+/// leader's profile or the controller's output; with engines, the vehicle's
+/// commanded acceleration `u` (Plexe's default, `ccca`).
+fn authors_wiring(wires: &mut Wires, topology: Topology) {
     let Wires {
-        car_accel, cacc_in, ..
+        engine,
+        car_accel,
+        cacc_in,
+        ..
     } = wires;
     let n_cars = car_accel.len();
-    let layout0 = Layout {
+    let l = Layout {
         followers: n_cars,
         attacks: 0,
+        engine: *engine,
+    };
+    // Outputs of vehicle `v` (0 = leader): position, speed, acceleration as sent.
+    let vehicle = |v: usize| -> [usize; 3] {
+        let acc = match (v, *engine) {
+            (0, false) => Layout::LEADER_A,
+            (0, true) => l.leader_u(),
+            (v, false) => l.accdes(v - 1),
+            (v, true) => l.car_u(v - 1),
+        };
+        [l.vehicle_x(v), l.vehicle_v(v), acc]
     };
     for i in 0..n_cars {
-        let l = layout0;
         let u = |x: usize| Some(x as u32);
-        cacc_in[i][slot::ACC_LEADER] = u(Layout::LEADER_A);
-        cacc_in[i][slot::V_LEADER] = u(Layout::LEADER_V);
-        cacc_in[i][slot::X_LEADER] = u(Layout::LEADER_X);
-        if i == 0 {
-            cacc_in[i][slot::ACC_PREC] = u(Layout::LEADER_A);
-            cacc_in[i][slot::V_PREC] = u(Layout::LEADER_V);
-            cacc_in[i][slot::X_PREC] = u(Layout::LEADER_X);
-        } else {
-            cacc_in[i][slot::ACC_PREC] = u(l.accdes(i - 1));
-            cacc_in[i][slot::V_PREC] = u(l.car_v(i - 1));
-            cacc_in[i][slot::X_PREC] = u(l.car_x(i - 1));
-        }
+        let lead = match topology {
+            Topology::LeaderPredecessor => 0,
+            Topology::Predecessor => i,
+            Topology::TwoPredecessor => i.saturating_sub(1),
+        };
+        let [x, v, a] = vehicle(lead);
+        cacc_in[i][slot::X_LEADER] = u(x);
+        cacc_in[i][slot::V_LEADER] = u(v);
+        cacc_in[i][slot::ACC_LEADER] = u(a);
+        let [x, v, a] = vehicle(i);
+        cacc_in[i][slot::X_PREC] = u(x);
+        cacc_in[i][slot::V_PREC] = u(v);
+        cacc_in[i][slot::ACC_PREC] = u(a);
         cacc_in[i][slot::X] = u(l.car_x(i));
         cacc_in[i][slot::V_ME] = u(l.car_v(i));
         car_accel[i] = u(l.accdes(i));
@@ -72,6 +105,7 @@ fn authors_wiring(wires: &mut Wires) {
 /// The explicit `connections`, port to port, at most one per input.
 fn connect(c: &Ctx, raw: &RawScenario, wires: &mut Wires) -> Result<(), ScenarioError> {
     let map = c.map;
+    let engine = wires.engine;
     let Wires {
         car_accel, cacc_in, ..
     } = wires;
@@ -79,6 +113,7 @@ fn connect(c: &Ctx, raw: &RawScenario, wires: &mut Wires) -> Result<(), Scenario
     let names = Names {
         n: n_cars,
         attacks: Vec::new(),
+        engine,
     };
     let mut explicit: HashMap<InPort, Range<usize>> = HashMap::new();
     for (ci, conn) in raw.connections.iter().flatten().enumerate() {
@@ -150,20 +185,21 @@ fn check_complete(c: &Ctx, raw: &RawScenario, wires: &Wires) -> Result<(), Scena
 /// attack's input as the later attacks left it.
 pub(super) fn assemble(
     wires: Wires,
-    gains: Vec<Gains>,
+    laws: Vec<Law>,
     attacks: &mut [AttackUnit],
 ) -> (Vec<Cacc>, Vec<u32>) {
     let Wires {
         car_accel,
         cacc_in,
         attack_in: att_input,
+        ..
     } = wires;
     // Output indices computed before attacks existed stay valid: attacks come last in the layout.
     let caccs: Vec<Cacc> = cacc_in
         .into_iter()
-        .zip(gains)
-        .map(|(inp, gains)| Cacc {
-            gains,
+        .zip(laws)
+        .map(|(inp, law)| Cacc {
+            law,
             inputs: inp.map(|s| s.expect("checked above")),
         })
         .collect();
@@ -212,6 +248,8 @@ pub(super) fn master_order(
 pub(super) struct Names {
     pub(super) n: usize,
     pub(super) attacks: Vec<String>,
+    /// Vehicles have engines: `leader.u`, `carN.a`, `carN.u` exist.
+    pub(super) engine: bool,
 }
 
 impl Names {
@@ -243,6 +281,7 @@ impl Names {
         let l = Layout {
             followers: self.n,
             attacks: self.attacks.len(),
+            engine: self.engine,
         };
         let bad_port = |ports: &[&str], inputs: &[&str]| -> (String, Option<String>) {
             if inputs.contains(&port) {
@@ -265,6 +304,8 @@ impl Names {
                 "x" => Ok(Layout::LEADER_X as u32),
                 "v" => Ok(Layout::LEADER_V as u32),
                 "a" => Ok(Layout::LEADER_A as u32),
+                "u" if self.engine => Ok(l.leader_u() as u32),
+                _ if self.engine => Err(bad_port(&["x", "v", "a", "u"], &[])),
                 _ => Err(bad_port(&["x", "v", "a"], &[])),
             };
         }
@@ -273,6 +314,9 @@ impl Names {
             return match port {
                 "x" => Ok(l.car_x(i) as u32),
                 "v" => Ok(l.car_v(i) as u32),
+                "a" if self.engine => Ok(l.car_a(i) as u32),
+                "u" if self.engine => Ok(l.car_u(i) as u32),
+                _ if self.engine => Err(bad_port(&["x", "v", "a", "u"], &["accel"])),
                 _ => Err(bad_port(&["x", "v"], &["accel"])),
             };
         }

@@ -1,10 +1,9 @@
-//! The controller: Rajamani's CACC as the paper's authors coded it. Its
-//! constants ([`Gains`]), its inputs ([`CACC_INPUTS`], [`slot`]), the design
-//! rule that derives its weights ([`rajamani_weights`]) and the law itself
-//! ([`cacc_law`]) live here together, so that a new controller is a sibling
-//! module, not a special case spread over the scenario loader, the model and
-//! the step function.
+//! Rajamani's CACC as the paper's authors coded it: its constants
+//! ([`Gains`]), the design rule that derives its weights
+//! ([`rajamani_weights`]) and the law itself ([`cacc_law`]), in the authors'
+//! evaluation order (float32 where their C code rounds).
 
+use super::slot;
 use crate::domain::Domain;
 use crate::model::Precision;
 use serde::{Deserialize, Serialize};
@@ -19,29 +18,6 @@ pub struct Gains {
     pub len: f64,
     /// Target gap.
     pub d: f64,
-}
-
-/// The eight CACC inputs, in this order (model.md).
-pub const CACC_INPUTS: [&str; 8] = [
-    "acc_leader",
-    "acc_prec",
-    "x",
-    "x_leader",
-    "x_prec",
-    "v_leader",
-    "v_me",
-    "v_prec",
-];
-
-pub mod slot {
-    pub const ACC_LEADER: usize = 0;
-    pub const ACC_PREC: usize = 1;
-    pub const X: usize = 2;
-    pub const X_LEADER: usize = 3;
-    pub const X_PREC: usize = 4;
-    pub const V_LEADER: usize = 5;
-    pub const V_ME: usize = 6;
-    pub const V_PREC: usize = 7;
 }
 
 /// Why a design (C1, xi, wn) gives no usable weights.

@@ -1,0 +1,176 @@
+//! The controllers: one module per law family, each with its constants, its
+//! design rule and the law generic over [`Domain`]; this file holds what they
+//! share: the controller unit's input ports ([`CACC_INPUTS`], [`slot`]), the
+//! choice of law ([`Law`], [`ControllerKind`]) and its one evaluation
+//! ([`law_output`]), the only place `step` calls.
+//!
+//! Every controller unit has the same eight inputs; a law reads the ones it
+//! needs ([`Law::reads`]). Plexe's laws also read their own car's actual and
+//! commanded acceleration ([`Own`]), which exist only on cars with an engine.
+
+pub mod plexe;
+pub mod rajamani;
+
+use crate::domain::Domain;
+use crate::model::Precision;
+pub use plexe::{Acc, Cruise, Flatbed, Ploeg, PlexeCacc};
+pub use rajamani::{cacc_law, rajamani_weights, Gains, GainsError};
+use serde::{Deserialize, Serialize};
+
+/// The eight CACC inputs, in this order (model.md).
+pub const CACC_INPUTS: [&str; 8] = [
+    "acc_leader",
+    "acc_prec",
+    "x",
+    "x_leader",
+    "x_prec",
+    "v_leader",
+    "v_me",
+    "v_prec",
+];
+
+pub mod slot {
+    pub const ACC_LEADER: usize = 0;
+    pub const ACC_PREC: usize = 1;
+    pub const X: usize = 2;
+    pub const X_LEADER: usize = 3;
+    pub const X_PREC: usize = 4;
+    pub const V_LEADER: usize = 5;
+    pub const V_ME: usize = 6;
+    pub const V_PREC: usize = 7;
+}
+
+
+/// Which law a controller unit runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// Rajamani's CACC as the paper's authors coded it (the default).
+    Rajamani,
+    /// Plexe's ACC: radar gap and relative speed only.
+    Acc,
+    /// Plexe's CACC: Rajamani's law with the radar's gap.
+    CaccPlexe,
+    /// Ploeg's constant time-gap CACC.
+    Ploeg,
+    /// Plexe's flatbed controller.
+    Flatbed,
+}
+
+impl ControllerKind {
+    pub const ALL: [ControllerKind; 5] = [
+        ControllerKind::Rajamani,
+        ControllerKind::Acc,
+        ControllerKind::CaccPlexe,
+        ControllerKind::Ploeg,
+        ControllerKind::Flatbed,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Rajamani => "rajamani",
+            ControllerKind::Acc => "acc",
+            ControllerKind::CaccPlexe => "cacc-plexe",
+            ControllerKind::Ploeg => "ploeg",
+            ControllerKind::Flatbed => "flatbed",
+        }
+    }
+}
+
+crate::attack::named_enum!(ControllerKind);
+
+/// A controller's law with its constants.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Law {
+    Rajamani(Gains),
+    Acc(Acc),
+    CaccPlexe(PlexeCacc),
+    Ploeg(Ploeg),
+    Flatbed(Flatbed),
+}
+
+/// The car's own actual (`a`) and commanded (`u`) acceleration.
+pub struct Own<'a, D> {
+    pub a: &'a D,
+    pub u: &'a D,
+}
+
+impl Law {
+    pub fn kind(&self) -> ControllerKind {
+        match self {
+            Law::Rajamani(_) => ControllerKind::Rajamani,
+            Law::Acc(_) => ControllerKind::Acc,
+            Law::CaccPlexe(_) => ControllerKind::CaccPlexe,
+            Law::Ploeg(_) => ControllerKind::Ploeg,
+            Law::Flatbed(_) => ControllerKind::Flatbed,
+        }
+    }
+
+    /// The authors' gains, for the laws that have them (the FMU controller unit).
+    pub fn rajamani(&self) -> Option<&Gains> {
+        match self {
+            Law::Rajamani(g) => Some(g),
+            _ => None,
+        }
+    }
+
+    /// The input slots the law reads (the others are wired but ignored).
+    pub fn reads(&self) -> &'static [usize] {
+        use slot::*;
+        match self {
+            Law::Rajamani(_) => &[ACC_LEADER, ACC_PREC, X, X_PREC, V_LEADER, V_ME, V_PREC],
+            Law::Acc(_) => &[X, X_PREC, V_ME, V_PREC],
+            Law::CaccPlexe(_) => &[ACC_LEADER, ACC_PREC, X, X_PREC, V_LEADER, V_ME, V_PREC],
+            Law::Ploeg(_) => &[ACC_PREC, X, X_PREC, V_ME, V_PREC],
+            Law::Flatbed(_) => &[X, X_PREC, V_LEADER, V_ME, V_PREC],
+        }
+    }
+
+    /// Whether the law reads its car's own accelerations (needs a car with an engine).
+    pub fn needs_engine(&self) -> bool {
+        matches!(self, Law::Ploeg(_) | Law::Flatbed(_))
+    }
+}
+
+/// The radar's gap: (x_prec - len_prec) - x, as SUMO's leader search computes it.
+#[inline(always)]
+pub fn radar_gap<D: Domain>(x_prec: &D, len_prec: f64, x: &D) -> D {
+    x_prec.clone().add_const(-len_prec).sub(x)
+}
+
+/// A controller's output (its desired acceleration) from its eight inputs.
+/// `len_prec` is the true length of the vehicle ahead (the radar's);
+/// `own` is the car's accelerations when it has an engine.
+#[inline(always)]
+pub fn law_output<D: Domain>(
+    law: &Law,
+    precision: Precision,
+    h: f64,
+    len_prec: f64,
+    i: [&D; 8],
+    own: Option<Own<'_, D>>,
+) -> D {
+    use slot::*;
+    let gap = || radar_gap(i[X_PREC], len_prec, i[X]);
+    let own = || own.expect("a law that reads its own accelerations runs on a car with an engine");
+    match law {
+        Law::Rajamani(g) => cacc_law(g, precision, i),
+        Law::Acc(g) => plexe::acc_law(g, &gap(), i[V_ME], i[V_PREC]),
+        Law::CaccPlexe(g) => plexe::cacc_plexe_law(
+            g,
+            &gap(),
+            i[V_ME],
+            i[V_PREC],
+            i[ACC_PREC],
+            i[V_LEADER],
+            i[ACC_LEADER],
+        ),
+        Law::Ploeg(g) => {
+            let o = own();
+            plexe::ploeg_law(g, h, &gap(), i[V_ME], o.a, o.u, i[V_PREC], i[ACC_PREC])
+        }
+        Law::Flatbed(g) => {
+            let o = own();
+            plexe::flatbed_law(g, &gap(), i[V_ME], o.a, i[V_PREC], i[V_LEADER])
+        }
+    }
+}

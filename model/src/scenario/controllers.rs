@@ -1,0 +1,285 @@
+//! Controllers: each car's law from `[controller]` with the car's own
+//! `controller = { ... }` over it (a car may run another kind: heterogeneous
+//! platoons). Rajamani's law, the default, keeps its gains in `[gains]`; the
+//! other kinds take theirs in the controller table, Plexe's defaults otherwise.
+
+use super::ctx::{Ctx, Num, WHOLE};
+use super::raw::{RawController, RawScenario};
+use super::S;
+use crate::control::plexe::plexe_cacc_weights;
+use crate::control::{Acc, ControllerKind, Cruise, Flatbed, Law, Ploeg, PlexeCacc};
+use crate::error::ScenarioError;
+use crate::model::{Gains, Precision};
+
+/// What a car's law must fit: the platoon's vehicles and the controllers' precision.
+pub(super) struct Fit<'a> {
+    pub(super) engine: bool,
+    pub(super) precision: Precision,
+    /// Vehicle lengths, the leader's first.
+    pub(super) lengths: &'a [f64],
+}
+
+/// The gains each kind takes (the others are refused), with Plexe's defaults.
+fn gains_of(kind: ControllerKind) -> &'static [(&'static str, f64)] {
+    match kind {
+        ControllerKind::Rajamani => &[],
+        ControllerKind::Acc => &[
+            ("headway", 1.5),
+            ("lambda", 0.1),
+            ("cruise_speed", f64::NAN),
+            ("cruise_kp", 1.0),
+            ("cruise_accel", 1.5),
+            ("cruise_decel", 1.5),
+            ("radar_range", 250.0),
+        ],
+        ControllerKind::CaccPlexe => &[("C1", 0.5), ("xi", 1.0), ("wn", 0.2), ("spacing", 5.0)],
+        ControllerKind::Ploeg => &[("headway", 0.5), ("kp", 0.2), ("kd", 0.7)],
+        ControllerKind::Flatbed => &[
+            ("ka", 2.4),
+            ("kv", 0.6),
+            ("kp", 12.0),
+            ("headway", 4.0),
+            ("d", 5.0),
+        ],
+    }
+}
+
+/// One car's controller table: its own, or the global one with its own fields over it.
+struct Table<'a> {
+    global: Option<&'a RawController>,
+    own: Option<&'a RawController>,
+    car: usize,
+}
+
+impl<'a> Table<'a> {
+    fn kind_field(&self) -> Option<(&'a S<String>, String)> {
+        match self.own.and_then(|o| o.kind.as_ref()) {
+            Some(k) => Some((k, format!("car{}.controller.kind", self.car + 1))),
+            None => self
+                .global
+                .and_then(|g| g.kind.as_ref())
+                .map(|k| (k, "controller.kind".to_string())),
+        }
+    }
+
+    /// Whether the global table applies: the car names no other kind.
+    fn inherits(&self) -> bool {
+        let own_kind = self.own.and_then(|o| o.kind.as_ref()).map(|k| k.get_ref());
+        let global_kind = self.global.and_then(|g| g.kind.as_ref()).map(|k| k.get_ref());
+        own_kind.is_none() || own_kind == global_kind
+    }
+
+    /// The gain `name` and the field it is blamed on.
+    fn get(&self, name: &str) -> Option<(&'a S<f64>, String)> {
+        if let Some(v) = self.own.and_then(|o| o.get(name)) {
+            return Some((v, format!("car{}.controller.{name}", self.car + 1)));
+        }
+        if !self.inherits() {
+            return None;
+        }
+        self.global
+            .and_then(|g| g.get(name))
+            .map(|v| (v, format!("controller.{name}")))
+    }
+
+    /// Every gain given for this car, with its field.
+    fn given(&self) -> Vec<(&'static str, &'a S<f64>, String)> {
+        let names = RawController::default().fields().map(|(n, _)| n);
+        names
+            .into_iter()
+            .filter_map(|n| self.get(n).map(|(v, f)| (n, v, f)))
+            .collect()
+    }
+}
+
+/// Every car's law, and the target spacing of the cars whose law is not Rajamani's.
+pub(super) fn compile_controllers(
+    c: &Ctx,
+    raw: &RawScenario,
+    rajamani: Vec<Gains>,
+    m: &Fit,
+    target_spacing: &mut [f64],
+    time_gap: &mut Vec<f64>,
+) -> Result<Vec<Law>, ScenarioError> {
+    let global = raw.controller.as_ref().map(|t| t.get_ref());
+    let raw_cars = raw.car.as_deref().unwrap_or(&[]);
+    let mut laws = Vec::with_capacity(rajamani.len());
+    for (i, gains) in rajamani.into_iter().enumerate() {
+        let rc = raw_cars.get(i).map(|r| r.get_ref());
+        let t = Table {
+            global,
+            own: rc.and_then(|r| r.controller.as_ref()).map(|o| o.get_ref()),
+            car: i,
+        };
+        let kind = match t.kind_field() {
+            Some((k, field)) => c.choice(&Some(k.clone()), &field, ControllerKind::Rajamani)?,
+            None => ControllerKind::Rajamani,
+        };
+        check_fields(c, &t, kind)?;
+        if kind != ControllerKind::Rajamani {
+            if let Some(g) = rc.and_then(|r| r.gains.as_ref()) {
+                return Err(c.err(
+                    g.span(),
+                    &format!("car{}.gains", i + 1),
+                    format!("[car.gains] are Rajamani's; car{} runs {kind}", i + 1),
+                    Some(format!("write {kind}'s gains in its controller table")),
+                ));
+            }
+        }
+        let law = law(c, &t, kind, gains)?;
+        check_fits(c, raw, m, &t, &law)?;
+        if let Some(s) = standstill(&law) {
+            target_spacing[i] = m.lengths[i] + s;
+        }
+        time_gap.push(match law {
+            Law::Acc(g) => g.headway,
+            Law::Ploeg(g) => g.headway,
+            _ => 0.0,
+        });
+        laws.push(law);
+    }
+    Ok(laws)
+}
+
+/// A gain the kind does not take is an error, not silently ignored.
+fn check_fields(c: &Ctx, t: &Table, kind: ControllerKind) -> Result<(), ScenarioError> {
+    let allowed = gains_of(kind);
+    for (name, v, field) in t.given() {
+        if allowed.iter().any(|(n, _)| *n == name) {
+            continue;
+        }
+        let help = if kind == ControllerKind::Rajamani {
+            "Rajamani's gains (C1, xi, wn, d, ...) are written in [gains] or [car.gains]; or set controller.kind".to_string()
+        } else {
+            let names: Vec<&str> = allowed.iter().map(|(n, _)| *n).collect();
+            format!("the gains of {kind} are: {}", names.join(", "))
+        };
+        return Err(c.err(
+            v.span(),
+            &field,
+            format!("controller {kind} has no gain `{name}`"),
+            Some(help),
+        ));
+    }
+    Ok(())
+}
+
+/// The law with its gains: those given, else Plexe's defaults.
+fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law, ScenarioError> {
+    let g = |name: &str| -> Result<f64, ScenarioError> {
+        let default = gains_of(kind)
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map_or(f64::NAN, |(_, d)| *d);
+        match t.get(name) {
+            Some((v, field)) => c.finite(v, &field),
+            None => Ok(default),
+        }
+    };
+    let positive = |name: &str| -> Result<f64, ScenarioError> {
+        let x = g(name)?;
+        if x > 0.0 {
+            return Ok(x);
+        }
+        let (span, field) = t
+            .get(name)
+            .map_or((WHOLE, format!("controller.{name}")), |(v, f)| (v.span(), f));
+        Err(c.err(span, &field, format!("expected a number > 0, found {}", Num(x)), None))
+    };
+    Ok(match kind {
+        ControllerKind::Rajamani => Law::Rajamani(rajamani),
+        ControllerKind::Acc => {
+            let speed = g("cruise_speed")?;
+            let cruise = (!speed.is_nan()).then_some(());
+            Law::Acc(Acc {
+                headway: positive("headway")?,
+                lambda: g("lambda")?,
+                cruise: match cruise {
+                    None => None,
+                    Some(()) => Some(Cruise {
+                        speed,
+                        kp: g("cruise_kp")?,
+                        accel: positive("cruise_accel")?,
+                        decel: positive("cruise_decel")?,
+                        range: positive("radar_range")?,
+                    }),
+                },
+            })
+        }
+        ControllerKind::CaccPlexe => {
+            let xi = g("xi")?;
+            if xi < 1.0 {
+                let (span, field) = t
+                    .get("xi")
+                    .map_or((WHOLE, "controller.xi".to_string()), |(v, f)| (v.span(), f));
+                return Err(c.err(
+                    span,
+                    &field,
+                    format!("the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {}", Num(xi)),
+                    None,
+                ));
+            }
+            Law::CaccPlexe(PlexeCacc {
+                a: plexe_cacc_weights(g("C1")?, xi, g("wn")?),
+                spacing: g("spacing")?,
+            })
+        }
+        ControllerKind::Ploeg => Law::Ploeg(Ploeg {
+            headway: positive("headway")?,
+            kp: g("kp")?,
+            kd: g("kd")?,
+        }),
+        ControllerKind::Flatbed => Law::Flatbed(Flatbed {
+            ka: g("ka")?,
+            kv: g("kv")?,
+            kp: g("kp")?,
+            headway: g("headway")?,
+            d: g("d")?,
+        }),
+    })
+}
+
+/// A law that reads its car's accelerations needs an engine; the float32
+/// controller is the authors' Rajamani only.
+fn check_fits(
+    c: &Ctx,
+    raw: &RawScenario,
+    m: &Fit,
+    t: &Table,
+    law: &Law,
+) -> Result<(), ScenarioError> {
+    let kind = law.kind();
+    let (span, field) = t
+        .kind_field()
+        .map_or((WHOLE, "controller".to_string()), |(k, f)| (k.span(), f));
+    if law.needs_engine() && !m.engine {
+        return Err(c.err(
+            span,
+            &field,
+            format!("controller {kind} reads its car's actual acceleration, and point-mass cars have none"),
+            Some("give the vehicles an engine: an [engine] table (tau, accel, decel)".into()),
+        ));
+    }
+    if kind != ControllerKind::Rajamani && m.precision == Precision::F32Cacc {
+        let span = raw.precision.as_ref().map_or(span, |p| p.span());
+        return Err(c.err(
+            span,
+            "precision",
+            format!("precision = \"f32-cacc\" is the authors' float32 Rajamani controller; car{} runs {kind}", t.car + 1),
+            Some("use precision = \"f64\"".into()),
+        ));
+    }
+    Ok(())
+}
+
+/// The distance a law keeps at standstill beyond the predecessor's length
+/// (for the `spacing` signal): CACC's constant spacing, flatbed's d, 2 m for
+/// the time-gap laws (plus their time gap times the car's speed).
+fn standstill(law: &Law) -> Option<f64> {
+    match law {
+        Law::Rajamani(_) => None,
+        Law::Acc(_) | Law::Ploeg(_) => Some(2.0),
+        Law::CaccPlexe(g) => Some(g.spacing),
+        Law::Flatbed(g) => Some(g.d),
+    }
+}
