@@ -25,7 +25,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
 # Plexe's controller codes (CC_Const.h, enum ACTIVE_CONTROLLER).
 CONTROLLERS = {"acc": 1, "cacc": 2, "ploeg": 4, "flatbed": 6}
@@ -47,10 +47,10 @@ def find_sumo_home() -> Path:
     if env:
         return Path(env)
     try:
-        import sumo  # type: ignore[import-not-found]
+        import sumo  # type: ignore[import-not-found]  # (this sets SUMO_HOME in os.environ)
     except ImportError as err:
         raise SystemExit("plexe_platoon: SUMO not found: set SUMO_HOME or run .ci/sumo-setup.sh") from err
-    return Path(getattr(sumo, "SUMO_HOME", Path(sumo.__file__).parent))
+    return Path(sumo.SUMO_HOME)
 
 
 def sumo_binary(home: Path, name: str) -> str:
@@ -89,12 +89,17 @@ def parse_profile(text: str) -> list[Segment]:
     """Parse "t0:a0,t1:a1,..." (seconds, m/s^2), sorted, first at t=0.
 
     Times are kept in integer milliseconds, as SUMO keeps its clock
-    (SUMOTime), so that a breakpoint falls exactly on a step.
+    (SUMOTime), so that a breakpoint falls exactly on a step. Values are
+    limited to 6 significant digits so that any re-implementation reads the
+    same double from the same decimal text (SUMO receives repr(value)).
     """
     segments = []
     for item in text.split(","):
         t, a = item.split(":")
-        segments.append(Segment(round(float(t) * 1000), float(a)))
+        accel = float(a)
+        if float(f"{accel:.6g}") != accel:
+            raise SystemExit(f"plexe_platoon: profile value {a} has more than 6 significant digits")
+        segments.append(Segment(round(float(t) * 1000), accel))
     segments.sort(key=lambda s: s.start_ms)
     if not segments or segments[0].start_ms != 0:
         segments.insert(0, Segment(0, 0.0))
@@ -142,10 +147,20 @@ def start_positions(args: argparse.Namespace) -> list[float]:
 # SUMO input files
 # --------------------------------------------------------------------------
 
-def road_length(args: argparse.Namespace, x0: float) -> float:
-    """Long enough that no car reaches the end (max speed bound x duration)."""
-    vmax = args.speed + sum(abs(s.accel) for s in parse_profile(args.profile)) * 20 + 20
-    return math.ceil(x0 + vmax * args.duration + 1000)
+def road_length(args: argparse.Namespace, profile: Sequence[Segment], x0: float) -> float:
+    """Long enough that no car reaches the end of the road.
+
+    The leader is never faster than v0 plus the integral of the profile's
+    positive part; followers overshoot it by a few m/s at most, hence the
+    margin. A car that arrives would leave the trace (checked in `run`).
+    """
+    end_ms = round(args.duration * 1000)
+    gain = 0.0
+    for seg, nxt in zip(profile, list(profile[1:]) + [Segment(end_ms, 0.0)]):
+        span = max(0, min(nxt.start_ms, end_ms) - seg.start_ms) / 1000
+        gain += max(seg.accel, 0.0) * span
+    vmax = args.speed + gain + 20.0
+    return float(math.ceil(x0 + vmax * args.duration + 1000.0))
 
 
 def write_network(home: Path, workdir: Path, length: float, speed_limit: float) -> Path:
@@ -258,9 +273,12 @@ def wait_for_insertion(api: Any, ids: Sequence[str], max_steps: int = 100) -> in
     raise SystemExit("plexe_platoon: the platoon was not inserted")
 
 
-def run(api: Any, args: argparse.Namespace, out: Any) -> tuple[int, float]:
-    """The stepping loop; returns (steps, seconds spent inside simulationStep)."""
-    profile = parse_profile(args.profile)
+def run(api: Any, args: argparse.Namespace, profile: Sequence[Segment], out: Any) -> tuple[int, float]:
+    """The stepping loop; returns (steps, seconds spent inside simulationStep).
+
+    Row k is the state after k moves (row 0: as inserted); the leader's
+    command for the move from row k to row k+1 is the profile at t_k.
+    """
     ids = add_platoon(api, args)
     t0_ms = wait_for_insertion(api, ids)
     dt_ms = round(args.step_length * 1000)
@@ -271,6 +289,8 @@ def run(api: Any, args: argparse.Namespace, out: Any) -> tuple[int, float]:
     for k in range(steps + 1):
         t_ms = k * dt_ms
         assert round(api.simulation.getTime() * 1000) == t0_ms + t_ms
+        if len(api.vehicle.getIDList()) != len(ids):
+            raise SystemExit(f"plexe_platoon: a car left the road at t={t_ms / 1000} s (collision or road end)")
         values = [repr(v) for v in read_row(api, ids)]
         out.write(f"{k},{repr(t_ms / 1000)}," + ",".join(values) + "\n")
         if k == steps:
@@ -338,36 +358,30 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> int:
     """Build the road, run SUMO, write the CSV, print timing."""
     args = parse_args(argv)
+    profile = parse_profile(args.profile)
     home = find_sumo_home()
     api, backend = load_backend(args.backend)
     with tempfile.TemporaryDirectory(prefix="plexe_platoon_") as tmp:
         work = Path(tmp)
         xs = start_positions(args)
-        net = write_network(home, work, road_length(args, xs[0]), args.speed_limit)
+        net = write_network(home, work, road_length(args, profile, xs[0]), args.speed_limit)
         routes = write_routes(args, work)
         api.start(sumo_args(home, args, net, routes))
         args.out.parent.mkdir(parents=True, exist_ok=True)
         try:
+            release = api.getVersion()[1]
             with args.out.open("w") as out:
                 wall = time.perf_counter()
-                steps, stepping = run(api, args, out)
+                steps, stepping = run(api, args, profile, out)
                 wall = time.perf_counter() - wall
         finally:
             api.close()
-    print(f"plexe_platoon: SUMO {version(api)} via {backend}, SUMO_HOME={home}")
+    print(f"plexe_platoon: {release} via {backend}, SUMO_HOME={home}")
     print(f"plexe_platoon: {args.controller}, {args.cars} cars, dt {args.step_length} s, "
           f"{steps} steps -> {args.out}")
     print(f"plexe_platoon: wall {wall:.3f} s ({steps / wall:.0f} steps/s with the reads); "
           f"simulationStep {stepping:.3f} s ({steps / stepping:.0f} steps/s)")
     return 0
-
-
-def version(api: Any) -> str:
-    """SUMO's version string as the backend reports it."""
-    try:
-        return str(api.__version__) if hasattr(api, "__version__") else "?"
-    except Exception:  # noqa: BLE001 - informational only
-        return "?"
 
 
 if __name__ == "__main__":
