@@ -264,13 +264,17 @@ def header(ids: Sequence[str]) -> str:
     return ",".join(cols)
 
 
-def wait_for_insertion(api: Any, ids: Sequence[str], max_steps: int = 100) -> int:
-    """Step until every car is on the road; returns SUMO's clock then (ms)."""
-    for _ in range(max_steps):
-        api.simulationStep()
-        if set(ids) <= set(api.vehicle.getIDList()):
-            return round(api.simulation.getTime() * 1000)
-    raise SystemExit("plexe_platoon: the platoon was not inserted")
+def wait_for_insertion(api: Any, ids: Sequence[str]) -> int:
+    """One step inserts every car; returns SUMO's clock then (ms).
+
+    All cars must enter in the same step, so that row 0 is everybody's
+    inserted state (a car inserted later would meet cars that already moved).
+    """
+    api.simulationStep()
+    missing = set(ids) - set(api.vehicle.getIDList())
+    if missing:
+        raise SystemExit(f"plexe_platoon: not inserted in the first step: {sorted(missing)}")
+    return round(api.simulation.getTime() * 1000)
 
 
 def run(api: Any, args: argparse.Namespace, profile: Sequence[Segment], out: Any) -> tuple[int, float]:
