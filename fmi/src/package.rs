@@ -259,8 +259,7 @@ fn check_jacobi(m: &Model) -> Result<(), Error> {
 /// The unit FMUs are the authors' units: point-mass cars and Rajamani's CACC.
 fn check_unit_fmus(m: &Model) -> Result<(), Error> {
     let plexe = m.layout.engine
-        || m
-            .caccs
+        || m.caccs
             .iter()
             .any(|c| c.law.kind() != platoon_model::ControllerKind::Rajamani);
     if plexe {

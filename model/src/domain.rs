@@ -37,6 +37,13 @@ pub trait Domain: Clone + core::fmt::Debug + Send + Sync + 'static {
     /// `self / c`, evaluated as `fl(self / c)` (not `self * (1 / c)`: SUMO
     /// recovers an acceleration from a speed by dividing by the step).
     fn div_const(self, c: f64) -> Self;
+    /// `(new - old) / h`, evaluated as `fl(fl(new - old) / h)`, where `new` is
+    /// `old.axpy(h, rate)` as computed (no clamp in between): a rate recovered
+    /// from the increment it made (SUMO's accelerations from speeds). Exactly
+    /// `rate` in real arithmetic; sound domains enclose it as `rate` widened by
+    /// the rounding bound, which keeps its correlations (the difference of two
+    /// independent radii, divided by h, would multiply them by 2 / h).
+    fn recovered_rate(new: &Self, old: &Self, h: f64, rate: &Self) -> Self;
     /// `min(self, rhs)`: `self` when `self < rhs`, else `rhs` (C++'s
     /// `std::min(rhs, self)`, exact in f64).
     fn min(&self, rhs: &Self) -> Self;
@@ -105,6 +112,10 @@ impl Domain for f64 {
     #[inline(always)]
     fn div_const(self, c: f64) -> Self {
         self / c
+    }
+    #[inline(always)]
+    fn recovered_rate(new: &Self, old: &Self, h: f64, _rate: &Self) -> Self {
+        (new - old) / h
     }
     #[inline(always)]
     fn min(&self, rhs: &Self) -> Self {

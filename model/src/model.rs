@@ -330,11 +330,19 @@ impl Layout {
     pub fn len(self) -> usize {
         3 + 3 * self.followers + self.engine_outputs() + self.attacks
     }
-    /// The followers' positions and speeds (and with engines the
-    /// accelerations), contiguous: the states that carry values from step to
-    /// step (controller and attack outputs are recomputed from them).
+    /// The outputs whose rounding the affine domain re-expresses as shared
+    /// symbols, contiguous: the followers' positions and speeds (the states
+    /// that carry values from step to step). With engines, every output: the
+    /// vehicles' accelerations are states too, and the controllers' outputs
+    /// (stiff gains, such as flatbed's kp = 12) would otherwise carry their
+    /// independent rounding into the next move, where the engine's recovery
+    /// of accelerations amplifies it faster than re-expression catches up.
     pub fn car_states(self) -> std::ops::Range<usize> {
-        self.car_x(0)..self.accdes(0)
+        if self.engine {
+            0..self.len()
+        } else {
+            self.car_x(0)..self.accdes(0)
+        }
     }
     pub fn is_empty(self) -> bool {
         false

@@ -224,7 +224,14 @@ fn move_plexe_vehicles<D: Domain, R: Drive<D>>(
         &cur[Layout::LEADER_A],
         &u,
     );
-    store(next, Layout::LEADER_X, Layout::LEADER_V, Layout::LEADER_A, l.leader_u(), moved);
+    store(
+        next,
+        Layout::LEADER_X,
+        Layout::LEADER_V,
+        Layout::LEADER_A,
+        l.leader_u(),
+        moved,
+    );
     for (i, car) in m.cars.iter().enumerate() {
         let moved = plexe_move(
             &engine_of(car.engine),

@@ -66,22 +66,33 @@ pub fn plexe_move<D: Domain>(
     a: &D,
     u_ctrl: &D,
 ) -> Moved<D> {
-    let controller_speed = v.clone().axpy(h, u_ctrl).clamp(0.0, f64::INFINITY);
-    let planned = if free {
-        controller_speed.clamp(NUMERICAL_EPS, f64::INFINITY)
+    let wanted = v.clone().axpy(h, u_ctrl);
+    let max_next = v.clone().add_const(e.accel * h);
+    let floor = if free { NUMERICAL_EPS } else { 0.0 };
+    // Where neither max(floor, .) nor the cap can bind, the planned speed is
+    // `wanted` itself and u is the controller's, recovered (see `recovered_rate`).
+    let u = if wanted.inf() >= floor && wanted.sup() <= max_next.inf() {
+        D::recovered_rate(&wanted, v, h, u_ctrl)
     } else {
-        controller_speed
+        let planned = wanted.clamp(0.0, f64::INFINITY).clamp(floor, f64::INFINITY);
+        max_next.min(&planned).sub(v).div_const(h)
     };
-    let safe = v.clone().add_const(e.accel * h).min(&planned);
-    let u = safe.sub(v).div_const(h).clamp(e.u_min, e.u_max);
+    let u = u.clamp(e.u_min, e.u_max);
     let (alpha, one_minus_alpha) = e.lag(h);
     let actual = D::lin2(alpha, &u, one_minus_alpha, a).clamp(-e.decel, e.accel);
-    let moved = v.clone().axpy(h, &actual).clamp(0.0, f64::INFINITY);
-    // `|vN| < NUMERICAL_EPS_SPEED` gives 0; vN >= 0 here, and for doubles
-    // vN >= eps is vN > the double below eps.
-    let eps_speed = 0.1 * NUMERICAL_EPS * h;
-    let v1 = moved.select_gt(eps_speed.next_down(), moved.clone(), D::constant(0.0));
-    let a1 = v1.sub(v).div_const(h);
+    let moved = v.clone().axpy(h, &actual);
+    // `|vN| < NUMERICAL_EPS_SPEED` gives 0 (vN >= 0 here, and for doubles
+    // vN >= eps is vN > the double below eps).
+    let eps_speed = (0.1 * NUMERICAL_EPS * h).next_down();
+    let (v1, a1) = if moved.inf() > eps_speed {
+        let a1 = D::recovered_rate(&moved, v, h, &actual);
+        (moved, a1)
+    } else {
+        let kept = moved.clamp(0.0, f64::INFINITY);
+        let v1 = kept.select_gt(eps_speed, kept.clone(), D::constant(0.0));
+        let a1 = v1.sub(v).div_const(h);
+        (v1, a1)
+    };
     let x1 = x.clone().axpy(h, &v1);
     Moved {
         x: x1,

@@ -77,13 +77,13 @@ fn well_formed(m: &Model) -> Result<(), TestCaseError> {
     }
     let outputs = m.layout.len() as u32;
     for c in &m.caccs {
-        prop_assert!(
-            c.gains.a.iter().all(|a| a.is_finite())
-                && c.gains.len.is_finite()
-                && c.gains.d.is_finite(),
-            "{:?}",
-            c.gains
-        );
+        if let Some(g) = c.law.rajamani() {
+            prop_assert!(
+                g.a.iter().all(|a| a.is_finite()) && g.len.is_finite() && g.d.is_finite(),
+                "{:?}",
+                g
+            );
+        }
         prop_assert!(c.inputs.iter().all(|&s| s < outputs));
     }
     prop_assert!(m.car_accel.iter().all(|&s| s < outputs));

@@ -284,6 +284,9 @@ impl Domain for Iv {
     fn div_const(self, c: f64) -> Self {
         Iv(self.0 / pt(c))
     }
+    fn recovered_rate(new: &Self, old: &Self, h: f64, _rate: &Self) -> Self {
+        Iv((new.0 - old.0) / pt(h))
+    }
     fn min(&self, rhs: &Self) -> Self {
         Iv(self.0.min(rhs.0))
     }

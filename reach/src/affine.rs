@@ -450,6 +450,21 @@ impl Domain for Affine {
         z
     }
 
+    /// fl(fl(s - v) / h) with s = fl(v + fl(h r)) differs from r by at most
+    /// 3.01 u |r| + 1.01 u |s| / h (one rounding in each of the four
+    /// operations; module docs), plus underflow: `rate` widened by that, over
+    /// every point of the forms.
+    fn recovered_rate(new: &Self, _old: &Self, h: f64, rate: &Self) -> Self {
+        let ha = h.abs();
+        let bound = REL * (rate.mag() + new.mag() / ha) + ETA * (1.0 + 1.0 / ha);
+        let mut z = rate.clone();
+        z.e = up(z.e + bound);
+        if !z.e.is_finite() {
+            z.e = f64::INFINITY;
+        }
+        z
+    }
+
     /// min(a, b) = b + min(a - b, 0): the concave chord of `min_const` on the
     /// difference keeps the correlation of both operands (exact in f64, so
     /// only the enclosure's own operations are charged).

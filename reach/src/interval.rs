@@ -63,6 +63,17 @@ impl Domain for Iv {
     fn div_const(self, c: f64) -> Self {
         Iv(self.0 / point(c))
     }
+    /// `rate` widened by the rounding of its recovery (see the affine domain's).
+    fn recovered_rate(new: &Self, _old: &Self, h: f64, rate: &Self) -> Self {
+        let mag = |x: &Iv| x.0.mag();
+        let rel = point(4.0 * f64::EPSILON / 2.0 * (1.0 + 1.0 / (1u64 << 28) as f64));
+        let ha = point(h.abs());
+        let eta = point(9.332636185032189e-302);
+        let b = (rel * (point(mag(rate)) + point(mag(new)) / ha)
+            + eta * (point(1.0) + point(1.0) / ha))
+            .sup();
+        Iv(rate.0 + Iv::new(-b, b).0)
+    }
     fn min(&self, rhs: &Self) -> Self {
         Iv(self.0.min(rhs.0))
     }

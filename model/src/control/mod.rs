@@ -13,7 +13,7 @@ pub mod rajamani;
 
 use crate::domain::Domain;
 use crate::model::Precision;
-pub use plexe::{Acc, Cruise, Flatbed, Ploeg, PlexeCacc};
+pub use plexe::{Acc, Cruise, Flatbed, PlexeCacc, Ploeg};
 pub use rajamani::{cacc_law, rajamani_weights, Gains, GainsError};
 use serde::{Deserialize, Serialize};
 
@@ -39,7 +39,6 @@ pub mod slot {
     pub const V_ME: usize = 6;
     pub const V_PREC: usize = 7;
 }
-
 
 /// Which law a controller unit runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

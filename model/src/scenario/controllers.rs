@@ -7,7 +7,7 @@ use super::ctx::{Ctx, Num, WHOLE};
 use super::raw::{RawController, RawScenario};
 use super::S;
 use crate::control::plexe::plexe_cacc_weights;
-use crate::control::{Acc, ControllerKind, Cruise, Flatbed, Law, Ploeg, PlexeCacc};
+use crate::control::{Acc, ControllerKind, Cruise, Flatbed, Law, PlexeCacc, Ploeg};
 use crate::error::ScenarioError;
 use crate::model::{Gains, Precision};
 
@@ -65,7 +65,10 @@ impl<'a> Table<'a> {
     /// Whether the global table applies: the car names no other kind.
     fn inherits(&self) -> bool {
         let own_kind = self.own.and_then(|o| o.kind.as_ref()).map(|k| k.get_ref());
-        let global_kind = self.global.and_then(|g| g.kind.as_ref()).map(|k| k.get_ref());
+        let global_kind = self
+            .global
+            .and_then(|g| g.kind.as_ref())
+            .map(|k| k.get_ref());
         own_kind.is_none() || own_kind == global_kind
     }
 
@@ -183,8 +186,15 @@ fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law,
         }
         let (span, field) = t
             .get(name)
-            .map_or((WHOLE, format!("controller.{name}")), |(v, f)| (v.span(), f));
-        Err(c.err(span, &field, format!("expected a number > 0, found {}", Num(x)), None))
+            .map_or((WHOLE, format!("controller.{name}")), |(v, f)| {
+                (v.span(), f)
+            });
+        Err(c.err(
+            span,
+            &field,
+            format!("expected a number > 0, found {}", Num(x)),
+            None,
+        ))
     };
     Ok(match kind {
         ControllerKind::Rajamani => Law::Rajamani(rajamani),
@@ -215,7 +225,10 @@ fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law,
                 return Err(c.err(
                     span,
                     &field,
-                    format!("the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {}", Num(xi)),
+                    format!(
+                        "the damping ratio must be >= 1 (the law takes sqrt(xi^2 - 1)), found {}",
+                        Num(xi)
+                    ),
                     None,
                 ));
             }

@@ -41,7 +41,7 @@ fn paper_scenario_compiles_with_authors_gains() {
     assert_eq!(m.steps, 1000);
     assert_eq!(m.cars.len(), 3);
     assert_eq!(m.units(), 8);
-    let g = m.caccs[0].gains;
+    let g = *m.caccs[0].law.rajamani().expect("rajamani");
     // float32 wn = 0.2 promoted: a5 = -(wn*wn) in double.
     let wn = 0.2f32 as f64;
     assert_eq!(g.a, [0.5, 0.5, -1.5 * wn, -(0.5 * wn), -(wn * wn)]);

@@ -84,8 +84,10 @@ fn engine(
                 .map(|v| (v, format!("engine.{name}"))),
         }
     };
-    let number = |f: fn(&RawEngine) -> &Option<S<f64>>, name: &str, default: f64, lo: f64| {
-        match pick(f, name) {
+    let number =
+        |f: fn(&RawEngine) -> &Option<S<f64>>, name: &str, default: f64, lo: f64| match pick(
+            f, name,
+        ) {
             None => Ok(default),
             Some((v, field)) => {
                 let x = c.finite(v, &field)?;
@@ -100,8 +102,7 @@ fn engine(
                     ))
                 }
             }
-        }
-    };
+        };
     let e = Engine {
         tau: number(|e| &e.tau, "tau", Engine::PLEXE_TAU, 0.0)?,
         accel: number(|e| &e.accel, "accel", DEFAULT_ACCEL, f64::MIN_POSITIVE)?,
