@@ -83,6 +83,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "conformance/xprec_SC_inf",
         include_str!("../specs/conformance/xprec_SC_inf.toml"),
     ),
+    ("plexe/acc", include_str!("../specs/plexe/acc.toml")),
+    ("plexe/cacc", include_str!("../specs/plexe/cacc.toml")),
+    ("plexe/flatbed", include_str!("../specs/plexe/flatbed.toml")),
+    ("plexe/ploeg", include_str!("../specs/plexe/ploeg.toml")),
 ];
 
 /// The bundled scenario called `name` (`paper/nominal`, `paper/nominal.toml`, `specs/paper/nominal.toml`).

@@ -747,4 +747,31 @@ mod layout_tests {
         assert_eq!(l.port(l.len()), None);
         assert_eq!(l.car_states(), 3..9);
     }
+
+    #[test]
+    fn port_inverts_the_index_functions_with_engines() {
+        let l = Layout {
+            followers: 3,
+            attacks: 2,
+            engine: true,
+        };
+        let mut seen = vec![0, 1, 2, l.leader_u()];
+        assert_eq!(l.port(l.leader_u()), Some(OutPort::LeaderU));
+        for i in 0..3 {
+            assert_eq!(l.port(l.car_x(i)), Some(OutPort::CarX(i)));
+            assert_eq!(l.port(l.car_v(i)), Some(OutPort::CarV(i)));
+            assert_eq!(l.port(l.car_a(i)), Some(OutPort::CarA(i)));
+            assert_eq!(l.port(l.car_u(i)), Some(OutPort::CarU(i)));
+            assert_eq!(l.port(l.accdes(i)), Some(OutPort::Accdes(i)));
+            seen.extend([l.car_x(i), l.car_v(i), l.car_a(i), l.car_u(i), l.accdes(i)]);
+        }
+        for j in 0..2 {
+            assert_eq!(l.port(l.attack(j)), Some(OutPort::Attack(j)));
+            seen.push(l.attack(j));
+        }
+        seen.sort();
+        assert_eq!(seen, (0..l.len()).collect::<Vec<_>>(), "every index once");
+        // With engines every output is re-expressed (see `car_states`).
+        assert_eq!(l.car_states(), 0..l.len());
+    }
 }

@@ -563,3 +563,77 @@ fn a_period_longer_than_the_horizon_is_rejected() {
     .unwrap();
     assert_eq!(m.attacks[0].timing.period, 100.0);
 }
+
+const PLEXE: &str = "master = \"synchronous\"\n[engine]\ntau = 0.5\n[[car]]\nx0 = 20\n";
+
+#[test]
+fn controller_gains_of_another_kind_are_refused() {
+    let e = err(
+        &format!("{PLEXE}[controller]\nkind = \"acc\"\nkd = 0.7\n"),
+        &[],
+    );
+    assert_eq!(e.field.as_deref(), Some("controller.kd"));
+    assert!(e.message.contains("acc has no gain `kd`"), "{e}");
+    assert!(e.help.as_deref().unwrap_or("").contains("headway"), "{e}");
+    at(&e, 8, 6);
+}
+
+#[test]
+fn ploeg_on_point_mass_cars_asks_for_an_engine() {
+    let e = err("[[car]]\nx0 = 20\ncontroller = { kind = \"ploeg\" }\n", &[]);
+    assert_eq!(e.field.as_deref(), Some("car1.controller.kind"));
+    assert!(e.message.contains("actual acceleration"), "{e}");
+    assert!(e.help.as_deref().unwrap_or("").contains("[engine]"), "{e}");
+}
+
+#[test]
+fn an_unknown_controller_kind_lists_the_kinds() {
+    let e = err(&format!("{PLEXE}[controller]\nkind = \"plog\"\n"), &[]);
+    assert_eq!(e.field.as_deref(), Some("controller.kind"));
+    assert!(e.message.contains("ploeg"), "{e}");
+}
+
+#[test]
+fn engine_bounds_and_point_mass_options_are_checked() {
+    let e = err(PLEXE, &[("engine.u_min", "3"), ("engine.u_max", "1")]);
+    assert!(e.message.contains("u_min <= u_max"), "{e}");
+    let e = err(PLEXE, &[("engine.decel", "-1")]);
+    assert_eq!(e.field.as_deref(), Some("engine.decel"));
+    let e = err(&format!("{PLEXE}[limits]\naccel_max = 2\n"), &[]);
+    assert_eq!(e.field.as_deref(), Some("limits"));
+    assert!(
+        e.help.as_deref().unwrap_or("").contains("engine.accel"),
+        "{e}"
+    );
+    let e = err(&format!("integrator = \"zoh\"\n{PLEXE}"), &[]);
+    assert_eq!(e.field.as_deref(), Some("integrator"));
+    let e = err("[[car]]\nx0 = 20\na0 = 1\n", &[]);
+    assert!(e.message.contains("no engine"), "{e}");
+}
+
+#[test]
+fn the_float32_controller_is_rajamanis_only() {
+    let e = err(
+        &format!("precision = \"f32-cacc\"\n{PLEXE}[controller]\nkind = \"cacc-plexe\"\n"),
+        &[],
+    );
+    assert_eq!(e.field.as_deref(), Some("precision"));
+    at(&e, 1, 13);
+}
+
+#[test]
+fn plexe_gains_are_settable_and_per_car() {
+    let text = format!("{PLEXE}[[car]]\nx0 = 10\ncontroller = {{ kind = \"flatbed\", kp = 3 }}\n[controller]\nkind = \"ploeg\"\n");
+    let sets = [("controller.kp".to_string(), "0.4".to_string())];
+    let m = load("s.toml", &text, &sets).expect("load");
+    match (&m.caccs[0].law, &m.caccs[1].law) {
+        (platoon_model::Law::Ploeg(p), platoon_model::Law::Flatbed(f)) => {
+            assert_eq!((p.kp, p.kd, p.headway), (0.4, 0.7, 0.5));
+            assert_eq!((f.kp, f.ka), (3.0, 2.4));
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(m.time_gap, vec![0.5, 0.0]);
+    assert!(m.layout.engine);
+    assert_eq!(m.output_name(m.layout.car_u(1)), "car2.u");
+}

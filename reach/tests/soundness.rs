@@ -11,7 +11,10 @@
 //! ranges (18.9 is not 189 * 0.1), every automaton and semantics with either
 //! sign, periods that do and do not divide, several uncertain parameters at
 //! once, 1 to 20 followers, horizons past 300 steps, every built-in property,
-//! and extreme each-step sequences (bang-bang) besides random ones.
+//! and extreme each-step sequences (bang-bang) besides random ones; and
+//! Plexe's vehicles (engine lag, SUMO's clamps) with a law per car (Rajamani,
+//! ACC with and without its cruise control, Plexe's CACC, PLOEG, flatbed),
+//! own engines, initial accelerations, and the three topologies.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
@@ -26,35 +29,117 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use std::sync::Arc;
 
-/// A connection an attack may sit on: (from, to, magnitude scale of its values).
-fn connections(n: usize) -> Vec<(String, String, f64)> {
+/// A connection an attack may sit on: (from, to, magnitude scale of its
+/// values), as the wiring makes it: with engines the accelerations sent are
+/// the vehicles' commanded `u`; the topology says which vehicle each car's
+/// `*_leader` inputs read (0 the leader, 1 the predecessor, 2 two ahead).
+fn connections(n: usize, engine: bool, topology: usize) -> Vec<(String, String, f64)> {
     let c = |f: &str, t: &str, s: f64| (f.to_string(), t.to_string(), s);
-    let mut v = vec![
-        c("leader.v", "cacc1.v_leader", 10.0),
-        c("leader.x", "cacc1.x_prec", 30.0),
-        c("leader.a", "cacc1.acc_leader", 3.0),
-        c("leader.a", "cacc1.acc_prec", 3.0),
-        c("leader.v", "cacc1.v_prec", 10.0),
-        c("car1.x", "cacc1.x", 10.0),
-        c("car1.v", "cacc1.v_me", 5.0),
-        c("cacc1.accdes", "car1.accel", 3.0),
-        // The law does not read x_leader: an attack there must change nothing.
-        c("leader.x", "cacc1.x_leader", 30.0),
-    ];
-    for i in 2..=n.min(4) {
-        let p = i - 1;
-        v.push(c(
-            &format!("cacc{p}.accdes"),
-            &format!("cacc{i}.acc_prec"),
-            5.0,
-        ));
-        v.push(c(&format!("car{p}.x"), &format!("cacc{i}.x_prec"), 30.0));
-        v.push(c(&format!("car{p}.v"), &format!("cacc{i}.v_prec"), 10.0));
-        v.push(c("leader.x", &format!("cacc{i}.x_leader"), 30.0));
-        v.push(c("leader.v", &format!("cacc{i}.v_leader"), 10.0));
+    let name = |v: usize| {
+        if v == 0 {
+            "leader".to_string()
+        } else {
+            format!("car{v}")
+        }
+    };
+    let acc = |v: usize| match (v, engine) {
+        (0, false) => "leader.a".to_string(),
+        (0, true) => "leader.u".to_string(),
+        (v, false) => format!("cacc{v}.accdes"),
+        (v, true) => format!("car{v}.u"),
+    };
+    let lead = |i: usize| match topology {
+        0 => 0,
+        1 => i - 1,
+        _ => i.saturating_sub(2),
+    };
+    let mut v = Vec::new();
+    for i in 1..=n.min(4) {
+        let (p, l) = (i - 1, lead(i));
+        let to = |port: &str| format!("cacc{i}.{port}");
+        v.push(c(&acc(p), &to("acc_prec"), 3.0));
+        v.push(c(&format!("{}.x", name(p)), &to("x_prec"), 30.0));
+        v.push(c(&format!("{}.v", name(p)), &to("v_prec"), 10.0));
+        v.push(c(&acc(l), &to("acc_leader"), 3.0));
+        v.push(c(&format!("{}.v", name(l)), &to("v_leader"), 10.0));
+        // Rajamani's law does not read x_leader, Plexe's laws ignore more:
+        // an attack there must change nothing.
+        v.push(c(&format!("{}.x", name(l)), &to("x_leader"), 30.0));
+        v.push(c(&format!("car{i}.x"), &to("x"), 10.0));
+        v.push(c(&format!("car{i}.v"), &to("v_me"), 5.0));
         v.push(c(&format!("cacc{i}.accdes"), &format!("car{i}.accel"), 3.0));
     }
     v
+}
+
+/// Plexe's vehicles and a controller per car: the engine's tau, accel and
+/// decel (some cars with their own), the topology, and per car a law kind
+/// (0 Rajamani, 1 ACC, 2 Plexe's CACC, 3 PLOEG, 4 flatbed) with gains drawn
+/// around Plexe's defaults.
+#[derive(Debug, Clone)]
+struct PlexeDraw {
+    engine: (f64, f64, f64),
+    topology: usize,
+    leader_own: Option<f64>,
+    cars: Vec<(usize, f64, Option<f64>, bool)>,
+}
+
+fn plexe_draw() -> impl Strategy<Value = PlexeDraw> {
+    (
+        (0.05f64..1.0, 1.0f64..3.5, 1.5f64..9.0),
+        0usize..3,
+        proptest::option::of(0.05f64..1.0),
+        proptest::collection::vec(
+            (
+                0usize..5,
+                0.0f64..1.0,
+                proptest::option::of(0.05f64..1.0),
+                any::<bool>(),
+            ),
+            20,
+        ),
+    )
+        .prop_map(|(engine, topology, leader_own, cars)| PlexeDraw {
+            engine,
+            topology,
+            leader_own,
+            cars,
+        })
+}
+
+/// One car's `controller = { ... }` table; `g` in [0, 1] scales the gains.
+fn controller_table(kind: usize, g: f64, cruise: bool) -> String {
+    let at = |lo: f64, hi: f64| lo + g * (hi - lo);
+    match kind {
+        0 => "{ kind = \"rajamani\" }".to_string(),
+        1 => format!(
+            "{{ kind = \"acc\", headway = {}, lambda = {}{} }}",
+            at(0.8, 2.0),
+            at(0.1, 0.4),
+            if cruise { ", cruise_speed = 22.0" } else { "" }
+        ),
+        2 => format!(
+            "{{ kind = \"cacc-plexe\", C1 = {}, xi = {}, wn = {}, spacing = {} }}",
+            at(0.2, 0.8),
+            at(1.0, 1.5),
+            at(0.1, 0.5),
+            at(3.0, 8.0)
+        ),
+        3 => format!(
+            "{{ kind = \"ploeg\", headway = {}, kp = {}, kd = {} }}",
+            at(0.3, 1.0),
+            at(0.1, 0.5),
+            at(0.3, 1.0)
+        ),
+        _ => format!(
+            "{{ kind = \"flatbed\", ka = {}, kv = {}, kp = {}, headway = {}, d = {} }}",
+            at(1.0, 3.0),
+            at(0.3, 1.0),
+            at(2.0, 12.0),
+            at(1.0, 4.0),
+            at(3.0, 8.0)
+        ),
+    }
 }
 
 /// A time as a user types it: the shortest decimal of `k h` (18.9, never 18.900000000000002).
@@ -134,19 +219,38 @@ fn scenario_of(
         proptest::collection::vec(attack_draw(), attacks),
         (any::<u8>(), 0usize..BUILTINS.len()),
         proptest::collection::vec(0.0f64..1.0, 96),
+        prop_oneof![2 => Just(None), 1 => plexe_draw().prop_map(Some)],
     )
         .prop_map(
-            |(n, h, steps, modes, leader, gains, limits, cars, draws, (unc, prop), picks)| {
+            |(
+                n,
+                h,
+                steps,
+                modes,
+                leader,
+                gains,
+                limits,
+                cars,
+                draws,
+                (unc, prop),
+                picks,
+                plexe,
+            )| {
                 let (sync, zoh, f32) = modes;
+                // Plexe's vehicles move as SUMO does (no zoh, no [limits]);
+                // only Rajamani's law has the float32 controller.
+                let engine = plexe.is_some();
                 let mut t = format!(
                     "h = {h}\nT = {}\nmaster = \"{}\"\nintegrator = \"{}\"\nprecision = \"{}\"\n",
                     typed(steps, h),
                     if sync { "synchronous" } else { "jacobi" },
-                    if zoh { "zoh" } else { "euler" },
-                    if f32 { "f32-cacc" } else { "f64" }
+                    if zoh && !engine { "zoh" } else { "euler" },
+                    if f32 && !engine { "f32-cacc" } else { "f64" }
                 );
-                t += &leader_and_cars(n, leader, gains, limits, &cars, unc);
-                t += &attacks_text(n, h, steps, &draws);
+                let limits = if engine { None } else { limits };
+                t += &leader_and_cars(n, leader, gains, limits, &cars, unc, plexe.as_ref());
+                let topology = plexe.as_ref().map_or(0, |p| p.topology);
+                t += &attacks_text(n, h, steps, &draws, engine, topology);
                 Case {
                     text: t,
                     property: BUILTINS[prop].0.to_string(),
@@ -164,6 +268,7 @@ fn leader_and_cars(
     limits: Option<(f64, f64)>,
     cars: &[(f64, f64)],
     unc: u8,
+    plexe: Option<&PlexeDraw>,
 ) -> String {
     let bit = |b: u8| unc & (1 << b) != 0 && unc % 3 == 0;
     let range = |on: bool, lo: f64, hi: f64| {
@@ -183,20 +288,50 @@ fn leader_and_cars(
     if let Some((lo, hi)) = limits {
         t += &format!("[limits]\naccel_min = {lo}\naccel_max = {hi}\n");
     }
+    if let Some(p) = plexe {
+        let (tau, accel, decel) = p.engine;
+        t += &format!("[engine]\ntau = {tau}\naccel = {accel}\ndecel = {decel}\n");
+        // A top-level key: before every table.
+        t = format!(
+            "topology = \"{}\"\n{t}",
+            ["leader-predecessor", "predecessor", "two-predecessor"][p.topology]
+        );
+    }
     let mut x = 60.0;
     for (i, (gap, v0)) in cars.iter().take(n).enumerate() {
         x -= gap + 4.0;
         let xs = range(bit(3) && i == 0, x - 1.0, x);
         let vs = range(bit(4) && i + 1 == n, *v0, v0 + 0.5);
         t += &format!("[[car]]\nx0 = {xs}\nv0 = {vs}\n");
+        if let Some(p) = plexe {
+            let (kind, g, own_tau, cruise) = p.cars[i % p.cars.len()];
+            t += &format!("controller = {}\n", controller_table(kind, g, cruise));
+            if let Some(tau) = own_tau {
+                t += &format!("engine = {{ tau = {tau} }}\na0 = {}\n", g - 0.5);
+            }
+        }
+    }
+    if let Some(tau) = plexe.and_then(|p| p.leader_own) {
+        t = t.replacen(
+            "[leader]\n",
+            &format!("[leader]\nengine = {{ tau = {tau} }}\n"),
+            1,
+        );
     }
     t
 }
 
 /// The attacks; a port already attacked is attacked again through the last
 /// attack unit that feeds it (a chain), as the loader's wiring requires.
-fn attacks_text(n: usize, h: f64, steps: usize, draws: &[AttackDraw]) -> String {
-    let conns = connections(n);
+fn attacks_text(
+    n: usize,
+    h: f64,
+    steps: usize,
+    draws: &[AttackDraw],
+    engine: bool,
+    topology: usize,
+) -> String {
+    let conns = connections(n, engine, topology);
     let mut fed_by: Vec<(String, String)> = Vec::new(); // (port, attack unit feeding it)
     let mut t = String::new();
     for (j, a) in draws.iter().enumerate() {

@@ -2,7 +2,9 @@
 //! 12 cells (speed, acceleration, position attacks; plus and minus; permanent
 //! and periodic) at the paper's probe value: collision or not, which cars, how
 //! long after the attack started, broken platoon or not; and the certified
-//! crash threshold of the cell.
+//! crash threshold of the cell. With `--controller`, the same 12 attacks on
+//! the Plexe platoon of that controller (specs/plexe/, SUMO's semantics), so
+//! controllers compare cell by cell.
 
 use super::outputs::{bad_path, written};
 use super::print_stdout;
@@ -29,6 +31,46 @@ pub enum Semantics {
     Synchronous,
 }
 
+/// The platoon the study attacks: the authors' (Rajamani's CACC on point
+/// masses) or a Plexe platoon (specs/plexe/, SUMO's `CC` model).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
+pub enum StudyController {
+    /// The paper's own platoon.
+    #[default]
+    Rajamani,
+    /// Plexe's ACC (radar only).
+    Acc,
+    /// Plexe's CACC (Rajamani's law with the radar gap).
+    CaccPlexe,
+    /// Ploeg's time-gap CACC.
+    Ploeg,
+    /// Plexe's flatbed controller.
+    Flatbed,
+}
+
+impl StudyController {
+    /// The bundled Plexe scenario, for the Plexe controllers.
+    fn plexe_spec(self) -> Option<&'static str> {
+        match self {
+            StudyController::Rajamani => None,
+            StudyController::Acc => Some("plexe/acc"),
+            StudyController::CaccPlexe => Some("plexe/cacc"),
+            StudyController::Ploeg => Some("plexe/ploeg"),
+            StudyController::Flatbed => Some("plexe/flatbed"),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            StudyController::Rajamani => "rajamani",
+            StudyController::Acc => "acc",
+            StudyController::CaccPlexe => "cacc-plexe",
+            StudyController::Ploeg => "ploeg",
+            StudyController::Flatbed => "flatbed",
+        }
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct PaperArgs {
     /// Folder for paper.json and one SVG figure per cell [default: paper-results
@@ -38,9 +80,15 @@ pub struct PaperArgs {
     /// Replace the results of a study on the other semantics in --out.
     #[arg(long)]
     pub force: bool,
-    /// Master semantics of the study.
+    /// Master semantics of the study (of the authors' platoon; the Plexe
+    /// platoons of --controller run on SUMO's).
     #[arg(long, value_enum, default_value_t)]
     pub semantics: Semantics,
+    /// The platoon attacked: the paper's, or the Plexe platoon of a controller
+    /// (the same 12 attacks: the leader's speed to car1, car1's commanded
+    /// acceleration to car2, car1's position to car2's controller).
+    #[arg(long, value_enum, default_value_t)]
+    pub controller: StudyController,
     /// Width of the certified threshold brackets (at least 64 ulps of the widest
     /// search range, 100 m: 1.43e-12).
     #[arg(
@@ -106,28 +154,78 @@ pub struct Cell {
     study: String,
 }
 
-/// The bundled scenario of a cell, on the study's semantics.
+/// What a study runs on: the authors' platoon on a master semantics, or a Plexe platoon.
+#[derive(Copy, Clone, Debug)]
+struct Study {
+    semantics: Semantics,
+    controller: StudyController,
+}
+
+fn bundled_text(name: &str) -> Result<&'static str, CliError> {
+    crate::specs::bundled(name)
+        .map(|(_, t)| t)
+        .ok_or_else(|| CliError::other(format!("bundled scenario {name} is missing")))
+}
+
+/// The bundled scenario of a cell, on the study's platoon and semantics.
 fn cell_model(
     signal: &str,
     sign: &str,
     kind: &str,
-    sem: Semantics,
+    study: Study,
 ) -> Result<(String, Model), CliError> {
     let name = format!("paper/{signal}-{sign}-{kind}");
-    let (_, text) = crate::specs::bundled(&name)
-        .ok_or_else(|| CliError::other(format!("bundled scenario {name} is missing")))?;
-    let sets = match sem {
-        Semantics::Authors => vec![],
-        Semantics::Synchronous => vec![("master".to_string(), "\"synchronous\"".to_string())],
+    let text = bundled_text(&name)?;
+    let Some(plexe) = study.controller.plexe_spec() else {
+        let sets = match study.semantics {
+            Semantics::Authors => vec![],
+            Semantics::Synchronous => {
+                vec![("master".to_string(), "\"synchronous\"".to_string())]
+            }
+        };
+        let model = platoon_model::load(&format!("bundled:{name}"), text, &sets)?;
+        return Ok((name, model));
     };
-    let model = platoon_model::load(&format!("bundled:{name}"), text, &sets)?;
-    Ok((name, model))
+    let paper = platoon_model::load(&format!("bundled:{name}"), text, &[])?;
+    let composed = bundled_text(plexe)?.to_string() + &plexe_attack(&paper, signal)?;
+    let label = format!("{plexe} + {name}");
+    let model = platoon_model::load(&format!("bundled:{label}"), &composed, &[])?;
+    Ok((label, model))
+}
+
+/// The cell's attack on a Plexe platoon: the same automaton and value, on the
+/// Plexe wiring's port of the same signal (accelerations travel as `car1.u`).
+fn plexe_attack(paper: &Model, signal: &str) -> Result<String, CliError> {
+    let a = &paper.attacks[0];
+    let on = match signal {
+        "speed" => "leader.v -> cacc1.v_leader",
+        "acceleration" => "car1.u -> cacc2.acc_prec",
+        _ => "car1.x -> cacc2.x_prec",
+    };
+    let value = a
+        .attack_time
+        .point()
+        .zip(paper.param(platoon_model::ParamId::AttackValue(0)).point())
+        .ok_or_else(|| CliError::other(format!("{}: the paper's cell is not a point", a.name)))?;
+    let t = a.timing;
+    let mut s = format!(
+        "\n[[attack]]\nname = \"{}\"\non = \"{on}\"\nkind = \"{}\"\nsemantics = \"{}\"\nattack_time = {:?}\nvalue = {:?}\n",
+        a.name,
+        t.kind.name(),
+        t.semantics.name(),
+        value.0,
+        value.1
+    );
+    if t.kind == platoon_model::AttackKind::Periodic {
+        s += &format!("period = {:?}\n", t.period);
+    }
+    Ok(s)
 }
 
 /// The widest threshold search range of the 12 cells (the bound for --eps).
-fn widest_range(sem: Semantics) -> Result<f64, CliError> {
+fn widest_range(study: Study) -> Result<f64, CliError> {
     CELLS.iter().try_fold(0.0f64, |w, &(sig, sign, kind)| {
-        let (_, m) = cell_model(sig, sign, kind, sem)?;
+        let (_, m) = cell_model(sig, sign, kind, study)?;
         Ok(w.max(default_max(&m, 0)))
     })
 }
@@ -135,6 +233,9 @@ fn widest_range(sem: Semantics) -> Result<f64, CliError> {
 /// The folder of the results: --out, else one per semantics.
 fn out_dir(a: &PaperArgs) -> PathBuf {
     a.out.clone().unwrap_or_else(|| {
+        if a.controller != StudyController::Rajamani {
+            return PathBuf::from(format!("paper-results-{}", a.controller.name()));
+        }
         PathBuf::from(match a.semantics {
             Semantics::Authors => "paper-results",
             Semantics::Synchronous => "paper-results-synchronous",
@@ -167,10 +268,10 @@ fn cell(
     signal: &'static str,
     sign: &'static str,
     kind: &'static str,
-    sem: Semantics,
+    study: Study,
     eps: f64,
 ) -> Result<Cell, CliError> {
-    let (name, model) = cell_model(signal, sign, kind, sem)?;
+    let (name, model) = cell_model(signal, sign, kind, study)?;
     let probe = model.param(platoon_model::ParamId::AttackValue(0)).lo();
     let (trace, summary) = platoon_sim::record(&model, false)?;
     let property = platoon_model::property::resolve("no-collision", &model)
@@ -249,17 +350,21 @@ fn cars_text(c: &Cell) -> String {
     }
 }
 
-fn table(cells: &[Cell], sem: Semantics, eps: f64, elapsed: f64) -> String {
+fn table(cells: &[Cell], study: Study, eps: f64, elapsed: f64) -> String {
     let mut s = String::new();
     let first = &cells[0];
+    let on = match (study.controller, study.semantics) {
+        (StudyController::Rajamani, Semantics::Authors) => {
+            "the authors' (INTO-CPS Maestro) semantics".to_string()
+        }
+        (StudyController::Rajamani, Semantics::Synchronous) => {
+            "the synchronous semantics".to_string()
+        }
+        (c, _) => format!("Plexe's {} platoon (SUMO's semantics)", c.name()),
+    };
     s += &format!(
-        "Paper Section 4 study on {} semantics: {}; every attack from t = {} s.\n",
-        match sem {
-            Semantics::Authors => "the authors' (INTO-CPS Maestro)",
-            Semantics::Synchronous => "the synchronous",
-        },
-        first.study,
-        first.attack_time,
+        "Paper Section 4 study on {on}: {}; every attack from t = {} s.\n",
+        first.study, first.attack_time,
     );
     s += &format!(
         "Threshold: smallest |value| that can make two cars collide, certified to {eps}: [0, safe] PROVED collision-free, unsafe REFUTED by a replayed simulation.\n\n"
@@ -300,14 +405,24 @@ pub fn run(a: PaperArgs) -> CliResult {
             None,
         ));
     }
-    check_eps("--eps", a.eps, widest_range(a.semantics)?, "")?;
+    let study = Study {
+        semantics: a.semantics,
+        controller: a.controller,
+    };
+    if study.controller != StudyController::Rajamani && study.semantics != Semantics::Authors {
+        return Err(CliError::input(
+            "--semantics chooses the master of the authors' platoon; the Plexe platoons of --controller run on SUMO's semantics",
+            Some("drop --semantics, or drop --controller".to_string()),
+        ));
+    }
+    check_eps("--eps", a.eps, widest_range(study)?, "")?;
     let out = out_dir(&a);
-    let (_, first) = cell_model(CELLS[0].0, CELLS[0].1, CELLS[0].2, a.semantics)?;
+    let (_, first) = cell_model(CELLS[0].0, CELLS[0].1, CELLS[0].2, study)?;
     check_previous(&out, &first.semantics_line(), a.force)?;
     let t0 = Instant::now();
     let cells: Vec<Cell> = CELLS
         .par_iter()
-        .map(|&(sig, sign, kind)| cell(sig, sign, kind, a.semantics, a.eps))
+        .map(|&(sig, sign, kind)| cell(sig, sign, kind, study, a.eps))
         .collect::<Result<_, _>>()?;
     let elapsed = t0.elapsed().as_secs_f64() * 1e3;
     std::fs::create_dir_all(&out).map_err(|e| CliError {
@@ -332,7 +447,7 @@ pub fn run(a: PaperArgs) -> CliResult {
     match a.format {
         Format::Json => print_stdout(&json)?,
         Format::Text => {
-            print_stdout(&table(&cells, a.semantics, a.eps, elapsed))?;
+            print_stdout(&table(&cells, study, a.eps, elapsed))?;
             print_stdout(&format!(
                 "Wrote {} and 12 figures.\n",
                 out.join("paper.json").display()
