@@ -83,11 +83,7 @@ impl Case {
 
 /// Our trace of the case, compared with SUMO's column by column.
 fn check(case: &Case) {
-    let spec = match case.controller {
-        "cacc" => "cacc",
-        c => c,
-    };
-    let path = root().join(format!("specs/plexe/{spec}.toml"));
+    let path = root().join(format!("specs/plexe/{}.toml", case.controller));
     let text = std::fs::read_to_string(&path).expect("spec");
     let base = platoon_model::load("spec", &text, &[]).expect("load");
     let spacing = base.leader.x0.lo() - base.cars[0].x0.lo();

@@ -216,6 +216,8 @@ pub use crate::vehicle::Engine;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cacc {
     pub law: Law,
+    /// Switch to ACC from a step on (the degraded platoon).
+    pub fallback: Option<crate::control::Fallback>,
     /// Output index feeding each input of [`CACC_INPUTS`].
     pub inputs: [u32; 8],
 }
@@ -685,7 +687,14 @@ impl Model {
             self.horizon(),
             self.steps,
             self.cars.len(),
-            self.controller_kinds().join(", "),
+            self.controller_kinds().join(", ")
+                + &self
+                    .caccs
+                    .iter()
+                    .filter_map(|c| c.fallback.map(|f| f.step))
+                    .min()
+                    .map(|k| format!(" (falling back to acc from t = {} s)", self.time(k)))
+                    .unwrap_or_default(),
             if attacks.is_empty() {
                 String::new()
             } else {

@@ -5,7 +5,7 @@
 //! law, a unit's dynamics or an attack's effect.
 
 pub use crate::control::cacc_law;
-use crate::control::{law_output, Own};
+use crate::control::{law_output, Fallback, Own};
 use crate::domain::Domain;
 use crate::model::{Algebraic, Integrator, Layout, Master, Model};
 use crate::vehicle::{plexe_move, Engine, Moved};
@@ -74,16 +74,18 @@ pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
     }
 }
 
+/// Controller `i`'s output at step `k` from the outputs `from`.
 #[inline(always)]
-fn cacc_output<D: Domain>(m: &Model, i: usize, from: &[D]) -> D {
+fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
     let c = &m.caccs[i];
+    let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k);
     let l = m.layout;
     let inp = c.inputs.map(|s| &from[s as usize]);
     let own = l.engine.then(|| Own {
         a: &from[l.car_a(i)],
         u: &from[l.car_u(i)],
     });
-    law_output(&c.law, m.precision, m.h, m.vehicle_length(i), inp, own)
+    law_output(&law, m.precision, m.h, m.vehicle_length(i), inp, own)
 }
 
 #[inline(always)]
@@ -105,7 +107,7 @@ fn algebraic<D: Domain, R: Drive<D>>(m: &Model, k: usize, o: &mut [D], drive: &m
     let l = m.layout;
     for &u in &m.order {
         match u {
-            Algebraic::Cacc(i) => o[l.accdes(i)] = cacc_output(m, i, o),
+            Algebraic::Cacc(i) => o[l.accdes(i)] = cacc_output(m, i, k, o),
             Algebraic::Attack(j) => o[l.attack(j)] = attack_output(m, j, k, o, drive),
         }
     }
@@ -154,7 +156,7 @@ pub fn step<D: Domain, R: Drive<D>>(
     match m.master {
         Master::Jacobi => {
             for i in 0..m.caccs.len() {
-                next[l.accdes(i)] = cacc_output(m, i, cur);
+                next[l.accdes(i)] = cacc_output(m, i, k + 1, cur);
             }
             for j in 0..m.attacks.len() {
                 next[l.attack(j)] = attack_output(m, j, k, cur, drive);

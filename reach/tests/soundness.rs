@@ -14,7 +14,8 @@
 //! and extreme each-step sequences (bang-bang) besides random ones; and
 //! Plexe's vehicles (engine lag, SUMO's clamps) with a law per car (Rajamani,
 //! ACC with and without its cruise control, Plexe's CACC, PLOEG, flatbed),
-//! own engines, initial accelerations, and the three topologies.
+//! own engines, initial accelerations, the three topologies, and cars that
+//! fall back to ACC at a time.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
@@ -79,6 +80,8 @@ fn connections(n: usize, engine: bool, topology: usize) -> Vec<(String, String, 
 #[derive(Debug, Clone)]
 struct PlexeDraw {
     engine: (f64, f64, f64),
+    /// When some cars fall back to ACC (a fraction of the horizon).
+    fallback: Option<f64>,
     topology: usize,
     leader_own: Option<f64>,
     cars: Vec<(usize, f64, Option<f64>, bool)>,
@@ -87,7 +90,7 @@ struct PlexeDraw {
 fn plexe_draw() -> impl Strategy<Value = PlexeDraw> {
     (
         (0.05f64..1.0, 1.0f64..3.5, 1.5f64..9.0),
-        0usize..3,
+        (0usize..3, proptest::option::of(0.0f64..1.0)),
         proptest::option::of(0.05f64..1.0),
         proptest::collection::vec(
             (
@@ -99,16 +102,32 @@ fn plexe_draw() -> impl Strategy<Value = PlexeDraw> {
             20,
         ),
     )
-        .prop_map(|(engine, topology, leader_own, cars)| PlexeDraw {
-            engine,
-            topology,
-            leader_own,
-            cars,
-        })
+        .prop_map(
+            |(engine, (topology, fallback), leader_own, cars)| PlexeDraw {
+                engine,
+                fallback,
+                topology,
+                leader_own,
+                cars,
+            },
+        )
 }
 
-/// One car's `controller = { ... }` table; `g` in [0, 1] scales the gains.
-fn controller_table(kind: usize, g: f64, cruise: bool) -> String {
+/// One car's `controller = { ... }` table; `g` in [0, 1] scales the gains;
+/// with `fallback`, it switches to ACC at that time.
+fn controller_table(kind: usize, g: f64, cruise: bool, fallback: Option<&str>) -> String {
+    let table = law_table(kind, g, cruise);
+    match fallback {
+        None => table,
+        Some(t) => table.replacen(
+            " }",
+            &format!(", fallback = {{ at = {t}, headway = {} }} }}", 1.0 + g),
+            1,
+        ),
+    }
+}
+
+fn law_table(kind: usize, g: f64, cruise: bool) -> String {
     let at = |lo: f64, hi: f64| lo + g * (hi - lo);
     match kind {
         0 => "{ kind = \"rajamani\" }".to_string(),
@@ -248,7 +267,20 @@ fn scenario_of(
                     if f32 && !engine { "f32-cacc" } else { "f64" }
                 );
                 let limits = if engine { None } else { limits };
-                t += &leader_and_cars(n, leader, gains, limits, &cars, unc, plexe.as_ref());
+                let fallback_at = plexe
+                    .as_ref()
+                    .and_then(|p| p.fallback)
+                    .map(|f| typed(((f * steps as f64) as usize).min(steps), h));
+                t += &leader_and_cars(
+                    n,
+                    leader,
+                    gains,
+                    limits,
+                    &cars,
+                    unc,
+                    plexe.as_ref(),
+                    fallback_at.as_deref(),
+                );
                 let topology = plexe.as_ref().map_or(0, |p| p.topology);
                 t += &attacks_text(n, h, steps, &draws, engine, topology);
                 Case {
@@ -261,6 +293,7 @@ fn scenario_of(
 }
 
 /// The leader, gains, limits and cars; `unc` bits make several of them uncertain at once.
+#[allow(clippy::too_many_arguments)]
 fn leader_and_cars(
     n: usize,
     (amp, off, lv0): (f64, f64, f64),
@@ -269,6 +302,7 @@ fn leader_and_cars(
     cars: &[(f64, f64)],
     unc: u8,
     plexe: Option<&PlexeDraw>,
+    fallback_at: Option<&str>,
 ) -> String {
     let bit = |b: u8| unc & (1 << b) != 0 && unc % 3 == 0;
     let range = |on: bool, lo: f64, hi: f64| {
@@ -305,7 +339,8 @@ fn leader_and_cars(
         t += &format!("[[car]]\nx0 = {xs}\nv0 = {vs}\n");
         if let Some(p) = plexe {
             let (kind, g, own_tau, cruise) = p.cars[i % p.cars.len()];
-            t += &format!("controller = {}\n", controller_table(kind, g, cruise));
+            let fb = fallback_at.filter(|_| i % 2 == 0);
+            t += &format!("controller = {}\n", controller_table(kind, g, cruise, fb));
             if let Some(tau) = own_tau {
                 t += &format!("engine = {{ tau = {tau} }}\na0 = {}\n", g - 0.5);
             }

@@ -87,6 +87,25 @@ pub enum Law {
     Flatbed(Flatbed),
 }
 
+/// A degraded mode: from step `step` on, the controller runs Plexe's ACC on
+/// its radar inputs instead of its law (CACC to ACC when V2V is not trusted).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Fallback {
+    pub acc: Acc,
+    pub step: usize,
+}
+
+impl Fallback {
+    /// The law in force at step `k`.
+    #[inline(always)]
+    pub fn law_at(fallback: Option<&Fallback>, law: &Law, k: usize) -> Law {
+        match fallback {
+            Some(f) if k >= f.step => Law::Acc(f.acc),
+            _ => *law,
+        }
+    }
+}
+
 /// The car's own actual (`a`) and commanded (`u`) acceleration.
 pub struct Own<'a, D> {
     pub a: &'a D,

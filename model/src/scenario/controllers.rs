@@ -7,12 +7,13 @@ use super::ctx::{Ctx, Num, WHOLE};
 use super::raw::{RawController, RawScenario};
 use super::S;
 use crate::control::plexe::plexe_cacc_weights;
-use crate::control::{Acc, ControllerKind, Cruise, Flatbed, Law, PlexeCacc, Ploeg};
+use crate::control::{Acc, ControllerKind, Cruise, Fallback, Flatbed, Law, PlexeCacc, Ploeg};
 use crate::error::ScenarioError;
 use crate::model::{Gains, Precision};
 
 /// What a car's law must fit: the platoon's vehicles and the controllers' precision.
 pub(super) struct Fit<'a> {
+    pub(super) h: f64,
     pub(super) engine: bool,
     pub(super) precision: Precision,
     /// Vehicle lengths, the leader's first.
@@ -103,7 +104,7 @@ pub(super) fn compile_controllers(
     m: &Fit,
     target_spacing: &mut [f64],
     time_gap: &mut Vec<f64>,
-) -> Result<Vec<Law>, ScenarioError> {
+) -> Result<Vec<(Law, Option<Fallback>)>, ScenarioError> {
     let global = raw.controller.as_ref().map(|t| t.get_ref());
     let raw_cars = raw.car.as_deref().unwrap_or(&[]);
     let mut laws = Vec::with_capacity(rajamani.len());
@@ -139,7 +140,7 @@ pub(super) fn compile_controllers(
             Law::Ploeg(g) => g.headway,
             _ => 0.0,
         });
-        laws.push(law);
+        laws.push((law, fallback(c, &t, m.h)?));
     }
     Ok(laws)
 }
@@ -295,4 +296,49 @@ fn standstill(law: &Law) -> Option<f64> {
         Law::CaccPlexe(g) => Some(g.spacing),
         Law::Flatbed(g) => Some(g.d),
     }
+}
+
+/// The car's `fallback` (its own table's, else the global one's): ACC from a grid time on.
+fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioError> {
+    let own = t
+        .own
+        .and_then(|o| o.fallback.as_ref())
+        .map(|f| (f, format!("car{}.controller.fallback", t.car + 1)));
+    let global = || {
+        t.inherits()
+            .then(|| t.global.and_then(|g| g.fallback.as_ref()))
+            .flatten()
+            .map(|f| (f, "controller.fallback".to_string()))
+    };
+    let Some((raw, field)) = own.or_else(global) else {
+        return Ok(None);
+    };
+    let Some(at) = &raw.get_ref().at else {
+        return Err(c.err(
+            raw.span(),
+            &field,
+            "a fallback needs the time it starts: `at`",
+            Some("write fallback = { at = 30.0 } (ACC from 30 s on)".to_string()),
+        ));
+    };
+    let time = c.finite(at, &format!("{field}.at"))?;
+    let step = super::ctx::on_grid(c, time, h, at.span(), &format!("{field}.at"))?;
+    let acc_table = raw.get_ref().as_acc();
+    let acc = Table {
+        global: None,
+        own: Some(&acc_table),
+        car: t.car,
+    };
+    let no_gains = Gains {
+        a: [0.0; 5],
+        len: 0.0,
+        d: 0.0,
+    };
+    let Law::Acc(acc) = law(c, &acc, ControllerKind::Acc, no_gains)? else {
+        unreachable!("an ACC table gives an ACC law");
+    };
+    Ok(Some(Fallback {
+        acc,
+        step: usize::try_from(step).unwrap_or(usize::MAX),
+    }))
 }

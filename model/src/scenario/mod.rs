@@ -98,6 +98,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         .chain(fleet.cars.iter().map(|car| car.length))
         .collect();
     let fit = controllers::Fit {
+        h: grid.h,
         engine,
         precision: grid.precision,
         lengths: &lengths,

@@ -185,7 +185,7 @@ fn check_complete(c: &Ctx, raw: &RawScenario, wires: &Wires) -> Result<(), Scena
 /// attack's input as the later attacks left it.
 pub(super) fn assemble(
     wires: Wires,
-    laws: Vec<Law>,
+    laws: Vec<(Law, Option<crate::control::Fallback>)>,
     attacks: &mut [AttackUnit],
 ) -> (Vec<Cacc>, Vec<u32>) {
     let Wires {
@@ -198,8 +198,9 @@ pub(super) fn assemble(
     let caccs: Vec<Cacc> = cacc_in
         .into_iter()
         .zip(laws)
-        .map(|(inp, law)| Cacc {
+        .map(|(inp, (law, fallback))| Cacc {
             law,
+            fallback,
             inputs: inp.map(|s| s.expect("checked above")),
         })
         .collect();
