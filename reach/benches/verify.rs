@@ -150,3 +150,21 @@ fn verify_100_followers_each_step(bencher: Bencher) {
     let opts = VerifyOptions::default();
     bencher.bench_local(|| black_box(verify(&m, &p, &opts).expect("verifies")));
 }
+
+/// Certified threshold of an offset on PLOEG's received u_pred (Plexe's
+/// platoon, 4 vehicles, 120 s): the example question.
+#[divan::bench(sample_count = 10)]
+fn ploeg_u_pred_threshold(bencher: divan::Bencher) {
+    let text = include_str!("../../specs/plexe/ploeg.toml").to_string()
+        + "\n[[attack]]\nname = \"attack1\"\non = \"car1.u -> cacc2.acc_prec\"\nkind = \"permanent\"\nattack_time = 10.0\nvalue = 1.0\n";
+    let m = platoon_model::load("ploeg", &text, &[]).expect("loads");
+    let p = platoon_model::property::resolve("no-collision", &m).expect("property");
+    bencher.bench(|| {
+        platoon_reach::threshold::threshold(
+            divan::black_box(&m),
+            &p,
+            0,
+            &platoon_reach::threshold::ThresholdOptions::default(),
+        )
+    });
+}

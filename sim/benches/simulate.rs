@@ -94,3 +94,19 @@ fn followers_record(bencher: Bencher, n: usize) {
         .counter(unit_steps(&m))
         .bench(|| platoon_sim::record(black_box(&m), false));
 }
+
+/// Plexe's platoons as SUMO runs them (4 vehicles, 1 200 steps of 0.1 s):
+/// SUMO steps per second, the figure to put beside SUMO's own (README).
+#[divan::bench(args = ["acc", "cacc", "ploeg", "flatbed"])]
+fn plexe_steps(bencher: Bencher, controller: &str) {
+    let text = match controller {
+        "acc" => include_str!("../../specs/plexe/acc.toml"),
+        "cacc" => include_str!("../../specs/plexe/cacc.toml"),
+        "ploeg" => include_str!("../../specs/plexe/ploeg.toml"),
+        _ => include_str!("../../specs/plexe/flatbed.toml"),
+    };
+    let m = load(controller, text);
+    bencher
+        .counter(ItemsCount::new(m.steps))
+        .bench(|| platoon_sim::summarize(black_box(&m), false));
+}
