@@ -168,3 +168,48 @@ fn ploeg_is_sumos() {
 fn flatbed_is_sumos() {
     cases("flatbed").iter().for_each(check);
 }
+
+/// SUMO itself, run now: the harness rewrites two reference traces byte for
+/// byte (so the committed files are SUMO's, not ours). Needs SUMO 1.28.0
+/// (`bash .ci/sumo-setup.sh`); PLATOON_SKIP_PYTHON_TESTS=1 skips it outside CI.
+#[test]
+fn sumo_writes_the_reference_traces_again() {
+    let py = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+    let has_sumo = std::process::Command::new(&py)
+        .args(["-c", "import sumo, libsumo"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_sumo {
+        let skip = std::env::var("PLATOON_SKIP_PYTHON_TESTS").is_ok_and(|v| v == "1");
+        let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false");
+        if skip && !ci {
+            eprintln!("skipped: no SUMO for `{py}` (PLATOON_SKIP_PYTHON_TESTS=1)");
+            return;
+        }
+        panic!("this test needs SUMO 1.28.0 for `{py}`: run `bash .ci/sumo-setup.sh`, or set PLATOON_SKIP_PYTHON_TESTS=1 to skip it locally");
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (controller, profile, file) in [
+        ("ploeg", "0:0,5:1.0,10:0,20:-2.0,24:0,40:0.5,50:0", "ploeg_4cars_dt0.1.csv"),
+        ("acc", "0:0,2:3.0,6:0,10:-9.0,14:0,20:-9.0,40:0,45:2.0,55:0", "acc_4cars_dt0.1_limits.csv"),
+    ] {
+        let out = dir.path().join(file);
+        let duration = if file.contains("limits") { "70" } else { "120" };
+        let status = std::process::Command::new(&py)
+            .arg(root().join("tools/sumo/plexe_platoon.py"))
+            .args(["--controller", controller, "--cars", "4", "--step-length", "0.1"])
+            .args(["--duration", duration, "--speed", "25", "--length", "4"])
+            .args(["--profile", profile, "--out"])
+            .arg(&out)
+            .output()
+            .expect("run the SUMO harness");
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        let ours = std::fs::read(&out).expect("harness output");
+        let committed = std::fs::read(root().join("tests/data/sumo").join(file)).expect("reference");
+        assert!(ours == committed, "SUMO now writes {file} differently from tests/data/sumo/{file}");
+    }
+}
