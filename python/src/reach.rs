@@ -1,0 +1,486 @@
+//! `verify`, `threshold` and `paper`: the reach engines, with documents in the
+//! shapes of `platoon verify|threshold|paper --format json` (the binary owns
+//! those shapes; these mirror them field for field, minus the files written).
+
+use crate::errors::{Failure, Outcome};
+use platoon_model::property::{self, Property};
+use platoon_model::Model;
+use platoon_reach::threshold::{
+    default_max, threshold as certify, SearchDirection, ThresholdOptions, ThresholdOutcome,
+    ThresholdReport,
+};
+use platoon_reach::verify::{
+    verify as prove, Counterexample, DomainKind, Outcome as Verdict, VerifyOptions, VerifyReport,
+};
+use platoon_sim::export::{clean_time, vehicle_name};
+use platoon_sim::Trace;
+use rayon::prelude::*;
+use serde_json::{json, Value};
+use std::time::{Duration, Instant};
+
+/// What `verify` is asked (the CLI's flags, as Python arguments).
+pub struct VerifyAsk {
+    pub properties: Option<Vec<String>>,
+    pub domain: String,
+    pub max_splits: usize,
+    pub timeout: Option<f64>,
+}
+
+/// What `threshold` is asked.
+pub struct ThresholdAsk {
+    pub attack: Option<String>,
+    pub direction: Option<String>,
+    pub property: String,
+    pub eps: f64,
+    pub max: Option<f64>,
+    pub timeout: Option<f64>,
+}
+
+fn timeout(t: Option<f64>) -> Outcome<Option<Duration>> {
+    match t {
+        None => Ok(None),
+        Some(s) => match Duration::try_from_secs_f64(s) {
+            Ok(d) if s > 0.0 => Ok(Some(d)),
+            _ => Err(Failure::input(
+                format!("timeout {s}: give a positive, finite number of seconds, e.g. 30 or 0.5"),
+                None,
+            )),
+        },
+    }
+}
+
+// ---- counterexamples -----------------------------------------------------
+
+fn atom_text(p: &Property, atom: Option<usize>) -> Option<String> {
+    atom.and_then(|a| p.atoms().get(a))
+        .map(|a| a.text().to_string())
+}
+
+/// "car2 hit car1" for a gap atom, as the CLI words it (`src/cmd/cex.rs`).
+fn involved(model: &Model, p: &Property, c: &Counterexample) -> Option<String> {
+    let (front, rear) = c.vehicles?;
+    let atom = p.atoms().get(c.atom?)?;
+    let l = model.layout;
+    let terms = atom.terms();
+    let diff = terms.len() == 2
+        && terms
+            .iter()
+            .any(|&(k, o)| k == 1.0 && o == l.vehicle_x(front))
+        && terms
+            .iter()
+            .any(|&(k, o)| k == -1.0 && o == l.vehicle_x(rear));
+    let consecutive = rear == front + 1;
+    let gap = diff && consecutive && atom.constant() == -model.vehicle_length(front);
+    let headway = diff && consecutive && atom.constant() == 0.0;
+    Some(if gap {
+        format!("{} hit {}", vehicle_name(rear), vehicle_name(front))
+    } else if headway {
+        format!(
+            "{} reached {}'s position (headway <= 0)",
+            vehicle_name(rear),
+            vehicle_name(front)
+        )
+    } else {
+        format!("{} and {}", vehicle_name(front), vehicle_name(rear))
+    })
+}
+
+fn played(attack: &str, values: &[(f64, f64)]) -> Value {
+    let v = || values.iter().map(|p| p.1);
+    let n = values.len();
+    json!({
+        "attack": attack,
+        "active_steps": n,
+        "from": values.first().map(|p| p.0),
+        "to": values.last().map(|p| p.0),
+        "min": v().reduce(f64::min),
+        "max": v().reduce(f64::max),
+        "mean": (n > 0).then(|| v().sum::<f64>() / n as f64),
+        "values": values,
+    })
+}
+
+/// The counterexample as the CLI's `CexDoc`; `replay` is the Python call that replays it.
+fn cex_doc(model: &Model, p: &Property, c: &Counterexample) -> Value {
+    let replay = c.each_step.is_empty().then(|| {
+        let sets: Vec<String> = c.point.iter().map(|(n, v)| format!("{n:?}: {v}")).collect();
+        format!("simulate(scenario.with_set({{{}}}))", sets.join(", "))
+    });
+    json!({
+        "point": c.point.iter().map(|(n, x)| json!({"name": n, "value": x})).collect::<Vec<_>>(),
+        "each_step": c.each_step.iter().map(|(n, s)| played(n, s)).collect::<Vec<_>>(),
+        "step": c.step,
+        "time": clean_time(c.time),
+        "after_attack": c.after_attack.map(clean_time),
+        "vehicles": c.vehicles.map(|(f, r)| json!({"front": vehicle_name(f), "rear": vehicle_name(r)})),
+        "involved": involved(model, p, c),
+        "atom": c.atom,
+        "atom_text": atom_text(p, c.atom),
+        "value": c.value,
+        "replay": replay,
+    })
+}
+
+// ---- verify --------------------------------------------------------------
+
+fn range(name: &str, lo: f64, hi: f64) -> Value {
+    json!({"name": name, "lo": lo, "hi": hi})
+}
+
+fn box_doc(r: &VerifyReport) -> Value {
+    json!({
+        "degenerate": r.parameters.is_empty() && r.each_step.is_empty() && r.attack_times.is_empty(),
+        "parameters": r.parameters.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
+        "each_step": r.each_step.iter().map(|(a, lo, hi)| json!({"attack": a, "lo": lo, "hi": hi})).collect::<Vec<_>>(),
+        "attack_times": r.attack_times.iter().map(|(a, lo, hi, n)| json!({"attack": a, "lo": lo, "hi": hi, "schedules": n})).collect::<Vec<_>>(),
+    })
+}
+
+fn bound_fields(margin: f64, atom: Option<usize>, time: Option<f64>, p: &Property) -> Value {
+    json!({
+        "bound": margin.is_finite().then_some(margin),
+        "unbounded": !margin.is_finite(),
+        "atom": atom,
+        "atom_text": atom_text(p, atom),
+        "time": time.map(clean_time),
+    })
+}
+
+fn result_doc(model: &Model, p: &Property, r: &VerifyReport) -> Value {
+    let proved = r.outcome == Verdict::Proved;
+    let smallest = r
+        .undecided
+        .iter()
+        .filter(|u| u.atom.is_some())
+        .min_by(|a, b| a.margin.total_cmp(&b.margin))
+        .map(|u| bound_fields(u.margin, u.atom, u.time, p));
+    let undecided: Vec<Value> = r
+        .undecided
+        .iter()
+        .map(|u| {
+            let mut d = bound_fields(u.margin, u.atom, u.time, p);
+            d["parameters"] = u
+                .subbox
+                .dims
+                .iter()
+                .map(|d| range(&d.name, d.lo, d.hi))
+                .collect();
+            d["attack_starts"] = u
+                .subbox
+                .starts
+                .iter()
+                .map(|&(j, t)| json!({"attack": model.attacks[j].name, "time": clean_time(t)}))
+                .collect();
+            d["analysed"] = json!(u.atom.is_some());
+            d
+        })
+        .collect();
+    json!({
+        "property": r.property,
+        "formula": r.formula,
+        "atoms": p.atoms().iter().map(|x| x.text().to_string()).collect::<Vec<_>>(),
+        "outcome": r.outcome.name(),
+        "stop": r.stop.name(),
+        "reason": r.reason,
+        "margin": r.margin.filter(|_| proved),
+        "margin_atom": r.margin_at.filter(|_| proved).and_then(|(a, _)| atom_text(p, Some(a))),
+        "margin_time": r.margin_at.filter(|_| proved).map(|(_, t)| t),
+        "counterexample": r.counterexample.as_ref().map(|c| cex_doc(model, p, c)),
+        "smallest_bound": smallest,
+        "undecided": undecided,
+        "boxes_proved": r.boxes_proved,
+        "splits": r.splits,
+        "elapsed_ms": r.elapsed_ms,
+    })
+}
+
+/// The properties to verify: those asked, else the scenario's, else `no-collision`.
+fn verify_properties(model: &Model, asked: Option<&[String]>) -> Outcome<Vec<Property>> {
+    let wanted: Vec<String> = match asked {
+        Some(a) if !a.is_empty() => a.to_vec(),
+        _ if !model.properties.is_empty() => {
+            model.properties.iter().map(|p| p.name.clone()).collect()
+        }
+        _ => vec!["no-collision".to_string()],
+    };
+    wanted
+        .iter()
+        .map(|w| {
+            let p = property::resolve(w, model)?;
+            if let Some(e) = p.cut_windows().first() {
+                return Err(Failure::Property(e.clone()));
+            }
+            Ok(p)
+        })
+        .collect()
+}
+
+/// The verify document and each result's counterexample trace (or None).
+pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trace>>)> {
+    let t0 = Instant::now();
+    let domain = match ask.domain.as_str() {
+        "affine" => DomainKind::Affine,
+        "interval" => DomainKind::Interval,
+        d => {
+            return Err(Failure::input(
+                format!("domain `{d}`: expected `affine` or `interval`"),
+                None,
+            ))
+        }
+    };
+    let props = verify_properties(model, ask.properties.as_deref())?;
+    let opts = VerifyOptions::default()
+        .domain(domain)
+        .max_splits(ask.max_splits)
+        .timeout(timeout(ask.timeout)?);
+    let mut reports = Vec::with_capacity(props.len());
+    for p in &props {
+        reports.push(prove(model, p, &opts)?);
+    }
+    let any = |o: Verdict| reports.iter().any(|r| r.outcome == o);
+    let (outcome, code) = if any(Verdict::Refuted) {
+        (Verdict::Refuted, 10)
+    } else if any(Verdict::Unknown) {
+        (Verdict::Unknown, 5)
+    } else {
+        (Verdict::Proved, 0)
+    };
+    let first = &reports[0];
+    let doc = json!({
+        "scenario": model.name,
+        "source": model.source,
+        "semantics": model.semantics_line(),
+        "h": model.h,
+        "horizon": model.horizon(),
+        "steps": model.steps,
+        "domain": first.method.name(),
+        "max_splits": ask.max_splits,
+        "timeout_s": ask.timeout,
+        "box": box_doc(first),
+        "outcome": outcome.name(),
+        "exit_code": code,
+        "results": props.iter().zip(&reports).map(|(p, r)| result_doc(model, p, r)).collect::<Vec<_>>(),
+        "elapsed_ms": t0.elapsed().as_secs_f64() * 1e3,
+    });
+    let traces = reports
+        .into_iter()
+        .map(|r| r.counterexample.map(|c| c.trace))
+        .collect();
+    Ok((doc, traces))
+}
+
+// ---- threshold -----------------------------------------------------------
+
+/// The attack searched: the one named, else the scenario's only one.
+fn attack_index(m: &Model, name: Option<&str>) -> Outcome<usize> {
+    let names: Vec<&str> = m.attacks.iter().map(|a| a.name.as_str()).collect();
+    match name {
+        Some(n) => m.attack_index(n).ok_or_else(|| {
+            let help = platoon_model::error::did_you_mean(n, names.iter().copied())
+                .map(|c| format!("did you mean `{c}`?"))
+                .unwrap_or_else(|| format!("the attacks are: {}", names.join(", ")));
+            Failure::input(
+                format!("attack {n}: the scenario has no such attack"),
+                Some(help),
+            )
+        }),
+        None if names.len() == 1 => Ok(0),
+        None if names.is_empty() => Err(Failure::input(
+            format!("{}: the scenario has no [[attack]]", m.source),
+            Some("add an [[attack]] table; a threshold is about an attack's value".to_string()),
+        )),
+        None => Err(Failure::input(
+            format!(
+                "the scenario has {} attacks; say which with attack=",
+                names.len()
+            ),
+            Some(format!("the attacks are: {}", names.join(", "))),
+        )),
+    }
+}
+
+/// Refuses a bracket width f64 bisection cannot reach over `[0, max]` (64 ulps of max).
+fn check_eps(eps: f64, max: f64) -> Outcome<()> {
+    if !(eps > 0.0 && eps.is_finite()) {
+        return Err(Failure::input(
+            format!("eps {eps}: expected a number > 0"),
+            None,
+        ));
+    }
+    let min = 64.0 * f64::EPSILON * max;
+    if eps >= min {
+        return Ok(());
+    }
+    Err(Failure::input(
+        format!(
+            "eps {eps:e}: f64 arithmetic cannot separate values that close over the search range [0, {max}] (the search would not end); the smallest accepted is {min:.2e}"
+        ),
+        Some(format!("give eps {min:.2e} or more, or narrow the range with max=")),
+    ))
+}
+
+fn direction(d: Option<&str>) -> Outcome<Option<SearchDirection>> {
+    match d {
+        None => Ok(None),
+        Some("up") => Ok(Some(SearchDirection::Up)),
+        Some("down") => Ok(Some(SearchDirection::Down)),
+        Some(d) => Err(Failure::input(
+            format!("direction `{d}`: expected `up` or `down`"),
+            None,
+        )),
+    }
+}
+
+/// One certified threshold and its property.
+pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(ThresholdReport, Property)> {
+    if let Some(m) = ask.max {
+        if !(m > 0.0 && m.is_finite()) {
+            return Err(Failure::input(
+                format!("max {m}: expected a number > 0"),
+                None,
+            ));
+        }
+    }
+    let j = attack_index(model, ask.attack.as_deref())?;
+    check_eps(ask.eps, ask.max.unwrap_or_else(|| default_max(model, j)))?;
+    let opts = ThresholdOptions::default()
+        .eps(ask.eps)
+        .max(ask.max)
+        .timeout(timeout(ask.timeout)?)
+        .direction(direction(ask.direction.as_deref())?);
+    let property = property::resolve(&ask.property, model)?;
+    if let Some(e) = property.cut_windows().first() {
+        return Err(Failure::Property(e.clone()));
+    }
+    let r = certify(model, &property, j, &opts)?;
+    Ok((r, property))
+}
+
+/// The `threshold --format json` document.
+pub fn threshold_doc(r: &ThresholdReport, p: &Property) -> Value {
+    json!({
+        "scenario": r.scenario,
+        "source": r.source,
+        "semantics": r.semantics,
+        "horizon": r.horizon,
+        "attack": r.attack,
+        "connection": r.connection,
+        "each_step": r.each_step,
+        "over": r.over.iter().map(|(n, lo, hi)| range(n, *lo, *hi)).collect::<Vec<_>>(),
+        "property": r.property,
+        "formula": r.formula,
+        "direction": r.direction.name(),
+        "eps": r.eps,
+        "max": r.max,
+        "outcome": r.outcome.name(),
+        "safe": r.safe,
+        "unsafe": r.unsafe_,
+        "counterexample": r.counterexample.as_ref().map(|c| cex_doc(&c.model, p, c)),
+        "method": r.method.name(),
+        "reach_passes": r.reach_passes,
+        "simulations": r.simulations,
+        "reason": r.reason,
+        "elapsed_ms": r.elapsed_ms,
+    })
+}
+
+// ---- paper ---------------------------------------------------------------
+
+/// The paper's 12 cells: (signal, sign, kind), in the CLI's order.
+const CELLS: [(&str, &str, &str); 12] = [
+    ("speed", "plus", "permanent"),
+    ("speed", "plus", "periodic"),
+    ("speed", "minus", "permanent"),
+    ("speed", "minus", "periodic"),
+    ("acceleration", "plus", "permanent"),
+    ("acceleration", "plus", "periodic"),
+    ("acceleration", "minus", "permanent"),
+    ("acceleration", "minus", "periodic"),
+    ("position", "plus", "permanent"),
+    ("position", "plus", "periodic"),
+    ("position", "minus", "permanent"),
+    ("position", "minus", "periodic"),
+];
+
+fn cell_model(signal: &str, sign: &str, kind: &str, synchronous: bool) -> Outcome<Model> {
+    let name = format!("paper/{signal}-{sign}-{kind}");
+    let text = crate::scenario::bundled_text(&name)
+        .ok_or_else(|| Failure::input(format!("bundled scenario {name} is missing"), None))?;
+    let sets = if synchronous {
+        vec![("master".to_string(), "\"synchronous\"".to_string())]
+    } else {
+        vec![]
+    };
+    Ok(platoon_model::load(
+        &format!("bundled:{name}"),
+        &text,
+        &sets,
+    )?)
+}
+
+/// One row of `paper.json`.
+fn paper_cell(cell: (&str, &str, &str), synchronous: bool, eps: f64) -> Outcome<Value> {
+    let (signal, sign, kind) = cell;
+    let model = cell_model(signal, sign, kind, synchronous)?;
+    let probe = model.param(platoon_model::ParamId::AttackValue(0)).lo();
+    let summary = platoon_sim::summarize(&model, false)?;
+    let property = property::resolve("no-collision", &model)?;
+    let dir = if sign == "minus" {
+        SearchDirection::Down
+    } else {
+        SearchDirection::Up
+    };
+    let opts = ThresholdOptions::default().eps(eps).direction(Some(dir));
+    let t = certify(&model, &property, 0, &opts)?;
+    let bracket = match (t.outcome, t.safe, t.unsafe_) {
+        (ThresholdOutcome::Certified | ThresholdOutcome::Unknown, Some(s), Some(u)) => {
+            Some(json!({"safe": s, "unsafe": u}))
+        }
+        (ThresholdOutcome::ViolatedWithoutAttack, _, _) => {
+            Some(json!({"safe": 0.0, "unsafe": 0.0}))
+        }
+        _ => None,
+    };
+    let c = summary.collision.as_ref();
+    Ok(json!({
+        "signal": signal,
+        "sign": sign,
+        "kind": kind,
+        "probe_value": probe,
+        "collision": c.is_some(),
+        "cars": c.map(|c| [c.front, c.rear]),
+        "time_after_attack": c.and_then(|c| c.after_attack).map(|t| (t * 1e9).round() / 1e9),
+        "broken": summary.broken.unwrap_or(false),
+        "threshold": bracket,
+        "threshold_outcome": t.outcome.name(),
+        "threshold_max": t.max,
+        "scenario": format!("paper/{signal}-{sign}-{kind}"),
+        "semantics": model.semantics_line(),
+        "horizon": model.horizon(),
+        "attack_time": model.attack_start_time(0),
+        "connection": t.connection,
+    }))
+}
+
+/// The 12 cells of the paper's study in parallel: `paper.json`'s rows.
+pub fn paper(semantics: &str, eps: f64) -> Outcome<Value> {
+    let synchronous = match semantics {
+        "authors" => false,
+        "synchronous" => true,
+        s => {
+            return Err(Failure::input(
+                format!("semantics `{s}`: expected `authors` or `synchronous`"),
+                None,
+            ))
+        }
+    };
+    let widest = CELLS.iter().try_fold(0.0f64, |w, &(a, b, c)| {
+        Ok::<_, Failure>(w.max(default_max(&cell_model(a, b, c, synchronous)?, 0)))
+    })?;
+    check_eps(eps, widest)?;
+    let cells: Vec<Outcome<Value>> = CELLS
+        .par_iter()
+        .map(|&c| paper_cell(c, synchronous, eps))
+        .collect();
+    Ok(Value::Array(cells.into_iter().collect::<Outcome<_>>()?))
+}
