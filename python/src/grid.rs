@@ -72,7 +72,7 @@ impl Task {
                 let (r, _) = reach::threshold_report(model, ask)?;
                 let c = r.counterexample.as_ref();
                 Ok(json!({
-                    "outcome": r.outcome.name(),
+                    "outcome": r.outcome,
                     "safe": r.safe,
                     "unsafe": r.unsafe_,
                     "time_after_attack": c.and_then(|c| c.after_attack).map(|t| (t * 1e9).round() / 1e9),

@@ -260,6 +260,8 @@ pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trac
         "outcome": outcome.name(),
         "exit_code": code,
         "results": props.iter().zip(&reports).map(|(p, r)| result_doc(model, p, r)).collect::<Vec<_>>(),
+        // The CLI lists the files it wrote; a Python call writes none.
+        "files": [],
         "elapsed_ms": t0.elapsed().as_secs_f64() * 1e3,
     });
     let traces = reports
@@ -372,7 +374,8 @@ pub fn threshold_doc(r: &ThresholdReport, p: &Property) -> Value {
         "direction": r.direction.name(),
         "eps": r.eps,
         "max": r.max,
-        "outcome": r.outcome.name(),
+        // serde's name (`certified`, `no-violation`, ...), as the CLI's document.
+        "outcome": r.outcome,
         "safe": r.safe,
         "unsafe": r.unsafe_,
         "counterexample": r.counterexample.as_ref().map(|c| cex_doc(&c.model, p, c)),
