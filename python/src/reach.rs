@@ -104,7 +104,11 @@ fn played(attack: &str, values: &[(f64, f64)]) -> Value {
 fn cex_doc(model: &Model, p: &Property, c: &Counterexample) -> Value {
     let replay = c.each_step.is_empty().then(|| {
         let sets: Vec<String> = c.point.iter().map(|(n, v)| format!("{n:?}: {v}")).collect();
-        format!("simulate(scenario.with_set({{{}}}))", sets.join(", "))
+        if sets.is_empty() {
+            "simulate(scenario)".to_string()
+        } else {
+            format!("simulate(scenario.with_set({{{}}}))", sets.join(", "))
+        }
     });
     json!({
         "point": c.point.iter().map(|(n, x)| json!({"name": n, "value": x})).collect::<Vec<_>>(),
@@ -158,21 +162,18 @@ fn result_doc(model: &Model, p: &Property, r: &VerifyReport) -> Value {
         .undecided
         .iter()
         .map(|u| {
-            let mut d = bound_fields(u.margin, u.atom, u.time, p);
-            d["parameters"] = u
-                .subbox
-                .dims
-                .iter()
-                .map(|d| range(&d.name, d.lo, d.hi))
-                .collect();
-            d["attack_starts"] = u
-                .subbox
-                .starts
-                .iter()
-                .map(|&(j, t)| json!({"attack": model.attacks[j].name, "time": clean_time(t)}))
-                .collect();
-            d["analysed"] = json!(u.atom.is_some());
-            d
+            json!({
+                "parameters": u.subbox.dims.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
+                "attack_starts": u.subbox.starts.iter()
+                    .map(|&(j, t)| json!({"attack": model.attacks[j].name, "time": clean_time(t)}))
+                    .collect::<Vec<_>>(),
+                // False for boxes left when the timeout expired.
+                "analysed": u.atom.is_some(),
+                "bound": u.margin.is_finite().then_some(u.margin),
+                "atom": u.atom,
+                "atom_text": atom_text(p, u.atom),
+                "time": u.time.map(clean_time),
+            })
         })
         .collect();
     json!({
