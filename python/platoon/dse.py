@@ -119,7 +119,7 @@ def grid(
     if client is None:
         from distributed import Client, LocalCluster
 
-        own = Client(LocalCluster(processes=True, threads_per_worker=1, dashboard_address=None))
+        own = Client(LocalCluster(processes=True, threads_per_worker=1, dashboard_address=":0"))
         client = own
     try:
         if chunk_size is None:
