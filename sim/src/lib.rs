@@ -1,6 +1,7 @@
 //! Simulation of the platoon model on f64 (with the model's float32 option):
 //! master algorithms, traces, metrics, export, plots and sweeps.
 
+pub mod batch;
 pub mod export;
 pub mod maestro;
 pub mod metrics;

@@ -1,0 +1,151 @@
+//! Batched simulation: every lane is bit for bit its scalar run.
+
+use platoon_model::Model;
+use platoon_sim::batch::{batchable, summarize_lanes, Lanes, LANES};
+use platoon_sim::summarize;
+
+fn load(name: &str, sets: &[(&str, String)]) -> Model {
+    let text = std::fs::read_to_string(format!(
+        "{}/../specs/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect();
+    platoon_model::load(name, &text, &sets).unwrap()
+}
+
+/// Four runs of a cell that differ in attack value and initial states.
+fn lanes_of(name: &str, values: [f64; LANES]) -> Vec<Model> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(l, v)| {
+            load(
+                name,
+                &[
+                    ("attack1.value", format!("{v}")),
+                    ("car2.v0", format!("{}", 5.0 + l as f64 * 0.25)),
+                    ("leader.x0", format!("{}", 40.0 + l as f64)),
+                ],
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn lanes_are_the_scalar_runs() {
+    let cells = [
+        ("paper/speed-plus-permanent", [0.0, 5.8, 5.9, 14.0]),
+        ("paper/speed-minus-periodic", [-3.0, -8.0, -20.0, -45.6]),
+        ("paper/acceleration-plus-periodic", [0.5, 2.0, 4.0, 9.0]),
+        (
+            "paper/position-minus-permanent",
+            [-1.0, -10.0, -30.0, -60.0],
+        ),
+        ("conformance/xprec_SC_inf", [-14.0, -1.0, 0.0, 3.0]),
+    ];
+    for (name, values) in cells {
+        let models = lanes_of(name, values);
+        let refs: Vec<&Model> = models.iter().collect();
+        for stop in [false, true] {
+            let batched = summarize_lanes(&refs, stop);
+            assert_eq!(batched.len(), LANES);
+            for (m, b) in models.iter().zip(&batched) {
+                let s = summarize(m, stop).unwrap();
+                // `==` on f64 fields: every gap, time and spacing bit for bit (no NaN here).
+                assert_eq!(b.as_ref().unwrap(), &s, "{name}, stop {stop}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_lanes_differ_as_their_scalar_runs_do() {
+    let models: Vec<Model> = [0.0, 5.8, 5.9, 14.0]
+        .iter()
+        .map(|v| {
+            load(
+                "paper/speed-plus-permanent",
+                &[("attack1.value", format!("{v}"))],
+            )
+        })
+        .collect();
+    let refs: Vec<&Model> = models.iter().collect();
+    assert!(refs[1..].iter().all(|m| batchable(refs[0], m)));
+    let s = summarize_lanes(&refs, false);
+    let gaps: Vec<f64> = s
+        .iter()
+        .map(|s| s.as_ref().unwrap().min_gaps[0].gap)
+        .collect();
+    // Below the certified threshold [5.8824, 5.8826] no collision, above it one.
+    assert!(
+        gaps[0] > 0.0 && gaps[1] > 0.0 && gaps[2] < 0.0 && gaps[3] < 0.0,
+        "{gaps:?}"
+    );
+    assert_eq!(gaps[0], 11.0);
+    assert!(s[1].as_ref().unwrap().collision.is_none());
+    assert!(gaps.windows(2).all(|w| w[0] > w[1]), "{gaps:?}");
+    let c = s[3].as_ref().unwrap().collision.as_ref().unwrap();
+    assert_eq!((c.step, c.front, c.rear), (182, 0, 1));
+}
+
+#[test]
+fn other_schedules_or_gains_are_not_batched_but_answered_alike() {
+    let a = load("paper/speed-plus-permanent", &[]);
+    let later = load(
+        "paper/speed-plus-permanent",
+        &[("attack1.attack_time", "20".into())],
+    );
+    let gains = load("paper/speed-plus-permanent", &[("gains.wn", "0.3".into())]);
+    assert!(!batchable(&a, &later));
+    assert!(!batchable(&a, &gains));
+    let models = [&a, &later, &gains, &a];
+    let s = summarize_lanes(&models, false);
+    for (m, b) in models.iter().zip(&s) {
+        assert_eq!(b.as_ref().unwrap(), &summarize(m, false).unwrap());
+    }
+    // Fewer than LANES runs: one by one.
+    let s = summarize_lanes(&models[..2], false);
+    assert_eq!(s.len(), 2);
+    assert_eq!(s[1].as_ref().unwrap(), &summarize(&later, false).unwrap());
+}
+
+#[test]
+fn a_lane_that_cannot_run_gets_its_scalar_error() {
+    let ok = load("paper/speed-plus-permanent", &[]);
+    let uncertain = load(
+        "paper/speed-plus-permanent",
+        &[("attack1.value", "[0, 5]".into())],
+    );
+    let s = summarize_lanes(&[&ok, &ok, &uncertain, &ok], false);
+    assert_eq!(
+        s[2].as_ref().unwrap_err(),
+        &summarize(&uncertain, false).unwrap_err()
+    );
+    assert_eq!(s[0].as_ref().unwrap(), &summarize(&ok, false).unwrap());
+}
+
+#[test]
+fn the_domain_is_f64_lane_by_lane() {
+    use platoon_model::Domain;
+    let x = Lanes([1.0, -2.5, 1e300, 0.1]);
+    let y = Lanes([3.0, 0.5, 1e300, 0.2]);
+    assert_eq!(x.add(&y).0, [4.0, -2.0, 2e300, 0.1 + 0.2]);
+    assert_eq!(
+        x.clone().axpy(0.1, &y).0,
+        [
+            1.0 + 0.1 * 3.0,
+            -2.5 + 0.1 * 0.5,
+            1e300 + 0.1 * 1e300,
+            0.1 + 0.1 * 0.2
+        ]
+    );
+    assert_eq!(Lanes::lin2(0.3, &x, 0.7, &y).0[3], 0.3 * 0.1 + 0.7 * 0.2);
+    assert_eq!(x.round_f32().0, [1.0, -2.5, f64::INFINITY, 0.1f32 as f64]);
+    assert_eq!(x.clamp(-1.0, 2.0).0, [1.0, -1.0, 2.0, 0.1]);
+    assert_eq!((x.inf(), x.sup()), (-2.5, 1e300));
+    assert!(Lanes([1.0, f64::NAN, 0.0, 0.0]).inf().is_nan());
+}
