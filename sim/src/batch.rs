@@ -31,11 +31,15 @@ impl Lanes {
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        Lanes(self.0.map(f))
+        // Written out, not `array::map`: that one is not always inlined, and
+        // the four lanes must stay in registers for the compiler to pack them.
+        let [a, b, c, d] = self.0;
+        Lanes([f(a), f(b), f(c), f(d)])
     }
     #[inline(always)]
-    fn zip(&self, b: &Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        Lanes(core::array::from_fn(|l| f(self.0[l], b.0[l])))
+    fn zip(&self, y: &Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        let ([a, b, c, d], [e, g, h, i]) = (self.0, y.0);
+        Lanes([f(a, e), f(b, g), f(c, h), f(d, i)])
     }
 }
 

@@ -2,8 +2,11 @@
 //! their cartesian product, one simulation per point in parallel, and the
 //! table of results (text, CSV, JSON).
 
+use crate::batch::{summarize_lanes, LANES};
 use crate::export::{clean_time, pair_text, vehicle_name};
 use crate::metrics::Summary;
+use crate::run::SimError;
+use platoon_model::Model;
 use rayon::prelude::*;
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
@@ -312,6 +315,83 @@ where
             Some(r)
         })
         .collect();
+    collect_rows(grid, results)
+}
+
+/// Like [`run_grid`], with the runs of [`LANES`] consecutive points simulated
+/// together ([`summarize_lanes`]: each lane bit for bit its scalar run) when
+/// their models differ only in initial states and attack values, as a sweep
+/// of attack values does; otherwise one by one. `load` builds a point's model.
+pub fn run_grid_batched<E, L, T>(
+    grid: &Grid,
+    load: L,
+    stop_at_collision: bool,
+    tick: T,
+) -> Result<Sweep, (usize, E)>
+where
+    E: Send + From<SimError>,
+    L: Fn(&[(String, String)]) -> Result<Model, E> + Sync,
+    T: Fn() + Sync,
+{
+    let failed = AtomicBool::new(false);
+    let n = grid.len();
+    let batches: Vec<Vec<Option<Result<SweepRow, E>>>> = (0..n.div_ceil(LANES))
+        .into_par_iter()
+        .map(|b| {
+            let points = b * LANES..n.min((b + 1) * LANES);
+            if failed.load(Ordering::Relaxed) {
+                return points.map(|_| None).collect();
+            }
+            let rows = batch_rows(grid, points, &load, stop_at_collision);
+            if rows.iter().any(|r| r.is_err()) {
+                failed.store(true, Ordering::Relaxed);
+            }
+            rows.into_iter()
+                .map(|r| {
+                    tick();
+                    Some(r)
+                })
+                .collect()
+        })
+        .collect();
+    collect_rows(grid, batches.into_iter().flatten().collect())
+}
+
+/// The rows of one batch of points: loaded, then simulated together when all load.
+fn batch_rows<E, L>(
+    grid: &Grid,
+    points: std::ops::Range<usize>,
+    load: &L,
+    stop_at_collision: bool,
+) -> Vec<Result<SweepRow, E>>
+where
+    E: From<SimError>,
+    L: Fn(&[(String, String)]) -> Result<Model, E>,
+{
+    let models: Vec<Result<Model, E>> = points.clone().map(|i| load(&grid.overrides(i))).collect();
+    let summaries: Vec<Result<Summary, E>> = if models.iter().all(|m| m.is_ok()) {
+        let ms: Vec<&Model> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
+        summarize_lanes(&ms, stop_at_collision)
+            .into_iter()
+            .map(|s| s.map_err(E::from))
+            .collect()
+    } else {
+        models
+            .into_iter()
+            .map(|m| m.and_then(|m| Ok(crate::summarize(&m, stop_at_collision)?)))
+            .collect()
+    };
+    points
+        .zip(summaries)
+        .map(|(i, s)| s.map(|s| SweepRow::new(grid.point(i), &s)))
+        .collect()
+}
+
+/// The rows in grid order, or the failure with the lowest index among the runs that ran.
+fn collect_rows<E>(
+    grid: &Grid,
+    results: Vec<Option<Result<SweepRow, E>>>,
+) -> Result<Sweep, (usize, E)> {
     let mut rows = Vec::with_capacity(results.len());
     let mut first_err = None;
     for (i, r) in results.into_iter().enumerate() {

@@ -135,7 +135,7 @@ fn the_domain_is_f64_lane_by_lane() {
     let y = Lanes([3.0, 0.5, 1e300, 0.2]);
     assert_eq!(x.add(&y).0, [4.0, -2.0, 2e300, 0.1 + 0.2]);
     assert_eq!(
-        x.clone().axpy(0.1, &y).0,
+        x.axpy(0.1, &y).0,
         [
             1.0 + 0.1 * 3.0,
             -2.5 + 0.1 * 0.5,
@@ -148,4 +148,64 @@ fn the_domain_is_f64_lane_by_lane() {
     assert_eq!(x.clamp(-1.0, 2.0).0, [1.0, -1.0, 2.0, 0.1]);
     assert_eq!((x.inf(), x.sup()), (-2.5, 1e300));
     assert!(Lanes([1.0, f64::NAN, 0.0, 0.0]).inf().is_nan());
+}
+
+#[test]
+fn a_batched_sweep_is_the_scalar_sweep() {
+    use platoon_sim::sweep::{run_grid, run_grid_batched, Grid};
+    let text = std::fs::read_to_string(format!(
+        "{}/../specs/paper/speed-plus-periodic.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let load = |extra: &[(String, String)]| platoon_model::load("s", &text, extra);
+    // Values batch; attack times change the schedule (not batched); 7 x 3 = 21 runs, 5 batches, one short.
+    let grid = Grid::parse(&[
+        "attack1.attack_time=10,20,30".to_string(),
+        "attack1.value=0:18:3".to_string(),
+    ])
+    .unwrap();
+    for stop in [false, true] {
+        let scalar = run_grid(&grid, |o| summarize(&load(o).unwrap(), stop), || {}).unwrap();
+        let batched = run_grid_batched(
+            &grid,
+            |o| Ok::<_, platoon_sim::SimError>(load(o).unwrap()),
+            stop,
+            || {},
+        )
+        .unwrap();
+        assert_eq!(batched, scalar);
+        assert_eq!(batched.rows.len(), 21);
+        assert!(
+            batched.rows.iter().any(|r| r.collision) && batched.rows.iter().any(|r| !r.collision)
+        );
+    }
+}
+
+#[test]
+fn a_batched_sweep_reports_the_first_failing_point() {
+    use platoon_sim::sweep::{run_grid_batched, Grid};
+    let text = std::fs::read_to_string(format!(
+        "{}/../specs/paper/speed-plus-permanent.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let grid = Grid::parse(&["attack1.value=0:9:1".to_string()]).unwrap();
+    let r = run_grid_batched(
+        &grid,
+        |o: &[(String, String)]| {
+            if o[0].1 == "6" {
+                Err(platoon_sim::SimError::ShortSequence {
+                    name: "x".into(),
+                    len: 0,
+                    steps: 1,
+                })
+            } else {
+                Ok(platoon_model::load("s", &text, o).unwrap())
+            }
+        },
+        false,
+        || {},
+    );
+    assert_eq!(r.unwrap_err().0, 6);
 }

@@ -9,10 +9,9 @@ use super::{
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use platoon_model::{Origin, ScenarioError};
+use platoon_model::{Model, Origin, ScenarioError};
 use platoon_sim::export;
-use platoon_sim::sweep::{run_grid, Grid, VARY_SYNTAX};
-use platoon_sim::Summary;
+use platoon_sim::sweep::{run_grid_batched, Grid, VARY_SYNTAX};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -75,15 +74,13 @@ pub fn run(a: SweepArgs) -> CliResult {
     let (name, text) = scenario_text(&a.scenario.scenario)?;
     let sets = parse_sets(&a.scenario.set)?;
     let keys = grid.keys();
-    let one = |extra: &[(String, String)]| -> Result<Summary, CliError> {
+    let model = |extra: &[(String, String)]| -> Result<Model, CliError> {
         let mut all = sets.clone();
         all.extend_from_slice(extra);
-        let model =
-            platoon_model::load(&name, &text, &all).map_err(|e| scenario_error(e, &keys))?;
-        Ok(platoon_sim::summarize(&model, a.stop_at_collision)?)
+        platoon_model::load(&name, &text, &all).map_err(|e| scenario_error(e, &keys))
     };
     // A key or value the scenario rejects fails here, once, not once per run.
-    one(&grid.overrides(0))?;
+    platoon_sim::summarize(&model(&grid.overrides(0))?, a.stop_at_collision)?;
 
     let bar = ProgressBar::new(grid.len() as u64);
     if let Ok(style) =
@@ -91,7 +88,8 @@ pub fn run(a: SweepArgs) -> CliResult {
     {
         bar.set_style(style.progress_chars("=> "));
     }
-    let result = run_grid(&grid, one, || bar.inc(1));
+    // Runs of the same schedules (a sweep of attack values) are simulated 4 at once.
+    let result = run_grid_batched(&grid, model, a.stop_at_collision, || bar.inc(1));
     bar.finish_and_clear();
     let sweep = result.map_err(|(i, e)| {
         let point: Vec<String> = grid
