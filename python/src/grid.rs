@@ -6,6 +6,7 @@ use crate::errors::{Failure, Outcome};
 use crate::reach::{self, ThresholdAsk, VerifyAsk};
 use crate::scenario::Scenario;
 use platoon_model::Model;
+use platoon_sim::batch::{summarize_lanes, LANES};
 use platoon_sim::sweep::SweepRow;
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -98,10 +99,18 @@ impl Task {
                     "elapsed_ms": doc["elapsed_ms"],
                 }))
             }
-            Task::Simulate { stop_at_collision } => {
-                let s = platoon_sim::summarize(model, *stop_at_collision)?;
-                let r = SweepRow::new(Vec::new(), &s);
-                Ok(json!({
+            Task::Simulate { stop_at_collision } => Ok(simulate_fields(&platoon_sim::summarize(
+                model,
+                *stop_at_collision,
+            )?)),
+        }
+    }
+}
+
+/// A simulate cell's fields: the sweep's columns.
+fn simulate_fields(s: &platoon_sim::Summary) -> Value {
+    let r = SweepRow::new(Vec::new(), s);
+    json!({
                     "collision": r.collision,
                     "collision_time": r.collision_time,
                     "after_attack": r.after_attack,
@@ -114,21 +123,59 @@ impl Task {
                     "min_gap_time": r.min_gap_time,
                     "broken": r.broken,
                     "broken_cars": r.broken_cars,
-                }))
-            }
-        }
-    }
+    })
+}
+
+/// A point as overrides, with `{}` formatting as the CLI's grids write them.
+fn overrides(keys: &[String], point: &[f64]) -> Vec<(String, String)> {
+    keys.iter()
+        .zip(point)
+        .map(|(k, v)| (k.clone(), format!("{v}")))
+        .collect()
 }
 
 /// One cell: its values, the task's fields, and `error`/`error_kind` (null when it ran).
 fn cell(scenario: &Scenario, task: &Task, keys: &[String], point: &[f64]) -> Value {
-    // `{}` formatting, as the CLI's grids write a point's overrides.
-    let extra: Vec<(String, String)> = keys
+    let result = scenario
+        .with_extra(&overrides(keys, point))
+        .and_then(|m| task.run(&m));
+    row(keys, point, result)
+}
+
+/// Simulate cells of up to [`LANES`] points, simulated together when all load
+/// and share their schedules (each exactly its scalar run).
+fn simulate_batch(
+    scenario: &Scenario,
+    stop_at_collision: bool,
+    keys: &[String],
+    points: &[Vec<f64>],
+) -> Vec<Value> {
+    let models: Vec<Outcome<Model>> = points
         .iter()
-        .zip(point)
-        .map(|(k, v)| (k.clone(), format!("{v}")))
+        .map(|p| scenario.with_extra(&overrides(keys, p)))
         .collect();
-    let result = scenario.with_extra(&extra).and_then(|m| task.run(&m));
+    if !models.iter().all(|m| m.is_ok()) {
+        return points
+            .iter()
+            .map(|p| cell(scenario, &Task::Simulate { stop_at_collision }, keys, p))
+            .collect();
+    }
+    let refs: Vec<&Model> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
+    summarize_lanes(&refs, stop_at_collision)
+        .into_iter()
+        .zip(points)
+        .map(|(s, p)| {
+            row(
+                keys,
+                p,
+                s.map(|s| simulate_fields(&s)).map_err(Failure::from),
+            )
+        })
+        .collect()
+}
+
+/// A cell's row from its result.
+fn row(keys: &[String], point: &[f64], result: Outcome<Value>) -> Value {
     let mut row = Map::new();
     for (k, v) in keys.iter().zip(point) {
         row.insert(k.clone(), json!(v));
@@ -163,22 +210,23 @@ pub fn cells(
             None,
         ));
     }
+    // Simulate cells go LANES at a time (batched); the others one by one.
+    let chunk = |c: &[Vec<f64>]| -> Vec<Value> {
+        match task {
+            Task::Simulate { stop_at_collision } => {
+                simulate_batch(scenario, *stop_at_collision, keys, c)
+            }
+            _ => c.iter().map(|p| cell(scenario, task, keys, p)).collect(),
+        }
+    };
     let rows: Vec<Value> = if threads <= 1 {
-        points
-            .iter()
-            .map(|p| cell(scenario, task, keys, p))
-            .collect()
+        points.chunks(LANES).flat_map(chunk).collect()
     } else {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .map_err(|e| Failure::input(format!("threads {threads}: {e}"), None))?;
-        pool.install(|| {
-            points
-                .par_iter()
-                .map(|p| cell(scenario, task, keys, p))
-                .collect()
-        })
+        pool.install(|| points.par_chunks(LANES).flat_map_iter(chunk).collect())
     };
     Ok(Value::Array(rows).to_string())
 }

@@ -36,9 +36,14 @@ def platoon_vehicle(i):
     return "leader" if i == 0 else f"car{int(i)}"
 
 
-def test_a_simulate_grid_is_the_cli_sweep(dask_client, cli_json):
-    df = dse.grid(platoon.Scenario.load(SPEED), {"attack1.value": "0:20:2", "gains.wn": [0.2, 0.3]}, task="simulate", client=dask_client)
-    rows = cli_json("sweep", SPEED, "--vary", "attack1.value=0:20:2", "--vary", "gains.wn=0.2,0.3")
+@pytest.mark.parametrize("value_first,threads", [(True, 1), (False, 1), (False, 2)])
+def test_a_simulate_grid_is_the_cli_sweep(dask_client, cli_json, value_first, threads):
+    # Values varying fastest are batched 4 runs at a time; gains varying fastest are not.
+    axes = [("attack1.value", "0:20:2"), ("gains.wn", "0.2,0.3")]
+    if not value_first:
+        axes.reverse()
+    df = dse.grid(platoon.Scenario.load(SPEED), dict(axes), task="simulate", client=dask_client, threads=threads)
+    rows = cli_json("sweep", SPEED, *[a for k, v in axes for a in ("--vary", f"{k}={v}")])
     assert len(df) == len(rows) == 22
     for (_, cell), row in zip(df.iterrows(), rows):
         for k, v in row.items():
