@@ -94,3 +94,35 @@ fn followers_record(bencher: Bencher, n: usize) {
         .counter(unit_steps(&m))
         .bench(|| platoon_sim::record(black_box(&m), false));
 }
+
+/// Four runs of the attacked cell (values -9, -6, -3, 0): one by one, and as
+/// one batch of lanes (`platoon_sim::batch`), same summaries. Counter: runs.
+fn four_runs() -> Vec<Model> {
+    [-9.0, -6.0, -3.0, 0.0]
+        .iter()
+        .map(|v| {
+            let sets = [("attack1.value".to_string(), format!("{v}"))];
+            platoon_model::load("attacked", ATTACKED, &sets).expect("bench scenarios load")
+        })
+        .collect()
+}
+
+#[divan::bench]
+fn four_runs_one_by_one(bencher: Bencher) {
+    let models = four_runs();
+    bencher.counter(ItemsCount::new(4usize)).bench(|| {
+        models
+            .iter()
+            .map(|m| platoon_sim::summarize(black_box(m), false))
+            .collect::<Vec<_>>()
+    });
+}
+
+#[divan::bench]
+fn four_runs_batched(bencher: Bencher) {
+    let models = four_runs();
+    let refs: Vec<&Model> = models.iter().collect();
+    bencher
+        .counter(ItemsCount::new(4usize))
+        .bench(|| platoon_sim::batch::summarize_lanes(black_box(&refs), false));
+}
