@@ -6,7 +6,7 @@ use crate::batch::{summarize_lanes, LANES};
 use crate::export::{clean_time, pair_text, vehicle_name};
 use crate::metrics::Summary;
 use crate::run::SimError;
-use platoon_model::Model;
+use platoon_model::{Model, Param, ParamId};
 use rayon::prelude::*;
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
@@ -385,6 +385,75 @@ where
         .zip(summaries)
         .map(|(i, s)| s.map(|s| SweepRow::new(grid.point(i), &s)))
         .collect()
+}
+
+/// The model of each point of a grid: loaded from the scenario with the
+/// point's overrides or, when every varied key is an attack's constant value
+/// (`attack1.value`), the first point's model with the values set, which
+/// skips parsing the scenario again (about as costly as a run). The shortcut
+/// is taken only if it gives exactly the loaded model at the grid's first
+/// and last points; a value that loading would treat otherwise (none: an
+/// attack value is any finite number, and grid values are) still goes through
+/// `load`.
+pub struct PointModels<L> {
+    load: L,
+    shortcut: Option<(Model, Vec<ParamId>)>,
+}
+
+impl<L, E> PointModels<L>
+where
+    L: Fn(&[(String, String)]) -> Result<Model, E>,
+{
+    pub fn new(grid: &Grid, load: L) -> Self {
+        let shortcut = Self::shortcut(grid, &load);
+        PointModels { load, shortcut }
+    }
+
+    /// Whether points skip the scenario's parsing.
+    pub fn is_shortcut(&self) -> bool {
+        self.shortcut.is_some()
+    }
+
+    fn shortcut(grid: &Grid, load: &L) -> Option<(Model, Vec<ParamId>)> {
+        if grid.is_empty() {
+            return None;
+        }
+        let base = load(&grid.overrides(0)).ok()?;
+        let ids = grid
+            .keys()
+            .iter()
+            .map(|k| {
+                (0..base.attacks.len())
+                    .map(ParamId::AttackValue)
+                    .find(|&id| base.param_name(id) == *k && base.param(id).point().is_some())
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let same = [0, grid.len() - 1].iter().all(|&i| {
+            let loaded = load(&grid.overrides(i)).ok();
+            loaded.as_ref() == Some(&with_values(&base, &ids, &grid.point(i)))
+        });
+        same.then_some((base, ids))
+    }
+
+    /// The model of the point with these overrides (as [`Grid::overrides`] writes them).
+    pub fn model(&self, overrides: &[(String, String)]) -> Result<Model, E> {
+        if let Some((base, ids)) = &self.shortcut {
+            // `{}` of an f64 parses back to the same f64.
+            let values: Option<Vec<f64>> = overrides.iter().map(|(_, v)| v.parse().ok()).collect();
+            if let Some(values) = values.filter(|v| v.len() == ids.len()) {
+                return Ok(with_values(base, ids, &values));
+            }
+        }
+        (self.load)(overrides)
+    }
+}
+
+fn with_values(base: &Model, ids: &[ParamId], values: &[f64]) -> Model {
+    let mut m = base.clone();
+    for (&id, &v) in ids.iter().zip(values) {
+        m.set_param(id, Param::Point(v));
+    }
+    m
 }
 
 /// The rows in grid order, or the failure with the lowest index among the runs that ran.

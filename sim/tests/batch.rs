@@ -209,3 +209,33 @@ fn a_batched_sweep_reports_the_first_failing_point() {
     );
     assert_eq!(r.unwrap_err().0, 6);
 }
+
+#[test]
+fn attack_value_grids_skip_the_parsing_and_give_the_loaded_models() {
+    use platoon_sim::sweep::{Grid, PointModels};
+    let text = std::fs::read_to_string(format!(
+        "{}/../specs/paper/position-plus-permanent.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let load = |o: &[(String, String)]| platoon_model::load("s", &text, o);
+    let grid = Grid::parse(&["attack1.value=0:99.5:0.5".to_string()]).unwrap();
+    let models = PointModels::new(&grid, load);
+    assert!(models.is_shortcut());
+    for i in 0..grid.len() {
+        let o = grid.overrides(i);
+        assert_eq!(models.model(&o).unwrap(), load(&o).unwrap(), "{o:?}");
+    }
+    // Another key (gains are compiled from the text): every point is loaded.
+    for vary in [
+        "gains.wn=0.1,0.2",
+        "attack1.attack_time=10,20",
+        "attack1.valu=1,2",
+    ] {
+        let grid = Grid::parse(&[vary.to_string()]).unwrap();
+        let models = PointModels::new(&grid, load);
+        assert!(!models.is_shortcut(), "{vary}");
+        let o = grid.overrides(1);
+        assert_eq!(models.model(&o).ok(), load(&o).ok());
+    }
+}

@@ -11,7 +11,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use platoon_model::{Model, Origin, ScenarioError};
 use platoon_sim::export;
-use platoon_sim::sweep::{run_grid_batched, Grid, VARY_SYNTAX};
+use platoon_sim::sweep::{run_grid_batched, Grid, PointModels, VARY_SYNTAX};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -79,8 +79,9 @@ pub fn run(a: SweepArgs) -> CliResult {
         all.extend_from_slice(extra);
         platoon_model::load(&name, &text, &all).map_err(|e| scenario_error(e, &keys))
     };
+    let models = PointModels::new(&grid, model);
     // A key or value the scenario rejects fails here, once, not once per run.
-    platoon_sim::summarize(&model(&grid.overrides(0))?, a.stop_at_collision)?;
+    platoon_sim::summarize(&models.model(&grid.overrides(0))?, a.stop_at_collision)?;
 
     let bar = ProgressBar::new(grid.len() as u64);
     if let Ok(style) =
@@ -89,7 +90,12 @@ pub fn run(a: SweepArgs) -> CliResult {
         bar.set_style(style.progress_chars("=> "));
     }
     // Runs of the same schedules (a sweep of attack values) are simulated 4 at once.
-    let result = run_grid_batched(&grid, model, a.stop_at_collision, || bar.inc(1));
+    let result = run_grid_batched(
+        &grid,
+        |o| models.model(o),
+        a.stop_at_collision,
+        || bar.inc(1),
+    );
     bar.finish_and_clear();
     let sweep = result.map_err(|(i, e)| {
         let point: Vec<String> = grid
