@@ -190,14 +190,29 @@ fn sumo_writes_the_reference_traces_again() {
     }
     let dir = tempfile::tempdir().expect("temp dir");
     for (controller, profile, file) in [
-        ("ploeg", "0:0,5:1.0,10:0,20:-2.0,24:0,40:0.5,50:0", "ploeg_4cars_dt0.1.csv"),
-        ("acc", "0:0,2:3.0,6:0,10:-9.0,14:0,20:-9.0,40:0,45:2.0,55:0", "acc_4cars_dt0.1_limits.csv"),
+        (
+            "ploeg",
+            "0:0,5:1.0,10:0,20:-2.0,24:0,40:0.5,50:0",
+            "ploeg_4cars_dt0.1.csv",
+        ),
+        (
+            "acc",
+            "0:0,2:3.0,6:0,10:-9.0,14:0,20:-9.0,40:0,45:2.0,55:0",
+            "acc_4cars_dt0.1_limits.csv",
+        ),
     ] {
         let out = dir.path().join(file);
         let duration = if file.contains("limits") { "70" } else { "120" };
         let status = std::process::Command::new(&py)
             .arg(root().join("tools/sumo/plexe_platoon.py"))
-            .args(["--controller", controller, "--cars", "4", "--step-length", "0.1"])
+            .args([
+                "--controller",
+                controller,
+                "--cars",
+                "4",
+                "--step-length",
+                "0.1",
+            ])
             .args(["--duration", duration, "--speed", "25", "--length", "4"])
             .args(["--profile", profile, "--out"])
             .arg(&out)
@@ -209,7 +224,11 @@ fn sumo_writes_the_reference_traces_again() {
             String::from_utf8_lossy(&status.stderr)
         );
         let ours = std::fs::read(&out).expect("harness output");
-        let committed = std::fs::read(root().join("tests/data/sumo").join(file)).expect("reference");
-        assert!(ours == committed, "SUMO now writes {file} differently from tests/data/sumo/{file}");
+        let committed =
+            std::fs::read(root().join("tests/data/sumo").join(file)).expect("reference");
+        assert!(
+            ours == committed,
+            "SUMO now writes {file} differently from tests/data/sumo/{file}"
+        );
     }
 }

@@ -2,8 +2,11 @@
 //! their cartesian product, one simulation per point in parallel, and the
 //! table of results (text, CSV, JSON).
 
+use crate::batch::{summarize_lanes, LANES};
 use crate::export::{clean_time, pair_text, vehicle_name};
 use crate::metrics::Summary;
+use crate::run::SimError;
+use platoon_model::{Model, Param, ParamId};
 use rayon::prelude::*;
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
@@ -312,6 +315,152 @@ where
             Some(r)
         })
         .collect();
+    collect_rows(grid, results)
+}
+
+/// Like [`run_grid`], with the runs of [`LANES`] consecutive points simulated
+/// together ([`summarize_lanes`]: each lane bit for bit its scalar run) when
+/// their models differ only in initial states and attack values, as a sweep
+/// of attack values does; otherwise one by one. `load` builds a point's model.
+pub fn run_grid_batched<E, L, T>(
+    grid: &Grid,
+    load: L,
+    stop_at_collision: bool,
+    tick: T,
+) -> Result<Sweep, (usize, E)>
+where
+    E: Send + From<SimError>,
+    L: Fn(&[(String, String)]) -> Result<Model, E> + Sync,
+    T: Fn() + Sync,
+{
+    let failed = AtomicBool::new(false);
+    let n = grid.len();
+    let batches: Vec<Vec<Option<Result<SweepRow, E>>>> = (0..n.div_ceil(LANES))
+        .into_par_iter()
+        .map(|b| {
+            let points = b * LANES..n.min((b + 1) * LANES);
+            if failed.load(Ordering::Relaxed) {
+                return points.map(|_| None).collect();
+            }
+            let rows = batch_rows(grid, points, &load, stop_at_collision);
+            if rows.iter().any(|r| r.is_err()) {
+                failed.store(true, Ordering::Relaxed);
+            }
+            rows.into_iter()
+                .map(|r| {
+                    tick();
+                    Some(r)
+                })
+                .collect()
+        })
+        .collect();
+    collect_rows(grid, batches.into_iter().flatten().collect())
+}
+
+/// The rows of one batch of points: loaded, then simulated together when all load.
+fn batch_rows<E, L>(
+    grid: &Grid,
+    points: std::ops::Range<usize>,
+    load: &L,
+    stop_at_collision: bool,
+) -> Vec<Result<SweepRow, E>>
+where
+    E: From<SimError>,
+    L: Fn(&[(String, String)]) -> Result<Model, E>,
+{
+    let models: Vec<Result<Model, E>> = points.clone().map(|i| load(&grid.overrides(i))).collect();
+    let summaries: Vec<Result<Summary, E>> = if models.iter().all(|m| m.is_ok()) {
+        let ms: Vec<&Model> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
+        summarize_lanes(&ms, stop_at_collision)
+            .into_iter()
+            .map(|s| s.map_err(E::from))
+            .collect()
+    } else {
+        models
+            .into_iter()
+            .map(|m| m.and_then(|m| Ok(crate::summarize(&m, stop_at_collision)?)))
+            .collect()
+    };
+    points
+        .zip(summaries)
+        .map(|(i, s)| s.map(|s| SweepRow::new(grid.point(i), &s)))
+        .collect()
+}
+
+/// The model of each point of a grid: loaded from the scenario with the
+/// point's overrides or, when every varied key is an attack's constant value
+/// (`attack1.value`), the first point's model with the values set, which
+/// skips parsing the scenario again (about as costly as a run). The shortcut
+/// is taken only if it gives exactly the loaded model at the grid's first
+/// and last points; a value that loading would treat otherwise (none: an
+/// attack value is any finite number, and grid values are) still goes through
+/// `load`.
+pub struct PointModels<L> {
+    load: L,
+    shortcut: Option<(Model, Vec<ParamId>)>,
+}
+
+impl<L, E> PointModels<L>
+where
+    L: Fn(&[(String, String)]) -> Result<Model, E>,
+{
+    pub fn new(grid: &Grid, load: L) -> Self {
+        let shortcut = Self::shortcut(grid, &load);
+        PointModels { load, shortcut }
+    }
+
+    /// Whether points skip the scenario's parsing.
+    pub fn is_shortcut(&self) -> bool {
+        self.shortcut.is_some()
+    }
+
+    fn shortcut(grid: &Grid, load: &L) -> Option<(Model, Vec<ParamId>)> {
+        if grid.is_empty() {
+            return None;
+        }
+        let base = load(&grid.overrides(0)).ok()?;
+        let ids = grid
+            .keys()
+            .iter()
+            .map(|k| {
+                (0..base.attacks.len())
+                    .map(ParamId::AttackValue)
+                    .find(|&id| base.param_name(id) == *k && base.param(id).point().is_some())
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let same = [0, grid.len() - 1].iter().all(|&i| {
+            let loaded = load(&grid.overrides(i)).ok();
+            loaded.as_ref() == Some(&with_values(&base, &ids, &grid.point(i)))
+        });
+        same.then_some((base, ids))
+    }
+
+    /// The model of the point with these overrides (as [`Grid::overrides`] writes them).
+    pub fn model(&self, overrides: &[(String, String)]) -> Result<Model, E> {
+        if let Some((base, ids)) = &self.shortcut {
+            // `{}` of an f64 parses back to the same f64.
+            let values: Option<Vec<f64>> = overrides.iter().map(|(_, v)| v.parse().ok()).collect();
+            if let Some(values) = values.filter(|v| v.len() == ids.len()) {
+                return Ok(with_values(base, ids, &values));
+            }
+        }
+        (self.load)(overrides)
+    }
+}
+
+fn with_values(base: &Model, ids: &[ParamId], values: &[f64]) -> Model {
+    let mut m = base.clone();
+    for (&id, &v) in ids.iter().zip(values) {
+        m.set_param(id, Param::Point(v));
+    }
+    m
+}
+
+/// The rows in grid order, or the failure with the lowest index among the runs that ran.
+fn collect_rows<E>(
+    grid: &Grid,
+    results: Vec<Option<Result<SweepRow, E>>>,
+) -> Result<Sweep, (usize, E)> {
     let mut rows = Vec::with_capacity(results.len());
     let mut first_err = None;
     for (i, r) in results.into_iter().enumerate() {
