@@ -7,6 +7,7 @@ pub mod attack;
 pub mod control;
 pub mod domain;
 pub mod error;
+pub mod linear;
 pub mod model;
 pub mod property;
 pub mod rigorous;

@@ -7,6 +7,7 @@ pub mod engine;
 pub mod error;
 pub mod export;
 pub mod interval;
+pub mod linear;
 pub mod method;
 pub mod plot;
 pub mod samples;

@@ -2,6 +2,7 @@
 //! master algorithms, traces, metrics, export, plots and sweeps.
 
 pub mod export;
+pub mod linear;
 pub mod maestro;
 pub mod metrics;
 pub mod plot;

@@ -356,8 +356,18 @@ fn compile(
     m: &Model,
     library: &[PropertySource],
 ) -> Result<Property, PropertyError> {
+    compile_in(name, text, formula, Scope::Platoon(m), library)
+}
+
+fn compile_in(
+    name: Option<String>,
+    text: String,
+    formula: Formula,
+    scope: Scope,
+    library: &[PropertySource],
+) -> Result<Property, PropertyError> {
     let mut c = Compiler {
-        m,
+        scope,
         library,
         atoms: Vec::new(),
         nodes: Vec::new(),
@@ -374,9 +384,9 @@ fn compile(
         formula,
         atoms: c.atoms,
         nodes: c.nodes,
-        h: m.h,
-        steps: m.steps,
-        outputs: m.layout.len(),
+        h: scope.h(),
+        steps: scope.steps(),
+        outputs: scope.outputs(),
         cut: c.cut,
     })
 }
@@ -401,7 +411,7 @@ impl OutLin {
 }
 
 struct Compiler<'a> {
-    m: &'a Model,
+    scope: Scope<'a>,
     library: &'a [PropertySource],
     atoms: Vec<Atom>,
     nodes: Vec<Node>,
@@ -490,9 +500,9 @@ impl Compiler<'_> {
             return;
         };
         let Some(to) = w.to else { return };
-        let horizon = self.m.time(self.m.steps);
+        let horizon = self.scope.horizon();
         let end = offset + to;
-        if end <= horizon + STEP_TOLERANCE * self.m.h {
+        if end <= horizon + STEP_TOLERANCE * self.scope.h() {
             return;
         }
         let within = horizon - offset;
@@ -526,7 +536,7 @@ impl Compiler<'_> {
     /// A step window `[a, b]`: the grid steps whose time lies in `[from, to]`.
     fn window(&self, w: &Option<Window>) -> Result<(usize, Option<usize>), PropertyError> {
         let Some(w) = w else { return Ok((0, None)) };
-        let (h, n) = (self.m.h, self.m.steps as f64);
+        let (h, n) = (self.scope.h(), self.scope.steps() as f64);
         let a = (w.from / h - STEP_TOLERANCE).ceil().max(0.0);
         if a > n {
             return Err(self.err(
@@ -534,7 +544,7 @@ impl Compiler<'_> {
                 (
                     format!(
                         "the window {w} starts after the horizon T = {} s",
-                        fmt_num(self.m.time(self.m.steps))
+                        fmt_num(self.scope.horizon())
                     ),
                     Some(
                         "bounds are seconds from the current step; the run has no step that late"
@@ -581,7 +591,11 @@ impl Compiler<'_> {
                 ),
             ));
         }
-        let (text, formula) = if let Some(f) = builtin(name, self.m) {
+        let builtin = match self.scope {
+            Scope::Platoon(m) => builtin(name, m),
+            Scope::States(_) => None,
+        };
+        let (text, formula) = if let Some(f) = builtin {
             (f.to_string(), f)
         } else if let Some(p) = self.library.iter().find(|p| p.name == name) {
             let f = parse(&p.formula).map_err(|mut e| {
@@ -698,7 +712,13 @@ impl Compiler<'_> {
 
     /// The outputs and constant a signal name stands for.
     fn signal(&self, name: &str) -> Result<OutLin, Help> {
-        let m = self.m;
+        match self.scope {
+            Scope::Platoon(m) => self.platoon_signal(m, name),
+            Scope::States(s) => state_signal(s, name),
+        }
+    }
+
+    fn platoon_signal(&self, m: &Model, name: &str) -> Result<OutLin, Help> {
         let l = m.layout;
         let n = m.cars.len();
         let one = |o: usize| OutLin {
@@ -706,7 +726,7 @@ impl Compiler<'_> {
             constant: 0.0,
         };
         let Some((unit, port)) = name.split_once('.') else {
-            return Err(self.unknown(name));
+            return Err(self.unknown(m, name));
         };
         let car = |s: &str, prefix: &str| -> Option<Result<usize, Help>> {
             let digits = s.strip_prefix(prefix)?;
@@ -795,11 +815,10 @@ impl Compiler<'_> {
                 _ => Err(bad_port(&["output"])),
             };
         }
-        Err(self.unknown(name))
+        Err(self.unknown(m, name))
     }
 
-    fn unknown(&self, name: &str) -> Help {
-        let m = self.m;
+    fn unknown(&self, m: &Model, name: &str) -> Help {
         let n = m.cars.len();
         let mut cands: Vec<String> = (0..m.layout.len())
             .map(|o| m.output_name(o))
@@ -827,4 +846,85 @@ impl Compiler<'_> {
         };
         (format!("unknown signal `{name}`"), Some(help))
     }
+}
+
+/// What a formula's signals and windows are resolved against: the platoon's
+/// outputs, or the named states of a linear system (`e1`, `de1`, ...).
+#[derive(Clone, Copy)]
+enum Scope<'a> {
+    Platoon(&'a Model),
+    States(&'a StateScope<'a>),
+}
+
+impl Scope<'_> {
+    fn h(&self) -> f64 {
+        match self {
+            Scope::Platoon(m) => m.h,
+            Scope::States(s) => s.h,
+        }
+    }
+
+    fn steps(&self) -> usize {
+        match self {
+            Scope::Platoon(m) => m.steps,
+            Scope::States(s) => s.steps,
+        }
+    }
+
+    fn horizon(&self) -> f64 {
+        match self {
+            Scope::Platoon(m) => m.time(m.steps),
+            Scope::States(s) => crate::model::round_time(s.steps as f64 * s.h, s.h),
+        }
+    }
+
+    fn outputs(&self) -> usize {
+        match self {
+            Scope::Platoon(m) => m.layout.len(),
+            Scope::States(s) => s.names.len(),
+        }
+    }
+}
+
+/// The states of a linear system as signals: atom terms index `names`, so an
+/// atom's value on a state vector is [`Atom::value`] of that vector.
+#[derive(Clone, Copy, Debug)]
+pub struct StateScope<'a> {
+    pub names: &'a [String],
+    pub h: f64,
+    pub steps: usize,
+}
+
+fn state_signal(s: &StateScope, name: &str) -> Result<OutLin, Help> {
+    if let Some(i) = s.names.iter().position(|n| n == name) {
+        return Ok(OutLin {
+            terms: vec![(1.0, i)],
+            constant: 0.0,
+        });
+    }
+    let help = match did_you_mean(name, s.names.iter().map(String::as_str)) {
+        Some(c) => format!("did you mean `{c}`?"),
+        None => format!("the states are: {}", s.names.join(", ")),
+    };
+    Err((format!("unknown signal `{name}`"), Some(help)))
+}
+
+/// Resolves a formula, or the name of one of `library`, over a linear
+/// system's states (there are no built-ins: they speak of cars).
+pub fn resolve_states(
+    name_or_formula: &str,
+    scope: &StateScope,
+    library: &[PropertySource],
+) -> Result<Property, PropertyError> {
+    let key = name_or_formula.trim();
+    let scope = Scope::States(scope);
+    if let Some(p) = library.iter().find(|p| p.name == key) {
+        let f = parse(&p.formula).map_err(|mut e| {
+            e.property = Some(p.name.clone());
+            e
+        })?;
+        return compile_in(Some(p.name.clone()), p.formula.clone(), f, scope, library);
+    }
+    let f = parse(name_or_formula)?;
+    compile_in(None, name_or_formula.to_string(), f, scope, library)
 }

@@ -11,7 +11,7 @@ use serde::de;
 use std::ops::Range;
 
 /// A float as TOML writes it (`nan`, `inf`, `-inf`; Rust prints `NaN`).
-pub(super) fn format_float(x: f64) -> String {
+pub(crate) fn format_float(x: f64) -> String {
     if x.is_nan() {
         return "nan".into();
     }
@@ -27,7 +27,7 @@ pub(super) fn format_float(x: f64) -> String {
 }
 
 /// A number in a message: `1e300`, not three hundred digits ([`fmt_num`]).
-pub(super) struct Num(pub(super) f64);
+pub(crate) struct Num(pub(crate) f64);
 
 impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -36,12 +36,12 @@ impl std::fmt::Display for Num {
 }
 
 /// Locations of the pieces being compiled, for error messages.
-pub(super) struct Ctx<'a> {
-    pub(super) map: &'a SourceMap,
+pub(crate) struct Ctx<'a> {
+    pub(crate) map: &'a SourceMap,
 }
 
 impl Ctx<'_> {
-    pub(super) fn err(
+    pub(crate) fn err(
         &self,
         span: Range<usize>,
         field: &str,
@@ -52,7 +52,7 @@ impl Ctx<'_> {
             .error(Some(span), Some(field.to_string()), msg, help)
     }
 
-    pub(super) fn finite(&self, v: &S<f64>, field: &str) -> Result<f64, ScenarioError> {
+    pub(crate) fn finite(&self, v: &S<f64>, field: &str) -> Result<f64, ScenarioError> {
         let x = *v.get_ref();
         if x.is_finite() {
             Ok(x)
@@ -66,7 +66,7 @@ impl Ctx<'_> {
         }
     }
 
-    pub(super) fn positive(&self, v: &S<f64>, field: &str) -> Result<f64, ScenarioError> {
+    pub(crate) fn positive(&self, v: &S<f64>, field: &str) -> Result<f64, ScenarioError> {
         let x = self.finite(v, field)?;
         if x > 0.0 {
             Ok(x)
@@ -81,7 +81,7 @@ impl Ctx<'_> {
     }
 
     /// One of an enum's kebab-case names, or `default` when not given.
-    pub(super) fn choice<T: serde::de::DeserializeOwned>(
+    pub(crate) fn choice<T: serde::de::DeserializeOwned>(
         &self,
         v: &Option<S<String>>,
         field: &str,
@@ -103,7 +103,7 @@ impl Ctx<'_> {
     }
 }
 
-pub(super) fn check_param(p: Param) -> Result<Param, String> {
+pub(crate) fn check_param(p: Param) -> Result<Param, String> {
     match p {
         Param::Point(x) if !x.is_finite() => {
             Err(format!("expected a finite number, found {}", Num(x)))
@@ -122,7 +122,7 @@ pub(super) fn check_param(p: Param) -> Result<Param, String> {
     }
 }
 
-pub(super) fn opt_f64(
+pub(crate) fn opt_f64(
     c: &Ctx,
     v: &Option<S<f64>>,
     field: &str,
@@ -131,7 +131,7 @@ pub(super) fn opt_f64(
     v.as_ref().map_or(Ok(default), |v| c.finite(v, field))
 }
 
-pub(super) fn on_grid(
+pub(crate) fn on_grid(
     c: &Ctx,
     v: f64,
     h: f64,
@@ -164,7 +164,7 @@ pub(super) fn on_grid(
 
 /// Step `k`'s time k h as the shortest decimal that is still on the grid
 /// (10.6, not 10.600000000000001), for hints a user can paste back.
-pub(super) fn grid_time(k: f64, h: f64) -> String {
+pub(crate) fn grid_time(k: f64, h: f64) -> String {
     let t = k * h;
     for digits in 0..=17 {
         let s = format!("{t:.digits$}");
@@ -177,4 +177,4 @@ pub(super) fn grid_time(k: f64, h: f64) -> String {
 }
 
 /// Where whole-scenario errors with nothing more precise to blame point: the file's start.
-pub(super) const WHOLE: Range<usize> = 0..0;
+pub(crate) const WHOLE: Range<usize> = 0..0;

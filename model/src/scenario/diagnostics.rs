@@ -5,7 +5,7 @@ use crate::error::{did_you_mean, ScenarioError, SourceMap};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
-pub(super) fn toml_error(map: &SourceMap, e: toml::de::Error) -> ScenarioError {
+pub(crate) fn toml_error(map: &SourceMap, e: toml::de::Error) -> ScenarioError {
     let msg = plain_types(e.message().trim());
     let help = suggestion(&msg).or_else(|| missing_help(&msg));
     // Every error serde reports here carries a span; the file's start is the fallback.
@@ -13,7 +13,7 @@ pub(super) fn toml_error(map: &SourceMap, e: toml::de::Error) -> ScenarioError {
 }
 
 /// Turns serde's "unknown field `x`, expected one of `a`, `b`" (or variant) into a suggestion.
-pub(super) fn suggestion(msg: &str) -> Option<String> {
+pub(crate) fn suggestion(msg: &str) -> Option<String> {
     for prefix in ["unknown field `", "unknown variant `"] {
         if let Some(rest) = msg.strip_prefix(prefix) {
             if let Some((word, expected)) = rest.split_once('`') {

@@ -12,13 +12,13 @@
 //! `attacks`.
 
 mod attacks;
-mod ctx;
-mod diagnostics;
+pub(crate) mod ctx;
+pub(crate) mod diagnostics;
 mod followers;
 mod grid;
 mod leader;
 mod overrides;
-mod properties;
+pub(crate) mod properties;
 mod raw;
 mod wiring;
 
@@ -44,7 +44,7 @@ pub const MAX_ATTACKS: usize = 1_000;
 /// half a second and 12.5 MB per 1e8 attack-steps in a release build).
 pub const MAX_ATTACK_STEPS: usize = 100_000_000;
 
-type S<T> = Spanned<T>;
+pub(crate) type S<T> = Spanned<T>;
 
 /// Reads a scenario from TOML text, applying `--set KEY=VALUE` overrides.
 pub fn load(
@@ -52,6 +52,25 @@ pub fn load(
     text: &str,
     overrides: &[(String, String)],
 ) -> Result<Model, ScenarioError> {
+    with_root(source_name, text, overrides, check_aliases, |map, root| {
+        check_shapes(map, root.get_ref())?;
+        let raw = RawScenario::deserialize(toml::de::Deserializer::from(root))
+            .map_err(|e| toml_error(map, e))?;
+        compile(raw, map)
+    })
+}
+
+/// Parses `text`, splices the `--set` overrides into it (after `pre` checks
+/// the file's own table) and hands the table to `f`: the one path from text to
+/// TOML every scenario kind takes, so that every span maps back to the file
+/// or to the `--set` key it came from.
+pub(crate) fn with_root<T>(
+    source_name: &str,
+    text: &str,
+    overrides: &[(String, String)],
+    pre: impl FnOnce(&SourceMap, &DeTable) -> Result<(), ScenarioError>,
+    f: impl FnOnce(&SourceMap, Spanned<DeTable>) -> Result<T, ScenarioError>,
+) -> Result<T, ScenarioError> {
     let mut map = SourceMap::new(source_name, text);
     // Override values live after the file in one arena, so every span maps back to its origin.
     let mut arena = String::from(text);
@@ -74,14 +93,11 @@ pub fn load(
         ranges.push(start..start + value.len());
     }
     let mut root = DeTable::parse(&arena[..text.len()]).map_err(|e| toml_error(&map, e))?;
-    check_aliases(&map, root.get_ref())?;
+    pre(&map, root.get_ref())?;
     for ((key, _), r) in overrides.iter().zip(ranges) {
         apply_override(&map, root.get_mut(), key, &arena[r.clone()], r)?;
     }
-    check_shapes(&map, root.get_ref())?;
-    let raw = RawScenario::deserialize(toml::de::Deserializer::from(root))
-        .map_err(|e| toml_error(&map, e))?;
-    compile(raw, &map)
+    f(&map, root)
 }
 
 /// Each section in turn, in the order its errors are reported; each returns

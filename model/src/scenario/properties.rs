@@ -122,7 +122,11 @@ pub(super) fn compile_properties(
 }
 
 /// A scenario property's name must be one other formulas can refer to, and not a built-in's.
-fn check_property_name(c: &Ctx, name: &S<String>, field: &str) -> Result<(), ScenarioError> {
+pub(crate) fn check_property_name(
+    c: &Ctx,
+    name: &S<String>,
+    field: &str,
+) -> Result<(), ScenarioError> {
     let s = name.get_ref();
     if crate::property::BUILTINS.iter().any(|b| b.0 == s) {
         return Err(c.err(

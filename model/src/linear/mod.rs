@@ -1,0 +1,172 @@
+//! Linear hybrid systems (`kind = "linear"` scenarios): named states, modes
+//! `x' = A_m x + B_m u` with a bounded input, an initial box, a horizon and a
+//! step h, and switching rules (fixed times, any time, any time with a minimum
+//! dwell). The ARCH-COMP platoon benchmark (PLAD01, PLAA01) is one.
+//!
+//! Semantics (stated in every verdict, [`LinearSystem::semantics_line`]):
+//! discrete time with step h; the input is held constant over each step
+//! (exact zero-order hold); the mode is chosen at step boundaries and governs
+//! the step it starts; properties are checked at the grid times k h.
+
+pub mod expm;
+mod load;
+
+pub use expm::{discretise, Discretised, IMat};
+pub use load::{is_linear, load_linear};
+
+use crate::model::PropertySource;
+
+/// One mode's continuous dynamics, row-major as written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mode {
+    pub name: String,
+    /// n x n.
+    pub a: Vec<f64>,
+    /// n x p.
+    pub b: Vec<f64>,
+}
+
+/// One input's range: every value in `[lo, hi]`, chosen anew at every step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputRange {
+    pub name: String,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// When modes change (at step boundaries).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Switching {
+    /// `(first step, mode)` segments, sorted, the first at step 0.
+    Fixed(Vec<(usize, usize)>),
+    /// The mode may change at any step boundary; a mode, once entered, is kept
+    /// at least `min_dwell` steps (a run cut by the horizon excepted); the
+    /// first mode is `initial`, or either when `None`.
+    Any {
+        initial: Option<usize>,
+        min_dwell: usize,
+    },
+}
+
+/// A compiled linear hybrid scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearSystem {
+    pub name: String,
+    pub description: String,
+    pub source: String,
+    pub states: Vec<String>,
+    pub inputs: Vec<InputRange>,
+    pub modes: Vec<Mode>,
+    /// `[lo, hi]` per state.
+    pub initial: Vec<(f64, f64)>,
+    pub h: f64,
+    pub steps: usize,
+    pub switching: Switching,
+    pub properties: Vec<PropertySource>,
+}
+
+impl LinearSystem {
+    pub fn n(&self) -> usize {
+        self.states.len()
+    }
+
+    pub fn p(&self) -> usize {
+        self.inputs.len()
+    }
+
+    /// Time of step k, without binary noise (20, not 20.000000000000004).
+    pub fn time(&self, k: usize) -> f64 {
+        crate::model::round_time(k as f64 * self.h, self.h)
+    }
+
+    pub fn horizon(&self) -> f64 {
+        self.time(self.steps)
+    }
+
+    /// Every mode discretised rigorously with this system's h.
+    pub fn discretise(&self) -> Vec<Discretised> {
+        self.modes
+            .iter()
+            .map(|m| discretise(&m.a, &m.b, self.n(), self.p(), self.h))
+            .collect()
+    }
+
+    /// The mode of step k under fixed switching (None for any-time switching).
+    pub fn fixed_mode(&self, k: usize) -> Option<usize> {
+        match &self.switching {
+            Switching::Fixed(segs) => segs.iter().rev().find(|s| s.0 <= k).map(|s| s.1),
+            Switching::Any { .. } => None,
+        }
+    }
+
+    /// Whether a mode per step (`steps` of them) obeys the switching rule;
+    /// `Err` says the first step that does not.
+    pub fn admissible(&self, modes: &[usize]) -> Result<(), String> {
+        if modes.len() != self.steps {
+            return Err(format!("{} modes for {} steps", modes.len(), self.steps));
+        }
+        if let Some(k) = modes.iter().position(|&m| m >= self.modes.len()) {
+            return Err(format!("step {k}: no mode {}", modes[k]));
+        }
+        match &self.switching {
+            Switching::Fixed(_) => {
+                match (0..self.steps).find(|&k| self.fixed_mode(k) != Some(modes[k])) {
+                    Some(k) => Err(format!("step {k}: the schedule fixes another mode")),
+                    None => Ok(()),
+                }
+            }
+            Switching::Any { initial, min_dwell } => {
+                if let (Some(i), Some(&m0)) = (initial, modes.first()) {
+                    if *i != m0 {
+                        return Err("step 0: not the initial mode".into());
+                    }
+                }
+                dwell_ok(modes, *min_dwell)
+            }
+        }
+    }
+
+    /// One line: what a verdict about this system means.
+    pub fn semantics_line(&self) -> String {
+        let switching = match &self.switching {
+            Switching::Fixed(segs) => {
+                let parts: Vec<String> = segs
+                    .iter()
+                    .map(|&(k, m)| format!("{} from {} s", self.modes[m].name, self.time(k)))
+                    .collect();
+                format!("fixed switching ({})", parts.join(", "))
+            }
+            Switching::Any { initial, min_dwell } => {
+                let first =
+                    initial.map_or("either mode".to_string(), |m| self.modes[m].name.clone());
+                format!(
+                    "any-time switching at step boundaries (starting in {first}, minimum dwell {} s)",
+                    self.time(*min_dwell)
+                )
+            }
+        };
+        format!(
+            "linear hybrid, sampled time (step h = {} s, properties checked at k h), input held over each step (exact zero-order hold), {switching}, horizon {} s ({} steps)",
+            self.h,
+            self.horizon(),
+            self.steps
+        )
+    }
+}
+
+/// Every run of one mode but the last lasts at least `min_dwell` steps.
+fn dwell_ok(modes: &[usize], min_dwell: usize) -> Result<(), String> {
+    let mut start = 0;
+    for k in 1..modes.len() {
+        if modes[k] != modes[k - 1] {
+            if k - start < min_dwell {
+                return Err(format!(
+                    "step {k}: leaves a mode after {} steps, the minimum dwell is {min_dwell}",
+                    k - start
+                ));
+            }
+            start = k;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,299 @@
+//! Sound reachability of linear hybrid systems (`kind = "linear"`): a
+//! zonotope per step (one fresh generator per input and step, sound order
+//! reduction), the exact mode sequence under fixed switching, a convex
+//! relaxation of the modes under any-time switching; verdicts with the
+//! property language's three-valued semantics; counterexamples and worst runs
+//! from bang-bang inputs replayed by `sim::linear`.
+//!
+//! Semantics: sampled time (step h), the input held over each step (exact
+//! zero-order hold, Φ and Γ enclosed rigorously), modes switched at step
+//! boundaries. The enclosure contains every exact run and every run of the f64
+//! simulator (see `zonotope.rs`).
+
+pub mod step;
+pub mod witness;
+pub mod zonotope;
+
+use platoon_model::linear::{LinearSystem, Switching};
+use platoon_model::property::{AtomBounds, AtomTube, Direction, Formula, Property, Truth};
+use platoon_sim::linear::{simulate, LinearSimError, LinearTrace};
+use step::Steps;
+use witness::{search, Goal, Plan};
+pub use zonotope::Zonotope;
+
+use crate::verify::Outcome;
+
+/// How hard to work.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearOptions {
+    /// Generators kept per zonotope (Girard reduction beyond).
+    pub max_generators: usize,
+    /// Goals (atom, step) tried for counterexamples and worst runs, per atom.
+    pub goals_per_atom: usize,
+    /// Seconds between moves of the error box into generators.
+    pub error_flush: f64,
+}
+
+impl Default for LinearOptions {
+    fn default() -> Self {
+        LinearOptions {
+            max_generators: 2000,
+            goals_per_atom: 3,
+            error_flush: 1.0,
+        }
+    }
+}
+
+/// What went wrong (never a verdict).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinearReachError {
+    #[error("the property has {atoms} atoms over {outputs} signals, the system {states} states")]
+    Shape {
+        atoms: usize,
+        outputs: usize,
+        states: usize,
+    },
+    #[error("replaying a counterexample failed: {0}")]
+    Replay(#[from] LinearSimError),
+    #[error("the enclosure is not finite at step {step}: the system diverges")]
+    Diverged { step: usize },
+}
+
+/// A run of the simulator that violates the property (or is the worst found).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearRun {
+    pub trace: LinearTrace,
+    /// The property's robustness on the run (negative: violated).
+    pub robustness: f64,
+    /// The simulator's Boolean verdict: the run violates the property.
+    pub violated: bool,
+    /// Atom and step the run was pushed at.
+    pub atom: usize,
+    pub step: usize,
+}
+
+/// Per atom: its certified minimum-over-steps lower bound and a replayed run's value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AtomWorst {
+    pub atom: usize,
+    /// Lower bound of the atom's expression over every run and step.
+    pub lower: f64,
+    /// Step where that bound is attained.
+    pub step: usize,
+    /// The smallest value of the expression on the worst replayed run (over its steps).
+    pub achieved: f64,
+}
+
+/// The verdict on one property.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearReport {
+    pub outcome: Outcome,
+    /// PROVED: a lower bound of the robustness of every run.
+    pub margin: Option<f64>,
+    pub counterexample: Option<LinearRun>,
+    /// UNKNOWN: why, with its numbers.
+    pub reason: Option<String>,
+    pub worst: Vec<AtomWorst>,
+    /// Worst run found (the counterexample when REFUTED).
+    pub worst_run: Option<LinearRun>,
+    pub generators: usize,
+}
+
+/// The per-step enclosures of every atom of `p`, and the largest generator count.
+pub fn tube(
+    sys: &LinearSystem,
+    steps: &Steps,
+    p: &Property,
+    opts: &LinearOptions,
+) -> Result<(AtomTube, usize), LinearReachError> {
+    let mut t = AtomTube::new(p);
+    let mut most = 0;
+    flowpipe(sys, steps, opts, |k, z| {
+        most = most.max(z.gens.len());
+        let b: Vec<(f64, f64)> = p
+            .atoms()
+            .iter()
+            .map(|a| z.range(a.terms(), a.constant()))
+            .collect();
+        if b.iter().any(|r| !r.0.is_finite() || !r.1.is_finite()) {
+            return Err(LinearReachError::Diverged { step: k });
+        }
+        t.push_bounds(&b);
+        Ok(())
+    })?;
+    Ok((t, most))
+}
+
+/// Calls `f` with the enclosure of every step 0..=steps.
+pub fn flowpipe(
+    sys: &LinearSystem,
+    steps: &Steps,
+    opts: &LinearOptions,
+    mut f: impl FnMut(usize, &Zonotope) -> Result<(), LinearReachError>,
+) -> Result<(), LinearReachError> {
+    let mut z = Zonotope::from_box(&sys.initial);
+    f(0, &z)?;
+    let flush = ((opts.error_flush / sys.h).round() as usize).max(1);
+    for k in 0..sys.steps {
+        if k % flush == 0 {
+            z.flush_err();
+        }
+        z = match sys.fixed_mode(k) {
+            Some(m) => steps.fixed(&z, m),
+            None => match sys.switching {
+                Switching::Any { .. } => steps.any(&z),
+                Switching::Fixed(_) => steps.fixed(&z, 0),
+            },
+        };
+        z.reduce(opts.max_generators.max(2 * sys.n()));
+        f(k + 1, &z)?;
+    }
+    Ok(())
+}
+
+/// Decides `p` on `sys`: PROVED from the enclosure, REFUTED with a replayed
+/// run, else UNKNOWN with the enclosure's bound and the worst run's robustness.
+pub fn verify_linear(
+    sys: &LinearSystem,
+    p: &Property,
+    opts: &LinearOptions,
+) -> Result<LinearReport, LinearReachError> {
+    if p.atoms()
+        .iter()
+        .any(|a| a.terms().iter().any(|t| t.1 >= sys.n()))
+        || p.steps() != sys.steps
+    {
+        return Err(LinearReachError::Shape {
+            atoms: p.atoms().len(),
+            outputs: p
+                .atoms()
+                .iter()
+                .flat_map(|a| a.terms())
+                .map(|t| t.1 + 1)
+                .max()
+                .unwrap_or(0),
+            states: sys.n(),
+        });
+    }
+    let steps = Steps::new(sys);
+    let (tube, generators) = tube(sys, &steps, p, opts)?;
+    let verdict = p.three_valued(&tube);
+    let worst = worst_runs(sys, &steps, p, &tube, opts)?;
+    let worst_run = worst.1;
+    let mut report = LinearReport {
+        outcome: Outcome::Unknown,
+        margin: None,
+        counterexample: None,
+        reason: None,
+        worst: worst.0,
+        worst_run: worst_run.clone(),
+        generators,
+    };
+    if verdict.truth == Truth::True {
+        report.outcome = Outcome::Proved;
+        report.margin = verdict.margin;
+        return Ok(report);
+    }
+    match worst_run {
+        Some(r) if r.violated => {
+            report.outcome = Outcome::Refuted;
+            report.counterexample = Some(r);
+        }
+        r => {
+            let lower = tube_lower(&tube);
+            report.reason = Some(format!(
+                "the enclosure reaches {} below the bound (its lower bound of the atoms is {lower:.6}), and the worst run found keeps the property with robustness {}",
+                verdict.target.map_or("somewhere".to_string(), |t| format!("at step {}", t.step)),
+                r.map_or("(none)".into(), |r| format!("{:.6}", r.robustness))
+            ));
+        }
+    }
+    Ok(report)
+}
+
+/// The smallest lower bound over every atom and step.
+fn tube_lower(t: &AtomTube) -> f64 {
+    let mut lo = f64::INFINITY;
+    for k in 0..t.len() {
+        for a in 0..t.atoms() {
+            lo = lo.min(t.bounds(a, k).0);
+        }
+    }
+    lo
+}
+
+/// Whether `p` is `always (atom and atom ...)` with every atom positive, so
+/// that its robustness is the minimum of its atoms over the steps.
+pub fn is_always_conjunction(p: &Property) -> bool {
+    fn atoms(f: &Formula) -> bool {
+        match f {
+            Formula::Cmp(_) => true,
+            Formula::And(cs) => cs.iter().all(atoms),
+            _ => false,
+        }
+    }
+    matches!(p.formula(), Formula::Always(None, body) if atoms(body))
+}
+
+/// For each atom, the steps with the smallest lower bounds are pushed down by
+/// bang-bang inputs (and a mode search); every plan is replayed by the simulator.
+fn worst_runs(
+    sys: &LinearSystem,
+    steps: &Steps,
+    p: &Property,
+    tube: &AtomTube,
+    opts: &LinearOptions,
+) -> Result<(Vec<AtomWorst>, Option<LinearRun>), LinearReachError> {
+    let mut worst = Vec::new();
+    let mut best: Option<LinearRun> = None;
+    for (a, atom) in p.atoms().iter().enumerate() {
+        let mut ks: Vec<usize> = (0..tube.len()).collect();
+        ks.sort_by(|&i, &j| tube.bounds(a, i).0.total_cmp(&tube.bounds(a, j).0));
+        let mut achieved = f64::INFINITY;
+        for &k in ks.iter().take(opts.goals_per_atom) {
+            let goal = Goal {
+                terms: atom.terms().to_vec(),
+                step: k,
+                direction: Direction::Minimize,
+            };
+            let Some(plan) = search(sys, &steps.sim, &goal) else {
+                continue;
+            };
+            let run = replay(sys, steps, p, plan, a, k)?;
+            let values = run.trace.atom_trace(p);
+            let min_a = (0..values.len())
+                .map(|s| values.value(a, s))
+                .fold(f64::INFINITY, f64::min);
+            achieved = achieved.min(min_a);
+            if best.as_ref().is_none_or(|b| run.robustness < b.robustness) {
+                best = Some(run);
+            }
+        }
+        worst.push(AtomWorst {
+            atom: a,
+            lower: tube.bounds(a, ks[0]).0,
+            step: ks[0],
+            achieved,
+        });
+    }
+    Ok((worst, best))
+}
+
+fn replay(
+    sys: &LinearSystem,
+    steps: &Steps,
+    p: &Property,
+    plan: Plan,
+    atom: usize,
+    step: usize,
+) -> Result<LinearRun, LinearReachError> {
+    let trace = simulate(sys, &steps.sim, &plan.x0, &plan.inputs, &plan.modes)?;
+    let e = trace.evaluate(p);
+    Ok(LinearRun {
+        trace,
+        robustness: e.robustness,
+        violated: !e.satisfied,
+        atom,
+        step,
+    })
+}

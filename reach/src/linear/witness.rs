@@ -1,0 +1,154 @@
+//! Worst runs of a linear system: for a target (an atom at a step, pushed
+//! down or up) and a mode sequence, the optimal inputs are bang-bang from the
+//! signs of the adjoint (`λ_k = c`, `λ_j = Φ_j^T λ_{j+1}`, input coefficient
+//! `Γ_j^T λ_{j+1}`); under any-time switching the mode sequence is searched
+//! (constant, one and two switches on a grid, then block flips).
+
+use platoon_model::linear::{LinearSystem, Switching};
+use platoon_model::property::Direction;
+use platoon_sim::linear::LinearSim;
+
+/// What to push: `Σ c_i x_i` at `step`, down (`Minimize`) or up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Goal {
+    pub terms: Vec<(f64, usize)>,
+    pub step: usize,
+    pub direction: Direction,
+}
+
+/// An initial state, one input vector per step, and a mode per step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub x0: Vec<f64>,
+    pub inputs: Vec<Vec<f64>>,
+    pub modes: Vec<usize>,
+    /// The f64 estimate of the pushed expression (sign as in the goal's direction: smaller is worse).
+    pub value: f64,
+}
+
+/// The bang-bang plan of `goal` under `modes` (inputs after the goal's step are the lower bounds).
+pub fn bang_bang(sys: &LinearSystem, sim: &LinearSim, modes: &[usize], goal: &Goal) -> Plan {
+    let (n, p) = (sys.n(), sys.p());
+    let sign = match goal.direction {
+        Direction::Minimize => 1.0,
+        Direction::Maximize => -1.0,
+    };
+    let mut lam = vec![0.0; n];
+    for &(c, i) in &goal.terms {
+        lam[i] += sign * c;
+    }
+    let lows: Vec<f64> = sys.inputs.iter().map(|r| r.lo).collect();
+    let mut inputs = vec![lows; sys.steps];
+    let mut value = 0.0;
+    for j in (0..goal.step.min(sys.steps)).rev() {
+        let (phi, gam) = (&sim.phi[modes[j]], &sim.gamma[modes[j]]);
+        for (q, r) in sys.inputs.iter().enumerate() {
+            let w: f64 = (0..n).map(|i| gam[i * p + q] * lam[i]).sum();
+            let u = if w > 0.0 { r.lo } else { r.hi };
+            inputs[j][q] = u;
+            value += w * u;
+        }
+        lam = (0..n)
+            .map(|col| (0..n).map(|i| phi[i * n + col] * lam[i]).sum())
+            .collect();
+    }
+    let x0: Vec<f64> = sys
+        .initial
+        .iter()
+        .zip(&lam)
+        .map(|(&(lo, hi), &l)| if l > 0.0 { lo } else { hi })
+        .collect();
+    value += x0.iter().zip(&lam).map(|(x, l)| x * l).sum::<f64>();
+    Plan {
+        x0,
+        inputs,
+        modes: modes.to_vec(),
+        value,
+    }
+}
+
+/// The worst plan for `goal` over the admissible mode sequences tried.
+pub fn search(sys: &LinearSystem, sim: &LinearSim, goal: &Goal) -> Option<Plan> {
+    let mut best: Option<Plan> = None;
+    let consider = |modes: &[usize], best: &mut Option<Plan>| {
+        if sys.admissible(modes).is_ok() {
+            let plan = bang_bang(sys, sim, modes, goal);
+            if best.as_ref().is_none_or(|b| plan.value < b.value) {
+                *best = Some(plan);
+            }
+        }
+    };
+    for modes in candidates(sys) {
+        consider(&modes, &mut best);
+    }
+    if matches!(sys.switching, Switching::Any { .. }) {
+        improve(sys, sim, goal, &mut best);
+    }
+    best
+}
+
+/// Grid stride (steps) of the switch times tried.
+fn stride(sys: &LinearSystem) -> usize {
+    (sys.steps / 40).max(1)
+}
+
+/// The mode sequences tried first: fixed switching's one; otherwise every
+/// constant sequence, every one-switch and two-switch (a b a) sequence on the grid.
+fn candidates(sys: &LinearSystem) -> Vec<Vec<usize>> {
+    let steps = sys.steps;
+    if let Switching::Fixed(_) = sys.switching {
+        return vec![(0..steps).map(|k| sys.fixed_mode(k).unwrap_or(0)).collect()];
+    }
+    let m = sys.modes.len();
+    let s = stride(sys);
+    let mut out = Vec::new();
+    for a in 0..m {
+        out.push(vec![a; steps]);
+        for b in (0..m).filter(|&b| b != a) {
+            for t1 in (s..steps).step_by(s) {
+                let mut v = vec![a; steps];
+                v[t1..].fill(b);
+                out.push(v.clone());
+                for t2 in (t1 + s..steps).step_by(s) {
+                    let mut w = v.clone();
+                    w[t2..].fill(a);
+                    out.push(w);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Flips blocks of one grid stride, then single steps, while that makes the goal worse.
+fn improve(sys: &LinearSystem, sim: &LinearSim, goal: &Goal, best: &mut Option<Plan>) {
+    let Some(mut cur) = best.clone() else { return };
+    let m = sys.modes.len();
+    for width in [stride(sys), 1] {
+        for _round in 0..4 {
+            let mut changed = false;
+            for start in (0..goal.step.min(sys.steps)).step_by(width) {
+                for to in 0..m {
+                    let mut modes = cur.modes.clone();
+                    let end = (start + width).min(sys.steps);
+                    if modes[start..end].iter().all(|&x| x == to) {
+                        continue;
+                    }
+                    modes[start..end].fill(to);
+                    if sys.admissible(&modes).is_err() {
+                        continue;
+                    }
+                    let plan = bang_bang(sys, sim, &modes, goal);
+                    if plan.value < cur.value - 1e-12 * cur.value.abs().max(1.0) {
+                        cur = plan;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+    *best = Some(cur);
+}

@@ -1,0 +1,176 @@
+//! A zonotope with an error box, `{c + G s : s ∈ [-1, 1]^m} ⊕ [-E, E]`, over
+//! f64 with a priori rounding bounds, and the sound steps of a linear system.
+//!
+//! Every operation computes its f64 result and bounds what that result
+//! misses (the rounding of the reach's own arithmetic, the width of the
+//! rigorous Φ and Γ enclosures, and the simulator's rounding) in `E`, so the
+//! set contains every exact zero-order-hold run and every f64 simulated run.
+//! Rounding bounds use γ_k = k u / (1 - k u) (u = 2^-53) for a sum of k
+//! products; sums of magnitudes are inflated by [`up`] to cover their own rounding.
+
+/// Unit roundoff of f64.
+const U: f64 = 1.0 / 9_007_199_254_740_992.0;
+
+/// γ_k: the relative error bound of a k-term dot product.
+pub fn gamma(k: usize) -> f64 {
+    let ku = k as f64 * U;
+    ku / (1.0 - ku) * (1.0 + 4.0 * U)
+}
+
+/// `x` computed in f64 as a sum of `ops` non-negative terms, raised to cover
+/// that computation's rounding (and underflow).
+pub fn up(x: f64, ops: usize) -> f64 {
+    x * (1.0 + (ops as f64 + 4.0) * 2.0 * U) + f64::MIN_POSITIVE
+}
+
+/// The set of states at one step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Zonotope {
+    pub n: usize,
+    pub center: Vec<f64>,
+    /// Generators, each of length n.
+    pub gens: Vec<Vec<f64>>,
+    /// Error radius per state.
+    pub err: Vec<f64>,
+}
+
+impl Zonotope {
+    /// The box `[lo, hi]` per state (centre and radius rounded outward).
+    pub fn from_box(b: &[(f64, f64)]) -> Self {
+        let n = b.len();
+        let mut z = Zonotope {
+            n,
+            center: vec![0.0; n],
+            gens: Vec::new(),
+            err: vec![0.0; n],
+        };
+        for (i, &(lo, hi)) in b.iter().enumerate() {
+            let (c, r) = if lo == hi { (lo, 0.0) } else { mid_rad(lo, hi) };
+            z.center[i] = c;
+            if r > 0.0 {
+                let mut g = vec![0.0; n];
+                g[i] = r;
+                z.gens.push(g);
+            }
+        }
+        z
+    }
+
+    /// Per state, an upper bound of `|x|` over the set.
+    pub fn hull_abs(&self) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| {
+                let s: f64 = self.gens.iter().map(|g| g[i].abs()).sum();
+                up(self.center[i].abs() + s + self.err[i], self.gens.len() + 2)
+            })
+            .collect()
+    }
+
+    /// Per state, the radius `Σ |g_i| + E_i` (rounded up).
+    pub fn radius(&self) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| {
+                let s: f64 = self.gens.iter().map(|g| g[i].abs()).sum();
+                up(s + self.err[i], self.gens.len() + 1)
+            })
+            .collect()
+    }
+
+    /// `[lo, hi]` of `Σ c_i x_i + c0` over the set (sound).
+    pub fn range(&self, terms: &[(f64, usize)], c0: f64) -> (f64, f64) {
+        let mut mid = c0;
+        for &(c, i) in terms {
+            mid += c * self.center[i];
+        }
+        let mut spread = 0.0;
+        for g in &self.gens {
+            let t: f64 = terms.iter().map(|&(c, i)| c * g[i]).sum();
+            spread += t.abs();
+        }
+        let hull = self.hull_abs();
+        let mut mag = c0.abs();
+        let mut e = 0.0;
+        for &(c, i) in terms {
+            mag += c.abs() * hull[i];
+            e += c.abs() * self.err[i];
+        }
+        let k = terms.len() + self.gens.len() + 4;
+        let slack = up(2.0 * gamma(k) * up(mag, k), 2);
+        let r = up(spread + e, self.gens.len() + terms.len()) + slack;
+        ((mid - r).next_down(), (mid + r).next_up())
+    }
+
+    /// Moves the error box into n fresh axis-aligned generators, which later
+    /// steps map exactly by Φ̃ (the box itself is mapped by |Φ̃|, which grows
+    /// when |Φ̃| has a spectral radius above 1 even for a stable Φ).
+    pub fn flush_err(&mut self) {
+        for i in 0..self.n {
+            if self.err[i] > 0.0 {
+                let mut g = vec![0.0; self.n];
+                g[i] = self.err[i];
+                self.gens.push(g);
+                self.err[i] = 0.0;
+            }
+        }
+    }
+
+    /// Replaces the generators beyond `max` (the flattest, by ‖g‖₁ - ‖g‖∞) by their box:
+    /// Girard's reduction, sound as a zonotope contains each of its generators' boxes.
+    pub fn reduce(&mut self, max: usize) {
+        if self.gens.len() <= max || max < self.n {
+            return;
+        }
+        let keep = max - self.n;
+        let key = |g: &Vec<f64>| {
+            let l1: f64 = g.iter().map(|x| x.abs()).sum();
+            let li = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            l1 - li
+        };
+        self.gens.sort_by(|a, b| key(b).total_cmp(&key(a)));
+        let tail = self.gens.split_off(keep);
+        for i in 0..self.n {
+            let s: f64 = tail.iter().map(|g| g[i].abs()).sum();
+            let r = up(s, tail.len());
+            if r > 0.0 {
+                let mut g = vec![0.0; self.n];
+                g[i] = r;
+                self.gens.push(g);
+            }
+        }
+    }
+}
+
+/// `(c, r)` with `[lo, hi] ⊆ [c - r, c + r]`.
+pub fn mid_rad(lo: f64, hi: f64) -> (f64, f64) {
+    let c = lo / 2.0 + hi / 2.0;
+    let r = (hi - c).max(c - lo);
+    (c, r.next_up().max(0.0))
+}
+
+/// `y = M v` (n x k row-major times length k) in f64.
+pub fn mat_vec(m: &[f64], v: &[f64], rows: usize) -> Vec<f64> {
+    let k = v.len();
+    (0..rows)
+        .map(|i| {
+            let mut acc = 0.0;
+            for j in 0..k {
+                acc += m[i * k + j] * v[j];
+            }
+            acc
+        })
+        .collect()
+}
+
+/// `|M| v` for non-negative v, rounded up.
+pub fn abs_mat_vec(m: &[f64], v: &[f64], rows: usize) -> Vec<f64> {
+    let k = v.len();
+    (0..rows)
+        .map(|i| {
+            let mut acc = 0.0;
+            for j in 0..k {
+                acc += m[i * k + j].abs() * v[j];
+            }
+            up(acc, k)
+        })
+        .collect()
+}
