@@ -3,6 +3,22 @@
 /// (name, TOML text) of every file under specs/.
 pub const BUNDLED: &[(&str, &str)] = &[
     (
+        "arch/plad01-bnd42",
+        include_str!("../specs/arch/plad01-bnd42.toml"),
+    ),
+    (
+        "arch/plad01-bnd30",
+        include_str!("../specs/arch/plad01-bnd30.toml"),
+    ),
+    (
+        "arch/plaa01-bnd42",
+        include_str!("../specs/arch/plaa01-bnd42.toml"),
+    ),
+    (
+        "arch/plaa01-bnd50",
+        include_str!("../specs/arch/plaa01-bnd50.toml"),
+    ),
+    (
         "paper/acceleration-minus-periodic",
         include_str!("../specs/paper/acceleration-minus-periodic.toml"),
     ),

@@ -2,11 +2,11 @@
 //!
 //! It steps `x_{k+1} = Φ̃_m x_k + Γ̃_m u_k` where Φ̃, Γ̃ are the midpoints of
 //! the rigorous zero-order-hold enclosures (`model::linear::expm`), each row
-//! evaluated in one fixed order: `fl(... fl(fl(Φ̃_i0 x_0) + fl(Φ̃_i1 x_1)) ...
-//! + fl(Γ̃_i0 u_0) ...)`, a dot product of n + p terms. The reach
-//! (`reach::linear`) bounds that order's rounding error (γ_{n+p} times the
-//! sum of magnitudes) and the distance from Φ̃ to every matrix of the
-//! enclosure, so every run of this simulator lies in its enclosure.
+//! evaluated in one fixed order, a dot product of n + p terms accumulated
+//! left to right (`Φ̃_i0 x_0`, then `Φ̃_i1 x_1`, ..., then `Γ̃_i0 u_0`, ...).
+//! The reach (`reach::linear`) bounds that order's rounding error (γ_{n+p}
+//! times the sum of magnitudes) and the distance from Φ̃ to every matrix of
+//! the enclosure, so every run of this simulator lies in its enclosure.
 
 use platoon_model::linear::{LinearSystem, Switching};
 use platoon_model::property::{AtomTrace, Evaluation, Property};

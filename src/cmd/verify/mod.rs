@@ -5,6 +5,7 @@
 
 mod files;
 mod json;
+mod linear;
 mod text;
 
 use files::*;
@@ -243,6 +244,10 @@ pub fn run(a: VerifyArgs) -> CliResult {
             ("--tube-plot", &a.tube_plot, true),
         ],
     )?;
+    let (name, text) = super::scenario_text(&a.scenario.scenario)?;
+    if platoon_model::linear::is_linear(&text) {
+        return linear::run(&a, &name, &text, t0);
+    }
     let model = load(&a.scenario, &[])?;
     let lib = library(&model, a.properties.as_deref())?;
     let props = properties(&a, &model, &lib)?;

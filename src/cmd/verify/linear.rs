@@ -1,0 +1,413 @@
+//! `platoon verify` on a `kind = "linear"` scenario (the ARCH-COMP platoon and
+//! other linear hybrid systems): the zonotope reach's verdict per property,
+//! the certified worst value of every atom, the counterexample replayed by the
+//! simulator (CSV with `--cex-csv`), text or JSON in verify's document shape.
+
+use super::{num, print_stdout, CliError, CliResult, VerifyArgs};
+use super::{EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED};
+use crate::cli::Format;
+use crate::cmd::outputs::written;
+use crate::cmd::parse_sets;
+use platoon_model::linear::{load_linear, LinearSystem};
+use platoon_model::property::{self, Property, StateScope};
+use platoon_model::PropertySource;
+use platoon_reach::linear::{verify_linear, LinearOptions, LinearReport, LinearRun};
+use platoon_reach::Outcome;
+use platoon_sim::export;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// Flags of `verify` that speak of parameter boxes or figures of the platoon.
+fn refuse_platoon_flags(a: &VerifyArgs) -> Result<(), CliError> {
+    let bad = [
+        ("--cex-plot", a.cex_plot.is_some()),
+        ("--tube-csv", a.tube_csv.is_some()),
+        ("--tube-plot", a.tube_plot.is_some()),
+    ];
+    if let Some((flag, _)) = bad.iter().find(|b| b.1) {
+        return Err(CliError::input(
+            format!("{flag} is for platoon scenarios; this one is a linear hybrid system"),
+            Some("use --cex-csv for the counterexample's trace".into()),
+        ));
+    }
+    Ok(())
+}
+
+/// Verifies every wanted property of a linear scenario (its text already read).
+pub(super) fn run(a: &VerifyArgs, name: &str, text: &str, t0: Instant) -> CliResult {
+    refuse_platoon_flags(a)?;
+    let sets = parse_sets(&a.scenario.set)?;
+    let sys = load_linear(name, text, &sets)?;
+    let props = properties(a, &sys)?;
+    let opts = LinearOptions::default();
+    let mut results = Vec::new();
+    for p in props {
+        let t = Instant::now();
+        let r = verify_linear(&sys, &p, &opts)
+            .map_err(|e| CliError::other(format!("cannot verify {}: {e}", sys.name)))?;
+        results.push((p, r, t.elapsed().as_secs_f64()));
+    }
+    let mut files = Vec::new();
+    cex_file(a, &sys, &results, &mut files)?;
+    let code = if results.iter().any(|r| r.1.outcome == Outcome::Refuted) {
+        EXIT_VIOLATED
+    } else if results.iter().any(|r| r.1.outcome == Outcome::Unknown) {
+        EXIT_UNKNOWN
+    } else {
+        EXIT_OK
+    };
+    let elapsed = t0.elapsed().as_secs_f64();
+    match a.format {
+        Format::Text => print_stdout(&report(&sys, &results, &files, elapsed))?,
+        Format::Json => {
+            let doc = document(&sys, &results, files, code, elapsed);
+            let s = serde_json::to_string_pretty(&doc).map_err(|e| CliError {
+                code: EXIT_FAILURE,
+                message: format!("cannot print the report: {e}"),
+                help: None,
+            })?;
+            print_stdout(&format!("{s}\n"))?;
+        }
+    }
+    Ok(code)
+}
+
+/// `--property` values (names or formulas over the states), else every property of the scenario.
+fn properties(a: &VerifyArgs, sys: &LinearSystem) -> Result<Vec<Property>, CliError> {
+    let mut lib: Vec<PropertySource> = sys.properties.clone();
+    if let Some(path) = &a.properties {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CliError::input(format!("{name}: cannot read: {e}"), None))?;
+        lib.extend(property::parse_property_file(&name, &text)?);
+    }
+    let wanted: Vec<String> = if a.property.is_empty() {
+        lib.iter().map(|p| p.name.clone()).collect()
+    } else {
+        a.property.clone()
+    };
+    if wanted.is_empty() {
+        return Err(CliError::input(
+            format!("{}: no property to verify", sys.name),
+            Some("give --property FORMULA over the states, or add a [[property]]".into()),
+        ));
+    }
+    let scope = StateScope {
+        names: &sys.states,
+        h: sys.h,
+        steps: sys.steps,
+    };
+    wanted
+        .iter()
+        .map(|w| {
+            let p = property::resolve_states(w, &scope, &lib)
+                .map_err(|e| CliError::input(format!("--property: {e}"), None))?;
+            super::super::refuse_cut_windows(&p)?;
+            Ok(p)
+        })
+        .collect()
+}
+
+fn cex_file(
+    a: &VerifyArgs,
+    sys: &LinearSystem,
+    results: &[(Property, LinearReport, f64)],
+    files: &mut Vec<FileDoc>,
+) -> Result<(), CliError> {
+    let Some(path) = &a.cex_csv else {
+        return Ok(());
+    };
+    let cex = results.iter().find_map(|r| r.1.counterexample.as_ref());
+    let (written_, note) = match cex {
+        Some(c) => {
+            let csv = c.trace.csv(sys);
+            written(export::write_atomic(path, csv.as_bytes()))?;
+            (true, None)
+        }
+        None => (
+            false,
+            Some("no property was refuted, so there is no counterexample".to_string()),
+        ),
+    };
+    files.push(FileDoc {
+        flag: "--cex-csv",
+        path: path.display().to_string(),
+        written: written_,
+        note,
+    });
+    Ok(())
+}
+
+// ---- documents ------------------------------------------------------------
+
+#[derive(Serialize)]
+struct FileDoc {
+    flag: &'static str,
+    path: String,
+    written: bool,
+    note: Option<String>,
+}
+
+#[derive(Serialize)]
+struct Document {
+    scenario: String,
+    source: String,
+    kind: &'static str,
+    semantics: String,
+    h: f64,
+    horizon: f64,
+    steps: usize,
+    domain: &'static str,
+    outcome: &'static str,
+    exit_code: i32,
+    results: Vec<ResultDoc>,
+    files: Vec<FileDoc>,
+    elapsed_ms: f64,
+}
+
+#[derive(Serialize)]
+struct ResultDoc {
+    property: String,
+    formula: String,
+    atoms: Vec<String>,
+    outcome: &'static str,
+    stop: &'static str,
+    reason: Option<String>,
+    margin: Option<f64>,
+    counterexample: Option<CexDoc>,
+    worst: Vec<WorstDoc>,
+    generators: usize,
+    elapsed_ms: f64,
+}
+
+/// The certified minimum of one atom's expression (without its constant) over every run and step.
+#[derive(Serialize)]
+struct WorstDoc {
+    atom: String,
+    expression: String,
+    /// Rigorous lower bound from the enclosure.
+    lower: f64,
+    /// The value a replayed run reaches.
+    achieved: f64,
+    width: f64,
+    certified_1e3: bool,
+    time: f64,
+}
+
+#[derive(Serialize)]
+struct CexDoc {
+    time: f64,
+    atom: String,
+    robustness: f64,
+    x0: Vec<f64>,
+    /// One per step: the input vector and the mode name.
+    inputs: Vec<Vec<f64>>,
+    modes: Vec<String>,
+}
+
+fn expression(sys: &LinearSystem, terms: &[(f64, usize)]) -> String {
+    let mut s = String::new();
+    for (k, &(c, i)) in terms.iter().enumerate() {
+        let sign = if c < 0.0 {
+            "-"
+        } else if k > 0 {
+            "+"
+        } else {
+            ""
+        };
+        let sep = if k > 0 { " " } else { "" };
+        let coef = if c.abs() == 1.0 {
+            String::new()
+        } else {
+            format!("{}*", num(c.abs()))
+        };
+        let _ = write!(
+            s,
+            "{sep}{sign}{}{coef}{}",
+            if k > 0 { " " } else { "" },
+            sys.states[i]
+        );
+    }
+    s
+}
+
+fn worst_docs(sys: &LinearSystem, p: &Property, r: &LinearReport) -> Vec<WorstDoc> {
+    r.worst
+        .iter()
+        .map(|w| {
+            let a = &p.atoms()[w.atom];
+            let (lower, achieved) = (w.lower - a.constant(), w.achieved - a.constant());
+            WorstDoc {
+                atom: a.text().to_string(),
+                expression: expression(sys, a.terms()),
+                lower,
+                achieved,
+                width: achieved - lower,
+                certified_1e3: achieved - lower <= 1e-3,
+                time: sys.time(w.step),
+            }
+        })
+        .collect()
+}
+
+fn cex_doc(sys: &LinearSystem, p: &Property, c: &LinearRun) -> CexDoc {
+    CexDoc {
+        time: sys.time(c.step),
+        atom: p.atoms()[c.atom].text().to_string(),
+        robustness: c.robustness,
+        x0: c.trace.states[0].clone(),
+        inputs: c.trace.inputs.clone(),
+        modes: c
+            .trace
+            .modes
+            .iter()
+            .map(|&m| sys.modes[m].name.clone())
+            .collect(),
+    }
+}
+
+fn result_doc(sys: &LinearSystem, p: &Property, r: &LinearReport, secs: f64) -> ResultDoc {
+    ResultDoc {
+        property: p.name().unwrap_or(p.text()).to_string(),
+        formula: p.text().to_string(),
+        atoms: p.atoms().iter().map(|a| a.text().to_string()).collect(),
+        outcome: r.outcome.name(),
+        stop: if r.outcome == Outcome::Unknown {
+            "undecided"
+        } else {
+            "decided"
+        },
+        reason: r.reason.clone(),
+        margin: r.margin,
+        counterexample: r.counterexample.as_ref().map(|c| cex_doc(sys, p, c)),
+        worst: worst_docs(sys, p, r),
+        generators: r.generators,
+        elapsed_ms: secs * 1e3,
+    }
+}
+
+fn document(
+    sys: &LinearSystem,
+    results: &[(Property, LinearReport, f64)],
+    files: Vec<FileDoc>,
+    code: i32,
+    elapsed: f64,
+) -> Document {
+    let outcome = match code {
+        EXIT_VIOLATED => Outcome::Refuted,
+        EXIT_UNKNOWN => Outcome::Unknown,
+        _ => Outcome::Proved,
+    };
+    Document {
+        scenario: sys.name.clone(),
+        source: sys.source.clone(),
+        kind: "linear",
+        semantics: sys.semantics_line(),
+        h: sys.h,
+        horizon: sys.horizon(),
+        steps: sys.steps,
+        domain: "zonotope",
+        outcome: outcome.name(),
+        exit_code: code,
+        results: results
+            .iter()
+            .map(|(p, r, s)| result_doc(sys, p, r, *s))
+            .collect(),
+        files,
+        elapsed_ms: elapsed * 1e3,
+    }
+}
+
+fn headline(sys: &LinearSystem, p: &Property, r: &LinearReport) -> String {
+    let name = p.name().unwrap_or(p.text());
+    match r.outcome {
+        Outcome::Proved => format!(
+            "PROVED   {name}: holds for every input sequence{}, certified margin {}",
+            switching_words(sys),
+            r.margin.map_or("-".into(), num)
+        ),
+        Outcome::Refuted => match &r.counterexample {
+            Some(c) => format!(
+                "REFUTED  {name}: {} fails at t = {} s on a run the simulator replays (robustness {})",
+                p.atoms()[c.atom].text(),
+                sys.time(c.step),
+                num(c.robustness)
+            ),
+            None => format!("REFUTED  {name}"),
+        },
+        Outcome::Unknown => format!(
+            "UNKNOWN  {name}: {}",
+            r.reason.as_deref().unwrap_or("undecided")
+        ),
+    }
+}
+
+fn switching_words(sys: &LinearSystem) -> &'static str {
+    match sys.switching {
+        platoon_model::linear::Switching::Fixed(_) => "",
+        platoon_model::linear::Switching::Any { .. } => " and every admissible switching",
+    }
+}
+
+fn report(
+    sys: &LinearSystem,
+    results: &[(Property, LinearReport, f64)],
+    files: &[FileDoc],
+    elapsed: f64,
+) -> String {
+    let mut o = String::new();
+    for (p, r, _) in results {
+        let _ = writeln!(o, "{}", headline(sys, p, r));
+    }
+    let _ = writeln!(o, "scenario   {} ({})", sys.name, sys.source);
+    let _ = writeln!(o, "semantics  {}", sys.semantics_line());
+    for (p, r, secs) in results {
+        let _ = writeln!(
+            o,
+            "property   {}: {} ({} generators at most, {:.1} ms)",
+            p.name().unwrap_or("formula"),
+            p.text(),
+            r.generators,
+            secs * 1e3
+        );
+        for w in worst_docs(sys, p, r) {
+            let cert = if w.certified_1e3 {
+                "certified to 1e-3"
+            } else {
+                "NOT certified to 1e-3"
+            };
+            let _ = writeln!(
+                o,
+                "  worst {:<10} in [{}, {}] (width {:.1e}, {cert}; bound attained near t = {} s)",
+                w.expression,
+                num(w.lower),
+                num(w.achieved),
+                w.width,
+                w.time
+            );
+        }
+        if let Some(c) = &r.counterexample {
+            let _ = writeln!(
+                o,
+                "  counterexample: x0 = {:?}, bang-bang inputs and modes in --cex-csv / --format json",
+                c.trace.states[0]
+            );
+        }
+    }
+    for f in files {
+        let what = if f.written { "written" } else { "not written" };
+        let _ = writeln!(
+            o,
+            "file       {} {} {what}{}",
+            f.flag,
+            f.path,
+            f.note
+                .as_ref()
+                .map(|n| format!(": {n}"))
+                .unwrap_or_default()
+        );
+    }
+    let _ = writeln!(o, "elapsed    {:.1} ms", elapsed * 1e3);
+    o
+}
