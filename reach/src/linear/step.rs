@@ -15,27 +15,27 @@ pub struct Steps {
     pub sim: LinearSim,
     phi_rad: Vec<Vec<f64>>,
     gamma_rad: Vec<Vec<f64>>,
-    u_mid: Vec<f64>,
-    u_rad: Vec<f64>,
+    pub(super) u_mid: Vec<f64>,
+    pub(super) u_rad: Vec<f64>,
     /// Per input, max |u| over its range.
-    u_abs: Vec<f64>,
-    any: Option<Relaxed>,
+    pub(super) u_abs: Vec<f64>,
+    pub(super) any: Option<Relaxed>,
 }
 
 /// Any-time switching as `Φ_σ = Φ̄ + s Δ + R_σ` with `s ∈ [-1, 1]` and `|R_σ| <= r_phi`
 /// (likewise Γ): Φ̄ and Δ are the half-sum and half-difference of the first
 /// and last modes' matrices; the other modes (if any) are residuals.
 #[derive(Clone, Debug)]
-struct Relaxed {
-    phi: Vec<f64>,
-    delta: Vec<f64>,
-    r_phi: Vec<f64>,
-    gamma: Vec<f64>,
-    dgamma: Vec<f64>,
-    r_gamma: Vec<f64>,
+pub(super) struct Relaxed {
+    pub(super) phi: Vec<f64>,
+    pub(super) delta: Vec<f64>,
+    pub(super) r_phi: Vec<f64>,
+    pub(super) gamma: Vec<f64>,
+    pub(super) dgamma: Vec<f64>,
+    pub(super) r_gamma: Vec<f64>,
     /// Entrywise max over the modes of |Φ̃_σ| and |Γ̃_σ| (the simulator's rounding).
-    abs_phi: Vec<f64>,
-    abs_gamma: Vec<f64>,
+    pub(super) abs_phi: Vec<f64>,
+    pub(super) abs_gamma: Vec<f64>,
 }
 
 impl Steps {
