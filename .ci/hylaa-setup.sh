@@ -10,5 +10,5 @@ start=$(date +%s)
 if ! "$PY" -c 'import hylaa, swiglpk, importlib.metadata as m; assert m.version("hylaa") == "2.0.2" and m.version("swiglpk") == "5.0.10"' 2>/dev/null; then
     PIP_ROOT_USER_ACTION=ignore "$PY" -m pip install --quiet --disable-pip-version-check "hylaa==2.0.2" "swiglpk==5.0.10"
 fi
-"$PY" -c 'import importlib.metadata as m; print(f"hylaa-setup: hylaa {m.version(\"hylaa\")}, swiglpk {m.version(\"swiglpk\")}")'
+"$PY" -c 'import importlib.metadata as m; print("hylaa-setup: hylaa", m.version("hylaa") + ", swiglpk", m.version("swiglpk"))'
 echo "hylaa-setup: done in $(( $(date +%s) - start )) s"

@@ -1,6 +1,8 @@
 //! Linear hybrid scenarios: the rigorous zero-order hold against an exact
 //! rational Taylor series, and located loading errors.
 
+// Matrices are indexed by (row, column): index loops say so best.
+#![allow(clippy::needless_range_loop)]
 use platoon_model::linear::{discretise, load_linear, Switching};
 use platoon_testkit::exact::{abs, inside, pow2, q, Q};
 

@@ -1,0 +1,123 @@
+//! `platoon verify` on the bundled ARCH-COMP platoon instances (linear hybrid
+//! scenarios): verdicts, exit codes, the JSON document, the worst spacing
+//! errors and the counterexample CSV.
+
+mod common;
+use common::*;
+
+/// (bundled name, verdict, exit code).
+const INSTANCES: [(&str, &str, i32); 4] = [
+    ("arch/plad01-bnd42", "PROVED", 0),
+    ("arch/plad01-bnd30", "PROVED", 0),
+    ("arch/plaa01-bnd42", "UNKNOWN", 5),
+    ("arch/plaa01-bnd50", "PROVED", 0),
+];
+
+#[test]
+fn every_bundled_instance_has_its_verdict_and_exit_code() {
+    for (name, verdict, code) in INSTANCES {
+        let o = platoon(&["verify", name]);
+        assert_eq!(o.code, code, "{name}: {}{}", o.stdout, o.stderr);
+        assert!(o.stdout.starts_with(verdict), "{name}: {}", o.stdout);
+        assert!(
+            o.stdout.contains("sampled time (step h = 0.1 s"),
+            "{}",
+            o.stdout
+        );
+        assert!(o.stdout.contains("exact zero-order hold"), "{}", o.stdout);
+        // The file path and the bundled name are the same instance.
+        let file = format!("specs/{name}.toml");
+        let f = platoon(&["verify", &file]);
+        assert_eq!(f.code, code);
+        assert_eq!(f.stdout.lines().next(), o.stdout.lines().next());
+    }
+}
+
+#[test]
+fn the_json_report_has_verify_s_shape_and_the_certified_worst() {
+    let o = platoon(&["verify", "arch/plad01-bnd30", "--format", "json"]);
+    assert_eq!(o.code, 0);
+    let j = json(&o);
+    assert_eq!(j["outcome"], "PROVED");
+    assert_eq!(j["exit_code"], 0);
+    assert_eq!(j["kind"], "linear");
+    assert_eq!(j["steps"], 200);
+    let r = &j["results"][0];
+    assert_eq!(r["property"], "bnd30");
+    assert_eq!(r["outcome"], "PROVED");
+    let w = &r["worst"][0];
+    assert_eq!(w["expression"], "e1");
+    let (lo, hi) = (
+        w["lower"].as_f64().unwrap(),
+        w["achieved"].as_f64().unwrap(),
+    );
+    assert!(
+        lo <= hi && hi - lo <= 1e-3 && (lo - -26.846215).abs() < 1e-5,
+        "{w}"
+    );
+    assert_eq!(w["certified_1e3"], true);
+    assert!((r["margin"].as_f64().unwrap() - 3.153785).abs() < 1e-5);
+}
+
+#[test]
+fn a_refuted_bound_writes_the_replayed_counterexample() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("cex.csv");
+    let o = platoon(&[
+        "verify",
+        "arch/plad01-bnd30",
+        "--property",
+        "always (e1 >= -26.8)",
+        "--cex-csv",
+        path_arg(&csv),
+    ]);
+    assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout
+            .starts_with("REFUTED  always (e1 >= -26.8): e1 >= -26.8 fails at t = 13.8 s"),
+        "{}",
+        o.stdout
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "time,mode,u,e1,de1,a1,e2,de2,a2,e3,de3,a3"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 201);
+    let e1: Vec<f64> = rows.iter().map(|r| r[3].parse().unwrap()).collect();
+    let min = e1.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(min < -26.8 && (min - -26.846215).abs() < 1e-5, "{min}");
+    assert_eq!(rows[0][1], "connected");
+    assert_eq!(rows[60][1], "disconnected");
+    assert!(
+        rows[..200].iter().all(|r| r[2] == "-9" || r[2] == "1"),
+        "bang-bang inputs"
+    );
+}
+
+#[test]
+fn the_step_is_settable_and_errors_are_located() {
+    let o = platoon(&["verify", "arch/plad01-bnd42", "--set", "h=0.02"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(o.stdout.contains("step h = 0.02 s") && o.stdout.contains("(1000 steps)"));
+    let o = platoon(&["verify", "arch/plad01-bnd42", "--set", "h=0.3"]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("not on the step grid"), "{}", o.stderr);
+    let o = platoon(&[
+        "verify",
+        "arch/plad01-bnd42",
+        "--property",
+        "always (x1 >= -42)",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("unknown signal `x1`"), "{}", o.stderr);
+    let o = platoon(&["verify", "arch/plad01-bnd42", "--tube-plot", "t.svg"]);
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("--tube-plot is for platoon scenarios"),
+        "{}",
+        o.stderr
+    );
+}
