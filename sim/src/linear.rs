@@ -8,7 +8,7 @@
 //! times the sum of magnitudes) and the distance from Φ̃ to every matrix of
 //! the enclosure, so every run of this simulator lies in its enclosure.
 
-use platoon_model::linear::{LinearSystem, Switching};
+use platoon_model::linear::{Discretised, LinearSystem, Switching};
 use platoon_model::property::{AtomTrace, Evaluation, Property};
 use std::fmt::Write as _;
 
@@ -51,7 +51,11 @@ pub struct LinearSim {
 
 impl LinearSim {
     pub fn new(sys: &LinearSystem) -> Self {
-        let d = sys.discretise();
+        Self::from_discretised(sys, &sys.discretise())
+    }
+
+    /// The midpoints of `d`, the system's own discretisation (computed once by a caller that also needs its radii).
+    pub fn from_discretised(sys: &LinearSystem, d: &[Discretised]) -> Self {
         LinearSim {
             n: sys.n(),
             p: sys.p(),

@@ -19,6 +19,7 @@ Install Hylaa first: bash .ci/hylaa-setup.sh
 """
 
 import argparse
+import math
 import multiprocessing as mp
 import sys
 import time
@@ -121,6 +122,10 @@ def run_hylaa(instance, step):
 
 
 def worker(instance, step, q):
+    import os
+    # GLPK prints to the C stdout: keep this script's stdout a clean CSV.
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
     try:
         q.put(run_hylaa(instance, step))
     except Exception as e:  # report, do not hide: the table says "error"
@@ -146,7 +151,8 @@ def main():
                 verdict, secs = "timeout", args.timeout
             else:
                 verdict, secs = q.get()
-            print(f"{inst},{step},hylaa-2.0.2,{verdict},{secs:.3f}", flush=True)
+            secs = "" if math.isnan(secs) else f"{secs:.3f}"
+            print(f"{inst},{step},hylaa-2.0.2,{verdict},{secs}", flush=True)
     return 0
 
 

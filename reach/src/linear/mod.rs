@@ -109,11 +109,12 @@ pub fn tube(
     let mut t = AtomTube::new(p);
     let mut most = 0;
     flowpipe(sys, steps, opts, |k, z| {
-        most = most.max(z.gens.len());
+        most = most.max(z.count());
+        let hull = z.hull_abs();
         let b: Vec<(f64, f64)> = p
             .atoms()
             .iter()
-            .map(|a| z.range(a.terms(), a.constant()))
+            .map(|a| z.range_with(a.terms(), a.constant(), &hull))
             .collect();
         if b.iter().any(|r| !r.0.is_finite() || !r.1.is_finite()) {
             return Err(LinearReachError::Diverged { step: k });
@@ -200,10 +201,20 @@ pub fn verify_linear(
             report.counterexample = Some(r);
         }
         r => {
-            let lower = tube_lower(&tube);
+            let at = verdict.target.map_or(String::new(), |t| {
+                format!(
+                    " (`{}` at t = {} s)",
+                    p.atoms()[t.atom].text(),
+                    sys.time(t.step)
+                )
+            });
+            let relaxed = match sys.switching {
+                Switching::Any { .. } => " (the modes relaxed to their convex combination)",
+                Switching::Fixed(_) => "",
+            };
             report.reason = Some(format!(
-                "the enclosure reaches {} below the bound (its lower bound of the atoms is {lower:.6}), and the worst run found keeps the property with robustness {}",
-                verdict.target.map_or("somewhere".to_string(), |t| format!("at step {}", t.step)),
+                "the enclosure{relaxed} reaches below the bound: its lower bound is {:.6}{at}, and the worst run found keeps the property with robustness {}",
+                tube_lower(&tube),
                 r.map_or("(none)".into(), |r| format!("{:.6}", r.robustness))
             ));
         }
@@ -250,7 +261,12 @@ fn worst_runs(
         let mut ks: Vec<usize> = (0..tube.len()).collect();
         ks.sort_by(|&i, &j| tube.bounds(a, i).0.total_cmp(&tube.bounds(a, j).0));
         let mut achieved = f64::INFINITY;
-        for &k in ks.iter().take(opts.goals_per_atom) {
+        // Fixed switching: the bound is attained (no relaxation), one goal per atom suffices.
+        let goals = match sys.switching {
+            Switching::Fixed(_) => 1,
+            Switching::Any { .. } => opts.goals_per_atom,
+        };
+        for &k in ks.iter().take(goals) {
             let goal = Goal {
                 terms: atom.terms().to_vec(),
                 step: k,

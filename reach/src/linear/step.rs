@@ -2,7 +2,7 @@
 //! (fixed switching), or any of the modes (any-time switching) by a convex
 //! relaxation with a fresh symbol per step.
 
-use super::zonotope::{abs_mat_vec, gamma, mat_vec, mid_rad, up, Zonotope};
+use super::zonotope::{abs_mat_vec, gamma, map_rows, mat_vec, mid_rad, up, Zonotope};
 use platoon_model::linear::LinearSystem;
 use platoon_sim::linear::LinearSim;
 
@@ -41,7 +41,7 @@ pub(super) struct Relaxed {
 impl Steps {
     pub fn new(sys: &LinearSystem) -> Self {
         let d = sys.discretise();
-        let sim = LinearSim::new(sys);
+        let sim = LinearSim::from_discretised(sys, &d);
         let (mut u_mid, mut u_rad, mut u_abs) = (vec![], vec![], vec![]);
         for r in &sys.inputs {
             let (c, rad) = mid_rad(r.lo, r.hi);
@@ -63,16 +63,13 @@ impl Steps {
         }
     }
 
-    /// The inputs' generators `Γ u_rad` (one per input) for Γ (n x p).
-    fn input_gens(&self, g: &[f64]) -> Vec<Vec<f64>> {
-        (0..self.p)
-            .filter(|&j| self.u_rad[j] > 0.0)
-            .map(|j| {
-                (0..self.n)
-                    .map(|i| g[i * self.p + j] * self.u_rad[j])
-                    .collect()
-            })
-            .collect()
+    /// Appends the inputs' generators `Γ u_rad` (one per input) for Γ (n x p).
+    fn input_gens(&self, g: &[f64], z: &mut Zonotope) {
+        for j in (0..self.p).filter(|&j| self.u_rad[j] > 0.0) {
+            for (i, row) in z.rows.iter_mut().enumerate() {
+                row.push(g[i * self.p + j] * self.u_rad[j]);
+            }
+        }
     }
 
     /// The error box of a step: `|M| E + extra`, plus the rounding of the
@@ -103,21 +100,21 @@ impl Steps {
         for (c, g) in center.iter_mut().zip(&gu) {
             *c += g;
         }
-        let mut gens: Vec<Vec<f64>> = z.gens.iter().map(|g| mat_vec(phi, g, self.n)).collect();
-        gens.extend(self.input_gens(gam));
+        let mut out = Zonotope {
+            n: self.n,
+            center,
+            rows: map_rows(phi, &z.rows),
+            err: Vec::new(),
+        };
+        self.input_gens(gam, &mut out);
         // The enclosure's width: (Φ - Φ̃) x and (Γ - Γ̃) u.
         let rb = abs_mat_vec(&self.phi_rad[m], &b, self.n);
         let ru = abs_mat_vec(&self.gamma_rad[m], &self.u_abs, self.n);
         let extra: Vec<f64> = rb.iter().zip(&ru).map(|(a, c)| up(a + c, 2)).collect();
         let abs_phi: Vec<f64> = phi.iter().map(|x| x.abs()).collect();
         let abs_gam: Vec<f64> = gam.iter().map(|x| x.abs()).collect();
-        let err = self.err(&abs_phi, &abs_gam, z, &b, &extra);
-        Zonotope {
-            n: self.n,
-            center,
-            gens,
-            err,
-        }
+        out.err = self.err(&abs_phi, &abs_gam, z, &b, &extra);
+        out
     }
 
     /// Every mode's step from every state of `z`, for every input (any-time
@@ -134,25 +131,28 @@ impl Steps {
         for (c, g) in center.iter_mut().zip(&gu) {
             *c += g;
         }
-        let mut gens: Vec<Vec<f64>> = z.gens.iter().map(|g| mat_vec(&r.phi, g, self.n)).collect();
-        gens.extend(self.input_gens(&r.gamma));
+        let mut out = Zonotope {
+            n: self.n,
+            center,
+            rows: map_rows(&r.phi, &z.rows),
+            err: Vec::new(),
+        };
+        self.input_gens(&r.gamma, &mut out);
         // s (Δ c + δΓ u_mid): exactly one symbol.
         let mut dc = mat_vec(&r.delta, &z.center, self.n);
         for (d, g) in dc.iter_mut().zip(mat_vec(&r.dgamma, &self.u_mid, self.n)) {
             *d += g;
         }
         // |s Δ G s'| <= Σ_j |Δ g_j|; |s δΓ u_rad t| <= |δΓ| u_rad; residuals R B + R_Γ U.
-        let mut bx = vec![0.0; self.n];
-        for g in &z.gens {
-            for (x, d) in bx.iter_mut().zip(mat_vec(&r.delta, g, self.n)) {
-                *x += d.abs();
-            }
-        }
+        let bx: Vec<f64> = map_rows(&r.delta, &z.rows)
+            .iter()
+            .map(|row| row.iter().map(|d| d.abs()).sum())
+            .collect();
         let du = abs_mat_vec(&r.dgamma, &self.u_rad, self.n);
         let de = abs_mat_vec(&r.delta, &z.err, self.n);
         let rb = abs_mat_vec(&r.r_phi, &b, self.n);
         let ru = abs_mat_vec(&r.r_gamma, &self.u_abs, self.n);
-        let k = z.gens.len() + self.n;
+        let k = z.count() + self.n;
         // Rounding of Δ c, Δ g_j (and of the sums above) are covered as the reach's own dot products.
         let abs_delta: Vec<f64> = r.delta.iter().map(|x| x.abs()).collect();
         let dround = abs_mat_vec(&abs_delta, &b, self.n);
@@ -163,12 +163,10 @@ impl Steps {
                 6,
             );
             if s > 0.0 {
-                let mut v = vec![0.0; self.n];
-                v[i] = s;
-                gens.push(v);
+                out.push_axis(i, s);
             }
         }
-        gens.push(dc);
+        out.push(&dc);
         let mut abs_bar: Vec<f64> = r.phi.iter().map(|x| x.abs()).collect();
         for (a, m) in abs_bar.iter_mut().zip(&r.abs_phi) {
             *a += m;
@@ -183,15 +181,10 @@ impl Steps {
         let me = abs_mat_vec(&abs_phi, &z.err, self.n);
         let mb = abs_mat_vec(&abs_bar, &b, self.n);
         let nu = abs_mat_vec(&abs_gbar, &self.u_abs, self.n);
-        let err = (0..self.n)
+        out.err = (0..self.n)
             .map(|i| up(me[i] + g * up(mb[i] + nu[i], 2), 3))
             .collect();
-        Zonotope {
-            n: self.n,
-            center,
-            gens,
-            err,
-        }
+        out
     }
 }
 

@@ -28,8 +28,9 @@ pub fn up(x: f64, ops: usize) -> f64 {
 pub struct Zonotope {
     pub n: usize,
     pub center: Vec<f64>,
-    /// Generators, each of length n.
-    pub gens: Vec<Vec<f64>>,
+    /// The generator matrix by rows: `rows[i][j]` is state i of generator j
+    /// (a step maps whole rows, `Φ̃ G` as n axpys over long rows).
+    pub rows: Vec<Vec<f64>>,
     /// Error radius per state.
     pub err: Vec<f64>,
 }
@@ -41,62 +42,99 @@ impl Zonotope {
         let mut z = Zonotope {
             n,
             center: vec![0.0; n],
-            gens: Vec::new(),
+            rows: vec![Vec::new(); n],
             err: vec![0.0; n],
         };
         for (i, &(lo, hi)) in b.iter().enumerate() {
             let (c, r) = if lo == hi { (lo, 0.0) } else { mid_rad(lo, hi) };
             z.center[i] = c;
             if r > 0.0 {
-                let mut g = vec![0.0; n];
-                g[i] = r;
-                z.gens.push(g);
+                z.push_axis(i, r);
             }
         }
         z
     }
 
+    /// How many generators.
+    pub fn count(&self) -> usize {
+        self.rows.first().map_or(0, Vec::len)
+    }
+
+    /// Appends `r e_i`.
+    pub fn push_axis(&mut self, i: usize, r: f64) {
+        for (k, row) in self.rows.iter_mut().enumerate() {
+            row.push(if k == i { r } else { 0.0 });
+        }
+    }
+
+    /// Appends the generator `g` (n numbers).
+    pub fn push(&mut self, g: &[f64]) {
+        for (row, x) in self.rows.iter_mut().zip(g) {
+            row.push(*x);
+        }
+    }
+
+    /// Per state, `Σ_j |g_j,i|` (not rounded).
+    fn abs_sums(&self) -> Vec<f64> {
+        self.rows
+            .iter()
+            .map(|r| r.iter().map(|x| x.abs()).sum())
+            .collect()
+    }
+
     /// Per state, an upper bound of `|x|` over the set.
     pub fn hull_abs(&self) -> Vec<f64> {
-        (0..self.n)
-            .map(|i| {
-                let s: f64 = self.gens.iter().map(|g| g[i].abs()).sum();
-                up(self.center[i].abs() + s + self.err[i], self.gens.len() + 2)
-            })
+        let m = self.count();
+        self.abs_sums()
+            .iter()
+            .enumerate()
+            .map(|(i, s)| up(self.center[i].abs() + s + self.err[i], m + 2))
             .collect()
     }
 
     /// Per state, the radius `Σ |g_i| + E_i` (rounded up).
     pub fn radius(&self) -> Vec<f64> {
-        (0..self.n)
-            .map(|i| {
-                let s: f64 = self.gens.iter().map(|g| g[i].abs()).sum();
-                up(s + self.err[i], self.gens.len() + 1)
-            })
+        let m = self.count();
+        self.abs_sums()
+            .iter()
+            .enumerate()
+            .map(|(i, s)| up(s + self.err[i], m + 1))
             .collect()
     }
 
     /// `[lo, hi]` of `Σ c_i x_i + c0` over the set (sound).
     pub fn range(&self, terms: &[(f64, usize)], c0: f64) -> (f64, f64) {
+        self.range_with(terms, c0, &self.hull_abs())
+    }
+
+    /// [`Zonotope::range`] given this set's [`Zonotope::hull_abs`].
+    pub fn range_with(&self, terms: &[(f64, usize)], c0: f64, hull: &[f64]) -> (f64, f64) {
         let mut mid = c0;
         for &(c, i) in terms {
             mid += c * self.center[i];
         }
-        let mut spread = 0.0;
-        for g in &self.gens {
-            let t: f64 = terms.iter().map(|&(c, i)| c * g[i]).sum();
-            spread += t.abs();
-        }
-        let hull = self.hull_abs();
+        let spread: f64 = match terms {
+            [(c, i)] => self.rows[*i].iter().map(|x| (c * x).abs()).sum(),
+            _ => {
+                let mut t = vec![0.0; self.count()];
+                for &(c, i) in terms {
+                    for (a, x) in t.iter_mut().zip(&self.rows[i]) {
+                        *a += c * x;
+                    }
+                }
+                t.iter().map(|x| x.abs()).sum()
+            }
+        };
         let mut mag = c0.abs();
         let mut e = 0.0;
         for &(c, i) in terms {
             mag += c.abs() * hull[i];
             e += c.abs() * self.err[i];
         }
-        let k = terms.len() + self.gens.len() + 4;
+        let m = self.count();
+        let k = terms.len() + m + 4;
         let slack = up(2.0 * gamma(k) * up(mag, k), 2);
-        let r = up(spread + e, self.gens.len() + terms.len()) + slack;
+        let r = up(spread + e, m + terms.len()) + slack;
         ((mid - r).next_down(), (mid + r).next_up())
     }
 
@@ -106,9 +144,7 @@ impl Zonotope {
     pub fn flush_err(&mut self) {
         for i in 0..self.n {
             if self.err[i] > 0.0 {
-                let mut g = vec![0.0; self.n];
-                g[i] = self.err[i];
-                self.gens.push(g);
+                self.push_axis(i, self.err[i]);
                 self.err[i] = 0.0;
             }
         }
@@ -117,27 +153,56 @@ impl Zonotope {
     /// Replaces the generators beyond `max` (the flattest, by ‖g‖₁ - ‖g‖∞) by their box:
     /// Girard's reduction, sound as a zonotope contains each of its generators' boxes.
     pub fn reduce(&mut self, max: usize) {
-        if self.gens.len() <= max || max < self.n {
+        let (n, m) = (self.n, self.count());
+        if m <= max || max < n {
             return;
         }
-        let keep = max - self.n;
-        let key = |g: &Vec<f64>| {
-            let l1: f64 = g.iter().map(|x| x.abs()).sum();
-            let li = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let keep = max - n;
+        let key = |j: usize| {
+            let l1: f64 = self.rows.iter().map(|r| r[j].abs()).sum();
+            let li = self.rows.iter().fold(0.0f64, |a, r| a.max(r[j].abs()));
             l1 - li
         };
-        self.gens.sort_by(|a, b| key(b).total_cmp(&key(a)));
-        let tail = self.gens.split_off(keep);
-        for i in 0..self.n {
-            let s: f64 = tail.iter().map(|g| g[i].abs()).sum();
-            let r = up(s, tail.len());
+        let mut order: Vec<usize> = (0..m).collect();
+        order.sort_by(|&a, &b| key(b).total_cmp(&key(a)));
+        let (kept, boxed) = order.split_at(keep);
+        let mut rows: Vec<Vec<f64>> = self
+            .rows
+            .iter()
+            .map(|r| kept.iter().map(|&j| r[j]).collect())
+            .collect();
+        for (i, row) in self.rows.iter().enumerate() {
+            let s: f64 = boxed.iter().map(|&j| row[j].abs()).sum();
+            let r = up(s, boxed.len());
             if r > 0.0 {
-                let mut g = vec![0.0; self.n];
-                g[i] = r;
-                self.gens.push(g);
+                for (k, out) in rows.iter_mut().enumerate() {
+                    out.push(if k == i { r } else { 0.0 });
+                }
             }
         }
+        self.rows = rows;
     }
+}
+
+/// `M G` by rows (M n x n row-major): row i is `Σ_l M[i, l] G_l`, accumulated
+/// in the order l = 0 .. n for every entry.
+pub fn map_rows(m: &[f64], rows: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = rows.len();
+    let len = rows.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|i| {
+            let mut out = vec![0.0; len];
+            for (l, row) in rows.iter().enumerate() {
+                let a = m[i * n + l];
+                if a != 0.0 {
+                    for (o, x) in out.iter_mut().zip(row) {
+                        *o += a * x;
+                    }
+                }
+            }
+            out
+        })
+        .collect()
 }
 
 /// `(c, r)` with `[lo, hi] ⊆ [c - r, c + r]`.

@@ -323,7 +323,8 @@ fn headline(sys: &LinearSystem, p: &Property, r: &LinearReport) -> String {
     let name = p.name().unwrap_or(p.text());
     match r.outcome {
         Outcome::Proved => format!(
-            "PROVED   {name}: holds for every input sequence{}, certified margin {}",
+            "PROVED   {name}: holds at every step (sampled time, h = {} s) for every input sequence{}, certified margin {}",
+            sys.h,
             switching_words(sys),
             r.margin.map_or("-".into(), num)
         ),

@@ -1,0 +1,66 @@
+//! The ARCH-COMP platoon (linear hybrid, sampled time): one `verify_linear`
+//! per instance and step, the whole verdict (rigorous discretisation, the
+//! zonotope flowpipe, the worst runs replayed by the simulator), as the CLI
+//! runs it. Hylaa 2.0.2 takes 0.56 to 0.86 s per PLAD01 specification at step
+//! 0.1 and 16 to 19 s at 0.02 on this machine (tools/hylaa/platoon_arch.py);
+//! the target is 100 times faster.
+//!
+//! `cargo bench -p platoon-reach --bench linear`
+
+use divan::black_box;
+use platoon_model::linear::{load_linear, LinearSystem};
+use platoon_model::property::{resolve_states, Property, StateScope};
+use platoon_reach::linear::{verify_linear, LinearOptions};
+
+fn main() {
+    divan::main();
+}
+
+const SPECS: [(&str, &str); 4] = [
+    (
+        "plad01-bnd42",
+        include_str!("../../specs/arch/plad01-bnd42.toml"),
+    ),
+    (
+        "plad01-bnd30",
+        include_str!("../../specs/arch/plad01-bnd30.toml"),
+    ),
+    (
+        "plaa01-bnd42",
+        include_str!("../../specs/arch/plaa01-bnd42.toml"),
+    ),
+    (
+        "plaa01-bnd50",
+        include_str!("../../specs/arch/plaa01-bnd50.toml"),
+    ),
+];
+
+fn instance(name: &str, h: &str) -> (LinearSystem, Property) {
+    let text = SPECS.iter().find(|s| s.0 == name).unwrap().1;
+    let sys = load_linear(name, text, &[("h".into(), h.into())]).unwrap();
+    let scope = StateScope {
+        names: &sys.states,
+        h: sys.h,
+        steps: sys.steps,
+    };
+    let p = resolve_states(&sys.properties[0].name, &scope, &sys.properties).unwrap();
+    (sys, p)
+}
+
+#[divan::bench(args = ["plad01-bnd42", "plad01-bnd30"], sample_count = 20)]
+fn plad01_h_0_1(b: divan::Bencher, name: &str) {
+    let (sys, p) = instance(name, "0.1");
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+}
+
+#[divan::bench(args = ["plad01-bnd42", "plad01-bnd30"], sample_count = 5)]
+fn plad01_h_0_02(b: divan::Bencher, name: &str) {
+    let (sys, p) = instance(name, "0.02");
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+}
+
+#[divan::bench(args = ["plaa01-bnd42", "plaa01-bnd50"], sample_count = 3)]
+fn plaa01_h_0_1(b: divan::Bencher, name: &str) {
+    let (sys, p) = instance(name, "0.1");
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+}
