@@ -3,6 +3,7 @@
 
 pub mod batch;
 pub mod export;
+pub mod linear;
 pub mod maestro;
 pub mod metrics;
 pub mod plot;
