@@ -409,6 +409,15 @@ fn follower_parameters(m: &Model, i: usize, p: &mut Map<String, Json>) -> Result
 /// Each attack's parameters (a constant value only: the attack FMU adds one).
 fn attack_parameters(m: &Model, p: &mut Map<String, Json>) -> Result<(), Error> {
     for a in &m.attacks {
+        if a.ramp.is_some() {
+            return Err(Error::new(
+                format!(
+                    "{} is a ramp; the attack FMU adds one constant value",
+                    a.name
+                ),
+                Some("export the whole scenario as one FMU with `platoon fmu platoon`".into()),
+            ));
+        }
         let k = format!("{{Attack}}.{}", instance_name(&a.name));
         let value = match &a.value {
             AttackValue::Const(v) => point(*v, &format!("{}.value", a.name))?,

@@ -244,6 +244,26 @@ pub struct AttackUnit {
     /// For a point `attack_time`.
     pub schedule: Option<Arc<Schedule>>,
     pub value: AttackValue,
+    /// A drift: the value is a rate, the offset grows with the time since the
+    /// first active step (see [`Ramp`]).
+    pub ramp: Option<Ramp>,
+}
+
+/// A slow drift (an attack meant to slip past detectors): at active step k
+/// the offset is clamp(value (k - k0) h, -cap, cap), k0 the first active step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ramp {
+    /// Largest |offset| (infinite: no cap).
+    pub cap: f64,
+}
+
+impl Ramp {
+    /// The offset at step `k` of a rate `rate`, `first` the first active step.
+    #[inline(always)]
+    pub fn offset<D: crate::Domain>(&self, rate: D, k: usize, first: usize, h: f64) -> D {
+        let elapsed = k.saturating_sub(first) as f64 * h;
+        rate.scale(elapsed).clamp(-self.cap, self.cap)
+    }
 }
 
 /// When a platoon counts as broken (model.md), and what `platoon-intact` checks.
@@ -665,8 +685,13 @@ impl Model {
             .attacks
             .iter()
             .map(|a| {
+                let ramp = match a.ramp {
+                    Some(r) if r.cap.is_finite() => format!(" ramp (value = rate, cap {})", r.cap),
+                    Some(_) => " ramp (value = rate)".to_string(),
+                    None => String::new(),
+                };
                 format!(
-                    "{} {} {}",
+                    "{} {} {}{ramp}",
                     a.name,
                     a.timing.kind.name(),
                     a.timing.semantics.name()

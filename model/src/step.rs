@@ -96,8 +96,15 @@ fn attack_output<D: Domain, R: Drive<D>>(
     from: &[D],
     drive: &mut R,
 ) -> D {
-    let input = &from[m.attacks[j].input as usize];
-    let value = drive.active(j, k).then(|| drive.attack_value(j, k));
+    let a = &m.attacks[j];
+    let input = &from[a.input as usize];
+    let value = drive.active(j, k).then(|| {
+        let v = drive.attack_value(j, k);
+        match (&a.ramp, &a.schedule) {
+            (Some(r), Some(s)) => r.offset(v, k, s.first_active().unwrap_or(k), m.h),
+            _ => v,
+        }
+    });
     alter(input, value)
 }
 

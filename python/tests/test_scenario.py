@@ -24,8 +24,8 @@ def test_a_bundled_scenario_loads_with_its_fields():
 
 def test_specs_lists_every_bundled_scenario(cli):
     names = [n for n, _ in platoon.specs()]
-    assert len(names) == 21
-    assert "paper/nominal" in names and SPEED in names
+    assert len(names) == len(set(names)) >= 21
+    assert "paper/nominal" in names and SPEED in names and "plexe/ploeg" in names
     code, out, _ = cli("specs")
     assert code == 0
     assert [line.split()[0] for line in out.splitlines()] == names

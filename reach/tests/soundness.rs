@@ -180,6 +180,8 @@ struct AttackDraw {
     period_steps: usize,
     window: f64,
     value: (f64, f64, u8),
+    /// A ramp (the value is a rate), with a cap or none.
+    ramp: Option<Option<f64>>,
 }
 
 fn attack_draw() -> impl Strategy<Value = AttackDraw> {
@@ -192,17 +194,21 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
         1usize..20,
         0.0f64..1.0,
         (-1.0f64..1.0, 0.0f64..1.0, 0u8..4),
+        prop_oneof![3 => Just(None), 1 => proptest::option::of(0.1f64..2.0).prop_map(Some)],
     )
         .prop_map(
-            |(conn, kind, listing, start, start_range, period_steps, window, value)| AttackDraw {
-                conn,
-                kind,
-                listing,
-                start,
-                start_range,
-                period_steps,
-                window,
-                value,
+            |(conn, kind, listing, start, start_range, period_steps, window, value, ramp)| {
+                AttackDraw {
+                    ramp,
+                    conn,
+                    kind,
+                    listing,
+                    start,
+                    start_range,
+                    period_steps,
+                    window,
+                    value,
+                }
             },
         )
 }
@@ -396,6 +402,12 @@ fn attacks_text(
         );
         if kind == "periodic" {
             t += &format!("period = {}\n", typed(a.period_steps, h));
+        }
+        if let (Some(cap), 0..=2) = (a.ramp, form) {
+            t += "shape = \"ramp\"\n";
+            if let Some(c) = cap {
+                t += &format!("cap = {}\n", c * scale);
+            }
         }
         if kind == "window" {
             let end =

@@ -4,12 +4,12 @@
 
 use super::ctx::{check_param, on_grid, Ctx, Num};
 use super::grid::Grid;
-use super::raw::{RawAttack, RawValue};
+use super::raw::{RawAttack, RawValue, Shape};
 use super::wiring::{Names, Wires};
 use super::{MAX_ATTACKS, MAX_ATTACK_STEPS, S};
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
 use crate::error::ScenarioError;
-use crate::model::{AttackUnit, AttackValue, InPort, Layout, Param};
+use crate::model::{AttackUnit, AttackValue, InPort, Layout, Param, Ramp};
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -113,6 +113,7 @@ fn compile_attack(
     let period = attack_period(c, &t, grid)?;
     let end = attack_end(c, &t, grid, at)?;
     let value = attack_value(c, &t)?;
+    let ramp = attack_ramp(c, &t, &value)?;
     let (from, to) = reroute(c, &t, j, names, layout, wires)?;
     let timing = Timing {
         kind,
@@ -132,7 +133,42 @@ fn compile_attack(
         attack_time: at,
         schedule,
         value,
+        ramp,
     })
+}
+
+/// `shape = "ramp"` (with its `cap`): the value is a rate of drift.
+fn attack_ramp(c: &Ctx, t: &Table, value: &AttackValue) -> Result<Option<Ramp>, ScenarioError> {
+    let ra = t.raw;
+    let field = |f: &str| format!("{}.{f}", t.name);
+    let shape = c.choice(&ra.shape, &field("shape"), Shape::Offset)?;
+    if shape == Shape::Offset {
+        if let Some(cap) = &ra.cap {
+            return Err(c.err(
+                cap.span(),
+                &field("cap"),
+                "`cap` bounds a ramp's offset; this attack adds its value",
+                Some(
+                    "add shape = \"ramp\" (the value is then a rate per second), or drop cap"
+                        .to_string(),
+                ),
+            ));
+        }
+        return Ok(None);
+    }
+    if let (AttackValue::EachStep(..), Some(v)) = (value, &ra.value) {
+        return Err(c.err(
+            v.span(),
+            &field("value"),
+            "a ramp's value is one rate (a number or an interval), not a value per step",
+            Some("write value = 0.5 or value = [0, 0.5]".to_string()),
+        ));
+    }
+    let cap = match &ra.cap {
+        None => f64::INFINITY,
+        Some(v) => c.positive(v, &field("cap"))?,
+    };
+    Ok(Some(Ramp { cap }))
 }
 
 /// The attack's `name`, checked, or the first free `attackN` from its position.

@@ -245,6 +245,17 @@ pub(super) struct RawAttack {
     pub(super) period: Option<S<f64>>,
     pub(super) end: Option<S<f64>>,
     pub(super) value: Option<S<RawValue>>,
+    /// `offset` (the value is added) or `ramp` (the value is a rate).
+    pub(super) shape: Option<S<String>>,
+    /// A ramp's largest |offset|.
+    pub(super) cap: Option<S<f64>>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum Shape {
+    Offset,
+    Ramp,
 }
 
 #[derive(Debug, Deserialize)]
