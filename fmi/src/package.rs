@@ -409,11 +409,12 @@ fn follower_parameters(m: &Model, i: usize, p: &mut Map<String, Json>) -> Result
 /// Each attack's parameters (a constant value only: the attack FMU adds one).
 fn attack_parameters(m: &Model, p: &mut Map<String, Json>) -> Result<(), Error> {
     for a in &m.attacks {
-        if a.ramp.is_some() {
+        if a.shape != platoon_model::AttackShape::Offset {
             return Err(Error::new(
                 format!(
-                    "{} is a ramp; the attack FMU adds one constant value",
-                    a.name
+                    "{} is a {}; the attack FMU adds one constant value",
+                    a.name,
+                    a.shape.name()
                 ),
                 Some("export the whole scenario as one FMU with `platoon fmu platoon`".into()),
             ));

@@ -244,9 +244,30 @@ pub struct AttackUnit {
     /// For a point `attack_time`.
     pub schedule: Option<Arc<Schedule>>,
     pub value: AttackValue,
-    /// A drift: the value is a rate, the offset grows with the time since the
-    /// first active step (see [`Ramp`]).
-    pub ramp: Option<Ramp>,
+    /// What the attack does to the link while active.
+    pub shape: AttackShape,
+}
+
+/// What an attack does to its link while active.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum AttackShape {
+    /// Adds its value (the paper's attacks).
+    Offset,
+    /// Adds a drift: the value is a rate (see [`Ramp`]).
+    Ramp(Ramp),
+    /// Jams the link (denial of service): nothing is delivered, the receiver
+    /// holds the last value it got; the value is unused.
+    Jam,
+}
+
+impl AttackShape {
+    pub fn name(self) -> &'static str {
+        match self {
+            AttackShape::Offset => "offset",
+            AttackShape::Ramp(_) => "ramp",
+            AttackShape::Jam => "jam",
+        }
+    }
 }
 
 /// A slow drift (an attack meant to slip past detectors): at active step k
@@ -685,10 +706,13 @@ impl Model {
             .attacks
             .iter()
             .map(|a| {
-                let ramp = match a.ramp {
-                    Some(r) if r.cap.is_finite() => format!(" ramp (value = rate, cap {})", r.cap),
-                    Some(_) => " ramp (value = rate)".to_string(),
-                    None => String::new(),
+                let ramp = match a.shape {
+                    AttackShape::Ramp(r) if r.cap.is_finite() => {
+                        format!(" ramp (value = rate, cap {})", r.cap)
+                    }
+                    AttackShape::Ramp(_) => " ramp (value = rate)".to_string(),
+                    AttackShape::Jam => " jam (holds the last delivered value)".to_string(),
+                    AttackShape::Offset => String::new(),
                 };
                 format!(
                     "{} {} {}{ramp}",

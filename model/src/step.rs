@@ -7,7 +7,7 @@
 pub use crate::control::cacc_law;
 use crate::control::{law_output, Fallback, Own};
 use crate::domain::Domain;
-use crate::model::{Algebraic, Integrator, Layout, Master, Model};
+use crate::model::{Algebraic, AttackShape, Integrator, Layout, Master, Model};
 use crate::vehicle::{plexe_move, Engine, Moved};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.
@@ -88,34 +88,51 @@ fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
     law_output(&law, m.precision, m.h, m.vehicle_length(i), inp, own)
 }
 
+/// Attack `j`'s output at step `k` from its input in `from`; `held` is its
+/// own previous output (what a jammed receiver keeps; none at step 0).
 #[inline(always)]
 fn attack_output<D: Domain, R: Drive<D>>(
     m: &Model,
     j: usize,
     k: usize,
     from: &[D],
+    held: Option<&D>,
     drive: &mut R,
 ) -> D {
     let a = &m.attacks[j];
     let input = &from[a.input as usize];
-    let value = drive.active(j, k).then(|| {
-        let v = drive.attack_value(j, k);
-        match (&a.ramp, &a.schedule) {
-            (Some(r), Some(s)) => r.offset(v, k, s.first_active().unwrap_or(k), m.h),
-            _ => v,
+    if !drive.active(j, k) {
+        return input.clone();
+    }
+    match a.shape {
+        AttackShape::Jam => held.unwrap_or(input).clone(),
+        AttackShape::Offset => alter(input, Some(drive.attack_value(j, k))),
+        AttackShape::Ramp(r) => {
+            let first = a.schedule.as_ref().and_then(|s| s.first_active());
+            let v = r.offset(drive.attack_value(j, k), k, first.unwrap_or(k), m.h);
+            alter(input, Some(v))
         }
-    });
-    alter(input, value)
+    }
 }
 
 /// Evaluates the algebraic units (controllers, attacks) at step `k` in place,
 /// in dependency order: the synchronous master.
-fn algebraic<D: Domain, R: Drive<D>>(m: &Model, k: usize, o: &mut [D], drive: &mut R) {
+/// `prev` holds the previous step's outputs (none at step 0).
+fn algebraic<D: Domain, R: Drive<D>>(
+    m: &Model,
+    k: usize,
+    prev: Option<&[D]>,
+    o: &mut [D],
+    drive: &mut R,
+) {
     let l = m.layout;
     for &u in &m.order {
         match u {
             Algebraic::Cacc(i) => o[l.accdes(i)] = cacc_output(m, i, k, o),
-            Algebraic::Attack(j) => o[l.attack(j)] = attack_output(m, j, k, o, drive),
+            Algebraic::Attack(j) => {
+                let held = prev.map(|p| &p[l.attack(j)]);
+                o[l.attack(j)] = attack_output(m, j, k, o, held, drive)
+            }
         }
     }
 }
@@ -140,7 +157,7 @@ pub fn initial<D: Domain, R: Drive<D>>(m: &Model, inst: &Instance<D>, drive: &mu
         }
     }
     if m.master == Master::Synchronous {
-        algebraic(m, 0, &mut o, drive);
+        algebraic(m, 0, None, &mut o, drive);
     }
     o
 }
@@ -166,10 +183,10 @@ pub fn step<D: Domain, R: Drive<D>>(
                 next[l.accdes(i)] = cacc_output(m, i, k + 1, cur);
             }
             for j in 0..m.attacks.len() {
-                next[l.attack(j)] = attack_output(m, j, k, cur, drive);
+                next[l.attack(j)] = attack_output(m, j, k, cur, Some(&cur[l.attack(j)]), drive);
             }
         }
-        Master::Synchronous => algebraic(m, k + 1, next, drive),
+        Master::Synchronous => algebraic(m, k + 1, Some(cur), next, drive),
     }
 }
 

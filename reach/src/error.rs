@@ -22,6 +22,8 @@ pub enum ReachError {
     NeverActive(String),
     #[error("{0}: a replayed sequence of values has no threshold; give `value` as a number or {{ each_step = [lo, hi] }}")]
     SequenceValue(String),
+    #[error("{0} is a jam: it has no value to search; its threshold is over its duration (verify a window: kind = \"window\", end = ...)")]
+    JamHasNoValue(String),
     #[error("eps must be a positive number, found {0}")]
     BadEps(f64),
     #[error("the search maximum must be a positive number, found {0}")]

@@ -283,6 +283,9 @@ impl<'a, S: Spec> Search<'a, S> {
         if a.timing.kind == AttackKind::None {
             return Err(ReachError::NeverActive(a.name.clone()));
         }
+        if a.shape == platoon_model::AttackShape::Jam {
+            return Err(ReachError::JamHasNoValue(a.name.clone()));
+        }
         // A constant value, or an each-step attacker: the bound of what it may choose at every step.
         let (lo, hi, each_step) = match &a.value {
             AttackValue::Const(p) => (p.lo(), p.hi(), false),

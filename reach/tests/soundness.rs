@@ -15,7 +15,8 @@
 //! Plexe's vehicles (engine lag, SUMO's clamps) with a law per car (Rajamani,
 //! ACC with and without its cruise control, Plexe's CACC, PLOEG, flatbed),
 //! own engines, initial accelerations, the three topologies, and cars that
-//! fall back to ACC at a time.
+//! fall back to ACC at a time; ramps (capped or not) and jams (the receiver
+//! holds the last delivered value) among the attacks.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
@@ -182,6 +183,8 @@ struct AttackDraw {
     value: (f64, f64, u8),
     /// A ramp (the value is a rate), with a cap or none.
     ramp: Option<Option<f64>>,
+    /// A jam (denial of service) instead of an offset.
+    jam: bool,
 }
 
 fn attack_draw() -> impl Strategy<Value = AttackDraw> {
@@ -194,12 +197,26 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
         1usize..20,
         0.0f64..1.0,
         (-1.0f64..1.0, 0.0f64..1.0, 0u8..4),
-        prop_oneof![3 => Just(None), 1 => proptest::option::of(0.1f64..2.0).prop_map(Some)],
+        (
+            prop_oneof![3 => Just(None), 1 => proptest::option::of(0.1f64..2.0).prop_map(Some)],
+            proptest::bool::weighted(0.25),
+        ),
     )
         .prop_map(
-            |(conn, kind, listing, start, start_range, period_steps, window, value, ramp)| {
+            |(
+                conn,
+                kind,
+                listing,
+                start,
+                start_range,
+                period_steps,
+                window,
+                value,
+                (ramp, jam),
+            )| {
                 AttackDraw {
                     ramp,
+                    jam,
                     conn,
                     kind,
                     listing,
@@ -408,6 +425,9 @@ fn attacks_text(
             if let Some(c) = cap {
                 t += &format!("cap = {}\n", c * scale);
             }
+        } else if a.jam && form == 0 {
+            // A jam holds the last delivered value: it has no value.
+            t = t.replacen(&format!("value = {value}\n"), "shape = \"jam\"\n", 1);
         }
         if kind == "window" {
             let end =
@@ -625,6 +645,7 @@ fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
     let (m, spec) = load(case)?;
     let Some(j) = m.attacks.iter().position(|a| {
         a.timing.kind != platoon_model::AttackKind::None
+            && a.shape != platoon_model::AttackShape::Jam
             && !matches!(a.value, AttackValue::Sequence(_))
     }) else {
         return Ok(());

@@ -9,7 +9,7 @@ use super::wiring::{Names, Wires};
 use super::{MAX_ATTACKS, MAX_ATTACK_STEPS, S};
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
 use crate::error::ScenarioError;
-use crate::model::{AttackUnit, AttackValue, InPort, Layout, Param, Ramp};
+use crate::model::{AttackShape, AttackUnit, AttackValue, InPort, Layout, Param, Ramp};
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -113,7 +113,7 @@ fn compile_attack(
     let period = attack_period(c, &t, grid)?;
     let end = attack_end(c, &t, grid, at)?;
     let value = attack_value(c, &t)?;
-    let ramp = attack_ramp(c, &t, &value)?;
+    let shape = attack_shape(c, &t, &value)?;
     let (from, to) = reroute(c, &t, j, names, layout, wires)?;
     let timing = Timing {
         kind,
@@ -133,16 +133,17 @@ fn compile_attack(
         attack_time: at,
         schedule,
         value,
-        ramp,
+        shape,
     })
 }
 
-/// `shape = "ramp"` (with its `cap`): the value is a rate of drift.
-fn attack_ramp(c: &Ctx, t: &Table, value: &AttackValue) -> Result<Option<Ramp>, ScenarioError> {
+/// `shape`: an offset (the default), a ramp (with its `cap`: the value is a
+/// rate of drift), or a jam (no value).
+fn attack_shape(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, ScenarioError> {
     let ra = t.raw;
     let field = |f: &str| format!("{}.{f}", t.name);
     let shape = c.choice(&ra.shape, &field("shape"), Shape::Offset)?;
-    if shape == Shape::Offset {
+    if shape != Shape::Ramp {
         if let Some(cap) = &ra.cap {
             return Err(c.err(
                 cap.span(),
@@ -154,7 +155,25 @@ fn attack_ramp(c: &Ctx, t: &Table, value: &AttackValue) -> Result<Option<Ramp>, 
                 ),
             ));
         }
-        return Ok(None);
+    }
+    match shape {
+        Shape::Offset => return Ok(AttackShape::Offset),
+        Shape::Jam => {
+            let none = matches!(value, AttackValue::Const(Param::Point(x)) if *x == 0.0);
+            if let Some(v) = ra.value.as_ref().filter(|_| !none) {
+                return Err(c.err(
+                    v.span(),
+                    &field("value"),
+                    "a jam delivers nothing, so it has no value",
+                    Some(
+                        "drop value (while active the receiver holds the last value it got)"
+                            .to_string(),
+                    ),
+                ));
+            }
+            return Ok(AttackShape::Jam);
+        }
+        Shape::Ramp => {}
     }
     if let (AttackValue::EachStep(..), Some(v)) = (value, &ra.value) {
         return Err(c.err(
@@ -168,7 +187,7 @@ fn attack_ramp(c: &Ctx, t: &Table, value: &AttackValue) -> Result<Option<Ramp>, 
         None => f64::INFINITY,
         Some(v) => c.positive(v, &field("cap"))?,
     };
-    Ok(Some(Ramp { cap }))
+    Ok(AttackShape::Ramp(Ramp { cap }))
 }
 
 /// The attack's `name`, checked, or the first free `attackN` from its position.
@@ -372,7 +391,12 @@ fn attack_value(c: &Ctx, t: &Table) -> Result<AttackValue, ScenarioError> {
                 AttackValue::EachStep(*lo, *hi)
             }
         },
-        None if kind == AttackKind::None => AttackValue::Const(Param::Point(0.0)),
+        // A jam has no value (its shape is checked by `attack_shape`).
+        None if kind == AttackKind::None
+            || ra.shape.as_ref().is_some_and(|s| s.get_ref() == "jam") =>
+        {
+            AttackValue::Const(Param::Point(0.0))
+        }
         None => {
             return Err(c.err(
                 span.clone(),

@@ -256,6 +256,7 @@ pub(super) struct RawAttack {
 pub(super) enum Shape {
     Offset,
     Ramp,
+    Jam,
 }
 
 #[derive(Debug, Deserialize)]

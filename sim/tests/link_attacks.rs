@@ -1,0 +1,105 @@
+//! Attacks on a link beyond offsets: a ramp (the offset grows at `value` per
+//! second from the first active step, capped at `cap`) and a jam (nothing is
+//! delivered while active: the receiver holds the last value it got).
+
+fn ramp_trace(sets: &[(&str, &str)]) -> (platoon_model::Model, platoon_sim::Trace) {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../specs/paper/speed-plus-permanent.toml"
+    ))
+    .unwrap();
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let m = platoon_model::load("ramp", &text, &sets).expect("loads");
+    let (t, _) = platoon_sim::record(&m, false).expect("runs");
+    (m, t)
+}
+
+#[test]
+fn the_offset_grows_at_the_rate_and_stops_at_the_cap() {
+    let (m, t) = ramp_trace(&[
+        ("attack1.shape", "\"ramp\""),
+        ("attack1.value", "0.5"),
+        ("attack1.cap", "2"),
+    ]);
+    let first = m.attacks[0]
+        .schedule
+        .as_ref()
+        .unwrap()
+        .first_active()
+        .unwrap();
+    let out = t.column("attack1.output").unwrap();
+    let input = t.column("leader.v").unwrap();
+    // Jacobi: the attack unit's output at k + 1 is its input at k, altered at step k.
+    let offset = |k: usize| out[k + 1] - input[k];
+    assert_eq!(offset(first - 1), 0.0);
+    assert_eq!(offset(first), 0.0, "no drift yet at the first active step");
+    assert!(
+        (offset(first + 10) - 0.5).abs() < 1e-12,
+        "{}",
+        offset(first + 10)
+    );
+    assert!(
+        (offset(first + 30) - 1.5).abs() < 1e-12,
+        "{}",
+        offset(first + 30)
+    );
+    assert!(
+        (offset(first + 100) - 2.0).abs() < 1e-12,
+        "capped: {}",
+        offset(first + 100)
+    );
+    assert!(m.semantics_line().contains("ramp (value = rate, cap 2)"));
+}
+
+#[test]
+fn a_cap_without_a_ramp_and_a_ramp_per_step_are_refused() {
+    let text = include_str!("../../specs/paper/speed-plus-permanent.toml");
+    let e = platoon_model::load("r", text, &[("attack1.cap".into(), "2".into())]).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("attack1.cap"));
+    let sets = [
+        ("attack1.shape".to_string(), "\"ramp\"".to_string()),
+        (
+            "attack1.value".to_string(),
+            "{ each_step = [0, 1] }".to_string(),
+        ),
+    ];
+    let e = platoon_model::load("r", text, &sets).unwrap_err();
+    assert!(e.message.contains("one rate"), "{e}");
+}
+
+#[test]
+fn a_jam_holds_the_last_delivered_value_on_both_masters() {
+    for master in ["\"jacobi\"", "\"synchronous\""] {
+        let (m, t) = ramp_trace(&[
+            ("master", master),
+            ("attack1.shape", "\"jam\""),
+            ("attack1.value", "0"),
+            ("attack1.kind", "\"window\""),
+            ("attack1.end", "20"),
+        ]);
+        let s = m.attacks[0].schedule.clone().unwrap();
+        let out = t.column("attack1.output").unwrap();
+        let input = t.column("leader.v").unwrap();
+        let jacobi = master.contains("jacobi");
+        let mut held = 0;
+        for k in 1..out.len() - 1 {
+            // Jacobi: output k + 1 from step k; synchronous: output k from step k.
+            let (o, i, prev) = if jacobi {
+                (out[k + 1], input[k], out[k])
+            } else {
+                (out[k], input[k], out[k - 1])
+            };
+            if s.active(k) {
+                assert_eq!(o.to_bits(), prev.to_bits(), "{master}: held at step {k}");
+                held += 1;
+            } else {
+                assert_eq!(o.to_bits(), i.to_bits(), "{master}: delivered at step {k}");
+            }
+        }
+        assert!(held >= 99, "{master}: jammed for 10 s, {held} steps");
+        assert!(m.semantics_line().contains("jam"));
+    }
+}
