@@ -252,3 +252,39 @@ fn paper_keeps_one_folder_per_semantics_and_does_not_replace_another_study() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(master("paper-results-synchronous").starts_with("master jacobi"));
 }
+
+#[test]
+fn a_jam_has_a_certified_duration_and_a_ramp_a_certified_rate() {
+    let o = platoon(&[
+        "threshold",
+        "paper/position-plus-permanent",
+        "--set",
+        "attack1.shape=\"jam\"",
+        "--set",
+        "attack1.value=0",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout.starts_with(
+            "CERTIFIED threshold of attack1's jam duration (s): between 10.800000 and 10.900000"
+        ),
+        "{}",
+        o.stdout
+    );
+    assert!(o.stdout.contains("every jam duration (s) in [0, 10.8]"), "{}", o.stdout);
+    assert!(o.stdout.contains("car3 hit car2"), "{}", o.stdout);
+    assert!(o.stdout.contains("method:    enumeration"), "{}", o.stdout);
+    let o = platoon(&[
+        "threshold",
+        "paper/speed-plus-permanent",
+        "--set",
+        "attack1.shape=\"ramp\"",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let v = json(&o);
+    let (safe, unsafe_) = (v["safe"].as_f64().unwrap(), v["unsafe"].as_f64().unwrap());
+    assert!((0.0741..0.0742).contains(&safe) && (0.0742..0.0743).contains(&unsafe_), "{v}");
+    assert!(v["semantics"].as_str().unwrap().contains("ramp (value = rate)"), "{v}");
+}

@@ -3,6 +3,7 @@
 //! replayed by the simulator, refinement, and certified attack thresholds.
 
 pub mod affine;
+pub mod duration;
 pub mod engine;
 pub mod error;
 pub mod export;

@@ -126,6 +126,8 @@ pub enum SearchMethod {
     Affine,
     /// The passes fell short: bisection with full verifications closed it.
     Bisection,
+    /// Every candidate verified in turn (a jam's durations: finitely many).
+    Enumeration,
 }
 
 impl SearchMethod {
@@ -133,6 +135,7 @@ impl SearchMethod {
         match self {
             SearchMethod::Affine => "affine",
             SearchMethod::Bisection => "bisection",
+            SearchMethod::Enumeration => "enumeration",
         }
     }
 }

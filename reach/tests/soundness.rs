@@ -743,6 +743,61 @@ fn thresholds_agree_with_simulation() {
     );
 }
 
+/// A jam's certified duration: the first refuted duration replays as a
+/// violation, and sampled runs of the longest proved one do not violate.
+fn check_jam_duration(case: &Case) -> Result<(), TestCaseError> {
+    let (mut m, spec) = load(case)?;
+    let Some(j) = m.attacks.iter().position(|a| {
+        a.timing.kind != platoon_model::AttackKind::None && a.attack_time.point().is_some()
+    }) else {
+        return Ok(());
+    };
+    // Whatever the case drew for it, this attack becomes a jam.
+    m.attacks[j].shape = platoon_model::AttackShape::Jam;
+    m.attacks[j].value = AttackValue::Const(Param::Point(0.0));
+    let opts = ThresholdOptions::default().max(Some(20.0 * m.h));
+    let r = match platoon_reach::duration::jam_duration(&m, &spec, j, &opts) {
+        Ok(r) => r,
+        Err(e) if too_many(&e) => return Ok(()),
+        Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", case.text))),
+    };
+    let steps = |t: f64| (t / m.h).round() as usize;
+    if let (Some(u), ThresholdOutcome::Certified) = (r.unsafe_, r.outcome) {
+        let c = r
+            .counterexample
+            .as_ref()
+            .expect("a refuted duration has a counterexample");
+        prop_assert!(
+            violates(&c.model, &spec)?.is_some(),
+            "the refuted jam replays"
+        );
+        prop_assert!(platoon_reach::duration::jam_of(&m, j, steps(u)).is_some());
+    }
+    if let Some(s) = r.safe.filter(|&s| s > 0.0) {
+        if let Some(jm) = platoon_reach::duration::jam_of(&m, j, steps(s)) {
+            let mut picks = case.picks.iter().copied().cycle();
+            for _ in 0..3 {
+                let point = sample(&jm, &mut picks);
+                prop_assert!(
+                    violates(&point, &spec)?.is_none(),
+                    "a sample of a proved jam duration violates\n{}",
+                    case.text
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn jam_durations_agree_with_simulation() {
+    run(
+        cases(1500) / 5,
+        scenario_of((1usize..=4).boxed(), 1..=3),
+        check_jam_duration,
+    );
+}
+
 /// Large platoons take another rounding scheme (fewer symbol generations).
 #[test]
 fn large_platoons_lie_inside_the_enclosures() {

@@ -181,8 +181,12 @@ fn compute(
     let property = platoon_model::property::resolve(&a.property, m)
         .map_err(|e| CliError::input(e.to_string(), None))?;
     super::refuse_cut_windows(&property)?;
-    let r = threshold(m, &property, j, opts)
-        .map_err(|e| CliError::from(e).context(&m.attacks[j].name))?;
+    let r = if m.attacks[j].shape == platoon_model::AttackShape::Jam {
+        platoon_reach::duration::jam_duration(m, &property, j, opts)
+    } else {
+        threshold(m, &property, j, opts)
+    }
+    .map_err(|e| CliError::from(e).context(&m.attacks[j].name))?;
     Ok((r, property))
 }
 
@@ -283,6 +287,8 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
         };
         let what = if r.each_step {
             "every sequence of per-step values"
+        } else if r.method == platoon_reach::threshold::SearchMethod::Enumeration {
+            "every jam duration (s)"
         } else {
             "every value"
         };
