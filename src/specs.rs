@@ -101,6 +101,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
     ),
     ("plexe/acc", include_str!("../specs/plexe/acc.toml")),
     ("plexe/cacc", include_str!("../specs/plexe/cacc.toml")),
+    (
+        "plexe/cacc-jam-fallback",
+        include_str!("../specs/plexe/cacc-jam-fallback.toml"),
+    ),
     ("plexe/flatbed", include_str!("../specs/plexe/flatbed.toml")),
     ("plexe/ploeg", include_str!("../specs/plexe/ploeg.toml")),
 ];

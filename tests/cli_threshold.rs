@@ -271,7 +271,11 @@ fn a_jam_has_a_certified_duration_and_a_ramp_a_certified_rate() {
         "{}",
         o.stdout
     );
-    assert!(o.stdout.contains("every jam duration (s) in [0, 10.8]"), "{}", o.stdout);
+    assert!(
+        o.stdout.contains("every jam duration (s) in [0, 10.8]"),
+        "{}",
+        o.stdout
+    );
     assert!(o.stdout.contains("car3 hit car2"), "{}", o.stdout);
     assert!(o.stdout.contains("method:    enumeration"), "{}", o.stdout);
     let o = platoon(&[
@@ -285,6 +289,15 @@ fn a_jam_has_a_certified_duration_and_a_ramp_a_certified_rate() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     let v = json(&o);
     let (safe, unsafe_) = (v["safe"].as_f64().unwrap(), v["unsafe"].as_f64().unwrap());
-    assert!((0.0741..0.0742).contains(&safe) && (0.0742..0.0743).contains(&unsafe_), "{v}");
-    assert!(v["semantics"].as_str().unwrap().contains("ramp (value = rate)"), "{v}");
+    assert!(
+        (0.0741..0.0742).contains(&safe) && (0.0742..0.0743).contains(&unsafe_),
+        "{v}"
+    );
+    assert!(
+        v["semantics"]
+            .as_str()
+            .unwrap()
+            .contains("ramp (value = rate)"),
+        "{v}"
+    );
 }

@@ -669,3 +669,41 @@ fn input_errors() {
         o.stderr
     );
 }
+
+#[test]
+fn a_fallback_on_stale_data_proves_the_jammed_platoon_or_is_refused_with_a_replay() {
+    let o = platoon(&["verify", "plexe/cacc-jam-fallback"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.starts_with("PROVED   no-collision"),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout
+            .contains("falling back to acc while V2V data is older than 0.5 s"),
+        "{}",
+        o.stdout
+    );
+    // Plexe's own ACC gains as the fallback: car2 brakes to open its gap, car3 hits it.
+    let o = platoon(&[
+        "verify",
+        "plexe/cacc-jam-fallback",
+        "--set",
+        "controller.fallback.headway=1.5",
+        "--set",
+        "controller.fallback.lambda=0.1",
+    ]);
+    assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.contains("car3 hit car2 at t = 15.5 s"),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout
+            .contains("replay   platoon simulate plexe/cacc-jam-fallback"),
+        "{}",
+        o.stdout
+    );
+}

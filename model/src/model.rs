@@ -740,9 +740,17 @@ impl Model {
                 + &self
                     .caccs
                     .iter()
-                    .filter_map(|c| c.fallback.map(|f| f.step))
-                    .min()
-                    .map(|k| format!(" (falling back to acc from t = {} s)", self.time(k)))
+                    .filter_map(|c| c.fallback.map(|f| f.trigger))
+                    .next()
+                    .map(|t| match t {
+                        crate::control::Trigger::From(k) => {
+                            format!(" (falling back to acc from t = {} s)", self.time(k))
+                        }
+                        crate::control::Trigger::Stale(n) => format!(
+                            " (falling back to acc while V2V data is older than {} s)",
+                            self.time(n)
+                        ),
+                    })
                     .unwrap_or_default(),
             if attacks.is_empty() {
                 String::new()

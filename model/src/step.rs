@@ -78,7 +78,7 @@ pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
 #[inline(always)]
 fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
     let c = &m.caccs[i];
-    let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k);
+    let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k, || data_age(m, i, k));
     let l = m.layout;
     let inp = c.inputs.map(|s| &from[s as usize]);
     let own = l.engine.then(|| Own {
@@ -86,6 +86,28 @@ fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
         u: &from[l.car_u(i)],
     });
     law_output(&law, m.precision, m.h, m.vehicle_length(i), inp, own)
+}
+
+/// How many steps old the V2V data controller `i` reads at step `k` is: the
+/// longest run of active steps of a jam on one of its inputs, up to the step
+/// whose delivery it reads (step k on the synchronous master; k - 2 on the
+/// Jacobi one, where the attack unit and the controller each delay one step).
+fn data_age(m: &Model, i: usize, k: usize) -> usize {
+    let last = match m.master {
+        Master::Synchronous => Some(k),
+        Master::Jacobi => k.checked_sub(2),
+    };
+    let Some(last) = last else { return 0 };
+    m.attacks
+        .iter()
+        .filter(|a| {
+            a.shape == AttackShape::Jam
+                && matches!(a.to, crate::model::InPort::Cacc(c, _) if c == i)
+        })
+        .filter_map(|a| a.schedule.as_ref())
+        .map(|s| (0..=last).rev().take_while(|&k| s.active(k)).count())
+        .max()
+        .unwrap_or(0)
 }
 
 /// Attack `j`'s output at step `k` from its input in `from`; `held` is its

@@ -15,7 +15,7 @@
 //! Plexe's vehicles (engine lag, SUMO's clamps) with a law per car (Rajamani,
 //! ACC with and without its cruise control, Plexe's CACC, PLOEG, flatbed),
 //! own engines, initial accelerations, the three topologies, and cars that
-//! fall back to ACC at a time; ramps (capped or not) and jams (the receiver
+//! fall back to ACC at a time or while their V2V data is stale; ramps (capped or not) and jams (the receiver
 //! holds the last delivered value) among the attacks.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
@@ -122,7 +122,11 @@ fn controller_table(kind: usize, g: f64, cruise: bool, fallback: Option<&str>) -
         None => table,
         Some(t) => table.replacen(
             " }",
-            &format!(", fallback = {{ at = {t}, headway = {} }} }}", 1.0 + g),
+            &format!(
+                ", fallback = {{ {} = {t}, headway = {} }} }}",
+                if g > 0.5 { "stale" } else { "at" },
+                1.0 + g
+            ),
             1,
         ),
     }

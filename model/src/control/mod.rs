@@ -87,20 +87,36 @@ pub enum Law {
     Flatbed(Flatbed),
 }
 
-/// A degraded mode: from step `step` on, the controller runs Plexe's ACC on
-/// its radar inputs instead of its law (CACC to ACC when V2V is not trusted).
+/// A degraded mode: the controller runs Plexe's ACC on its radar inputs
+/// instead of its law (CACC to ACC when V2V is not trusted).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fallback {
     pub acc: Acc,
-    pub step: usize,
+    pub trigger: Trigger,
+}
+
+/// When a fallback is in force.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Trigger {
+    /// From this step on.
+    From(usize),
+    /// While the V2V data it reads is older than this many steps (a jammed
+    /// link delivers nothing: its age grows until it delivers again).
+    Stale(usize),
 }
 
 impl Fallback {
-    /// The law in force at step `k`.
+    /// The law in force at step `k`, when the controller's data is `age` steps old.
     #[inline(always)]
-    pub fn law_at(fallback: Option<&Fallback>, law: &Law, k: usize) -> Law {
-        match fallback {
-            Some(f) if k >= f.step => Law::Acc(f.acc),
+    pub fn law_at(
+        fallback: Option<&Fallback>,
+        law: &Law,
+        k: usize,
+        age: impl Fn() -> usize,
+    ) -> Law {
+        match fallback.map(|f| (f, f.trigger)) {
+            Some((f, Trigger::From(s))) if k >= s => Law::Acc(f.acc),
+            Some((f, Trigger::Stale(n))) if age() > n => Law::Acc(f.acc),
             _ => *law,
         }
     }

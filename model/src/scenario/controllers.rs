@@ -7,7 +7,9 @@ use super::ctx::{Ctx, Num, WHOLE};
 use super::raw::{RawController, RawScenario};
 use super::S;
 use crate::control::plexe::plexe_cacc_weights;
-use crate::control::{Acc, ControllerKind, Cruise, Fallback, Flatbed, Law, PlexeCacc, Ploeg};
+use crate::control::{
+    Acc, ControllerKind, Cruise, Fallback, Flatbed, Law, PlexeCacc, Ploeg, Trigger,
+};
 use crate::error::ScenarioError;
 use crate::model::{Gains, Precision};
 
@@ -313,16 +315,34 @@ fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioErro
     let Some((raw, field)) = own.or_else(global) else {
         return Ok(None);
     };
-    let Some(at) = &raw.get_ref().at else {
-        return Err(c.err(
-            raw.span(),
-            &field,
-            "a fallback needs the time it starts: `at`",
-            Some("write fallback = { at = 30.0 } (ACC from 30 s on)".to_string()),
-        ));
+    let trigger = match (&raw.get_ref().at, &raw.get_ref().stale) {
+        (Some(at), None) => {
+            let time = c.finite(at, &format!("{field}.at"))?;
+            let step = super::ctx::on_grid(c, time, h, at.span(), &format!("{field}.at"))?;
+            Trigger::From(usize::try_from(step).unwrap_or(usize::MAX))
+        }
+        (None, Some(stale)) => {
+            let time = c.finite(stale, &format!("{field}.stale"))?;
+            let steps = super::ctx::on_grid(c, time, h, stale.span(), &format!("{field}.stale"))?;
+            Trigger::Stale(usize::try_from(steps).unwrap_or(usize::MAX))
+        }
+        (Some(_), Some(stale)) => {
+            return Err(c.err(
+                stale.span(),
+                &format!("{field}.stale"),
+                "a fallback starts at a time (`at`) or on stale data (`stale`), not both",
+                Some("drop one of them".to_string()),
+            ))
+        }
+        (None, None) => {
+            return Err(c.err(
+                raw.span(),
+                &field,
+                "a fallback needs when it acts: `at` (a time) or `stale` (an age of the V2V data)",
+                Some("write fallback = { at = 30.0 } (ACC from 30 s on) or fallback = { stale = 0.5 } (ACC while the data is older than 0.5 s)".to_string()),
+            ))
+        }
     };
-    let time = c.finite(at, &format!("{field}.at"))?;
-    let step = super::ctx::on_grid(c, time, h, at.span(), &format!("{field}.at"))?;
     let acc_table = raw.get_ref().as_acc();
     let acc = Table {
         global: None,
@@ -337,8 +357,5 @@ fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioErro
     let Law::Acc(acc) = law(c, &acc, ControllerKind::Acc, no_gains)? else {
         unreachable!("an ACC table gives an ACC law");
     };
-    Ok(Some(Fallback {
-        acc,
-        step: usize::try_from(step).unwrap_or(usize::MAX),
-    }))
+    Ok(Some(Fallback { acc, trigger }))
 }

@@ -154,6 +154,8 @@ pub(super) struct RawController {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawFallback {
     pub(super) at: Option<S<f64>>,
+    /// Seconds: ACC while the V2V data is older than this.
+    pub(super) stale: Option<S<f64>>,
     pub(super) headway: Option<S<f64>>,
     pub(super) lambda: Option<S<f64>>,
     pub(super) cruise_speed: Option<S<f64>>,
