@@ -9,7 +9,7 @@ use common::*;
 const INSTANCES: [(&str, &str, i32); 4] = [
     ("arch/plad01-bnd42", "PROVED", 0),
     ("arch/plad01-bnd30", "PROVED", 0),
-    ("arch/plaa01-bnd42", "UNKNOWN", 5),
+    ("arch/plaa01-bnd42", "PROVED", 0),
     ("arch/plaa01-bnd50", "PROVED", 0),
 ];
 
@@ -120,4 +120,31 @@ fn the_step_is_settable_and_errors_are_located() {
         "{}",
         o.stderr
     );
+}
+
+#[test]
+fn a_bound_between_the_enclosure_and_the_worst_run_is_unknown_with_its_data() {
+    let o = platoon(&[
+        "verify",
+        "arch/plaa01-bnd42",
+        "--property",
+        "always (e1 >= -30)",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(o.code, 5, "{}{}", o.stdout, o.stderr);
+    let j = json(&o);
+    assert_eq!(j["outcome"], "UNKNOWN");
+    let r = &j["results"][0];
+    let reason = r["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("convex combination") && reason.contains("robustness 2.67"),
+        "{reason}"
+    );
+    let w = &r["worst"][0];
+    assert!(
+        w["lower"].as_f64().unwrap() < -30.0 && w["achieved"].as_f64().unwrap() > -30.0,
+        "{w}"
+    );
+    assert_eq!(w["certified_1e3"], false);
 }

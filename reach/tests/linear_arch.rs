@@ -99,23 +99,36 @@ fn a_tighter_bound_is_refuted_with_a_replayed_run() {
 }
 
 #[test]
-fn plaa01_verdicts() {
+fn plaa01_is_proved_at_both_bounds() {
     let sys = spec("plaa01-bnd50", &[]);
     let r = verify(&sys, "bnd50");
     assert_eq!(r.outcome, Outcome::Proved);
     let sys = spec("plaa01-bnd42", &[]);
     let r = verify(&sys, "bnd42");
-    // The convex relaxation of the modes reaches e2 >= -44.05: not enough for 42.
-    assert_eq!(r.outcome, Outcome::Unknown);
-    assert!(
-        r.reason.as_deref().unwrap().contains("robustness 14.67"),
-        "{:?}",
-        r.reason
-    );
+    // The relaxed modes keep e2 >= -40.477 (the worst run found reaches -25.354).
+    assert_eq!(r.outcome, Outcome::Proved);
+    assert!((r.margin.unwrap() - 1.52289).abs() < 1e-4, "{:?}", r.margin);
     let w = worst(&sys, &r, 42.0);
-    assert!(w[1].0 > -44.1 && w[1].0 < -42.0, "{w:?}");
+    assert!(w.iter().all(|(lo, hi)| lo <= hi), "{w:?}");
+    assert!((w[1].0 - -40.47711).abs() < 1e-4, "{w:?}");
     // The worst switching found is worse than PLAD01's fixed one.
     assert!(w[0].1 < -27.3, "{w:?}");
+}
+
+#[test]
+fn plaa01_with_fewer_kept_products_is_unknown_with_its_reason() {
+    let sys = spec("plaa01-bnd42", &[]);
+    let opts = LinearOptions {
+        bilinear_kept: 0,
+        ..LinearOptions::default()
+    };
+    let r = verify_linear(&sys, &property(&sys, "bnd42"), &opts).unwrap();
+    assert_eq!(r.outcome, Outcome::Unknown);
+    let reason = r.reason.as_deref().unwrap();
+    assert!(
+        reason.contains("robustness 14.67") && reason.contains("`e2 >= -42` at t = 20 s"),
+        "{reason}"
+    );
 }
 
 #[test]

@@ -32,14 +32,18 @@ pub struct LinearOptions {
     pub goals_per_atom: usize,
     /// Seconds between moves of the error box into generators.
     pub error_flush: f64,
+    /// Any-time switching: products of the step's mode symbol with earlier
+    /// symbols kept as generators per step (the largest), the rest boxed.
+    pub bilinear_kept: usize,
 }
 
 impl Default for LinearOptions {
     fn default() -> Self {
         LinearOptions {
-            max_generators: 2000,
+            max_generators: 10000,
             goals_per_atom: 3,
             error_flush: 1.0,
+            bilinear_kept: 64,
         }
     }
 }
@@ -142,7 +146,7 @@ pub fn flowpipe(
         z = match sys.fixed_mode(k) {
             Some(m) => steps.fixed(&z, m),
             None => match sys.switching {
-                Switching::Any { .. } => steps.any(&z),
+                Switching::Any { .. } => steps.any(&z, opts.bilinear_kept),
                 Switching::Fixed(_) => steps.fixed(&z, 0),
             },
         };

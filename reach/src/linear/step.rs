@@ -121,7 +121,7 @@ impl Steps {
     /// switching): `Φ̄ x + Γ̄ u + s (Δ x + δΓ u) + R`, where `s Δ c + s δΓ u_mid`
     /// is one fresh generator and the bilinear rest `s Δ G s'` is boxed into
     /// fresh per-state generators.
-    pub fn any(&self, z: &Zonotope) -> Zonotope {
+    pub fn any(&self, z: &Zonotope, kept: usize) -> Zonotope {
         let Some(r) = &self.any else {
             return self.fixed(z, 0);
         };
@@ -144,10 +144,7 @@ impl Steps {
             *d += g;
         }
         // |s Δ G s'| <= Σ_j |Δ g_j|; |s δΓ u_rad t| <= |δΓ| u_rad; residuals R B + R_Γ U.
-        let bx: Vec<f64> = map_rows(&r.delta, &z.rows)
-            .iter()
-            .map(|row| row.iter().map(|d| d.abs()).sum())
-            .collect();
+        let bx = self.bilinear(&map_rows(&r.delta, &z.rows), &mut out, kept);
         let du = abs_mat_vec(&r.dgamma, &self.u_rad, self.n);
         let de = abs_mat_vec(&r.delta, &z.err, self.n);
         let rb = abs_mat_vec(&r.r_phi, &b, self.n);
@@ -185,6 +182,43 @@ impl Steps {
             .map(|i| up(me[i] + g * up(mb[i] + nu[i], 2), 3))
             .collect();
         out
+    }
+}
+
+impl Steps {
+    /// The bilinear term `Σ_g (s s_g) Δ g` with a fresh symbol per product:
+    /// the `kept` largest columns of `ΔG` become generators of `out` (their
+    /// correlation across states kept: this is what proves PLAA01-BND42), the
+    /// rest is boxed (returned, per state).
+    fn bilinear(&self, dg: &[Vec<f64>], out: &mut Zonotope, kept: usize) -> Vec<f64> {
+        let m = dg.first().map_or(0, Vec::len);
+        let mut norms = vec![0.0f64; m];
+        for row in dg {
+            for (a, d) in norms.iter_mut().zip(row) {
+                *a += d.abs();
+            }
+        }
+        let mut order: Vec<usize> = (0..m).collect();
+        if kept < m {
+            order.select_nth_unstable_by(kept, |&a, &b| norms[b].total_cmp(&norms[a]));
+        }
+        let mut boxed = vec![true; m];
+        for &j in &order[..kept.min(m)] {
+            let g: Vec<f64> = dg.iter().map(|r| r[j]).collect();
+            out.push(&g);
+            boxed[j] = false;
+        }
+        dg.iter()
+            .map(|row| {
+                let mut rest = 0.0;
+                for (d, b) in row.iter().zip(&boxed) {
+                    if *b {
+                        rest += d.abs();
+                    }
+                }
+                rest
+            })
+            .collect()
     }
 }
 

@@ -158,13 +158,17 @@ impl Zonotope {
             return;
         }
         let keep = max - n;
-        let key = |j: usize| {
-            let l1: f64 = self.rows.iter().map(|r| r[j].abs()).sum();
-            let li = self.rows.iter().fold(0.0f64, |a, r| a.max(r[j].abs()));
-            l1 - li
-        };
+        let mut l1 = vec![0.0f64; m];
+        let mut li = vec![0.0f64; m];
+        for r in &self.rows {
+            for (j, x) in r.iter().enumerate() {
+                l1[j] += x.abs();
+                li[j] = li[j].max(x.abs());
+            }
+        }
+        let key = |j: usize| l1[j] - li[j];
         let mut order: Vec<usize> = (0..m).collect();
-        order.sort_by(|&a, &b| key(b).total_cmp(&key(a)));
+        order.select_nth_unstable_by(keep, |&a, &b| key(b).total_cmp(&key(a)));
         let (kept, boxed) = order.split_at(keep);
         let mut rows: Vec<Vec<f64>> = self
             .rows
