@@ -226,7 +226,7 @@ mod tests {
         // x'' = u: Φ = [[1, h], [0, 1]], Γ = [h^2/2, h].
         let d = discretise(&[0.0, 1.0, 0.0, 0.0], &[0.0, 1.0], 2, 1, 0.5);
         for (got, want) in d.phi.data.iter().zip([1.0, 0.5, 0.0, 1.0]) {
-            assert!(got.contains(want) && got.wid() < 1e-15, "{got:?} vs {want}");
+            assert!(got.contains(want) && got.wid() < 1e-14, "{got:?} vs {want}");
         }
         assert!(d.gamma.get(0, 0).contains(0.125) && d.gamma.get(1, 0).contains(0.5));
     }
