@@ -53,6 +53,10 @@ pub enum Command {
     /// Exit codes: 0 every property PROVED; 10 a property REFUTED (with a
     /// replayed counterexample); 5 UNKNOWN (and none refuted); 2 usage or input
     /// error; 1 other failure (also an internal soundness check that failed).
+    ///
+    /// A `kind = "linear"` scenario (a linear hybrid system such as the
+    /// ARCH-COMP platoon, `arch/plad01-bnd42`) is decided in sampled time by
+    /// zonotope reach, with the certified worst value of every atom.
     #[command(after_help = AFTER_HELP)]
     Verify(crate::cmd::verify::VerifyArgs),
     /// Certified attack threshold: the smallest attack value that can make a property fail.
