@@ -64,3 +64,9 @@ fn plaa01_h_0_1(b: divan::Bencher, name: &str) {
     let (sys, p) = instance(name, "0.1");
     b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
 }
+
+#[divan::bench(args = ["plaa01-bnd42", "plaa01-bnd50"], sample_count = 1)]
+fn plaa01_h_0_02(b: divan::Bencher, name: &str) {
+    let (sys, p) = instance(name, "0.02");
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+}
