@@ -15,7 +15,7 @@ pub mod witness;
 pub mod zonotope;
 
 use platoon_model::linear::{LinearSystem, Switching};
-use platoon_model::property::{AtomBounds, AtomTube, Direction, Formula, Property, Truth};
+use platoon_model::property::{AtomBounds, AtomTube, Direction, Property, Truth};
 use platoon_sim::linear::{simulate, LinearSimError, LinearTrace};
 use step::Steps;
 use witness::{search, Goal, Plan};
@@ -235,19 +235,6 @@ fn tube_lower(t: &AtomTube) -> f64 {
         }
     }
     lo
-}
-
-/// Whether `p` is `always (atom and atom ...)` with every atom positive, so
-/// that its robustness is the minimum of its atoms over the steps.
-pub fn is_always_conjunction(p: &Property) -> bool {
-    fn atoms(f: &Formula) -> bool {
-        match f {
-            Formula::Cmp(_) => true,
-            Formula::And(cs) => cs.iter().all(atoms),
-            _ => false,
-        }
-    }
-    matches!(p.formula(), Formula::Always(None, body) if atoms(body))
 }
 
 /// For each atom, the steps with the smallest lower bounds are pushed down by
