@@ -61,6 +61,15 @@ pub enum LinearReachError {
     Replay(#[from] LinearSimError),
     #[error("the enclosure is not finite at step {step}: the system diverges")]
     Diverged { step: usize },
+    /// A simulated run left the enclosure: a soundness bug, never a verdict.
+    #[error("soundness self-check failed: atom {atom} of a replayed run is {value} at step {step}, outside the enclosure [{lo}, {hi}]")]
+    Escape {
+        atom: usize,
+        step: usize,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
 }
 
 /// A run of the simulator that violates the property (or is the worst found).
@@ -268,6 +277,7 @@ fn worst_runs(
             };
             let run = replay(sys, steps, p, plan, a, k)?;
             let values = run.trace.atom_trace(p);
+            self_check(tube, &values)?;
             let min_a = (0..values.len())
                 .map(|s| values.value(a, s))
                 .fold(f64::INFINITY, f64::min);
@@ -284,6 +294,30 @@ fn worst_runs(
         });
     }
     Ok((worst, best))
+}
+
+/// Every replayed run is checked against the enclosure it came from (the
+/// project's invariant: a simulated run outside its enclosure is an error).
+fn self_check(
+    tube: &AtomTube,
+    values: &platoon_model::property::AtomTrace,
+) -> Result<(), LinearReachError> {
+    for step in 0..values.len().min(tube.len()) {
+        for atom in 0..tube.atoms() {
+            let (lo, hi) = tube.bounds(atom, step);
+            let value = values.value(atom, step);
+            if !(lo <= value && value <= hi) {
+                return Err(LinearReachError::Escape {
+                    atom,
+                    step,
+                    value,
+                    lo,
+                    hi,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn replay(
@@ -303,4 +337,33 @@ fn replay(
         atom,
         step,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use platoon_model::property::AtomTrace;
+
+    #[test]
+    fn a_run_outside_a_narrowed_enclosure_is_an_error() {
+        let mut tube = AtomTube::with_atoms(1);
+        tube.push_bounds(&[(0.0, 1.0)]);
+        tube.push_bounds(&[(0.0, 1.0)]);
+        let mut run = AtomTrace::with_atoms(1);
+        run.push_values(&[0.5]);
+        run.push_values(&[1.0]);
+        assert_eq!(self_check(&tube, &run), Ok(()));
+        run.push_values(&[2.0]);
+        tube.push_bounds(&[(0.0, 1.5)]);
+        assert_eq!(
+            self_check(&tube, &run),
+            Err(LinearReachError::Escape {
+                atom: 0,
+                step: 2,
+                value: 2.0,
+                lo: 0.0,
+                hi: 1.5
+            })
+        );
+    }
 }
