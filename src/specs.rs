@@ -19,6 +19,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../specs/arch/plaa01-bnd50.toml"),
     ),
     (
+        "arch/plan01-bnd50",
+        include_str!("../specs/arch/plan01-bnd50.toml"),
+    ),
+    (
         "paper/acceleration-minus-periodic",
         include_str!("../specs/paper/acceleration-minus-periodic.toml"),
     ),

@@ -6,11 +6,12 @@ mod common;
 use common::*;
 
 /// (bundled name, verdict, exit code).
-const INSTANCES: [(&str, &str, i32); 4] = [
+const INSTANCES: [(&str, &str, i32); 5] = [
     ("arch/plad01-bnd42", "PROVED", 0),
     ("arch/plad01-bnd30", "PROVED", 0),
     ("arch/plaa01-bnd42", "PROVED", 0),
     ("arch/plaa01-bnd50", "PROVED", 0),
+    ("arch/plan01-bnd50", "PROVED", 0),
 ];
 
 #[test]

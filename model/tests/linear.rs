@@ -8,6 +8,7 @@ use platoon_testkit::exact::{abs, inside, pow2, q, Q};
 
 const PLAD01: &str = include_str!("../../specs/arch/plad01-bnd42.toml");
 const PLAA01: &str = include_str!("../../specs/arch/plaa01-bnd42.toml");
+const PLAN01: &str = include_str!("../../specs/arch/plan01-bnd50.toml");
 
 /// `exp(M)` for an exact rational matrix by `TERMS` Taylor terms (Horner), and a tail bound.
 fn exact_expm(m: &[Vec<Q>]) -> (Vec<Vec<Q>>, Q) {
@@ -116,11 +117,33 @@ fn specs_load_with_their_switching() {
         any.switching,
         Switching::Any {
             initial: None,
-            min_dwell: 0
+            min_dwell: vec![0, 0]
         }
     );
     assert!(any.admissible(&[1; 200]).is_ok());
     assert!(sys.admissible(&[0; 200]).is_err());
+    // PLAN01: the loss only after 10 s connected, reconnection at any time.
+    let plan = load_linear("plan01", PLAN01, &[]).unwrap();
+    assert_eq!(
+        plan.switching,
+        Switching::Any {
+            initial: Some(0),
+            min_dwell: vec![100, 0]
+        }
+    );
+    let mut m = vec![0; 200];
+    m[99..].fill(1);
+    assert!(plan
+        .admissible(&m)
+        .unwrap_err()
+        .contains("leaves mode 0 after 99 steps"));
+    m[99] = 0;
+    m[101..].fill(0);
+    assert!(
+        plan.admissible(&m).is_ok(),
+        "one step disconnected is allowed"
+    );
+    assert!(plan.admissible(&[1; 200]).is_err(), "connected first");
 }
 
 #[test]

@@ -70,8 +70,16 @@ struct RawSwitching {
     modes: Option<S<Vec<String>>>,
     /// any: the first mode (default: either).
     initial: Option<S<String>>,
-    /// any: seconds a mode is kept at least once entered (default 0).
-    min_dwell: Option<S<f64>>,
+    /// any: seconds a mode is kept at least once entered (default 0): one
+    /// number for every mode, or a table `{ mode = seconds }`.
+    min_dwell: Option<S<RawDwell>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawDwell {
+    All(f64),
+    Per(BTreeMap<String, f64>),
 }
 
 #[derive(Debug, Deserialize)]
@@ -361,13 +369,7 @@ fn compile_switching(
                 )?),
                 None => None,
             };
-            let min_dwell = match &s.min_dwell {
-                Some(d) => {
-                    let v = c.finite(d, "switching.min_dwell")?;
-                    on_grid(c, v, h, d.span(), "switching.min_dwell")? as usize
-                }
-                None => 0,
-            };
+            let min_dwell = dwell(c, &s.min_dwell, modes, h)?;
             Ok(Switching::Any { initial, min_dwell })
         }
         other => Err(c.err(
@@ -376,6 +378,40 @@ fn compile_switching(
             format!("unknown switching `{other}`"),
             Some("use `fixed` (with at and modes) or `any` (with initial and min_dwell)".into()),
         )),
+    }
+}
+
+/// Steps per mode from `min_dwell` (a number for all, or a table by mode name).
+fn dwell(
+    c: &Ctx,
+    raw: &Option<S<RawDwell>>,
+    modes: &[Mode],
+    h: f64,
+) -> Result<Vec<usize>, ScenarioError> {
+    let Some(d) = raw else {
+        return Ok(vec![0; modes.len()]);
+    };
+    let field = "switching.min_dwell";
+    let steps = |v: f64| -> Result<usize, ScenarioError> {
+        if !v.is_finite() {
+            return Err(c.err(
+                d.span(),
+                field,
+                format!("expected a finite time, found {}", Num(v)),
+                None,
+            ));
+        }
+        Ok(on_grid(c, v, h, d.span(), field)? as usize)
+    };
+    match d.get_ref() {
+        RawDwell::All(v) => Ok(vec![steps(*v)?; modes.len()]),
+        RawDwell::Per(map) => {
+            let mut out = vec![0; modes.len()];
+            for (name, v) in map {
+                out[mode_index(c, modes, name, d.span(), field)?] = steps(*v)?;
+            }
+            Ok(out)
+        }
     }
 }
 

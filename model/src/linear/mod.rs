@@ -39,12 +39,12 @@ pub struct InputRange {
 pub enum Switching {
     /// `(first step, mode)` segments, sorted, the first at step 0.
     Fixed(Vec<(usize, usize)>),
-    /// The mode may change at any step boundary; a mode, once entered, is kept
-    /// at least `min_dwell` steps (a run cut by the horizon excepted); the
-    /// first mode is `initial`, or either when `None`.
+    /// The mode may change at any step boundary; mode m, once entered, is
+    /// kept at least `min_dwell[m]` steps (a run cut by the horizon excepted);
+    /// the first mode is `initial`, or any when `None`.
     Any {
         initial: Option<usize>,
-        min_dwell: usize,
+        min_dwell: Vec<usize>,
     },
 }
 
@@ -121,7 +121,7 @@ impl LinearSystem {
                         return Err("step 0: not the initial mode".into());
                     }
                 }
-                dwell_ok(modes, *min_dwell)
+                dwell_ok(modes, min_dwell)
             }
         }
     }
@@ -139,10 +139,18 @@ impl LinearSystem {
             Switching::Any { initial, min_dwell } => {
                 let first =
                     initial.map_or("either mode".to_string(), |m| self.modes[m].name.clone());
-                format!(
-                    "any-time switching at step boundaries (starting in {first}, minimum dwell {} s)",
-                    self.time(*min_dwell)
-                )
+                let dwell: Vec<String> = min_dwell
+                    .iter()
+                    .zip(&self.modes)
+                    .filter(|(d, _)| **d > 0)
+                    .map(|(d, m)| format!("{} kept at least {} s", m.name, self.time(*d)))
+                    .collect();
+                let dwell = if dwell.is_empty() {
+                    "no minimum dwell".to_string()
+                } else {
+                    dwell.join(", ")
+                };
+                format!("any-time switching at step boundaries (starting in {first}, {dwell})")
             }
         };
         format!(
@@ -154,14 +162,16 @@ impl LinearSystem {
     }
 }
 
-/// Every run of one mode but the last lasts at least `min_dwell` steps.
-fn dwell_ok(modes: &[usize], min_dwell: usize) -> Result<(), String> {
+/// Every run of a mode m but the last lasts at least `min_dwell[m]` steps.
+fn dwell_ok(modes: &[usize], min_dwell: &[usize]) -> Result<(), String> {
     let mut start = 0;
     for k in 1..modes.len() {
         if modes[k] != modes[k - 1] {
-            if k - start < min_dwell {
+            let need = min_dwell.get(modes[k - 1]).copied().unwrap_or(0);
+            if k - start < need {
                 return Err(format!(
-                    "step {k}: leaves a mode after {} steps, the minimum dwell is {min_dwell}",
+                    "step {k}: leaves mode {} after {} steps, its minimum dwell is {need}",
+                    modes[k - 1],
                     k - start
                 ));
             }

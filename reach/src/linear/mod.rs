@@ -138,7 +138,10 @@ pub fn tube(
     Ok((t, most))
 }
 
-/// Calls `f` with the enclosure of every step 0..=steps.
+/// Calls `f` with the enclosure of every step 0..=steps. Under any-time
+/// switching the relaxation covers every mode sequence: the initial mode and
+/// the minimum dwells are not used (sound, maybe loose); only the worst-run
+/// search keeps to them.
 pub fn flowpipe(
     sys: &LinearSystem,
     steps: &Steps,
