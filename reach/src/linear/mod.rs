@@ -15,7 +15,7 @@ pub mod witness;
 pub mod zonotope;
 
 use platoon_model::linear::{LinearSystem, Switching};
-use platoon_model::property::{AtomBounds, AtomTube, Direction, Formula, Property, Truth};
+use platoon_model::property::{AtomBounds, AtomTube, Direction, Property, Truth};
 use platoon_sim::linear::{simulate, LinearSimError, LinearTrace};
 use step::Steps;
 use witness::{search, Goal, Plan};
@@ -32,14 +32,18 @@ pub struct LinearOptions {
     pub goals_per_atom: usize,
     /// Seconds between moves of the error box into generators.
     pub error_flush: f64,
+    /// Any-time switching: products of the step's mode symbol with earlier
+    /// symbols kept as generators per step (the largest), the rest boxed.
+    pub bilinear_kept: usize,
 }
 
 impl Default for LinearOptions {
     fn default() -> Self {
         LinearOptions {
-            max_generators: 2000,
+            max_generators: 10000,
             goals_per_atom: 3,
             error_flush: 1.0,
+            bilinear_kept: 64,
         }
     }
 }
@@ -57,6 +61,15 @@ pub enum LinearReachError {
     Replay(#[from] LinearSimError),
     #[error("the enclosure is not finite at step {step}: the system diverges")]
     Diverged { step: usize },
+    /// A simulated run left the enclosure: a soundness bug, never a verdict.
+    #[error("soundness self-check failed: atom {atom} of a replayed run is {value} at step {step}, outside the enclosure [{lo}, {hi}]")]
+    Escape {
+        atom: usize,
+        step: usize,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
 }
 
 /// A run of the simulator that violates the property (or is the worst found).
@@ -125,7 +138,10 @@ pub fn tube(
     Ok((t, most))
 }
 
-/// Calls `f` with the enclosure of every step 0..=steps.
+/// Calls `f` with the enclosure of every step 0..=steps. Under any-time
+/// switching the relaxation covers every mode sequence: the initial mode and
+/// the minimum dwells are not used (sound, maybe loose); only the worst-run
+/// search keeps to them.
 pub fn flowpipe(
     sys: &LinearSystem,
     steps: &Steps,
@@ -142,7 +158,7 @@ pub fn flowpipe(
         z = match sys.fixed_mode(k) {
             Some(m) => steps.fixed(&z, m),
             None => match sys.switching {
-                Switching::Any { .. } => steps.any(&z),
+                Switching::Any { .. } => steps.any(&z, opts.bilinear_kept),
                 Switching::Fixed(_) => steps.fixed(&z, 0),
             },
         };
@@ -233,19 +249,6 @@ fn tube_lower(t: &AtomTube) -> f64 {
     lo
 }
 
-/// Whether `p` is `always (atom and atom ...)` with every atom positive, so
-/// that its robustness is the minimum of its atoms over the steps.
-pub fn is_always_conjunction(p: &Property) -> bool {
-    fn atoms(f: &Formula) -> bool {
-        match f {
-            Formula::Cmp(_) => true,
-            Formula::And(cs) => cs.iter().all(atoms),
-            _ => false,
-        }
-    }
-    matches!(p.formula(), Formula::Always(None, body) if atoms(body))
-}
-
 /// For each atom, the steps with the smallest lower bounds are pushed down by
 /// bang-bang inputs (and a mode search); every plan is replayed by the simulator.
 fn worst_runs(
@@ -277,6 +280,7 @@ fn worst_runs(
             };
             let run = replay(sys, steps, p, plan, a, k)?;
             let values = run.trace.atom_trace(p);
+            self_check(tube, &values)?;
             let min_a = (0..values.len())
                 .map(|s| values.value(a, s))
                 .fold(f64::INFINITY, f64::min);
@@ -293,6 +297,30 @@ fn worst_runs(
         });
     }
     Ok((worst, best))
+}
+
+/// Every replayed run is checked against the enclosure it came from (the
+/// project's invariant: a simulated run outside its enclosure is an error).
+fn self_check(
+    tube: &AtomTube,
+    values: &platoon_model::property::AtomTrace,
+) -> Result<(), LinearReachError> {
+    for step in 0..values.len().min(tube.len()) {
+        for atom in 0..tube.atoms() {
+            let (lo, hi) = tube.bounds(atom, step);
+            let value = values.value(atom, step);
+            if !(lo <= value && value <= hi) {
+                return Err(LinearReachError::Escape {
+                    atom,
+                    step,
+                    value,
+                    lo,
+                    hi,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn replay(
@@ -312,4 +340,33 @@ fn replay(
         atom,
         step,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use platoon_model::property::AtomTrace;
+
+    #[test]
+    fn a_run_outside_a_narrowed_enclosure_is_an_error() {
+        let mut tube = AtomTube::with_atoms(1);
+        tube.push_bounds(&[(0.0, 1.0)]);
+        tube.push_bounds(&[(0.0, 1.0)]);
+        let mut run = AtomTrace::with_atoms(1);
+        run.push_values(&[0.5]);
+        run.push_values(&[1.0]);
+        assert_eq!(self_check(&tube, &run), Ok(()));
+        run.push_values(&[2.0]);
+        tube.push_bounds(&[(0.0, 1.5)]);
+        assert_eq!(
+            self_check(&tube, &run),
+            Err(LinearReachError::Escape {
+                atom: 0,
+                step: 2,
+                value: 2.0,
+                lo: 0.0,
+                hi: 1.5
+            })
+        );
+    }
 }
