@@ -637,3 +637,29 @@ fn plexe_gains_are_settable_and_per_car() {
     assert!(m.layout.engine);
     assert_eq!(m.output_name(m.layout.car_u(1)), "car2.u");
 }
+
+#[test]
+fn fallback_tables_are_checked_like_controller_tables() {
+    let text =
+        format!("{PLEXE}[controller]\nkind = \"cacc-plexe\"\nfallback = {{ at = 10, kd = 1 }}\n");
+    let e = err(&text, &[]);
+    assert_eq!(e.field.as_deref(), Some("controller.fallback.kd"));
+    assert!(e.message.contains("acc has no gain `kd`"), "{e}");
+    let text = format!("{PLEXE}[controller]\nkind = \"cacc-plexe\"\nstale = 0.5\n");
+    let e = err(&text, &[]);
+    assert_eq!(e.field.as_deref(), Some("controller.stale"));
+    assert!(
+        e.help
+            .as_deref()
+            .unwrap_or("")
+            .contains("fallback = { stale"),
+        "{e}"
+    );
+    let text =
+        format!("{PLEXE}[controller]\nkind = \"cacc-plexe\"\nfallback = {{ headway = 1 }}\n");
+    let e = err(&text, &[]);
+    assert!(e.message.contains("`at` (a time) or `stale`"), "{e}");
+    let text = format!("{PLEXE}[controller]\nfallback = {{ at = 1, kind = \"ploeg\" }}\n");
+    let e = err(&text, &[]);
+    assert_eq!(e.field.as_deref(), Some("controller.fallback.kind"));
+}

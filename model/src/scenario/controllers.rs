@@ -52,12 +52,14 @@ struct Table<'a> {
     global: Option<&'a RawController>,
     own: Option<&'a RawController>,
     car: usize,
+    /// How errors name the own table: `car2.controller`, or a fallback's.
+    own_field: String,
 }
 
 impl<'a> Table<'a> {
     fn kind_field(&self) -> Option<(&'a S<String>, String)> {
         match self.own.and_then(|o| o.kind.as_ref()) {
-            Some(k) => Some((k, format!("car{}.controller.kind", self.car + 1))),
+            Some(k) => Some((k, format!("{}.kind", self.own_field))),
             None => self
                 .global
                 .and_then(|g| g.kind.as_ref())
@@ -78,7 +80,7 @@ impl<'a> Table<'a> {
     /// The gain `name` and the field it is blamed on.
     fn get(&self, name: &str) -> Option<(&'a S<f64>, String)> {
         if let Some(v) = self.own.and_then(|o| o.get(name)) {
-            return Some((v, format!("car{}.controller.{name}", self.car + 1)));
+            return Some((v, format!("{}.{name}", self.own_field)));
         }
         if !self.inherits() {
             return None;
@@ -116,12 +118,14 @@ pub(super) fn compile_controllers(
             global,
             own: rc.and_then(|r| r.controller.as_ref()).map(|o| o.get_ref()),
             car: i,
+            own_field: format!("car{}.controller", i + 1),
         };
         let kind = match t.kind_field() {
             Some((k, field)) => c.choice(&Some(k.clone()), &field, ControllerKind::Rajamani)?,
             None => ControllerKind::Rajamani,
         };
         check_fields(c, &t, kind)?;
+        check_no_trigger(c, &t)?;
         if kind != ControllerKind::Rajamani {
             if let Some(g) = rc.and_then(|r| r.gains.as_ref()) {
                 return Err(c.err(
@@ -145,6 +149,27 @@ pub(super) fn compile_controllers(
         laws.push((law, fallback(c, &t, m.h)?));
     }
     Ok(laws)
+}
+
+/// `at` and `stale` say when a fallback acts: only in a `fallback` table.
+fn check_no_trigger(c: &Ctx, t: &Table) -> Result<(), ScenarioError> {
+    for (table, field) in [
+        (t.own, format!("car{}.controller", t.car + 1)),
+        (t.global, "controller".to_string()),
+    ] {
+        let Some(table) = table else { continue };
+        for (name, v) in [("at", &table.at), ("stale", &table.stale)] {
+            if let Some(v) = v {
+                return Err(c.err(
+                    v.span(),
+                    &format!("{field}.{name}"),
+                    format!("`{name}` says when a fallback acts; it belongs in the fallback table"),
+                    Some(format!("write fallback = {{ {name} = ... }} in {field}")),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A gain the kind does not take is an error, not silently ignored.
@@ -315,7 +340,27 @@ fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioErro
     let Some((raw, field)) = own.or_else(global) else {
         return Ok(None);
     };
-    let trigger = match (&raw.get_ref().at, &raw.get_ref().stale) {
+    let table = raw.get_ref();
+    if let Some(k) = table.kind.as_ref().filter(|k| k.get_ref() != "acc") {
+        return Err(c.err(
+            k.span(),
+            &format!("{field}.kind"),
+            format!(
+                "a fallback runs Plexe's ACC, found kind = {:?}",
+                k.get_ref()
+            ),
+            Some("drop kind (the fallback is always acc)".to_string()),
+        ));
+    }
+    if let Some(f) = &table.fallback {
+        return Err(c.err(
+            f.span(),
+            &format!("{field}.fallback"),
+            "a fallback has no fallback of its own",
+            None,
+        ));
+    }
+    let trigger = match (&table.at, &table.stale) {
         (Some(at), None) => {
             let time = c.finite(at, &format!("{field}.at"))?;
             let step = super::ctx::on_grid(c, time, h, at.span(), &format!("{field}.at"))?;
@@ -343,12 +388,13 @@ fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioErro
             ))
         }
     };
-    let acc_table = raw.get_ref().as_acc();
     let acc = Table {
         global: None,
-        own: Some(&acc_table),
+        own: Some(table),
         car: t.car,
+        own_field: field.clone(),
     };
+    check_fields(c, &acc, ControllerKind::Acc)?;
     let no_gains = Gains {
         a: [0.0; 5],
         len: 0.0,

@@ -145,40 +145,12 @@ pub(super) struct RawController {
     pub(super) ka: Option<S<f64>>,
     pub(super) kv: Option<S<f64>>,
     pub(super) d: Option<S<f64>>,
-    pub(super) fallback: Option<S<RawFallback>>,
-}
-
-/// `fallback = { at = 30.0, headway = 1.5 }`: ACC (with these gains, Plexe's
-/// defaults otherwise) from time `at` on.
-#[derive(Debug, Default, Deserialize, Clone)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawFallback {
+    /// ACC (its gains, `at` or `stale`) instead of this law: the degraded mode.
+    pub(super) fallback: Option<Box<S<RawController>>>,
+    /// In a `fallback` table: ACC from this time on (s).
     pub(super) at: Option<S<f64>>,
-    /// Seconds: ACC while the V2V data is older than this.
+    /// In a `fallback` table: ACC while the V2V data is older than this (s).
     pub(super) stale: Option<S<f64>>,
-    pub(super) headway: Option<S<f64>>,
-    pub(super) lambda: Option<S<f64>>,
-    pub(super) cruise_speed: Option<S<f64>>,
-    pub(super) cruise_kp: Option<S<f64>>,
-    pub(super) cruise_accel: Option<S<f64>>,
-    pub(super) cruise_decel: Option<S<f64>>,
-    pub(super) radar_range: Option<S<f64>>,
-}
-
-impl RawFallback {
-    /// The fallback's ACC gains as a controller table of kind `acc`.
-    pub(super) fn as_acc(&self) -> RawController {
-        RawController {
-            headway: self.headway.clone(),
-            lambda: self.lambda.clone(),
-            cruise_speed: self.cruise_speed.clone(),
-            cruise_kp: self.cruise_kp.clone(),
-            cruise_accel: self.cruise_accel.clone(),
-            cruise_decel: self.cruise_decel.clone(),
-            radar_range: self.radar_range.clone(),
-            ..RawController::default()
-        }
-    }
 }
 
 impl RawController {
