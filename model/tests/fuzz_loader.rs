@@ -87,6 +87,15 @@ fn well_formed(m: &Model) -> Result<(), TestCaseError> {
         prop_assert!(c.inputs.iter().all(|&s| s < outputs));
     }
     prop_assert!(m.car_accel.iter().all(|&s| s < outputs));
+    // What the step function relies on (it would panic otherwise).
+    for c in &m.caccs {
+        prop_assert!(!c.law.needs_engine() || m.layout.engine, "{:?}", c.law);
+    }
+    let engines = std::iter::once(m.leader.engine)
+        .chain(m.cars.iter().map(|c| c.engine))
+        .filter(Option::is_some)
+        .count();
+    prop_assert_eq!(engines, if m.layout.engine { m.cars.len() + 1 } else { 0 });
     for a in &m.attacks {
         prop_assert!(a.input < outputs);
         if let Some(s) = &a.schedule {
@@ -352,7 +361,8 @@ fn value() -> BoxedStrategy<String> {
 
 // ---------------------------------------------------------------- documents
 
-const TOP: [&str; 11] = [
+const TOP: [&str; 12] = [
+    "topology",
     "name",
     "description",
     "h",
@@ -377,12 +387,39 @@ const PROFILE: [&str; 8] = [
     "x0",
 ];
 const FOLLOWERS: [&str; 6] = ["count", "x0", "spacing", "v0", "length", "cars"];
-const CAR: [&str; 5] = ["x0", "v0", "length", "gains", "count"];
+const CAR: [&str; 9] = [
+    "x0",
+    "v0",
+    "length",
+    "gains",
+    "count",
+    "controller",
+    "engine",
+    "a0",
+    "u0",
+];
+const ENGINE: [&str; 6] = ["tau", "accel", "decel", "u_min", "u_max", "lag"];
+const CONTROLLER: [&str; 12] = [
+    "kind",
+    "headway",
+    "lambda",
+    "cruise_speed",
+    "C1",
+    "xi",
+    "wn",
+    "spacing",
+    "kp",
+    "kd",
+    "ka",
+    "fallback",
+];
 const GAINS: [&str; 12] = [
     "C1", "c1", "xi", "wn", "a1", "a2", "a3", "a4", "a5", "d", "len", "K1",
 ];
 const LIMITS: [&str; 3] = ["accel_min", "accel_max", "accel"];
-const ATTACK: [&str; 10] = [
+const ATTACK: [&str; 12] = [
+    "shape",
+    "cap",
     "name",
     "on",
     "kind",
@@ -444,6 +481,11 @@ fn value_for(key: &str) -> BoxedStrategy<String> {
             })
             .boxed(),
         "kind" => q(&[
+            "acc",
+            "cacc-plexe",
+            "ploeg",
+            "flatbed",
+            "rajamani",
             "sine",
             "constant",
             "piecewise",
@@ -453,6 +495,24 @@ fn value_for(key: &str) -> BoxedStrategy<String> {
             "none",
         ]),
         "semantics" => q(&["paper-listing", "authors-fmu"]),
+        "shape" => q(&["offset", "ramp", "jam", "drift"]),
+        "topology" => q(&[
+            "leader-predecessor",
+            "predecessor",
+            "two-predecessor",
+            "ring",
+        ]),
+        "controller" => q(&["ploeg"])
+            .prop_map(|k| format!("{{ kind = {k} }}"))
+            .boxed(),
+        "engine" => n(&["{ tau = 0.3 }", "{ tau = -1 }", "{ accel = 0 }", "{}"]),
+        "fallback" => n(&[
+            "{ at = 10 }",
+            "{ stale = 0.5 }",
+            "{ at = 1, stale = 1 }",
+            "{ kd = 1 }",
+            "{}",
+        ]),
         "on" => prop::sample::select(CONNECTIONS.to_vec())
             .prop_map(toml_str)
             .boxed(),
@@ -517,6 +577,8 @@ fn section() -> BoxedStrategy<String> {
         1 => with("[gains]", &GAINS),
         1 => with("[limits]", &LIMITS),
         3 => with("[[attack]]", &ATTACK),
+        2 => with("[engine]", &ENGINE),
+        2 => with("[controller]", &CONTROLLER),
         1 => with("[broken]", &BROKEN),
         1 => with("[[property]]", &PROPERTY),
         1 => with("[[followers]]", &FOLLOWERS),
