@@ -7,7 +7,7 @@
 pub use crate::control::cacc_law;
 use crate::control::{law_output, Fallback, Own};
 use crate::domain::Domain;
-use crate::model::{Algebraic, AttackShape, Integrator, Layout, Master, Model};
+use crate::model::{Algebraic, AttackShape, InPort, Integrator, Layout, Master, Model};
 use crate::vehicle::{plexe_move, Engine, Moved};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.
@@ -78,7 +78,9 @@ pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
 #[inline(always)]
 fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
     let c = &m.caccs[i];
-    let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k, || data_age(m, i, k));
+    let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k, |n| {
+        data_older_than(m, i, k, n)
+    });
     let l = m.layout;
     let inp = c.inputs.map(|s| &from[s as usize]);
     let own = l.engine.then(|| Own {
@@ -88,26 +90,30 @@ fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
     law_output(&law, m.precision, m.h, m.vehicle_length(i), inp, own)
 }
 
-/// How many steps old the V2V data controller `i` reads at step `k` is: the
-/// longest run of active steps of a jam on one of its inputs, up to the step
-/// whose delivery it reads (step k on the synchronous master; k - 2 on the
-/// Jacobi one, where the attack unit and the controller each delay one step).
-fn data_age(m: &Model, i: usize, k: usize) -> usize {
+/// Whether the V2V data controller `i` reads at step `k` is more than `n`
+/// steps old: some jam on one of its inputs has been active for more than `n`
+/// steps up to the step whose delivery it reads (step k on the synchronous
+/// master; k - 2 on the Jacobi one, where the attack unit and the controller
+/// each delay one step). Looks back at most n + 1 steps.
+fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
     let last = match m.master {
         Master::Synchronous => Some(k),
         Master::Jacobi => k.checked_sub(2),
     };
-    let Some(last) = last else { return 0 };
+    let Some(last) = last else { return false };
+    let window = n.saturating_add(1);
     m.attacks
         .iter()
-        .filter(|a| {
-            a.shape == AttackShape::Jam
-                && matches!(a.to, crate::model::InPort::Cacc(c, _) if c == i)
-        })
+        .filter(|a| a.shape == AttackShape::Jam && matches!(a.to, InPort::Cacc(c, _) if c == i))
         .filter_map(|a| a.schedule.as_ref())
-        .map(|s| (0..=last).rev().take_while(|&k| s.active(k)).count())
-        .max()
-        .unwrap_or(0)
+        .any(|s| {
+            (0..=last)
+                .rev()
+                .take(window)
+                .take_while(|&k| s.active(k))
+                .count()
+                > n
+        })
 }
 
 /// Attack `j`'s output at step `k` from its input in `from`; `held` is its

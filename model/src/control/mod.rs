@@ -106,17 +106,18 @@ pub enum Trigger {
 }
 
 impl Fallback {
-    /// The law in force at step `k`, when the controller's data is `age` steps old.
+    /// The law in force at step `k`; `older_than(n)` says whether the
+    /// controller's data is more than `n` steps old.
     #[inline(always)]
     pub fn law_at(
         fallback: Option<&Fallback>,
         law: &Law,
         k: usize,
-        age: impl Fn() -> usize,
+        older_than: impl Fn(usize) -> bool,
     ) -> Law {
         match fallback.map(|f| (f, f.trigger)) {
             Some((f, Trigger::From(s))) if k >= s => Law::Acc(f.acc),
-            Some((f, Trigger::Stale(n))) if age() > n => Law::Acc(f.acc),
+            Some((f, Trigger::Stale(n))) if older_than(n) => Law::Acc(f.acc),
             _ => *law,
         }
     }
