@@ -112,14 +112,34 @@ fn a_stale_data_fallback_acts_after_its_timeout() {
     let text = include_str!("../../specs/plexe/cacc.toml").to_string()
         + "\n[[attack]]\nname = \"jam\"\non = \"car1.u -> cacc2.acc_prec\"\nshape = \"jam\"\nkind = \"window\"\nattack_time = 30.0\nend = 35.0\n";
     let load = |sets: &[(&str, &str)]| {
-        let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        let sets: Vec<(String, String)> = sets
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
         platoon_model::load("stale", &text, &sets).expect("loads")
     };
     let plain = load(&[]);
     let fallback = load(&[("car2.controller.fallback", "{ stale = 0.5 }")]);
-    let first = plain.attacks[0].schedule.as_ref().unwrap().first_active().unwrap();
-    let a = platoon_sim::record(&plain, false).unwrap().0.column("cacc2.accdes").unwrap();
-    let b = platoon_sim::record(&fallback, false).unwrap().0.column("cacc2.accdes").unwrap();
+    let first = plain.attacks[0]
+        .schedule
+        .as_ref()
+        .unwrap()
+        .first_active()
+        .unwrap();
+    let a = platoon_sim::record(&plain, false)
+        .unwrap()
+        .0
+        .column("cacc2.accdes")
+        .unwrap();
+    let b = platoon_sim::record(&fallback, false)
+        .unwrap()
+        .0
+        .column("cacc2.accdes")
+        .unwrap();
     let differs = (0..a.len()).find(|&k| a[k].to_bits() != b[k].to_bits());
-    assert_eq!(differs, Some(first + 5), "the fallback acts at the sixth jammed step");
+    assert_eq!(
+        differs,
+        Some(first + 5),
+        "the fallback acts at the sixth jammed step"
+    );
 }
