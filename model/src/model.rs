@@ -688,6 +688,36 @@ impl Model {
             .reduce(f64::min)
     }
 
+    /// The cars that fall back to ACC, and when: " (car2 falling back to acc
+    /// while V2V data is older than 0.5 s; ...)", or nothing.
+    fn fallbacks_text(&self) -> String {
+        let each: Vec<String> = self
+            .caccs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| c.fallback.map(|f| (i, f.trigger)))
+            .map(|(i, t)| match t {
+                crate::control::Trigger::From(k) => {
+                    format!(
+                        "car{} falling back to acc from t = {} s",
+                        i + 1,
+                        self.time(k)
+                    )
+                }
+                crate::control::Trigger::Stale(n) => format!(
+                    "car{} falling back to acc while V2V data is older than {} s",
+                    i + 1,
+                    self.time(n)
+                ),
+            })
+            .collect();
+        if each.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", each.join("; "))
+        }
+    }
+
     /// The controllers' laws, each named once, in car order.
     pub fn controller_kinds(&self) -> Vec<&'static str> {
         let mut kinds: Vec<&'static str> = Vec::new();
@@ -736,22 +766,7 @@ impl Model {
             self.horizon(),
             self.steps,
             self.cars.len(),
-            self.controller_kinds().join(", ")
-                + &self
-                    .caccs
-                    .iter()
-                    .filter_map(|c| c.fallback.map(|f| f.trigger))
-                    .next()
-                    .map(|t| match t {
-                        crate::control::Trigger::From(k) => {
-                            format!(" (falling back to acc from t = {} s)", self.time(k))
-                        }
-                        crate::control::Trigger::Stale(n) => format!(
-                            " (falling back to acc while V2V data is older than {} s)",
-                            self.time(n)
-                        ),
-                    })
-                    .unwrap_or_default(),
+            self.controller_kinds().join(", ") + &self.fallbacks_text(),
             if attacks.is_empty() {
                 String::new()
             } else {
