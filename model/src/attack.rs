@@ -351,8 +351,12 @@ impl Schedule {
         self.len == 0
     }
 
+    /// The first active step, a word of 64 steps at a time (a ramp asks at
+    /// every active step).
     pub fn first_active(&self) -> Option<usize> {
-        (0..self.len).find(|&k| self.active(k))
+        let (i, w) = self.bits.iter().enumerate().find(|(_, w)| **w != 0)?;
+        let k = i * 64 + w.trailing_zeros() as usize;
+        (k < self.len).then_some(k)
     }
 
     pub fn active_steps(&self) -> usize {
@@ -372,6 +376,25 @@ mod tests {
             period: 1.5,
             end: 12.0,
             h: 0.1,
+        }
+    }
+
+    #[test]
+    fn first_active_is_the_first_set_step() {
+        for kind in [
+            AttackKind::Permanent,
+            AttackKind::Periodic,
+            AttackKind::Window,
+            AttackKind::None,
+        ] {
+            for start in [0.0, 6.3, 6.4, 10.0, 99.9, 100.0] {
+                let mut t = timing(kind, AttackSemantics::AuthorsFmu);
+                t.attack_time = start;
+                t.end = start + 2.0;
+                let s = Schedule::build(t, 1000);
+                let naive = (0..s.len()).find(|&k| s.active(k));
+                assert_eq!(s.first_active(), naive, "{kind:?} from {start}");
+            }
         }
     }
 

@@ -29,7 +29,7 @@ fn gains_of(kind: ControllerKind) -> &'static [(&'static str, f64)] {
         ControllerKind::Acc => &[
             ("headway", 1.5),
             ("lambda", 0.1),
-            ("cruise_speed", f64::NAN),
+            ("cruise_speed", f64::NAN), // no default: no cruise control
             ("cruise_kp", 1.0),
             ("cruise_accel", 1.5),
             ("cruise_decel", 1.5),
@@ -227,21 +227,21 @@ fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law,
     Ok(match kind {
         ControllerKind::Rajamani => Law::Rajamani(rajamani),
         ControllerKind::Acc => {
-            let speed = g("cruise_speed")?;
-            let cruise = (!speed.is_nan()).then_some(());
+            // The cruise control acts only when its speed is given.
+            let cruise = match t.get("cruise_speed") {
+                None => None,
+                Some(_) => Some(Cruise {
+                    speed: g("cruise_speed")?,
+                    kp: g("cruise_kp")?,
+                    accel: positive("cruise_accel")?,
+                    decel: positive("cruise_decel")?,
+                    range: positive("radar_range")?,
+                }),
+            };
             Law::Acc(Acc {
                 headway: positive("headway")?,
                 lambda: g("lambda")?,
-                cruise: match cruise {
-                    None => None,
-                    Some(()) => Some(Cruise {
-                        speed,
-                        kp: g("cruise_kp")?,
-                        accel: positive("cruise_accel")?,
-                        decel: positive("cruise_decel")?,
-                        range: positive("radar_range")?,
-                    }),
-                },
+                cruise,
             })
         }
         ControllerKind::CaccPlexe => {
