@@ -278,6 +278,23 @@ fn a_jam_has_a_certified_duration_and_a_ramp_a_certified_rate() {
     );
     assert!(o.stdout.contains("car3 hit car2"), "{}", o.stdout);
     assert!(o.stdout.contains("method:    enumeration"), "{}", o.stdout);
+    // From a range of starts a window's fixed end would shorten later jams: refused.
+    let o = platoon(&[
+        "threshold",
+        "paper/position-plus-permanent",
+        "--set",
+        "attack1.shape=\"jam\"",
+        "--set",
+        "attack1.value=0",
+        "--set",
+        "attack1.attack_time=[10, 12]",
+    ]);
+    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stderr.contains("attack1.attack_time is a range"),
+        "{}",
+        o.stderr
+    );
     let o = platoon(&[
         "threshold",
         "paper/speed-plus-permanent",

@@ -19,8 +19,9 @@ use platoon_model::{AttackShape, Model, ParamId};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// The model with attack `j` a jam of `d` active steps from its start, or
-/// None when no window from that start lasts `d` steps within the horizon.
+/// The model with attack `j` (whose start is a point) a jam of `d` active
+/// steps from its start, or None when no window from that start lasts `d`
+/// steps within the horizon.
 pub fn jam_of(model: &Model, j: usize, d: usize) -> Option<Model> {
     let mut m = model.clone();
     let start = m.attacks[j].attack_time.lo();
@@ -29,15 +30,12 @@ pub fn jam_of(model: &Model, j: usize, d: usize) -> Option<Model> {
     let a = &mut m.attacks[j];
     a.timing.kind = AttackKind::Window;
     a.timing.end = end;
-    a.schedule = a
-        .attack_time
-        .point()
-        .map(|_| Arc::new(Schedule::build(a.timing, model.steps)));
-    if let Some(s) = &a.schedule {
-        if s.active_steps() < d {
-            return None;
-        }
+    a.attack_time.point()?;
+    let schedule = Schedule::build(a.timing, model.steps);
+    if schedule.active_steps() < d {
+        return None;
     }
+    a.schedule = Some(Arc::new(schedule));
     Some(m)
 }
 
@@ -52,6 +50,11 @@ pub fn jam_duration<S: Spec>(
     let a = model.attacks.get(j).ok_or(ReachError::NoSuchAttack(j))?;
     if a.shape != AttackShape::Jam {
         return Err(ReachError::Internal("a duration threshold is a jam's"));
+    }
+    // A window's end is a time: with a range of starts, later starts would
+    // be verified with shorter jams than the duration claimed.
+    if a.attack_time.point().is_none() {
+        return Err(ReachError::JamDurationNeedsStart(a.name.clone()));
     }
     let h = model.h;
     let max = opts
