@@ -206,15 +206,13 @@ fn compile_inputs(c: &Ctx, raw: &[S<RawInput>]) -> Result<Vec<InputRange>, Scena
                 None,
             ));
         }
-        let name = r.name.get_ref().clone();
-        if out.iter().any(|o| o.name == name) {
-            return Err(c.err(
-                r.name.span(),
-                &f("name"),
-                format!("two inputs are named `{name}`"),
-                None,
-            ));
-        }
+        let name = unique_name(
+            c,
+            out.iter().map(|o| &o.name),
+            &r.name,
+            &f("name"),
+            "inputs",
+        )?;
         out.push(InputRange { name, lo, hi });
     }
     Ok(out)
@@ -275,15 +273,7 @@ fn compile_modes(
     for (i, r) in raw.iter().enumerate() {
         let f = |s: &str| format!("mode[{}].{s}", i + 1);
         let r = r.get_ref();
-        let name = r.name.get_ref().clone();
-        if out.iter().any(|m| m.name == name) {
-            return Err(c.err(
-                r.name.span(),
-                &f("name"),
-                format!("two modes are named `{name}`"),
-                None,
-            ));
-        }
+        let name = unique_name(c, out.iter().map(|m| &m.name), &r.name, &f("name"), "modes")?;
         let a = matrix(c, &r.a, &f("A"), n, n)?;
         let b = matrix(c, &r.b, &f("B"), n, p)?;
         out.push(Mode { name, a, b });
@@ -474,15 +464,13 @@ fn compile_props(
         let p = p.get_ref();
         let f = |s: &str| format!("property[{}].{s}", i + 1);
         check_property_name(c, &p.name, &f("name"))?;
-        let name = p.name.get_ref().clone();
-        if out.iter().any(|q| q.name == name) {
-            return Err(c.err(
-                p.name.span(),
-                &f("name"),
-                format!("two properties are named `{name}`"),
-                None,
-            ));
-        }
+        let name = unique_name(
+            c,
+            out.iter().map(|q| &q.name),
+            &p.name,
+            &f("name"),
+            "properties",
+        )?;
         if let Err(e) = crate::property::parse(p.formula.get_ref()) {
             return Err(c.err(
                 p.formula.span(),
@@ -500,4 +488,24 @@ fn compile_props(
         });
     }
     Ok(out)
+}
+
+/// `name`, unless one of `taken` already has it (two `what` named alike).
+fn unique_name<'a>(
+    c: &Ctx,
+    mut taken: impl Iterator<Item = &'a String>,
+    name: &S<String>,
+    field: &str,
+    what: &str,
+) -> Result<String, ScenarioError> {
+    let n = name.get_ref();
+    if taken.any(|t| t == n) {
+        return Err(c.err(
+            name.span(),
+            field,
+            format!("two {what} are named `{n}`"),
+            None,
+        ));
+    }
+    Ok(n.clone())
 }
