@@ -743,6 +743,8 @@ pub fn platoon_params(m: &Model) -> Vec<(ParamId, f64)> {
         }
         ids.push(ParamId::AttackTime(j));
     }
+    let tuned = (0..m.detectors.len()).filter(|&d| m.detectors[d].check.tolerance().is_some());
+    ids.extend(tuned.map(ParamId::Tolerance));
     ids.into_iter()
         .filter_map(|id| m.param(id).point().map(|p| (id, p)))
         .collect()
@@ -790,7 +792,7 @@ pub fn platoon(scenario: ScenarioSource) -> Result<FmuSpec, String> {
             ParamId::LeaderV0 | ParamId::CarV0(_) => MS,
             ParamId::Amplitude | ParamId::Offset => MS2,
             ParamId::AttackTime(_) => S,
-            ParamId::AttackValue(_) => None,
+            ParamId::AttackValue(_) | ParamId::Tolerance(_) => None,
         };
         vars.push(Var::real(
             &structured_name(&name),
@@ -801,7 +803,11 @@ pub fn platoon(scenario: ScenarioSource) -> Result<FmuSpec, String> {
     }
     for c in platoon_sim::Trace::columns_of(&m).iter().skip(1) {
         let mut v = Var::calculated(&structured_name(c), column_unit(c), "trace column", None);
-        if c.ends_with(".active") || c.ends_with(".accdes") || c.ends_with(".output") {
+        if c.ends_with(".active")
+            || c.ends_with(".accdes")
+            || c.ends_with(".output")
+            || c.starts_with("alarm.")
+        {
             v.variability = Variability::Discrete;
         }
         if c.ends_with(".active") {

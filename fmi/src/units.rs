@@ -345,6 +345,7 @@ fn leader_unit(p: &Params) -> Result<Engine, String> {
             offset,
             car_x0: vec![],
             car_v0: vec![],
+            tolerance: vec![],
         },
         profile: Profile {
             shape,

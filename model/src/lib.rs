@@ -5,6 +5,7 @@
 
 pub mod attack;
 pub mod control;
+pub mod detector;
 pub mod domain;
 pub mod error;
 pub mod linear;

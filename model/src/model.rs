@@ -1,6 +1,7 @@
 //! The compiled, validated model: units, their parameters and the wiring of ports.
 
 use crate::attack::{Schedule, Timing};
+pub use crate::detector::{Check, Detector, Response, DETECTOR_MEMORY};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -317,13 +318,16 @@ pub struct PropertySource {
 
 /// Where each output port lives in the output vector: the leader's x, v, a;
 /// every car's x, v; with engines, the leader's u then every car's a, u; the
-/// controllers' outputs; the attacks' outputs.
+/// controllers' outputs; the attacks' outputs; every detector's latched alarm
+/// and its memory of the previous message ([`crate::detector`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Layout {
     pub followers: usize,
     pub attacks: usize,
     /// Every vehicle is Plexe's (an engine lag): the accelerations are states.
     pub engine: bool,
+    #[serde(default)]
+    pub detectors: usize,
 }
 
 impl Layout {
@@ -370,8 +374,21 @@ impl Layout {
     pub fn attack(self, j: usize) -> usize {
         3 + 3 * self.followers + self.engine_outputs() + j
     }
+    /// Detector `d`'s alarm: 0 until it fires, 1 from then on.
+    #[inline(always)]
+    pub fn alarm(self, d: usize) -> usize {
+        self.attack(0) + self.attacks + Self::DETECTOR_SLOTS * d
+    }
+    /// Detector `d`'s memory of the previous message (`n` < 2): what a rate or
+    /// kinematic check compares the next one with.
+    #[inline(always)]
+    pub fn detector_memory(self, d: usize, n: usize) -> usize {
+        self.alarm(d) + 1 + n
+    }
+    /// Outputs per detector: its alarm and two memories.
+    pub const DETECTOR_SLOTS: usize = 3;
     pub fn len(self) -> usize {
-        3 + 3 * self.followers + self.engine_outputs() + self.attacks
+        self.alarm(self.detectors)
     }
     /// The outputs whose rounding the affine domain re-expresses as shared
     /// symbols, contiguous: the followers' positions and speeds (the states
@@ -382,7 +399,7 @@ impl Layout {
     /// of accelerations amplifies it faster than re-expression catches up.
     pub fn car_states(self) -> std::ops::Range<usize> {
         if self.engine {
-            0..self.len()
+            0..self.alarm(0)
         } else {
             self.car_x(0)..self.accdes(0)
         }
@@ -404,7 +421,14 @@ impl Layout {
             }
             o if o < self.accdes(0) => OutPort::CarU((o - self.car_u(0)) / 2),
             o if o < self.attack(0) => OutPort::Accdes(o - self.accdes(0)),
-            o if o < self.len() => OutPort::Attack(o - self.attack(0)),
+            o if o < self.alarm(0) => OutPort::Attack(o - self.attack(0)),
+            o if o < self.len() => {
+                let (d, n) = ((o - self.alarm(0)) / 3, (o - self.alarm(0)) % 3);
+                match n {
+                    0 => OutPort::Alarm(d),
+                    n => OutPort::DetectorMemory(d, n - 1),
+                }
+            }
             _ => return None,
         })
     }
@@ -440,6 +464,10 @@ pub enum OutPort {
     CarU(usize),
     Accdes(usize),
     Attack(usize),
+    /// A detector's latched alarm.
+    Alarm(usize),
+    /// A detector's memory of the previous message.
+    DetectorMemory(usize, usize),
 }
 
 impl InPort {
@@ -467,6 +495,8 @@ impl OutPort {
             OutPort::CarU(i) => format!("car{}.u", i + 1),
             OutPort::Accdes(i) => format!("cacc{}.accdes", i + 1),
             OutPort::Attack(j) => format!("{}.output", attack(j)),
+            OutPort::Alarm(d) => format!("alarm.detector{}", d + 1),
+            OutPort::DetectorMemory(d, n) => format!("detector{}.memory{}", d + 1, n + 1),
         }
     }
 }
@@ -489,6 +519,8 @@ pub enum ParamId {
     CarV0(usize),
     AttackValue(usize),
     AttackTime(usize),
+    /// A detector's tolerance.
+    Tolerance(usize),
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -508,6 +540,8 @@ pub struct Model {
     /// Output index feeding each car's `accel`.
     pub car_accel: Vec<u32>,
     pub attacks: Vec<AttackUnit>,
+    /// Detectors on the cars' incoming streams, in file order.
+    pub detectors: Vec<Detector>,
     /// Actuator limits on every car's applied acceleration.
     pub limits: Option<(f64, f64)>,
     /// Evaluation order of algebraic units for the synchronous master.
@@ -575,6 +609,10 @@ impl Model {
     /// Name of output port `o`.
     pub fn output_name(&self, o: usize) -> String {
         match self.layout.port(o) {
+            Some(OutPort::Alarm(d)) => format!("alarm.{}", self.detectors[d].name),
+            Some(OutPort::DetectorMemory(d, n)) => {
+                format!("{}.{}", self.detectors[d].name, DETECTOR_MEMORY[n])
+            }
             Some(p) => p.name(|j| self.attacks[j].name.clone()),
             None => format!("output{o}"),
         }
@@ -598,6 +636,10 @@ impl Model {
                 AttackValue::Sequence(_) => Param::Point(f64::NAN),
             },
             ParamId::AttackTime(j) => self.attacks[j].attack_time,
+            ParamId::Tolerance(d) => self.detectors[d]
+                .check
+                .tolerance()
+                .unwrap_or(Param::Point(0.0)),
         }
     }
 
@@ -611,6 +653,7 @@ impl Model {
             ParamId::CarV0(i) => format!("car{}.v0", i + 1),
             ParamId::AttackValue(j) => format!("{}.value", self.attacks[j].name),
             ParamId::AttackTime(j) => format!("{}.attack_time", self.attacks[j].name),
+            ParamId::Tolerance(d) => format!("{}.tolerance", self.detectors[d].name),
         }
     }
 
@@ -630,6 +673,7 @@ impl Model {
             ids.push(ParamId::AttackValue(j));
             ids.push(ParamId::AttackTime(j));
         }
+        ids.extend((0..self.detectors.len()).map(ParamId::Tolerance));
         ids.retain(|&id| match id {
             ParamId::AttackValue(j) => !matches!(
                 self.attacks[j].value,
@@ -671,6 +715,7 @@ impl Model {
                     a.timing.attack_time = t;
                 }
             }
+            ParamId::Tolerance(d) => self.detectors[d].check.set_tolerance(p),
         }
     }
 
@@ -772,7 +817,42 @@ impl Model {
             } else {
                 format!(", attacks: {}", attacks.join("; "))
             }
-        )
+        ) + &self.detectors_text()
+    }
+
+    /// ", detectors: sanity (sanity on car2, monitor); ..." or nothing.
+    fn detectors_text(&self) -> String {
+        if self.detectors.is_empty() {
+            return String::new();
+        }
+        let each: Vec<String> = self
+            .detectors
+            .iter()
+            .map(|d| {
+                let tol = match d.check.tolerance() {
+                    Some(Param::Point(t)) => format!(" tolerance {t}"),
+                    Some(Param::Range(lo, hi)) => format!(" tolerance [{lo}, {hi}]"),
+                    None => match d.check {
+                        Check::Range { lo, hi, .. } => format!(" [{lo}, {hi}]"),
+                        _ => String::new(),
+                    },
+                };
+                let response = match d.response {
+                    Response::Monitor => "monitor".to_string(),
+                    Response::Fallback(acc) => {
+                        format!("fallback to acc (headway {} s)", acc.headway)
+                    }
+                };
+                format!(
+                    "{} ({} on car{}{tol}, {response}, judged from step {})",
+                    d.name,
+                    d.check.kind_name(),
+                    d.car + 1,
+                    crate::detector::first_judged(self.master)
+                )
+            })
+            .collect();
+        format!(", detectors: {}", each.join("; "))
     }
 }
 
@@ -809,6 +889,7 @@ mod layout_tests {
             followers: 3,
             attacks: 2,
             engine: false,
+            detectors: 2,
         };
         let mut seen = vec![];
         for i in 0..3 {
@@ -820,6 +901,18 @@ mod layout_tests {
         for j in 0..2 {
             assert_eq!(l.port(l.attack(j)), Some(OutPort::Attack(j)));
             seen.push(l.attack(j));
+        }
+        for d in 0..2 {
+            assert_eq!(l.port(l.alarm(d)), Some(OutPort::Alarm(d)));
+            assert_eq!(
+                l.port(l.detector_memory(d, 0)),
+                Some(OutPort::DetectorMemory(d, 0))
+            );
+            assert_eq!(
+                l.port(l.detector_memory(d, 1)),
+                Some(OutPort::DetectorMemory(d, 1))
+            );
+            seen.extend([l.alarm(d), l.detector_memory(d, 0), l.detector_memory(d, 1)]);
         }
         assert_eq!(l.port(Layout::LEADER_A), Some(OutPort::LeaderA));
         seen.extend([0, 1, 2]);
@@ -835,6 +928,7 @@ mod layout_tests {
             followers: 3,
             attacks: 2,
             engine: true,
+            detectors: 0,
         };
         let mut seen = vec![0, 1, 2, l.leader_u()];
         assert_eq!(l.port(l.leader_u()), Some(OutPort::LeaderU));

@@ -5,7 +5,8 @@
 //! law, a unit's dynamics or an attack's effect.
 
 pub use crate::control::cacc_law;
-use crate::control::{law_output, Fallback, Own};
+use crate::control::{law_output, Fallback, Law, Own};
+use crate::detector::{watch, Seen};
 use crate::domain::Domain;
 use crate::model::{Algebraic, AttackShape, InPort, Integrator, Layout, Master, Model};
 use crate::vehicle::{plexe_move, Engine, Moved};
@@ -19,6 +20,8 @@ pub struct Instance<D> {
     pub offset: D,
     pub car_x0: Vec<D>,
     pub car_v0: Vec<D>,
+    /// Every detector's tolerance (0 for checks without one).
+    pub tolerance: Vec<D>,
 }
 
 /// What a run supplies at every step besides the model: the attacks' values
@@ -74,20 +77,58 @@ pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
     }
 }
 
-/// Controller `i`'s output at step `k` from the outputs `from`.
+/// Controller `i`'s output at step `k` from the outputs `from`, with its
+/// detectors' new alarms and memories (`before`: the outputs of the previous
+/// evaluation, none at the first).
 #[inline(always)]
-fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
+fn cacc_output<D: Domain>(
+    m: &Model,
+    i: usize,
+    k: usize,
+    from: &[D],
+    before: Option<&[D]>,
+    inst: &Instance<D>,
+) -> (D, Vec<(usize, D)>) {
     let c = &m.caccs[i];
     let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k, |n| {
         data_older_than(m, i, k, n)
     });
     let l = m.layout;
     let inp = c.inputs.map(|s| &from[s as usize]);
-    let own = l.engine.then(|| Own {
-        a: &from[l.car_a(i)],
-        u: &from[l.car_u(i)],
-    });
-    law_output(&law, m.precision, m.h, m.vehicle_length(i), inp, own)
+    let own = || {
+        l.engine.then(|| Own {
+            a: &from[l.car_a(i)],
+            u: &from[l.car_u(i)],
+        })
+    };
+    let len = m.vehicle_length(i);
+    let u = law_output(&law, m.precision, m.h, len, inp, own());
+    if m.detectors.is_empty() {
+        return (u, Vec::new());
+    }
+    let seen = Seen {
+        inputs: inp,
+        from,
+        before,
+    };
+    let watched = watch(m, i, k, &seen, &inst.tolerance);
+    let u = match watched.fallback {
+        Some((alarm, acc)) => {
+            let degraded = law_output(&Law::Acc(acc), m.precision, m.h, len, inp, own());
+            alarm.select_gt(0.5, degraded, u)
+        }
+        None => u,
+    };
+    (u, watched.store)
+}
+
+/// Stores a controller's output and its detectors' state.
+#[inline(always)]
+fn store_cacc<D>(o: &mut [D], accdes: usize, (u, detectors): (D, Vec<(usize, D)>)) {
+    o[accdes] = u;
+    for (slot, v) in detectors {
+        o[slot] = v;
+    }
 }
 
 /// Whether the V2V data controller `i` reads at step `k` is more than `n`
@@ -151,12 +192,16 @@ fn algebraic<D: Domain, R: Drive<D>>(
     k: usize,
     prev: Option<&[D]>,
     o: &mut [D],
+    inst: &Instance<D>,
     drive: &mut R,
 ) {
     let l = m.layout;
     for &u in &m.order {
         match u {
-            Algebraic::Cacc(i) => o[l.accdes(i)] = cacc_output(m, i, k, o),
+            Algebraic::Cacc(i) => {
+                let out = cacc_output(m, i, k, o, prev, inst);
+                store_cacc(o, l.accdes(i), out)
+            }
             Algebraic::Attack(j) => {
                 let held = prev.map(|p| &p[l.attack(j)]);
                 o[l.attack(j)] = attack_output(m, j, k, o, held, drive)
@@ -185,7 +230,7 @@ pub fn initial<D: Domain, R: Drive<D>>(m: &Model, inst: &Instance<D>, drive: &mu
         }
     }
     if m.master == Master::Synchronous {
-        algebraic(m, 0, None, &mut o, drive);
+        algebraic(m, 0, None, &mut o, inst, drive);
     }
     o
 }
@@ -208,13 +253,14 @@ pub fn step<D: Domain, R: Drive<D>>(
     match m.master {
         Master::Jacobi => {
             for i in 0..m.caccs.len() {
-                next[l.accdes(i)] = cacc_output(m, i, k + 1, cur);
+                let out = cacc_output(m, i, k + 1, cur, Some(cur), inst);
+                store_cacc(next, l.accdes(i), out);
             }
             for j in 0..m.attacks.len() {
                 next[l.attack(j)] = attack_output(m, j, k, cur, Some(&cur[l.attack(j)]), drive);
             }
         }
-        Master::Synchronous => algebraic(m, k + 1, Some(cur), next, drive),
+        Master::Synchronous => algebraic(m, k + 1, Some(cur), next, inst, drive),
     }
 }
 

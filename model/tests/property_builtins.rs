@@ -44,6 +44,7 @@ fn simulate(m: &Model) -> Vec<Vec<f64>> {
         offset: p(ParamId::Offset),
         car_x0: (0..n).map(|i| p(ParamId::CarX0(i))).collect(),
         car_v0: (0..n).map(|i| p(ParamId::CarV0(i))).collect(),
+        tolerance: vec![],
     };
     let mut d = TestDrive(m);
     let mut rows = vec![step::initial(m, &inst, &mut d)];

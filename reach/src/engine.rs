@@ -422,6 +422,9 @@ pub fn instance<D: SymDomain>(m: &Model, symbols: &Symbols) -> Instance<D> {
         offset: v(ParamId::Offset),
         car_x0: (0..m.cars.len()).map(|i| v(ParamId::CarX0(i))).collect(),
         car_v0: (0..m.cars.len()).map(|i| v(ParamId::CarV0(i))).collect(),
+        tolerance: (0..m.detectors.len())
+            .map(|d| v(ParamId::Tolerance(d)))
+            .collect(),
     }
 }
 

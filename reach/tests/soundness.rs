@@ -16,12 +16,16 @@
 //! ACC with and without its cruise control, Plexe's CACC, PLOEG, flatbed),
 //! own engines, initial accelerations, the three topologies, and cars that
 //! fall back to ACC at a time or while their V2V data is stale; ramps (capped or not) and jams (the receiver
-//! holds the last delivered value) among the attacks.
+//! holds the last delivered value) among the attacks; and 0 to 3 detectors of
+//! every kind (range, rate, kinematic, radar gap and speed, the paper's
+//! sanity check) on any car and stream, tolerances as points, ranges or 0,
+//! monitoring or falling back to ACC, with the stealthy version of the
+//! property half the time.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
 use platoon_model::attack::Schedule;
-use platoon_model::property::{resolve, Property, BUILTINS};
+use platoon_model::property::{resolve, stealthy, Property, BUILTINS};
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_reach::engine::shape_table;
 use platoon_reach::threshold::{threshold, ThresholdOptions, ThresholdOutcome};
@@ -238,15 +242,18 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
 struct Case {
     text: String,
     property: String,
+    followers: usize,
+    /// Only the stealthy runs count (`verify --stealthy`), when the case has detectors.
+    stealthy: bool,
     /// Uniform numbers in [0, 1] to pick sample points.
     picks: Vec<f64>,
 }
 
 fn scenario() -> impl Strategy<Value = Case> {
-    scenario_of(
+    with_detectors(scenario_of(
         prop_oneof![6 => 1usize..=4, 2 => 5usize..=8, 1 => 9usize..=16].boxed(),
         0..=4,
-    )
+    ))
 }
 
 fn scenario_of(
@@ -313,10 +320,80 @@ fn scenario_of(
                 Case {
                     text: t,
                     property: BUILTINS[prop].0.to_string(),
+                    followers: n,
+                    stealthy: false,
                     picks,
                 }
             },
         )
+}
+
+/// A detector: (kind, car pick, stream slot, tolerance, tolerance as a
+/// range, fallback response, range bounds).
+type DetectorDraw = (usize, f64, usize, f64, bool, bool, (f64, f64));
+
+fn detector_draw() -> impl Strategy<Value = DetectorDraw> {
+    (
+        0usize..6,
+        0.0f64..1.0,
+        0usize..8,
+        prop_oneof![Just(0.0), 0.0f64..0.5, 0.5f64..20.0],
+        any::<bool>(),
+        any::<bool>(),
+        (-50.0f64..20.0, 0.0f64..400.0),
+    )
+}
+
+/// Cases with 0 to 3 detectors (every kind, either response, tolerances
+/// that are points or ranges, some at 0) and, half the time with detectors,
+/// the stealthy version of the property.
+fn with_detectors(cases: impl Strategy<Value = Case>) -> impl Strategy<Value = Case> {
+    (
+        cases,
+        prop_oneof![2 => Just(vec![]), 3 => proptest::collection::vec(detector_draw(), 1..=3)],
+        any::<bool>(),
+    )
+        .prop_map(|(mut case, draws, stealthy)| {
+            for (d, draw) in draws.iter().enumerate() {
+                case.text += &detector_text(d, case.followers, draw);
+            }
+            case.stealthy = stealthy && !draws.is_empty();
+            case
+        })
+}
+
+fn detector_text(
+    d: usize,
+    n: usize,
+    &(kind, car, slot, tol, range, fallback, (lo, span)): &DetectorDraw,
+) -> String {
+    const KINDS: [&str; 6] = [
+        "range",
+        "rate",
+        "kinematic",
+        "radar-gap",
+        "radar-speed",
+        "sanity",
+    ];
+    let car = 1 + ((car * n as f64) as usize).min(n - 1);
+    let on = match kind {
+        0 | 1 => format!("cacc{car}.{}", platoon_model::CACC_INPUTS[slot]),
+        _ => format!("car{car}"),
+    };
+    let tolerance = match (kind, range) {
+        (0 | 5, _) => String::new(),
+        (_, true) => format!("tolerance = [{}, {}]\n", tol / 2.0, tol),
+        (_, false) => format!("tolerance = {tol}\n"),
+    };
+    let bounds = match kind {
+        0 => format!("lo = {lo}\nhi = {}\n", lo + span),
+        _ => String::new(),
+    };
+    let response = if fallback { "fallback" } else { "monitor" };
+    format!(
+        "\n[[detector]]\nname = \"d{d}\"\non = \"{on}\"\nkind = \"{}\"\n{tolerance}{bounds}response = \"{response}\"\n",
+        KINDS[kind]
+    )
 }
 
 /// The leader, gains, limits and cars; `unc` bits make several of them uncertain at once.
@@ -454,6 +531,10 @@ fn load(case: &Case) -> Result<(Model, Property), TestCaseError> {
     let m = platoon_model::load("case.toml", &case.text, &[])
         .map_err(|e| TestCaseError::fail(format!("{e}\n{}", case.text)))?;
     let p = resolve(&case.property, &m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let p = match stealthy(&p, &m, &[]).filter(|_| case.stealthy) {
+        Some(s) => s.map_err(|e| TestCaseError::fail(e.to_string()))?,
+        None => p,
+    };
     Ok((m, p))
 }
 
@@ -742,7 +823,7 @@ fn verdicts_agree_with_simulation() {
 fn thresholds_agree_with_simulation() {
     run(
         cases(1500) / 5,
-        scenario_of((1usize..=4).boxed(), 1..=3),
+        with_detectors(scenario_of((1usize..=4).boxed(), 1..=3)),
         check_threshold,
     );
 }
@@ -797,7 +878,7 @@ fn check_jam_duration(case: &Case) -> Result<(), TestCaseError> {
 fn jam_durations_agree_with_simulation() {
     run(
         cases(1500) / 5,
-        scenario_of((1usize..=4).boxed(), 1..=3),
+        with_detectors(scenario_of((1usize..=4).boxed(), 1..=3)),
         check_jam_duration,
     );
 }
@@ -818,7 +899,7 @@ fn large_platoons_lie_inside_the_enclosures() {
 fn many_attacks_lie_inside_the_enclosures() {
     run(
         cases(1500) / 5,
-        scenario_of((1usize..=6).boxed(), 3..=4),
+        with_detectors(scenario_of((1usize..=6).boxed(), 3..=4)),
         |c| check_containment(c).and_then(|_| check_verdicts(c)),
     );
 }

@@ -215,6 +215,9 @@ fn lane_instance(insts: &[Instance<f64>]) -> Instance<Lanes> {
         offset: each(&|i| i.offset),
         car_x0: (0..cars).map(|c| each(&|i| i.car_x0[c])).collect(),
         car_v0: (0..cars).map(|c| each(&|i| i.car_v0[c])).collect(),
+        tolerance: (0..insts[0].tolerance.len())
+            .map(|d| each(&|i| i.tolerance[d]))
+            .collect(),
     }
 }
 

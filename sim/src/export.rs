@@ -435,6 +435,21 @@ pub fn summary_text(model: &Model, s: &Summary) -> String {
         None => "no accident".into(),
     };
     let _ = writeln!(o, "authors' accident metric (x_prec - x <= 0): {authors}");
+    if !s.alarms.is_empty() {
+        let _ = writeln!(o, "detectors (first alarm)");
+    }
+    for (a, d) in s.alarms.iter().zip(&model.detectors) {
+        let when = match a.time {
+            Some(t) => format!(
+                "ALARM at t = {} s (step {})",
+                clean_time(t),
+                a.step.unwrap_or(0)
+            ),
+            None => "silent".into(),
+        };
+        let what = format!("{} on car{}", d.check.kind_name(), d.car + 1);
+        let _ = writeln!(o, "  {:<14} {:<22} {when}", a.detector, what);
+    }
     o
 }
 

@@ -36,6 +36,15 @@ pub struct MinGap {
     pub time: f64,
 }
 
+/// When a detector first raised its alarm (none: it stayed silent over the
+/// steps run).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FirstAlarm {
+    pub detector: String,
+    pub step: Option<usize>,
+    pub time: Option<f64>,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {
     pub collision: Option<Collision>,
@@ -53,6 +62,8 @@ pub struct Summary {
     pub stopped_at_collision: bool,
     /// The run collided and then diverged there: it ends at that step.
     pub diverged: Option<Divergence>,
+    /// Every detector's first alarm, in the scenario's order.
+    pub alarms: Vec<FirstAlarm>,
 }
 
 /// Computes a [`Summary`] while a run goes.
@@ -70,6 +81,7 @@ pub struct Metrics {
     last_spacing: Vec<f64>,
     last_step: usize,
     diverged: Option<SimError>,
+    first_alarms: Vec<Option<usize>>,
 }
 
 impl Metrics {
@@ -96,6 +108,7 @@ impl Metrics {
             last_spacing: vec![0.0; n],
             last_step: 0,
             diverged: None,
+            first_alarms: vec![None; m.detectors.len()],
         }
     }
 
@@ -138,6 +151,16 @@ impl Metrics {
             broken_cars,
             last_step: self.last_step,
             diverged,
+            alarms: m
+                .detectors
+                .iter()
+                .zip(&self.first_alarms)
+                .map(|(d, &k)| FirstAlarm {
+                    detector: d.name.clone(),
+                    step: k,
+                    time: k.map(|k| m.time(k)),
+                })
+                .collect(),
         })
     }
 
@@ -158,6 +181,11 @@ impl Observer for Metrics {
     #[inline]
     fn observe(&mut self, m: &Model, k: usize, o: &[f64]) -> ControlFlow<()> {
         self.last_step = k;
+        for (d, first) in self.first_alarms.iter_mut().enumerate() {
+            if first.is_none() && o[m.layout.alarm(d)] > 0.5 {
+                *first = Some(k);
+            }
+        }
         let in_window = k >= self.window_start;
         let last = k == m.steps;
         for i in 0..m.cars.len() {

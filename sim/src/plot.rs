@@ -879,6 +879,7 @@ mod tests {
             last_step: 10,
             stopped_at_collision: false,
             diverged: None,
+            alarms: vec![],
         };
         let rows: Vec<SweepRow> = (0..g.len())
             .map(|i| SweepRow::new(g.point(i), &s))

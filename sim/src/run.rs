@@ -118,6 +118,9 @@ pub fn point_instance(m: &Model) -> Result<Instance<f64>, SimError> {
         car_v0: (0..m.cars.len())
             .map(|i| get(ParamId::CarV0(i)))
             .collect::<Result<_, _>>()?,
+        tolerance: (0..m.detectors.len())
+            .map(|d| get(ParamId::Tolerance(d)))
+            .collect::<Result<_, _>>()?,
     })
 }
 

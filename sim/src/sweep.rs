@@ -760,6 +760,7 @@ mod tests {
             last_step: 1000,
             stopped_at_collision: false,
             diverged: None,
+            alarms: vec![],
         }
     }
 

@@ -181,6 +181,27 @@ pub fn refuse_cut_windows(p: &platoon_model::property::Property) -> Result<(), C
     }
 }
 
+/// `p` restricted to the stealthy runs when `--stealthy` is given: a run in
+/// which some detector raises its alarm satisfies it (a counterexample then
+/// keeps every detector silent to the horizon).
+pub fn stealthy_if(
+    on: bool,
+    p: platoon_model::property::Property,
+    m: &platoon_model::Model,
+    lib: &[platoon_model::PropertySource],
+) -> Result<platoon_model::property::Property, CliError> {
+    if !on {
+        return Ok(p);
+    }
+    match platoon_model::property::stealthy(&p, m, lib) {
+        Some(r) => r.map_err(|e| CliError::input(format!("--stealthy: {e}"), None)),
+        None => Err(CliError::input(
+            format!("--stealthy: scenario `{}` has no detector to stay below", m.name),
+            Some("add a [[detector]] table (kind = \"sanity\", \"range\", \"rate\", \"kinematic\", \"radar-gap\" or \"radar-speed\"), or drop --stealthy".into()),
+        )),
+    }
+}
+
 /// Splits `--set KEY=VALUE` arguments.
 pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, CliError> {
     sets.iter()

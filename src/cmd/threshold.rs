@@ -43,6 +43,10 @@ pub struct ThresholdArgs {
     /// The property that must hold (a built-in, a scenario property, or a formula).
     #[arg(long, value_name = "NAME|FORMULA", default_value = "no-collision")]
     pub property: String,
+    /// Only the stealthy attacks count: a run during which some detector
+    /// raises its alarm satisfies the property.
+    #[arg(long)]
+    pub stealthy: bool,
     /// Largest width of the certified bracket [safe, unsafe]; at least 64 ulps
     /// of the search range's maximum (1.43e-13 for 10), below which f64
     /// bisection cannot separate values.
@@ -181,6 +185,7 @@ fn compute(
     let property = platoon_model::property::resolve(&a.property, m)
         .map_err(|e| CliError::input(e.to_string(), None))?;
     super::refuse_cut_windows(&property)?;
+    let property = super::stealthy_if(a.stealthy, property, m, &m.properties)?;
     let r = if m.attacks[j].shape == platoon_model::AttackShape::Jam {
         platoon_reach::duration::jam_duration(m, &property, j, opts)
     } else {

@@ -817,6 +817,21 @@ impl Compiler<'_> {
                 _ => Err(bad_port(&["accdes"])),
             };
         }
+        if unit == "alarm" {
+            return match m.detectors.iter().position(|d| d.name == port) {
+                Some(d) => Ok(one(l.alarm(d))),
+                None => Err(self.unknown(m, name)),
+            };
+        }
+        if let Some(d) = m.detectors.iter().position(|d| d.name == unit) {
+            return match crate::detector::DETECTOR_MEMORY
+                .iter()
+                .position(|&p| p == port)
+            {
+                Some(n) => Ok(one(l.detector_memory(d, n))),
+                None => Err(bad_port(&crate::detector::DETECTOR_MEMORY)),
+            };
+        }
         if let Some(j) = m.attack_index(unit) {
             return match port {
                 "output" => Ok(one(l.attack(j))),
@@ -838,6 +853,7 @@ impl Compiler<'_> {
             }
         }
         cands.extend(m.attacks.iter().map(|a| format!("{}.output", a.name)));
+        cands.extend(m.detectors.iter().map(|d| format!("alarm.{}", d.name)));
         let help = match did_you_mean(name, cands.iter().map(String::as_str)) {
             Some(c) => format!("did you mean `{c}`?"),
             None => {
@@ -935,4 +951,51 @@ pub fn resolve_states(
     }
     let f = parse(name_or_formula)?;
     compile_in(None, name_or_formula.to_string(), f, scope, library)
+}
+
+/// `p` over the stealthy runs only: `(p) or eventually (alarm.a > 0.5 or
+/// ...)` over every detector of `m`. A run during which some detector raises
+/// its alarm is not stealthy and satisfies it, so a counterexample is a run
+/// that violates `p` with every detector silent to the horizon. `None` when
+/// the model has no detector (there is nothing to stay below).
+pub fn stealthy(
+    p: &Property,
+    m: &Model,
+    library: &[PropertySource],
+) -> Option<Result<Property, PropertyError>> {
+    if m.detectors.is_empty() {
+        return None;
+    }
+    let alarm = |name: &str| {
+        let signal = Linear {
+            terms: vec![Term {
+                coef: 1.0,
+                signal: format!("alarm.{name}"),
+                pos: Pos(0),
+            }],
+            constant: 0.0,
+        };
+        let half = Linear {
+            terms: vec![],
+            constant: 0.5,
+        };
+        Formula::Cmp(Comparison {
+            lhs: Side::Lin(signal),
+            op: CmpOp::Gt,
+            rhs: Side::Lin(half),
+            pos: Pos(0),
+        })
+    };
+    let mut alarms: Vec<Formula> = m.detectors.iter().map(|d| alarm(&d.name)).collect();
+    let any = match alarms.len() {
+        1 => alarms.remove(0),
+        _ => Formula::Or(alarms),
+    };
+    let formula = Formula::Or(vec![
+        p.formula.clone(),
+        Formula::Eventually(None, Box::new(any)),
+    ]);
+    let text = formula.to_string();
+    let name = p.name.as_ref().map(|n| format!("{n} (stealthy)"));
+    Some(compile(name, text, formula, m, library))
 }

@@ -56,6 +56,7 @@ pub(super) fn compile_attacks(
         followers: n_cars,
         attacks: m_att,
         engine: wires.engine,
+        detectors: 0,
     };
     let mut names = Names {
         n: n_cars,

@@ -14,6 +14,7 @@
 mod attacks;
 mod controllers;
 pub(crate) mod ctx;
+mod detectors;
 pub(crate) mod diagnostics;
 mod followers;
 mod grid;
@@ -134,9 +135,20 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     let raw_attacks = raw.attack.as_deref().unwrap_or(&[]);
     let attacks::Attacks {
         units: mut attacks,
-        layout,
+        mut layout,
     } = attacks::compile_attacks(&c, raw_attacks, &grid, fleet.cars.len(), &mut wires)?;
     let (caccs, car_accel) = wiring::assemble(wires, laws, &mut attacks);
+    let taken = |s: &str| {
+        matches!(s, "leader" | "gap" | "spacing" | "headway" | "alarm")
+            || ["car", "cacc"].iter().any(|p| {
+                s.strip_prefix(p)
+                    .is_some_and(|n| n.parse::<usize>().is_ok())
+            })
+            || attacks.iter().any(|a| a.name == s)
+    };
+    let detectors =
+        detectors::compile_detectors(&c, raw.detector.as_deref().unwrap_or(&[]), &caccs, taken)?;
+    layout.detectors = detectors.len();
     let order = wiring::master_order(&c, &raw, grid.master, &caccs, &attacks, layout)?;
     let broken = properties::compile_broken(&c, &raw.broken, grid.horizon)?;
     let properties = properties::compile_properties(&c, &raw.property)?;
@@ -163,6 +175,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         caccs,
         car_accel,
         attacks,
+        detectors,
         limits,
         order,
         target_spacing: fleet.target_spacing,

@@ -31,6 +31,7 @@ pub(super) struct RawScenario {
     pub(super) limits: Option<S<RawLimits>>,
     pub(super) connections: Option<Vec<S<String>>>,
     pub(super) attack: Option<Vec<S<RawAttack>>>,
+    pub(super) detector: Option<Vec<S<RawDetector>>>,
     pub(super) broken: Option<S<RawBroken>>,
     pub(super) property: Option<Vec<S<RawProperty>>>,
 }
@@ -231,6 +232,39 @@ pub(super) enum Shape {
     Offset,
     Ramp,
     Jam,
+}
+
+/// A `[[detector]]` table: what it watches (`on`), its check and response.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDetector {
+    pub(super) name: Option<S<String>>,
+    /// `caccN.<input>` for range and rate checks, `carN` for the others.
+    pub(super) on: S<String>,
+    pub(super) kind: S<String>,
+    pub(super) lo: Option<S<f64>>,
+    pub(super) hi: Option<S<f64>>,
+    pub(super) tolerance: Option<S<RawParam>>,
+    /// `monitor` (the default) or `fallback`.
+    pub(super) response: Option<S<String>>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum DetectorKind {
+    Range,
+    Rate,
+    Kinematic,
+    RadarGap,
+    RadarSpeed,
+    Sanity,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum RawResponse {
+    Monitor,
+    Fallback,
 }
 
 #[derive(Debug, Deserialize)]

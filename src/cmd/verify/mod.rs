@@ -44,6 +44,11 @@ pub struct VerifyArgs {
     /// the scenario and of --properties, else no-collision.
     #[arg(long = "property", value_name = "NAME|FORMULA")]
     pub property: Vec<String>,
+    /// Only the stealthy attacks count: a run during which some detector
+    /// raises its alarm satisfies every property (a counterexample keeps every
+    /// detector silent to the horizon).
+    #[arg(long)]
+    pub stealthy: bool,
     /// A TOML file of [[property]] entries (name, formula) to verify or refer to.
     #[arg(long, value_name = "FILE")]
     pub properties: Option<PathBuf>,
@@ -169,7 +174,7 @@ fn properties(
                 CliError::input(format!("--property: {e}"), help)
             })?;
             super::refuse_cut_windows(&p)?;
-            Ok(p)
+            super::stealthy_if(a.stealthy, p, model, lib)
         })
         .collect()
 }
