@@ -103,6 +103,22 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "conformance/xprec_SC_inf",
         include_str!("../specs/conformance/xprec_SC_inf.toml"),
     ),
+    (
+        "detectors/position-sanity",
+        include_str!("../specs/detectors/position-sanity.toml"),
+    ),
+    (
+        "detectors/speed-ramp-rate",
+        include_str!("../specs/detectors/speed-ramp-rate.toml"),
+    ),
+    (
+        "detectors/position-radar-fallback",
+        include_str!("../specs/detectors/position-radar-fallback.toml"),
+    ),
+    (
+        "detectors/each-step-radar",
+        include_str!("../specs/detectors/each-step-radar.toml"),
+    ),
     ("plexe/acc", include_str!("../specs/plexe/acc.toml")),
     ("plexe/cacc", include_str!("../specs/plexe/cacc.toml")),
     (

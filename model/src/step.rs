@@ -114,12 +114,28 @@ fn cacc_output<D: Domain>(
     let watched = watch(m, i, k, &seen, &inst.tolerance);
     let u = match watched.fallback {
         Some((alarm, acc)) => {
-            let degraded = law_output(&Law::Acc(acc), m.precision, m.h, len, inp, own());
+            let radar = on_radar(m, i, inp, from);
+            let degraded = law_output(&Law::Acc(acc), m.precision, m.h, len, radar, own());
             alarm.select_gt(0.5, degraded, u)
         }
         None => u,
     };
     (u, watched.store)
+}
+
+/// Controller `i`'s inputs with the predecessor's and its own position and
+/// speed as the radar measures them (the true values in `from`), not as
+/// messages: what an alarmed car's ACC reads, since the alarm says the
+/// messages are not to be trusted.
+#[inline(always)]
+fn on_radar<'a, D>(m: &Model, i: usize, mut inp: [&'a D; 8], from: &'a [D]) -> [&'a D; 8] {
+    use crate::control::slot::{V_ME, V_PREC, X, X_PREC};
+    let l = m.layout;
+    inp[X_PREC] = &from[l.vehicle_x(i)];
+    inp[V_PREC] = &from[l.vehicle_v(i)];
+    inp[X] = &from[l.car_x(i)];
+    inp[V_ME] = &from[l.car_v(i)];
+    inp
 }
 
 /// Stores a controller's output and its detectors' state.

@@ -502,9 +502,12 @@ impl<S: Spec> Refinement<'_, S> {
         form: Option<&Affine>,
     ) {
         // An enclosure that has blown up (the interval domain's wrapping effect) is not
-        // rescued by bisecting a parameter: stop splitting it.
+        // rescued by bisecting a parameter: stop splitting it. Unless the model has
+        // detectors: a hull of both laws where a box straddles an alarm's firing
+        // blows up too, and bisecting the box is what separates the runs that
+        // fire from those that do not.
         let bound = undecided_bound(check, atoms);
-        let diverged = bound.is_nan() || bound.abs() >= DIVERGED_BOUND;
+        let diverged = (bound.is_nan() || bound.abs() >= DIVERGED_BOUND) && mb.detectors.is_empty();
         let dim = if diverged {
             None
         } else {

@@ -240,7 +240,8 @@ fn car_table<'t, 'a>(
     Ok(t)
 }
 
-/// The `[[attack]]` table named `unit` (an attack's `name`, or `attackN` by position).
+/// The `[[attack]]` or `[[detector]]` table named `unit` (its `name`, or
+/// `attackN` / `detectorN` by position).
 fn attack_table<'t, 'a>(
     map: &SourceMap,
     table: &'t mut DeTable<'a>,
@@ -250,41 +251,43 @@ fn attack_table<'t, 'a>(
     let err = |msg: String, help: Option<String>| map.error(Some(span.clone()), None, msg, help);
     let mut found = None;
     let mut names = Vec::new();
-    if let Some(DeValue::Array(attacks)) = table.get("attack").map(|a| a.get_ref()) {
-        for (i, a) in attacks.iter().enumerate() {
-            let name = a
-                .get_ref()
-                .get("name")
-                .and_then(|n| n.get_ref().as_str())
-                .map(str::to_string)
-                .unwrap_or_else(|| format!("attack{}", i + 1));
-            if name == unit {
-                found = Some(i);
+    for array in ["attack", "detector"] {
+        if let Some(DeValue::Array(entries)) = table.get(array).map(|a| a.get_ref()) {
+            for (i, a) in entries.iter().enumerate() {
+                let name = a
+                    .get_ref()
+                    .get("name")
+                    .and_then(|n| n.get_ref().as_str())
+                    .map(str::to_string)
+                    .unwrap_or_else(|| format!("{array}{}", i + 1));
+                if name == unit && found.is_none() {
+                    found = Some((array, i));
+                }
+                names.push(name);
             }
-            names.push(name);
         }
     }
-    let Some(i) = found else {
+    let Some((array, i)) = found else {
         let mut cands: Vec<&str> = TOP_LEVEL_TABLES.to_vec();
         cands.extend(names.iter().map(String::as_str));
         let help = match did_you_mean(unit, cands.iter().copied()) {
             Some(c) => format!("did you mean `{c}`?"),
             None if names.is_empty() => {
-                "the scenario has no [[attack]]; tables are: ".to_string()
+                "the scenario has no [[attack]] or [[detector]]; tables are: ".to_string()
                     + &TOP_LEVEL_TABLES.join(", ")
             }
-            None => format!("the attacks are: {}", names.join(", ")),
+            None => format!("the attacks and detectors are: {}", names.join(", ")),
         };
         return Err(err(
-            format!("no attack or table is named `{unit}`"),
+            format!("no attack, detector or table is named `{unit}`"),
             Some(help),
         ));
     };
-    let Some(DeValue::Array(attacks)) = table.get_mut("attack").map(|a| a.get_mut()) else {
+    let Some(DeValue::Array(entries)) = table.get_mut(array).map(|a| a.get_mut()) else {
         unreachable!("found above");
     };
-    let Some(DeValue::Table(t)) = attacks.get_mut(i).map(|a| a.get_mut()) else {
-        return Err(err("[[attack]] entries must be tables".into(), None));
+    let Some(DeValue::Table(t)) = entries.get_mut(i).map(|a| a.get_mut()) else {
+        return Err(err(format!("[[{array}]] entries must be tables"), None));
     };
     Ok(t)
 }

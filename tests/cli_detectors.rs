@@ -1,0 +1,187 @@
+//! Detectors and stealthy attacks (issue 12) through the built binary: the
+//! bundled `detectors/` scenarios, their alarms, `--stealthy`, fallbacks, and
+//! the errors of a bad `[[detector]]` table.
+
+mod common;
+use common::*;
+
+fn run_json(args: &[&str]) -> (i32, serde_json::Value) {
+    let mut a = args.to_vec();
+    a.extend(["--format", "json"]);
+    let o = platoon(&a);
+    (o.code, json(&o))
+}
+
+#[test]
+fn the_sanity_check_catches_minus_14_m_three_steps_after_the_attack() {
+    let (code, j) = run_json(&["simulate", "detectors/position-sanity"]);
+    assert_eq!(code, 0);
+    let alarm = &j["summary"]["alarms"][0];
+    assert_eq!(alarm["detector"], "sanity");
+    assert_eq!(alarm["step"], 103);
+    assert_eq!(alarm["time"], 10.3);
+    // Silent without the attack.
+    let (_, j) = run_json(&[
+        "simulate",
+        "detectors/position-sanity",
+        "--set",
+        "attack1.value=0",
+    ]);
+    assert_eq!(j["summary"]["alarms"][0]["step"], serde_json::Value::Null);
+}
+
+#[test]
+fn the_largest_offset_the_sanity_check_misses_is_certified() {
+    let (code, j) = run_json(&[
+        "threshold",
+        "detectors/position-sanity",
+        "--property",
+        "always (alarm.sanity < 0.5)",
+    ]);
+    assert_eq!(code, 0, "{j}");
+    assert_eq!(j["outcome"], "certified");
+    let (safe, unsafe_) = (j["safe"].as_f64().unwrap(), j["unsafe"].as_f64().unwrap());
+    assert!((13.5266..13.5267).contains(&safe), "{safe}");
+    assert!((13.5271..13.5272).contains(&unsafe_), "{unsafe_}");
+    assert_eq!(j["counterexample"]["time"], 10.3);
+}
+
+#[test]
+fn no_undetected_minus_offset_collides_but_an_undetected_plus_offset_does() {
+    let (code, j) = run_json(&[
+        "verify",
+        "detectors/position-sanity",
+        "--set",
+        "attack1.value=[-100,0]",
+        "--stealthy",
+    ]);
+    assert_eq!(code, 0, "{j}");
+    assert_eq!(j["results"][0]["property"], "no-collision (stealthy)");
+    assert_eq!(j["results"][0]["outcome"], "PROVED");
+    // A claimed gap only grows with a plus offset: the check never fires, +50 collides.
+    let (code, j) = run_json(&[
+        "verify",
+        "detectors/position-sanity",
+        "--set",
+        "attack1.value=[0,100]",
+        "--stealthy",
+    ]);
+    assert_eq!(code, 10, "{j}");
+    let cex = &j["results"][0]["counterexample"];
+    assert_eq!(cex["point"][0]["value"], 50.0, "{cex}");
+    // The replay's alarm stays silent and it collides.
+    let (_, s) = run_json(&[
+        "simulate",
+        "detectors/position-sanity",
+        "--set",
+        "attack1.value=50",
+    ]);
+    assert_eq!(s["summary"]["alarms"][0]["step"], serde_json::Value::Null);
+    assert!(s["summary"]["collision"].is_object(), "{s}");
+}
+
+#[test]
+fn a_slow_ramp_slips_past_the_rate_check_and_collides() {
+    let (code, j) = run_json(&["threshold", "detectors/speed-ramp-rate", "--stealthy"]);
+    assert_eq!(code, 0, "{j}");
+    assert_eq!(j["outcome"], "certified");
+    let unsafe_ = j["unsafe"].as_f64().unwrap();
+    assert!((0.0742..0.0743).contains(&unsafe_), "{unsafe_}");
+    let rate = format!("attack1.value={unsafe_}");
+    let (code, s) = run_json(&["simulate", "detectors/speed-ramp-rate", "--set", &rate]);
+    assert_eq!(code, 10);
+    assert_eq!(s["summary"]["alarms"][0]["step"], serde_json::Value::Null);
+    assert_eq!(s["summary"]["collision"]["step"], 999);
+    // The bundled 1 m/s per s ramp is caught, late.
+    let (_, s) = run_json(&["simulate", "detectors/speed-ramp-rate"]);
+    assert_eq!(s["summary"]["alarms"][0]["step"], 235);
+}
+
+#[test]
+fn falling_back_to_acc_on_the_radar_is_proved_and_monitoring_is_refuted() {
+    let (code, j) = run_json(&["verify", "detectors/position-radar-fallback"]);
+    assert_eq!(code, 0, "{j}");
+    let r = &j["results"][0];
+    assert_eq!(r["outcome"], "PROVED");
+    let margin = r["margin"].as_f64().unwrap();
+    assert!(margin > 3.0, "{margin}");
+    assert!(j["semantics"]
+        .as_str()
+        .unwrap()
+        .contains("radar (radar-gap on car2 tolerance 3, fallback to acc (headway 1.5 s)"));
+    let (code, j) = run_json(&[
+        "verify",
+        "detectors/position-radar-fallback",
+        "--set",
+        "radar.response=monitor",
+    ]);
+    assert_eq!(code, 10, "{j}");
+}
+
+#[test]
+fn a_stealthy_each_step_attacker_is_unknown_with_its_reason() {
+    let (code, j) = run_json(&["verify", "detectors/each-step-radar", "--stealthy"]);
+    assert_eq!(code, 5, "{j}");
+    assert!(j["results"][0]["reason"]
+        .as_str()
+        .is_some_and(|r| !r.is_empty()));
+    let (code, _) = run_json(&["verify", "detectors/each-step-radar"]);
+    assert_eq!(code, 10);
+}
+
+#[test]
+fn stealthy_without_a_detector_is_an_input_error() {
+    let o = platoon(&["verify", "paper/position-plus-permanent", "--stealthy"]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("has no detector"), "{}", o.stderr);
+    assert!(o.stderr.contains("[[detector]]"), "{}", o.stderr);
+}
+
+fn with_detector(table: &str) -> Out {
+    let dir = std::env::temp_dir().join(format!("platoon-det-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base =
+        std::fs::read_to_string(root().join("specs/paper/position-plus-permanent.toml")).unwrap();
+    let path = dir.join(format!("d{}.toml", table.len()));
+    std::fs::write(&path, format!("{base}\n[[detector]]\n{table}")).unwrap();
+    platoon(&["simulate", path_arg(&path)])
+}
+
+#[test]
+fn bad_detector_tables_are_located_with_a_hint() {
+    let o = with_detector("on = \"car9\"\nkind = \"sanity\"\n");
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("detector[1].on") && o.stderr.contains("car9"),
+        "{}",
+        o.stderr
+    );
+    let o = with_detector("on = \"car2\"\nkind = \"rate\"\ntolerance = 1\n");
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("watches one input stream"),
+        "{}",
+        o.stderr
+    );
+    let o = with_detector("on = \"car2\"\nkind = \"radar-gap\"\n");
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("needs its tolerance"), "{}", o.stderr);
+    let o = with_detector("on = \"car2\"\nkind = \"radar-gap\"\ntolerance = -1\n");
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains(">= 0"), "{}", o.stderr);
+    let o = with_detector("on = \"cacc2.x_prec\"\nkind = \"range\"\nlo = 5\nhi = 1\n");
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("the range is empty"), "{}", o.stderr);
+    let o = with_detector("on = \"car2\"\nkind = \"sanity\"\nname = \"attack1\"\n");
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("already taken"), "{}", o.stderr);
+    let o = with_detector("on = \"car2\"\nkind = \"sanityy\"\n");
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("detector[1].kind"), "{}", o.stderr);
+    let o = with_detector("on = \"cacc2.x_prec\"\nkind = \"sanity\"\nresponse = \"fallback\"\n");
+    assert_eq!(
+        o.code, 10,
+        "a sanity check on a stream's car is fine: {}",
+        o.stderr
+    );
+}
