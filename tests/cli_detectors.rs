@@ -119,14 +119,16 @@ fn falling_back_to_acc_on_the_radar_is_proved_and_monitoring_is_refuted() {
 }
 
 #[test]
-fn a_stealthy_each_step_attacker_is_unknown_with_its_reason() {
+fn no_stealthy_each_step_attacker_collides_though_an_unconstrained_one_does() {
     let (code, j) = run_json(&["verify", "detectors/each-step-radar", "--stealthy"]);
-    assert_eq!(code, 5, "{j}");
-    assert!(j["results"][0]["reason"]
-        .as_str()
-        .is_some_and(|r| !r.is_empty()));
-    let (code, _) = run_json(&["verify", "detectors/each-step-radar"]);
+    assert_eq!(code, 0, "{j}");
+    let r = &j["results"][0];
+    assert_eq!(r["outcome"], "PROVED");
+    let margin = r["margin"].as_f64().unwrap();
+    assert!((3.8..3.9).contains(&margin), "{margin}");
+    let (code, j) = run_json(&["verify", "detectors/each-step-radar"]);
     assert_eq!(code, 10);
+    assert!(j["results"][0]["counterexample"]["each_step"].is_array());
 }
 
 #[test]

@@ -182,13 +182,127 @@ pub fn latch<D: Domain>(before: &D, fired: &D) -> D {
     fired.select_gt(0.5, D::constant(1.0), before.clone())
 }
 
-/// 1 if |r| > tolerance, else 0: fl(r - t) > 0 exactly when r > t, so the
-/// f64 interpretation compares the residual as computed with the tolerance.
-#[inline(always)]
-fn outside<D: Domain>(r: &D, tolerance: &D) -> D {
-    let below = r.clone().scale(-1.0).sub(tolerance);
-    let low = below.select_gt(0.0, D::constant(1.0), D::constant(0.0));
-    r.sub(tolerance).select_gt(0.0, D::constant(1.0), low)
+/// What a check compares: the input slot it judges, the residual, and
+/// the band the residual must stay in.
+struct Judged<D> {
+    slot: usize,
+    residual: D,
+    band: Band<D>,
+}
+
+/// Where a residual must stay for the check to keep silent.
+enum Band<D> {
+    /// In [lo, hi] (a missing bound is infinite).
+    Within(Option<D>, Option<D>),
+    /// Above 0 (the sanity check: a claimed gap <= 0 fires).
+    Positive,
+}
+
+impl<D: Domain> Band<D> {
+    fn symmetric(tolerance: &D) -> Self {
+        Band::Within(Some(tolerance.clone().scale(-1.0)), Some(tolerance.clone()))
+    }
+
+    /// 1 if `r` leaves the band, else 0: fl(r - hi) > 0 exactly when r > hi
+    /// (and fl(lo - r) > 0 when r < lo), so the f64 interpretation compares
+    /// the residual as computed with the bounds.
+    fn outside(&self, r: &D) -> D {
+        let one = || D::constant(1.0);
+        let zero = || D::constant(0.0);
+        match self {
+            Band::Within(lo, hi) => {
+                let low = lo
+                    .as_ref()
+                    .map_or_else(zero, |lo| lo.sub(r).select_gt(0.0, one(), zero()));
+                match hi {
+                    Some(hi) => r.sub(hi).select_gt(0.0, one(), low),
+                    None => low,
+                }
+            }
+            Band::Positive => r.select_gt(0.0, zero(), one()),
+        }
+    }
+
+    /// Whether every value `r` may take lies in the band already: then the
+    /// message needs no keeping (and keeping it would only add rounding).
+    fn holds(&self, r: &D) -> bool {
+        match self {
+            Band::Within(lo, hi) => {
+                lo.as_ref().is_none_or(|lo| r.inf() >= lo.sup())
+                    && hi.as_ref().is_none_or(|hi| r.sup() <= hi.inf())
+            }
+            Band::Positive => r.inf() > 0.0,
+        }
+    }
+
+    /// `r` brought into the band (its closure).
+    fn keep(&self, r: &D) -> D {
+        let neg = |x: D| x.scale(-1.0);
+        let at_least = |x: D, lo: &D| neg(neg(x).min(&lo.clone().scale(-1.0)));
+        match self {
+            Band::Within(lo, hi) => {
+                let below = hi.as_ref().map_or_else(|| r.clone(), |hi| r.min(hi));
+                lo.as_ref().map_or(below.clone(), |lo| at_least(below, lo))
+            }
+            Band::Positive => at_least(r.clone(), &D::constant(0.0)),
+        }
+    }
+}
+
+/// What `check` judges of car `i`'s inputs `inp` (`memory`: the previous
+/// message's, none at the first judged step, where rate and kinematic checks
+/// have nothing to compare with).
+fn judged<D: Domain>(
+    m: &Model,
+    i: usize,
+    check: &Check,
+    tolerance: &D,
+    inp: &[&D; 8],
+    from: &[D],
+    memory: Option<[&D; 2]>,
+) -> Option<Judged<D>> {
+    let len = m.vehicle_length(i);
+    let l = m.layout;
+    let (pred_x, pred_v) = (&from[l.vehicle_x(i)], &from[l.vehicle_v(i)]);
+    let (own_x, own_v) = (&from[l.car_x(i)], &from[l.car_v(i)]);
+    let within = |slot, residual| {
+        Some(Judged {
+            slot,
+            residual,
+            band: Band::symmetric(tolerance),
+        })
+    };
+    match *check {
+        Check::Range { slot, lo, hi } => Some(Judged {
+            slot,
+            residual: inp[slot].clone(),
+            band: Band::Within(
+                lo.is_finite().then(|| D::constant(lo)),
+                hi.is_finite().then(|| D::constant(hi)),
+            ),
+        }),
+        Check::Rate { slot, .. } => {
+            let [last, _] = memory?;
+            within(slot, inp[slot].sub(last))
+        }
+        Check::Kinematic { .. } => {
+            let [x, v] = memory?;
+            within(slot::X_PREC, inp[slot::X_PREC].sub(x).axpy(-m.h, v))
+        }
+        Check::RadarGap { .. } => {
+            let claimed = radar_gap(inp[slot::X_PREC], len, inp[slot::X]);
+            within(slot::X_PREC, claimed.sub(&radar_gap(pred_x, len, own_x)))
+        }
+        Check::RadarSpeed { .. } => {
+            let claimed = inp[slot::V_PREC].sub(inp[slot::V_ME]);
+            within(slot::V_PREC, claimed.sub(&pred_v.sub(own_v)))
+        }
+        Check::Sanity => Some(Judged {
+            slot: slot::X_PREC,
+            residual: radar_gap(inp[slot::X_PREC], len, inp[slot::X]),
+            band: Band::Positive,
+        }),
+    }
 }
 
 /// Whether `check` fires (1) or not (0) on what car `i`'s controller reads.
@@ -200,42 +314,42 @@ fn fires<D: Domain>(
     seen: &Seen<'_, D>,
     memory: Option<[&D; 2]>,
 ) -> D {
-    let inp = &seen.inputs;
-    let len = m.vehicle_length(i);
-    let l = m.layout;
-    let (pred_x, pred_v) = (&seen.from[l.vehicle_x(i)], &seen.from[l.vehicle_v(i)]);
-    let (own_x, own_v) = (&seen.from[l.car_x(i)], &seen.from[l.car_v(i)]);
-    let zero = || D::constant(0.0);
-    match *check {
-        Check::Range { slot, lo, hi } => {
-            let m = inp[slot];
-            let low = m
-                .clone()
-                .scale(-1.0)
-                .select_gt(-lo, D::constant(1.0), zero());
-            m.select_gt(hi, D::constant(1.0), low)
-        }
-        Check::Rate { slot, .. } => match memory {
-            Some([last, _]) => outside(&inp[slot].sub(last), tolerance),
-            None => zero(),
-        },
-        Check::Kinematic { .. } => match memory {
-            Some([x, v]) => outside(&inp[slot::X_PREC].sub(x).axpy(-m.h, v), tolerance),
-            None => zero(),
-        },
-        Check::RadarGap { .. } => {
-            let claimed = radar_gap(inp[slot::X_PREC], len, inp[slot::X]);
-            outside(&claimed.sub(&radar_gap(pred_x, len, own_x)), tolerance)
-        }
-        Check::RadarSpeed { .. } => {
-            let claimed = inp[slot::V_PREC].sub(inp[slot::V_ME]);
-            outside(&claimed.sub(&pred_v.sub(own_v)), tolerance)
-        }
-        Check::Sanity => {
-            let gap = radar_gap(inp[slot::X_PREC], len, inp[slot::X]);
-            gap.select_gt(0.0, zero(), D::constant(1.0))
-        }
+    match judged(m, i, check, tolerance, &seen.inputs, seen.from, memory) {
+        Some(j) => j.band.outside(&j.residual),
+        None => D::constant(0.0),
     }
+}
+
+/// Car `i`'s inputs at evaluation `k` as an analysis of stealthy runs sees
+/// them: each of its detectors in turn keeps what it judges within its band
+/// ([`Domain::on_stealthy_run`]; the f64 run reads its messages unchanged).
+pub fn stealthy_inputs<D: Domain>(
+    m: &Model,
+    i: usize,
+    k: usize,
+    seen: &Seen<'_, D>,
+    tolerance: &[D],
+) -> [D; 8] {
+    let mut inp: [D; 8] = seen.inputs.map(|v| v.clone());
+    let first = first_judged(m.master);
+    if k < first {
+        return inp;
+    }
+    let l = m.layout;
+    let previous = seen.before.filter(|_| k > first);
+    for (d, det) in m.detectors.iter().enumerate().filter(|(_, d)| d.car == i) {
+        let memory = previous.map(|b| [&b[l.detector_memory(d, 0)], &b[l.detector_memory(d, 1)]]);
+        let refs: [&D; 8] = core::array::from_fn(|s| &inp[s]);
+        let Some(j) = judged(m, i, &det.check, &tolerance[d], &refs, seen.from, memory) else {
+            continue;
+        };
+        if j.band.holds(&j.residual) {
+            continue;
+        }
+        let kept = j.band.keep(&j.residual);
+        inp[j.slot] = D::on_stealthy_run(&inp[j.slot], &j.residual, &kept);
+    }
+    inp
 }
 
 /// What a rate or kinematic check keeps of this message for the next one.

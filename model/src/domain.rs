@@ -51,6 +51,18 @@ pub trait Domain: Clone + core::fmt::Debug + Send + Sync + 'static {
     /// value (a radar's range). Sound domains join both where `self` may lie on
     /// either side.
     fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self;
+    /// A message as the analysis of stealthy runs sees it: `residual` is what
+    /// a detector checks of it, `kept` that residual brought within the
+    /// detector's tolerance. On a run the detector does not alarm, `kept` is
+    /// `residual` and the message is itself: that is the f64 interpretation
+    /// (the simulator runs the real model). Sound domains return
+    /// `msg - residual + kept`, which equals `msg` on those runs and keeps the
+    /// residual within tolerance on the others: an enclosure of every
+    /// stealthy run, used only when the analysis asks about stealthy runs
+    /// alone ([`crate::Model::assume_stealthy`]).
+    fn on_stealthy_run(msg: &Self, residual: &Self, kept: &Self) -> Self {
+        msg.sub(residual).add(kept)
+    }
     /// Greatest lower bound of the values this can take.
     fn inf(&self) -> f64;
     /// Least upper bound of the values this can take.
@@ -58,6 +70,10 @@ pub trait Domain: Clone + core::fmt::Debug + Send + Sync + 'static {
 }
 
 impl Domain for f64 {
+    #[inline(always)]
+    fn on_stealthy_run(msg: &Self, _residual: &Self, _kept: &Self) -> Self {
+        *msg
+    }
     #[inline(always)]
     fn constant(c: f64) -> Self {
         c

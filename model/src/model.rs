@@ -554,6 +554,12 @@ pub struct Model {
     pub broken: BrokenSpec,
     pub properties: Vec<PropertySource>,
     pub layout: Layout,
+    /// The analysis asks about stealthy runs only (`--stealthy`): sound
+    /// domains may then keep every detected message within its detector's
+    /// tolerance ([`crate::Domain::on_stealthy_run`]). The f64 run is the
+    /// real model either way.
+    #[serde(default)]
+    pub assume_stealthy: bool,
 }
 
 impl Model {

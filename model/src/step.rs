@@ -6,7 +6,7 @@
 
 pub use crate::control::cacc_law;
 use crate::control::{law_output, Fallback, Law, Own};
-use crate::detector::{watch, Seen};
+use crate::detector::{stealthy_inputs, watch, Seen};
 use crate::domain::Domain;
 use crate::model::{Algebraic, AttackShape, InPort, Integrator, Layout, Master, Model};
 use crate::vehicle::{plexe_move, Engine, Moved};
@@ -102,15 +102,24 @@ fn cacc_output<D: Domain>(
         })
     };
     let len = m.vehicle_length(i);
-    let u = law_output(&law, m.precision, m.h, len, inp, own());
     if m.detectors.is_empty() {
-        return (u, Vec::new());
+        return (
+            law_output(&law, m.precision, m.h, len, inp, own()),
+            Vec::new(),
+        );
     }
-    let seen = Seen {
+    let mut seen = Seen {
         inputs: inp,
         from,
         before,
     };
+    let kept;
+    if m.assume_stealthy {
+        kept = stealthy_inputs(m, i, k, &seen, &inst.tolerance);
+        seen.inputs = core::array::from_fn(|s| &kept[s]);
+    }
+    let inp = seen.inputs;
+    let u = law_output(&law, m.precision, m.h, len, inp, own());
     let watched = watch(m, i, k, &seen, &inst.tolerance);
     let u = match watched.fallback {
         Some((alarm, acc)) => {

@@ -57,6 +57,13 @@ fn check_sample<S: Spec>(
     }))
 }
 
+/// Whether `outputs` show an alarm in an analysis of stealthy runs only: the
+/// enclosure covers a run up to its first alarm (from there the analysis
+/// keeps the detected message within tolerance, the real run does not).
+pub fn alarmed_under_stealth(m: &Model, outputs: &[f64]) -> bool {
+    m.assume_stealthy && (0..m.detectors.len()).any(|d| outputs[m.layout.alarm(d)] > 0.5)
+}
+
 /// Checks a run's atoms against the tube step by step as the run goes (no
 /// trace is kept, so a check costs what a summary run costs).
 struct Inside<'a, S> {
@@ -68,7 +75,7 @@ struct Inside<'a, S> {
 
 impl<S: Spec> Observer for Inside<'_, S> {
     fn observe(&mut self, m: &Model, k: usize, outputs: &[f64]) -> ControlFlow<()> {
-        if k >= self.atoms.steps() {
+        if k >= self.atoms.steps() || alarmed_under_stealth(m, outputs) {
             return ControlFlow::Break(());
         }
         for a in 0..self.atoms.atoms() {

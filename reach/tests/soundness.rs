@@ -28,6 +28,7 @@ use platoon_model::attack::Schedule;
 use platoon_model::property::{resolve, stealthy, Property, BUILTINS};
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_reach::engine::shape_table;
+use platoon_reach::selfcheck::alarmed_under_stealth;
 use platoon_reach::threshold::{threshold, ThresholdOptions, ThresholdOutcome};
 use platoon_reach::verify::{atom_trace, root_boxes, verify, DomainKind, Outcome, VerifyOptions};
 use platoon_reach::{AffineReach, Algorithm, IntervalReach, ReachError, RunOptions, Spec};
@@ -528,13 +529,14 @@ fn too_many(e: &ReachError) -> bool {
 }
 
 fn load(case: &Case) -> Result<(Model, Property), TestCaseError> {
-    let m = platoon_model::load("case.toml", &case.text, &[])
+    let mut m = platoon_model::load("case.toml", &case.text, &[])
         .map_err(|e| TestCaseError::fail(format!("{e}\n{}", case.text)))?;
     let p = resolve(&case.property, &m).map_err(|e| TestCaseError::fail(e.to_string()))?;
     let p = match stealthy(&p, &m, &[]).filter(|_| case.stealthy) {
         Some(s) => s.map_err(|e| TestCaseError::fail(e.to_string()))?,
         None => p,
     };
+    m.assume_stealthy = case.stealthy;
     Ok((m, p))
 }
 
@@ -623,6 +625,10 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
         for (name, fp) in &tubes {
             for k in 0..=m.steps {
                 let row = trace.row(k);
+                // Under stealth the enclosure covers a run up to its first alarm.
+                if alarmed_under_stealth(&m, &row[1..]) {
+                    break;
+                }
                 for o in 0..n_out {
                     let (lo, hi) = fp.output(k, o);
                     let v = row[1 + o];

@@ -46,6 +46,10 @@ impl Lanes {
 /// Each operation is `Domain for f64`'s, lane by lane (so its evaluation order is too).
 impl Domain for Lanes {
     #[inline(always)]
+    fn on_stealthy_run(msg: &Self, _residual: &Self, _kept: &Self) -> Self {
+        *msg
+    }
+    #[inline(always)]
     fn constant(c: f64) -> Self {
         Lanes::splat(<f64 as Domain>::constant(c))
     }

@@ -186,6 +186,16 @@ fn compute(
         .map_err(|e| CliError::input(e.to_string(), None))?;
     super::refuse_cut_windows(&property)?;
     let property = super::stealthy_if(a.stealthy, property, m, &m.properties)?;
+    let stealthy_model;
+    let m = if a.stealthy {
+        stealthy_model = Model {
+            assume_stealthy: true,
+            ..m.clone()
+        };
+        &stealthy_model
+    } else {
+        m
+    };
     let r = if m.attacks[j].shape == platoon_model::AttackShape::Jam {
         platoon_reach::duration::jam_duration(m, &property, j, opts)
     } else {

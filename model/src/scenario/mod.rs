@@ -183,5 +183,6 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         broken,
         properties,
         layout,
+        assume_stealthy: false,
     })
 }

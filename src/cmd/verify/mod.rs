@@ -253,9 +253,11 @@ pub fn run(a: VerifyArgs) -> CliResult {
     if platoon_model::linear::is_linear(&text) {
         return linear::run(&a, &name, &text, t0);
     }
-    let model = load(&a.scenario, &[])?;
+    let mut model = load(&a.scenario, &[])?;
     let lib = library(&model, a.properties.as_deref())?;
     let props = properties(&a, &model, &lib)?;
+    // Every property is then about stealthy runs only (`stealthy_if`).
+    model.assume_stealthy = a.stealthy;
     let opts = VerifyOptions::default()
         .domain(a.domain.into())
         .max_splits(a.max_splits)
