@@ -14,6 +14,7 @@ pub mod plot;
 pub mod samples;
 pub mod selfcheck;
 pub mod spec;
+pub mod stability;
 pub mod threshold;
 pub mod threshold_plot;
 pub mod verify;
