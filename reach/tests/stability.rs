@@ -1,71 +1,298 @@
-//! Certified string stability on the bundled Plexe scenarios.
+//! Certified string stability (`platoon_reach::stability`) on the bundled
+//! Plexe scenarios: the extraction against the simulator, the closed forms
+//! (ACC: T_h >= 2 tau in continuous time, its exact discrete counterpart;
+//! PLOEG: Gamma = 1 / (T_h s + 1)), and python-control's norms
+//! (tests/data/control/reference.json, from tools/control/string_stability.py).
 
-use platoon_reach::stability::{analyse, TimeModel};
+use platoon_model::Model;
+use platoon_reach::stability::extract::{linearise, Linearised};
+use platoon_reach::stability::poly::{f, Q};
+use platoon_reach::stability::{analyse, MinTimeGap, Report, TimeModel, Verdict};
+use serde_json::Value;
 
-fn plexe(name: &str) -> platoon_model::Model {
+const BUNDLED: [(&str, &str); 4] = [
+    ("acc", "acc"),
+    ("cacc", "cacc-plexe"),
+    ("ploeg", "ploeg"),
+    ("flatbed", "flatbed"),
+];
+const TIMES: [TimeModel; 2] = [TimeModel::Discrete, TimeModel::Continuous];
+
+fn plexe_with(name: &str, sets: &[(&str, &str)]) -> Model {
     let path = format!("{}/../specs/plexe/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap();
-    platoon_model::load(&path, &text, &[]).unwrap()
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    platoon_model::load(&path, &text, &sets).unwrap()
+}
+
+fn plexe(name: &str) -> Model {
+    plexe_with(name, &[])
+}
+
+fn bracket(r: &Report) -> (f64, f64) {
+    match r.min_time_gap.as_ref().unwrap() {
+        MinTimeGap::Bracket { lo, hi } => (*lo, *hi),
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]
-fn print_all() {
-    for n in ["acc", "cacc", "ploeg", "flatbed"] {
-        for t in [TimeModel::Discrete, TimeModel::Continuous] {
-            let m = plexe(n);
-            let s = std::time::Instant::now();
-            let r = analyse(&m, t);
-            println!("{n} {t:?} {:?} {:?}", s.elapsed(), r);
+fn the_bundled_controllers_are_string_stable_with_norm_one() {
+    for (spec, _) in BUNDLED {
+        for t in TIMES {
+            let r = analyse(&plexe(spec), t).unwrap();
+            assert_eq!(r.verdict, Verdict::StringStable, "{spec} {t:?}");
+            // |Gamma(0)| = 1 exactly and the peak is there: the bracket is [1, 1].
+            let n = r.norm.unwrap();
+            assert_eq!((n.lo, n.hi), (1.0, 1.0), "{spec} {t:?}");
+            assert_eq!(r.car, 2);
         }
     }
 }
 
+/// ACC in continuous time: Gamma = (s + l) / (tau T s^3 + T s^2 + (1 + l T) s + l),
+/// and |D|² - |N|² = w² (l² T² + T (T - 2 tau (1 + l T)) w² + tau² T² w⁴) >= 0
+/// for every w iff T >= 2 tau (whatever l): the smallest time gap is 2 tau = 1 s.
 #[test]
-fn timing_parts() {
-    use platoon_reach::stability::gamma_of;
-    for n in ["acc", "ploeg"] {
-        let m = plexe(n);
+fn acc_continuous_time_gap_is_twice_the_lag() {
+    let r = analyse(&plexe("acc"), TimeModel::Continuous).unwrap();
+    let (lo, hi) = bracket(&r);
+    assert!(lo < 1.0 && 1.0 <= hi && hi - lo <= 1e-3, "({lo}, {hi}]");
+    // Gamma's coefficients are the closed form's (T = 1.5, l = 0.1, tau = 0.5).
+    let (t, l, tau) = (1.5, 0.1, 0.5);
+    let k = tau * t;
+    assert_close(&r.num, &[l / k, 1.0 / k], 1e-12);
+    assert_close(&r.den, &[l / k, (1.0 + l * t) / k, t / k, 1.0], 1e-12);
+}
+
+/// ACC as SUMO runs it (the command from the previous step's state, the lag
+/// alpha = h / (tau + h), Euler speed then position): |N|² - |D|² =
+/// 2T (x - 1) R(1 - x) with R(u) = c0 + c1 u + c2 u², c0 = 2T h⁴ l² (T + h),
+/// c1 = 4T h² B, c2 = 8T² tau (tau + h), B = T (1 - h l - 2 l tau) - (2 tau + h + h l tau).
+/// String stable iff R >= 0 on [0, 2]: near the threshold iff
+/// B >= -2 l sqrt(T (T + h) tau (tau + h)). With l = 0 that is T >= 2 tau + h;
+/// as h -> 0 it is T >= 2 tau.
+fn acc_discrete_threshold(h: f64, tau: f64, l: f64) -> f64 {
+    let g = |t: f64| {
+        t * (1.0 - h * l - 2.0 * l * tau) - (2.0 * tau + h + h * l * tau)
+            + 2.0 * l * (t * (t + h) * tau * (tau + h)).sqrt()
+    };
+    let (mut lo, mut hi) = (2.0 * tau - 0.1, 2.0 * tau + 2.0 * h + 0.1);
+    for _ in 0..100 {
+        let m = 0.5 * (lo + hi);
+        if g(m) >= 0.0 {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    hi
+}
+
+#[test]
+fn acc_discrete_time_gap_is_the_closed_form() {
+    for h in ["0.1", "0.01"] {
+        let m = plexe_with("acc", &[("h", h)]);
+        let r = analyse(&m, TimeModel::Discrete).unwrap();
+        let (lo, hi) = bracket(&r);
+        let star = acc_discrete_threshold(m.h, 0.5, 0.1);
+        assert!(
+            lo < star && star <= hi && hi - lo <= 1e-3,
+            "h {h}: T* {star} not in ({lo}, {hi}]"
+        );
+    }
+    // Between 2 tau + h/2 and 2 tau + h at h = 0.1: 1.1001...
+    let star = acc_discrete_threshold(0.1, 0.5, 0.1);
+    assert!(1.1 < star && star < 1.101, "{star}");
+}
+
+#[test]
+fn acc_below_its_time_gap_is_not_string_stable_with_a_witness() {
+    for t in TIMES {
+        let r = analyse(&plexe_with("acc", &[("controller.headway", "0.8")]), t).unwrap();
+        let n = r.norm.unwrap();
+        assert!(n.hi - n.lo <= 1e-6 && n.lo > 1.0, "{n:?}");
+        match r.verdict {
+            Verdict::NotStringStable { omega, gain } => {
+                assert!(gain > 1.0 && gain <= n.hi, "{gain} {n:?}");
+                assert!(omega > 0.0 && omega.is_finite());
+            }
+            v => panic!("{v:?}"),
+        }
+    }
+}
+
+/// Ploeg et al. 2011: with u_prec fed forward and no delay, Gamma = 1 / (T_h s + 1)
+/// whatever kp, kd and tau: string stable at every positive time gap.
+#[test]
+fn ploeg_continuous_is_ploegs_closed_form() {
+    let r = analyse(&plexe("ploeg"), TimeModel::Continuous).unwrap();
+    assert_close(&r.num, &[2.0], 1e-12);
+    assert_close(&r.den, &[2.0, 1.0], 1e-12);
+    assert!(matches!(r.min_time_gap, Some(MinTimeGap::Every { hi }) if hi <= 1e-3));
+    // In SUMO's discrete time u_prec arrives a step late: a positive threshold.
+    let d = analyse(&plexe("ploeg"), TimeModel::Discrete).unwrap();
+    let (lo, hi) = bracket(&d);
+    assert!(lo > 0.1 && hi < 0.2, "({lo}, {hi}]");
+}
+
+fn assert_close(got: &[f64], want: &[f64], tol: f64) {
+    assert_eq!(got.len(), want.len(), "{got:?} vs {want:?}");
+    for (g, w) in got.iter().zip(want) {
+        assert!(
+            (g - w).abs() <= tol * (1.0 + w.abs()),
+            "{got:?} vs {want:?}"
+        );
+    }
+}
+
+fn reference() -> Value {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/control/reference.json"
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn case_model(case: &str) -> Model {
+    match case {
+        "acc-0.8" => plexe_with("acc", &[("controller.headway", "0.8")]),
+        "cacc-plexe" => plexe("cacc"),
+        other => plexe(other),
+    }
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// python-control's `system_norm(p = inf)` (float, uncertified) on the same
+/// systems lies in the certified bracket, to 1e-6.
+#[test]
+fn norms_agree_with_python_control() {
+    let refs = reference();
+    let systems = refs["systems"].as_array().unwrap();
+    assert_eq!(systems.len(), 10);
+    for s in systems {
+        let case = s["case"].as_str().unwrap();
+        let t = match s["time"].as_str().unwrap() {
+            "discrete" => TimeModel::Discrete,
+            _ => TimeModel::Continuous,
+        };
+        let r = analyse(&case_model(case), t).unwrap();
+        // The same system python-control was given.
+        assert_close(&r.num, &floats(&s["num"]), 1e-15);
+        assert_close(&r.den, &floats(&s["den"]), 1e-15);
+        let n = r.norm.unwrap();
+        let py = s["hinf"].as_f64().unwrap();
+        assert!(
+            n.lo - 1e-6 <= py && py <= n.hi + 1e-6,
+            "{case} {t:?}: {py} vs {n:?}"
+        );
+        if let Some(cf) = s.get("closed_form") {
+            // The literature's Gamma is the extracted one.
+            assert_close(&r.num, &floats(&cf["num"]), 1e-12);
+            assert_close(&r.den, &floats(&cf["den"]), 1e-12);
+        }
+    }
+    let gap = floats(&refs["acc_continuous_min_time_gap"]);
+    let (lo, hi) = bracket(&analyse(&plexe("acc"), TimeModel::Continuous).unwrap());
+    assert!(
+        gap[0] - 1e-3 <= hi && lo <= gap[1] + 1e-3,
+        "{gap:?} vs ({lo}, {hi}]"
+    );
+}
+
+/// Car `i`'s state (x, v, a, u) at row `r` of a trace.
+fn state(m: &Model, row: &[f64], car: usize) -> [f64; 4] {
+    let l = m.layout;
+    let o = |k: usize| row[1 + k];
+    if car == 0 {
+        return [o(0), o(1), o(2), o(l.leader_u())];
+    }
+    let i = car - 1;
+    [o(l.car_x(i)), o(l.car_v(i)), o(l.car_a(i)), o(l.car_u(i))]
+}
+
+fn dot(k: &[Q; 4], y: [f64; 4]) -> f64 {
+    k.iter().zip(y).map(|(c, x)| f(c) * x).sum()
+}
+
+/// One step of the linearisation: the law's command, then the vehicle.
+fn predict(l: &Linearised, len: f64, own: [f64; 4], prec: [f64; 4], lead: [f64; 4]) -> Vec<f64> {
+    // The law is affine; at the operating point (own x = 0) it commands 0.
+    let p = &l.point;
+    let spacing = prec[0] - own[0];
+    let rel = |y: [f64; 4], x0: f64| [y[0] - x0, y[1] - p.speed, y[2], y[3]];
+    let shift = own[0];
+    let u = dot(&l.own, rel(own, shift))
+        + dot(&l.prec, rel(prec, shift + spacing))
+        + dot(&l.leader, rel(lead, lead[0]))
+        + dot(&l.prec, [spacing - (p.gap + len), 0.0, 0.0, 0.0]);
+    let v = &l.vehicle;
+    (0..4)
+        .map(|r| v.a[r].iter().zip(own).map(|(c, x)| f(c) * x).sum::<f64>() + f(&v.b[r]) * u)
+        .collect()
+}
+
+/// The extracted discrete model (the Jacobians of `plexe_move` and the law)
+/// reproduces every step of the f64 simulation of the scenario (its leader's
+/// profile, every follower behind a follower, 120 s), which stays unsaturated:
+/// an affine model is its own linearisation, so only rounding separates them.
+#[test]
+fn extraction_matches_the_simulated_response() {
+    for (spec, _) in BUNDLED {
+        let m = plexe(spec);
         let law = m.caccs[1].law;
-        let s = std::time::Instant::now();
-        let (g, _) = gamma_of(&m, 1, &law, TimeModel::Discrete).unwrap();
-        println!("{n} gamma {:?}", s.elapsed());
-        let s = std::time::Instant::now();
-        let v = g.verdict();
-        println!("{n} verdict {:?} {v:?}", s.elapsed());
-        let s = std::time::Instant::now();
-        let b = g.norm(1e-6);
-        println!("{n} norm {:?} {b:?}", s.elapsed());
-        let s = std::time::Instant::now();
-        let b = g.bounded_by(&platoon_reach::stability::poly::ratio(1, 1));
-        println!("{n} one decision {:?} {b:?} {:?}", s.elapsed(), g.num);
+        let l = linearise(&m, 1, &law, TimeModel::Discrete).unwrap();
+        let (trace, _) = platoon_sim::record(&m, false).unwrap();
+        let mut worst = 0.0f64;
+        for r in 0..trace.rows() - 1 {
+            let (row, next) = (trace.row(r), trace.row(r + 1));
+            for car in 2..=m.cars.len() {
+                let got = predict(
+                    &l,
+                    m.vehicle_length(car - 1),
+                    state(&m, row, car),
+                    state(&m, row, car - 1),
+                    state(&m, row, 0),
+                );
+                let want = state(&m, next, car);
+                for k in 0..4 {
+                    let scale = if k == 0 { 1.0 + want[0].abs() } else { 1.0 };
+                    worst = worst.max((got[k] - want[k]).abs() / scale);
+                }
+            }
+        }
+        assert!(worst < 1e-9, "{spec}: worst deviation {worst}");
+        // The leader's terms: only the laws that read the leader have them.
+        let reads_leader = l.leader.iter().any(|c| f(c) != 0.0);
+        assert_eq!(reads_leader, matches!(spec, "cacc" | "flatbed"), "{spec}");
     }
 }
 
 #[test]
-fn timing_gap_parts() {
-    use platoon_reach::stability::{extract, Gamma};
-    let m = plexe("ploeg");
-    let law = m.caccs[1].law;
-    let l = extract::linearise(&m, 1, &law, TimeModel::Discrete).unwrap();
-    let s = std::time::Instant::now();
-    let v = platoon_reach::stability::vehicle_transfer(&l.vehicle);
-    println!("transfer {:?}", s.elapsed());
-    let s = std::time::Instant::now();
-    let (g, _) = extract::gains(
-        &m,
-        1,
-        &extract::with_headway(&law, 0.3),
+fn scenarios_outside_the_analysis_are_refused_with_the_reason() {
+    let text = include_str!("../../specs/paper/position-minus-permanent.toml");
+    let m = platoon_model::load("paper", text, &[]).unwrap();
+    let e = analyse(&m, TimeModel::Discrete).unwrap_err();
+    assert!(e.to_string().contains("point mass"), "{e}");
+    // At standstill SUMO's max(0, v + u TS) binds: no Jacobian there.
+    let sets = [("leader.v0", "0"), ("followers.v0", "0")];
+    let e = analyse(&plexe_with("acc", &sets), TimeModel::Discrete).unwrap_err();
+    assert!(e.to_string().contains("no Jacobian"), "{e}");
+    // A law whose cruise control is what acts at the equilibrium (its speed
+    // below the platoon's): the clamp binds or it is no equilibrium.
+    let e = analyse(
+        &plexe_with("acc", &[("controller.cruise_speed", "20")]),
         TimeModel::Discrete,
-    )
-    .unwrap();
-    println!("gains {:?}", s.elapsed());
-    let s = std::time::Instant::now();
-    let gm = Gamma::of(&v, &g.own, &g.prec, TimeModel::Discrete, m.h);
-    println!("of {:?}", s.elapsed());
-    let s = std::time::Instant::now();
-    let st = gm.internally_stable();
-    println!("schur {:?} {st}", s.elapsed());
-    let s = std::time::Instant::now();
-    let b = gm.bounded_by(&platoon_reach::stability::poly::ratio(1, 1));
-    println!("bounded {:?} {b}", s.elapsed());
+    );
+    assert!(e.is_err(), "{e:?}");
 }

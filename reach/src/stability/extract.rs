@@ -113,6 +113,11 @@ pub fn with_headway(law: &Law, t: f64) -> Law {
 
 fn operating_point(m: &Model, i: usize, law: &Law) -> Result<OperatingPoint, StabilityError> {
     let speed = m.leader.v0.mid();
+    // Below this the update's max(0, .) and its 1e-4 TS cut are in reach of
+    // any perturbation: the operating point must be a moving platoon.
+    if speed <= 0.0 {
+        return Err(StabilityError::Standstill { speed });
+    }
     let spacing = m.target_spacing[i] + headway(law).unwrap_or(0.0) * speed;
     Ok(OperatingPoint {
         speed,

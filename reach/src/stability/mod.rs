@@ -60,6 +60,8 @@ pub enum StabilityError {
         what: &'static str,
         why: &'static str,
     },
+    #[error("the operating point is at standstill ({speed} m/s): SUMO's update clamps the speed at 0 there (max(0, v + a TS)), which has no Jacobian")]
+    Standstill { speed: f64 },
     #[error("car{car}'s law commands {command} m/s² at its equilibrium spacing at {speed} m/s: not an equilibrium")]
     NotEquilibrium {
         car: usize,
@@ -452,7 +454,7 @@ fn min_time_gap(
         if hi >= GAP_MAX {
             return Ok(MinTimeGap::None { tried: hi });
         }
-        hi *= 2.0;
+        hi = (2.0 * hi).min(GAP_MAX);
     }
     let mut lo = 0.0;
     while hi - lo > GAP_TOL {
