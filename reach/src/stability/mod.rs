@@ -341,7 +341,7 @@ fn sqrt_down(x: &Q) -> Q {
 /// A vehicle's transfer (d, n_q), scaled by one positive integer so that
 /// every coefficient is an integer.
 pub fn vehicle_transfer(v: &transfer::Vehicle) -> (Poly, [Poly; 4]) {
-    let (d, n) = v.transfer();
+    let (d, n) = v.transfer_int();
     let all = d.coeffs().iter().chain(n.iter().flat_map(|p| p.coeffs()));
     let c = int::common_scale(all);
     (d.scale(&c), n.map(|p| p.scale(&c)))

@@ -88,6 +88,95 @@ impl Vehicle {
     }
 }
 
+type IMat = Vec<Vec<BigInt>>;
+
+/// [`faddeev`] of an integer matrix: the characteristic polynomial's
+/// coefficients are integers and each division by k is exact.
+fn faddeev_int(a: &IMat) -> (IPoly, Vec<IMat>) {
+    let n = a.len();
+    let mul = |x: &IMat, y: &IMat| -> IMat {
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| (0..n).fold(BigInt::zero(), |s, k| s + &x[i][k] * &y[k][j]))
+                    .collect()
+            })
+            .collect()
+    };
+    let mut c = vec![BigInt::zero(); n + 1];
+    c[n] = BigInt::from(1);
+    let mut ms: Vec<IMat> = Vec::with_capacity(n);
+    let mut m: IMat = vec![vec![BigInt::zero(); n]; n];
+    for k in 1..=n {
+        m = mul(a, &m);
+        for (i, row) in m.iter_mut().enumerate() {
+            row[i] += &c[n - k + 1];
+        }
+        let am = mul(a, &m);
+        let tr = (0..n).fold(BigInt::zero(), |s, i| s + &am[i][i]);
+        c[n - k] = -tr / BigInt::from(k);
+        ms.push(m.clone());
+    }
+    (c, ms)
+}
+
+impl Vehicle {
+    /// [`Vehicle::transfer`] scaled by one positive factor to integer
+    /// coefficients, computed on integers: with A = Â / L, b = b̂ / L_b and
+    /// c, d = ĉ, d̂ / L_c, D(z) = L_b L_c p̂(L z) and
+    /// N_q(z) = L sum_k (ĉ_q M̂_k b̂) (L z)^(n-k) + L_b d̂_q p̂(L z).
+    pub fn transfer_int(&self) -> (Poly, [Poly; 4]) {
+        let scale_of = |xs: &mut dyn Iterator<Item = &Q>| int::common_scale(xs).to_integer();
+        let l = scale_of(&mut self.a.iter().flatten());
+        let lb = scale_of(&mut self.b.iter());
+        let lc = scale_of(&mut self.c.iter().flatten().chain(self.d.iter()));
+        let ints = |v: &[Q], k: &BigInt| -> Vec<BigInt> {
+            v.iter()
+                .map(|x| (x * Q::from_integer(k.clone())).to_integer())
+                .collect()
+        };
+        let a: IMat = self.a.iter().map(|r| ints(r, &l)).collect();
+        let b = ints(&self.b, &lb);
+        let (p, ms) = faddeev_int(&a);
+        let n = a.len();
+        let powers: Vec<BigInt> = (0..=n)
+            .scan(BigInt::from(1), |acc, _| {
+                let v = acc.clone();
+                *acc *= &l;
+                Some(v)
+            })
+            .collect();
+        let p_at_lz: IPoly = p.iter().zip(&powers).map(|(c, w)| c * w).collect();
+        let den = int::scale(&p_at_lz, &(&lb * &lc));
+        let num = |q: usize| -> IPoly {
+            let cq = ints(&self.c[q], &lc);
+            let dq = (&self.d[q] * Q::from_integer(lc.clone())).to_integer();
+            let mut coeffs = vec![BigInt::zero(); n + 1];
+            for (k, mk) in ms.iter().enumerate() {
+                // M̂_{k+1} multiplies (L z)^(n-k-1).
+                let mb: Vec<BigInt> = mk
+                    .iter()
+                    .map(|row| {
+                        row.iter()
+                            .zip(&b)
+                            .fold(BigInt::zero(), |s, (x, y)| s + x * y)
+                    })
+                    .collect();
+                let v = cq
+                    .iter()
+                    .zip(&mb)
+                    .fold(BigInt::zero(), |s, (x, y)| s + x * y);
+                coeffs[n - k - 1] = &l * v * &powers[n - k - 1];
+            }
+            int::add(&coeffs, &int::scale(&p_at_lz, &(&lb * dq)))
+        };
+        (
+            int::to_poly(&den),
+            std::array::from_fn(|q| int::to_poly(&num(q))),
+        )
+    }
+}
+
 /// Gamma = N / D for a vehicle and a law's own and predecessor gains, with D
 /// the car's closed-loop characteristic polynomial (before any cancellation:
 /// its roots decide the car's internal stability).
@@ -215,6 +304,35 @@ mod tests {
         assert_eq!(d, p(&[2, 3, 1]));
         assert_eq!(ms[0], identity(2));
         assert_eq!(ms[1][0], vec![ratio(3, 1), ratio(1, 1)]);
+    }
+
+    #[test]
+    fn integer_transfer_is_the_rational_one() {
+        // A discrete-like vehicle with fractional entries, and a feedthrough.
+        let r = |n: i64, d: i64| ratio(n, d);
+        let z = || r(0, 1);
+        let v = Vehicle {
+            a: vec![
+                vec![r(1, 1), r(1, 10), z()],
+                vec![z(), r(1, 1), r(1, 7)],
+                vec![z(), z(), r(5, 6)],
+            ],
+            b: vec![r(1, 600), r(1, 60), r(1, 6)],
+            c: [
+                vec![r(1, 1), z(), z()],
+                vec![z(), r(1, 1), z()],
+                vec![z(), z(), r(1, 1)],
+                vec![z(), z(), z()],
+            ],
+            d: [z(), z(), z(), r(1, 3)],
+        };
+        let (d, n) = v.transfer();
+        let (di, ni) = v.transfer_int();
+        let k = di.lead() / d.lead();
+        assert_eq!(di, d.scale(&k));
+        for q in 0..4 {
+            assert_eq!(ni[q], n[q].scale(&k), "{q}");
+        }
     }
 
     #[test]
