@@ -86,6 +86,20 @@ pub enum Command {
     /// (also an FMU that fails); 1 other failure.
     #[command(after_help = AFTER_HELP)]
     Cosim(crate::cmd::cosim::CosimArgs),
+    /// Certified string stability of the scenario's controller: |Gamma| <= 1 at every frequency?
+    ///
+    /// Decided exactly (rational arithmetic, Sturm sequences; no frequency
+    /// grid) on the model's own law and vehicle linearised at the platoon's
+    /// equilibrium, in discrete time (the scenario's step) and continuous
+    /// time. Prints the verdict (a witness frequency where |Gamma| > 1), the
+    /// H-infinity norm bracketed to 1e-6 and, for ACC and PLOEG, the smallest
+    /// string-stable time gap to 1e-3 s.
+    ///
+    /// Exit codes: 0 string stable (in every time model asked); 10 not
+    /// string stable; 2 usage or input error (also a scenario the analysis
+    /// does not cover: point-mass cars, a saturated operating point); 1 other
+    /// failure.
+    Stability(crate::cmd::stability::StabilityArgs),
     /// List the bundled scenarios, or print one.
     ///
     /// Exit codes: 0 listed or printed; 2 no such bundled scenario.

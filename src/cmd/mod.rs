@@ -10,6 +10,7 @@ pub mod outputs;
 pub mod paper;
 pub mod simulate;
 pub mod specs;
+pub mod stability;
 pub mod sweep;
 pub mod threshold;
 pub mod verify;
@@ -161,6 +162,7 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Fmu(a) => fmu::run(a),
         Command::Cosim(a) => cosim::run(a),
         Command::Specs(a) => specs::run(a),
+        Command::Stability(a) => stability::run(a),
     }
 }
 
