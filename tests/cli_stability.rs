@@ -112,3 +112,28 @@ fn scenarios_it_does_not_cover_are_input_errors() {
     let o = platoon(&["stability", "no/such/spec"]);
     assert_eq!(o.code, 2);
 }
+
+/// The README's string-stability table is what the command prints.
+#[test]
+fn the_readme_table_is_what_stability_prints() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    for (spec, label) in [
+        ("plexe/acc", "ACC (T_h 1.5)"),
+        ("plexe/ploeg", "PLOEG (T_h 0.5)"),
+    ] {
+        let (_, doc) = json(&[spec]);
+        for time in ["discrete", "continuous"] {
+            let g = &report(&doc, time)["min_time_gap"];
+            let cell = match g["kind"].as_str().unwrap() {
+                "bracket" => format!(
+                    "({:.4}, {:.4}]",
+                    g["lo"].as_f64().unwrap(),
+                    g["hi"].as_f64().unwrap()
+                ),
+                _ => "every T_h > 0".to_string(),
+            };
+            let row = format!("| {label} | {time} | string stable | [1, 1] | {cell}");
+            assert!(readme.contains(&row), "README lacks: {row}");
+        }
+    }
+}
