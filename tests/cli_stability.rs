@@ -104,10 +104,23 @@ fn scenarios_it_does_not_cover_are_input_errors() {
     let o = platoon(&["stability", "paper/position-minus-permanent"]);
     assert_eq!(o.code, 2);
     assert!(
-        o.stderr
-            .contains("bundled:paper/position-minus-permanent: car2 is a point mass"),
+        o.stderr.contains("bundled:paper/position-minus-permanent: car2's law has no Jacobian at the operating point: a rounding to float32"),
         "{}",
         o.stderr
+    );
+    assert!(o.stderr.contains("--set precision=f64"), "{}", o.stderr);
+    // In doubles, Rajamani's law on the authors' point masses is covered.
+    let o = platoon(&[
+        "stability",
+        "paper/position-minus-permanent",
+        "--set",
+        "precision=f64",
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.contains("rajamani (continuous), car2 behind car1"),
+        "{}",
+        o.stdout
     );
     let o = platoon(&["stability", "no/such/spec"]);
     assert_eq!(o.code, 2);

@@ -161,6 +161,7 @@ fn case_model(case: &str) -> Model {
     match case {
         "acc-0.8" => plexe_with("acc", &[("controller.headway", "0.8")]),
         "cacc-plexe" => plexe("cacc"),
+        "rajamani" => paper(&[("precision", "f64")]),
         other => plexe(other),
     }
 }
@@ -179,7 +180,7 @@ fn floats(v: &Value) -> Vec<f64> {
 fn norms_agree_with_python_control() {
     let refs = reference();
     let systems = refs["systems"].as_array().unwrap();
-    assert_eq!(systems.len(), 10);
+    assert_eq!(systems.len(), 12);
     for s in systems {
         let case = s["case"].as_str().unwrap();
         let t = match s["time"].as_str().unwrap() {
@@ -278,12 +279,105 @@ fn extraction_matches_the_simulated_response() {
     }
 }
 
+fn paper(sets: &[(&str, &str)]) -> Model {
+    let text = include_str!("../../specs/paper/nominal.toml");
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    platoon_model::load("paper", text, &sets).unwrap()
+}
+
+/// Rajamani's CACC on the authors' point-mass cars, in doubles: his closed
+/// form e_i / e_{i-1} = (a1 s² - a3 s - a5) / (s² - (a3 + a4) s - a5)
+/// (Rajamani 2012, sec. 7.8), string stable with norm 1; and in discrete time
+/// under both masters.
+#[test]
+fn rajamani_in_doubles_is_rajamanis_closed_form() {
+    let [a1, _, a3, a4, a5] = [0.5, 0.5, -0.3, -0.1, -0.04];
+    let m = paper(&[("precision", "f64")]);
+    let r = analyse(&m, TimeModel::Continuous).unwrap();
+    assert_close(&r.num, &[-a5, -a3, a1], 1e-12);
+    assert_close(&r.den, &[-a5, -(a3 + a4), 1.0], 1e-12);
+    assert_eq!(r.verdict, Verdict::StringStable);
+    for master in ["jacobi", "synchronous"] {
+        let m = paper(&[("precision", "f64"), ("master", master)]);
+        let r = analyse(&m, TimeModel::Discrete).unwrap();
+        assert_eq!(r.verdict, Verdict::StringStable, "{master}");
+        let n = r.norm.unwrap();
+        assert_eq!((n.lo, n.hi), (1.0, 1.0));
+    }
+    // The authors' float32 law is not linear: refused with the reason.
+    let e = analyse(&paper(&[]), TimeModel::Discrete).unwrap_err();
+    assert!(e.to_string().contains("float32"), "{e}");
+}
+
+/// The point-mass extraction against the simulator: every step of the
+/// paper's nominal run (in doubles) where the actuator limits do not bind,
+/// under both masters (Jacobi: the command waits a step in its port).
+#[test]
+fn point_mass_extraction_matches_the_simulated_response() {
+    for master in ["jacobi", "synchronous"] {
+        let m = paper(&[("precision", "f64"), ("master", master)]);
+        let l = linearise(&m, 1, &m.caccs[1].law, TimeModel::Discrete).unwrap();
+        let (trace, _) = platoon_sim::record(&m, false).unwrap();
+        let (lo, hi) = m.limits.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        let lay = m.layout;
+        let jacobi = master == "jacobi";
+        let mut checked = 0;
+        for r in 0..trace.rows() - 1 {
+            let (row, next) = (trace.row(r), trace.row(r + 1));
+            let o = |row: &[f64], k: usize| row[1 + k];
+            for i in 1..m.cars.len() {
+                let u = o(if jacobi { next } else { row }, lay.accdes(i));
+                if u <= lo || u >= hi {
+                    continue;
+                }
+                // The law's output from row r (the predecessor's command as read).
+                let (x, v) = (o(row, lay.car_x(i)), o(row, lay.car_v(i)));
+                let (xp, vp) = (o(row, lay.car_x(i - 1)), o(row, lay.car_v(i - 1)));
+                let up = o(row, lay.accdes(i - 1));
+                let s = l.point.gap + m.vehicle_length(i);
+                let sp = l.point.speed;
+                let law = f(&l.own[1]) * (v - sp)
+                    + f(&l.prec[0]) * (xp - x - s)
+                    + f(&l.prec[1]) * (vp - sp)
+                    + f(&l.prec[3]) * up
+                    + f(&l.leader[1]) * (o(row, 1) - sp)
+                    + f(&l.leader[2]) * o(row, 2);
+                assert!(
+                    (law - u).abs() < 1e-9,
+                    "{master} row {r} car{}: {law} vs {u}",
+                    i + 1
+                );
+                // The vehicle's next state.
+                let w: Vec<f64> = if jacobi {
+                    vec![x, v, o(row, lay.accdes(i))]
+                } else {
+                    vec![x, v]
+                };
+                let input = if jacobi { u } else { o(row, lay.accdes(i)) };
+                for (k, want) in [o(next, lay.car_x(i)), o(next, lay.car_v(i))]
+                    .iter()
+                    .enumerate()
+                {
+                    let a = &l.vehicle.a[k];
+                    let got: f64 = a.iter().zip(&w).map(|(c, y)| f(c) * y).sum::<f64>()
+                        + f(&l.vehicle.b[k]) * input;
+                    assert!(
+                        (got - want).abs() < 1e-9 * (1.0 + want.abs()),
+                        "{master} row {r}: {got} vs {want}"
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000, "{master}: {checked}");
+    }
+}
+
 #[test]
 fn scenarios_outside_the_analysis_are_refused_with_the_reason() {
-    let text = include_str!("../../specs/paper/position-minus-permanent.toml");
-    let m = platoon_model::load("paper", text, &[]).unwrap();
-    let e = analyse(&m, TimeModel::Discrete).unwrap_err();
-    assert!(e.to_string().contains("point mass"), "{e}");
     // At standstill SUMO's max(0, v + u TS) binds: no Jacobian there.
     let sets = [("leader.v0", "0"), ("followers.v0", "0")];
     let e = analyse(&plexe_with("acc", &sets), TimeModel::Discrete).unwrap_err();

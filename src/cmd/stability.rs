@@ -7,7 +7,9 @@
 use super::{load, print_stdout, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::{Format, ScenarioArgs};
 use clap::{Args, ValueEnum};
-use platoon_reach::stability::{analyse, MinTimeGap, Report, TimeModel, Transfer, Verdict};
+use platoon_reach::stability::{
+    analyse, MinTimeGap, Report, StabilityError, TimeModel, Transfer, Verdict,
+};
 use serde::Serialize;
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
@@ -53,12 +55,7 @@ pub fn run(a: StabilityArgs) -> CliResult {
         .iter()
         .map(|&t| analyse(&model, t))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| {
-            CliError::input(
-                format!("{}: {e}", model.source),
-                Some("string stability covers Plexe's linear controllers (acc, cacc-plexe, ploeg, flatbed) on cars with an engine, at an unsaturated equilibrium".to_string()),
-            )
-        })?;
+        .map_err(|e| CliError::input(format!("{}: {e}", model.source), Some(help(&e))))?;
     let stable = reports.iter().all(|r| r.verdict == Verdict::StringStable);
     match a.format {
         Format::Text => print_stdout(&text(&model.name, &reports))?,
@@ -76,6 +73,17 @@ pub fn run(a: StabilityArgs) -> CliResult {
         }
     }
     Ok(if stable { EXIT_OK } else { EXIT_VIOLATED })
+}
+
+/// What to do about a scenario the analysis does not cover.
+fn help(e: &StabilityError) -> String {
+    match e {
+        StabilityError::NotLinear { why, .. } if why.contains("float32") => {
+            "the analysis linearises the law as computed; --set precision=f64 analyses the law in doubles".to_string()
+        }
+        StabilityError::Standstill { .. } => "give the leader a positive speed (--set leader.v0=...)".to_string(),
+        _ => "string stability covers laws that are linear at an unsaturated equilibrium (acc, cacc-plexe, ploeg, flatbed, rajamani in doubles), with each car reading only itself, its predecessor and the leader".to_string(),
+    }
 }
 
 fn text(name: &str, reports: &[Report]) -> String {

@@ -2,7 +2,8 @@
 """python-control's H-infinity norms of the systems `platoon stability` certifies.
 
 For each bundled Plexe controller (and ACC with a 0.8 s time gap, which is
-not string stable), in discrete and continuous time:
+not string stable, and the authors' Rajamani platoon in doubles), in
+discrete and continuous time:
 
 - the transfer Gamma that `platoon stability --format json` extracted from
   the model's own code (num, den in z or s, constant term first), and
@@ -14,6 +15,7 @@ not string stable), in discrete and continuous time:
     CACC (Rajamani eq. 7.39, V2V u_prec):  (a1 (tau s^3 + s^2) - a3 s - a5) / (tau s^3 + s^2 - (a3 + a4) s - a5)
     PLOEG (Ploeg et al. 2011):             1 / (T s + 1)
     FLATBED (differenced):                 (kv s + kp) / (tau s^3 + (1 + ka) s^2 + (kv + kp T) s + kp)
+    Rajamani (point masses, sec. 7.8):     (a1 s^2 - a3 s - a5) / (s^2 - (a3 + a4) s - a5)
   and for ACC the smallest time gap with norm <= 1 + 1e-9 by float
   bisection (the closed form says T >= 2 tau).
 
@@ -43,6 +45,8 @@ CASES = [
     ("cacc-plexe", "plexe/cacc", []),
     ("ploeg", "plexe/ploeg", []),
     ("flatbed", "plexe/flatbed", []),
+    # The authors' Rajamani CACC on point masses (Jacobi master), in doubles.
+    ("rajamani", "paper/nominal", ["--set", "precision=f64"]),
 ]
 
 
@@ -93,6 +97,9 @@ def closed_form(name):
         return [-a5, -a3, a1, a1 * TAU], [-a5, -(a3 + a4), 1.0, TAU]
     if name == "ploeg":
         return [1.0], [1.0, 0.5]
+    if name == "rajamani":
+        a1, _, a3, a4, a5 = cacc_weights()
+        return [-a5, -a3, a1], [-a5, -(a3 + a4), 1.0]
     ka, kv, kp, t = 2.4, 0.6, 12.0, 4.0
     return [kp, kv], [kp, kv + kp * t, 1 + ka, TAU]
 

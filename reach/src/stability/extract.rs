@@ -10,8 +10,9 @@ use super::transfer::Vehicle;
 use super::{StabilityError, TimeModel};
 use num_traits::{One, Zero};
 use platoon_model::control::{law_output, Own};
+use platoon_model::step::vehicle_step;
 use platoon_model::vehicle::{plexe_move, Engine};
-use platoon_model::{Law, Model, OutPort};
+use platoon_model::{Law, Master, Model, OutPort};
 
 /// The equilibrium a car is linearised at: every car at `speed`, no
 /// acceleration, at its law's spacing.
@@ -41,13 +42,12 @@ pub fn linearise(
     law: &Law,
     time: TimeModel,
 ) -> Result<Linearised, StabilityError> {
-    let engine = m.cars[i]
-        .engine
-        .ok_or(StabilityError::NoEngine { car: i + 1 })?;
     let (g, point) = gains(m, i, law, time)?;
-    let vehicle = match time {
-        TimeModel::Discrete => discrete_vehicle(&engine, m.h, point.speed, i)?,
-        TimeModel::Continuous => continuous_vehicle(&engine, g.integrating),
+    let vehicle = match (m.cars[i].engine, time) {
+        (Some(e), TimeModel::Discrete) => discrete_vehicle(&e, m.h, point.speed, i)?,
+        (Some(e), TimeModel::Continuous) => continuous_vehicle(&e, g.integrating),
+        (None, TimeModel::Discrete) => point_mass(m, point.speed, i)?,
+        (None, TimeModel::Continuous) => continuous_point_mass(),
     };
     Ok(Linearised {
         vehicle,
@@ -154,7 +154,7 @@ fn law_form(
     if let Some(why) = out.binds {
         return Err(StabilityError::NotLinear {
             car: i + 1,
-            what: "its law",
+            what: "law",
             why,
         });
     }
@@ -210,6 +210,8 @@ fn resolve(m: &Model, i: usize, slot: usize) -> Result<(Role, usize), StabilityE
         Some(OutPort::CarV(j)) => car(j).map(|r| (r, 1)),
         Some(OutPort::CarA(j)) => car(j).map(|r| (r, 2)),
         Some(OutPort::CarU(j)) => car(j).map(|r| (r, 3)),
+        // A point-mass predecessor's acceleration is its controller's output.
+        Some(OutPort::Accdes(j)) if j + 1 == i => Ok((Role::Prec, 3)),
         _ => Err(()),
     };
     found.map_err(|()| StabilityError::Topology {
@@ -229,7 +231,7 @@ fn discrete_vehicle(e: &Engine, h: f64, v: f64, i: usize) -> Result<Vehicle, Sta
     if let Some(why) = rows.iter().find_map(|r| r.binds) {
         return Err(StabilityError::NotLinear {
             car: i + 1,
-            what: "its vehicle",
+            what: "vehicle",
             why,
         });
     }
@@ -248,6 +250,72 @@ fn discrete_vehicle(e: &Engine, h: f64, v: f64, i: usize) -> Result<Vehicle, Sta
         c: std::array::from_fn(|q| unit(4, q)),
         d: std::array::from_fn(|_| Q::zero()),
     })
+}
+
+/// A point-mass car (the authors' cars: `step::vehicle_step`, Euler or
+/// zero-order hold, the actuator limits), its Jacobian at speed `v`. Under
+/// the synchronous master a car moves with its controller's output of the
+/// same step: states (x, v), input U, and the acceleration a = u = U read
+/// without delay. Under the Jacobi master a controller's output waits a step
+/// in its port: states (x, v, s) with s the command the car moves with and
+/// s' = U, the law's output from this step's outputs.
+fn point_mass(m: &Model, v: f64, i: usize) -> Result<Vehicle, StabilityError> {
+    let jacobi = m.master == Master::Jacobi;
+    let st = |k: usize, nominal: f64| Lin::var(var_of(Role::Own, k), nominal);
+    let u = if jacobi {
+        st(2, 0.0)
+    } else {
+        Lin::var(INPUT, 0.0)
+    };
+    let (x1, v1) = vehicle_step(m.integrator, m.h, m.limits, &st(0, 0.0), &st(1, v), &u);
+    if let Some(why) = x1.binds.or(v1.binds) {
+        return Err(StabilityError::NotLinear {
+            car: i + 1,
+            what: "vehicle",
+            why,
+        });
+    }
+    let z = Q::zero;
+    if jacobi {
+        let row = |r: &Lin| {
+            (0..3)
+                .map(|k| r.coef[var_of(Role::Own, k)].clone())
+                .collect()
+        };
+        let a = vec![row(&x1), row(&v1), vec![z(), z(), z()]];
+        let c = [unit(3, 0), unit(3, 1), unit(3, 2), unit(3, 2)];
+        return Ok(Vehicle {
+            a,
+            b: unit(3, 2),
+            c,
+            d: std::array::from_fn(|_| z()),
+        });
+    }
+    let row = |r: &Lin| {
+        (0..2)
+            .map(|k| r.coef[var_of(Role::Own, k)].clone())
+            .collect()
+    };
+    let a = vec![row(&x1), row(&v1)];
+    let b = vec![x1.coef[INPUT].clone(), v1.coef[INPUT].clone()];
+    let c = [unit(2, 0), unit(2, 1), vec![z(), z()], vec![z(), z()]];
+    Ok(Vehicle {
+        a,
+        b,
+        c,
+        d: [z(), z(), Q::one(), Q::one()],
+    })
+}
+
+/// A point mass in continuous time: x' = v, v' = U, and a = u = U.
+fn continuous_point_mass() -> Vehicle {
+    let z = Q::zero;
+    Vehicle {
+        a: vec![vec![z(), Q::one()], vec![z(), z()]],
+        b: vec![z(), Q::one()],
+        c: [unit(2, 0), unit(2, 1), vec![z(), z()], vec![z(), z()]],
+        d: [z(), z(), Q::one(), Q::one()],
+    }
 }
 
 fn unit(n: usize, k: usize) -> Vec<Q> {

@@ -46,8 +46,6 @@ impl TimeModel {
 pub enum StabilityError {
     #[error("string stability needs two followers or more (a follower behind a follower); the scenario has {0}")]
     TooFewFollowers(usize),
-    #[error("car{car} is a point mass: the string-stability analysis covers cars with Plexe's engine (a scenario with an [engine] table)")]
-    NoEngine { car: usize },
     #[error("car{car} and car{prec} differ ({what}): Gamma between consecutive cars assumes a homogeneous platoon")]
     Heterogeneous {
         car: usize,
