@@ -109,6 +109,34 @@ fn acc_discrete_time_gap_is_the_closed_form() {
     assert!(1.1 < star && star < 1.101, "{star}");
 }
 
+/// The degraded platoon of `plexe/cacc-jam-fallback` (every car on its
+/// fallback ACC: T_h 1.2 s, lambda 2), at the ACC's own equilibrium gap
+/// (2 + 1.2 * 25 = 32 m), against the same closed form.
+#[test]
+fn the_fallback_acc_is_analysed_at_its_own_equilibrium() {
+    use platoon_reach::stability::{analyse_fallback, Mode};
+    assert_eq!(
+        analyse_fallback(&plexe("acc"), TimeModel::Discrete).unwrap(),
+        None
+    );
+    let m = plexe("cacc-jam-fallback");
+    let r = analyse_fallback(&m, TimeModel::Discrete).unwrap().unwrap();
+    assert_eq!(
+        (r.mode, r.controller),
+        (Mode::Fallback, platoon_model::ControllerKind::Acc)
+    );
+    assert!((r.point.gap - 32.0).abs() < 1e-9, "{:?}", r.point);
+    let (lo, hi) = bracket(&r);
+    let star = acc_discrete_threshold(0.1, 0.5, 2.0);
+    assert!(lo < star && star <= hi, "T* {star} not in ({lo}, {hi}]");
+    let c = analyse_fallback(&m, TimeModel::Continuous)
+        .unwrap()
+        .unwrap();
+    let (lo, hi) = bracket(&c);
+    assert!(lo < 1.0 && 1.0 <= hi, "({lo}, {hi}]");
+    assert_eq!(analyse(&m, TimeModel::Discrete).unwrap().mode, Mode::Law);
+}
+
 #[test]
 fn acc_below_its_time_gap_is_not_string_stable_with_a_witness() {
     for t in TIMES {

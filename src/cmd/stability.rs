@@ -7,8 +7,10 @@
 use super::{load, print_stdout, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::{Format, ScenarioArgs};
 use clap::{Args, ValueEnum};
+use platoon_model::Model;
 use platoon_reach::stability::{
-    analyse, MinTimeGap, Report, StabilityError, TimeModel, Transfer, Verdict,
+    analyse, analyse_fallback, MinTimeGap, Mode, Report, StabilityError, TimeModel, Transfer,
+    Verdict,
 };
 use serde::Serialize;
 
@@ -51,10 +53,7 @@ pub fn run(a: StabilityArgs) -> CliResult {
         Time::Continuous => &[TimeModel::Continuous],
         Time::Both => &[TimeModel::Discrete, TimeModel::Continuous],
     };
-    let reports = times
-        .iter()
-        .map(|&t| analyse(&model, t))
-        .collect::<Result<Vec<_>, _>>()
+    let reports = reports(&model, times)
         .map_err(|e| CliError::input(format!("{}: {e}", model.source), Some(help(&e))))?;
     let stable = reports.iter().all(|r| r.verdict == Verdict::StringStable);
     match a.format {
@@ -73,6 +72,16 @@ pub fn run(a: StabilityArgs) -> CliResult {
         }
     }
     Ok(if stable { EXIT_OK } else { EXIT_VIOLATED })
+}
+
+/// Per time model: the cars' law, then their fallback if they have one.
+fn reports(model: &Model, times: &[TimeModel]) -> Result<Vec<Report>, StabilityError> {
+    let mut all = Vec::new();
+    for &t in times {
+        all.push(analyse(model, t)?);
+        all.extend(analyse_fallback(model, t)?);
+    }
+    Ok(all)
 }
 
 /// What to do about a scenario the analysis does not cover.
@@ -114,8 +123,12 @@ fn report_text(r: &Report) -> String {
         Some(b) => format!("[{:.9}, {:.9}]", b.lo, b.hi),
         None => "infinite".to_string(),
     };
+    let mode = match r.mode {
+        Mode::Law => "",
+        Mode::Fallback => " fallback",
+    };
     let mut s = format!(
-        "\n{} ({}), car{} behind car{}\n  covers     {time}; linearised at {} m/s, gap {} m, a = u = 0\n  Gamma      {gamma}\n  verdict    {verdict}\n  H-inf norm {norm}\n",
+        "\n{}{mode} ({}), car{} behind car{}\n  covers     {time}; linearised at {} m/s, gap {} m, a = u = 0\n  Gamma      {gamma}\n  verdict    {verdict}\n  H-inf norm {norm}\n",
         r.controller,
         r.time.name(),
         r.car,

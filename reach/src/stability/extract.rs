@@ -5,7 +5,7 @@
 //! scenario's own wiring.
 
 use super::jacobian::{var_of, Lin, Role, INPUT};
-use super::poly::{q, Q};
+use super::poly::{f, q, Q};
 use super::transfer::Vehicle;
 use super::{StabilityError, TimeModel};
 use num_traits::{One, Zero};
@@ -119,9 +119,20 @@ fn operating_point(m: &Model, i: usize, law: &Law) -> Result<OperatingPoint, Sta
         return Err(StabilityError::Standstill { speed });
     }
     let spacing = m.target_spacing[i] + headway(law).unwrap_or(0.0) * speed;
-    Ok(OperatingPoint {
+    let guess = OperatingPoint {
         speed,
         gap: spacing - m.vehicle_length(i),
+    };
+    // The law is affine in the gap: its equilibrium is one Newton step from
+    // the scenario's target spacing (which a fallback's ACC does not share).
+    let at = law_form(m, i, law, m.h, &guess)?;
+    let slope = f(&at.coef[var_of(Role::Prec, 0)]);
+    if slope == 0.0 {
+        return Ok(guess);
+    }
+    Ok(OperatingPoint {
+        gap: guess.gap - at.nominal / slope,
+        ..guess
     })
 }
 

@@ -120,12 +120,23 @@ pub enum MinTimeGap {
     None { tried: f64 },
 }
 
+/// Which law of the cars a report is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// The cars' own law.
+    Law,
+    /// Their degraded mode (every car on its fallback ACC).
+    Fallback,
+}
+
 /// One controller's certified string stability in one time model.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Report {
     /// The follower analysed (1-based), behind car `car - 1`.
     pub car: usize,
     pub controller: ControllerKind,
+    pub mode: Mode,
     pub time: TimeModel,
     /// The step (s) in discrete time.
     pub h: Option<f64>,
@@ -473,7 +484,35 @@ fn min_time_gap(
 /// The certified string stability of the scenario's controller in `time`.
 pub fn analyse(m: &Model, time: TimeModel) -> Result<Report, StabilityError> {
     let i = analysed_car(m)?;
-    let law = m.caccs[i].law;
+    analyse_law(m, i, &m.caccs[i].law, Mode::Law, time)
+}
+
+/// The same for the degraded platoon, when the cars have a fallback ACC
+/// (the same one on every car behind a follower).
+pub fn analyse_fallback(m: &Model, time: TimeModel) -> Result<Option<Report>, StabilityError> {
+    let i = analysed_car(m)?;
+    let acc = |c: &platoon_model::Cacc| c.fallback.map(|f| f.acc);
+    let Some(fallback) = acc(&m.caccs[i]) else {
+        return Ok(None);
+    };
+    if m.caccs[i..].iter().any(|c| acc(c) != Some(fallback)) {
+        return Err(StabilityError::Heterogeneous {
+            car: i + 2,
+            prec: i + 1,
+            what: "fallbacks",
+        });
+    }
+    analyse_law(m, i, &Law::Acc(fallback), Mode::Fallback, time).map(Some)
+}
+
+fn analyse_law(
+    m: &Model,
+    i: usize,
+    law: &Law,
+    mode: Mode,
+    time: TimeModel,
+) -> Result<Report, StabilityError> {
+    let law = *law;
     let l = linearise(m, i, &law, time)?;
     let vehicle = vehicle_transfer(&l.vehicle);
     let g = Gamma::of(&vehicle, &l.own, &l.prec, time, m.h);
@@ -493,6 +532,7 @@ pub fn analyse(m: &Model, time: TimeModel) -> Result<Report, StabilityError> {
     Ok(Report {
         car: i + 1,
         controller: law.kind(),
+        mode,
         time,
         h: (time == TimeModel::Discrete).then_some(m.h),
         transfer,
