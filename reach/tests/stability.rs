@@ -275,6 +275,8 @@ fn predict(l: &Linearised, len: f64, own: [f64; 4], prec: [f64; 4], lead: [f64; 
 /// reproduces every step of the f64 simulation of the scenario (its leader's
 /// profile, every follower behind a follower, 120 s), which stays unsaturated:
 /// an affine model is its own linearisation, so only rounding separates them.
+/// Then its forced response over the whole run (the last car's linear model
+/// alone, fed the simulated predecessor and leader) stays on the simulation.
 #[test]
 fn extraction_matches_the_simulated_response() {
     for (spec, _) in BUNDLED {
@@ -301,6 +303,26 @@ fn extraction_matches_the_simulated_response() {
             }
         }
         assert!(worst < 1e-9, "{spec}: worst deviation {worst}");
+        // The forced response: the last car run by the linear model alone
+        // from its initial state, driven by its predecessor's and the
+        // leader's simulated trajectories, stays on the simulated one.
+        let last = m.cars.len();
+        let mut own = state(&m, trace.row(0), last);
+        let mut drift = 0.0f64;
+        for r in 0..trace.rows() - 1 {
+            let row = trace.row(r);
+            let len = m.vehicle_length(last - 1);
+            let next = predict(&l, len, own, state(&m, row, last - 1), state(&m, row, 0));
+            own = [next[0], next[1], next[2], next[3]];
+            let want = state(&m, trace.row(r + 1), last);
+            drift = drift
+                .max((own[0] - want[0]).abs())
+                .max((own[1] - want[1]).abs());
+        }
+        assert!(
+            drift < 1e-6,
+            "{spec}: the forced response drifts by {drift}"
+        );
         // The leader's terms: only the laws that read the leader have them.
         let reads_leader = l.leader.iter().any(|c| f(c) != 0.0);
         assert_eq!(reads_leader, matches!(spec, "cacc" | "flatbed"), "{spec}");
