@@ -104,6 +104,20 @@ fn acc_discrete_time_gap_is_the_closed_form() {
             "h {h}: T* {star} not in ({lo}, {hi}]"
         );
     }
+    // Without a lag (tau = 0) R is linear in u: string stable iff R(2) >= 0,
+    // T_h >= h (2 + h l) / (2 - h l); and in continuous time every T_h.
+    let m = plexe_with("acc", &[("engine.tau", "0")]);
+    let (lo, hi) = bracket(&analyse(&m, TimeModel::Discrete).unwrap());
+    let star = 0.1 * (2.0 + 0.01) / (2.0 - 0.01);
+    assert!(
+        lo < star && star <= hi,
+        "tau 0: T* {star} not in ({lo}, {hi}]"
+    );
+    let c = analyse(&m, TimeModel::Continuous).unwrap();
+    assert!(
+        matches!(c.min_time_gap, Some(MinTimeGap::Every { .. })),
+        "{c:?}"
+    );
     // Between 2 tau + h/2 and 2 tau + h at h = 0.1: 1.1001...
     let star = acc_discrete_threshold(0.1, 0.5, 0.1);
     assert!(1.1 < star && star < 1.101, "{star}");

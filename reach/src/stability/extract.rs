@@ -45,7 +45,10 @@ pub fn linearise(
     let (g, point) = gains(m, i, law, time)?;
     let vehicle = match (m.cars[i].engine, time) {
         (Some(e), TimeModel::Discrete) => discrete_vehicle(&e, m.h, point.speed, i)?,
-        (Some(e), TimeModel::Continuous) => continuous_vehicle(&e, g.integrating),
+        (Some(e), TimeModel::Continuous) if e.tau > 0.0 => continuous_vehicle(&e, g.integrating),
+        // No lag: a = u, the point mass's model.
+        (Some(_), TimeModel::Continuous) if !g.integrating => continuous_point_mass(),
+        (Some(_), TimeModel::Continuous) => return Err(StabilityError::NoLag { car: i + 1 }),
         (None, TimeModel::Discrete) => point_mass(m, point.speed, i)?,
         (None, TimeModel::Continuous) => continuous_point_mass(),
     };

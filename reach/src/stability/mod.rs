@@ -72,6 +72,8 @@ pub enum StabilityError {
         input: &'static str,
         from: String,
     },
+    #[error("car{car}'s engine has no lag (tau = 0): its command is its acceleration, and the law integrates it")]
+    NoLag { car: usize },
     #[error("car{car}'s law depends on its step other than as u + step * rate: it has no continuous-time form")]
     NoContinuousForm { car: usize },
 }
@@ -116,7 +118,8 @@ pub enum MinTimeGap {
     Bracket { lo: f64, hi: f64 },
     /// String stable at every time gap tried, down to `hi` (s).
     Every { hi: f64 },
-    /// Not string stable at any time gap up to `tried` (s).
+    /// Not string stable at any time gap up to `tried` (s), the largest
+    /// tried (64 s, or the last before the law stops being linear).
     None { tried: f64 },
 }
 
@@ -458,11 +461,20 @@ fn min_time_gap(
         let g = Gamma::of(vehicle, &g.own, &g.prec, time, m.h);
         Ok(g.internally_stable() && g.bounded_by(&Q::one()))
     };
+    // Upwards until string stable; a time gap where the law stops being
+    // linear (its spacing beyond the radar's range: the cruise control
+    // acts) ends the search there.
     let mut hi = t0;
-    while !stable(hi)? {
-        if hi >= GAP_MAX {
-            return Ok(MinTimeGap::None { tried: hi });
+    let mut tried = t0;
+    loop {
+        match stable(hi) {
+            Ok(true) => break,
+            Ok(false) if hi < GAP_MAX => {}
+            Ok(false) => return Ok(MinTimeGap::None { tried: hi }),
+            Err(e) if hi == t0 => return Err(e),
+            Err(_) => return Ok(MinTimeGap::None { tried }),
         }
+        tried = hi;
         hi = (2.0 * hi).min(GAP_MAX);
     }
     let mut lo = 0.0;
