@@ -265,6 +265,43 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// On random polynomials (repeated and endpoint roots included), the
+        /// integer path, the rational path and a witness agree.
+        #[test]
+        fn decisions_agree(
+            roots in proptest::collection::vec(-4i64..=4, 0..5),
+            extra in proptest::collection::vec(-9i64..=9, 1..4),
+            sign in proptest::bool::ANY,
+        ) {
+            let mut p = Poly::new(extra.iter().map(|&c| ratio(c, 2)).collect());
+            for r in &roots {
+                p = p.mul(&Poly::linear_root(ratio(*r, 4)));
+            }
+            if sign {
+                p = p.scale(&ratio(-1, 1));
+            }
+            let (a, b) = (ratio(-1, 1), ratio(1, 1));
+            let want = nonpositive_on_rational(&p, &a, &b);
+            if let Some(got) = nonpositive_on(&p, &a, &b) {
+                proptest::prop_assert_eq!(got, want);
+            }
+            match crate::stability::poly::positive_point(&p, &a, &b) {
+                Some(x) => {
+                    proptest::prop_assert!(!want);
+                    proptest::prop_assert!(p.eval(&x) > Q::zero());
+                }
+                None => proptest::prop_assert!(want),
+            }
+            // A grid never sees a positive value where the decision says none.
+            if want {
+                for k in 0..=200 {
+                    proptest::prop_assert!(p.eval(&ratio(k - 100, 100)) <= Q::zero());
+                }
+            }
+        }
+    }
+
     #[test]
     fn exact_linear_division() {
         // (3x - 2)(x + 1) = 3x^2 + x - 2.

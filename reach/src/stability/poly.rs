@@ -266,6 +266,9 @@ pub fn nonpositive_on(p: &Poly, a: &Q, b: &Q) -> bool {
 
 /// [`nonpositive_on`] through Yun's odd part, in rationals (any `p`).
 pub fn nonpositive_on_rational(p: &Poly, a: &Q, b: &Q) -> bool {
+    if p.is_zero() {
+        return true;
+    }
     let s = odd_part(p);
     let t = without_endpoint_roots(&s, a, b);
     if t.degree() > 0 && roots_between(&sturm(&t), a, b) > 0 {
