@@ -70,7 +70,7 @@ fn acc_continuous_time_gap_is_twice_the_lag() {
 
 /// ACC as SUMO runs it (the command from the previous step's state, the lag
 /// alpha = h / (tau + h), Euler speed then position): |N|² - |D|² =
-/// 2T (x - 1) R(1 - x) with R(u) = c0 + c1 u + c2 u², c0 = 2T h⁴ l² (T + h),
+/// (x - 1) R(1 - x) with R(u) = c0 + c1 u + c2 u², c0 = 2T h⁴ l² (T + h),
 /// c1 = 4T h² B, c2 = 8T² tau (tau + h), B = T (1 - h l - 2 l tau) - (2 tau + h + h l tau).
 /// String stable iff R >= 0 on [0, 2]: near the threshold iff
 /// B >= -2 l sqrt(T (T + h) tau (tau + h)). With l = 0 that is T >= 2 tau + h;
@@ -175,10 +175,17 @@ fn ploeg_continuous_is_ploegs_closed_form() {
     assert_close(&r.num, &[2.0], 1e-12);
     assert_close(&r.den, &[2.0, 1.0], 1e-12);
     assert!(matches!(r.min_time_gap, Some(MinTimeGap::Every { hi }) if hi <= 1e-3));
-    // In SUMO's discrete time u_prec arrives a step late: a positive threshold.
+    // In SUMO's discrete time u_prec arrives a step late: a positive
+    // threshold, max over [-1, 1] of B / -A where |N|² - |D|² =
+    // -20 T (x - 1) (T A(x) + B(x)) (tools/control/closed_forms.py, SymPy on
+    // a model written there): 0.152067211570344...
     let d = analyse(&plexe("ploeg"), TimeModel::Discrete).unwrap();
     let (lo, hi) = bracket(&d);
-    assert!(lo > 0.1 && hi < 0.2, "({lo}, {hi}]");
+    let star = 0.152_067_211_570_344_16;
+    assert!(
+        lo < star && star <= hi && hi - lo <= 1e-3,
+        "T* {star} not in ({lo}, {hi}]"
+    );
 }
 
 fn assert_close(got: &[f64], want: &[f64], tol: f64) {
