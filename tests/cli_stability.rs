@@ -55,8 +55,9 @@ fn acc_text_names_the_method_and_what_it_covers() {
     assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
     for want in [
         "acc (discrete), car2 behind car1",
-        "discrete, h = 0.1 s (SUMO's update); linearised at 25 m/s, gap 39.5 m",
-        "continuous (engine lag a' = (u - a) / tau)",
+        "discrete, h = 0.1 s, SUMO's CC update (vehicle::plexe_move): lag tau = 0.5 s",
+        "linearised at 25 m/s, gap 39.5 m, a = u = 0",
+        "continuous, x' = v, v' = a, a' = (u - a) / tau, tau = 0.5 s",
         "STRING STABLE",
         "H-inf norm [1.000000000, 1.000000000]",
         "Sturm sequences",

@@ -105,8 +105,8 @@ fn text(name: &str, reports: &[Report]) -> String {
 
 fn report_text(r: &Report) -> String {
     let time = match r.h {
-        Some(h) => format!("discrete, h = {h} s (SUMO's update)"),
-        None => "continuous (engine lag a' = (u - a) / tau)".to_string(),
+        Some(h) => format!("discrete, h = {h} s, {}", r.vehicle),
+        None => format!("continuous, {}", r.vehicle),
     };
     let gamma = match r.transfer {
         Transfer::Acceleration => "a_i / a_{i-1} (= spacing errors, homogeneous platoon)",
@@ -128,7 +128,7 @@ fn report_text(r: &Report) -> String {
         Mode::Fallback => " fallback",
     };
     let mut s = format!(
-        "\n{}{mode} ({}), car{} behind car{}\n  covers     {time}; linearised at {} m/s, gap {} m, a = u = 0\n  Gamma      {gamma}\n  verdict    {verdict}\n  H-inf norm {norm}\n",
+        "\n{}{mode} ({}), car{} behind car{}\n  covers     {time}\n             linearised at {} m/s, gap {} m, a = u = 0\n  Gamma      {gamma}\n  verdict    {verdict}\n  H-inf norm {norm}\n",
         r.controller,
         r.time.name(),
         r.car,

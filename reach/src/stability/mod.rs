@@ -144,6 +144,8 @@ pub struct Report {
     /// The step (s) in discrete time.
     pub h: Option<f64>,
     pub transfer: Transfer,
+    /// The vehicle model the law was closed with, in words.
+    pub vehicle: String,
     pub point: OperatingPoint,
     #[serde(flatten)]
     pub verdict: Verdict,
@@ -359,6 +361,28 @@ pub fn vehicle_transfer(v: &transfer::Vehicle) -> (Poly, [Poly; 4]) {
     (d.scale(&c), n.map(|p| p.scale(&c)))
 }
 
+/// What the vehicle model of car `i` is, for reports.
+fn vehicle_words(m: &Model, i: usize, time: TimeModel) -> String {
+    let master = match m.master {
+        platoon_model::Master::Jacobi => "Jacobi master: a command waits a step in its port",
+        platoon_model::Master::Synchronous => "synchronous master",
+    };
+    match (m.cars[i].engine, time) {
+        (Some(e), TimeModel::Discrete) => format!(
+            "SUMO's CC update (vehicle::plexe_move): lag tau = {} s, command from the previous step's state",
+            e.tau
+        ),
+        (Some(e), TimeModel::Continuous) => {
+            format!("x' = v, v' = a, a' = (u - a) / tau, tau = {} s", e.tau)
+        }
+        (None, TimeModel::Discrete) => format!(
+            "point masses (step::vehicle_step, {}), {master}",
+            m.integrator.name()
+        ),
+        (None, TimeModel::Continuous) => "point masses: x' = v, v' = u".to_string(),
+    }
+}
+
 /// The largest double <= x.
 fn down(x: &Q) -> f64 {
     let v = f(x);
@@ -548,6 +572,7 @@ fn analyse_law(
         time,
         h: (time == TimeModel::Discrete).then_some(m.h),
         transfer,
+        vehicle: vehicle_words(m, i, time),
         point: l.point,
         verdict,
         norm,
