@@ -1,8 +1,9 @@
 //! The linearisation of one follower of a scenario at its equilibrium: the
 //! vehicle's state-space model (discrete: the Jacobian of
-//! `vehicle::plexe_move`; continuous: the lag a' = (u - a) / tau) and the
-//! law's gains (the Jacobian of `control::law_output`), read through the
-//! scenario's own wiring.
+//! `vehicle::plexe_move`, or of `step::vehicle_step` for point masses;
+//! continuous: the lag a' = (u - a) / tau, or x'' = u) and the law's gains
+//! (the Jacobian of `control::law_output`), read through the scenario's own
+//! wiring (attack units pass their input: the nominal platoon).
 
 use super::jacobian::{var_of, Lin, Role, INPUT};
 use super::poly::{f, q, Q};
