@@ -97,7 +97,7 @@ pub enum Command {
     ///
     /// Exit codes: 0 string stable (in every time model asked); 10 not
     /// string stable; 2 usage or input error (also a scenario the analysis
-    /// does not cover: point-mass cars, a saturated operating point); 1 other
+    /// does not cover: the authors' float32 law, a saturated operating point or a standstill); 1 other
     /// failure.
     Stability(crate::cmd::stability::StabilityArgs),
     /// List the bundled scenarios, or print one.
