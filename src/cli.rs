@@ -97,8 +97,8 @@ pub enum Command {
     ///
     /// Exit codes: 0 string stable (in every time model asked); 10 not
     /// string stable; 2 usage or input error (also a scenario the analysis
-    /// does not cover: the authors' float32 law, a saturated operating point or a standstill); 1 other
-    /// failure.
+    /// does not cover: the authors' float32 law, a saturated operating
+    /// point, a standstill); 1 other failure.
     Stability(crate::cmd::stability::StabilityArgs),
     /// List the bundled scenarios, or print one.
     ///
