@@ -437,7 +437,8 @@ impl PlatoonUnit {
     fn write(&self, values: &mut [Value]) {
         let m = &self.model;
         let mut vr = self.first_output;
-        for &x in &self.cur {
+        // The ports' outputs; history slots have no column (as in traces).
+        for &x in &self.cur[..m.layout.outputs()] {
             values[vr] = Value::Real(x);
             vr += 1;
         }

@@ -362,11 +362,49 @@ impl Schedule {
     pub fn active_steps(&self) -> usize {
         self.bits.iter().map(|w| w.count_ones() as usize).sum()
     }
+
+    /// Whether every step of `from..=to` is active (true when `from > to`),
+    /// a word of 64 steps at a time (a delay asks at every active step
+    /// whether its whole lag was).
+    pub fn active_throughout(&self, from: usize, to: usize) -> bool {
+        if from > to {
+            return true;
+        }
+        if to >= self.len {
+            return false;
+        }
+        (from / 64..=to / 64).all(|i| {
+            let lo = if i == from / 64 { from % 64 } else { 0 };
+            let hi = if i == to / 64 { to % 64 } else { 63 };
+            let mask = (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
+            self.bits[i] & mask == mask
+        })
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn active_throughout_is_every_step_active() {
+        let timing = Timing {
+            kind: AttackKind::Periodic,
+            semantics: AttackSemantics::PaperListing,
+            attack_time: 3.0,
+            period: 7.0,
+            end: 0.0,
+            h: 1.0,
+        };
+        let s = Schedule::build(timing, 200);
+        for from in 0..=202 {
+            for to in from..=202 {
+                let naive = (from..=to).all(|k| s.active(k));
+                assert_eq!(s.active_throughout(from, to), naive, "{from}..={to}");
+            }
+        }
+        assert!(s.active_throughout(5, 4));
+    }
 
     fn timing(kind: AttackKind, semantics: AttackSemantics) -> Timing {
         Timing {

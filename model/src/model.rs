@@ -246,6 +246,10 @@ pub struct AttackUnit {
     pub value: AttackValue,
     /// What the attack does to the link while active.
     pub shape: AttackShape,
+    /// Its history slots in the output vector (empty unless its shape has a
+    /// [`Lag`]): the link's input at the previous steps, newest first. Placed
+    /// by [`place_history`], never by hand.
+    pub history: std::ops::Range<usize>,
 }
 
 /// What an attack does to its link while active.
@@ -258,6 +262,13 @@ pub enum AttackShape {
     /// Jams the link (denial of service): nothing is delivered, the receiver
     /// holds the last value it got; the value is unused.
     Jam,
+    /// Delays the link: the messages sent while active arrive `lag` steps
+    /// late; until the first of them arrives the receiver holds the last value
+    /// it got. The value is unused.
+    Delay(Lag),
+    /// Replays the link: while active the receiver gets what the link carried
+    /// `lag` steps earlier (its first value before that). The value is unused.
+    Replay(Lag),
 }
 
 impl AttackShape {
@@ -266,8 +277,55 @@ impl AttackShape {
             AttackShape::Offset => "offset",
             AttackShape::Ramp(_) => "ramp",
             AttackShape::Jam => "jam",
+            AttackShape::Delay(_) => "delay",
+            AttackShape::Replay(_) => "replay",
         }
     }
+
+    /// The lag of a delay or a replay.
+    pub fn lag(self) -> Option<Lag> {
+        match self {
+            AttackShape::Delay(l) | AttackShape::Replay(l) => Some(l),
+            _ => None,
+        }
+    }
+
+    /// Whether the attack delivers no value of its own (it only withholds or
+    /// reorders what the link carries), so it has no `value`.
+    pub fn valueless(self) -> bool {
+        matches!(
+            self,
+            AttackShape::Jam | AttackShape::Delay(_) | AttackShape::Replay(_)
+        )
+    }
+}
+
+/// How far back a delay or a replay reaches, in steps (at least 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Lag {
+    pub steps: usize,
+}
+
+impl Lag {
+    /// History slots the lag needs over `0..=steps`: one per step it reaches
+    /// back, but no more than the run has steps (a longer lag reaches before
+    /// the run's first step on every step, where the first value is kept).
+    pub fn slots(self, steps: usize) -> usize {
+        self.steps.min(steps.saturating_add(1))
+    }
+}
+
+/// Gives every attack with a lag its history slots, after the ports' outputs
+/// and in attack order, and the layout their total: the one place that
+/// places them (the loader and [`Model::set_shape`] call it).
+pub fn place_history(attacks: &mut [AttackUnit], layout: &mut Layout, steps: usize) {
+    let mut next = layout.outputs();
+    for a in attacks.iter_mut() {
+        let n = a.shape.lag().map_or(0, |l| l.slots(steps));
+        a.history = next..next + n;
+        next += n;
+    }
+    layout.history = next - layout.outputs();
 }
 
 /// A slow drift (an attack meant to slip past detectors): at active step k
@@ -317,13 +375,17 @@ pub struct PropertySource {
 
 /// Where each output port lives in the output vector: the leader's x, v, a;
 /// every car's x, v; with engines, the leader's u then every car's a, u; the
-/// controllers' outputs; the attacks' outputs.
+/// controllers' outputs; the attacks' outputs. Then, as state but no port,
+/// the delays' and replays' histories ([`AttackUnit::history`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Layout {
     pub followers: usize,
     pub attacks: usize,
     /// Every vehicle is Plexe's (an engine lag): the accelerations are states.
     pub engine: bool,
+    /// History slots after the ports' outputs (exact copies of earlier
+    /// inputs: no rounding of their own, no trace column).
+    pub history: usize,
 }
 
 impl Layout {
@@ -370,8 +432,14 @@ impl Layout {
     pub fn attack(self, j: usize) -> usize {
         3 + 3 * self.followers + self.engine_outputs() + j
     }
-    pub fn len(self) -> usize {
+    /// The ports' outputs: what traces, tubes and properties see.
+    pub fn outputs(self) -> usize {
         3 + 3 * self.followers + self.engine_outputs() + self.attacks
+    }
+    /// The whole state a run carries from step to step: the outputs, then
+    /// the history slots.
+    pub fn len(self) -> usize {
+        self.outputs() + self.history
     }
     /// The outputs whose rounding the affine domain re-expresses as shared
     /// symbols, contiguous: the followers' positions and speeds (the states
@@ -380,9 +448,11 @@ impl Layout {
     /// (stiff gains, such as flatbed's kp = 12) would otherwise carry their
     /// independent rounding into the next move, where the engine's recovery
     /// of accelerations amplifies it faster than re-expression catches up.
+    /// History slots are never among them: they are copies of values
+    /// already re-expressed where they were computed.
     pub fn car_states(self) -> std::ops::Range<usize> {
         if self.engine {
-            0..self.len()
+            0..self.outputs()
         } else {
             self.car_x(0)..self.accdes(0)
         }
@@ -404,7 +474,7 @@ impl Layout {
             }
             o if o < self.accdes(0) => OutPort::CarU((o - self.car_u(0)) / 2),
             o if o < self.attack(0) => OutPort::Accdes(o - self.accdes(0)),
-            o if o < self.len() => OutPort::Attack(o - self.attack(0)),
+            o if o < self.outputs() => OutPort::Attack(o - self.attack(0)),
             _ => return None,
         })
     }
@@ -640,6 +710,13 @@ impl Model {
         ids
     }
 
+    /// Replaces attack `j`'s shape, re-placing the history slots (a new lag
+    /// changes how many there are).
+    pub fn set_shape(&mut self, j: usize, shape: AttackShape) {
+        self.attacks[j].shape = shape;
+        place_history(&mut self.attacks, &mut self.layout, self.steps);
+    }
+
     /// Replaces a parameter (a range or a point), keeping schedules consistent.
     pub fn set_param(&mut self, id: ParamId, p: Param) {
         match id {
@@ -736,16 +813,24 @@ impl Model {
             .attacks
             .iter()
             .map(|a| {
-                let ramp = match a.shape {
+                let shape = match a.shape {
                     AttackShape::Ramp(r) if r.cap.is_finite() => {
                         format!(" ramp (value = rate, cap {})", r.cap)
                     }
                     AttackShape::Ramp(_) => " ramp (value = rate)".to_string(),
                     AttackShape::Jam => " jam (holds the last delivered value)".to_string(),
+                    AttackShape::Delay(l) => format!(
+                        " delay ({} s late, the last delivered value held until the first late one arrives)",
+                        self.time(l.steps)
+                    ),
+                    AttackShape::Replay(l) => format!(
+                        " replay (what the link carried {} s earlier, its first value before that)",
+                        self.time(l.steps)
+                    ),
                     AttackShape::Offset => String::new(),
                 };
                 format!(
-                    "{} {} {}{ramp}",
+                    "{} {} {}{shape}",
                     a.name,
                     a.timing.kind.name(),
                     a.timing.semantics.name()
@@ -809,6 +894,7 @@ mod layout_tests {
             followers: 3,
             attacks: 2,
             engine: false,
+            history: 0,
         };
         let mut seen = vec![];
         for i in 0..3 {
@@ -835,6 +921,7 @@ mod layout_tests {
             followers: 3,
             attacks: 2,
             engine: true,
+            history: 0,
         };
         let mut seen = vec![0, 1, 2, l.leader_u()];
         assert_eq!(l.port(l.leader_u()), Some(OutPort::LeaderU));

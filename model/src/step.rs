@@ -7,7 +7,9 @@
 pub use crate::control::cacc_law;
 use crate::control::{law_output, Fallback, Own};
 use crate::domain::Domain;
-use crate::model::{Algebraic, AttackShape, InPort, Integrator, Layout, Master, Model};
+use crate::model::{
+    Algebraic, AttackShape, AttackUnit, InPort, Integrator, Lag, Layout, Master, Model,
+};
 use crate::vehicle::{plexe_move, Engine, Moved};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.
@@ -94,7 +96,10 @@ fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
 /// steps old: some jam on one of its inputs has been active for more than `n`
 /// steps up to the step whose delivery it reads (step k on the synchronous
 /// master; k - 2 on the Jacobi one, where the attack unit and the controller
-/// each delay one step). Looks back at most n + 1 steps.
+/// each delay one step), or a delay of more than `n` steps has (its data is
+/// as old as a jam's until the first late message arrives, then `lag` steps
+/// old). A replay forges fresh data: it never looks stale. Looks back at
+/// most n + 1 steps.
 fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
     let last = match m.master {
         Master::Synchronous => Some(k),
@@ -104,7 +109,7 @@ fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
     let window = n.saturating_add(1);
     m.attacks
         .iter()
-        .filter(|a| a.shape == AttackShape::Jam && matches!(a.to, InPort::Cacc(c, _) if c == i))
+        .filter(|a| ages_beyond(a.shape, n) && matches!(a.to, InPort::Cacc(c, _) if c == i))
         .filter_map(|a| a.schedule.as_ref())
         .any(|s| {
             (0..=last)
@@ -116,8 +121,21 @@ fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
         })
 }
 
+/// Whether an attack of this shape, active long enough, makes the data its
+/// receiver gets more than `n` steps old.
+fn ages_beyond(shape: AttackShape, n: usize) -> bool {
+    match shape {
+        AttackShape::Jam => true,
+        AttackShape::Delay(lag) => lag.steps > n,
+        _ => false,
+    }
+}
+
 /// Attack `j`'s output at step `k` from its input in `from`; `held` is its
-/// own previous output (what a jammed receiver keeps; none at step 0).
+/// own previous output (what a jammed receiver keeps; none at step 0). Step
+/// `k` is the step whose input it reads: the synchronous master delivers the
+/// result at step k, the Jacobi one at k + 1. The one place that says what a
+/// receiver gets from an attacked link.
 #[inline(always)]
 fn attack_output<D: Domain, R: Drive<D>>(
     m: &Model,
@@ -134,12 +152,61 @@ fn attack_output<D: Domain, R: Drive<D>>(
     }
     match a.shape {
         AttackShape::Jam => held.unwrap_or(input).clone(),
+        AttackShape::Delay(lag) if !sent_while_active(a, lag, k) => held.unwrap_or(input).clone(),
+        AttackShape::Delay(_) | AttackShape::Replay(_) => lagged(a, from).clone(),
         AttackShape::Offset => alter(input, Some(drive.attack_value(j, k))),
         AttackShape::Ramp(r) => {
             let first = a.schedule.as_ref().and_then(|s| s.first_active());
             let v = r.offset(drive.attack_value(j, k), k, first.unwrap_or(k), m.h);
             alter(input, Some(v))
         }
+    }
+}
+
+/// Whether the message a delay delivers at step `k`, the input of step
+/// k - lag, was sent while the attack was active (every step of k - lag..=k
+/// is active): only those are delayed; older ones were delivered on time, so
+/// until the first delayed one arrives the receiver holds the last it got.
+#[inline(always)]
+fn sent_while_active(a: &AttackUnit, lag: Lag, k: usize) -> bool {
+    let Some(sent) = k.checked_sub(lag.steps) else {
+        return false;
+    };
+    a.schedule
+        .as_ref()
+        .is_some_and(|s| s.active_throughout(sent, k))
+}
+
+/// The link's input `lag` steps before the step being evaluated, as attack
+/// `a`'s history holds it (the first value for steps before the run's start);
+/// without history (a lag of 0 steps) the input itself.
+#[inline(always)]
+fn lagged<'a, D>(a: &AttackUnit, from: &'a [D]) -> &'a D {
+    match a.history.clone().last() {
+        Some(s) => &from[s],
+        None => &from[a.input as usize],
+    }
+}
+
+/// Attack `j`'s history at step 0: every slot its input then (an input
+/// before the run is its first value).
+fn start_history<D: Domain>(m: &Model, j: usize, o: &mut [D]) {
+    let a = &m.attacks[j];
+    for s in a.history.clone() {
+        o[s] = o[a.input as usize].clone();
+    }
+}
+
+/// Attack `j`'s history one step on: the input of step k (in `cur`) newest,
+/// the others one slot older, the oldest dropped. Exact copies.
+fn shift_history<D: Domain>(m: &Model, j: usize, cur: &[D], next: &mut [D]) {
+    let a = &m.attacks[j];
+    let Some(first) = a.history.clone().next() else {
+        return;
+    };
+    next[first] = cur[a.input as usize].clone();
+    for s in first + 1..a.history.end {
+        next[s] = cur[s - 1].clone();
     }
 }
 
@@ -158,6 +225,9 @@ fn algebraic<D: Domain, R: Drive<D>>(
         match u {
             Algebraic::Cacc(i) => o[l.accdes(i)] = cacc_output(m, i, k, o),
             Algebraic::Attack(j) => {
+                if prev.is_none() {
+                    start_history(m, j, o);
+                }
                 let held = prev.map(|p| &p[l.attack(j)]);
                 o[l.attack(j)] = attack_output(m, j, k, o, held, drive)
             }
@@ -184,8 +254,9 @@ pub fn initial<D: Domain, R: Drive<D>>(m: &Model, inst: &Instance<D>, drive: &mu
             o[l.car_u(i)] = D::constant(car.u0);
         }
     }
-    if m.master == Master::Synchronous {
-        algebraic(m, 0, None, &mut o, drive);
+    match m.master {
+        Master::Synchronous => algebraic(m, 0, None, &mut o, drive),
+        Master::Jacobi => (0..m.attacks.len()).for_each(|j| start_history(m, j, &mut o)),
     }
     o
 }
@@ -205,6 +276,9 @@ pub fn step<D: Domain, R: Drive<D>>(
         move_point_masses(m, k, cur, next, inst, drive);
     }
     let l = m.layout;
+    for j in 0..m.attacks.len() {
+        shift_history(m, j, cur, next);
+    }
     match m.master {
         Master::Jacobi => {
             for i in 0..m.caccs.len() {

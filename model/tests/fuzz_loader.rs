@@ -417,9 +417,10 @@ const GAINS: [&str; 12] = [
     "C1", "c1", "xi", "wn", "a1", "a2", "a3", "a4", "a5", "d", "len", "K1",
 ];
 const LIMITS: [&str; 3] = ["accel_min", "accel_max", "accel"];
-const ATTACK: [&str; 12] = [
+const ATTACK: [&str; 13] = [
     "shape",
     "cap",
+    "delay",
     "name",
     "on",
     "kind",
@@ -495,7 +496,7 @@ fn value_for(key: &str) -> BoxedStrategy<String> {
             "none",
         ]),
         "semantics" => q(&["paper-listing", "authors-fmu"]),
-        "shape" => q(&["offset", "ramp", "jam", "drift"]),
+        "shape" => q(&["offset", "ramp", "jam", "delay", "replay", "drift"]),
         "topology" => q(&[
             "leader-predecessor",
             "predecessor",

@@ -355,7 +355,12 @@ pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(Threshold
     if let Some(e) = property.cut_windows().first() {
         return Err(Failure::Property(e.clone()));
     }
-    let r = certify(model, &property, j, &opts)?;
+    // As the CLI: a jam, a delay or a replay has no value, its threshold counts steps.
+    let r = if model.attacks[j].shape.valueless() {
+        platoon_reach::duration::counted_threshold(model, &property, j, &opts)?
+    } else {
+        certify(model, &property, j, &opts)?
+    };
     Ok((r, property))
 }
 

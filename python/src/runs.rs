@@ -29,7 +29,7 @@ pub fn properties(model: &Model, asked: Option<&[String]>) -> Outcome<Vec<Proper
 
 /// A property's verdict on a run, as in `simulate`'s JSON `properties`.
 fn evaluate(model: &Model, trace: &Trace, props: &[Property]) -> Vec<Value> {
-    let n = model.layout.len();
+    let n = model.layout.outputs();
     props
         .iter()
         .map(|p| {

@@ -1,11 +1,15 @@
-//! The certified threshold of a jam's duration: the longest jam, from the
-//! attack's start, that keeps the property, with every shorter one PROVED
-//! and the next one REFUTED by a replayed counterexample.
+//! Certified thresholds counted in steps: the longest jam, from the
+//! attack's start, and the longest delay or replay lag that keep the
+//! property, with every shorter one PROVED and the next one REFUTED by a
+//! replayed counterexample.
 //!
-//! A jam of d steps is a window attack active for d steps; durations are
-//! finite and few (at most the horizon's steps), so each is verified in turn
-//! over the whole box (every other uncertain parameter, every start of a
-//! start interval): longer is not always worse, so nothing is skipped.
+//! A jam of d steps is a window attack active for d steps; a delay or a
+//! replay of d steps is the attack with that lag (the step function is
+//! deterministic given the schedule, so each is an ordinary verification).
+//! Counts are finite and few (at most the horizon's steps), so each is
+//! verified in turn over the whole box (every other uncertain parameter,
+//! every start of a start interval): longer is not always worse, so nothing
+//! is skipped.
 
 use crate::error::ReachError;
 use crate::spec::Spec;
@@ -15,7 +19,7 @@ use crate::threshold::{
 };
 use crate::verify::{verify, Outcome, VerifyOptions};
 use platoon_model::attack::{AttackKind, Schedule};
-use platoon_model::{AttackShape, Model, ParamId};
+use platoon_model::{AttackShape, Lag, Model, Param, ParamId};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -39,6 +43,78 @@ pub fn jam_of(model: &Model, j: usize, d: usize) -> Option<Model> {
     Some(m)
 }
 
+/// The model with attack `j` a delay or a replay (as it is) of `d` steps.
+pub fn lag_of(model: &Model, j: usize, d: usize) -> Option<Model> {
+    let lag = Lag { steps: d };
+    let shape = match model.attacks.get(j)?.shape {
+        AttackShape::Delay(_) => AttackShape::Delay(lag),
+        AttackShape::Replay(_) => AttackShape::Replay(lag),
+        _ => return None,
+    };
+    let mut m = model.clone();
+    m.set_shape(j, shape);
+    Some(m)
+}
+
+/// What a threshold counted in steps varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Counted {
+    /// A jam's duration (a window from the attack's start).
+    JamDuration,
+    /// A delay's or a replay's lag.
+    Lag,
+}
+
+impl Counted {
+    fn model(self, model: &Model, j: usize, d: usize) -> Option<Model> {
+        match self {
+            Counted::JamDuration => jam_of(model, j, d),
+            Counted::Lag => lag_of(model, j, d),
+        }
+    }
+
+    /// "attack1's jam duration (s)", "attack1's delay (s)", "attack1's replay lag (s)".
+    fn label(self, model: &Model, j: usize) -> String {
+        let a = &model.attacks[j];
+        match a.shape {
+            AttackShape::Replay(_) => format!("{}'s replay lag (s)", a.name),
+            AttackShape::Delay(_) => format!("{}'s delay (s)", a.name),
+            _ => format!("{}'s jam duration (s)", a.name),
+        }
+    }
+
+    /// The largest count worth verifying (s): to the horizon from the
+    /// earliest start (a longer jam or delay delivers nothing new within
+    /// it), and for a replay the horizon (a longer one replays the first value).
+    fn default_max(self, model: &Model, j: usize) -> f64 {
+        let a = &model.attacks[j];
+        match a.shape {
+            AttackShape::Replay(_) => model.horizon(),
+            _ => model.round_time(model.horizon() - a.attack_time.lo()),
+        }
+    }
+}
+
+/// The certified threshold counted in steps of attack `j`: a jam's
+/// duration, a delay's or a replay's lag (seconds), up to `opts.max` seconds.
+pub fn counted_threshold<S: Spec>(
+    model: &Model,
+    spec: &S,
+    j: usize,
+    opts: &ThresholdOptions,
+) -> Result<ThresholdReport, ReachError> {
+    let a = model.attacks.get(j).ok_or(ReachError::NoSuchAttack(j))?;
+    match a.shape {
+        AttackShape::Jam => jam_duration(model, spec, j, opts),
+        AttackShape::Delay(_) | AttackShape::Replay(_) => {
+            enumerate(model, spec, j, opts, Counted::Lag)
+        }
+        _ => Err(ReachError::Internal(
+            "a threshold in steps is a jam's, a delay's or a replay's",
+        )),
+    }
+}
+
 /// The certified longest harmless jam of attack `j` (seconds), up to `opts.max` seconds.
 pub fn jam_duration<S: Spec>(
     model: &Model,
@@ -46,7 +122,6 @@ pub fn jam_duration<S: Spec>(
     j: usize,
     opts: &ThresholdOptions,
 ) -> Result<ThresholdReport, ReachError> {
-    let t0 = Instant::now();
     let a = model.attacks.get(j).ok_or(ReachError::NoSuchAttack(j))?;
     if a.shape != AttackShape::Jam {
         return Err(ReachError::Internal("a duration threshold is a jam's"));
@@ -56,36 +131,48 @@ pub fn jam_duration<S: Spec>(
     if a.attack_time.point().is_none() {
         return Err(ReachError::JamDurationNeedsStart(a.name.clone()));
     }
+    enumerate(model, spec, j, opts, Counted::JamDuration)
+}
+
+/// Verifies every count d = 1, 2, ... steps in turn up to the maximum; the
+/// first refuted one ends the search with its replayed counterexample.
+fn enumerate<S: Spec>(
+    model: &Model,
+    spec: &S,
+    j: usize,
+    opts: &ThresholdOptions,
+    what: Counted,
+) -> Result<ThresholdReport, ReachError> {
+    let t0 = Instant::now();
     let h = model.h;
-    let max = opts
-        .max
-        .unwrap_or_else(|| model.horizon() - a.attack_time.lo());
-    let mut r = report(model, spec, j, max, h);
+    let max = opts.max.unwrap_or_else(|| what.default_max(model, j));
+    let mut r = report(model, spec, j, max, what);
     let vopts = VerifyOptions::default();
+    let secs = |d: usize| model.round_time(d as f64 * h);
     let mut d = 1;
     while (d as f64) * h <= max + 1e-9 * h {
         if opts.timeout.is_some_and(|t| t0.elapsed() > t) {
-            r.reason = Some(format!(
-                "the timeout stopped the search at {} s",
-                model.round_time(d as f64 * h)
-            ));
+            r.reason = Some(format!("the timeout stopped the search at {} s", secs(d)));
             break;
         }
-        let Some(m) = jam_of(model, j, d) else { break };
+        let Some(m) = what.model(model, j, d) else {
+            break;
+        };
         let v = verify(&m, spec, &vopts)?;
         r.reach_passes += 1;
         match v.outcome {
-            Outcome::Proved => r.safe = Some(model.round_time(d as f64 * h)),
+            Outcome::Proved => r.safe = Some(secs(d)),
             Outcome::Refuted => {
-                r.unsafe_ = Some(model.round_time(d as f64 * h));
+                r.unsafe_ = Some(secs(d));
                 r.counterexample = v.counterexample;
                 r.simulations += 1;
                 break;
             }
             Outcome::Unknown => {
                 r.reason = Some(format!(
-                    "a jam of {} s is neither proved nor refuted: {}",
-                    model.round_time(d as f64 * h),
+                    "a {} of {} s is neither proved nor refuted: {}",
+                    model.attacks[j].shape.name(),
+                    secs(d),
                     v.reason.unwrap_or_default()
                 ));
                 break;
@@ -93,9 +180,12 @@ pub fn jam_duration<S: Spec>(
         }
         d += 1;
     }
+    if r.unsafe_.is_some() && d == 1 {
+        without_attack(model, spec, j, &mut r)?;
+    }
     r.outcome = match (r.safe, r.unsafe_, &r.reason) {
-        (_, Some(_), _) if d == 1 => ThresholdOutcome::ViolatedWithoutAttack,
-        (_, Some(_), _) => ThresholdOutcome::Certified,
+        (None, Some(_), None) => ThresholdOutcome::ViolatedWithoutAttack,
+        (_, Some(_), None) => ThresholdOutcome::Certified,
         (_, None, None) => ThresholdOutcome::NoViolation,
         _ => ThresholdOutcome::Unknown,
     };
@@ -106,13 +196,48 @@ pub fn jam_duration<S: Spec>(
     Ok(r)
 }
 
-fn report<S: Spec>(model: &Model, spec: &S, j: usize, max: f64, h: f64) -> ThresholdReport {
+/// When the shortest count (one step) is refuted: whether the property
+/// holds without the attack (then 0 s is the proved side of the bracket) or
+/// fails without it too (its counterexample replaces the attack's).
+fn without_attack<S: Spec>(
+    model: &Model,
+    spec: &S,
+    j: usize,
+    r: &mut ThresholdReport,
+) -> Result<(), ReachError> {
+    let mut m = model.clone();
+    m.set_param(
+        ParamId::AttackTime(j),
+        Param::Point(m.attacks[j].attack_time.lo()),
+    );
+    let a = &mut m.attacks[j];
+    a.timing.kind = AttackKind::None;
+    a.schedule = Some(Arc::new(Schedule::build(a.timing, model.steps)));
+    let v = verify(&m, spec, &VerifyOptions::default())?;
+    r.reach_passes += 1;
+    match v.outcome {
+        Outcome::Proved => r.safe = Some(0.0),
+        Outcome::Refuted => {
+            r.counterexample = v.counterexample;
+            r.simulations += 1;
+        }
+        Outcome::Unknown => {
+            r.reason = Some(format!(
+                "without the attack the property is neither proved nor refuted: {}",
+                v.reason.unwrap_or_default()
+            ))
+        }
+    }
+    Ok(())
+}
+
+fn report<S: Spec>(model: &Model, spec: &S, j: usize, max: f64, what: Counted) -> ThresholdReport {
     ThresholdReport {
         scenario: model.name.clone(),
         source: model.source.clone(),
         semantics: model.semantics_line(),
         horizon: model.horizon(),
-        attack: format!("{}'s jam duration (s)", model.attacks[j].name),
+        attack: what.label(model, j),
         connection: connection_name(model, j),
         each_step: false,
         over: model
@@ -127,7 +252,7 @@ fn report<S: Spec>(model: &Model, spec: &S, j: usize, max: f64, h: f64) -> Thres
         property: spec.name(),
         formula: spec.formula(),
         direction: SearchDirection::Up,
-        eps: h,
+        eps: model.h,
         max,
         outcome: ThresholdOutcome::Unknown,
         safe: None,

@@ -470,7 +470,8 @@ pub fn run<D: SymDomain, S: Spec>(
     };
     let n_atoms = spec.atoms();
     let mut tube = Tube::with_atoms(n_atoms);
-    let n_out = m.layout.len();
+    // Recorded outputs are the ports' (history slots have no column).
+    let n_out = m.layout.outputs();
     let mut outputs = Vec::new();
     if opts.record_outputs {
         outputs.reserve((m.steps + 1) * n_out);
@@ -524,7 +525,7 @@ pub fn run<D: SymDomain, S: Spec>(
         }
         tube.push_step(row);
         if opts.record_outputs {
-            outputs.extend(cur.iter().map(|v| (v.inf(), v.sup())));
+            outputs.extend(cur[..n_out].iter().map(|v| (v.inf(), v.sup())));
         }
         if k < m.steps {
             step::step(m, k, &cur, &mut next, &inst, &mut drive);

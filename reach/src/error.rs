@@ -24,6 +24,8 @@ pub enum ReachError {
     SequenceValue(String),
     #[error("{0} is a jam: it has no value to search; its threshold is over its duration (verify a window: kind = \"window\", end = ...)")]
     JamHasNoValue(String),
+    #[error("{0} is a {1}: it has no value to search; its threshold is over its lag (the largest harmless one, every shorter one proved)")]
+    LagHasNoValue(String, &'static str),
     #[error("{0}.attack_time is a range: a jam's certified duration is from one start (a window's end is a time, so later starts would be checked with shorter jams); give a point start, or verify the window")]
     JamDurationNeedsStart(String),
     #[error("eps must be a positive number, found {0}")]

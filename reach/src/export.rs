@@ -179,7 +179,7 @@ impl TubeTable {
         let roots = root_boxes(model)?;
         let shapes = shape_table(model);
         let joint = Joint::new(properties, model.cars.len());
-        let n_out = model.layout.len();
+        let n_out = model.layout.outputs();
         let mut columns: Vec<String> = (0..n_out).map(|o| model.output_name(o)).collect();
         columns.extend((1..=model.cars.len()).map(|i| format!("gap.car{i}")));
         let mut atoms = Vec::new();

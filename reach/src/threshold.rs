@@ -289,6 +289,9 @@ impl<'a, S: Spec> Search<'a, S> {
         if a.shape == platoon_model::AttackShape::Jam {
             return Err(ReachError::JamHasNoValue(a.name.clone()));
         }
+        if a.shape.lag().is_some() {
+            return Err(ReachError::LagHasNoValue(a.name.clone(), a.shape.name()));
+        }
         // A constant value, or an each-step attacker: the bound of what it may choose at every step.
         let (lo, hi, each_step) = match &a.value {
             AttackValue::Const(p) => (p.lo(), p.hi(), false),

@@ -769,7 +769,7 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
 
 /// The atoms of `spec` along a simulated trace, as a point tube.
 pub fn atom_trace<S: Spec>(m: &Model, spec: &S, trace: &Trace) -> Tube {
-    let n_out = m.layout.len();
+    let n_out = m.layout.outputs();
     let mut t = Tube::with_atoms(spec.atoms());
     for r in 0..trace.rows() {
         let o = &trace.row(r)[1..1 + n_out];

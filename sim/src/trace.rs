@@ -10,6 +10,8 @@ use std::ops::ControlFlow;
 pub const MAX_TRACE_VALUES: usize = 100_000_000;
 
 /// `time`, every output port (`leader.x`, ..., `attack1.output`), `gap.car1..N`, `attack1.active`...
+/// A delay's or a replay's history is state but no port: it has no column
+/// (its values are the link's input, already a column, at earlier rows).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Trace {
     pub columns: Vec<String>,
@@ -20,7 +22,7 @@ pub struct Trace {
 impl Trace {
     pub fn columns_of(m: &Model) -> Vec<String> {
         let mut c = vec!["time".to_string()];
-        c.extend((0..m.layout.len()).map(|o| m.output_name(o)));
+        c.extend((0..m.layout.outputs()).map(|o| m.output_name(o)));
         c.extend((1..=m.cars.len()).map(|i| format!("gap.car{i}")));
         c.extend(m.attacks.iter().map(|a| format!("{}.active", a.name)));
         c
@@ -56,7 +58,7 @@ impl Observer for Recorder {
     fn observe(&mut self, m: &Model, k: usize, o: &[f64]) -> ControlFlow<()> {
         let v = &mut self.trace.values;
         v.push(m.time(k));
-        v.extend_from_slice(o);
+        v.extend_from_slice(&o[..m.layout.outputs()]);
         for i in 0..m.cars.len() {
             v.push(step::gap(m, o, i));
         }

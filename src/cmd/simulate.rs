@@ -48,7 +48,7 @@ fn properties(model: &Model, asked: &[String]) -> Result<Vec<Property>, CliError
 }
 
 fn evaluate(model: &Model, trace: &Trace, props: &[Property]) -> Vec<PropertyResult> {
-    let n = model.layout.len();
+    let n = model.layout.outputs();
     props
         .iter()
         .map(|p| {

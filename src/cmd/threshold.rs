@@ -181,8 +181,9 @@ fn compute(
     let property = platoon_model::property::resolve(&a.property, m)
         .map_err(|e| CliError::input(e.to_string(), None))?;
     super::refuse_cut_windows(&property)?;
-    let r = if m.attacks[j].shape == platoon_model::AttackShape::Jam {
-        platoon_reach::duration::jam_duration(m, &property, j, opts)
+    // A jam, a delay or a replay has no value: its threshold counts steps.
+    let r = if m.attacks[j].shape.valueless() {
+        platoon_reach::duration::counted_threshold(m, &property, j, opts)
     } else {
         threshold(m, &property, j, opts)
     }
@@ -285,12 +286,18 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
             SearchDirection::Up => format!("[0, {safe}]"),
             SearchDirection::Down => format!("[-{safe}, 0]"),
         };
+        // An enumerated threshold is "NAME's jam duration (s)", "NAME's delay (s)"...
+        // (attack names have no apostrophe).
+        let counted = r
+            .attack
+            .split_once("'s ")
+            .map_or(r.attack.as_str(), |(_, w)| w);
         let what = if r.each_step {
-            "every sequence of per-step values"
+            "every sequence of per-step values".to_string()
         } else if r.method == platoon_reach::threshold::SearchMethod::Enumeration {
-            "every jam duration (s)"
+            format!("every {counted}")
         } else {
-            "every value"
+            "every value".to_string()
         };
         s += &format!(
             "  PROVED:  {what} in {range} keeps `{}` for the whole horizon\n",

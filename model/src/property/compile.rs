@@ -212,8 +212,9 @@ impl Property {
 
     /// The value of atom `atom`'s expression on one step's outputs (see [`Atom::value`]).
     pub fn atom_value<D: Domain>(&self, atom: usize, m: &Model, outputs: &[D]) -> D {
-        debug_assert_eq!(outputs.len(), m.layout.len());
-        debug_assert_eq!(outputs.len(), self.outputs);
+        // A run's whole state, or a trace row (the outputs without history).
+        debug_assert!((m.layout.outputs()..=m.layout.len()).contains(&outputs.len()));
+        debug_assert!(outputs.len() >= self.outputs);
         self.atoms[atom].value(outputs)
     }
 
@@ -828,7 +829,7 @@ impl Compiler<'_> {
 
     fn unknown(&self, m: &Model, name: &str) -> Help {
         let n = m.cars.len();
-        let mut cands: Vec<String> = (0..m.layout.len())
+        let mut cands: Vec<String> = (0..m.layout.outputs())
             .map(|o| m.output_name(o))
             .take(3 + 3 * 64)
             .collect();
@@ -888,7 +889,7 @@ impl Scope<'_> {
 
     fn outputs(&self) -> usize {
         match self {
-            Scope::Platoon(m) => m.layout.len(),
+            Scope::Platoon(m) => m.layout.outputs(),
             Scope::States(s) => s.names.len(),
         }
     }

@@ -9,7 +9,9 @@ use super::wiring::{Names, Wires};
 use super::{MAX_ATTACKS, MAX_ATTACK_STEPS, S};
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
 use crate::error::ScenarioError;
-use crate::model::{AttackShape, AttackUnit, AttackValue, InPort, Layout, Param, Ramp};
+use crate::model::{
+    place_history, AttackShape, AttackUnit, AttackValue, InPort, Lag, Layout, Param, Ramp,
+};
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -52,10 +54,11 @@ pub(super) fn compile_attacks(
         ));
     }
     let m_att = raw_attacks.len();
-    let layout = Layout {
+    let mut layout = Layout {
         followers: n_cars,
         attacks: m_att,
         engine: wires.engine,
+        history: 0,
     };
     let mut names = Names {
         n: n_cars,
@@ -68,10 +71,46 @@ pub(super) fn compile_attacks(
         names.attacks.push(unit.name.clone());
         attacks.push(unit);
     }
+    place_history(&mut attacks, &mut layout, steps);
+    check_history(c, raw_attacks, &attacks, layout)?;
     Ok(Attacks {
         units: attacks,
         layout,
     })
+}
+
+/// Most history slots (delays and replays together) a scenario may carry:
+/// every step copies them all, in every domain.
+pub const MAX_HISTORY: usize = 100_000;
+
+/// Refuses more history slots than [`MAX_HISTORY`], blaming the delay that
+/// goes over.
+fn check_history(
+    c: &Ctx,
+    raw: &[S<RawAttack>],
+    attacks: &[AttackUnit],
+    layout: Layout,
+) -> Result<(), ScenarioError> {
+    let held = |a: &AttackUnit| a.history.end - layout.outputs();
+    let Some(j) = attacks.iter().position(|a| held(a) > MAX_HISTORY) else {
+        return Ok(());
+    };
+    let a = &attacks[j];
+    let span = raw[j]
+        .get_ref()
+        .delay
+        .as_ref()
+        .map_or(raw[j].span(), |d| d.span());
+    Err(c.err(
+        span,
+        &format!("{}.delay", a.name),
+        format!(
+            "the delays and replays up to {} keep {} past values, more than this tool holds (at most {MAX_HISTORY})",
+            a.name,
+            held(a)
+        ),
+        Some("use shorter delays, fewer of them, or a larger h".into()),
+    ))
 }
 
 /// One `[[attack]]` table: what it is called, where it is, and its kind.
@@ -113,7 +152,7 @@ fn compile_attack(
     let period = attack_period(c, &t, grid)?;
     let end = attack_end(c, &t, grid, at)?;
     let value = attack_value(c, &t)?;
-    let shape = attack_shape(c, &t, &value)?;
+    let shape = attack_shape(c, &t, &value, grid)?;
     let (from, to) = reroute(c, &t, j, names, layout, wires)?;
     let timing = Timing {
         kind,
@@ -134,12 +173,19 @@ fn compile_attack(
         schedule,
         value,
         shape,
+        history: 0..0,
     })
 }
 
 /// `shape`: an offset (the default), a ramp (with its `cap`: the value is a
-/// rate of drift), or a jam (no value).
-fn attack_shape(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, ScenarioError> {
+/// rate of drift), a jam (no value), or a delay or a replay (no value, their
+/// `delay`).
+fn attack_shape(
+    c: &Ctx,
+    t: &Table,
+    value: &AttackValue,
+    grid: &Grid,
+) -> Result<AttackShape, ScenarioError> {
     let ra = t.raw;
     let field = |f: &str| format!("{}.{f}", t.name);
     let shape = c.choice(&ra.shape, &field("shape"), Shape::Offset)?;
@@ -156,25 +202,65 @@ fn attack_shape(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, 
             ));
         }
     }
-    match shape {
-        Shape::Offset => return Ok(AttackShape::Offset),
-        Shape::Jam => {
-            let none = matches!(value, AttackValue::Const(Param::Point(x)) if *x == 0.0);
-            if let Some(v) = ra.value.as_ref().filter(|_| !none) {
-                return Err(c.err(
-                    v.span(),
-                    &field("value"),
-                    "a jam delivers nothing, so it has no value",
-                    Some(
-                        "drop value (while active the receiver holds the last value it got)"
-                            .to_string(),
-                    ),
-                ));
-            }
-            return Ok(AttackShape::Jam);
+    if !matches!(shape, Shape::Delay | Shape::Replay) {
+        if let Some(d) = &ra.delay {
+            return Err(c.err(
+                d.span(),
+                &field("delay"),
+                "`delay` is how late a delay's messages arrive, or how far back a replay reaches",
+                Some("add shape = \"delay\" or shape = \"replay\", or drop delay".to_string()),
+            ));
         }
-        Shape::Ramp => {}
     }
+    let shape = match shape {
+        Shape::Offset => return Ok(AttackShape::Offset),
+        Shape::Ramp => return ramp(c, t, value),
+        Shape::Jam => AttackShape::Jam,
+        Shape::Delay => AttackShape::Delay(lag(c, t, grid)?),
+        Shape::Replay => AttackShape::Replay(lag(c, t, grid)?),
+    };
+    no_value(c, t, value, shape)?;
+    Ok(shape)
+}
+
+/// Refuses a value on a shape that delivers none of its own (a jam, a
+/// delay, a replay: they only withhold or reorder what the link carries).
+fn no_value(
+    c: &Ctx,
+    t: &Table,
+    value: &AttackValue,
+    shape: AttackShape,
+) -> Result<(), ScenarioError> {
+    let none = matches!(value, AttackValue::Const(Param::Point(x)) if *x == 0.0);
+    let Some(v) = t.raw.value.as_ref().filter(|_| !none) else {
+        return Ok(());
+    };
+    let (what, hint) = match shape {
+        AttackShape::Jam => (
+            "a jam delivers nothing, so it has no value",
+            "drop value (while active the receiver holds the last value it got)",
+        ),
+        AttackShape::Delay(_) => (
+            "a delay delivers the link's own messages late, so it has no value",
+            "drop value, or put an offset attack on this attack's output",
+        ),
+        _ => (
+            "a replay delivers the link's own earlier messages, so it has no value",
+            "drop value, or put an offset attack on this attack's output",
+        ),
+    };
+    Err(c.err(
+        v.span(),
+        &format!("{}.value", t.name),
+        what,
+        Some(hint.to_string()),
+    ))
+}
+
+/// A ramp's value (one rate) and its `cap`.
+fn ramp(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, ScenarioError> {
+    let ra = t.raw;
+    let field = |f: &str| format!("{}.{f}", t.name);
     if let (AttackValue::EachStep(..), Some(v)) = (value, &ra.value) {
         return Err(c.err(
             v.span(),
@@ -188,6 +274,43 @@ fn attack_shape(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, 
         Some(v) => c.positive(v, &field("cap"))?,
     };
     Ok(AttackShape::Ramp(Ramp { cap }))
+}
+
+/// A delay's or a replay's `delay`: at least one step, a whole number of
+/// steps (longer than the horizon is allowed: a delay's late messages then
+/// never arrive, a replay keeps the link's first value).
+fn lag(c: &Ctx, t: &Table, grid: &Grid) -> Result<Lag, ScenarioError> {
+    let field = format!("{}.delay", t.name);
+    let Some(d) = &t.raw.delay else {
+        return Err(c.err(
+            t.span.clone(),
+            &t.name,
+            "a delay or a replay needs `delay`",
+            Some(format!(
+                "give how far back it reaches in seconds, a multiple of h, e.g. delay = {}",
+                Num(10.0 * grid.h)
+            )),
+        ));
+    };
+    let x = c.finite(d, &field)?;
+    let too_short = || {
+        c.err(
+            d.span(),
+            &field,
+            format!("a delay of {} s reaches no earlier message", Num(x)),
+            Some(format!("use at least one step, delay = {}", Num(grid.h))),
+        )
+    };
+    if x <= 0.0 {
+        return Err(too_short());
+    }
+    let steps = on_grid(c, x, grid.h, d.span(), &field)?;
+    if steps == 0 {
+        return Err(too_short());
+    }
+    Ok(Lag {
+        steps: usize::try_from(steps).unwrap_or(usize::MAX),
+    })
 }
 
 /// The attack's `name`, checked, or the first free `attackN` from its position.
@@ -391,9 +514,12 @@ fn attack_value(c: &Ctx, t: &Table) -> Result<AttackValue, ScenarioError> {
                 AttackValue::EachStep(*lo, *hi)
             }
         },
-        // A jam has no value (its shape is checked by `attack_shape`).
+        // A jam, a delay or a replay has no value (checked by `attack_shape`).
         None if kind == AttackKind::None
-            || ra.shape.as_ref().is_some_and(|s| s.get_ref() == "jam") =>
+            || ra
+                .shape
+                .as_ref()
+                .is_some_and(|s| matches!(s.get_ref().as_str(), "jam" | "delay" | "replay")) =>
         {
             AttackValue::Const(Param::Point(0.0))
         }

@@ -223,6 +223,8 @@ pub(super) struct RawAttack {
     pub(super) shape: Option<S<String>>,
     /// A ramp's largest |offset|.
     pub(super) cap: Option<S<f64>>,
+    /// A delay's or a replay's lag (s).
+    pub(super) delay: Option<S<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
@@ -231,6 +233,8 @@ pub(super) enum Shape {
     Offset,
     Ramp,
     Jam,
+    Delay,
+    Replay,
 }
 
 #[derive(Debug, Deserialize)]

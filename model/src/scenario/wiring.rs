@@ -70,6 +70,7 @@ fn authors_wiring(wires: &mut Wires, topology: Topology) {
         followers: n_cars,
         attacks: 0,
         engine: *engine,
+        history: 0,
     };
     // Outputs of vehicle `v` (0 = leader): position, speed, acceleration as sent.
     let vehicle = |v: usize| -> [usize; 3] {
@@ -283,6 +284,7 @@ impl Names {
             followers: self.n,
             attacks: self.attacks.len(),
             engine: self.engine,
+            history: 0,
         };
         let bad_port = |ports: &[&str], inputs: &[&str]| -> (String, Option<String>) {
             if inputs.contains(&port) {
