@@ -15,8 +15,10 @@
 //! Plexe's vehicles (engine lag, SUMO's clamps) with a law per car (Rajamani,
 //! ACC with and without its cruise control, Plexe's CACC, PLOEG, flatbed),
 //! own engines, initial accelerations, the three topologies, and cars that
-//! fall back to ACC at a time or while their V2V data is stale; ramps (capped or not) and jams (the receiver
-//! holds the last delivered value) among the attacks.
+//! fall back to ACC at a time or while their V2V data is stale; ramps (capped or not), jams (the receiver
+//! holds the last delivered value), delays and replays (of one step, of a few,
+//! of longer than the horizon; with start ranges, chained, several at once)
+//! among the attacks.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
@@ -189,6 +191,14 @@ struct AttackDraw {
     ramp: Option<Option<f64>>,
     /// A jam (denial of service) instead of an offset.
     jam: bool,
+    /// A delay (false) or a replay (true) of this many steps instead of an offset.
+    lag: Option<(bool, usize)>,
+}
+
+/// Lags of one step, of a few, and longer than any drawn horizon (400 steps).
+fn lag_draw() -> impl Strategy<Value = Option<(bool, usize)>> {
+    let steps = prop_oneof![2 => Just(1usize), 3 => 2usize..30, 1 => 401usize..2000];
+    prop_oneof![4 => Just(None), 1 => (any::<bool>(), steps).prop_map(Some)]
 }
 
 fn attack_draw() -> impl Strategy<Value = AttackDraw> {
@@ -204,6 +214,7 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
         (
             prop_oneof![3 => Just(None), 1 => proptest::option::of(0.1f64..2.0).prop_map(Some)],
             proptest::bool::weighted(0.25),
+            lag_draw(),
         ),
     )
         .prop_map(
@@ -216,11 +227,12 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
                 period_steps,
                 window,
                 value,
-                (ramp, jam),
+                (ramp, jam, lag),
             )| {
                 AttackDraw {
                     ramp,
                     jam,
+                    lag,
                     conn,
                     kind,
                     listing,
@@ -424,7 +436,15 @@ fn attacks_text(
         if kind == "periodic" {
             t += &format!("period = {}\n", typed(a.period_steps, h));
         }
-        if let (Some(cap), 0..=2) = (a.ramp, form) {
+        if let Some((replay, d)) = a.lag {
+            // A delay or a replay delivers the link's own values: no value.
+            let shape = if replay { "replay" } else { "delay" };
+            t = t.replacen(
+                &format!("value = {value}\n"),
+                &format!("shape = \"{shape}\"\ndelay = {}\n", typed(d, h)),
+                1,
+            );
+        } else if let (Some(cap), 0..=2) = (a.ramp, form) {
             t += "shape = \"ramp\"\n";
             if let Some(c) = cap {
                 t += &format!("cap = {}\n", c * scale);
@@ -538,7 +558,8 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
         ];
         let (trace, _) =
             platoon_sim::record(&point, false).map_err(|e| TestCaseError::fail(e.to_string()))?;
-        let n_out = m.layout.len();
+        // The ports' outputs (history slots are no column; they feed the attacks' outputs).
+        let n_out = m.layout.outputs();
         for (name, fp) in &tubes {
             for k in 0..=m.steps {
                 let row = trace.row(k);
@@ -649,7 +670,7 @@ fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
     let (m, spec) = load(case)?;
     let Some(j) = m.attacks.iter().position(|a| {
         a.timing.kind != platoon_model::AttackKind::None
-            && a.shape != platoon_model::AttackShape::Jam
+            && !a.shape.valueless()
             && !matches!(a.value, AttackValue::Sequence(_))
     }) else {
         return Ok(());
@@ -791,6 +812,69 @@ fn check_jam_duration(case: &Case) -> Result<(), TestCaseError> {
         }
     }
     Ok(())
+}
+
+/// A delay's or a replay's certified lag: the first refuted lag replays as
+/// a violation, and sampled runs of the longest proved one do not violate
+/// (any start, a start range included: the lag is the same for every start).
+fn check_lag_threshold(case: &Case) -> Result<(), TestCaseError> {
+    use platoon_model::{AttackShape, Lag};
+    let (mut m, spec) = load(case)?;
+    let Some(j) = m
+        .attacks
+        .iter()
+        .position(|a| a.timing.kind != platoon_model::AttackKind::None)
+    else {
+        return Ok(());
+    };
+    // Whatever the case drew for it, this attack becomes a delay or a replay.
+    let lag = Lag { steps: 1 };
+    let replay = case.picks[0] < 0.5;
+    m.set_shape(
+        j,
+        if replay {
+            AttackShape::Replay(lag)
+        } else {
+            AttackShape::Delay(lag)
+        },
+    );
+    m.attacks[j].value = AttackValue::Const(Param::Point(0.0));
+    let opts = ThresholdOptions::default().max(Some(12.0 * m.h));
+    let r = match platoon_reach::duration::counted_threshold(&m, &spec, j, &opts) {
+        Ok(r) => r,
+        Err(e) if too_many(&e) => return Ok(()),
+        Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", case.text))),
+    };
+    let steps = |t: f64| (t / m.h).round() as usize;
+    if let Some(c) = r.counterexample.as_ref() {
+        prop_assert!(
+            violates(&c.model, &spec)?.is_some(),
+            "the refuted lag replays\n{}",
+            case.text
+        );
+    }
+    if let Some(s) = r.safe.filter(|&s| s > 0.0) {
+        let lm = platoon_reach::duration::lag_of(&m, j, steps(s)).expect("a lag");
+        let mut picks = case.picks.iter().copied().cycle();
+        for _ in 0..3 {
+            let point = sample(&lm, &mut picks);
+            prop_assert!(
+                violates(&point, &spec)?.is_none(),
+                "a sample of a proved lag of {s} s violates\n{}",
+                case.text
+            );
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn lag_thresholds_agree_with_simulation() {
+    run(
+        cases(1500) / 10,
+        scenario_of((1usize..=4).boxed(), 1..=3),
+        check_lag_threshold,
+    );
 }
 
 #[test]
