@@ -3,6 +3,18 @@
 /// (name, TOML text) of every file under specs/.
 pub const BUNDLED: &[(&str, &str)] = &[
     (
+        "attacks/delay-position",
+        include_str!("../specs/attacks/delay-position.toml"),
+    ),
+    (
+        "attacks/delay-speed",
+        include_str!("../specs/attacks/delay-speed.toml"),
+    ),
+    (
+        "attacks/replay-position",
+        include_str!("../specs/attacks/replay-position.toml"),
+    ),
+    (
         "arch/plad01-bnd42",
         include_str!("../specs/arch/plad01-bnd42.toml"),
     ),

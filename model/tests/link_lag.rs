@@ -261,7 +261,12 @@ fn bad_delays_are_refused_where_they_are_written() {
         ),
         (
             "shape = \"delay\"\ndelay = 1e-300\nattack_time = 3",
-            "reaches no earlier",
+            "shorter than one step",
+            12,
+        ),
+        (
+            "shape = \"delay\"\ndelay = 0.5\nattack_time = 3",
+            "shorter than one step",
             12,
         ),
         (

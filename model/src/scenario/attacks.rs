@@ -304,6 +304,18 @@ fn lag(c: &Ctx, t: &Table, grid: &Grid) -> Result<Lag, ScenarioError> {
     if x <= 0.0 {
         return Err(too_short());
     }
+    if x < grid.h * (1.0 - 1e-9) {
+        return Err(c.err(
+            d.span(),
+            &field,
+            format!(
+                "a delay of {} s is shorter than one step h = {} s",
+                Num(x),
+                Num(grid.h)
+            ),
+            Some(format!("use at least one step, delay = {}", Num(grid.h))),
+        ));
+    }
     let steps = on_grid(c, x, grid.h, d.span(), &field)?;
     if steps == 0 {
         return Err(too_short());

@@ -1,0 +1,139 @@
+//! Delays and replays on a V2V link through the built binary: the bundled
+//! `attacks/` scenarios' verdicts, exit codes, collision times and certified
+//! lags, and what a delayed receiver gets, row by row of the CSV.
+
+mod common;
+use common::*;
+
+#[test]
+fn a_delayed_speed_from_any_start_in_a_range_is_proved() {
+    let o = platoon(&["verify", "attacks/delay-speed"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout
+            .starts_with("PROVED   no-collision: holds for every run of the box"),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout.contains(
+            "delay (5 s late, the last delivered value held until the first late one arrives)"
+        ),
+        "{}",
+        o.stdout
+    );
+}
+
+#[test]
+fn a_replayed_position_is_refuted_with_its_collision() {
+    let o = platoon(&["verify", "attacks/replay-position"]);
+    assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.starts_with(
+            "REFUTED  no-collision: car3 hit car2 at t = 15.3 s (5.3 s after the attack started)"
+        ),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout
+            .contains("replay (what the link carried 10 s earlier"),
+        "{}",
+        o.stdout
+    );
+}
+
+#[test]
+fn a_delay_and_a_replay_have_certified_lags() {
+    let o = platoon(&["threshold", "attacks/delay-position"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout.starts_with(
+            "CERTIFIED threshold of attack1's delay (s): between 8.800000 and 8.900000"
+        ),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout
+            .contains("every delay (s) in [0, 8.8] keeps `no-collision`"),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout.contains("8.9 violates it at t = 22.8 s, 12.8 s after the attack started, car3 hit car2 (replayed by the simulator)"),
+        "{}",
+        o.stdout
+    );
+    let o = platoon(&["threshold", "attacks/replay-position", "--max", "20"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout.starts_with(
+            "CERTIFIED threshold of attack1's replay lag (s): between 6.700000 and 6.800000"
+        ),
+        "{}",
+        o.stdout
+    );
+}
+
+#[test]
+fn the_csv_shows_the_held_then_late_position_and_no_history_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("t.csv");
+    let o = platoon(&[
+        "simulate",
+        "attacks/delay-position",
+        "--csv",
+        path_arg(&csv),
+    ]);
+    assert_eq!(o.code, 10, "{}", o.stderr);
+    assert!(
+        o.stdout
+            .contains("collision  YES at t = 22.4 s (step 224), 12.4 s after the attack started: car3 hit car2"),
+        "{}",
+        o.stdout
+    );
+    let (header, rows) = read_csv(&csv);
+    assert_eq!(
+        header.len(),
+        18,
+        "time, 13 ports, 3 gaps, 1 activity: {header:?}"
+    );
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let (x, out, active) = (col("car1.x"), col("attack1.output"), col("attack1.active"));
+    let s = (0..rows.len()).find(|&k| rows[k][active] == 1.0).unwrap();
+    assert_eq!(s, 101, "the authors' FMU starts at step 101 for 10 s");
+    // Jacobi: output k + 1 from step k. Held from s to s + 89, then 90 steps late.
+    for k in s..s + 90 {
+        assert_eq!(rows[k + 1][out], rows[s - 1][x], "held at step {k}");
+    }
+    for k in s + 90..rows.len() - 1 {
+        assert_eq!(rows[k + 1][out], rows[k - 90][x], "late at step {k}");
+    }
+}
+
+#[test]
+fn a_delay_off_the_grid_is_refused_with_the_key() {
+    let o = platoon(&[
+        "verify",
+        "attacks/delay-position",
+        "--set",
+        "attack1.delay=0.05",
+    ]);
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(
+        o.stderr
+            .contains("--set attack1.delay: a delay of 0.05 s is shorter than one step h = 0.1 s"),
+        "{}",
+        o.stderr
+    );
+    assert!(o.stderr.contains("delay = 0.1"), "{}", o.stderr);
+    let o = platoon(&[
+        "verify",
+        "attacks/delay-position",
+        "--set",
+        "attack1.value=3",
+    ]);
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(o.stderr.contains("so it has no value"), "{}", o.stderr);
+}
