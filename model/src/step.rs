@@ -205,9 +205,8 @@ fn shift_history<D: Domain>(m: &Model, j: usize, cur: &[D], next: &mut [D]) {
         return;
     };
     next[first] = cur[a.input as usize].clone();
-    for s in first + 1..a.history.end {
-        next[s] = cur[s - 1].clone();
-    }
+    let end = a.history.end;
+    next[first + 1..end].clone_from_slice(&cur[first..end - 1]);
 }
 
 /// Evaluates the algebraic units (controllers, attacks) at step `k` in place,

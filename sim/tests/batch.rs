@@ -270,3 +270,19 @@ fn plexe_lanes_are_the_scalar_runs() {
         }
     }
 }
+
+/// A delay's and a replay's history slots go through the lanes like any state.
+#[test]
+fn lanes_of_delays_and_replays_are_the_scalar_runs() {
+    for name in ["attacks/delay-position", "attacks/replay-position"] {
+        let models = lanes_of(name, [0.0; LANES]);
+        assert!(models[0].layout.history > 0, "{name} keeps a history");
+        let refs: Vec<&Model> = models.iter().collect();
+        assert!(refs[1..].iter().all(|m| batchable(refs[0], m)));
+        let batched = summarize_lanes(&refs, false);
+        for (m, b) in models.iter().zip(&batched) {
+            let s = summarize(m, false).unwrap();
+            assert_eq!(b.as_ref().unwrap(), &s, "{name}");
+        }
+    }
+}

@@ -143,3 +143,43 @@ fn a_stale_data_fallback_acts_after_its_timeout() {
         "the fallback acts at the sixth jammed step"
     );
 }
+
+/// A delay makes data stale when it is longer than the fallback's timeout
+/// (a late message is that old), from the same step as a jam would; a delay
+/// within the timeout and a replay (which forges fresh data) never do.
+#[test]
+fn a_stale_data_fallback_sees_long_delays_not_short_ones_nor_replays() {
+    let text = |shape: &str, delay: &str| {
+        include_str!("../../specs/plexe/cacc.toml").to_string()
+            + &format!("\n[[attack]]\nname = \"lag\"\non = \"car1.u -> cacc2.acc_prec\"\nshape = \"{shape}\"\ndelay = {delay}\nkind = \"window\"\nattack_time = 30.0\nend = 35.0\n")
+    };
+    let accdes = |shape: &str, delay: &str, fallback: bool| {
+        let sets: Vec<(String, String)> = if fallback {
+            vec![("car2.controller.fallback".into(), "{ stale = 0.5 }".into())]
+        } else {
+            vec![]
+        };
+        let m = platoon_model::load("stale", &text(shape, delay), &sets).expect("loads");
+        let first = m.attacks[0]
+            .schedule
+            .as_ref()
+            .unwrap()
+            .first_active()
+            .unwrap();
+        let t = platoon_sim::record(&m, false).unwrap().0;
+        (first, t.column("cacc2.accdes").unwrap())
+    };
+    let differs = |shape: &str, delay: &str| {
+        let (first, a) = accdes(shape, delay, false);
+        let (_, b) = accdes(shape, delay, true);
+        let k = (0..a.len()).find(|&k| a[k].to_bits() != b[k].to_bits());
+        k.map(|k| k - first)
+    };
+    assert_eq!(differs("delay", "1.0"), Some(5), "the sixth delayed step");
+    assert_eq!(
+        differs("delay", "0.5"),
+        None,
+        "five steps old is not older than 0.5 s"
+    );
+    assert_eq!(differs("replay", "3.0"), None, "a replay looks fresh");
+}
