@@ -12,7 +12,7 @@ fn robustness(m: &Model, v: f64) -> f64 {
     c.set_param(ParamId::AttackValue(0), Param::Point(v));
     let (trace, _) = platoon_sim::record(&c, false).unwrap();
     let p = resolve("no-collision", &c).unwrap();
-    let n = c.layout.len();
+    let n = c.layout.outputs();
     let rows: Vec<&[f64]> = (0..trace.rows()).map(|r| &trace.row(r)[1..1 + n]).collect();
     let t = AtomTrace::from_outputs(&p, &c, rows.iter().copied());
     let e = p.evaluate(&t);
@@ -203,4 +203,27 @@ fn thresholds_hold_over_the_rest_of_the_box() {
             .collision
             .is_none());
     }
+}
+
+/// A lag refuted at one step: the attack-free platoon decides whether that
+/// is "REFUTED without attack" (here car3 starts inside car2) or a bracket
+/// from 0.
+#[test]
+fn a_lag_refuted_at_one_step_checks_the_attack_free_platoon() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/attacks/delay-position.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let m = platoon_model::load("lag", &text, &[("car3.x0".into(), "12".into())]).unwrap();
+    let p = resolve("no-collision", &m).unwrap();
+    let opts = ThresholdOptions::default().max(Some(1.0));
+    let r = platoon_reach::duration::counted_threshold(&m, &p, 0, &opts).unwrap();
+    assert_eq!(r.outcome, ThresholdOutcome::ViolatedWithoutAttack);
+    assert_eq!((r.safe, r.unsafe_), (None, Some(0.1)));
+    assert_eq!(r.reach_passes, 2, "one step, then without the attack");
+    let c = r.counterexample.expect("the attack-free counterexample");
+    assert_eq!(
+        c.model.attacks[0].timing.kind,
+        platoon_model::AttackKind::None
+    );
+    assert!(r.attack.starts_with("attack1's delay (s)"), "{}", r.attack);
 }
