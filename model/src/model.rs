@@ -269,6 +269,11 @@ pub enum AttackShape {
     /// Replays the link: while active the receiver gets what the link carried
     /// `lag` steps earlier (its first value before that). The value is unused.
     Replay(Lag),
+    /// Not an attack: the link's own latency (a `[[link]]` table), active
+    /// from step 0 for good. Every message arrives `lag` steps late; before
+    /// the first one does, the receiver has the link's first value (what a
+    /// replay of `lag` steps delivers, and data as old as a delay's).
+    Latency(Lag),
 }
 
 impl AttackShape {
@@ -279,13 +284,19 @@ impl AttackShape {
             AttackShape::Jam => "jam",
             AttackShape::Delay(_) => "delay",
             AttackShape::Replay(_) => "replay",
+            AttackShape::Latency(_) => "latency",
         }
+    }
+
+    /// Whether the unit is a link's latency, part of the network, not an attack.
+    pub fn is_link(self) -> bool {
+        matches!(self, AttackShape::Latency(_))
     }
 
     /// The lag of a delay or a replay.
     pub fn lag(self) -> Option<Lag> {
         match self {
-            AttackShape::Delay(l) | AttackShape::Replay(l) => Some(l),
+            AttackShape::Delay(l) | AttackShape::Replay(l) | AttackShape::Latency(l) => Some(l),
             _ => None,
         }
     }
@@ -295,7 +306,10 @@ impl AttackShape {
     pub fn valueless(self) -> bool {
         matches!(
             self,
-            AttackShape::Jam | AttackShape::Delay(_) | AttackShape::Replay(_)
+            AttackShape::Jam
+                | AttackShape::Delay(_)
+                | AttackShape::Replay(_)
+                | AttackShape::Latency(_)
         )
     }
 }
@@ -760,7 +774,7 @@ impl Model {
     pub fn first_attack_time(&self) -> Option<f64> {
         self.attacks
             .iter()
-            .filter(|a| a.timing.kind != crate::attack::AttackKind::None)
+            .filter(|a| a.timing.kind != crate::attack::AttackKind::None && !a.shape.is_link())
             .map(|a| a.attack_time.lo())
             .reduce(f64::min)
     }
@@ -795,6 +809,33 @@ impl Model {
         }
     }
 
+    /// The links with a latency: ", links: link1 leader.v -> cacc1.v_leader
+    /// 0.2 s late (the first value until the first message arrives)", or nothing.
+    fn links_text(&self) -> String {
+        let each: Vec<String> = self
+            .attacks
+            .iter()
+            .filter_map(|a| match a.shape {
+                AttackShape::Latency(l) => Some(format!(
+                    "{} {} -> {} {} s late",
+                    a.name,
+                    self.output_name(a.from as usize),
+                    self.input_name(a.to),
+                    self.time(l.steps)
+                )),
+                _ => None,
+            })
+            .collect();
+        if each.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", links: {} (the first value until the first message arrives)",
+                each.join("; ")
+            )
+        }
+    }
+
     /// The controllers' laws, each named once, in car order.
     pub fn controller_kinds(&self) -> Vec<&'static str> {
         let mut kinds: Vec<&'static str> = Vec::new();
@@ -812,6 +853,7 @@ impl Model {
         let attacks: Vec<String> = self
             .attacks
             .iter()
+            .filter(|a| !a.shape.is_link())
             .map(|a| {
                 let shape = match a.shape {
                     AttackShape::Ramp(r) if r.cap.is_finite() => {
@@ -827,7 +869,7 @@ impl Model {
                         " replay (what the link carried {} s earlier, its first value before that)",
                         self.time(l.steps)
                     ),
-                    AttackShape::Offset => String::new(),
+                    AttackShape::Offset | AttackShape::Latency(_) => String::new(),
                 };
                 format!(
                     "{} {} {}{shape}",
@@ -856,7 +898,7 @@ impl Model {
                 String::new()
             } else {
                 format!(", attacks: {}", attacks.join("; "))
-            }
+            } + &self.links_text()
         )
     }
 }

@@ -98,7 +98,8 @@ fn cacc_output<D: Domain>(m: &Model, i: usize, k: usize, from: &[D]) -> D {
 /// master; k - 2 on the Jacobi one, where the attack unit and the controller
 /// each delay one step), or a delay of more than `n` steps has (its data is
 /// as old as a jam's until the first late message arrives, then `lag` steps
-/// old). A replay forges fresh data: it never looks stale. Looks back at
+/// old), or a link's latency of more than `n` steps has (the same ages from
+/// the run's start). A replay forges fresh data: it never looks stale. Looks back at
 /// most n + 1 steps.
 fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
     let last = match m.master {
@@ -126,7 +127,7 @@ fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
 fn ages_beyond(shape: AttackShape, n: usize) -> bool {
     match shape {
         AttackShape::Jam => true,
-        AttackShape::Delay(lag) => lag.steps > n,
+        AttackShape::Delay(lag) | AttackShape::Latency(lag) => lag.steps > n,
         _ => false,
     }
 }
@@ -153,7 +154,9 @@ fn attack_output<D: Domain, R: Drive<D>>(
     match a.shape {
         AttackShape::Jam => held.unwrap_or(input).clone(),
         AttackShape::Delay(lag) if !sent_while_active(a, lag, k) => held.unwrap_or(input).clone(),
-        AttackShape::Delay(_) | AttackShape::Replay(_) => lagged(a, from).clone(),
+        AttackShape::Delay(_) | AttackShape::Replay(_) | AttackShape::Latency(_) => {
+            lagged(a, from).clone()
+        }
         AttackShape::Offset => alter(input, Some(drive.attack_value(j, k))),
         AttackShape::Ramp(r) => {
             let first = a.schedule.as_ref().and_then(|s| s.first_active());

@@ -432,6 +432,7 @@ const ATTACK: [&str; 13] = [
     "value",
     "vaule",
 ];
+const LINK: [&str; 4] = ["name", "on", "latency", "delay"];
 const BROKEN: [&str; 3] = ["window", "tolerance", "windows"];
 const PROPERTY: [&str; 3] = ["name", "formula", "formulas"];
 const ALL_KEYS: [&str; 23] = [
@@ -578,6 +579,7 @@ fn section() -> BoxedStrategy<String> {
         1 => with("[gains]", &GAINS),
         1 => with("[limits]", &LIMITS),
         3 => with("[[attack]]", &ATTACK),
+        1 => with("[[link]]", &LINK),
         2 => with("[engine]", &ENGINE),
         2 => with("[controller]", &CONTROLLER),
         1 => with("[broken]", &BROKEN),

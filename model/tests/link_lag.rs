@@ -326,3 +326,115 @@ fn too_much_history_is_refused() {
     assert_eq!(e.field.as_deref(), Some("attack1.delay"), "{e}");
     assert!(e.message.contains("at most 100000"), "{e}");
 }
+
+/// The tiny run with `links` (`[[link]]` tables) after its one attack.
+fn with_links(master: &str, attack: &str, links: &str) -> Model {
+    let text = scenario(master, attack) + links;
+    platoon_model::load("lag.toml", &text, &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// What unit `j` delivers at every step.
+fn delivered_by(m: &Model, j: usize) -> Vec<f64> {
+    let p = |id| m.param(id).lo();
+    let inst = Instance {
+        leader_x0: p(ParamId::LeaderX0),
+        leader_v0: p(ParamId::LeaderV0),
+        amplitude: p(ParamId::Amplitude),
+        offset: p(ParamId::Offset),
+        car_x0: vec![p(ParamId::CarX0(0))],
+        car_v0: vec![p(ParamId::CarV0(0))],
+    };
+    let mut d = TestDrive(m);
+    let mut cur = step::initial(m, &inst, &mut d);
+    let mut next = cur.clone();
+    let mut v = vec![cur[m.layout.attack(j)]];
+    for k in 0..m.steps {
+        step::step(m, k, &cur, &mut next, &inst, &mut d);
+        std::mem::swap(&mut cur, &mut next);
+        v.push(cur[m.layout.attack(j)]);
+    }
+    v
+}
+
+const NO_ATTACK: &str = "kind = \"none\"";
+
+#[test]
+fn a_link_latency_delivers_every_message_late_from_the_start() {
+    let link = "[[link]]\non = \"leader.v -> cacc1.v_leader\"\nlatency = 2\n";
+    let m = with_links(SYNC, NO_ATTACK, link);
+    assert_eq!(m.attacks[1].name, "link1");
+    let want = [
+        10., 10., 10., 11., 12., 13., 14., 15., 16., 17., 18., 19., 20.,
+    ];
+    assert_eq!(delivered_by(&m, 1), want);
+    // Jacobi: the inactive attack unit before the link delays one step (its
+    // output at step 0 is 0, the link's first value).
+    let m = with_links(JACOBI, NO_ATTACK, link);
+    let want = [0., 0., 0., 0., 10., 11., 12., 13., 14., 15., 16., 17., 18.];
+    assert_eq!(delivered_by(&m, 1), want);
+    let line = m.semantics_line();
+    // It sits after the attack unit on the connection: its input is that unit's output.
+    assert!(
+        line.contains("links: link1 attack1.output -> cacc1.v_leader 2 s late"),
+        "{line}"
+    );
+    assert!(!line.contains("attacks: link1"), "{line}");
+}
+
+#[test]
+fn a_link_sits_after_the_attacks_on_its_connection() {
+    // The attacker adds 100 at steps 3 and 4; the network delivers that one step late.
+    let attack =
+        "value = 100\nkind = \"window\"\nsemantics = \"paper-listing\"\nattack_time = 3\nend = 4";
+    let link = "[[link]]\nname = \"radio\"\non = \"leader.v -> cacc1.v_leader\"\nlatency = 1\n";
+    let m = with_links(SYNC, attack, link);
+    assert_eq!(
+        m.attacks[1].input as usize,
+        m.layout.attack(0),
+        "fed by the attack"
+    );
+    assert_eq!(
+        m.caccs[0].inputs[5] as usize,
+        m.layout.attack(1),
+        "feeds the receiver"
+    );
+    let want = [
+        10., 10., 11., 12., 113., 114., 15., 16., 17., 18., 19., 20., 21.,
+    ];
+    assert_eq!(delivered_by(&m, 1), want);
+    assert_eq!(m.first_attack_time(), Some(3.0), "a link is not an attack");
+}
+
+#[test]
+fn bad_links_are_refused_where_they_are_written() {
+    let load =
+        |link: &str| platoon_model::load("lag.toml", &(scenario(SYNC, NO_ATTACK) + link), &[]);
+    // `[[link]]` is line 12, its fields from line 13.
+    let e = load("[[link]]\non = \"leader.v -> cacc1.v_leader\"\n").unwrap_err();
+    assert!(e.message.contains("a link needs `latency`"), "{e}");
+    assert!(
+        e.help.as_deref().unwrap_or("").contains("latency = 10"),
+        "{e}"
+    );
+    let e = load("[[link]]\non = \"leader.v -> cacc1.v_leader\"\nlatency = 0\n").unwrap_err();
+    assert!(
+        e.message
+            .contains("a latency of 0 s reaches no earlier message"),
+        "{e}"
+    );
+    assert!(matches!(e.origin, Origin::File { line: 14, .. }), "{e}");
+    let e = load("[[link]]\non = \"leader.x -> cacc1.v_leader\"\nlatency = 1\n").unwrap_err();
+    assert!(e.message.contains("there is no connection"), "{e}");
+    assert_eq!(e.field.as_deref(), Some("link1.on"), "{e}");
+    let e = load("[[link]]\non = \"leader.v -> cacc1.v_leader\"\ndelay = 1\n").unwrap_err();
+    assert!(e.message.contains("delay"), "{e}");
+    let sets = [("link1.latency".to_string(), "3".to_string())];
+    let text =
+        scenario(SYNC, NO_ATTACK) + "[[link]]\non = \"leader.v -> cacc1.v_leader\"\nlatency = 1\n";
+    let m = platoon_model::load("lag.toml", &text, &sets).unwrap();
+    assert_eq!(
+        m.attacks[1].shape.lag().map(|l| l.steps),
+        Some(3),
+        "--set link1.latency"
+    );
+}

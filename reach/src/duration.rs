@@ -1,5 +1,5 @@
 //! Certified thresholds counted in steps: the longest jam, from the
-//! attack's start, and the longest delay or replay lag that keep the
+//! attack's start, and the longest delay, replay lag or link latency that keep the
 //! property, with every shorter one PROVED and the next one REFUTED by a
 //! replayed counterexample.
 //!
@@ -43,12 +43,14 @@ pub fn jam_of(model: &Model, j: usize, d: usize) -> Option<Model> {
     Some(m)
 }
 
-/// The model with attack `j` a delay or a replay (as it is) of `d` steps.
+/// The model with attack `j` a delay, a replay or a link's latency (as it
+/// is) of `d` steps.
 pub fn lag_of(model: &Model, j: usize, d: usize) -> Option<Model> {
     let lag = Lag { steps: d };
     let shape = match model.attacks.get(j)?.shape {
         AttackShape::Delay(_) => AttackShape::Delay(lag),
         AttackShape::Replay(_) => AttackShape::Replay(lag),
+        AttackShape::Latency(_) => AttackShape::Latency(lag),
         _ => return None,
     };
     let mut m = model.clone();
@@ -78,6 +80,7 @@ impl Counted {
         let a = &model.attacks[j];
         match a.shape {
             AttackShape::Replay(_) => format!("{}'s replay lag (s)", a.name),
+            AttackShape::Latency(_) => format!("{}'s latency (s)", a.name),
             AttackShape::Delay(_) => format!("{}'s delay (s)", a.name),
             _ => format!("{}'s jam duration (s)", a.name),
         }
@@ -89,7 +92,7 @@ impl Counted {
     fn default_max(self, model: &Model, j: usize) -> f64 {
         let a = &model.attacks[j];
         match a.shape {
-            AttackShape::Replay(_) => model.horizon(),
+            AttackShape::Replay(_) | AttackShape::Latency(_) => model.horizon(),
             _ => model.round_time(model.horizon() - a.attack_time.lo()),
         }
     }
@@ -106,7 +109,7 @@ pub fn counted_threshold<S: Spec>(
     let a = model.attacks.get(j).ok_or(ReachError::NoSuchAttack(j))?;
     match a.shape {
         AttackShape::Jam => jam_duration(model, spec, j, opts),
-        AttackShape::Delay(_) | AttackShape::Replay(_) => {
+        AttackShape::Delay(_) | AttackShape::Replay(_) | AttackShape::Latency(_) => {
             enumerate(model, spec, j, opts, Counted::Lag)
         }
         _ => Err(ReachError::Internal(

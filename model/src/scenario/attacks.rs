@@ -4,7 +4,7 @@
 
 use super::ctx::{check_param, on_grid, Ctx, Num};
 use super::grid::Grid;
-use super::raw::{RawAttack, RawValue, Shape};
+use super::raw::{RawAttack, RawLink, RawValue, Shape};
 use super::wiring::{Names, Wires};
 use super::{MAX_ATTACKS, MAX_ATTACK_STEPS, S};
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
@@ -24,39 +24,17 @@ pub(super) struct Attacks {
 pub(super) fn compile_attacks(
     c: &Ctx,
     raw_attacks: &[S<RawAttack>],
+    raw_links: &[S<RawLink>],
     grid: &Grid,
     n_cars: usize,
     wires: &mut Wires,
 ) -> Result<Attacks, ScenarioError> {
     let steps = grid.steps;
-    if raw_attacks.len() > MAX_ATTACKS {
-        return Err(c.err(
-            raw_attacks[MAX_ATTACKS].span(),
-            &format!("attack[{}]", MAX_ATTACKS + 1),
-            format!(
-                "{} attacks is more than this tool holds (at most {MAX_ATTACKS})",
-                raw_attacks.len()
-            ),
-            Some(format!("this is [[attack]] table {}", MAX_ATTACKS + 1)),
-        ));
-    }
-    // Each attack's schedule holds a bit per step and is built here: bound the total.
-    if let Some(extra) = raw_attacks.get(MAX_ATTACK_STEPS / steps) {
-        return Err(c.err(
-            extra.span(),
-            &format!("attack[{}]", MAX_ATTACK_STEPS / steps + 1),
-            format!(
-                "{} attacks over {steps} steps is more than this tool holds (steps x attacks at most {MAX_ATTACK_STEPS}, so at most {} at this h and T)",
-                raw_attacks.len(),
-                MAX_ATTACK_STEPS / steps
-            ),
-            Some("increase h, shorten T, or use fewer attacks".into()),
-        ));
-    }
+    check_unit_count(c, raw_attacks, raw_links, steps)?;
     let m_att = raw_attacks.len();
     let mut layout = Layout {
         followers: n_cars,
-        attacks: m_att,
+        attacks: m_att + raw_links.len(),
         engine: wires.engine,
         history: 0,
     };
@@ -65,18 +43,70 @@ pub(super) fn compile_attacks(
         attacks: Vec::new(),
         engine: wires.engine,
     };
-    let mut attacks = Vec::with_capacity(m_att);
+    let mut attacks = Vec::with_capacity(layout.attacks);
     for (j, ra) in raw_attacks.iter().enumerate() {
         let unit = compile_attack(c, j, ra, &names, grid, layout, wires)?;
         names.attacks.push(unit.name.clone());
         attacks.push(unit);
     }
+    // Links after the attacks: next to their receivers (the network
+    // delivers late what the attacker sent).
+    for (l, rl) in raw_links.iter().enumerate() {
+        let unit = super::links::compile_link(c, l, m_att + l, rl, &names, grid, layout, wires)?;
+        names.attacks.push(unit.name.clone());
+        attacks.push(unit);
+    }
     place_history(&mut attacks, &mut layout, steps);
-    check_history(c, raw_attacks, &attacks, layout)?;
+    check_history(c, raw_attacks, raw_links, &attacks, layout)?;
     Ok(Attacks {
         units: attacks,
         layout,
     })
+}
+
+/// Refuses more attack units (attacks and links) than the tool holds, or
+/// than their schedules (a bit per step each) may take, blaming the first
+/// table over.
+fn check_unit_count(
+    c: &Ctx,
+    raw_attacks: &[S<RawAttack>],
+    raw_links: &[S<RawLink>],
+    steps: usize,
+) -> Result<(), ScenarioError> {
+    let total = raw_attacks.len() + raw_links.len();
+    let blame = |i: usize| match raw_attacks.get(i) {
+        Some(a) => (a.span(), format!("attack[{}]", i + 1)),
+        None => {
+            let l = i - raw_attacks.len();
+            (raw_links[l].span(), format!("link[{}]", l + 1))
+        }
+    };
+    if total > MAX_ATTACKS {
+        let (span, field) = blame(MAX_ATTACKS);
+        return Err(c.err(
+            span,
+            &field,
+            format!("{total} attacks is more than this tool holds (at most {MAX_ATTACKS})"),
+            Some(format!(
+                "this is [[attack]] or [[link]] table {}",
+                MAX_ATTACKS + 1
+            )),
+        ));
+    }
+    // Each unit's schedule holds a bit per step and is built here: bound the total.
+    let most = MAX_ATTACK_STEPS / steps;
+    if total > most {
+        let (span, field) = blame(most);
+        return Err(c.err(
+            span,
+            &field,
+            format!(
+                "{total} attacks over {steps} steps is more than this tool holds (steps x attacks at most {MAX_ATTACK_STEPS}, so at most {most} at this h and T)"
+            ),
+            Some("increase h, shorten T, or use fewer attacks".into()),
+        ));
+    }
+    Ok(())
 }
 
 /// Most history slots (delays and replays together) a scenario may carry:
@@ -88,6 +118,7 @@ pub const MAX_HISTORY: usize = 100_000;
 fn check_history(
     c: &Ctx,
     raw: &[S<RawAttack>],
+    links: &[S<RawLink>],
     attacks: &[AttackUnit],
     layout: Layout,
 ) -> Result<(), ScenarioError> {
@@ -96,16 +127,19 @@ fn check_history(
         return Ok(());
     };
     let a = &attacks[j];
-    let span = raw[j]
-        .get_ref()
-        .delay
-        .as_ref()
-        .map_or(raw[j].span(), |d| d.span());
+    let at = |table: Range<usize>, v: Option<&S<f64>>| v.map_or(table, |d| d.span());
+    let (span, key) = match raw.get(j) {
+        Some(r) => (at(r.span(), r.get_ref().delay.as_ref()), "delay"),
+        None => {
+            let l = &links[j - raw.len()];
+            (at(l.span(), l.get_ref().latency.as_ref()), "latency")
+        }
+    };
     Err(c.err(
         span,
-        &format!("{}.delay", a.name),
+        &format!("{}.{key}", a.name),
         format!(
-            "the delays and replays up to {} keep {} past values, more than this tool holds (at most {MAX_HISTORY})",
+            "the delays, replays and latencies up to {} keep {} past values, more than this tool holds (at most {MAX_HISTORY})",
             a.name,
             held(a)
         ),
@@ -280,48 +314,66 @@ fn ramp(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, Scenario
 /// steps (longer than the horizon is allowed: a delay's late messages then
 /// never arrive, a replay keeps the link's first value).
 fn lag(c: &Ctx, t: &Table, grid: &Grid) -> Result<Lag, ScenarioError> {
-    let field = format!("{}.delay", t.name);
-    let Some(d) = &t.raw.delay else {
+    let field = LagField {
+        unit: &t.name,
+        key: "delay",
+        needs: "a delay or a replay needs `delay`",
+        table: &t.span,
+    };
+    parse_lag(c, t.raw.delay.as_ref(), &field, grid)
+}
+
+/// Where a lag is written: its unit, key, what is missing without it, and
+/// the table blamed then.
+pub(super) struct LagField<'a> {
+    pub(super) unit: &'a str,
+    pub(super) key: &'a str,
+    pub(super) needs: &'a str,
+    pub(super) table: &'a Range<usize>,
+}
+
+/// A lag in seconds: at least one step, a whole number of steps (longer
+/// than the horizon is allowed).
+pub(super) fn parse_lag(
+    c: &Ctx,
+    d: Option<&S<f64>>,
+    f: &LagField,
+    grid: &Grid,
+) -> Result<Lag, ScenarioError> {
+    let (key, h) = (f.key, grid.h);
+    let field = format!("{}.{key}", f.unit);
+    let Some(d) = d else {
         return Err(c.err(
-            t.span.clone(),
-            &t.name,
-            "a delay or a replay needs `delay`",
+            f.table.clone(),
+            f.unit,
+            f.needs,
             Some(format!(
-                "give how far back it reaches in seconds, a multiple of h, e.g. delay = {}",
-                Num(10.0 * grid.h)
+                "give it in seconds, a multiple of h, e.g. {key} = {}",
+                Num(10.0 * h)
             )),
         ));
     };
     let x = c.finite(d, &field)?;
-    let too_short = || {
-        c.err(
-            d.span(),
-            &field,
-            format!("a delay of {} s reaches no earlier message", Num(x)),
-            Some(format!("use at least one step, delay = {}", Num(grid.h))),
-        )
+    let short = |what: String| {
+        let hint = format!("use at least one step, {key} = {}", Num(h));
+        c.err(d.span(), &field, what, Some(hint))
     };
     if x <= 0.0 {
-        return Err(too_short());
+        return Err(short(format!(
+            "a {key} of {} s reaches no earlier message",
+            Num(x)
+        )));
     }
-    if x < grid.h * (1.0 - 1e-9) {
-        return Err(c.err(
-            d.span(),
-            &field,
-            format!(
-                "a delay of {} s is shorter than one step h = {} s",
-                Num(x),
-                Num(grid.h)
-            ),
-            Some(format!("use at least one step, delay = {}", Num(grid.h))),
-        ));
+    if x < h * (1.0 - 1e-9) {
+        return Err(short(format!(
+            "a {key} of {} s is shorter than one step h = {} s",
+            Num(x),
+            Num(h)
+        )));
     }
-    let steps = on_grid(c, x, grid.h, d.span(), &field)?;
-    if steps == 0 {
-        return Err(too_short());
-    }
+    let steps = on_grid(c, x, h, d.span(), &field)?;
     Ok(Lag {
-        steps: usize::try_from(steps).unwrap_or(usize::MAX),
+        steps: usize::try_from(steps).unwrap_or(usize::MAX).max(1),
     })
 }
 
@@ -332,10 +384,22 @@ fn attack_name(
     name: &Option<S<String>>,
     names: &Names,
 ) -> Result<String, ScenarioError> {
+    unit_name(c, "attack", j, name, names)
+}
+
+/// A `[[kind]]` table's `name`, checked, or the first free `kindN` from its
+/// position `j` among those tables.
+pub(super) fn unit_name(
+    c: &Ctx,
+    kind: &str,
+    j: usize,
+    name: &Option<S<String>>,
+    names: &Names,
+) -> Result<String, ScenarioError> {
     Ok(match name {
         Some(n) => {
             let s = n.get_ref().clone();
-            let field = format!("attack[{}].name", j + 1);
+            let field = format!("{kind}[{}].name", j + 1);
             if s.is_empty()
                 || !s
                     .chars()
@@ -364,10 +428,10 @@ fn attack_name(
         }
         None => {
             let mut k = j + 1;
-            let mut s = format!("attack{k}");
+            let mut s = format!("{kind}{k}");
             while names.attacks.contains(&s) {
                 k += 1;
-                s = format!("attack{k}");
+                s = format!("{kind}{k}");
             }
             s
         }
@@ -560,8 +624,36 @@ fn reroute(
     layout: Layout,
     wires: &mut Wires,
 ) -> Result<(u32, InPort), ScenarioError> {
-    let (ra, name) = (t.raw, &t.name);
-    let field = |f: &str| format!("{name}.{f}");
+    let unit = Unit {
+        on: &t.raw.on,
+        name: &t.name,
+        j,
+        after_attacks: false,
+    };
+    reroute_unit(c, &unit, names, layout, wires).map(|(from, to, _)| (from, to))
+}
+
+/// A unit being put on a connection: its `on`, name, index among the
+/// attack units, and whether it goes after the attacks already on it.
+pub(super) struct Unit<'a> {
+    pub(super) on: &'a S<String>,
+    pub(super) name: &'a str,
+    pub(super) j: usize,
+    /// A link sits next to its receiver: `on` may be fed through attacks.
+    pub(super) after_attacks: bool,
+}
+
+/// Puts unit `u` on its connection `A.p -> B.q`: A.p's value (or, after
+/// attacks, the last attack's output on it) -> unit.input, unit.output ->
+/// B.q. Returns A.p, B.q and what feeds the unit.
+pub(super) fn reroute_unit(
+    c: &Ctx,
+    u: &Unit,
+    names: &Names,
+    layout: Layout,
+    wires: &mut Wires,
+) -> Result<(u32, InPort, u32), ScenarioError> {
+    let field = format!("{}.on", u.name);
     let Wires {
         car_accel,
         cacc_in,
@@ -569,23 +661,36 @@ fn reroute(
         ..
     } = wires;
     let (from, to) = names
-        .connection(ra.on.get_ref())
-        .map_err(|(m, hl)| c.err(ra.on.span(), &field("on"), m, hl))?;
+        .connection(u.on.get_ref())
+        .map_err(|(m, hl)| c.err(u.on.span(), &field, m, hl))?;
     let current = match to {
         InPort::CarAccel(i) => car_accel[i],
         InPort::Cacc(i, s) => cacc_in[i][s],
         InPort::Attack(k) => Some(att_input[k]),
     };
-    if current != Some(from) {
+    let through = |mut o: u32| {
+        // Back along the attacks on the connection to its source.
+        while o != from && u.after_attacks {
+            let Some(k) = (o as usize)
+                .checked_sub(layout.attack(0))
+                .filter(|&k| k < u.j)
+            else {
+                break;
+            };
+            o = att_input[k];
+        }
+        o == from
+    };
+    let Some(input) = current.filter(|&o| through(o)) else {
         let fed = current.map_or("nothing".to_string(), |s| {
             names.output_name(s as usize, layout)
         });
         return Err(c.err(
-            ra.on.span(),
-            &field("on"),
+            u.on.span(),
+            &field,
             format!(
                 "there is no connection {}: {} is fed by {fed}",
-                ra.on.get_ref().trim(),
+                u.on.get_ref().trim(),
                 names.input_name(to)
             ),
             Some(format!(
@@ -593,14 +698,14 @@ fn reroute(
                 names.input_name(to)
             )),
         ));
-    }
-    let out = layout.attack(j) as u32;
-    // Reroute: A.p -> attack.input, attack.output -> B.q (every other consumer of A.p is untouched).
+    };
+    let out = layout.attack(u.j) as u32;
+    // Reroute: A.p -> unit.input, unit.output -> B.q (every other consumer of A.p is untouched).
     match to {
         InPort::CarAccel(i) => car_accel[i] = Some(out),
         InPort::Cacc(i, s) => cacc_in[i][s] = Some(out),
         InPort::Attack(k) => att_input[k] = out,
     }
-    att_input.push(from);
-    Ok((from, to))
+    att_input.push(input);
+    Ok((from, to, input))
 }

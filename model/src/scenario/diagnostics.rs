@@ -131,7 +131,7 @@ pub(super) fn check_shapes(map: &SourceMap, root: &DeTable) -> Result<(), Scenar
             "write profile = { kind = \"sine\", amplitude = 1.2, frequency = 0.05 }",
         )?;
     }
-    for key in ["car", "attack", "property"] {
+    for key in ["car", "attack", "link", "property"] {
         let Some(v) = root.get(key) else { continue };
         let Some(items) = v.get_ref().as_array() else {
             return Err(map.error(

@@ -18,6 +18,7 @@ pub(crate) mod diagnostics;
 mod followers;
 mod grid;
 mod leader;
+mod links;
 mod overrides;
 pub(crate) mod properties;
 mod raw;
@@ -132,10 +133,18 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     vehicles::check_point_mass_options(&c, &raw, engine)?;
     let mut wires = wiring::compile_wiring(&c, &raw, fleet.cars.len(), engine)?;
     let raw_attacks = raw.attack.as_deref().unwrap_or(&[]);
+    let raw_links = raw.link.as_deref().unwrap_or(&[]);
     let attacks::Attacks {
         units: mut attacks,
         layout,
-    } = attacks::compile_attacks(&c, raw_attacks, &grid, fleet.cars.len(), &mut wires)?;
+    } = attacks::compile_attacks(
+        &c,
+        raw_attacks,
+        raw_links,
+        &grid,
+        fleet.cars.len(),
+        &mut wires,
+    )?;
     let (caccs, car_accel) = wiring::assemble(wires, laws, &mut attacks);
     let order = wiring::master_order(&c, &raw, grid.master, &caccs, &attacks, layout)?;
     let broken = properties::compile_broken(&c, &raw.broken, grid.horizon)?;

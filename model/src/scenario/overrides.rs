@@ -240,7 +240,8 @@ fn car_table<'t, 'a>(
     Ok(t)
 }
 
-/// The `[[attack]]` table named `unit` (an attack's `name`, or `attackN` by position).
+/// The `[[attack]]` or `[[link]]` table named `unit` (its `name`, or
+/// `attackN`, `linkN` by position).
 fn attack_table<'t, 'a>(
     map: &SourceMap,
     table: &'t mut DeTable<'a>,
@@ -250,21 +251,24 @@ fn attack_table<'t, 'a>(
     let err = |msg: String, help: Option<String>| map.error(Some(span.clone()), None, msg, help);
     let mut found = None;
     let mut names = Vec::new();
-    if let Some(DeValue::Array(attacks)) = table.get("attack").map(|a| a.get_ref()) {
-        for (i, a) in attacks.iter().enumerate() {
+    for kind in UNIT_ARRAYS {
+        let Some(DeValue::Array(units)) = table.get(kind).map(|a| a.get_ref()) else {
+            continue;
+        };
+        for (i, a) in units.iter().enumerate() {
             let name = a
                 .get_ref()
                 .get("name")
                 .and_then(|n| n.get_ref().as_str())
                 .map(str::to_string)
-                .unwrap_or_else(|| format!("attack{}", i + 1));
-            if name == unit {
-                found = Some(i);
+                .unwrap_or_else(|| format!("{kind}{}", i + 1));
+            if name == unit && found.is_none() {
+                found = Some((kind, i));
             }
             names.push(name);
         }
     }
-    let Some(i) = found else {
+    let Some((kind, i)) = found else {
         let mut cands: Vec<&str> = TOP_LEVEL_TABLES.to_vec();
         cands.extend(names.iter().map(String::as_str));
         let help = match did_you_mean(unit, cands.iter().copied()) {
@@ -280,14 +284,17 @@ fn attack_table<'t, 'a>(
             Some(help),
         ));
     };
-    let Some(DeValue::Array(attacks)) = table.get_mut("attack").map(|a| a.get_mut()) else {
+    let Some(DeValue::Array(units)) = table.get_mut(kind).map(|a| a.get_mut()) else {
         unreachable!("found above");
     };
-    let Some(DeValue::Table(t)) = attacks.get_mut(i).map(|a| a.get_mut()) else {
-        return Err(err("[[attack]] entries must be tables".into(), None));
+    let Some(DeValue::Table(t)) = units.get_mut(i).map(|a| a.get_mut()) else {
+        return Err(err(format!("[[{kind}]] entries must be tables"), None));
     };
     Ok(t)
 }
+
+/// The arrays of unit tables a `--set` key's first part may name.
+const UNIT_ARRAYS: [&str; 2] = ["attack", "link"];
 
 /// Most dot-separated parts in a `--set` key (`leader.profile.amplitude` has 3).
 const MAX_KEY_DEPTH: usize = 8;

@@ -31,6 +31,7 @@ pub(super) struct RawScenario {
     pub(super) limits: Option<S<RawLimits>>,
     pub(super) connections: Option<Vec<S<String>>>,
     pub(super) attack: Option<Vec<S<RawAttack>>>,
+    pub(super) link: Option<Vec<S<RawLink>>>,
     pub(super) broken: Option<S<RawBroken>>,
     pub(super) property: Option<Vec<S<RawProperty>>>,
 }
@@ -225,6 +226,16 @@ pub(super) struct RawAttack {
     pub(super) cap: Option<S<f64>>,
     /// A delay's or a replay's lag (s).
     pub(super) delay: Option<S<f64>>,
+}
+
+/// A link with a latency (`[[link]]`): part of the network, not an attack.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLink {
+    pub(super) name: Option<S<String>>,
+    pub(super) on: S<String>,
+    /// Seconds, a whole number of steps.
+    pub(super) latency: Option<S<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
