@@ -18,7 +18,7 @@
 //! fall back to ACC at a time or while their V2V data is stale; ramps (capped or not), jams (the receiver
 //! holds the last delivered value), delays and replays (of one step, of a few,
 //! of longer than the horizon; with start ranges, chained, several at once)
-//! among the attacks.
+//! among the attacks, and links with a latency after them.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
@@ -193,6 +193,14 @@ struct AttackDraw {
     jam: bool,
     /// A delay (false) or a replay (true) of this many steps instead of an offset.
     lag: Option<(bool, usize)>,
+    /// A `[[link]]` with this latency (steps) on the same connection, after the attacks.
+    link: Option<usize>,
+}
+
+/// Latencies of one step, a few, and longer than any drawn horizon.
+fn link_draw() -> impl Strategy<Value = Option<usize>> {
+    let steps = prop_oneof![3 => 1usize..6, 1 => 401usize..600];
+    prop_oneof![5 => Just(None), 1 => steps.prop_map(Some)]
 }
 
 /// Lags of one step, of a few, and longer than any drawn horizon (400 steps).
@@ -215,6 +223,7 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
             prop_oneof![3 => Just(None), 1 => proptest::option::of(0.1f64..2.0).prop_map(Some)],
             proptest::bool::weighted(0.25),
             lag_draw(),
+            link_draw(),
         ),
     )
         .prop_map(
@@ -227,12 +236,13 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
                 period_steps,
                 window,
                 value,
-                (ramp, jam, lag),
+                (ramp, jam, lag, link),
             )| {
                 AttackDraw {
                     ramp,
                     jam,
                     lag,
+                    link,
                     conn,
                     kind,
                     listing,
@@ -457,6 +467,17 @@ fn attacks_text(
             let end =
                 (s + a.start_range.unwrap_or(0) + (a.window * steps as f64) as usize).min(steps);
             t += &format!("end = {}\n", typed(end, h));
+        }
+    }
+    // Links after every attack, on the connections as written (a link sits
+    // after the attacks on its connection).
+    for a in draws {
+        if let Some(d) = a.link {
+            let (from, to, _) = &conns[a.conn % conns.len()];
+            t += &format!(
+                "[[link]]\non = \"{from} -> {to}\"\nlatency = {}\n",
+                typed(d, h)
+            );
         }
     }
     t
@@ -778,7 +799,7 @@ fn check_jam_duration(case: &Case) -> Result<(), TestCaseError> {
         return Ok(());
     };
     // Whatever the case drew for it, this attack becomes a jam.
-    m.attacks[j].shape = platoon_model::AttackShape::Jam;
+    m.set_shape(j, platoon_model::AttackShape::Jam);
     m.attacks[j].value = AttackValue::Const(Param::Point(0.0));
     let opts = ThresholdOptions::default().max(Some(20.0 * m.h));
     let r = match platoon_reach::duration::jam_duration(&m, &spec, j, &opts) {
