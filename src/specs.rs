@@ -35,6 +35,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../specs/arch/plan01-bnd50.toml"),
     ),
     (
+        "links/latency-car2",
+        include_str!("../specs/links/latency-car2.toml"),
+    ),
+    (
         "paper/acceleration-minus-periodic",
         include_str!("../specs/paper/acceleration-minus-periodic.toml"),
     ),

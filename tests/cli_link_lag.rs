@@ -1,6 +1,6 @@
-//! Delays and replays on a V2V link through the built binary: the bundled
-//! `attacks/` scenarios' verdicts, exit codes, collision times and certified
-//! lags, and what a delayed receiver gets, row by row of the CSV.
+//! Delays, replays and link latencies through the built binary: the bundled
+//! `attacks/` and `links/` scenarios' verdicts, exit codes, collision times
+//! and certified lags, and what a delayed receiver gets, row by row of the CSV.
 
 mod common;
 use common::*;
@@ -136,4 +136,55 @@ fn a_delay_off_the_grid_is_refused_with_the_key() {
     ]);
     assert_eq!(o.code, 2, "{}", o.stderr);
     assert!(o.stderr.contains("so it has no value"), "{}", o.stderr);
+}
+
+#[test]
+fn links_with_a_latency_verify_and_have_a_certified_latency() {
+    let o = platoon(&["verify", "links/latency-car2"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.starts_with("PROVED   no-collision"),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout
+            .contains("links: position car1.x -> cacc2.x_prec 0.5 s late; speed"),
+        "{}",
+        o.stdout
+    );
+    // All three 5 s late.
+    let o = platoon(&[
+        "verify",
+        "links/latency-car2",
+        "--set",
+        "position.latency=5",
+        "--set",
+        "speed.latency=5",
+        "--set",
+        "acceleration.latency=5",
+    ]);
+    assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout
+            .starts_with("REFUTED  no-collision: car3 hit car2 at t = 7 s"),
+        "{}",
+        o.stdout
+    );
+    let o = platoon(&[
+        "threshold",
+        "links/latency-car2",
+        "--attack",
+        "position",
+        "--max",
+        "20",
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout.starts_with(
+            "CERTIFIED threshold of position's latency (s): between 7.300000 and 7.400000"
+        ),
+        "{}",
+        o.stdout
+    );
 }
