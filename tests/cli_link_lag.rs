@@ -188,3 +188,29 @@ fn links_with_a_latency_verify_and_have_a_certified_latency() {
         o.stdout
     );
 }
+
+#[test]
+fn a_threshold_picks_the_one_attack_not_a_link() {
+    let o = platoon(&["threshold", "links/latency-car2", "--max", "1"]);
+    assert_eq!(o.code, 2, "{}", o.stdout);
+    assert!(
+        o.stderr.contains("the scenario has no [[attack]]"),
+        "{}",
+        o.stderr
+    );
+    assert!(o.stderr.contains("name a [[link]]"), "{}", o.stderr);
+    // With an attack besides the links, the attack is the default.
+    let text = include_str!("../specs/links/latency-car2.toml").to_string()
+        + "\n[[attack]]\non = \"leader.v -> cacc1.v_leader\"\nattack_time = 10\nvalue = 2\n";
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("s.toml");
+    std::fs::write(&f, text).unwrap();
+    let o = platoon(&["threshold", path_arg(&f), "--max", "30"]);
+    assert!(
+        o.stdout
+            .starts_with("CERTIFIED threshold of attack1: between 5.882378 and 5.882628"),
+        "{}{}",
+        o.stdout,
+        o.stderr
+    );
+}

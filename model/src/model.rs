@@ -652,6 +652,14 @@ impl Model {
         }
     }
 
+    /// The attack units that are attacks, not links' latencies: what a
+    /// command picks from when no attack is named.
+    pub fn attacks_proper(&self) -> Vec<usize> {
+        (0..self.attacks.len())
+            .filter(|&j| !self.attacks[j].shape.is_link())
+            .collect()
+    }
+
     pub fn attack_index(&self, name: &str) -> Option<usize> {
         self.attacks.iter().position(|a| a.name == name)
     }

@@ -287,15 +287,18 @@ fn attack_index(m: &Model, name: Option<&str>) -> Outcome<usize> {
                 Some(help),
             )
         }),
-        None if names.len() == 1 => Ok(0),
-        None if names.is_empty() => Err(Failure::input(
+        None if m.attacks_proper().len() == 1 => Ok(m.attacks_proper()[0]),
+        None if m.attacks_proper().is_empty() => Err(Failure::input(
             format!("{}: the scenario has no [[attack]]", m.source),
-            Some("add an [[attack]] table; a threshold is about an attack's value".to_string()),
+            Some(
+                "add an [[attack]] table, or name a [[link]] (the threshold of its latency)"
+                    .to_string(),
+            ),
         )),
         None => Err(Failure::input(
             format!(
                 "the scenario has {} attacks; say which with attack=",
-                names.len()
+                m.attacks_proper().len()
             ),
             Some(format!("the attacks are: {}", names.join(", "))),
         )),
