@@ -3,8 +3,8 @@
 //! property, with every shorter one PROVED and the next one REFUTED by a
 //! replayed counterexample.
 //!
-//! A jam of d steps is a window attack active for d steps; a delay or a
-//! replay of d steps is the attack with that lag (the step function is
+//! A jam of d steps is a window attack active for d steps; a delay, a
+//! replay or a latency of d steps is the unit with that lag (the step function is
 //! deterministic given the schedule, so each is an ordinary verification).
 //! Counts are finite and few (at most the horizon's steps), so each is
 //! verified in turn over the whole box (every other uncertain parameter,
@@ -63,7 +63,7 @@ pub fn lag_of(model: &Model, j: usize, d: usize) -> Option<Model> {
 enum Counted {
     /// A jam's duration (a window from the attack's start).
     JamDuration,
-    /// A delay's or a replay's lag.
+    /// A delay's, a replay's or a link's latency lag.
     Lag,
 }
 
@@ -75,7 +75,8 @@ impl Counted {
         }
     }
 
-    /// "attack1's jam duration (s)", "attack1's delay (s)", "attack1's replay lag (s)".
+    /// "attack1's jam duration (s)", "attack1's delay (s)", "attack1's replay
+    /// lag (s)", "link1's latency (s)".
     fn label(self, model: &Model, j: usize) -> String {
         let a = &model.attacks[j];
         match a.shape {
@@ -88,7 +89,8 @@ impl Counted {
 
     /// The largest count worth verifying (s): to the horizon from the
     /// earliest start (a longer jam or delay delivers nothing new within
-    /// it), and for a replay the horizon (a longer one replays the first value).
+    /// it); for a replay or a latency the horizon (a longer one delivers the
+    /// first value throughout).
     fn default_max(self, model: &Model, j: usize) -> f64 {
         let a = &model.attacks[j];
         match a.shape {
@@ -98,8 +100,9 @@ impl Counted {
     }
 }
 
-/// The certified threshold counted in steps of attack `j`: a jam's
-/// duration, a delay's or a replay's lag (seconds), up to `opts.max` seconds.
+/// The certified threshold counted in steps of attack unit `j`: a jam's
+/// duration, a delay's, a replay's or a link's lag (seconds), up to
+/// `opts.max` seconds.
 pub fn counted_threshold<S: Spec>(
     model: &Model,
     spec: &S,
@@ -113,7 +116,7 @@ pub fn counted_threshold<S: Spec>(
             enumerate(model, spec, j, opts, Counted::Lag)
         }
         _ => Err(ReachError::Internal(
-            "a threshold in steps is a jam's, a delay's or a replay's",
+            "a threshold in steps is a jam's, a delay's, a replay's or a latency's",
         )),
     }
 }
