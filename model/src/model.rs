@@ -247,6 +247,10 @@ pub struct AttackUnit {
     pub value: AttackValue,
     /// What the attack does to the link while active.
     pub shape: AttackShape,
+    /// Its history slots in the output vector (empty unless its shape has a
+    /// [`Lag`]): the link's input at the previous steps, newest first. Placed
+    /// by [`place_history`], never by hand.
+    pub history: std::ops::Range<usize>,
 }
 
 /// What an attack does to its link while active.
@@ -259,6 +263,18 @@ pub enum AttackShape {
     /// Jams the link (denial of service): nothing is delivered, the receiver
     /// holds the last value it got; the value is unused.
     Jam,
+    /// Delays the link: the messages sent while active arrive `lag` steps
+    /// late; until the first of them arrives the receiver holds the last value
+    /// it got. The value is unused.
+    Delay(Lag),
+    /// Replays the link: while active the receiver gets what the link carried
+    /// `lag` steps earlier (its first value before that). The value is unused.
+    Replay(Lag),
+    /// Not an attack: the link's own latency (a `[[link]]` table), active
+    /// from step 0 for good. Every message arrives `lag` steps late; before
+    /// the first one does, the receiver has the link's first value (what a
+    /// replay of `lag` steps delivers, and data as old as a delay's).
+    Latency(Lag),
 }
 
 impl AttackShape {
@@ -267,8 +283,64 @@ impl AttackShape {
             AttackShape::Offset => "offset",
             AttackShape::Ramp(_) => "ramp",
             AttackShape::Jam => "jam",
+            AttackShape::Delay(_) => "delay",
+            AttackShape::Replay(_) => "replay",
+            AttackShape::Latency(_) => "latency",
         }
     }
+
+    /// Whether the unit is a link's latency, part of the network, not an attack.
+    pub fn is_link(self) -> bool {
+        matches!(self, AttackShape::Latency(_))
+    }
+
+    /// The lag of a delay or a replay.
+    pub fn lag(self) -> Option<Lag> {
+        match self {
+            AttackShape::Delay(l) | AttackShape::Replay(l) | AttackShape::Latency(l) => Some(l),
+            _ => None,
+        }
+    }
+
+    /// Whether the attack delivers no value of its own (it only withholds or
+    /// reorders what the link carries), so it has no `value`.
+    pub fn valueless(self) -> bool {
+        matches!(
+            self,
+            AttackShape::Jam
+                | AttackShape::Delay(_)
+                | AttackShape::Replay(_)
+                | AttackShape::Latency(_)
+        )
+    }
+}
+
+/// How far back a delay or a replay reaches, in steps (at least 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Lag {
+    pub steps: usize,
+}
+
+impl Lag {
+    /// History slots the lag needs over `0..=steps`: one per step it reaches
+    /// back, but no more than the run has steps (a longer lag reaches before
+    /// the run's first step on every step, where the first value is kept).
+    pub fn slots(self, steps: usize) -> usize {
+        self.steps.min(steps.saturating_add(1))
+    }
+}
+
+/// Gives every attack with a lag its history slots, after the ports' outputs
+/// and in attack order, and the layout their total: the one place that
+/// places them (the loader and [`Model::set_shape`] call it).
+pub fn place_history(attacks: &mut [AttackUnit], layout: &mut Layout, steps: usize) {
+    let mut next = layout.outputs();
+    for a in attacks.iter_mut() {
+        let n = a.shape.lag().map_or(0, |l| l.slots(steps));
+        a.history = next..next + n;
+        next += n;
+    }
+    layout.history = next - layout.outputs();
 }
 
 /// A slow drift (an attack meant to slip past detectors): at active step k
@@ -319,7 +391,9 @@ pub struct PropertySource {
 /// Where each output port lives in the output vector: the leader's x, v, a;
 /// every car's x, v; with engines, the leader's u then every car's a, u; the
 /// controllers' outputs; the attacks' outputs; every detector's latched alarm
-/// and its memory of the previous message ([`crate::detector`]).
+/// and its memory of the previous message ([`crate::detector`]). Then, as
+/// state but no port, the delays' and replays' histories
+/// ([`AttackUnit::history`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Layout {
     pub followers: usize,
@@ -328,6 +402,9 @@ pub struct Layout {
     pub engine: bool,
     #[serde(default)]
     pub detectors: usize,
+    /// History slots after the ports' outputs (exact copies of earlier
+    /// inputs: no rounding of their own, no trace column).
+    pub history: usize,
 }
 
 impl Layout {
@@ -387,8 +464,15 @@ impl Layout {
     }
     /// Outputs per detector: its alarm and two memories.
     pub const DETECTOR_SLOTS: usize = 3;
-    pub fn len(self) -> usize {
+    /// The ports' outputs: what traces, tubes and properties see (the
+    /// detectors' alarms and memories included).
+    pub fn outputs(self) -> usize {
         self.alarm(self.detectors)
+    }
+    /// The whole state a run carries from step to step: the outputs, then
+    /// the history slots.
+    pub fn len(self) -> usize {
+        self.outputs() + self.history
     }
     /// The outputs whose rounding the affine domain re-expresses as shared
     /// symbols, contiguous: the followers' positions and speeds (the states
@@ -397,6 +481,8 @@ impl Layout {
     /// (stiff gains, such as flatbed's kp = 12) would otherwise carry their
     /// independent rounding into the next move, where the engine's recovery
     /// of accelerations amplifies it faster than re-expression catches up.
+    /// History slots are never among them: they are copies of values
+    /// already re-expressed where they were computed.
     pub fn car_states(self) -> std::ops::Range<usize> {
         if self.engine {
             0..self.alarm(0)
@@ -422,7 +508,7 @@ impl Layout {
             o if o < self.accdes(0) => OutPort::CarU((o - self.car_u(0)) / 2),
             o if o < self.attack(0) => OutPort::Accdes(o - self.accdes(0)),
             o if o < self.alarm(0) => OutPort::Attack(o - self.attack(0)),
-            o if o < self.len() => {
+            o if o < self.outputs() => {
                 let (d, n) = ((o - self.alarm(0)) / 3, (o - self.alarm(0)) % 3);
                 match n {
                     0 => OutPort::Alarm(d),
@@ -608,6 +694,14 @@ impl Model {
         }
     }
 
+    /// The attack units that are attacks, not links' latencies: what a
+    /// command picks from when no attack is named.
+    pub fn attacks_proper(&self) -> Vec<usize> {
+        (0..self.attacks.len())
+            .filter(|&j| !self.attacks[j].shape.is_link())
+            .collect()
+    }
+
     pub fn attack_index(&self, name: &str) -> Option<usize> {
         self.attacks.iter().position(|a| a.name == name)
     }
@@ -690,6 +784,13 @@ impl Model {
         ids
     }
 
+    /// Replaces attack `j`'s shape, re-placing the history slots (a new lag
+    /// changes how many there are).
+    pub fn set_shape(&mut self, j: usize, shape: AttackShape) {
+        self.attacks[j].shape = shape;
+        place_history(&mut self.attacks, &mut self.layout, self.steps);
+    }
+
     /// Replaces a parameter (a range or a point), keeping schedules consistent.
     pub fn set_param(&mut self, id: ParamId, p: Param) {
         match id {
@@ -734,7 +835,7 @@ impl Model {
     pub fn first_attack_time(&self) -> Option<f64> {
         self.attacks
             .iter()
-            .filter(|a| a.timing.kind != crate::attack::AttackKind::None)
+            .filter(|a| a.timing.kind != crate::attack::AttackKind::None && !a.shape.is_link())
             .map(|a| a.attack_time.lo())
             .reduce(f64::min)
     }
@@ -769,6 +870,33 @@ impl Model {
         }
     }
 
+    /// The links with a latency: ", links: link1 leader.v -> cacc1.v_leader
+    /// 0.2 s late (the first value until the first message arrives)", or nothing.
+    fn links_text(&self) -> String {
+        let each: Vec<String> = self
+            .attacks
+            .iter()
+            .filter_map(|a| match a.shape {
+                AttackShape::Latency(l) => Some(format!(
+                    "{} {} -> {} {} s late",
+                    a.name,
+                    self.output_name(a.from as usize),
+                    self.input_name(a.to),
+                    self.time(l.steps)
+                )),
+                _ => None,
+            })
+            .collect();
+        if each.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", links: {} (the first value until the first message arrives)",
+                each.join("; ")
+            )
+        }
+    }
+
     /// The controllers' laws, each named once, in car order.
     pub fn controller_kinds(&self) -> Vec<&'static str> {
         let mut kinds: Vec<&'static str> = Vec::new();
@@ -786,17 +914,26 @@ impl Model {
         let attacks: Vec<String> = self
             .attacks
             .iter()
+            .filter(|a| !a.shape.is_link())
             .map(|a| {
-                let ramp = match a.shape {
+                let shape = match a.shape {
                     AttackShape::Ramp(r) if r.cap.is_finite() => {
                         format!(" ramp (value = rate, cap {})", r.cap)
                     }
                     AttackShape::Ramp(_) => " ramp (value = rate)".to_string(),
                     AttackShape::Jam => " jam (holds the last delivered value)".to_string(),
-                    AttackShape::Offset => String::new(),
+                    AttackShape::Delay(l) => format!(
+                        " delay ({} s late, the last delivered value held until the first late one arrives)",
+                        self.time(l.steps)
+                    ),
+                    AttackShape::Replay(l) => format!(
+                        " replay (what the link carried {} s earlier, its first value before that)",
+                        self.time(l.steps)
+                    ),
+                    AttackShape::Offset | AttackShape::Latency(_) => String::new(),
                 };
                 format!(
-                    "{} {} {}{ramp}",
+                    "{} {} {}{shape}",
                     a.name,
                     a.timing.kind.name(),
                     a.timing.semantics.name()
@@ -822,7 +959,7 @@ impl Model {
                 String::new()
             } else {
                 format!(", attacks: {}", attacks.join("; "))
-            }
+            } + &self.links_text()
         ) + &self.detectors_text()
     }
 
@@ -896,6 +1033,7 @@ mod layout_tests {
             attacks: 2,
             engine: false,
             detectors: 2,
+            history: 0,
         };
         let mut seen = vec![];
         for i in 0..3 {
@@ -935,6 +1073,7 @@ mod layout_tests {
             attacks: 2,
             engine: true,
             detectors: 0,
+            history: 0,
         };
         let mut seen = vec![0, 1, 2, l.leader_u()];
         assert_eq!(l.port(l.leader_u()), Some(OutPort::LeaderU));

@@ -417,9 +417,10 @@ const GAINS: [&str; 12] = [
     "C1", "c1", "xi", "wn", "a1", "a2", "a3", "a4", "a5", "d", "len", "K1",
 ];
 const LIMITS: [&str; 3] = ["accel_min", "accel_max", "accel"];
-const ATTACK: [&str; 12] = [
+const ATTACK: [&str; 13] = [
     "shape",
     "cap",
+    "delay",
     "name",
     "on",
     "kind",
@@ -431,6 +432,7 @@ const ATTACK: [&str; 12] = [
     "value",
     "vaule",
 ];
+const LINK: [&str; 4] = ["name", "on", "latency", "delay"];
 const BROKEN: [&str; 3] = ["window", "tolerance", "windows"];
 const PROPERTY: [&str; 3] = ["name", "formula", "formulas"];
 const ALL_KEYS: [&str; 23] = [
@@ -495,7 +497,7 @@ fn value_for(key: &str) -> BoxedStrategy<String> {
             "none",
         ]),
         "semantics" => q(&["paper-listing", "authors-fmu"]),
-        "shape" => q(&["offset", "ramp", "jam", "drift"]),
+        "shape" => q(&["offset", "ramp", "jam", "delay", "replay", "drift"]),
         "topology" => q(&[
             "leader-predecessor",
             "predecessor",
@@ -577,6 +579,7 @@ fn section() -> BoxedStrategy<String> {
         1 => with("[gains]", &GAINS),
         1 => with("[limits]", &LIMITS),
         3 => with("[[attack]]", &ATTACK),
+        1 => with("[[link]]", &LINK),
         2 => with("[engine]", &ENGINE),
         2 => with("[controller]", &CONTROLLER),
         1 => with("[broken]", &BROKEN),

@@ -341,7 +341,10 @@ fn an_attack_must_sit_on_an_existing_connection() {
     );
     let e = err(BASE, &[("attack2.value", "1")]);
     set(&e, "attack2.value");
-    says(&e, &["no attack or table is named `attack2`"]);
+    says(
+        &e,
+        &["no attack, link, detector or table is named `attack2`"],
+    );
     helps(&e, "did you mean `attack1`?");
 }
 

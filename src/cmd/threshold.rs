@@ -155,15 +155,18 @@ fn attack_index(m: &Model, name: Option<&str>) -> Result<usize, CliError> {
                 Some(help),
             )
         }),
-        None if names.len() == 1 => Ok(0),
-        None if names.is_empty() => Err(CliError::input(
+        None if m.attacks_proper().len() == 1 => Ok(m.attacks_proper()[0]),
+        None if m.attacks_proper().is_empty() => Err(CliError::input(
             format!("{}: the scenario has no [[attack]]", m.source),
-            Some("add an [[attack]] table; a threshold is about an attack's value".to_string()),
+            Some(
+                "add an [[attack]] table, or name a [[link]] (the threshold of its latency)"
+                    .to_string(),
+            ),
         )),
         None => Err(CliError::input(
             format!(
                 "the scenario has {} attacks; say which with --attack",
-                names.len()
+                m.attacks_proper().len()
             ),
             Some(format!("the attacks are: {}", names.join(", "))),
         )),
@@ -196,8 +199,9 @@ fn compute(
     } else {
         m
     };
-    let r = if m.attacks[j].shape == platoon_model::AttackShape::Jam {
-        platoon_reach::duration::jam_duration(m, &property, j, opts)
+    // A jam, a delay or a replay has no value: its threshold counts steps.
+    let r = if m.attacks[j].shape.valueless() {
+        platoon_reach::duration::counted_threshold(m, &property, j, opts)
     } else {
         threshold(m, &property, j, opts)
     }
@@ -300,12 +304,18 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
             SearchDirection::Up => format!("[0, {safe}]"),
             SearchDirection::Down => format!("[-{safe}, 0]"),
         };
+        // An enumerated threshold is "NAME's jam duration (s)", "NAME's delay (s)"...
+        // (attack names have no apostrophe).
+        let counted = r
+            .attack
+            .split_once("'s ")
+            .map_or(r.attack.as_str(), |(_, w)| w);
         let what = if r.each_step {
-            "every sequence of per-step values"
+            "every sequence of per-step values".to_string()
         } else if r.method == platoon_reach::threshold::SearchMethod::Enumeration {
-            "every jam duration (s)"
+            format!("every {counted}")
         } else {
-            "every value"
+            "every value".to_string()
         };
         s += &format!(
             "  PROVED:  {what} in {range} keeps `{}` for the whole horizon\n",

@@ -4,12 +4,14 @@
 
 use super::ctx::{check_param, on_grid, Ctx, Num};
 use super::grid::Grid;
-use super::raw::{RawAttack, RawValue, Shape};
+use super::raw::{RawAttack, RawLink, RawValue, Shape};
 use super::wiring::{Names, Wires};
 use super::{MAX_ATTACKS, MAX_ATTACK_STEPS, S};
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
 use crate::error::ScenarioError;
-use crate::model::{AttackShape, AttackUnit, AttackValue, InPort, Layout, Param, Ramp};
+use crate::model::{
+    place_history, AttackShape, AttackUnit, AttackValue, InPort, Lag, Layout, Param, Ramp,
+};
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -22,57 +24,128 @@ pub(super) struct Attacks {
 pub(super) fn compile_attacks(
     c: &Ctx,
     raw_attacks: &[S<RawAttack>],
+    raw_links: &[S<RawLink>],
     grid: &Grid,
     n_cars: usize,
     wires: &mut Wires,
 ) -> Result<Attacks, ScenarioError> {
     let steps = grid.steps;
-    if raw_attacks.len() > MAX_ATTACKS {
-        return Err(c.err(
-            raw_attacks[MAX_ATTACKS].span(),
-            &format!("attack[{}]", MAX_ATTACKS + 1),
-            format!(
-                "{} attacks is more than this tool holds (at most {MAX_ATTACKS})",
-                raw_attacks.len()
-            ),
-            Some(format!("this is [[attack]] table {}", MAX_ATTACKS + 1)),
-        ));
-    }
-    // Each attack's schedule holds a bit per step and is built here: bound the total.
-    if let Some(extra) = raw_attacks.get(MAX_ATTACK_STEPS / steps) {
-        return Err(c.err(
-            extra.span(),
-            &format!("attack[{}]", MAX_ATTACK_STEPS / steps + 1),
-            format!(
-                "{} attacks over {steps} steps is more than this tool holds (steps x attacks at most {MAX_ATTACK_STEPS}, so at most {} at this h and T)",
-                raw_attacks.len(),
-                MAX_ATTACK_STEPS / steps
-            ),
-            Some("increase h, shorten T, or use fewer attacks".into()),
-        ));
-    }
+    check_unit_count(c, raw_attacks, raw_links, steps)?;
     let m_att = raw_attacks.len();
-    let layout = Layout {
+    let mut layout = Layout {
         followers: n_cars,
-        attacks: m_att,
+        attacks: m_att + raw_links.len(),
         engine: wires.engine,
         detectors: 0,
+        history: 0,
     };
     let mut names = Names {
         n: n_cars,
         attacks: Vec::new(),
         engine: wires.engine,
     };
-    let mut attacks = Vec::with_capacity(m_att);
+    let mut attacks = Vec::with_capacity(layout.attacks);
     for (j, ra) in raw_attacks.iter().enumerate() {
         let unit = compile_attack(c, j, ra, &names, grid, layout, wires)?;
         names.attacks.push(unit.name.clone());
         attacks.push(unit);
     }
+    // Links after the attacks: next to their receivers (the network
+    // delivers late what the attacker sent).
+    for (l, rl) in raw_links.iter().enumerate() {
+        let unit = super::links::compile_link(c, l, m_att + l, rl, &names, grid, layout, wires)?;
+        names.attacks.push(unit.name.clone());
+        attacks.push(unit);
+    }
+    place_history(&mut attacks, &mut layout, steps);
+    check_history(c, raw_attacks, raw_links, &attacks, layout)?;
     Ok(Attacks {
         units: attacks,
         layout,
     })
+}
+
+/// Refuses more attack units (attacks and links) than the tool holds, or
+/// than their schedules (a bit per step each) may take, blaming the first
+/// table over.
+fn check_unit_count(
+    c: &Ctx,
+    raw_attacks: &[S<RawAttack>],
+    raw_links: &[S<RawLink>],
+    steps: usize,
+) -> Result<(), ScenarioError> {
+    let total = raw_attacks.len() + raw_links.len();
+    let blame = |i: usize| match raw_attacks.get(i) {
+        Some(a) => (a.span(), format!("attack[{}]", i + 1)),
+        None => {
+            let l = i - raw_attacks.len();
+            (raw_links[l].span(), format!("link[{}]", l + 1))
+        }
+    };
+    if total > MAX_ATTACKS {
+        let (span, field) = blame(MAX_ATTACKS);
+        return Err(c.err(
+            span,
+            &field,
+            format!("{total} attacks is more than this tool holds (at most {MAX_ATTACKS})"),
+            Some(format!(
+                "this is [[attack]] or [[link]] table {}",
+                MAX_ATTACKS + 1
+            )),
+        ));
+    }
+    // Each unit's schedule holds a bit per step and is built here: bound the total.
+    let most = MAX_ATTACK_STEPS / steps;
+    if total > most {
+        let (span, field) = blame(most);
+        return Err(c.err(
+            span,
+            &field,
+            format!(
+                "{total} attacks over {steps} steps is more than this tool holds (steps x attacks at most {MAX_ATTACK_STEPS}, so at most {most} at this h and T)"
+            ),
+            Some("increase h, shorten T, or use fewer attacks".into()),
+        ));
+    }
+    Ok(())
+}
+
+/// Most history slots (delays and replays together) a scenario may carry:
+/// every step copies them all, in every domain.
+pub const MAX_HISTORY: usize = 100_000;
+
+/// Refuses more history slots than [`MAX_HISTORY`], blaming the delay that
+/// goes over.
+fn check_history(
+    c: &Ctx,
+    raw: &[S<RawAttack>],
+    links: &[S<RawLink>],
+    attacks: &[AttackUnit],
+    layout: Layout,
+) -> Result<(), ScenarioError> {
+    let held = |a: &AttackUnit| a.history.end - layout.outputs();
+    let Some(j) = attacks.iter().position(|a| held(a) > MAX_HISTORY) else {
+        return Ok(());
+    };
+    let a = &attacks[j];
+    let at = |table: Range<usize>, v: Option<&S<f64>>| v.map_or(table, |d| d.span());
+    let (span, key) = match raw.get(j) {
+        Some(r) => (at(r.span(), r.get_ref().delay.as_ref()), "delay"),
+        None => {
+            let l = &links[j - raw.len()];
+            (at(l.span(), l.get_ref().latency.as_ref()), "latency")
+        }
+    };
+    Err(c.err(
+        span,
+        &format!("{}.{key}", a.name),
+        format!(
+            "the delays, replays and latencies up to {} keep {} past values, more than this tool holds (at most {MAX_HISTORY})",
+            a.name,
+            held(a)
+        ),
+        Some("use shorter delays, fewer of them, or a larger h".into()),
+    ))
 }
 
 /// One `[[attack]]` table: what it is called, where it is, and its kind.
@@ -114,7 +187,7 @@ fn compile_attack(
     let period = attack_period(c, &t, grid)?;
     let end = attack_end(c, &t, grid, at)?;
     let value = attack_value(c, &t)?;
-    let shape = attack_shape(c, &t, &value)?;
+    let shape = attack_shape(c, &t, &value, grid)?;
     let (from, to) = reroute(c, &t, j, names, layout, wires)?;
     let timing = Timing {
         kind,
@@ -135,12 +208,19 @@ fn compile_attack(
         schedule,
         value,
         shape,
+        history: 0..0,
     })
 }
 
 /// `shape`: an offset (the default), a ramp (with its `cap`: the value is a
-/// rate of drift), or a jam (no value).
-fn attack_shape(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, ScenarioError> {
+/// rate of drift), a jam (no value), or a delay or a replay (no value, their
+/// `delay`).
+fn attack_shape(
+    c: &Ctx,
+    t: &Table,
+    value: &AttackValue,
+    grid: &Grid,
+) -> Result<AttackShape, ScenarioError> {
     let ra = t.raw;
     let field = |f: &str| format!("{}.{f}", t.name);
     let shape = c.choice(&ra.shape, &field("shape"), Shape::Offset)?;
@@ -157,25 +237,65 @@ fn attack_shape(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, 
             ));
         }
     }
-    match shape {
-        Shape::Offset => return Ok(AttackShape::Offset),
-        Shape::Jam => {
-            let none = matches!(value, AttackValue::Const(Param::Point(x)) if *x == 0.0);
-            if let Some(v) = ra.value.as_ref().filter(|_| !none) {
-                return Err(c.err(
-                    v.span(),
-                    &field("value"),
-                    "a jam delivers nothing, so it has no value",
-                    Some(
-                        "drop value (while active the receiver holds the last value it got)"
-                            .to_string(),
-                    ),
-                ));
-            }
-            return Ok(AttackShape::Jam);
+    if !matches!(shape, Shape::Delay | Shape::Replay) {
+        if let Some(d) = &ra.delay {
+            return Err(c.err(
+                d.span(),
+                &field("delay"),
+                "`delay` is how late a delay's messages arrive, or how far back a replay reaches",
+                Some("add shape = \"delay\" or shape = \"replay\", or drop delay".to_string()),
+            ));
         }
-        Shape::Ramp => {}
     }
+    let shape = match shape {
+        Shape::Offset => return Ok(AttackShape::Offset),
+        Shape::Ramp => return ramp(c, t, value),
+        Shape::Jam => AttackShape::Jam,
+        Shape::Delay => AttackShape::Delay(lag(c, t, grid)?),
+        Shape::Replay => AttackShape::Replay(lag(c, t, grid)?),
+    };
+    no_value(c, t, value, shape)?;
+    Ok(shape)
+}
+
+/// Refuses a value on a shape that delivers none of its own (a jam, a
+/// delay, a replay: they only withhold or reorder what the link carries).
+fn no_value(
+    c: &Ctx,
+    t: &Table,
+    value: &AttackValue,
+    shape: AttackShape,
+) -> Result<(), ScenarioError> {
+    let none = matches!(value, AttackValue::Const(Param::Point(x)) if *x == 0.0);
+    let Some(v) = t.raw.value.as_ref().filter(|_| !none) else {
+        return Ok(());
+    };
+    let (what, hint) = match shape {
+        AttackShape::Jam => (
+            "a jam delivers nothing, so it has no value",
+            "drop value (while active the receiver holds the last value it got)",
+        ),
+        AttackShape::Delay(_) => (
+            "a delay delivers the link's own messages late, so it has no value",
+            "drop value, or put an offset attack on this attack's output",
+        ),
+        _ => (
+            "a replay delivers the link's own earlier messages, so it has no value",
+            "drop value, or put an offset attack on this attack's output",
+        ),
+    };
+    Err(c.err(
+        v.span(),
+        &format!("{}.value", t.name),
+        what,
+        Some(hint.to_string()),
+    ))
+}
+
+/// A ramp's value (one rate) and its `cap`.
+fn ramp(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, ScenarioError> {
+    let ra = t.raw;
+    let field = |f: &str| format!("{}.{f}", t.name);
     if let (AttackValue::EachStep(..), Some(v)) = (value, &ra.value) {
         return Err(c.err(
             v.span(),
@@ -191,6 +311,73 @@ fn attack_shape(c: &Ctx, t: &Table, value: &AttackValue) -> Result<AttackShape, 
     Ok(AttackShape::Ramp(Ramp { cap }))
 }
 
+/// A delay's or a replay's `delay`: at least one step, a whole number of
+/// steps (longer than the horizon is allowed: a delay's late messages then
+/// never arrive, a replay keeps the link's first value).
+fn lag(c: &Ctx, t: &Table, grid: &Grid) -> Result<Lag, ScenarioError> {
+    let field = LagField {
+        unit: &t.name,
+        key: "delay",
+        needs: "a delay or a replay needs `delay`",
+        table: &t.span,
+    };
+    parse_lag(c, t.raw.delay.as_ref(), &field, grid)
+}
+
+/// Where a lag is written: its unit, key, what is missing without it, and
+/// the table blamed then.
+pub(super) struct LagField<'a> {
+    pub(super) unit: &'a str,
+    pub(super) key: &'a str,
+    pub(super) needs: &'a str,
+    pub(super) table: &'a Range<usize>,
+}
+
+/// A lag in seconds: at least one step, a whole number of steps (longer
+/// than the horizon is allowed).
+pub(super) fn parse_lag(
+    c: &Ctx,
+    d: Option<&S<f64>>,
+    f: &LagField,
+    grid: &Grid,
+) -> Result<Lag, ScenarioError> {
+    let (key, h) = (f.key, grid.h);
+    let field = format!("{}.{key}", f.unit);
+    let Some(d) = d else {
+        return Err(c.err(
+            f.table.clone(),
+            f.unit,
+            f.needs,
+            Some(format!(
+                "give it in seconds, a multiple of h, e.g. {key} = {}",
+                Num(10.0 * h)
+            )),
+        ));
+    };
+    let x = c.finite(d, &field)?;
+    let short = |what: String| {
+        let hint = format!("use at least one step, {key} = {}", Num(h));
+        c.err(d.span(), &field, what, Some(hint))
+    };
+    if x <= 0.0 {
+        return Err(short(format!(
+            "a {key} of {} s reaches no earlier message",
+            Num(x)
+        )));
+    }
+    if x < h * (1.0 - 1e-9) {
+        return Err(short(format!(
+            "a {key} of {} s is shorter than one step h = {} s",
+            Num(x),
+            Num(h)
+        )));
+    }
+    let steps = on_grid(c, x, h, d.span(), &field)?;
+    Ok(Lag {
+        steps: usize::try_from(steps).unwrap_or(usize::MAX).max(1),
+    })
+}
+
 /// The attack's `name`, checked, or the first free `attackN` from its position.
 fn attack_name(
     c: &Ctx,
@@ -198,10 +385,22 @@ fn attack_name(
     name: &Option<S<String>>,
     names: &Names,
 ) -> Result<String, ScenarioError> {
+    unit_name(c, "attack", j, name, names)
+}
+
+/// A `[[kind]]` table's `name`, checked, or the first free `kindN` from its
+/// position `j` among those tables.
+pub(super) fn unit_name(
+    c: &Ctx,
+    kind: &str,
+    j: usize,
+    name: &Option<S<String>>,
+    names: &Names,
+) -> Result<String, ScenarioError> {
     Ok(match name {
         Some(n) => {
             let s = n.get_ref().clone();
-            let field = format!("attack[{}].name", j + 1);
+            let field = format!("{kind}[{}].name", j + 1);
             if s.is_empty()
                 || !s
                     .chars()
@@ -230,10 +429,10 @@ fn attack_name(
         }
         None => {
             let mut k = j + 1;
-            let mut s = format!("attack{k}");
+            let mut s = format!("{kind}{k}");
             while names.attacks.contains(&s) {
                 k += 1;
-                s = format!("attack{k}");
+                s = format!("{kind}{k}");
             }
             s
         }
@@ -392,9 +591,12 @@ fn attack_value(c: &Ctx, t: &Table) -> Result<AttackValue, ScenarioError> {
                 AttackValue::EachStep(*lo, *hi)
             }
         },
-        // A jam has no value (its shape is checked by `attack_shape`).
+        // A jam, a delay or a replay has no value (checked by `attack_shape`).
         None if kind == AttackKind::None
-            || ra.shape.as_ref().is_some_and(|s| s.get_ref() == "jam") =>
+            || ra
+                .shape
+                .as_ref()
+                .is_some_and(|s| matches!(s.get_ref().as_str(), "jam" | "delay" | "replay")) =>
         {
             AttackValue::Const(Param::Point(0.0))
         }
@@ -423,8 +625,36 @@ fn reroute(
     layout: Layout,
     wires: &mut Wires,
 ) -> Result<(u32, InPort), ScenarioError> {
-    let (ra, name) = (t.raw, &t.name);
-    let field = |f: &str| format!("{name}.{f}");
+    let unit = Unit {
+        on: &t.raw.on,
+        name: &t.name,
+        j,
+        after_attacks: false,
+    };
+    reroute_unit(c, &unit, names, layout, wires).map(|(from, to, _)| (from, to))
+}
+
+/// A unit being put on a connection: its `on`, name, index among the
+/// attack units, and whether it goes after the attacks already on it.
+pub(super) struct Unit<'a> {
+    pub(super) on: &'a S<String>,
+    pub(super) name: &'a str,
+    pub(super) j: usize,
+    /// A link sits next to its receiver: `on` may be fed through attacks.
+    pub(super) after_attacks: bool,
+}
+
+/// Puts unit `u` on its connection `A.p -> B.q`: A.p's value (or, after
+/// attacks, the last attack's output on it) -> unit.input, unit.output ->
+/// B.q. Returns A.p, B.q and what feeds the unit.
+pub(super) fn reroute_unit(
+    c: &Ctx,
+    u: &Unit,
+    names: &Names,
+    layout: Layout,
+    wires: &mut Wires,
+) -> Result<(u32, InPort, u32), ScenarioError> {
+    let field = format!("{}.on", u.name);
     let Wires {
         car_accel,
         cacc_in,
@@ -432,23 +662,36 @@ fn reroute(
         ..
     } = wires;
     let (from, to) = names
-        .connection(ra.on.get_ref())
-        .map_err(|(m, hl)| c.err(ra.on.span(), &field("on"), m, hl))?;
+        .connection(u.on.get_ref())
+        .map_err(|(m, hl)| c.err(u.on.span(), &field, m, hl))?;
     let current = match to {
         InPort::CarAccel(i) => car_accel[i],
         InPort::Cacc(i, s) => cacc_in[i][s],
         InPort::Attack(k) => Some(att_input[k]),
     };
-    if current != Some(from) {
+    let through = |mut o: u32| {
+        // Back along the attacks on the connection to its source.
+        while o != from && u.after_attacks {
+            let Some(k) = (o as usize)
+                .checked_sub(layout.attack(0))
+                .filter(|&k| k < u.j)
+            else {
+                break;
+            };
+            o = att_input[k];
+        }
+        o == from
+    };
+    let Some(input) = current.filter(|&o| through(o)) else {
         let fed = current.map_or("nothing".to_string(), |s| {
             names.output_name(s as usize, layout)
         });
         return Err(c.err(
-            ra.on.span(),
-            &field("on"),
+            u.on.span(),
+            &field,
             format!(
                 "there is no connection {}: {} is fed by {fed}",
-                ra.on.get_ref().trim(),
+                u.on.get_ref().trim(),
                 names.input_name(to)
             ),
             Some(format!(
@@ -456,14 +699,14 @@ fn reroute(
                 names.input_name(to)
             )),
         ));
-    }
-    let out = layout.attack(j) as u32;
-    // Reroute: A.p -> attack.input, attack.output -> B.q (every other consumer of A.p is untouched).
+    };
+    let out = layout.attack(u.j) as u32;
+    // Reroute: A.p -> unit.input, unit.output -> B.q (every other consumer of A.p is untouched).
     match to {
         InPort::CarAccel(i) => car_accel[i] = Some(out),
         InPort::Cacc(i, s) => cacc_in[i][s] = Some(out),
         InPort::Attack(k) => att_input[k] = out,
     }
-    att_input.push(from);
-    Ok((from, to))
+    att_input.push(input);
+    Ok((from, to, input))
 }

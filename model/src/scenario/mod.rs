@@ -19,6 +19,7 @@ pub(crate) mod diagnostics;
 mod followers;
 mod grid;
 mod leader;
+mod links;
 mod overrides;
 pub(crate) mod properties;
 mod raw;
@@ -133,10 +134,18 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     vehicles::check_point_mass_options(&c, &raw, engine)?;
     let mut wires = wiring::compile_wiring(&c, &raw, fleet.cars.len(), engine)?;
     let raw_attacks = raw.attack.as_deref().unwrap_or(&[]);
+    let raw_links = raw.link.as_deref().unwrap_or(&[]);
     let attacks::Attacks {
         units: mut attacks,
         mut layout,
-    } = attacks::compile_attacks(&c, raw_attacks, &grid, fleet.cars.len(), &mut wires)?;
+    } = attacks::compile_attacks(
+        &c,
+        raw_attacks,
+        raw_links,
+        &grid,
+        fleet.cars.len(),
+        &mut wires,
+    )?;
     let (caccs, car_accel) = wiring::assemble(wires, laws, &mut attacks);
     let taken = |s: &str| {
         matches!(s, "leader" | "gap" | "spacing" | "headway" | "alarm")
@@ -149,6 +158,8 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     let detectors =
         detectors::compile_detectors(&c, raw.detector.as_deref().unwrap_or(&[]), &caccs, taken)?;
     layout.detectors = detectors.len();
+    // The detectors' outputs come before the history slots: place them again.
+    place_history(&mut attacks, &mut layout, grid.steps);
     let order = wiring::master_order(&c, &raw, grid.master, &caccs, &attacks, layout)?;
     let broken = properties::compile_broken(&c, &raw.broken, grid.horizon)?;
     let properties = properties::compile_properties(&c, &raw.property)?;

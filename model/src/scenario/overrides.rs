@@ -240,8 +240,8 @@ fn car_table<'t, 'a>(
     Ok(t)
 }
 
-/// The `[[attack]]` or `[[detector]]` table named `unit` (its `name`, or
-/// `attackN` / `detectorN` by position).
+/// The `[[attack]]`, `[[link]]` or `[[detector]]` table named `unit` (its
+/// `name`, or `attackN`, `linkN`, `detectorN` by position).
 fn attack_table<'t, 'a>(
     map: &SourceMap,
     table: &'t mut DeTable<'a>,
@@ -251,46 +251,50 @@ fn attack_table<'t, 'a>(
     let err = |msg: String, help: Option<String>| map.error(Some(span.clone()), None, msg, help);
     let mut found = None;
     let mut names = Vec::new();
-    for array in ["attack", "detector"] {
-        if let Some(DeValue::Array(entries)) = table.get(array).map(|a| a.get_ref()) {
-            for (i, a) in entries.iter().enumerate() {
-                let name = a
-                    .get_ref()
-                    .get("name")
-                    .and_then(|n| n.get_ref().as_str())
-                    .map(str::to_string)
-                    .unwrap_or_else(|| format!("{array}{}", i + 1));
-                if name == unit && found.is_none() {
-                    found = Some((array, i));
-                }
-                names.push(name);
+    for kind in UNIT_ARRAYS {
+        let Some(DeValue::Array(units)) = table.get(kind).map(|a| a.get_ref()) else {
+            continue;
+        };
+        for (i, a) in units.iter().enumerate() {
+            let name = a
+                .get_ref()
+                .get("name")
+                .and_then(|n| n.get_ref().as_str())
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("{kind}{}", i + 1));
+            if name == unit && found.is_none() {
+                found = Some((kind, i));
             }
+            names.push(name);
         }
     }
-    let Some((array, i)) = found else {
+    let Some((kind, i)) = found else {
         let mut cands: Vec<&str> = TOP_LEVEL_TABLES.to_vec();
         cands.extend(names.iter().map(String::as_str));
         let help = match did_you_mean(unit, cands.iter().copied()) {
             Some(c) => format!("did you mean `{c}`?"),
             None if names.is_empty() => {
-                "the scenario has no [[attack]] or [[detector]]; tables are: ".to_string()
+                "the scenario has no [[attack]], [[link]] or [[detector]]; tables are: ".to_string()
                     + &TOP_LEVEL_TABLES.join(", ")
             }
-            None => format!("the attacks and detectors are: {}", names.join(", ")),
+            None => format!("the attacks, links and detectors are: {}", names.join(", ")),
         };
         return Err(err(
-            format!("no attack, detector or table is named `{unit}`"),
+            format!("no attack, link, detector or table is named `{unit}`"),
             Some(help),
         ));
     };
-    let Some(DeValue::Array(entries)) = table.get_mut(array).map(|a| a.get_mut()) else {
+    let Some(DeValue::Array(units)) = table.get_mut(kind).map(|a| a.get_mut()) else {
         unreachable!("found above");
     };
-    let Some(DeValue::Table(t)) = entries.get_mut(i).map(|a| a.get_mut()) else {
-        return Err(err(format!("[[{array}]] entries must be tables"), None));
+    let Some(DeValue::Table(t)) = units.get_mut(i).map(|a| a.get_mut()) else {
+        return Err(err(format!("[[{kind}]] entries must be tables"), None));
     };
     Ok(t)
 }
+
+/// The arrays of unit tables a `--set` key's first part may name.
+const UNIT_ARRAYS: [&str; 3] = ["attack", "link", "detector"];
 
 /// Most dot-separated parts in a `--set` key (`leader.profile.amplitude` has 3).
 const MAX_KEY_DEPTH: usize = 8;

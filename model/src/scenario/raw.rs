@@ -32,6 +32,7 @@ pub(super) struct RawScenario {
     pub(super) connections: Option<Vec<S<String>>>,
     pub(super) attack: Option<Vec<S<RawAttack>>>,
     pub(super) detector: Option<Vec<S<RawDetector>>>,
+    pub(super) link: Option<Vec<S<RawLink>>>,
     pub(super) broken: Option<S<RawBroken>>,
     pub(super) property: Option<Vec<S<RawProperty>>>,
 }
@@ -224,6 +225,18 @@ pub(super) struct RawAttack {
     pub(super) shape: Option<S<String>>,
     /// A ramp's largest |offset|.
     pub(super) cap: Option<S<f64>>,
+    /// A delay's or a replay's lag (s).
+    pub(super) delay: Option<S<f64>>,
+}
+
+/// A link with a latency (`[[link]]`): part of the network, not an attack.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLink {
+    pub(super) name: Option<S<String>>,
+    pub(super) on: S<String>,
+    /// Seconds, a whole number of steps.
+    pub(super) latency: Option<S<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
@@ -232,6 +245,8 @@ pub(super) enum Shape {
     Offset,
     Ramp,
     Jam,
+    Delay,
+    Replay,
 }
 
 /// A `[[detector]]` table: what it watches (`on`), its check and response.

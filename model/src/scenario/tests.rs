@@ -101,7 +101,8 @@ fn overrides_apply_and_are_located() {
     assert_eq!(e.origin, Origin::Set { key: "h".into() });
     let e = err(PAPER, &[("attack2.value", "1")]);
     assert!(
-        e.message.contains("no attack or table is named `attack2`"),
+        e.message
+            .contains("no attack, link, detector or table is named `attack2`"),
         "{e}"
     );
     let e = err(PAPER, &[("car9.x0", "1")]);

@@ -71,6 +71,7 @@ fn authors_wiring(wires: &mut Wires, topology: Topology) {
         attacks: 0,
         engine: *engine,
         detectors: 0,
+        history: 0,
     };
     // Outputs of vehicle `v` (0 = leader): position, speed, acceleration as sent.
     let vehicle = |v: usize| -> [usize; 3] {
@@ -285,6 +286,7 @@ impl Names {
             attacks: self.attacks.len(),
             engine: self.engine,
             detectors: 0,
+            history: 0,
         };
         let bad_port = |ports: &[&str], inputs: &[&str]| -> (String, Option<String>) {
             if inputs.contains(&port) {
