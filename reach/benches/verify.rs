@@ -168,3 +168,32 @@ fn ploeg_u_pred_threshold(bencher: divan::Bencher) {
         )
     });
 }
+
+/// Stealthy attacks (issue 12): an each-step attacker in [0, 40] m on car1's
+/// position seen by cacc2 from 10 s, over 100 s, below a 3 m radar
+/// cross-check: PROVED that none collides (target < 1 s); and the fallback
+/// design (offsets in [4, 100] m caught, ACC on the radar): PROVED.
+#[divan::bench(args = ["each-step-radar", "position-radar-fallback"], sample_count = 10)]
+fn verify_detectors(bencher: Bencher, name: &str) {
+    let text = match name {
+        "each-step-radar" => include_str!("../../specs/detectors/each-step-radar.toml"),
+        _ => include_str!("../../specs/detectors/position-radar-fallback.toml"),
+    };
+    let mut m = platoon_model::load(name, text, &[]).expect("loads");
+    let p = resolve("no-collision", &m).expect("built-in");
+    let p = match name {
+        "each-step-radar" => {
+            m.assume_stealthy = true;
+            platoon_model::property::stealthy(&p, &m, &[])
+                .expect("has detectors")
+                .expect("compiles")
+        }
+        _ => p,
+    };
+    let opts = VerifyOptions::default();
+    bencher.bench_local(|| {
+        let r = verify(black_box(&m), &p, &opts).expect("verifies");
+        assert_eq!(r.outcome, platoon_reach::verify::Outcome::Proved);
+        black_box(r)
+    });
+}
