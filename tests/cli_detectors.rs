@@ -187,3 +187,40 @@ fn bad_detector_tables_are_located_with_a_hint() {
         o.stderr
     );
 }
+
+#[test]
+fn the_radar_checks_tolerance_is_certified_safe_up_to_4_4_m_for_stealthy_attackers() {
+    let (code, j) = run_json(&[
+        "threshold",
+        "detectors/each-step-radar",
+        "--stealthy",
+        "--tolerance",
+        "radar",
+        "--max",
+        "40",
+    ]);
+    // Every tolerance up to 4.40 m is PROVED; at 20 m a silent attacker collides
+    // (replayed); in between no witness is found yet: UNKNOWN, exit 5.
+    assert_eq!(code, 5, "{j}");
+    assert_eq!(j["attack"], "radar's tolerance");
+    let safe = j["safe"].as_f64().unwrap();
+    assert!((4.3..4.41).contains(&safe), "{safe}");
+    assert_eq!(j["unsafe"], 20.0);
+    assert!(j["counterexample"].is_object());
+    let o = platoon(&[
+        "threshold",
+        "detectors/position-sanity",
+        "--tolerance",
+        "sanity",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("no tolerance to search"), "{}", o.stderr);
+    let o = platoon(&[
+        "threshold",
+        "detectors/each-step-radar",
+        "--tolerance",
+        "radr",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("did you mean `radar`"), "{}", o.stderr);
+}

@@ -28,6 +28,10 @@ pub enum ReachError {
     LagHasNoValue(String, &'static str),
     #[error("{0}.attack_time is a range: a jam's certified duration is from one start (a window's end is a time, so later starts would be checked with shorter jams); give a point start, or verify the window")]
     JamDurationNeedsStart(String),
+    #[error("no detector number {0} in the scenario")]
+    NoSuchDetector(usize),
+    #[error("detector {0} has no tolerance to search (a range or sanity check has fixed bounds)")]
+    NoTolerance(String),
     #[error("eps must be a positive number, found {0}")]
     BadEps(f64),
     #[error("the search maximum must be a positive number, found {0}")]

@@ -17,6 +17,7 @@ pub mod spec;
 pub mod stability;
 pub mod threshold;
 pub mod threshold_plot;
+pub mod tuning;
 pub mod verify;
 
 pub use affine::Affine;

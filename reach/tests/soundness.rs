@@ -32,6 +32,7 @@ use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_reach::engine::shape_table;
 use platoon_reach::selfcheck::alarmed_under_stealth;
 use platoon_reach::threshold::{threshold, ThresholdOptions, ThresholdOutcome};
+use platoon_reach::tuning::tolerance_threshold;
 use platoon_reach::verify::{atom_trace, root_boxes, verify, DomainKind, Outcome, VerifyOptions};
 use platoon_reach::{AffineReach, Algorithm, IntervalReach, ReachError, RunOptions, Spec};
 use proptest::prelude::*;
@@ -873,6 +874,59 @@ fn thresholds_agree_with_simulation() {
         cases(1500) / 5,
         with_detectors(scenario_of((1usize..=4).boxed(), 1..=3)),
         check_threshold,
+    );
+}
+
+/// A detector's certified tolerance (`threshold --tolerance`): sampled points
+/// at tolerances in [0, safe] keep the property (stealthy or not, monitors
+/// or fallbacks); the unsafe side replays.
+fn check_tuning(case: &Case) -> Result<(), TestCaseError> {
+    let (m, spec) = load(case)?;
+    let Some(d) = m
+        .detectors
+        .iter()
+        .position(|d| d.check.tolerance().is_some())
+    else {
+        return Ok(());
+    };
+    let opts = ThresholdOptions::default().eps(0.05).max(Some(10.0));
+    let r = match tolerance_threshold(&m, &spec, d, &opts) {
+        Ok(r) => r,
+        Err(e) if too_many(&e) => return Ok(()),
+        Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", case.text))),
+    };
+    let mut picks = case.picks.iter().copied().cycle();
+    if let Some(safe) = r.safe {
+        for _ in 0..4 {
+            let mut point = sample(&m, &mut picks);
+            let u = picks.next().unwrap_or(0.5);
+            let t = if u < 0.3 { safe } else { safe * u };
+            point.set_param(ParamId::Tolerance(d), Param::Point(t));
+            let v = violates(&point, &spec)?;
+            prop_assert!(
+                v.is_none(),
+                "tolerances [0, {safe}] proved but {t} violates at step {v:?}\n{}",
+                case.text
+            );
+        }
+    }
+    if let Some(c) = &r.counterexample {
+        prop_assert_eq!(
+            violates(&c.model, &spec)?,
+            Some(c.step),
+            "the unsafe tolerance must replay\n{}",
+            case.text
+        );
+    }
+    Ok(())
+}
+
+#[test]
+fn tolerances_agree_with_simulation() {
+    run(
+        cases(1500) / 10,
+        with_detectors(scenario_of((1usize..=4).boxed(), 0..=3)),
+        check_tuning,
     );
 }
 

@@ -47,6 +47,12 @@ pub struct ThresholdArgs {
     /// raises its alarm satisfies the property.
     #[arg(long)]
     pub stealthy: bool,
+    /// Search the tolerance of this detector instead of an attack's value:
+    /// the largest for which the property holds (every tolerance in [0, t]
+    /// PROVED, a larger one REFUTED and replayed); --max bounds it (default:
+    /// ten times the scenario's tolerance, at least 1).
+    #[arg(long, value_name = "DETECTOR", conflicts_with = "attack")]
+    pub tolerance: Option<String>,
     /// Largest width of the certified bracket [safe, unsafe]; at least 64 ulps
     /// of the search range's maximum (1.43e-13 for 10), below which f64
     /// bisection cannot separate values.
@@ -178,6 +184,9 @@ fn compute(
     a: &ThresholdArgs,
     opts: &ThresholdOptions,
 ) -> Result<(ThresholdReport, Property), CliError> {
+    if let Some(name) = &a.tolerance {
+        return tuning(m, a, name, opts);
+    }
     let j = attack_index(m, a.attack.as_deref())?;
     check_eps(
         "--eps",
@@ -185,20 +194,8 @@ fn compute(
         a.max.unwrap_or_else(|| default_max(m, j)),
         ", or narrow the range with --max",
     )?;
-    let property = platoon_model::property::resolve(&a.property, m)
-        .map_err(|e| CliError::input(e.to_string(), None))?;
-    super::refuse_cut_windows(&property)?;
-    let property = super::stealthy_if(a.stealthy, property, m, &m.properties)?;
-    let stealthy_model;
-    let m = if a.stealthy {
-        stealthy_model = Model {
-            assume_stealthy: true,
-            ..m.clone()
-        };
-        &stealthy_model
-    } else {
-        m
-    };
+    let (property, stealthy_model) = question(m, a)?;
+    let m = stealthy_model.as_ref().unwrap_or(m);
     // A jam, a delay or a replay has no value: its threshold counts steps.
     let r = if m.attacks[j].shape.valueless() {
         platoon_reach::duration::counted_threshold(m, &property, j, opts)
@@ -209,8 +206,57 @@ fn compute(
     Ok((r, property))
 }
 
+/// `--tolerance NAME`: the certified largest tolerance of a detector.
+fn tuning(
+    m: &Model,
+    a: &ThresholdArgs,
+    name: &str,
+    opts: &ThresholdOptions,
+) -> Result<(ThresholdReport, Property), CliError> {
+    let Some(d) = m.detectors.iter().position(|d| d.name == name) else {
+        let names: Vec<&str> = m.detectors.iter().map(|d| d.name.as_str()).collect();
+        let help = match platoon_model::error::did_you_mean(name, names.iter().copied()) {
+            Some(c) => format!("did you mean `{c}`?"),
+            None if names.is_empty() => "add a [[detector]] table with a tolerance".into(),
+            None => format!("the detectors are: {}", names.join(", ")),
+        };
+        return Err(CliError::input(
+            format!("--tolerance {name}: the scenario has no such detector"),
+            Some(help),
+        ));
+    };
+    let (property, stealthy_model) = question(m, a)?;
+    let m = stealthy_model.as_ref().unwrap_or(m);
+    let r = platoon_reach::tuning::tolerance_threshold(m, &property, d, opts)
+        .map_err(|e| CliError::from(e).context(name))?;
+    Ok((r, property))
+}
+
+/// The property asked, and with `--stealthy` the model its analysis runs on.
+fn question(m: &Model, a: &ThresholdArgs) -> Result<(Property, Option<Model>), CliError> {
+    let property = platoon_model::property::resolve(&a.property, m)
+        .map_err(|e| CliError::input(e.to_string(), None))?;
+    super::refuse_cut_windows(&property)?;
+    let property = super::stealthy_if(a.stealthy, property, m, &m.properties)?;
+    let stealthy_model = a.stealthy.then(|| Model {
+        assume_stealthy: true,
+        ..m.clone()
+    });
+    Ok((property, stealthy_model))
+}
+
 /// Refuses `--vary` of the value whose threshold is searched: it would have no effect.
 fn check_vary(m: &Model, a: &ThresholdArgs, keys: &[String]) -> Result<(), CliError> {
+    if let Some(t) = &a.tolerance {
+        let searched = format!("{t}.tolerance");
+        return match keys.iter().find(|k| k.trim() == searched) {
+            None => Ok(()),
+            Some(k) => Err(CliError::input(
+                format!("--vary {k}: that is the tolerance whose threshold is searched"),
+                Some("vary another parameter, e.g. an attack's value".into()),
+            )),
+        };
+    }
     let j = attack_index(m, a.attack.as_deref())?;
     let name = &m.attacks[j].name;
     let value = format!("{name}.value");
