@@ -214,3 +214,49 @@ fn a_threshold_picks_the_one_attack_not_a_link() {
         o.stderr
     );
 }
+
+#[test]
+fn a_jam_whose_steps_the_attacker_chooses_is_verified_over_every_choice() {
+    let jam = [
+        "--set",
+        "attack1.shape=\"jam\"",
+        "--set",
+        "attack1.value=0",
+        "--set",
+        "attack1.chosen=true",
+    ];
+    let run = |scenario: &str| {
+        let mut args = vec!["verify", scenario, "--format", "json"];
+        args.extend(jam);
+        let o = platoon(&args);
+        (o.code, json(&o))
+    };
+    // car1's position for car2: the worst choice is to jam throughout (car3 hits car2 at 21.5 s).
+    let (code, j) = run("paper/position-plus-permanent");
+    assert_eq!(code, 10, "{j}");
+    let c = &j["results"][0]["counterexample"];
+    assert_eq!(c["time"], 21.5);
+    assert_eq!(c["each_step"][0]["active_steps"], 900);
+    assert!(j["semantics"]
+        .as_str()
+        .unwrap()
+        .contains("at the active steps the attacker chooses"));
+    // The leader's speed for car1: jammed throughout it is PROVED; over every
+    // choice of steps the enclosure is too loose and no sampled choice collides.
+    let (code, j) = run("paper/speed-plus-permanent");
+    assert_eq!(code, 5, "{j}");
+    // `chosen` belongs to jams, and a chosen jam has no duration to certify.
+    let o = platoon(&[
+        "verify",
+        "paper/speed-plus-permanent",
+        "--set",
+        "attack1.chosen=true",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("attack1.chosen"), "{}", o.stderr);
+    let mut args = vec!["threshold", "paper/speed-plus-permanent"];
+    args.extend(jam);
+    let o = platoon(&args);
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(o.stderr.contains("no duration"), "{}", o.stderr);
+}

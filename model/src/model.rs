@@ -921,6 +921,9 @@ impl Model {
                         format!(" ramp (value = rate, cap {})", r.cap)
                     }
                     AttackShape::Ramp(_) => " ramp (value = rate)".to_string(),
+                    AttackShape::Jam if matches!(a.value, AttackValue::EachStep(..)) => {
+                        " jam (holds the last delivered value) at the active steps the attacker chooses".to_string()
+                    }
                     AttackShape::Jam => " jam (holds the last delivered value)".to_string(),
                     AttackShape::Delay(l) => format!(
                         " delay ({} s late, the last delivered value held until the first late one arrives)",

@@ -9,7 +9,7 @@ use crate::control::{law_output, Fallback, Law, Own};
 use crate::detector::{stealthy_inputs, watch, Seen};
 use crate::domain::Domain;
 use crate::model::{
-    Algebraic, AttackShape, AttackUnit, InPort, Integrator, Lag, Layout, Master, Model,
+    Algebraic, AttackShape, AttackUnit, AttackValue, InPort, Integrator, Lag, Layout, Master, Model,
 };
 use crate::vehicle::{plexe_move, Engine, Moved};
 
@@ -218,7 +218,7 @@ fn attack_output<D: Domain, R: Drive<D>>(
         return input.clone();
     }
     match a.shape {
-        AttackShape::Jam => held.unwrap_or(input).clone(),
+        AttackShape::Jam => jammed(a, j, k, held.unwrap_or(input), input, drive),
         AttackShape::Delay(lag) if !sent_while_active(a, lag, k) => held.unwrap_or(input).clone(),
         AttackShape::Delay(_) | AttackShape::Replay(_) | AttackShape::Latency(_) => {
             lagged(a, from).clone()
@@ -229,6 +229,29 @@ fn attack_output<D: Domain, R: Drive<D>>(
             let v = r.offset(drive.attack_value(j, k), k, first.unwrap_or(k), m.h);
             alter(input, Some(v))
         }
+    }
+}
+
+/// What a jam delivers while active: nothing (the held value), or, when
+/// the attacker chooses the steps (`chosen`, an each-step value in [0, 1]),
+/// the held value where it chose 1 and the fresh input where it chose 0;
+/// sound domains join both where the choice is open.
+#[inline(always)]
+fn jammed<D: Domain, R: Drive<D>>(
+    a: &AttackUnit,
+    j: usize,
+    k: usize,
+    held: &D,
+    input: &D,
+    drive: &mut R,
+) -> D {
+    match a.value {
+        AttackValue::EachStep(..) | AttackValue::Sequence(_) => {
+            drive
+                .attack_value(j, k)
+                .select_gt(0.5, held.clone(), input.clone())
+        }
+        AttackValue::Const(_) => held.clone(),
     }
 }
 

@@ -137,6 +137,9 @@ pub fn jam_duration<S: Spec>(
     if a.attack_time.point().is_none() {
         return Err(ReachError::JamDurationNeedsStart(a.name.clone()));
     }
+    if !matches!(a.value, platoon_model::AttackValue::Const(_)) {
+        return Err(ReachError::ChosenJamHasNoDuration(a.name.clone()));
+    }
     enumerate(model, spec, j, opts, Counted::JamDuration)
 }
 

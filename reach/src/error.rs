@@ -32,6 +32,8 @@ pub enum ReachError {
     NoSuchDetector(usize),
     #[error("detector {0} has no tolerance to search (a range or sanity check has fixed bounds)")]
     NoTolerance(String),
+    #[error("{0} is a jam whose steps the attacker chooses: it has no duration to search; verify it (every choice of steps within its activity)")]
+    ChosenJamHasNoDuration(String),
     #[error("eps must be a positive number, found {0}")]
     BadEps(f64),
     #[error("the search maximum must be a positive number, found {0}")]

@@ -539,8 +539,18 @@ fn attacks_text(
                 t += &format!("cap = {}\n", c * scale);
             }
         } else if a.jam && form == 0 {
-            // A jam holds the last delivered value: it has no value.
-            t = t.replacen(&format!("value = {value}\n"), "shape = \"jam\"\n", 1);
+            // A jam holds the last delivered value: it has no value; half the
+            // time the attacker chooses its steps.
+            let chosen = if a.period_steps % 2 == 1 {
+                "chosen = true\n"
+            } else {
+                ""
+            };
+            t = t.replacen(
+                &format!("value = {value}\n"),
+                &format!("shape = \"jam\"\n{chosen}"),
+                1,
+            );
         }
         if kind == "window" {
             let end =
@@ -571,8 +581,15 @@ fn too_many(e: &ReachError) -> bool {
 }
 
 fn load(case: &Case) -> Result<(Model, Property), TestCaseError> {
-    let mut m = platoon_model::load("case.toml", &case.text, &[])
-        .map_err(|e| TestCaseError::fail(format!("{e}\n{}", case.text)))?;
+    let mut m = platoon_model::load("case.toml", &case.text, &[]).map_err(|e| {
+        // A jam of chosen steps on a car that falls back on stale data is
+        // refused by design (the age would follow the choices).
+        if e.message.contains("falls back on stale data") {
+            TestCaseError::reject("a chosen jam under a stale-data fallback")
+        } else {
+            TestCaseError::fail(format!("{e}\n{}", case.text))
+        }
+    })?;
     let p = resolve(&case.property, &m).map_err(|e| TestCaseError::fail(e.to_string()))?;
     let p = match stealthy(&p, &m, &[]).filter(|_| case.stealthy) {
         Some(s) => s.map_err(|e| TestCaseError::fail(e.to_string()))?,

@@ -188,6 +188,7 @@ fn compile_attack(
     let end = attack_end(c, &t, grid, at)?;
     let value = attack_value(c, &t)?;
     let shape = attack_shape(c, &t, &value, grid)?;
+    let value = chosen_jam(c, &t, shape)?.unwrap_or(value);
     let (from, to) = reroute(c, &t, j, names, layout, wires)?;
     let timing = Timing {
         kind,
@@ -256,6 +257,27 @@ fn attack_shape(
     };
     no_value(c, t, value, shape)?;
     Ok(shape)
+}
+
+/// `chosen = true` on a jam: at every active step the attacker chooses to
+/// jam (1) or to let the message through (0), an each-step value in [0, 1].
+fn chosen_jam(
+    c: &Ctx,
+    t: &Table,
+    shape: AttackShape,
+) -> Result<Option<AttackValue>, ScenarioError> {
+    let Some(ch) = &t.raw.chosen else {
+        return Ok(None);
+    };
+    if shape != AttackShape::Jam {
+        return Err(c.err(
+            ch.span(),
+            &format!("{}.chosen", t.name),
+            "`chosen` says that the attacker picks the steps a jam is jammed; this attack is no jam",
+            Some("add shape = \"jam\", or drop chosen".to_string()),
+        ));
+    }
+    Ok((*ch.get_ref()).then_some(AttackValue::EachStep(0.0, 1.0)))
 }
 
 /// Refuses a value on a shape that delivers none of its own (a jam, a
@@ -709,4 +731,35 @@ pub(super) fn reroute_unit(
     }
     att_input.push(input);
     Ok((from, to, input))
+}
+
+/// A stale-data fallback counts a jam's active steps from its schedule; a
+/// jam whose steps the attacker chooses makes the data's age depend on the
+/// choices, which that count does not follow: refused, with the way out.
+pub(super) fn refuse_chosen_jams_on_stale_fallbacks(
+    c: &Ctx,
+    raw: &[S<RawAttack>],
+    attacks: &[AttackUnit],
+    caccs: &[crate::model::Cacc],
+) -> Result<(), ScenarioError> {
+    let stale = |i: usize| {
+        caccs[i]
+            .fallback
+            .is_some_and(|f| matches!(f.trigger, crate::control::Trigger::Stale(_)))
+    };
+    for (a, r) in attacks.iter().zip(raw) {
+        let chosen = a.shape == AttackShape::Jam && matches!(a.value, AttackValue::EachStep(..));
+        if let (true, InPort::Cacc(i, _)) = (chosen, a.to) {
+            if stale(i) {
+                let span = r.get_ref().chosen.as_ref().map_or(r.span(), |s| s.span());
+                return Err(c.err(
+                    span,
+                    &format!("{}.chosen", a.name),
+                    format!("car{} falls back on stale data, whose age under a jam of chosen steps depends on the choices", i + 1),
+                    Some("drop chosen (a jam over its whole activity), or give the fallback `at` a time".into()),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

@@ -147,6 +147,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         &mut wires,
     )?;
     let (caccs, car_accel) = wiring::assemble(wires, laws, &mut attacks);
+    attacks::refuse_chosen_jams_on_stale_fallbacks(&c, raw_attacks, &attacks, &caccs)?;
     let taken = |s: &str| {
         matches!(s, "leader" | "gap" | "spacing" | "headway" | "alarm")
             || ["car", "cacc"].iter().any(|p| {

@@ -227,6 +227,8 @@ pub(super) struct RawAttack {
     pub(super) cap: Option<S<f64>>,
     /// A delay's or a replay's lag (s).
     pub(super) delay: Option<S<f64>>,
+    /// A jam whose every active step the attacker chooses (jam or deliver).
+    pub(super) chosen: Option<S<bool>>,
 }
 
 /// A link with a latency (`[[link]]`): part of the network, not an attack.
