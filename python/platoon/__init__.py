@@ -95,6 +95,7 @@ def verify(
     domain: str = "affine",
     max_splits: int = 64,
     timeout: Optional[float] = None,
+    stealthy: bool = False,
 ) -> Report:
     """Proves or refutes properties for every value in the scenario's box (``platoon verify``).
 
@@ -107,8 +108,12 @@ def verify(
         domain: ``"affine"`` or ``"interval"``.
         max_splits: bisections of the box allowed per property before UNKNOWN.
         timeout: seconds per property before UNKNOWN (None: no limit).
+        stealthy: only the attacks no detector notices count (``--stealthy``):
+            a counterexample keeps every detector silent to the horizon.
     """
-    doc, traces = _platoon.verify(scenario, _properties(properties), domain, max_splits, timeout)
+    doc, traces = _platoon.verify(
+        scenario, _properties(properties), domain, max_splits, timeout, stealthy
+    )
     d = json.loads(doc)
     for result, trace in zip(d["results"], traces):
         _attach_trace(result.get("counterexample"), trace)
@@ -123,6 +128,8 @@ def threshold(
     eps: float = 1e-3,
     max: Optional[float] = None,
     timeout: Optional[float] = None,
+    stealthy: bool = False,
+    tolerance: Optional[str] = None,
 ) -> Report:
     """The certified threshold of an attack's value (``platoon threshold``).
 
@@ -138,8 +145,13 @@ def threshold(
         eps: the largest bracket width.
         max: the largest magnitude searched (default by the attacked signal).
         timeout: seconds before UNKNOWN with the bracket so far.
+        stealthy: only the attacks no detector notices count.
+        tolerance: search this detector's tolerance instead of an attack's
+            value (``--tolerance``): the largest for which the property holds.
     """
-    doc, trace = _platoon.threshold(scenario, attack, direction, property, eps, max, timeout)
+    doc, trace = _platoon.threshold(
+        scenario, attack, direction, property, eps, max, timeout, stealthy, tolerance
+    )
     d = json.loads(doc)
     _attach_trace(d.get("counterexample"), trace)
     return Report(d)

@@ -61,6 +61,7 @@ def verify(
     domain: str = "affine",
     max_splits: int = 64,
     timeout: Optional[float] = None,
+    stealthy: bool = False,
 ) -> Tuple[str, List[Optional[_RawTrace]]]: ...
 def threshold(
     scenario: Scenario,
@@ -70,6 +71,8 @@ def threshold(
     eps: float = 1e-3,
     max: Optional[float] = None,
     timeout: Optional[float] = None,
+    stealthy: bool = False,
+    tolerance: Optional[str] = None,
 ) -> Tuple[str, Optional[_RawTrace]]: ...
 def paper(semantics: str = "authors", eps: float = 1e-3) -> str: ...
 def sweep(scenario: Scenario, vary: List[str], stop_at_collision: bool = False) -> str: ...

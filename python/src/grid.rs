@@ -26,6 +26,8 @@ pub struct CellOptions {
     domain: Option<String>,
     max_splits: Option<usize>,
     stop_at_collision: Option<bool>,
+    stealthy: Option<bool>,
+    tolerance: Option<String>,
 }
 
 /// The task of every cell of a grid.
@@ -48,12 +50,15 @@ impl Task {
                 eps: o.eps.unwrap_or(1e-3),
                 max: o.max,
                 timeout: o.timeout,
+                stealthy: o.stealthy.unwrap_or(false),
+                tolerance: o.tolerance,
             }),
             "verify" => Task::Verify(VerifyAsk {
                 properties: o.properties.or(o.property.map(|p| vec![p])),
                 domain: o.domain.unwrap_or_else(|| "affine".into()),
                 max_splits: o.max_splits.unwrap_or(64),
                 timeout: o.timeout,
+                stealthy: o.stealthy.unwrap_or(false),
             }),
             "simulate" => Task::Simulate {
                 stop_at_collision: o.stop_at_collision.unwrap_or(false),

@@ -68,7 +68,7 @@ fn simulate_svg(py: Python<'_>, scenario: &Scenario, stop_at_collision: bool) ->
 
 /// Verifies properties over the scenario's box: (document JSON, counterexample traces).
 #[pyfunction]
-#[pyo3(signature = (scenario, properties = None, domain = "affine".to_string(), max_splits = 64, timeout = None))]
+#[pyo3(signature = (scenario, properties = None, domain = "affine".to_string(), max_splits = 64, timeout = None, stealthy = false))]
 fn verify<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -76,12 +76,14 @@ fn verify<'py>(
     domain: String,
     max_splits: usize,
     timeout: Option<f64>,
+    stealthy: bool,
 ) -> PyResult<(String, Vec<Option<RawTrace<'py>>>)> {
     let ask = reach::VerifyAsk {
         properties,
         domain,
         max_splits,
         timeout,
+        stealthy,
     };
     let (doc, traces) = detached(py, || reach::verify(&scenario.model, &ask))?;
     let traces = traces
@@ -94,7 +96,7 @@ fn verify<'py>(
 /// A certified threshold: (document JSON, the counterexample's trace).
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (scenario, attack = None, direction = None, property = "no-collision".to_string(), eps = 1e-3, max = None, timeout = None))]
+#[pyo3(signature = (scenario, attack = None, direction = None, property = "no-collision".to_string(), eps = 1e-3, max = None, timeout = None, stealthy = false, tolerance = None))]
 fn threshold<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -104,6 +106,8 @@ fn threshold<'py>(
     eps: f64,
     max: Option<f64>,
     timeout: Option<f64>,
+    stealthy: bool,
+    tolerance: Option<String>,
 ) -> PyResult<(String, Option<RawTrace<'py>>)> {
     let ask = reach::ThresholdAsk {
         attack,
@@ -112,6 +116,8 @@ fn threshold<'py>(
         eps,
         max,
         timeout,
+        stealthy,
+        tolerance,
     };
     let (doc, trace) = detached(py, || {
         let (r, p) = reach::threshold_report(&scenario.model, &ask)?;

@@ -24,6 +24,8 @@ pub struct VerifyAsk {
     pub domain: String,
     pub max_splits: usize,
     pub timeout: Option<f64>,
+    /// Only the attacks no detector notices count (`--stealthy`).
+    pub stealthy: bool,
 }
 
 /// What `threshold` is asked.
@@ -34,6 +36,9 @@ pub struct ThresholdAsk {
     pub eps: f64,
     pub max: Option<f64>,
     pub timeout: Option<f64>,
+    pub stealthy: bool,
+    /// Search this detector's tolerance instead of an attack's value.
+    pub tolerance: Option<String>,
 }
 
 fn timeout(t: Option<f64>) -> Outcome<Option<Duration>> {
@@ -230,6 +235,8 @@ pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trac
         }
     };
     let props = verify_properties(model, ask.properties.as_deref())?;
+    let (props, stealthy_model) = stealthy_question(model, props, ask.stealthy)?;
+    let model = stealthy_model.as_ref().unwrap_or(model);
     let opts = VerifyOptions::default()
         .domain(domain)
         .max_splits(ask.max_splits)
@@ -337,6 +344,62 @@ fn direction(d: Option<&str>) -> Outcome<Option<SearchDirection>> {
     }
 }
 
+/// With `stealthy`, the properties over stealthy runs only and the model
+/// their analysis runs on (as the CLI's `--stealthy`).
+fn stealthy_question(
+    model: &Model,
+    props: Vec<Property>,
+    stealthy: bool,
+) -> Outcome<(Vec<Property>, Option<Model>)> {
+    if !stealthy {
+        return Ok((props, None));
+    }
+    let wrapped = props
+        .iter()
+        .map(|p| match property::stealthy(p, model, &model.properties) {
+            Some(r) => r.map_err(Failure::Property),
+            None => Err(Failure::input(
+                format!(
+                    "stealthy: scenario `{}` has no detector to stay below",
+                    model.name
+                ),
+                Some("add a [[detector]] table, or drop stealthy".into()),
+            )),
+        })
+        .collect::<Outcome<Vec<_>>>()?;
+    let m = Model {
+        assume_stealthy: true,
+        ..model.clone()
+    };
+    Ok((wrapped, Some(m)))
+}
+
+/// `tolerance=NAME`: the certified largest tolerance of a detector.
+fn tolerance_report(
+    model: &Model,
+    ask: &ThresholdAsk,
+    name: &str,
+    opts: &ThresholdOptions,
+) -> Outcome<(ThresholdReport, Property)> {
+    let d = model
+        .detectors
+        .iter()
+        .position(|d| d.name == name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = model.detectors.iter().map(|d| d.name.as_str()).collect();
+            Failure::input(
+                format!("tolerance {name}: the scenario has no such detector"),
+                Some(format!("the detectors are: {}", names.join(", "))),
+            )
+        })?;
+    let property = property::resolve(&ask.property, model)?;
+    let (mut props, m) = stealthy_question(model, vec![property], ask.stealthy)?;
+    let model = m.as_ref().unwrap_or(model);
+    let property = props.remove(0);
+    let r = platoon_reach::tuning::tolerance_threshold(model, &property, d, opts)?;
+    Ok((r, property))
+}
+
 /// One certified threshold and its property.
 pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(ThresholdReport, Property)> {
     if let Some(m) = ask.max {
@@ -347,17 +410,23 @@ pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(Threshold
             ));
         }
     }
-    let j = attack_index(model, ask.attack.as_deref())?;
-    check_eps(ask.eps, ask.max.unwrap_or_else(|| default_max(model, j)))?;
     let opts = ThresholdOptions::default()
         .eps(ask.eps)
         .max(ask.max)
         .timeout(timeout(ask.timeout)?)
         .direction(direction(ask.direction.as_deref())?);
+    if let Some(name) = &ask.tolerance {
+        return tolerance_report(model, ask, name, &opts);
+    }
+    let j = attack_index(model, ask.attack.as_deref())?;
+    check_eps(ask.eps, ask.max.unwrap_or_else(|| default_max(model, j)))?;
     let property = property::resolve(&ask.property, model)?;
     if let Some(e) = property.cut_windows().first() {
         return Err(Failure::Property(e.clone()));
     }
+    let (mut props, m) = stealthy_question(model, vec![property], ask.stealthy)?;
+    let model = m.as_ref().unwrap_or(model);
+    let property = props.remove(0);
     // As the CLI: a jam, a delay or a replay has no value, its threshold counts steps.
     let r = if model.attacks[j].shape.valueless() {
         platoon_reach::duration::counted_threshold(model, &property, j, &opts)?

@@ -89,3 +89,20 @@ def test_paper_is_paper_json(cli_json):
     assert first.threshold.to_dict() == {"safe": 5.882358551025391, "unsafe": 5.88260855102539}
     with pytest.raises(platoon.InputError, match="semantics `maestro`"):
         platoon.paper(semantics="maestro")
+
+
+def test_stealthy_verify_and_tolerance_tuning_as_the_cli(cli_json):
+    s = platoon.Scenario.load("detectors/each-step-radar")
+    r = platoon.verify(s, stealthy=True)
+    doc = cli_json("verify", "detectors/each-step-radar", "--stealthy")
+    assert without(r.to_dict()) == without(doc)
+    assert r.outcome == "PROVED" and r.results[0].property == "no-collision (stealthy)"
+    assert platoon.verify(s).outcome == "REFUTED"
+    t = platoon.threshold(s, stealthy=True, tolerance="radar", max=40)
+    tdoc = cli_json(
+        "threshold", "detectors/each-step-radar", "--stealthy", "--tolerance", "radar", "--max", "40"
+    )
+    assert without(t.to_dict()) == without(tdoc)
+    assert 4.3 < t.safe < 4.41 and t["unsafe"] == 20.0
+    with pytest.raises(platoon.PlatoonError, match="no detector"):
+        platoon.verify(platoon.Scenario.load(SPEED), stealthy=True)
