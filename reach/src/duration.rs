@@ -167,7 +167,9 @@ fn enumerate<S: Spec>(
         let Some(m) = what.model(model, j, d) else {
             break;
         };
-        let v = verify(&m, spec, &vopts)?;
+        // Each verification gets what is left of the timeout.
+        let left = opts.timeout.map(|t| t.saturating_sub(t0.elapsed()));
+        let v = verify(&m, spec, &vopts.clone().timeout(left))?;
         r.reach_passes += 1;
         match v.outcome {
             Outcome::Proved => r.safe = Some(secs(d)),

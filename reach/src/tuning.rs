@@ -63,6 +63,7 @@ pub fn tolerance_threshold<S: Spec>(
         spec,
         d,
         r: &mut r,
+        deadline: opts.timeout.map(|t| t0 + t),
     };
     search.run(max, opts, t0)?;
     r.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -74,6 +75,8 @@ struct Bisection<'a, S> {
     spec: &'a S,
     d: usize,
     r: &'a mut ThresholdReport,
+    /// When the search must end (`opts.timeout`); each verification gets what is left.
+    deadline: Option<Instant>,
 }
 
 impl<S: Spec> Bisection<'_, S> {
@@ -137,7 +140,10 @@ impl<S: Spec> Bisection<'_, S> {
             Param::Range(0.0, t)
         };
         m.set_param(ParamId::Tolerance(self.d), p);
-        let v = verify(&m, self.spec, &VerifyOptions::default())?;
+        let left = self
+            .deadline
+            .map(|d| d.saturating_duration_since(Instant::now()));
+        let v = verify(&m, self.spec, &VerifyOptions::default().timeout(left))?;
         self.r.reach_passes += 1;
         Ok(match v.outcome {
             Outcome::Proved => {

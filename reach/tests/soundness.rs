@@ -801,7 +801,12 @@ fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
     }) else {
         return Ok(());
     };
-    let opts = ThresholdOptions::default().eps(1e-2).max(Some(20.0));
+    // A bounded search: a timed-out one is UNKNOWN with the bracket so far,
+    // whose proved side and counterexample are checked all the same.
+    let opts = ThresholdOptions::default()
+        .eps(1e-2)
+        .max(Some(20.0))
+        .timeout(Some(CASE_BUDGET));
     let r = match threshold(&m, &spec, j, &opts) {
         Ok(r) => r,
         Err(e) if too_many(&e) => return Ok(()),
@@ -856,6 +861,10 @@ fn check_threshold(case: &Case) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// Wall-clock budget of one threshold search in these tests (a rare case with
+/// long histories and each-step symbols can take minutes otherwise).
+const CASE_BUDGET: std::time::Duration = std::time::Duration::from_secs(10);
+
 fn cases(default: u32) -> u32 {
     std::env::var("PLATOON_SOUNDNESS_CASES")
         .ok()
@@ -906,7 +915,10 @@ fn check_tuning(case: &Case) -> Result<(), TestCaseError> {
     else {
         return Ok(());
     };
-    let opts = ThresholdOptions::default().eps(0.05).max(Some(10.0));
+    let opts = ThresholdOptions::default()
+        .eps(0.05)
+        .max(Some(10.0))
+        .timeout(Some(CASE_BUDGET));
     let r = match tolerance_threshold(&m, &spec, d, &opts) {
         Ok(r) => r,
         Err(e) if too_many(&e) => return Ok(()),
@@ -959,7 +971,9 @@ fn check_jam_duration(case: &Case) -> Result<(), TestCaseError> {
     // Whatever the case drew for it, this attack becomes a jam.
     m.set_shape(j, platoon_model::AttackShape::Jam);
     m.attacks[j].value = AttackValue::Const(Param::Point(0.0));
-    let opts = ThresholdOptions::default().max(Some(20.0 * m.h));
+    let opts = ThresholdOptions::default()
+        .max(Some(20.0 * m.h))
+        .timeout(Some(CASE_BUDGET));
     let r = match platoon_reach::duration::jam_duration(&m, &spec, j, &opts) {
         Ok(r) => r,
         Err(e) if too_many(&e) => return Ok(()),
@@ -1018,7 +1032,9 @@ fn check_lag_threshold(case: &Case) -> Result<(), TestCaseError> {
         },
     );
     m.attacks[j].value = AttackValue::Const(Param::Point(0.0));
-    let opts = ThresholdOptions::default().max(Some(12.0 * m.h));
+    let opts = ThresholdOptions::default()
+        .max(Some(12.0 * m.h))
+        .timeout(Some(CASE_BUDGET));
     let r = match platoon_reach::duration::counted_threshold(&m, &spec, j, &opts) {
         Ok(r) => r,
         Err(e) if too_many(&e) => return Ok(()),
