@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The large soundness run: the proptests of reach/tests/soundness.rs with many
 # more cases than the default test command (1 500 per property). CI runs it
-# with PLATOON_SOUNDNESS_CASES=3000 (about 9 minutes on 2 cores); run it with 20000 or more
+# with PLATOON_SOUNDNESS_CASES=3000 (about 5 minutes on 2 cores); run it with 20000 or more
 # before a release, or after touching reach/src or model/src/attack.rs:
 #   PLATOON_SOUNDNESS_CASES=20000 bash .ci/soundness-large.sh
 set -euo pipefail
