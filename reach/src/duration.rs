@@ -14,8 +14,7 @@
 use crate::error::ReachError;
 use crate::spec::Spec;
 use crate::threshold::{
-    connection_name, SearchDirection, SearchMethod, ThresholdOptions, ThresholdOutcome,
-    ThresholdReport,
+    connection_name, SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport,
 };
 use crate::verify::{verify, Outcome, VerifyOptions};
 use platoon_model::attack::{AttackKind, Schedule};
@@ -244,35 +243,11 @@ fn without_attack<S: Spec>(
 
 fn report<S: Spec>(model: &Model, spec: &S, j: usize, max: f64, what: Counted) -> ThresholdReport {
     ThresholdReport {
-        scenario: model.name.clone(),
-        source: model.source.clone(),
-        semantics: model.semantics_line(),
-        horizon: model.horizon(),
         attack: what.label(model, j),
         connection: connection_name(model, j),
-        each_step: false,
-        over: model
-            .uncertain()
-            .into_iter()
-            .filter(|&id| id != ParamId::AttackValue(j))
-            .map(|id| {
-                let p = model.param(id);
-                (model.param_name(id), p.lo(), p.hi())
-            })
-            .collect(),
-        property: spec.name(),
-        formula: spec.formula(),
-        direction: SearchDirection::Up,
         eps: model.h,
         max,
-        outcome: ThresholdOutcome::Unknown,
-        safe: None,
-        unsafe_: None,
-        counterexample: None,
         method: SearchMethod::Enumeration,
-        reach_passes: 0,
-        simulations: 0,
-        reason: None,
-        elapsed_ms: 0.0,
+        ..ThresholdReport::unstarted(model, spec, ParamId::AttackValue(j))
     }
 }

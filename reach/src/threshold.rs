@@ -179,6 +179,46 @@ pub struct ThresholdReport {
     pub elapsed_ms: f64,
 }
 
+impl ThresholdReport {
+    /// A search over `searched` not yet begun (UNKNOWN, nothing established):
+    /// what it covers (the scenario, its semantics, the property, every other
+    /// uncertain parameter in `over`); the caller names what is searched.
+    pub fn unstarted<S: Spec>(model: &Model, spec: &S, searched: ParamId) -> Self {
+        ThresholdReport {
+            scenario: model.name.clone(),
+            source: model.source.clone(),
+            semantics: model.semantics_line(),
+            horizon: model.horizon(),
+            attack: String::new(),
+            connection: String::new(),
+            each_step: false,
+            over: model
+                .uncertain()
+                .into_iter()
+                .filter(|&id| id != searched)
+                .map(|id| {
+                    let p = model.param(id);
+                    (model.param_name(id), p.lo(), p.hi())
+                })
+                .collect(),
+            property: spec.name(),
+            formula: spec.formula(),
+            direction: SearchDirection::Up,
+            eps: 0.0,
+            max: 0.0,
+            outcome: ThresholdOutcome::Unknown,
+            safe: None,
+            unsafe_: None,
+            counterexample: None,
+            method: SearchMethod::Affine,
+            reach_passes: 0,
+            simulations: 0,
+            reason: None,
+            elapsed_ms: 0.0,
+        }
+    }
+}
+
 /// Default search range for an attack on `port`: speed 50 m/s, acceleration 10 m/s^2, position 100 m.
 pub fn default_max(m: &Model, attack: usize) -> f64 {
     let a = &m.attacks[attack];
@@ -329,36 +369,14 @@ impl<'a, S: Spec> Search<'a, S> {
     fn empty_report(&self) -> ThresholdReport {
         let (model, attack) = (self.model, self.attack);
         ThresholdReport {
-            scenario: model.name.clone(),
-            source: model.source.clone(),
-            semantics: model.semantics_line(),
-            horizon: model.horizon(),
             attack: model.attacks[attack].name.clone(),
             connection: connection_name(model, attack),
             each_step: self.each_step,
-            over: model
-                .uncertain()
-                .into_iter()
-                .filter(|&id| id != ParamId::AttackValue(attack))
-                .map(|id| {
-                    let p = model.param(id);
-                    (model.param_name(id), p.lo(), p.hi())
-                })
-                .collect(),
-            property: self.spec.name(),
-            formula: self.spec.formula(),
             direction: self.direction,
             eps: self.opts.eps,
             max: self.max,
-            outcome: ThresholdOutcome::Unknown,
-            safe: None,
-            unsafe_: None,
-            counterexample: None,
             method: SearchMethod::Affine,
-            reach_passes: 0,
-            simulations: 0,
-            reason: None,
-            elapsed_ms: 0.0,
+            ..ThresholdReport::unstarted(model, self.spec, ParamId::AttackValue(attack))
         }
     }
 

@@ -18,9 +18,7 @@
 
 use crate::error::ReachError;
 use crate::spec::Spec;
-use crate::threshold::{
-    SearchDirection, SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport,
-};
+use crate::threshold::{SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport};
 use crate::verify::{verify, Counterexample, Outcome, VerifyOptions};
 use platoon_model::{Model, Param, ParamId};
 use std::time::Instant;
@@ -187,35 +185,11 @@ fn tolerance_of(c: &Counterexample, name: &str) -> Option<f64> {
 fn report<S: Spec>(model: &Model, spec: &S, d: usize, max: f64, eps: f64) -> ThresholdReport {
     let det = &model.detectors[d];
     ThresholdReport {
-        scenario: model.name.clone(),
-        source: model.source.clone(),
-        semantics: model.semantics_line(),
-        horizon: model.horizon(),
         attack: format!("{}'s tolerance", det.name),
         connection: format!("{} check on car{}", det.check.kind_name(), det.car + 1),
-        each_step: false,
-        over: model
-            .uncertain()
-            .into_iter()
-            .filter(|&id| id != ParamId::Tolerance(d))
-            .map(|id| {
-                let p = model.param(id);
-                (model.param_name(id), p.lo(), p.hi())
-            })
-            .collect(),
-        property: spec.name(),
-        formula: spec.formula(),
-        direction: SearchDirection::Up,
         eps,
         max,
-        outcome: ThresholdOutcome::Unknown,
-        safe: None,
-        unsafe_: None,
-        counterexample: None,
         method: SearchMethod::Bisection,
-        reach_passes: 0,
-        simulations: 0,
-        reason: None,
-        elapsed_ms: 0.0,
+        ..ThresholdReport::unstarted(model, spec, ParamId::Tolerance(d))
     }
 }
