@@ -61,35 +61,6 @@ fn atom_text(p: &Property, atom: Option<usize>) -> Option<String> {
         .map(|a| a.text().to_string())
 }
 
-/// "car2 hit car1" for a gap atom, as the CLI words it (`src/cmd/cex.rs`).
-fn involved(model: &Model, p: &Property, c: &Counterexample) -> Option<String> {
-    let (front, rear) = c.vehicles?;
-    let atom = p.atoms().get(c.atom?)?;
-    let l = model.layout;
-    let terms = atom.terms();
-    let diff = terms.len() == 2
-        && terms
-            .iter()
-            .any(|&(k, o)| k == 1.0 && o == l.vehicle_x(front))
-        && terms
-            .iter()
-            .any(|&(k, o)| k == -1.0 && o == l.vehicle_x(rear));
-    let consecutive = rear == front + 1;
-    let gap = diff && consecutive && atom.constant() == -model.vehicle_length(front);
-    let headway = diff && consecutive && atom.constant() == 0.0;
-    Some(if gap {
-        format!("{} hit {}", vehicle_name(rear), vehicle_name(front))
-    } else if headway {
-        format!(
-            "{} reached {}'s position (headway <= 0)",
-            vehicle_name(rear),
-            vehicle_name(front)
-        )
-    } else {
-        format!("{} and {}", vehicle_name(front), vehicle_name(rear))
-    })
-}
-
 fn played(attack: &str, values: &[(f64, f64)]) -> Value {
     let v = || values.iter().map(|p| p.1);
     let n = values.len();
@@ -122,7 +93,7 @@ fn cex_doc(model: &Model, p: &Property, c: &Counterexample) -> Value {
         "time": clean_time(c.time),
         "after_attack": c.after_attack.map(clean_time),
         "vehicles": c.vehicles.map(|(f, r)| json!({"front": vehicle_name(f), "rear": vehicle_name(r)})),
-        "involved": involved(model, p, c),
+        "involved": c.involved(model, p),
         "atom": c.atom,
         "atom_text": atom_text(p, c.atom),
         "value": c.value,

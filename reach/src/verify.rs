@@ -208,6 +208,40 @@ pub struct Counterexample {
     pub trace: Trace,
 }
 
+impl Counterexample {
+    /// "car2 hit car1" for a gap atom of `p` (the rear car ran into the front
+    /// one), "car2 reached car1's position (headway <= 0)" for a headway atom,
+    /// else the vehicles the atom compares.
+    pub fn involved(&self, model: &Model, p: &platoon_model::property::Property) -> Option<String> {
+        use platoon_sim::export::vehicle_name;
+        let (front, rear) = self.vehicles?;
+        let atom = p.atoms().get(self.atom?)?;
+        let l = model.layout;
+        let terms = atom.terms();
+        let diff = terms.len() == 2
+            && terms
+                .iter()
+                .any(|&(k, o)| k == 1.0 && o == l.vehicle_x(front))
+            && terms
+                .iter()
+                .any(|&(k, o)| k == -1.0 && o == l.vehicle_x(rear));
+        let consecutive = rear == front + 1;
+        let gap = diff && consecutive && atom.constant() == -model.vehicle_length(front);
+        let headway = diff && consecutive && atom.constant() == 0.0;
+        Some(if gap {
+            format!("{} hit {}", vehicle_name(rear), vehicle_name(front))
+        } else if headway {
+            format!(
+                "{} reached {}'s position (headway <= 0)",
+                vehicle_name(rear),
+                vehicle_name(front)
+            )
+        } else {
+            format!("{} and {}", vehicle_name(front), vehicle_name(rear))
+        })
+    }
+}
+
 /// Everything a verdict says about what was verified.
 #[derive(Clone, Debug, Serialize)]
 pub struct VerifyReport {

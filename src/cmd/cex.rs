@@ -89,7 +89,7 @@ impl CexDoc {
                 front: vehicle_name(f),
                 rear: vehicle_name(r),
             }),
-            involved: involved(model, p, c),
+            involved: c.involved(model, p),
             atom: c.atom,
             atom_text: atom_text(p, c.atom),
             value: c.value,
@@ -101,37 +101,6 @@ impl CexDoc {
 pub(crate) fn atom_text(p: &Property, atom: Option<usize>) -> Option<String> {
     atom.and_then(|a| p.atoms().get(a))
         .map(|a| a.text().to_string())
-}
-
-/// "car2 hit car1" for a gap atom (the rear car ran into the front one), else
-/// the vehicles the atom compares.
-pub(crate) fn involved(model: &Model, p: &Property, c: &Counterexample) -> Option<String> {
-    let (front, rear) = c.vehicles?;
-    let atom = p.atoms().get(c.atom?)?;
-    let l = model.layout;
-    let mut terms = atom.terms().to_vec();
-    terms.sort_by_key(|t| t.1);
-    let diff = terms.len() == 2
-        && terms
-            .iter()
-            .any(|&(k, o)| k == 1.0 && o == l.vehicle_x(front))
-        && terms
-            .iter()
-            .any(|&(k, o)| k == -1.0 && o == l.vehicle_x(rear));
-    let consecutive = rear == front + 1;
-    let gap = diff && consecutive && atom.constant() == -model.vehicle_length(front);
-    let headway = diff && consecutive && atom.constant() == 0.0;
-    Some(if gap {
-        format!("{} hit {}", vehicle_name(rear), vehicle_name(front))
-    } else if headway {
-        format!(
-            "{} reached {}'s position (headway <= 0)",
-            vehicle_name(rear),
-            vehicle_name(front)
-        )
-    } else {
-        format!("{} and {}", vehicle_name(front), vehicle_name(rear))
-    })
 }
 
 /// `platoon simulate` with the user's scenario and overrides, the point's values replacing theirs.

@@ -2,7 +2,7 @@
 //! fail, certified by a proof below and a replayed counterexample above; with
 //! `--vary`, mapped against one or two parameters.
 
-use super::cex::{atom_text, involved, CexDoc};
+use super::cex::{atom_text, CexDoc};
 use super::outputs::{self, written};
 use super::print_stdout;
 use super::verify::num;
@@ -375,7 +375,8 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
             format!("{} = {sign}{u}", r.attack)
         };
         // Only a gap atom is a collision; other atoms name what failed, below.
-        let who = involved(&c.model, p, c)
+        let who = c
+            .involved(&c.model, p)
             .filter(|w| w.contains(" hit "))
             .map(|w| format!(", {w}"))
             .unwrap_or_default();
@@ -389,7 +390,7 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
                 "  failed:    `{atom}` at t = {} s: left side minus right side = {}{}\n",
                 clean(c.time),
                 num(c.value),
-                involved(&c.model, p, c)
+                c.involved(&c.model, p)
                     .filter(|w| !w.contains(" hit "))
                     .map(|w| format!(" ({w})"))
                     .unwrap_or_default()

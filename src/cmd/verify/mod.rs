@@ -12,7 +12,7 @@ use files::*;
 use json::*;
 use text::*;
 
-use super::cex::{atom_text, involved, replay_command, CexDoc, Played};
+use super::cex::{atom_text, replay_command, CexDoc, Played};
 use super::outputs::{self, written};
 use super::print_stdout;
 use super::{

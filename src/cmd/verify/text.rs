@@ -15,7 +15,8 @@ pub(super) fn headline(model: &Model, v: &Verified) -> String {
             let Some(c) = &r.counterexample else {
                 return format!("REFUTED  {name}");
             };
-            let who = involved(model, &v.property, c)
+            let who = c
+                .involved(model, &v.property)
                 .map(|s| format!("{s} "))
                 .unwrap_or_else(|| "violated ".to_string());
             let after = c
@@ -168,7 +169,7 @@ fn refuted_lines(o: &mut String, a: &VerifyArgs, model: &Model, v: &Verified) {
             clean_time(c.time),
             c.step
         );
-        if let Some(who) = involved(model, p, c) {
+        if let Some(who) = c.involved(model, p) {
             let _ = writeln!(o, "  cars     {who}");
         }
         if let Some(t) = atom_text(p, c.atom) {
