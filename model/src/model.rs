@@ -706,6 +706,10 @@ impl Model {
         self.attacks.iter().position(|a| a.name == name)
     }
 
+    pub fn detector_index(&self, name: &str) -> Option<usize> {
+        self.detectors.iter().position(|d| d.name == name)
+    }
+
     /// Name of output port `o`.
     pub fn output_name(&self, o: usize) -> String {
         match self.layout.port(o) {

@@ -352,17 +352,13 @@ fn tolerance_report(
     name: &str,
     opts: &ThresholdOptions,
 ) -> Outcome<(ThresholdReport, Property)> {
-    let d = model
-        .detectors
-        .iter()
-        .position(|d| d.name == name)
-        .ok_or_else(|| {
-            let names: Vec<&str> = model.detectors.iter().map(|d| d.name.as_str()).collect();
-            Failure::input(
-                format!("tolerance {name}: the scenario has no such detector"),
-                Some(format!("the detectors are: {}", names.join(", "))),
-            )
-        })?;
+    let d = model.detector_index(name).ok_or_else(|| {
+        let names: Vec<&str> = model.detectors.iter().map(|d| d.name.as_str()).collect();
+        Failure::input(
+            format!("tolerance {name}: the scenario has no such detector"),
+            Some(format!("the detectors are: {}", names.join(", "))),
+        )
+    })?;
     let property = property::resolve(&ask.property, model)?;
     let (mut props, m) = stealthy_question(model, vec![property], ask.stealthy)?;
     let model = m.as_ref().unwrap_or(model);

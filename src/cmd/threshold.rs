@@ -213,7 +213,7 @@ fn tuning(
     name: &str,
     opts: &ThresholdOptions,
 ) -> Result<(ThresholdReport, Property), CliError> {
-    let Some(d) = m.detectors.iter().position(|d| d.name == name) else {
+    let Some(d) = m.detector_index(name) else {
         let names: Vec<&str> = m.detectors.iter().map(|d| d.name.as_str()).collect();
         let help = match platoon_model::error::did_you_mean(name, names.iter().copied()) {
             Some(c) => format!("did you mean `{c}`?"),

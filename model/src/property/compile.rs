@@ -819,12 +819,12 @@ impl Compiler<'_> {
             };
         }
         if unit == "alarm" {
-            return match m.detectors.iter().position(|d| d.name == port) {
+            return match m.detector_index(port) {
                 Some(d) => Ok(one(l.alarm(d))),
                 None => Err(self.unknown(m, name)),
             };
         }
-        if let Some(d) = m.detectors.iter().position(|d| d.name == unit) {
+        if let Some(d) = m.detector_index(unit) {
             return match crate::detector::DETECTOR_MEMORY
                 .iter()
                 .position(|&p| p == port)
