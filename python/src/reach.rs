@@ -325,24 +325,16 @@ fn stealthy_question(
     if !stealthy {
         return Ok((props, None));
     }
-    let wrapped = props
-        .iter()
-        .map(|p| match property::stealthy(p, model, &model.properties) {
-            Some(r) => r.map_err(Failure::Property),
-            None => Err(Failure::input(
-                format!(
-                    "stealthy: scenario `{}` has no detector to stay below",
-                    model.name
-                ),
-                Some("add a [[detector]] table, or drop stealthy".into()),
-            )),
-        })
-        .collect::<Outcome<Vec<_>>>()?;
-    let m = Model {
-        assume_stealthy: true,
-        ..model.clone()
-    };
-    Ok((wrapped, Some(m)))
+    match property::stealthy_question(&props, model, &model.properties) {
+        Some(r) => r.map(|(p, m)| (p, Some(m))).map_err(Failure::Property),
+        None => Err(Failure::input(
+            format!(
+                "stealthy: scenario `{}` has no detector to stay below",
+                model.name
+            ),
+            Some("add a [[detector]] table, or drop stealthy".into()),
+        )),
+    }
 }
 
 /// `tolerance=NAME`: the certified largest tolerance of a detector.

@@ -183,20 +183,29 @@ pub fn refuse_cut_windows(p: &platoon_model::property::Property) -> Result<(), C
     }
 }
 
-/// `p` restricted to the stealthy runs when `--stealthy` is given: a run in
-/// which some detector raises its alarm satisfies it (a counterexample then
-/// keeps every detector silent to the horizon).
+/// With `--stealthy`, the properties restricted to the stealthy runs and the
+/// model their analysis runs on (a run in which some detector raises its
+/// alarm satisfies them: a counterexample keeps every detector silent to
+/// the horizon); without it, the properties as they are.
 pub fn stealthy_if(
     on: bool,
-    p: platoon_model::property::Property,
+    props: Vec<platoon_model::property::Property>,
     m: &platoon_model::Model,
     lib: &[platoon_model::PropertySource],
-) -> Result<platoon_model::property::Property, CliError> {
+) -> Result<
+    (
+        Vec<platoon_model::property::Property>,
+        Option<platoon_model::Model>,
+    ),
+    CliError,
+> {
     if !on {
-        return Ok(p);
+        return Ok((props, None));
     }
-    match platoon_model::property::stealthy(&p, m, lib) {
-        Some(r) => r.map_err(|e| CliError::input(format!("--stealthy: {e}"), None)),
+    match platoon_model::property::stealthy_question(&props, m, lib) {
+        Some(r) => r
+            .map(|(p, m)| (p, Some(m)))
+            .map_err(|e| CliError::input(format!("--stealthy: {e}"), None)),
         None => Err(CliError::input(
             format!("--stealthy: scenario `{}` has no detector to stay below", m.name),
             Some("add a [[detector]] table (kind = \"sanity\", \"range\", \"rate\", \"kinematic\", \"radar-gap\" or \"radar-speed\"), or drop --stealthy".into()),

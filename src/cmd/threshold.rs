@@ -237,12 +237,9 @@ fn question(m: &Model, a: &ThresholdArgs) -> Result<(Property, Option<Model>), C
     let property = platoon_model::property::resolve(&a.property, m)
         .map_err(|e| CliError::input(e.to_string(), None))?;
     super::refuse_cut_windows(&property)?;
-    let property = super::stealthy_if(a.stealthy, property, m, &m.properties)?;
-    let stealthy_model = a.stealthy.then(|| Model {
-        assume_stealthy: true,
-        ..m.clone()
-    });
-    Ok((property, stealthy_model))
+    let (mut props, stealthy_model) =
+        super::stealthy_if(a.stealthy, vec![property], m, &m.properties)?;
+    Ok((props.remove(0), stealthy_model))
 }
 
 /// Refuses `--vary` of the value whose threshold is searched: it would have no effect.

@@ -1000,3 +1000,26 @@ pub fn stealthy(
     let name = p.name.as_ref().map(|n| format!("{n} (stealthy)"));
     Some(compile(name, text, formula, m, library))
 }
+
+/// The question "does each of `props` hold on every stealthy run?": the
+/// properties restricted to stealthy runs ([`stealthy`]) and the model their
+/// analysis runs on (`assume_stealthy`, sound only together with them).
+/// `None` when the model has no detector.
+pub fn stealthy_question(
+    props: &[Property],
+    m: &Model,
+    library: &[PropertySource],
+) -> Option<Result<(Vec<Property>, Model), PropertyError>> {
+    if m.detectors.is_empty() {
+        return None;
+    }
+    let wrapped = props
+        .iter()
+        .filter_map(|p| stealthy(p, m, library))
+        .collect::<Result<Vec<_>, _>>();
+    let model = Model {
+        assume_stealthy: true,
+        ..m.clone()
+    };
+    Some(wrapped.map(|w| (w, model)))
+}

@@ -174,7 +174,7 @@ fn properties(
                 CliError::input(format!("--property: {e}"), help)
             })?;
             super::refuse_cut_windows(&p)?;
-            super::stealthy_if(a.stealthy, p, model, lib)
+            Ok(p)
         })
         .collect()
 }
@@ -253,11 +253,11 @@ pub fn run(a: VerifyArgs) -> CliResult {
     if platoon_model::linear::is_linear(&text) {
         return linear::run(&a, &name, &text, t0);
     }
-    let mut model = load(&a.scenario, &[])?;
+    let model = load(&a.scenario, &[])?;
     let lib = library(&model, a.properties.as_deref())?;
     let props = properties(&a, &model, &lib)?;
-    // Every property is then about stealthy runs only (`stealthy_if`).
-    model.assume_stealthy = a.stealthy;
+    let (props, stealthy_model) = super::stealthy_if(a.stealthy, props, &model, &lib)?;
+    let model = stealthy_model.unwrap_or(model);
     let opts = VerifyOptions::default()
         .domain(a.domain.into())
         .max_splits(a.max_splits)
