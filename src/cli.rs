@@ -67,6 +67,18 @@ pub enum Command {
     /// error; 1 other failure.
     #[command(after_help = AFTER_HELP)]
     Threshold(crate::cmd::threshold::ThresholdArgs),
+    /// Certified worst case: the smallest gap (or value of an invariant's atoms) any attack of the set can force.
+    ///
+    /// A bracket [lower, upper]: every run of the set keeps the atoms at or
+    /// above `lower` (proved from sound enclosures, bisecting the box), and a
+    /// replayed run, the witness, reaches `upper`. With --stealthy, over the
+    /// runs that keep every detector silent, the witness too.
+    ///
+    /// Exit codes: 0 CERTIFIED (the bracket is within --eps); 5 UNKNOWN (wider,
+    /// with the reason); 2 usage or input error (also a property that is not
+    /// an invariant); 1 other failure (also an internal soundness check that failed).
+    #[command(after_help = AFTER_HELP)]
+    Worst(crate::cmd::worst::WorstArgs),
     /// Redo the paper's Section 4 study: 12 attack cells, collisions, certified thresholds.
     ///
     /// Exit codes: 0 every cell's threshold decided; 5 a threshold UNKNOWN; 2

@@ -34,6 +34,8 @@ pub enum ReachError {
     NoTolerance(String),
     #[error("{0} is a jam whose steps the attacker chooses: it has no duration to search; verify it (every choice of steps within its activity)")]
     ChosenJamHasNoDuration(String),
+    #[error("{0} is not an invariant: a worst case brackets `always` of atoms joined by `and` (e.g. no-collision, or always (gap.car2 >= 3))")]
+    NotAnInvariant(String),
     #[error("eps must be a positive number, found {0}")]
     BadEps(f64),
     #[error("the search maximum must be a positive number, found {0}")]

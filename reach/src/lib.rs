@@ -19,6 +19,7 @@ pub mod threshold;
 pub mod threshold_plot;
 pub mod tuning;
 pub mod verify;
+pub mod worst;
 
 pub use affine::Affine;
 pub use engine::{Capture, Flowpipe, RunOptions};

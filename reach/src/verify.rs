@@ -165,7 +165,7 @@ impl SubBox {
         m
     }
 
-    fn split(&self, dim: usize) -> (SubBox, SubBox) {
+    pub(crate) fn split(&self, dim: usize) -> (SubBox, SubBox) {
         let d = &self.dims[dim];
         let mid = d.lo + (d.hi - d.lo) / 2.0;
         let mut a = self.clone();
@@ -400,6 +400,61 @@ pub fn verify_with_progress<S: Spec>(
     Ok(report)
 }
 
+/// What an analysis covers: the model, its semantics and horizon, the
+/// property, the method, and the sets (the box, the each-step attackers, the
+/// uncertain starts). Verify and worst-case reports both state it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Coverage {
+    pub scenario: String,
+    pub source: String,
+    pub semantics: String,
+    pub horizon: f64,
+    pub steps: usize,
+    pub method: Method,
+    pub property: String,
+    pub formula: String,
+    /// The whole box.
+    pub parameters: Vec<Dim>,
+    /// Attacks whose value is chosen afresh every active step: (name, lo, hi).
+    pub each_step: Vec<(String, f64, f64)>,
+    /// Attacks whose start is uncertain: (name, lo, hi, distinct schedules enumerated).
+    pub attack_times: Vec<(String, f64, f64, usize)>,
+}
+
+impl Coverage {
+    pub fn new<S: Spec>(model: &Model, spec: &S, method: Method, roots: &[SubBox]) -> Coverage {
+        Coverage {
+            scenario: model.name.clone(),
+            source: model.source.clone(),
+            semantics: model.semantics_line(),
+            horizon: model.horizon(),
+            steps: model.steps,
+            method,
+            property: spec.name(),
+            formula: spec.formula(),
+            parameters: roots.first().map(|b| b.dims.clone()).unwrap_or_default(),
+            each_step: model
+                .attacks
+                .iter()
+                .filter_map(|a| match a.value {
+                    AttackValue::EachStep(lo, hi) => Some((a.name.clone(), lo, hi)),
+                    _ => None,
+                })
+                .collect(),
+            attack_times: model
+                .attacks
+                .iter()
+                .enumerate()
+                .filter(|(_, a)| a.attack_time.point().is_none())
+                .map(|(j, a)| {
+                    let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
+                    (a.name.clone(), lo, hi, distinct_starts(roots, j))
+                })
+                .collect(),
+        }
+    }
+}
+
 /// What a verification says before any box is decided.
 fn new_report<S: Spec>(
     model: &Model,
@@ -407,34 +462,31 @@ fn new_report<S: Spec>(
     opts: &VerifyOptions,
     roots: &[SubBox],
 ) -> VerifyReport {
+    let Coverage {
+        scenario,
+        source,
+        semantics,
+        horizon,
+        steps,
+        method,
+        property,
+        formula,
+        parameters,
+        each_step,
+        attack_times,
+    } = Coverage::new(model, spec, opts.method, roots);
     VerifyReport {
-        scenario: model.name.clone(),
-        source: model.source.clone(),
-        semantics: model.semantics_line(),
-        horizon: model.horizon(),
-        steps: model.steps,
-        method: opts.method,
-        property: spec.name(),
-        formula: spec.formula(),
-        parameters: roots.first().map(|b| b.dims.clone()).unwrap_or_default(),
-        each_step: model
-            .attacks
-            .iter()
-            .filter_map(|a| match a.value {
-                AttackValue::EachStep(lo, hi) => Some((a.name.clone(), lo, hi)),
-                _ => None,
-            })
-            .collect(),
-        attack_times: model
-            .attacks
-            .iter()
-            .enumerate()
-            .filter(|(_, a)| a.attack_time.point().is_none())
-            .map(|(j, a)| {
-                let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
-                (a.name.clone(), lo, hi, distinct_starts(roots, j))
-            })
-            .collect(),
+        scenario,
+        source,
+        semantics,
+        horizon,
+        steps,
+        method,
+        property,
+        formula,
+        parameters,
+        each_step,
+        attack_times,
         outcome: Outcome::Unknown,
         stop: StopReason::Decided,
         reason: None,
@@ -651,7 +703,7 @@ fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
 }
 
 /// The dimension to bisect: the one the critical atom depends on most, else the widest.
-fn choose_split(b: &SubBox, form: Option<&Affine>, m: &Model) -> Option<usize> {
+pub(crate) fn choose_split(b: &SubBox, form: Option<&Affine>, m: &Model) -> Option<usize> {
     let splittable: Vec<usize> = (0..b.dims.len())
         .filter(|&i| b.dims[i].hi > b.dims[i].lo)
         .collect();
@@ -771,6 +823,18 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
         .map(|a| (a, atoms.get(k, a).0))
         .min_by(|x, y| x.1.total_cmp(&y.1))
         .unwrap_or((0, f64::NAN));
+    Some(described_run(m, spec, uncertain, trace, (atom, k, value)))
+}
+
+/// A simulated run of `m` as reports name it: the reported parameters'
+/// values, the each-step attackers' sequences, and `at` = (atom, step, value).
+pub(crate) fn described_run<S: Spec>(
+    m: &Model,
+    spec: &S,
+    uncertain: &[ParamId],
+    trace: Trace,
+    (atom, k, value): (usize, usize, f64),
+) -> Counterexample {
     let time = m.time(k);
     let point = uncertain
         .iter()
@@ -790,7 +854,7 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
             _ => None,
         })
         .collect();
-    Some(Counterexample {
+    Counterexample {
         point,
         each_step,
         step: k,
@@ -801,7 +865,7 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
         value,
         model: m.clone(),
         trace,
-    })
+    }
 }
 
 /// The atoms of `spec` along a simulated trace, as a point tube.

@@ -34,6 +34,7 @@ use platoon_reach::selfcheck::alarmed_under_stealth;
 use platoon_reach::threshold::{threshold, ThresholdOptions, ThresholdOutcome};
 use platoon_reach::tuning::tolerance_threshold;
 use platoon_reach::verify::{atom_trace, root_boxes, verify, DomainKind, Outcome, VerifyOptions};
+use platoon_reach::worst::{worst, WorstOptions};
 use platoon_reach::{AffineReach, Algorithm, IntervalReach, ReachError, RunOptions, Spec};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -900,6 +901,82 @@ fn thresholds_agree_with_simulation() {
         cases(1500) / 5,
         with_detectors(scenario_of((1usize..=4).boxed(), 1..=3)),
         check_threshold,
+    );
+}
+
+/// A worst-case bracket (`platoon worst`): no sampled run of the box (a
+/// silent one, when the question is stealthy) goes below its lower end, and
+/// its witness replays, silent when it must be, to exactly its upper end.
+fn check_worst(case: &Case) -> Result<(), TestCaseError> {
+    let (mut m, _) = load(case)?;
+    let p = resolve(&case.property, &m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let Some(inv) = p.invariant() else {
+        return Ok(());
+    };
+    m.assume_stealthy = case.stealthy && !m.detectors.is_empty();
+    let opts = WorstOptions::default()
+        .eps(0.05)
+        .max_splits(4)
+        .timeout(Some(CASE_BUDGET));
+    let r = match worst(&m, &p, &opts) {
+        Ok(r) => r,
+        Err(e) if too_many(&e) => return Ok(()),
+        Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", case.text))),
+    };
+    prop_assert!(!r.lower.is_nan(), "a NaN lower bound\n{}", case.text);
+    let lowest = |point: &Model| -> Result<Option<f64>, TestCaseError> {
+        let (trace, _) =
+            platoon_sim::record(point, false).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let n_out = point.layout.outputs();
+        let alarmed =
+            (0..trace.rows()).any(|k| alarmed_under_stealth(point, &trace.row(k)[1..1 + n_out]));
+        if alarmed {
+            return Ok(None);
+        }
+        let atoms = atom_trace(point, &p, &trace);
+        let last = inv.last.min(atoms.steps() - 1);
+        Ok((inv.first..=last)
+            .flat_map(|k| inv.atoms.iter().map(move |&a| (a, k)))
+            .map(|(a, k)| atoms.get(k, a).0)
+            .reduce(f64::min))
+    };
+    let mut picks = case.picks.iter().copied().cycle();
+    for _ in 0..6 {
+        let point = sample(&m, &mut picks);
+        if let Some(v) = lowest(&point)? {
+            prop_assert!(
+                v >= r.lower,
+                "a run reaches {v}, below the certified lower end {}\n{}",
+                r.lower,
+                case.text
+            );
+        }
+    }
+    if let (Some(w), Some(u)) = (&r.witness, r.upper) {
+        inside_box(&m, &w.point, &case.text)?;
+        prop_assert!(
+            r.lower <= u,
+            "the bracket [{}, {u}] is empty\n{}",
+            r.lower,
+            case.text
+        );
+        let replayed = lowest(&w.model)?;
+        prop_assert_eq!(
+            replayed,
+            Some(u),
+            "the witness must replay (silent) to its value\n{}",
+            case.text
+        );
+    }
+    Ok(())
+}
+
+#[test]
+fn worst_cases_agree_with_simulation() {
+    run(
+        cases(1500) / 10,
+        with_detectors(scenario_of((1usize..=4).boxed(), 0..=3)),
+        check_worst,
     );
 }
 

@@ -61,13 +61,13 @@ pub struct CexDoc {
     after_attack: Option<f64>,
     vehicles: Option<Pair>,
     /// "car2 hit car1" for a gap atom.
-    involved: Option<String>,
+    pub(crate) involved: Option<String>,
     atom: Option<usize>,
     atom_text: Option<String>,
     /// The violated atom's value at the violation (e.g. the gap, m).
     value: f64,
     /// A `platoon simulate` command that replays it, when no each-step attacker played.
-    replay: Option<String>,
+    pub(crate) replay: Option<String>,
 }
 
 impl CexDoc {

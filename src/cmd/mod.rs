@@ -14,6 +14,7 @@ pub mod stability;
 pub mod sweep;
 pub mod threshold;
 pub mod verify;
+pub mod worst;
 
 pub const EXIT_OK: i32 = 0;
 pub const EXIT_FAILURE: i32 = 1;
@@ -163,6 +164,7 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Cosim(a) => cosim::run(a),
         Command::Specs(a) => specs::run(a),
         Command::Stability(a) => stability::run(a),
+        Command::Worst(a) => worst::run(a),
     }
 }
 

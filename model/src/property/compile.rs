@@ -225,6 +225,41 @@ impl Property {
             .collect()
     }
 
+    /// The property as an invariant, when it is one: `always` (over a window
+    /// from the run's start, or the whole run) of one atom or a conjunction of
+    /// atoms. Its robustness on a run is then the smallest value of those atoms
+    /// over the window's steps, which is what a worst case brackets.
+    pub fn invariant(&self) -> Option<Invariant> {
+        let Some(Node::Always { a, b, body }) = self.nodes.last() else {
+            return None;
+        };
+        let mut atoms = Vec::new();
+        self.conjoined_atoms(*body, &mut atoms)?;
+        Some(Invariant {
+            atoms,
+            first: *a,
+            last: b.unwrap_or(self.steps).min(self.steps),
+        })
+    }
+
+    /// The atoms of node `n` when it is an atom or a conjunction of them
+    /// (nested, as `abs(x) <= c` compiles), else `None`.
+    fn conjoined_atoms(&self, n: usize, atoms: &mut Vec<usize>) -> Option<()> {
+        match &self.nodes[n] {
+            Node::Leaf {
+                atom,
+                positive: true,
+            } => atoms.push(*atom),
+            Node::And(cs) => {
+                for &c in cs {
+                    self.conjoined_atoms(c, atoms)?;
+                }
+            }
+            _ => return None,
+        }
+        Some(())
+    }
+
     /// Name and formula for reports: `no-collision: always (...)`.
     pub fn describe(&self) -> String {
         match &self.name {
@@ -232,6 +267,14 @@ impl Property {
             _ => self.text.clone(),
         }
     }
+}
+
+/// `always[first, last] (atom and atom ...)` in steps: see [`Property::invariant`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Invariant {
+    pub atoms: Vec<usize>,
+    pub first: usize,
+    pub last: usize,
 }
 
 /// The built-in `name` expanded for model `m`, if `name` is a built-in.

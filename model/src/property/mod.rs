@@ -104,7 +104,7 @@ mod tube;
 pub use ast::{fmt_num, CmpOp, Comparison, Formula, Linear, Pos, Side, Term, Window};
 pub use compile::{
     builtin, compile_formula, resolve, resolve_in, resolve_states, stealthy, stealthy_question,
-    Atom, Property, StateScope, BUILTINS, STEP_TOLERANCE,
+    Atom, Invariant, Property, StateScope, BUILTINS, STEP_TOLERANCE,
 };
 pub use eval::{AtomTrace, Evaluation};
 pub use file::{is_property_name, parse_property_file};

@@ -3,44 +3,50 @@
 use super::*;
 
 #[derive(Serialize)]
-pub(super) struct Range {
-    pub(super) name: String,
-    pub(super) lo: f64,
-    pub(super) hi: f64,
+pub(crate) struct Range {
+    pub(crate) name: String,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
 }
 
 #[derive(Serialize)]
-pub(super) struct EachStepDoc {
-    pub(super) attack: String,
-    pub(super) lo: f64,
-    pub(super) hi: f64,
+pub(crate) struct EachStepDoc {
+    pub(crate) attack: String,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
 }
 
 #[derive(Serialize)]
-pub(super) struct StartDoc {
-    pub(super) attack: String,
-    pub(super) lo: f64,
-    pub(super) hi: f64,
-    pub(super) schedules: usize,
+pub(crate) struct StartDoc {
+    pub(crate) attack: String,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
+    pub(crate) schedules: usize,
 }
 
 #[derive(Serialize)]
-pub(super) struct BoxDoc {
+pub(crate) struct BoxDoc {
     /// No uncertain parameter: one run, verified with the sound enclosure.
-    pub(super) degenerate: bool,
-    pub(super) parameters: Vec<Range>,
-    pub(super) each_step: Vec<EachStepDoc>,
-    pub(super) attack_times: Vec<StartDoc>,
+    pub(crate) degenerate: bool,
+    pub(crate) parameters: Vec<Range>,
+    pub(crate) each_step: Vec<EachStepDoc>,
+    pub(crate) attack_times: Vec<StartDoc>,
 }
 
 impl BoxDoc {
     pub(super) fn new(r: &VerifyReport) -> Self {
+        BoxDoc::of(&r.parameters, &r.each_step, &r.attack_times)
+    }
+
+    /// The box of the parameters' ranges, the each-step attackers and the uncertain starts.
+    pub(crate) fn of(
+        parameters: &[Dim],
+        each_step: &[(String, f64, f64)],
+        attack_times: &[(String, f64, f64, usize)],
+    ) -> Self {
         BoxDoc {
-            degenerate: r.parameters.is_empty()
-                && r.each_step.is_empty()
-                && r.attack_times.is_empty(),
-            parameters: r
-                .parameters
+            degenerate: parameters.is_empty() && each_step.is_empty() && attack_times.is_empty(),
+            parameters: parameters
                 .iter()
                 .map(|d| Range {
                     name: d.name.clone(),
@@ -48,8 +54,7 @@ impl BoxDoc {
                     hi: d.hi,
                 })
                 .collect(),
-            each_step: r
-                .each_step
+            each_step: each_step
                 .iter()
                 .map(|(a, lo, hi)| EachStepDoc {
                     attack: a.clone(),
@@ -57,8 +62,7 @@ impl BoxDoc {
                     hi: *hi,
                 })
                 .collect(),
-            attack_times: r
-                .attack_times
+            attack_times: attack_times
                 .iter()
                 .map(|(a, lo, hi, n)| StartDoc {
                     attack: a.clone(),

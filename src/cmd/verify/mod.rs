@@ -12,6 +12,9 @@ use files::*;
 use json::*;
 use text::*;
 
+pub(crate) use json::BoxDoc;
+pub(crate) use text::box_lines;
+
 use super::cex::{atom_text, replay_command, CexDoc, Played};
 use super::outputs::{self, written};
 use super::print_stdout;
@@ -25,7 +28,7 @@ use platoon_model::property::{self, Property};
 use platoon_model::{Model, PropertySource};
 use platoon_reach::export::TubeTable;
 use platoon_reach::verify::{
-    verify_with_progress, Counterexample, DomainKind, Outcome, StopReason, Undecided,
+    verify_with_progress, Counterexample, Dim, DomainKind, Outcome, StopReason, Undecided,
     VerifyOptions, VerifyReport,
 };
 use platoon_sim::export::{self, clean_time};
@@ -118,7 +121,7 @@ const TEXT_UNDECIDED: usize = 5;
 const SAMPLES: usize = 9;
 
 /// The scenario's properties followed by the file's (a name in both must mean the same).
-fn library(model: &Model, file: Option<&Path>) -> Result<Vec<PropertySource>, CliError> {
+pub(crate) fn library(model: &Model, file: Option<&Path>) -> Result<Vec<PropertySource>, CliError> {
     let mut lib = model.properties.clone();
     let Some(path) = file else {
         return Ok(lib);
@@ -157,6 +160,15 @@ fn properties(
     } else {
         vec!["no-collision".to_string()]
     };
+    resolve_properties(&wanted, model, lib)
+}
+
+/// Built-in names, `[[property]]` names or formulas, resolved against the model.
+pub(crate) fn resolve_properties(
+    wanted: &[String],
+    model: &Model,
+    lib: &[PropertySource],
+) -> Result<Vec<Property>, CliError> {
     wanted
         .iter()
         .map(|w| {
@@ -195,7 +207,7 @@ fn progress_bar(property: &str) -> ProgressBar {
 }
 
 /// The library's reason, with the flag that changes it (only the binary knows the flags).
-fn stop_hint(s: StopReason) -> String {
+pub(crate) fn stop_hint(s: StopReason) -> String {
     match s {
         StopReason::SplitBudget { .. } => format!("{s} (raise --max-splits)"),
         StopReason::Timeout { .. } => format!("{s} (raise --timeout)"),

@@ -66,7 +66,7 @@ pub(super) fn headline(model: &Model, v: &Verified) -> String {
     }
 }
 
-pub(super) fn box_lines(o: &mut String, b: &BoxDoc) {
+pub(crate) fn box_lines(o: &mut String, b: &BoxDoc) {
     if b.degenerate {
         let _ = writeln!(
             o,

@@ -1,0 +1,518 @@
+//! Worst cases: a certified bracket of the smallest value an invariant's atoms
+//! take over every run of the set (the smallest gap any attack can force, by
+//! default), by branch and bound over the parameter box.
+//!
+//! The lower end is the smallest lower bound of the atoms over the leaves'
+//! enclosures (each self-checked by simulation, as verify's proved boxes are),
+//! so every run of the set stays at or above it. The upper end is the value
+//! of a replayed run, the witness: the vertex of the critical atom's affine
+//! form that lowers it most, or the box's centre. For a question about
+//! stealthy runs, a witness must keep every detector silent to the horizon;
+//! a candidate that raises an alarm is pulled towards no attack (every
+//! attack value scaled towards its value nearest 0) by bisection until it is
+//! silent, which is how an attacker rides a detector's band. The search
+//! splits the leaf with the lowest bound until the bracket is within `eps`.
+
+use crate::affine::Affine;
+use crate::engine::{shape_table, Capture, Rounding, RunOptions, Symbols};
+use crate::error::ReachError;
+use crate::method::{AffineReach, Algorithm, Method, Problem};
+use crate::spec::Tube;
+use crate::verify::{
+    atom_trace, choose_split, concrete, described_run, reported_params, root_boxes, Counterexample,
+    Coverage, StopReason, SubBox,
+};
+use platoon_model::property::{Invariant, Property};
+use platoon_model::{AttackValue, Model, Param, ParamId};
+use serde::Serialize;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How hard to try.
+#[derive(Clone, Debug)]
+#[must_use]
+pub struct WorstOptions {
+    pub method: Method,
+    /// The bracket's width to reach (in the atoms' units: metres for gaps).
+    pub eps: f64,
+    /// Bisections of the parameter box allowed.
+    pub max_splits: usize,
+    pub timeout: Option<Duration>,
+}
+
+impl Default for WorstOptions {
+    fn default() -> Self {
+        WorstOptions {
+            method: Method::default(),
+            eps: 1e-3,
+            max_splits: 256,
+            timeout: None,
+        }
+    }
+}
+
+impl WorstOptions {
+    pub fn method(mut self, m: Method) -> Self {
+        self.method = m;
+        self
+    }
+    pub fn eps(mut self, eps: f64) -> Self {
+        self.eps = eps;
+        self
+    }
+    pub fn max_splits(mut self, n: usize) -> Self {
+        self.max_splits = n;
+        self
+    }
+    pub fn timeout(mut self, t: Option<Duration>) -> Self {
+        self.timeout = t;
+        self
+    }
+}
+
+/// The certified bracket of an invariant's worst value, and what it covers.
+#[derive(Clone, Debug, Serialize)]
+pub struct WorstReport {
+    #[serde(flatten)]
+    pub covers: Coverage,
+    /// Only runs with every detector silent count (the model assumes stealth).
+    pub stealthy: bool,
+    /// Every run of the set keeps every atom of the invariant at or above this.
+    pub lower: f64,
+    /// Where the lower bound is attained: (atom, time).
+    pub lower_at: Option<(usize, f64)>,
+    /// The witness's value: a replayed run of the set reaches it.
+    pub upper: Option<f64>,
+    /// The replayed run that reaches `upper` (atom, step and value where it does).
+    pub witness: Option<Counterexample>,
+    /// Whether `upper - lower <= eps`.
+    pub certified: bool,
+    pub eps: f64,
+    pub stop: StopReason,
+    /// Why the bracket is wider than `eps`, in words.
+    pub reason: Option<String>,
+    pub boxes: usize,
+    pub splits: usize,
+    pub elapsed_ms: f64,
+}
+
+/// A leaf of the search: a sub-box and its certified lower bound.
+struct Leaf {
+    b: SubBox,
+    lower: f64,
+    /// (atom, step) of the lower bound.
+    at: Option<(usize, usize)>,
+    form: Option<Affine>,
+}
+
+/// The search's state: the problem, the leaves and the best witness.
+struct Search<'a> {
+    model: &'a Model,
+    property: &'a Property,
+    invariant: Invariant,
+    shapes: Arc<Vec<inari::Interval>>,
+    opts: &'a WorstOptions,
+    reported: Vec<ParamId>,
+    leaves: Vec<Leaf>,
+    best: Option<Counterexample>,
+    boxes: usize,
+}
+
+/// Brackets the smallest value of `property`'s atoms (an invariant: `always`
+/// of atoms and conjunctions) over every run of `model`'s set: certified to
+/// `opts.eps` when the search gets there, else the bracket it has and why.
+///
+/// When bisecting the box cannot close the bracket (no constant parameter
+/// left, or the budget spent), the affine method is refined: its rounding
+/// terms are re-expressed as symbols four times as often (down to every
+/// step), which keeps the correlations a coarse window loses. Every method's
+/// lower bound is sound and every witness is replayed, so the bracket is the
+/// best lower and upper ends of all the methods tried.
+pub fn worst(
+    model: &Model,
+    property: &Property,
+    opts: &WorstOptions,
+) -> Result<WorstReport, ReachError> {
+    let t0 = Instant::now();
+    if !(opts.eps > 0.0 && opts.eps.is_finite()) {
+        return Err(ReachError::BadEps(opts.eps));
+    }
+    let invariant = property
+        .invariant()
+        .ok_or_else(|| ReachError::NotAnInvariant(property.describe()))?;
+    let mut method = opts.method;
+    let mut best: Option<WorstReport> = None;
+    loop {
+        let o = opts.clone().method(method);
+        let r = bracket(model, property, invariant.clone(), &o, t0)?;
+        let r = match best {
+            Some(b) => joined(b, r),
+            None => r,
+        };
+        let stuck = matches!(
+            r.stop,
+            StopReason::NothingToSplit | StopReason::SplitBudget { .. }
+        );
+        match finer(method, model).filter(|_| stuck && !r.certified) {
+            Some(m) => {
+                method = m;
+                best = Some(r);
+            }
+            None => return Ok(finished(r, model, t0)),
+        }
+    }
+}
+
+/// The affine method with its rounding re-expressed 4 times as often (as
+/// many symbols in all), while it is not already every step.
+fn finer(m: Method, model: &Model) -> Option<Method> {
+    let a = m.affine()?;
+    let r = a
+        .rounding
+        .unwrap_or_else(|| AffineReach::rounding_for(model));
+    (r.window > 1 && model.cars.len() <= 16).then(|| {
+        let window = (r.window / 4).max(1);
+        Method::Affine(a.with_rounding(Rounding {
+            window,
+            generations: r.generations * (r.window / window),
+        }))
+    })
+}
+
+/// The better ends of two brackets of the same question (both sound).
+fn joined(a: WorstReport, b: WorstReport) -> WorstReport {
+    let mut r = if b.lower >= a.lower {
+        b.clone()
+    } else {
+        a.clone()
+    };
+    let (wa, wb) = (a.upper, b.upper);
+    let witness_of_b = match (wa, wb) {
+        (Some(x), Some(y)) => y <= x,
+        (None, Some(_)) => true,
+        _ => false,
+    };
+    let w = if witness_of_b { b.clone() } else { a.clone() };
+    r.upper = w.upper;
+    r.witness = w.witness;
+    r.boxes = a.boxes + b.boxes;
+    r.splits = a.splits + b.splits;
+    r
+}
+
+/// The bracket's verdict and reason once the search is over.
+fn finished(mut r: WorstReport, model: &Model, t0: Instant) -> WorstReport {
+    r.certified = r.upper.is_some_and(|u| u - r.lower <= r.eps);
+    if r.certified {
+        r.stop = StopReason::Decided;
+    }
+    r.reason = (!r.certified).then(|| why_open(&r, model));
+    r.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    r
+}
+
+/// Why the bracket is wider than eps, in words.
+fn why_open(r: &WorstReport, model: &Model) -> String {
+    let degenerate = r.covers.parameters.is_empty()
+        && r.covers.each_step.is_empty()
+        && r.covers.attack_times.is_empty();
+    let (lower, eps, stop) = (r.lower, r.eps, r.stop);
+    let mut s = match r.upper {
+        None if r.stealthy && degenerate => {
+            "the one run of the set raises an alarm: there is no stealthy run".to_string()
+        }
+        None if r.stealthy => {
+            "no replayed run kept every detector silent, so there is no witness".to_string()
+        }
+        None => "no candidate run could be simulated, so there is no witness".to_string(),
+        Some(u) if stop == StopReason::NothingToSplit => format!(
+            "the bracket [{lower}, {u}] is wider than {eps}, and no constant parameter is left to bisect"
+        ),
+        Some(u) => format!("the bracket [{lower}, {u}] is wider than {eps}: {stop}"),
+    };
+    let each_step = model
+        .attacks
+        .iter()
+        .any(|a| matches!(a.value, AttackValue::EachStep(..)));
+    if r.upper.is_some() && stop == StopReason::NothingToSplit && each_step {
+        s += "; an each-step attacker's witnesses are vertices of the critical atom's affine form (pulled back below the detectors), and the enclosure of a nonlinear model (clamps, detectors' bands, float32 rounding) can stay away from them";
+    }
+    s
+}
+
+/// One branch-and-bound search with one method.
+fn bracket(
+    model: &Model,
+    property: &Property,
+    invariant: Invariant,
+    opts: &WorstOptions,
+    t0: Instant,
+) -> Result<WorstReport, ReachError> {
+    let roots = root_boxes(model)?;
+    let covers = Coverage::new(model, property, opts.method, &roots);
+    let mut s = Search {
+        model,
+        property,
+        invariant,
+        shapes: shape_table(model),
+        opts,
+        reported: reported_params(model),
+        leaves: Vec::new(),
+        best: None,
+        boxes: 0,
+    };
+    for b in roots {
+        s.evaluate(b)?;
+    }
+    let (stop, splits) = s.refine(t0)?;
+    Ok(s.report(covers, stop, splits, t0))
+}
+
+impl Search<'_> {
+    /// Splits the lowest leaf until the bracket is within eps or a budget ends.
+    fn refine(&mut self, t0: Instant) -> Result<(StopReason, usize), ReachError> {
+        let mut splits = 0;
+        loop {
+            let Some(i) = self.lowest() else {
+                return Ok((StopReason::Decided, splits));
+            };
+            if self.upper() - self.leaves[i].lower <= self.opts.eps {
+                return Ok((StopReason::Decided, splits));
+            }
+            if let Some(t) = self.opts.timeout.filter(|&t| t0.elapsed() > t) {
+                return Ok((
+                    StopReason::Timeout {
+                        seconds: t.as_secs_f64(),
+                    },
+                    splits,
+                ));
+            }
+            let leaf = &self.leaves[i];
+            let mb = leaf.b.apply(self.model);
+            let Some(d) = choose_split(&leaf.b, leaf.form.as_ref(), &mb) else {
+                return Ok((StopReason::NothingToSplit, splits));
+            };
+            if splits >= self.opts.max_splits {
+                return Ok((StopReason::SplitBudget { splits }, splits));
+            }
+            splits += 1;
+            let leaf = self.leaves.swap_remove(i);
+            let (lo, hi) = leaf.b.split(d);
+            self.evaluate(lo)?;
+            self.evaluate(hi)?;
+        }
+    }
+
+    /// The leaf with the smallest lower bound (a NaN bound counts as -inf).
+    fn lowest(&self) -> Option<usize> {
+        (0..self.leaves.len()).min_by(|&a, &b| {
+            let key = |i: usize| {
+                let l = self.leaves[i].lower;
+                if l.is_nan() {
+                    f64::NEG_INFINITY
+                } else {
+                    l
+                }
+            };
+            key(a).total_cmp(&key(b))
+        })
+    }
+
+    fn upper(&self) -> f64 {
+        self.best.as_ref().map_or(f64::INFINITY, |w| w.value)
+    }
+
+    /// Encloses box `b`, self-checks the enclosure, and tries its witnesses.
+    fn evaluate(&mut self, b: SubBox) -> Result<(), ReachError> {
+        self.boxes += 1;
+        let mb = b.apply(self.model);
+        let problem = Problem::new(&mb, self.property, &self.shapes);
+        let fp = self.opts.method.flowpipe(
+            &problem,
+            RunOptions {
+                record_outputs: false,
+                capture: Capture::MinLower,
+            },
+        );
+        crate::selfcheck::check_box(&mb, self.property, &fp.atoms, self.boxes as u64)
+            .map_err(ReachError::Escape)?;
+        let (lower, at) = lowest_bound(&fp.atoms, &self.invariant);
+        // Under stealth the form's dependence on the attack goes through the
+        // detectors' clamps; the sensitivities that pick a witness's vertex
+        // are those of the attack itself, on the model without the assumption.
+        let form = at.and_then(|(a, k)| match fp.captured {
+            Some((ca, ck, f)) if (ca, ck) == (a, k) && !mb.assume_stealthy => Some(f),
+            _ => self.capture(&mb, a, k),
+        });
+        for candidate in candidates(&mb, form.as_ref()) {
+            if let Some(w) = self.witness(&candidate, &mb) {
+                if w.value < self.upper() {
+                    self.best = Some(w);
+                }
+            }
+        }
+        self.leaves.push(Leaf { b, lower, at, form });
+        Ok(())
+    }
+
+    /// The affine form of atom `a` at step `k` on box model `mb`, without
+    /// the stealth assumption.
+    fn capture(&self, mb: &Model, a: usize, k: usize) -> Option<Affine> {
+        let mb = &Model {
+            assume_stealthy: false,
+            ..mb.clone()
+        };
+        let rounding = self
+            .opts
+            .method
+            .affine()
+            .and_then(|r| r.rounding)
+            .unwrap_or_else(|| AffineReach::rounding_for(mb));
+        let fp = AffineReach::default().with_rounding(rounding).flowpipe(
+            &Problem::new(mb, self.property, &self.shapes),
+            RunOptions {
+                record_outputs: false,
+                capture: Capture::At(a, k),
+            },
+        );
+        fp.captured.map(|(_, _, f)| f)
+    }
+
+    /// The run of `candidate` as a witness: replayed, silent when the
+    /// question is about stealthy runs (else pulled towards no attack until
+    /// it is), with its smallest atom value over the invariant's window.
+    fn witness(&self, candidate: &Model, boxed: &Model) -> Option<Counterexample> {
+        if let Some(w) = self.described(candidate) {
+            return Some(w);
+        }
+        if !self.model.assume_stealthy {
+            return None;
+        }
+        let at = |c: f64| towards_no_attack(candidate, boxed, c);
+        self.described(&at(0.0))?;
+        let (mut silent, mut loud) = (0.0, 1.0);
+        for _ in 0..SILENCE_BISECTIONS {
+            let mid = silent + (loud - silent) / 2.0;
+            match self.described(&at(mid)) {
+                Some(_) => silent = mid,
+                None => loud = mid,
+            }
+        }
+        self.described(&at(silent))
+    }
+
+    /// A replayed run with its lowest (atom, step, value) in the window;
+    /// `None` when it cannot be simulated or (stealthy) raises an alarm.
+    fn described(&self, m: &Model) -> Option<Counterexample> {
+        let (trace, _) = platoon_sim::record(m, false).ok()?;
+        if m.assume_stealthy && raises_alarm(m, &trace) {
+            return None;
+        }
+        let atoms = atom_trace(m, self.property, &trace);
+        let last = self.invariant.last.min(atoms.steps().checked_sub(1)?);
+        let at = (self.invariant.first..=last)
+            .flat_map(|k| self.invariant.atoms.iter().map(move |&a| (a, k)))
+            .map(|(a, k)| (a, k, atoms.get(k, a).0))
+            .min_by(|x, y| x.2.total_cmp(&y.2))?;
+        Some(described_run(m, self.property, &self.reported, trace, at))
+    }
+
+    fn report(self, covers: Coverage, stop: StopReason, splits: usize, t0: Instant) -> WorstReport {
+        let lowest = self.lowest().map(|i| &self.leaves[i]);
+        let lower = lowest.map_or(f64::NEG_INFINITY, |l| {
+            if l.lower.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                l.lower
+            }
+        });
+        let lower_at = lowest
+            .and_then(|l| l.at)
+            .map(|(a, k)| (a, self.model.time(k)));
+        let upper = self.best.as_ref().map(|w| w.value);
+        let certified = upper.is_some_and(|u| u - lower <= self.opts.eps);
+        WorstReport {
+            covers,
+            stealthy: self.model.assume_stealthy,
+            lower,
+            lower_at,
+            upper,
+            witness: self.best,
+            certified,
+            eps: self.opts.eps,
+            stop,
+            reason: None,
+            boxes: self.boxes,
+            splits,
+            elapsed_ms: t0.elapsed().as_secs_f64() * 1e3,
+        }
+    }
+}
+
+/// Bisections of the scale that silences a loud witness (2^-40 of the attack range).
+const SILENCE_BISECTIONS: usize = 40;
+
+/// The smallest lower bound of the invariant's atoms over its window, and where.
+fn lowest_bound(atoms: &Tube, inv: &Invariant) -> (f64, Option<(usize, usize)>) {
+    let last = inv.last.min(atoms.steps().saturating_sub(1));
+    let mut best = (f64::INFINITY, None);
+    for k in inv.first..=last {
+        for &a in &inv.atoms {
+            let lo = atoms.get(k, a).0;
+            let lo = if lo.is_nan() { f64::NEG_INFINITY } else { lo };
+            if lo < best.0 || best.1.is_none() {
+                best = (lo, Some((a, k)));
+            }
+        }
+    }
+    best
+}
+
+/// The runs of box `mb` tried as witnesses: both vertices of the critical
+/// atom's form (each-step attackers at their bounds), then the centre.
+fn candidates(mb: &Model, form: Option<&Affine>) -> Vec<Model> {
+    let symbols = Symbols::new(mb, AffineReach::rounding_for(mb));
+    let mut c = Vec::with_capacity(3);
+    if let Some(f) = form {
+        for sign in [1.0, -1.0] {
+            c.push(concrete(mb, &symbols, |id| {
+                -sign * f.coefficient(id).signum()
+            }));
+        }
+    }
+    c.push(concrete(mb, &symbols, |_| 0.0));
+    c
+}
+
+/// `candidate` with every attack value moved to `c` of the way from the
+/// value of its range nearest 0 (no attack, when the range allows it) to the
+/// candidate's: `c = 1` is the candidate, `c = 0` the mildest attack.
+fn towards_no_attack(candidate: &Model, boxed: &Model, c: f64) -> Model {
+    let mut m = candidate.clone();
+    for (j, a) in boxed.attacks.iter().enumerate() {
+        let (lo, hi) = match a.value {
+            AttackValue::Const(p) => (p.lo(), p.hi()),
+            AttackValue::EachStep(lo, hi) => (lo, hi),
+            AttackValue::Sequence(_) => continue,
+        };
+        let mild = 0.0_f64.clamp(lo, hi);
+        let pull = |v: f64| (mild + c * (v - mild)).clamp(lo, hi);
+        m.attacks[j].value = match &candidate.attacks[j].value {
+            AttackValue::Const(p) => AttackValue::Const(Param::Point(pull(p.lo()))),
+            AttackValue::Sequence(v) => {
+                AttackValue::Sequence(Arc::new(v.iter().map(|&x| pull(x)).collect()))
+            }
+            other => other.clone(),
+        };
+    }
+    m
+}
+
+/// Whether some detector's alarm is raised somewhere in the trace.
+fn raises_alarm(m: &Model, trace: &platoon_sim::Trace) -> bool {
+    let l = m.layout;
+    (0..trace.rows()).any(|r| {
+        let row = trace.row(r);
+        (0..m.detectors.len()).any(|d| row[1 + l.alarm(d)] > 0.5)
+    })
+}
