@@ -224,3 +224,125 @@ fn the_radar_checks_tolerance_is_certified_safe_up_to_4_4_m_for_stealthy_attacke
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("did you mean `radar`"), "{}", o.stderr);
 }
+
+/// The band-riding stealthy attacker of `detectors/each-step-radar`: cacc2
+/// reads x_prec = x1_k + w_k one step older than the radar's x1_{k+1}, so
+/// the radar's residual is w_k - (x1_{k+1} - x1_k), and the offset
+/// w_k = x1_{k+1} - x1_k + 3 (minus 1e-6) keeps it silent at its edge (car1
+/// does not depend on the attack). tools/ellipsoid/stealthy_bound.py finds it the linear model's
+/// worst case: the smallest car1-car2 gap 11.8038 m at 97.6 s, the upper end
+/// of the stealthy bracket whose lower end is verify's margin 3.87 m.
+#[test]
+fn the_band_riding_stealthy_attacker_is_silent_and_brackets_the_margin() {
+    let dir = tempfile::tempdir().unwrap();
+    let nominal = dir.path().join("nominal.csv");
+    let o = platoon(&[
+        "simulate",
+        "detectors/each-step-radar",
+        "--set",
+        "attack1.value=0",
+        "--csv",
+        path_arg(&nominal),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (header, rows) = read_csv(&nominal);
+    let col = |name: &str| header.iter().position(|c| c == name).unwrap();
+    let (x1, active) = (col("car1.x"), col("attack1.active"));
+    let mut seq = String::new();
+    for k in 0..rows.len() {
+        let w = if k + 1 < rows.len() && rows[k][active] > 0.5 {
+            rows[k + 1][x1] - rows[k][x1] + 3.0 - 1e-6
+        } else {
+            0.0
+        };
+        seq += &format!("{w:?}\n");
+    }
+    let file = dir.path().join("band.txt");
+    std::fs::write(&file, &seq).unwrap();
+    let sequence = format!("attack1={}", path_arg(&file));
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "simulate",
+            "detectors/each-step-radar",
+            "--sequence",
+            &sequence,
+            "--property",
+            "always[10.1, 100] (gap.car2 > 0)",
+        ];
+        a.extend(extra);
+        a.extend(["--format", "json"]);
+        let o = platoon(&a);
+        (o.code, json(&o))
+    };
+    let (code, j) = run(&[]);
+    assert_eq!(code, 0, "{j}");
+    assert_eq!(j["summary"]["alarms"][0]["step"], serde_json::Value::Null);
+    let gap = j["properties"][0]["robustness"].as_f64().unwrap();
+    assert!((11.8035..11.8041).contains(&gap), "{gap}");
+    // verify's certified lower bound is below it (sound, 7.9 m conservative).
+    let (code, v) = run_json(&["verify", "detectors/each-step-radar", "--stealthy"]);
+    assert_eq!(code, 0, "{v}");
+    let margin = v["results"][0]["margin"].as_f64().unwrap();
+    assert!(margin < gap && (3.87..3.88).contains(&margin), "{margin}");
+    // 1 mm above the band at one step, the radar fires.
+    let mut over: Vec<String> = seq.lines().map(String::from).collect();
+    let w: f64 = over[300].parse().unwrap();
+    over[300] = format!("{:?}", w + 1e-3 + 1e-6);
+    std::fs::write(&file, over.join("\n") + "\n").unwrap();
+    let (_, j) = run(&[]);
+    assert_eq!(j["summary"]["alarms"][0]["step"], 302);
+}
+
+#[test]
+fn a_sequence_replays_per_step_values_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("three.txt");
+    std::fs::write(
+        &file,
+        "# a constant 3 m\n".to_string() + &"3\n".repeat(1001),
+    )
+    .unwrap();
+    let seq = format!("attack1={}", path_arg(&file));
+    let a = dir.path().join("a.csv");
+    let b = dir.path().join("b.csv");
+    let o = platoon(&[
+        "simulate",
+        "detectors/each-step-radar",
+        "--sequence",
+        &seq,
+        "--csv",
+        path_arg(&a),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = platoon(&[
+        "simulate",
+        "detectors/each-step-radar",
+        "--set",
+        "attack1.value=3",
+        "--csv",
+        path_arg(&b),
+    ]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_eq!(
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap()
+    );
+    let refused = |arg: &str, needle: &str| {
+        let o = platoon(&["simulate", "detectors/each-step-radar", "--sequence", arg]);
+        assert_eq!(o.code, 2, "{arg}: {}", o.stderr);
+        assert!(o.stderr.contains(needle), "{arg}: {}", o.stderr);
+    };
+    refused("attack1", "expected ATTACK=FILE");
+    refused(&format!("atk={}", path_arg(&file)), "its attacks: attack1");
+    std::fs::write(&file, "3\n".repeat(10)).unwrap();
+    refused(
+        &seq,
+        "10 values, but the run has steps 0..1000 (1001 values)",
+    );
+    std::fs::write(&file, "3\n".repeat(1000) + "nan\n").unwrap();
+    refused(&seq, "line 1001: `nan` is not a finite number");
+    refused(
+        &format!("attack1={}", path_arg(&dir.path().join("missing.txt"))),
+        "missing.txt",
+    );
+}

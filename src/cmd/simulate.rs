@@ -6,11 +6,12 @@ use super::{load, print_stdout, scenario_file, CliError, CliResult, EXIT_OK, EXI
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
 use platoon_model::property::{resolve, AtomTrace, Property};
-use platoon_model::Model;
+use platoon_model::{AttackValue, Model};
 use platoon_sim::export::{self, SummaryDocument};
 use platoon_sim::Trace;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A property's verdict on the simulated run (quantitative robustness semantics).
 #[derive(Serialize)]
@@ -101,21 +102,106 @@ pub struct SimulateArgs {
     /// its robustness and where it is decided. Default: the scenario's [[property]] list.
     #[arg(long, value_name = "NAME|FORMULA")]
     pub property: Vec<String>,
+    /// Replay a value per step for an attack: FILE holds one number per line
+    /// for steps k = 0..N (N + 1 values; blank lines and `#` comments
+    /// ignored), the value the attack adds at step k while its schedule has
+    /// it active. Replaces the attack's `value` (an each-step range too);
+    /// repeat for several attacks.
+    #[arg(long, value_name = "ATTACK=FILE")]
+    pub sequence: Vec<String>,
     /// `text` for people; `json` prints one JSON document and nothing else on stdout.
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
 
+/// The `--sequence` arguments split into attack names and files.
+fn sequence_args(args: &[String]) -> Result<Vec<(&str, &Path)>, CliError> {
+    args.iter()
+        .map(|s| match s.split_once('=') {
+            Some((name, file)) if !name.trim().is_empty() && !file.is_empty() => {
+                Ok((name.trim(), Path::new(file)))
+            }
+            _ => Err(CliError::input(
+                format!("--sequence {s}: expected ATTACK=FILE"),
+                Some("e.g. --sequence attack1=values.txt (one value per step)".to_string()),
+            )),
+        })
+        .collect()
+}
+
+/// The values of a `--sequence` file: one finite number per line, `#`
+/// comments and blank lines skipped, exactly `steps + 1` of them.
+fn parse_sequence(text: &str, file: &Path, steps: usize) -> Result<Vec<f64>, CliError> {
+    let mut values = Vec::with_capacity(steps + 1);
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        match line.parse::<f64>() {
+            Ok(v) if v.is_finite() => values.push(v),
+            _ => {
+                return Err(CliError::input(
+                    format!(
+                        "--sequence {}: line {}: `{line}` is not a finite number",
+                        file.display(),
+                        n + 1
+                    ),
+                    None,
+                ))
+            }
+        }
+    }
+    if values.len() != steps + 1 {
+        return Err(CliError::input(
+            format!(
+                "--sequence {}: {} values, but the run has steps 0..{steps} ({} values)",
+                file.display(),
+                values.len(),
+                steps + 1
+            ),
+            Some("one value per line for every step k = 0..N, the inactive ones included (they are ignored)".to_string()),
+        ));
+    }
+    Ok(values)
+}
+
+/// Puts each `--sequence` on its attack.
+fn replay_sequences(model: &mut Model, args: &[(&str, &Path)]) -> Result<(), CliError> {
+    for &(name, file) in args {
+        let Some(j) = model.attack_index(name) else {
+            let names: Vec<&str> = model.attacks.iter().map(|a| a.name.as_str()).collect();
+            return Err(CliError::input(
+                format!("--sequence {name}=...: the scenario has no attack `{name}`"),
+                Some(if names.is_empty() {
+                    "the scenario has no [[attack]]".to_string()
+                } else {
+                    format!("its attacks: {}", names.join(", "))
+                }),
+            ));
+        };
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| CliError::input(format!("--sequence {}: {e}", file.display()), None))?;
+        let values = parse_sequence(&text, file, model.steps)?;
+        model.attacks[j].value = AttackValue::Sequence(Arc::new(values));
+    }
+    Ok(())
+}
+
 pub fn run(a: SimulateArgs) -> CliResult {
+    let sequences = sequence_args(&a.sequence)?;
+    let mut inputs = vec![("scenario file", scenario_file(&a.scenario.scenario))];
+    inputs.extend(sequences.iter().map(|&(_, f)| ("--sequence file", Some(f))));
     outputs::check_inputs(
-        &[("scenario file", scenario_file(&a.scenario.scenario))],
+        &inputs,
         &[
             ("--csv", &a.csv, false),
             ("--json", &a.json, false),
             ("--plot", &a.plot, true),
         ],
     )?;
-    let model = load(&a.scenario, &[])?;
+    let mut model = load(&a.scenario, &[])?;
+    replay_sequences(&mut model, &sequences)?;
     let props = properties(&model, &a.property)?;
     let wants_trace = a.csv.is_some() || a.json.is_some() || a.plot.is_some() || !props.is_empty();
     let mut results = Vec::new();
