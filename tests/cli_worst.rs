@@ -46,10 +46,7 @@ fn below_the_radar_check_no_attacker_pushes_closer_than_the_start() {
     assert!((5.989..=5.99).contains(&lo), "{lo}");
     // The refined method says so: its rounding is re-expressed more often than the default 16 steps.
     assert!(
-        j["method"]["rounding"]["window"]
-            .as_u64()
-            .unwrap()
-            < 16,
+        j["method"]["rounding"]["window"].as_u64().unwrap() < 16,
         "{}",
         j["method"]
     );
@@ -137,4 +134,24 @@ fn a_property_that_is_not_an_invariant_is_an_input_error() {
     let o = platoon(&["worst", "paper/speed-plus-permanent", "--eps", "0"]);
     assert_eq!(o.code, 2, "{}", o.stderr);
     assert!(o.stderr.contains("eps"), "{}", o.stderr);
+}
+
+/// The tube of a stealthy question covers each run up to its first alarm:
+/// the box's centre (a constant 20 m offset the radar catches) is checked
+/// against it only that far, not reported as a soundness bug.
+#[test]
+fn a_stealthy_tube_checks_its_samples_up_to_their_first_alarm() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("tube.csv");
+    let o = platoon(&[
+        "verify",
+        "detectors/each-step-radar",
+        "--stealthy",
+        "--tube-csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(std::fs::read_to_string(&csv)
+        .unwrap()
+        .contains("gap.car2.lo"));
 }

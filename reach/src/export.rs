@@ -11,6 +11,7 @@
 use crate::engine::{shape_table, Capture, Flowpipe, RunOptions};
 use crate::error::ReachError;
 use crate::method::{Algorithm, Problem};
+use crate::selfcheck::alarmed_under_stealth;
 use crate::spec::{Check, Spec, Tube};
 use crate::verify::{root_boxes, VerifyOptions};
 use platoon_model::property::{fmt_num, Property};
@@ -269,16 +270,25 @@ impl TubeTable {
         (0..self.steps()).map(|k| self.get(k, c)).unzip()
     }
 
-    /// The first value of a simulated trace (of a point of the box) outside the
-    /// enclosure, comparing every column the two share.
-    pub fn first_outside(&self, trace: &Trace) -> Option<Outside> {
+    /// The first value of a simulated trace (of a point of `m`'s box) outside
+    /// the enclosure, comparing every column the two share. When `m` assumes
+    /// stealth the enclosure covers a run up to its first alarm only, and so
+    /// does the comparison.
+    pub fn first_outside(&self, m: &Model, trace: &Trace) -> Option<Outside> {
+        let outputs = m.layout.outputs();
+        let covered = (0..trace.rows())
+            .find(|&r| {
+                let row = trace.row(r);
+                row.len() > outputs && alarmed_under_stealth(m, &row[1..1 + outputs])
+            })
+            .unwrap_or(trace.rows());
         let shared: Vec<(usize, usize)> = self
             .columns
             .iter()
             .enumerate()
             .filter_map(|(c, name)| trace.column_index(name).map(|t| (c, t)))
             .collect();
-        for r in 0..trace.rows().min(self.steps()) {
+        for r in 0..covered.min(self.steps()) {
             let row = trace.row(r);
             for &(c, t) in &shared {
                 let (lo, hi) = self.get(r, c);
@@ -371,7 +381,7 @@ mod tests {
                 platoon_model::Param::Point(v),
             );
             let (trace, _) = platoon_sim::record(&c, false).unwrap();
-            assert_eq!(t.first_outside(&trace), None, "value {v}");
+            assert_eq!(t.first_outside(&c, &trace), None, "value {v}");
         }
         // The enclosure is not trivially wide: the gap of car1 stays within metres.
         let g = t.column("gap.car1").unwrap();
@@ -388,7 +398,7 @@ mod tests {
         for s in ["10", "10.3", "10.5"] {
             let c = model(&[("T", "20"), ("attack1.attack_time", s)]);
             let (trace, _) = platoon_sim::record(&c, false).unwrap();
-            assert_eq!(t.first_outside(&trace), None, "start {s}");
+            assert_eq!(t.first_outside(&c, &trace), None, "start {s}");
         }
     }
 

@@ -88,7 +88,7 @@ pub(super) fn tube_files(
             })
             .collect();
     for (label, trace) in &samples {
-        if let Some(out) = table.first_outside(trace) {
+        if let Some(out) = table.first_outside(model, trace) {
             return Err(CliError::other(format!(
                 "internal error: the simulated run at the {label} of the box leaves the enclosure: {} = {} at t = {} s, outside [{}, {}]; please report this soundness bug",
                 out.column,
