@@ -125,7 +125,8 @@ fn no_stealthy_each_step_attacker_collides_though_an_unconstrained_one_does() {
     let r = &j["results"][0];
     assert_eq!(r["outcome"], "PROVED");
     let margin = r["margin"].as_f64().unwrap();
-    assert!((3.8..3.9).contains(&margin), "{margin}");
+    // The start's 5.99 m gap (car2-car3 at 0.3 s): no silent attacker gets closer.
+    assert!((5.98..=5.99).contains(&margin), "{margin}");
     let (code, j) = run_json(&["verify", "detectors/each-step-radar"]);
     assert_eq!(code, 10);
     assert!(j["results"][0]["counterexample"]["each_step"].is_array());
@@ -199,12 +200,12 @@ fn the_radar_checks_tolerance_is_certified_safe_up_to_4_4_m_for_stealthy_attacke
         "--max",
         "40",
     ]);
-    // Every tolerance up to 4.40 m is PROVED; at 20 m a silent attacker collides
+    // Every tolerance up to 6.51 m is PROVED; at 20 m a silent attacker collides
     // (replayed); in between no witness is found yet: UNKNOWN, exit 5.
     assert_eq!(code, 5, "{j}");
     assert_eq!(j["attack"], "radar's tolerance");
     let safe = j["safe"].as_f64().unwrap();
-    assert!((4.3..4.41).contains(&safe), "{safe}");
+    assert!((6.5..6.52).contains(&safe), "{safe}");
     assert_eq!(j["unsafe"], 20.0);
     assert!(j["counterexample"].is_object());
     let o = platoon(&[
@@ -231,7 +232,7 @@ fn the_radar_checks_tolerance_is_certified_safe_up_to_4_4_m_for_stealthy_attacke
 /// w_k = x1_{k+1} - x1_k + 3 (minus 1e-6) keeps it silent at its edge (car1
 /// does not depend on the attack). tools/ellipsoid/stealthy_bound.py finds it the linear model's
 /// worst case: the smallest car1-car2 gap 11.8038 m at 97.6 s, the upper end
-/// of the stealthy bracket whose lower end is verify's margin 3.87 m.
+/// of the stealthy bracket whose lower end is verify's margin 7.46 m.
 #[test]
 fn the_band_riding_stealthy_attacker_is_silent_and_brackets_the_margin() {
     let dir = tempfile::tempdir().unwrap();
@@ -279,11 +280,18 @@ fn the_band_riding_stealthy_attacker_is_silent_and_brackets_the_margin() {
     assert_eq!(j["summary"]["alarms"][0]["step"], serde_json::Value::Null);
     let gap = j["properties"][0]["robustness"].as_f64().unwrap();
     assert!((11.8035..11.8041).contains(&gap), "{gap}");
-    // verify's certified lower bound is below it (sound, 7.9 m conservative).
-    let (code, v) = run_json(&["verify", "detectors/each-step-radar", "--stealthy"]);
+    // verify's certified lower bound of the same property is below it (sound,
+    // 4.3 m conservative with the default rounding; `worst` closes the bracket).
+    let (code, v) = run_json(&[
+        "verify",
+        "detectors/each-step-radar",
+        "--stealthy",
+        "--property",
+        "always[10.1, 100] (gap.car2 > 0)",
+    ]);
     assert_eq!(code, 0, "{v}");
     let margin = v["results"][0]["margin"].as_f64().unwrap();
-    assert!(margin < gap && (3.87..3.88).contains(&margin), "{margin}");
+    assert!(margin < gap && (7.45..7.46).contains(&margin), "{margin}");
     // 1 mm above the band at one step, the radar fires.
     let mut over: Vec<String> = seq.lines().map(String::from).collect();
     let w: f64 = over[300].parse().unwrap();

@@ -44,28 +44,60 @@ fn below_the_radar_check_no_attacker_pushes_closer_than_the_start() {
     assert!(hi - lo <= 1e-3, "[{lo}, {hi}]");
     // The start (car2-car3 at 5.99 m after 0.3 s) is the worst any silent attacker gets.
     assert!((5.989..=5.99).contains(&lo), "{lo}");
-    // The refined method says so: its rounding is re-expressed more often than the default 16 steps.
-    assert!(
-        j["method"]["rounding"]["window"].as_u64().unwrap() < 16,
-        "{}",
-        j["method"]
-    );
+    let w = &j["witness"];
+    assert_eq!(w["value"].as_f64().unwrap(), hi);
+    assert!(w["involved"].as_str().is_some());
 }
 
 #[test]
-fn after_the_transient_the_stealthy_bracket_stays_open_and_says_why() {
+fn after_the_transient_the_attacker_riding_the_band_is_the_worst_certified() {
     let (code, j) = run_json(&[
         "worst",
         "detectors/each-step-radar",
         "--stealthy",
         "--property",
-        "always[30,] (gap.car2 > 0)",
+        "always[10.1,] (gap.car2 > 0)",
+    ]);
+    assert_eq!(code, 0, "{j}");
+    let (lo, hi) = bracket(&j);
+    // The linear model's exact worst (tools/ellipsoid) is 11.8038 m: the
+    // attacker who sends car1's newest position plus 3 m at every step.
+    assert!(
+        hi - lo <= 1e-3 && (11.8035..11.8039).contains(&lo),
+        "[{lo}, {hi}]"
+    );
+    let played: Vec<f64> = j["witness"]["each_step"][0]["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_f64().unwrap())
+        .collect();
+    // Above the 3 m tolerance: the radar sees car1 one step later than cacc2 does.
+    let riding = played.iter().filter(|&&v| v > 3.0 && v < 5.0).count();
+    assert!(
+        riding > 800,
+        "{riding} of {} values ride the band",
+        played.len()
+    );
+}
+
+#[test]
+fn an_open_bracket_says_why() {
+    let (code, j) = run_json(&[
+        "worst",
+        "detectors/each-step-radar",
+        "--stealthy",
+        "--property",
+        "always[10.1,] (gap.car3 > 0)",
     ]);
     assert_eq!(code, 5, "{j}");
     assert_eq!(j["outcome"], "unknown");
     let (lo, hi) = bracket(&j);
-    // Tighter than the unconstrained attacker's (-23.8 m), and honest about its width.
-    assert!(lo > 7.0 && hi < 12.31 && hi > lo + 1.0, "[{lo}, {hi}]");
+    // The exact worst of the linear model is 12.5677 m, which the witness reaches.
+    assert!(
+        lo > 12.4 && (12.5676..12.5678).contains(&hi),
+        "[{lo}, {hi}]"
+    );
     let why = j["reason"].as_str().unwrap();
     assert!(
         why.contains("no constant parameter is left to bisect"),

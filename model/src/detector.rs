@@ -237,14 +237,9 @@ impl<D: Domain> Band<D> {
 
     /// `r` brought into the band (its closure).
     fn keep(&self, r: &D) -> D {
-        let neg = |x: D| x.scale(-1.0);
-        let at_least = |x: D, lo: &D| neg(neg(x).min(&lo.clone().scale(-1.0)));
         match self {
-            Band::Within(lo, hi) => {
-                let below = hi.as_ref().map_or_else(|| r.clone(), |hi| r.min(hi));
-                lo.as_ref().map_or(below.clone(), |lo| at_least(below, lo))
-            }
-            Band::Positive => at_least(r.clone(), &D::constant(0.0)),
+            Band::Within(lo, hi) => r.kept_in(lo.as_ref(), hi.as_ref()),
+            Band::Positive => r.kept_in(Some(&D::constant(0.0)), None),
         }
     }
 }

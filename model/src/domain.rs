@@ -63,10 +63,29 @@ pub trait Domain: Clone + core::fmt::Debug + Send + Sync + 'static {
     fn on_stealthy_run(msg: &Self, residual: &Self, kept: &Self) -> Self {
         msg.sub(residual).add(kept)
     }
+    /// `max(min(self, hi), lo)`, either side absent: a residual brought into
+    /// a detector's band, for the analysis of stealthy runs. Evaluated with
+    /// [`Domain::min`] (see [`kept_by_mins`]); a sound domain may return any
+    /// other enclosure of it, e.g. its bounds alone when the band cuts most
+    /// of the residual's range (a chord of `min` then doubles the width and
+    /// the correlation it keeps is worth little).
+    fn kept_in(&self, lo: Option<&Self>, hi: Option<&Self>) -> Self {
+        kept_by_mins(self, lo, hi)
+    }
     /// Greatest lower bound of the values this can take.
     fn inf(&self) -> f64;
     /// Least upper bound of the values this can take.
     fn sup(&self) -> f64;
+}
+
+/// `max(min(r, hi), lo)` by [`Domain::min`] alone (`max(a, b) = -min(-a, -b)`).
+pub fn kept_by_mins<D: Domain>(r: &D, lo: Option<&D>, hi: Option<&D>) -> D {
+    let neg = |x: D| x.scale(-1.0);
+    let below = hi.map_or_else(|| r.clone(), |hi| r.min(hi));
+    match lo {
+        Some(lo) => neg(neg(below).min(&lo.clone().scale(-1.0))),
+        None => below,
+    }
 }
 
 impl Domain for f64 {

@@ -480,6 +480,35 @@ impl Domain for Affine {
         rhs.add(&self.sub(rhs).min_const(0.0))
     }
 
+    /// The narrower of the chords of `min` and the bounds alone: both
+    /// enclose `max(min(self, hi), lo)`, whose bounds follow from the
+    /// operands' bounds since it is nondecreasing in each (comparisons of
+    /// floats, exact). Where the band cuts the residual's range the bounds
+    /// are always narrower (a chord of `min(x, c)` over [l, u] is (2 - s)
+    /// times as wide, s its slope); where it does not, the chords return the
+    /// residual itself, which keeps its correlations.
+    fn kept_in(&self, lo: Option<&Self>, hi: Option<&Self>) -> Self {
+        let (rl, rh) = self.bounds();
+        let (hl, hh) = hi.map_or((f64::INFINITY, f64::INFINITY), Affine::bounds);
+        let (ll, lh) = lo.map_or((f64::NEG_INFINITY, f64::NEG_INFINITY), Affine::bounds);
+        if lh <= rl && rh <= hl {
+            return self.clone();
+        }
+        let chord = platoon_model::domain::kept_by_mins(self, lo, hi);
+        let (fl, fh) = (rl.min(hl).max(ll), rh.min(hh).max(lh));
+        let (cl, ch) = chord.bounds();
+        if !(fh - fl < ch - cl) {
+            return chord;
+        }
+        let (c, r) = centre_radius(fl, fh);
+        Affine {
+            c,
+            g: Arc::default(),
+            s: 0.0,
+            e: up(r),
+        }
+    }
+
     fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
         let (lo, hi) = self.bounds();
         if lo > threshold {
@@ -583,5 +612,33 @@ mod tests {
                 assert!(zl <= v && v <= zh);
             }
         }
+    }
+
+    #[test]
+    fn a_residual_kept_in_its_band_is_enclosed_by_its_bounds_when_the_band_cuts_it() {
+        let r = Affine::symbol(0, -1.0, 39.0);
+        let (lo, hi) = (Affine::constant(-3.0), Affine::constant(3.0));
+        let k = r.kept_in(Some(&lo), Some(&hi));
+        let (kl, kh) = k.bounds();
+        for i in 0..=200 {
+            let e = -1.0 + i as f64 / 100.0;
+            let v = (r.c + r.g[0] * e).min(3.0).max(-3.0);
+            let mine = k.c + k.coefficient(0) * e;
+            assert!(
+                (v - mine).abs() <= k.e * 1.0000001 + 1e-12,
+                "{e}: {v} vs {mine}"
+            );
+            assert!(kl <= v && v <= kh);
+        }
+        // [-1, 3], four metres wide, where the chords of `min` give about 7.6.
+        assert!(
+            kh - kl < 4.0 + 1e-9 && kl <= -1.0 && kh >= 3.0,
+            "[{kl}, {kh}]"
+        );
+        let chord = platoon_model::domain::kept_by_mins(&r, Some(&lo), Some(&hi)).bounds();
+        assert!(chord.1 - chord.0 > 7.0, "{chord:?}");
+        // A residual within the band is kept as it is, correlations and all.
+        let within = Affine::symbol(0, -2.5, 2.5);
+        assert_eq!(within.kept_in(Some(&lo), Some(&hi)), within);
     }
 }

@@ -13,17 +13,21 @@
 //! silent, which is how an attacker rides a detector's band. The search
 //! splits the leaf with the lowest bound until the bracket is within `eps`.
 
+mod witness;
+
+use witness::{candidates, raises_alarm, ridden, towards_no_attack};
+
 use crate::affine::Affine;
-use crate::engine::{shape_table, Capture, Rounding, RunOptions, Symbols};
+use crate::engine::{shape_table, Capture, Rounding, RunOptions};
 use crate::error::ReachError;
 use crate::method::{AffineReach, Algorithm, Method, Problem};
 use crate::spec::Tube;
 use crate::verify::{
-    atom_trace, choose_split, concrete, described_run, reported_params, root_boxes, Counterexample,
-    Coverage, StopReason, SubBox,
+    atom_trace, choose_split, described_run, reported_params, root_boxes, Counterexample, Coverage,
+    StopReason, SubBox,
 };
 use platoon_model::property::{Invariant, Property};
-use platoon_model::{AttackValue, Model, Param, ParamId};
+use platoon_model::{AttackValue, Model, ParamId};
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -115,6 +119,9 @@ struct Search<'a> {
     reported: Vec<ParamId>,
     leaves: Vec<Leaf>,
     best: Option<Counterexample>,
+    /// The loud candidate whose pulled witness went lowest, and its box:
+    /// the one ridden along the bands when the bracket stays open.
+    loud: Option<(f64, Model, Model)>,
     boxes: usize,
 }
 
@@ -163,20 +170,30 @@ pub fn worst(
     }
 }
 
-/// The affine method with its rounding re-expressed 4 times as often (as
-/// many symbols in all), while it is not already every step.
+/// The affine method refined: first enough generations of rounding symbols
+/// to cover the whole horizon (none recycled, so no correlation is boxed
+/// away), then a window 4 times shorter, down to every step.
 fn finer(m: Method, model: &Model) -> Option<Method> {
     let a = m.affine()?;
     let r = a
         .rounding
         .unwrap_or_else(|| AffineReach::rounding_for(model));
-    (r.window > 1 && model.cars.len() <= 16).then(|| {
+    let covering = |window: usize| (model.steps + 1).div_ceil(window);
+    let next = if r.window * r.generations < model.steps + 1 {
+        Rounding {
+            window: r.window,
+            generations: covering(r.window),
+        }
+    } else if r.window > 1 {
         let window = (r.window / 4).max(1);
-        Method::Affine(a.with_rounding(Rounding {
+        Rounding {
             window,
-            generations: r.generations * (r.window / window),
-        }))
-    })
+            generations: covering(window).max(r.generations * (r.window / window)),
+        }
+    } else {
+        return None;
+    };
+    (model.cars.len() <= 16).then(|| Method::Affine(a.with_rounding(next)))
 }
 
 /// The better ends of two brackets of the same question (both sound).
@@ -197,6 +214,7 @@ fn joined(a: WorstReport, b: WorstReport) -> WorstReport {
     r.witness = w.witness;
     r.boxes = a.boxes + b.boxes;
     r.splits = a.splits + b.splits;
+    r.certified = r.upper.is_some_and(|u| u - r.lower <= r.eps);
     r
 }
 
@@ -259,12 +277,14 @@ fn bracket(
         reported: reported_params(model),
         leaves: Vec::new(),
         best: None,
+        loud: None,
         boxes: 0,
     };
     for b in roots {
         s.evaluate(b)?;
     }
     let (stop, splits) = s.refine(t0)?;
+    s.ride();
     Ok(s.report(covers, stop, splits, t0))
 }
 
@@ -381,7 +401,7 @@ impl Search<'_> {
     /// The run of `candidate` as a witness: replayed, silent when the
     /// question is about stealthy runs (else pulled towards no attack until
     /// it is), with its smallest atom value over the invariant's window.
-    fn witness(&self, candidate: &Model, boxed: &Model) -> Option<Counterexample> {
+    fn witness(&mut self, candidate: &Model, boxed: &Model) -> Option<Counterexample> {
         if let Some(w) = self.described(candidate) {
             return Some(w);
         }
@@ -398,7 +418,32 @@ impl Search<'_> {
                 None => loud = mid,
             }
         }
-        self.described(&at(silent))
+        let w = self.described(&at(silent))?;
+        if self.loud.as_ref().is_none_or(|l| w.value < l.0) {
+            self.loud = Some((w.value, candidate.clone(), boxed.clone()));
+        }
+        Some(w)
+    }
+
+    /// When the bracket is still open: the best loud each-step candidate
+    /// ridden along the detectors' bands, step by step, as a witness.
+    fn ride(&mut self) {
+        let open = self
+            .lowest()
+            .is_some_and(|i| self.upper() - self.leaves[i].lower > self.opts.eps);
+        let each_step = self
+            .model
+            .attacks
+            .iter()
+            .any(|a| matches!(a.value, AttackValue::EachStep(..)));
+        let Some((_, candidate, boxed)) = self.loud.take().filter(|_| open && each_step) else {
+            return;
+        };
+        if let Some(w) = ridden(&candidate, &boxed).and_then(|r| self.described(&r)) {
+            if w.value < self.upper() {
+                self.best = Some(w);
+            }
+        }
     }
 
     /// A replayed run with its lowest (atom, step, value) in the window;
@@ -466,53 +511,4 @@ fn lowest_bound(atoms: &Tube, inv: &Invariant) -> (f64, Option<(usize, usize)>) 
         }
     }
     best
-}
-
-/// The runs of box `mb` tried as witnesses: both vertices of the critical
-/// atom's form (each-step attackers at their bounds), then the centre.
-fn candidates(mb: &Model, form: Option<&Affine>) -> Vec<Model> {
-    let symbols = Symbols::new(mb, AffineReach::rounding_for(mb));
-    let mut c = Vec::with_capacity(3);
-    if let Some(f) = form {
-        for sign in [1.0, -1.0] {
-            c.push(concrete(mb, &symbols, |id| {
-                -sign * f.coefficient(id).signum()
-            }));
-        }
-    }
-    c.push(concrete(mb, &symbols, |_| 0.0));
-    c
-}
-
-/// `candidate` with every attack value moved to `c` of the way from the
-/// value of its range nearest 0 (no attack, when the range allows it) to the
-/// candidate's: `c = 1` is the candidate, `c = 0` the mildest attack.
-fn towards_no_attack(candidate: &Model, boxed: &Model, c: f64) -> Model {
-    let mut m = candidate.clone();
-    for (j, a) in boxed.attacks.iter().enumerate() {
-        let (lo, hi) = match a.value {
-            AttackValue::Const(p) => (p.lo(), p.hi()),
-            AttackValue::EachStep(lo, hi) => (lo, hi),
-            AttackValue::Sequence(_) => continue,
-        };
-        let mild = 0.0_f64.clamp(lo, hi);
-        let pull = |v: f64| (mild + c * (v - mild)).clamp(lo, hi);
-        m.attacks[j].value = match &candidate.attacks[j].value {
-            AttackValue::Const(p) => AttackValue::Const(Param::Point(pull(p.lo()))),
-            AttackValue::Sequence(v) => {
-                AttackValue::Sequence(Arc::new(v.iter().map(|&x| pull(x)).collect()))
-            }
-            other => other.clone(),
-        };
-    }
-    m
-}
-
-/// Whether some detector's alarm is raised somewhere in the trace.
-fn raises_alarm(m: &Model, trace: &platoon_sim::Trace) -> bool {
-    let l = m.layout;
-    (0..trace.rows()).any(|r| {
-        let row = trace.row(r);
-        (0..m.detectors.len()).any(|d| row[1 + l.alarm(d)] > 0.5)
-    })
 }
