@@ -200,14 +200,19 @@ fn verify_detectors(bencher: Bencher, name: &str) {
 
 /// The worst stealthy damage (issue 12): the certified bracket of the
 /// smallest gap any each-step attacker in [0, 40] m below the 3 m radar
-/// check can force over 100 s (target < 1 s), and the unconstrained
-/// attacker's for comparison.
-#[divan::bench(args = ["stealthy", "unconstrained"], sample_count = 10)]
+/// check can force over 100 s (target < 1 s): over the whole run, and of
+/// car1-car2 after the attack starts (the band-riding witness, the rounding
+/// refined); and the unconstrained attacker's for comparison.
+#[divan::bench(args = ["stealthy", "stealthy-car1-car2-after-attack", "unconstrained"], sample_count = 10)]
 fn worst_each_step_radar(bencher: Bencher, question: &str) {
     let text = include_str!("../../specs/detectors/each-step-radar.toml");
     let mut m = platoon_model::load("each-step-radar", text, &[]).expect("loads");
-    m.assume_stealthy = question == "stealthy";
-    let p = resolve("no-collision", &m).expect("built-in");
+    m.assume_stealthy = question.starts_with("stealthy");
+    let p = match question {
+        "stealthy-car1-car2-after-attack" => "always[10.1,] (gap.car2 > 0)",
+        _ => "no-collision",
+    };
+    let p = resolve(p, &m).expect("compiles");
     let opts = platoon_reach::worst::WorstOptions::default();
     bencher.bench_local(|| {
         let r = platoon_reach::worst::worst(black_box(&m), &p, &opts).expect("brackets");

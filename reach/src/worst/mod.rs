@@ -151,7 +151,9 @@ pub fn worst(
     let mut best: Option<WorstReport> = None;
     loop {
         let o = opts.clone().method(method);
-        let r = bracket(model, property, invariant.clone(), &o, t0)?;
+        // Riding the bands costs a run per trial value: once, with the first
+        // method (a finer one sees the same critical vertex).
+        let r = bracket(model, property, invariant.clone(), &o, t0, best.is_none())?;
         let r = match best {
             Some(b) => joined(b, r),
             None => r,
@@ -265,6 +267,7 @@ fn bracket(
     invariant: Invariant,
     opts: &WorstOptions,
     t0: Instant,
+    ride: bool,
 ) -> Result<WorstReport, ReachError> {
     let roots = root_boxes(model)?;
     let covers = Coverage::new(model, property, opts.method, &roots);
@@ -284,7 +287,9 @@ fn bracket(
         s.evaluate(b)?;
     }
     let (stop, splits) = s.refine(t0)?;
-    s.ride();
+    if ride {
+        s.ride();
+    }
     Ok(s.report(covers, stop, splits, t0))
 }
 
