@@ -34,7 +34,7 @@ use platoon_reach::selfcheck::alarmed_under_stealth;
 use platoon_reach::threshold::{threshold, ThresholdOptions, ThresholdOutcome};
 use platoon_reach::tuning::tolerance_threshold;
 use platoon_reach::verify::{atom_trace, root_boxes, verify, DomainKind, Outcome, VerifyOptions};
-use platoon_reach::worst::{worst, WorstOptions};
+use platoon_reach::worst::{ridden, worst, WorstOptions};
 use platoon_reach::{AffineReach, Algorithm, IntervalReach, ReachError, RunOptions, Spec};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -645,8 +645,20 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
         Err(e) => return Err(TestCaseError::fail(e.to_string())),
     };
     let mut picks = case.picks.iter().copied().cycle();
+    let stealthy_each_step = m.assume_stealthy
+        && m.attacks
+            .iter()
+            .any(|a| matches!(a.value, AttackValue::EachStep(..)));
     for _ in 0..3 {
         let point = sample(&m, &mut picks);
+        // Half the time under stealth, the sample ridden along the detectors'
+        // bands: a run the enclosure must hold to the horizon, not only up
+        // to a first alarm.
+        let ride = stealthy_each_step && picks.next().unwrap_or(0.0) < 0.5;
+        let point = match ride.then(|| ridden(&point, &m)).flatten() {
+            Some(r) => r,
+            None => point,
+        };
         // The enumerated start choice whose schedules are the point's.
         let b = boxes
             .iter()
@@ -764,6 +776,22 @@ fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
                         case.property,
                         case.text
                     );
+                    // The same sample ridden along the detectors' bands: a
+                    // stealthy run to the horizon, not only up to an alarm.
+                    let stealthy_each_step = m.assume_stealthy
+                        && m.attacks
+                            .iter()
+                            .any(|a| matches!(a.value, AttackValue::EachStep(..)));
+                    if let Some(ridden) = ridden(&point, &m).filter(|_| stealthy_each_step) {
+                        let v = violates(&ridden, &spec)?;
+                        prop_assert!(
+                            v.is_none(),
+                            "{}: PROVED but a band-riding run violates {} at step {v:?}\n{}",
+                            domain.name(),
+                            case.property,
+                            case.text
+                        );
+                    }
                 }
             }
             Outcome::Refuted => {

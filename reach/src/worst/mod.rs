@@ -15,7 +15,8 @@
 
 mod witness;
 
-use witness::{candidates, raises_alarm, ridden, towards_no_attack};
+pub use witness::ridden;
+use witness::{candidates, raises_alarm, towards_no_attack};
 
 use crate::affine::Affine;
 use crate::engine::{shape_table, Capture, Rounding, RunOptions};

@@ -73,7 +73,7 @@ const RIDE_BISECTIONS: usize = 24;
 /// towards its range's value nearest 0 by bisection to the last silent one.
 /// The run is stepped once, each trial from the state of its step, so the
 /// prefix stays what was ridden. `None` when the candidate cannot be simulated.
-pub(super) fn ridden(candidate: &Model, boxed: &Model) -> Option<Model> {
+pub fn ridden(candidate: &Model, boxed: &Model) -> Option<Model> {
     let mut m = candidate.clone();
     let inst = point_instance(&m).ok()?;
     let mut cur = step::initial(&m, &inst, &mut SimDrive::new(&m).ok()?);
