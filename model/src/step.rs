@@ -110,18 +110,21 @@ fn cacc_output<D: Domain>(
             Vec::new(),
         );
     }
-    let mut seen = Seen {
+    let seen = Seen {
         inputs: inp,
         from,
         before,
     };
     let kept;
+    let mut inp = inp;
     if m.assume_stealthy {
         kept = stealthy_inputs(m, i, k, &seen, &inst.tolerance);
-        seen.inputs = core::array::from_fn(|s| &kept[s]);
+        inp = core::array::from_fn(|s| &kept[s]);
     }
-    let inp = seen.inputs;
     let u = law_output(&law, m.precision, m.h, len, inp, own());
+    // The detectors judge the messages as they came (and remember them): on
+    // a run silent so far they are the kept ones, and where every run of a
+    // box fires, the alarm is certain, which a stealthy question counts.
     let watched = watch(m, i, k, &seen, &inst.tolerance);
     let u = match watched.fallback {
         Some((alarm, acc)) => {
