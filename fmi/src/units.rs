@@ -173,6 +173,10 @@ impl Drive<f64> for ShapeDrive<'_> {
     fn shape(&mut self, k: usize) -> f64 {
         self.profile.shape_sim(k, self.h)
     }
+    /// A leader unit has no radar.
+    fn radar_noise(&mut self, _car: usize, _c: platoon_model::Channel, _k: usize) -> f64 {
+        0.0
+    }
 }
 
 /// The unit's own step size: the automaton and integrators count in it.

@@ -2,8 +2,9 @@
 //! section 4): what each checks, and its one evaluation over any [`Domain`].
 //!
 //! A detector watches what its car's controller reads, at the moment it
-//! reads it: the same input values the law gets, and the radar's true gap
-//! and relative speed from the same step's outputs. Its alarm latches: once a
+//! reads it: the same input values the law gets, and the car's radar
+//! reading ([`Radar`]: the true gap and relative speed of the same step's
+//! outputs, plus that step's radar noise). Its alarm latches: once a
 //! check fires, the alarm stays 1 for the rest of the run. Its response is to
 //! record the alarm (`Monitor`) or to switch the car to ACC from the alarm on,
 //! the very evaluation that fires included (`Fallback`): the receiver checks
@@ -17,6 +18,7 @@
 use crate::control::{radar_gap, slot, Acc};
 use crate::domain::Domain;
 use crate::model::{Master, Model, Param};
+use crate::radar::Radar;
 use serde::{Deserialize, Serialize};
 
 /// The names of a detector's two memories in traces: `<name>.last`,
@@ -45,9 +47,10 @@ pub enum Check {
     /// |x_k - x_{k-1} - h v_{k-1}| <= tolerance (from the second message).
     Kinematic { tolerance: Param },
     /// |claimed gap - radar gap| <= tolerance, the claimed gap from the
-    /// received x_prec, the radar's from the true positions.
+    /// received x_prec, the radar's its reading (true positions plus noise).
     RadarGap { tolerance: Param },
-    /// |(v_prec - v) - radar relative speed| <= tolerance.
+    /// |(v_prec - v) - radar relative speed| <= tolerance (the radar's
+    /// reading: true speeds plus noise).
     RadarSpeed { tolerance: Param },
     /// The paper's sanity check: the claimed gap x_prec - x - len is > 0.
     Sanity,
@@ -106,8 +109,10 @@ impl Check {
 pub struct Seen<'a, D> {
     /// The controller's eight inputs as it reads them.
     pub inputs: [&'a D; 8],
-    /// The outputs the controller reads from (the radar's true values).
+    /// The outputs the controller reads from (the car's own true values).
     pub from: &'a [D],
+    /// The car's radar reading (given whenever a radar check watches the car).
+    pub radar: Option<&'a Radar<D>>,
     /// The outputs of the previous evaluation (latched alarms, memories), if
     /// there was one.
     pub before: Option<&'a [D]>,
@@ -258,13 +263,16 @@ fn judged<D: Domain>(
     check: &Check,
     tolerance: &D,
     inp: &[&D; 8],
-    from: &[D],
+    seen: &Seen<'_, D>,
     memory: Option<[&D; 2]>,
 ) -> Option<Judged<D>> {
     let len = m.vehicle_length(i);
     let l = m.layout;
-    let (pred_x, pred_v) = (&from[l.vehicle_x(i)], &from[l.vehicle_v(i)]);
-    let (own_x, own_v) = (&from[l.car_x(i)], &from[l.car_v(i)]);
+    let own_v = &seen.from[l.car_v(i)];
+    let radar = || {
+        seen.radar
+            .expect("a car with a radar check is given its radar reading")
+    };
     let within = |slot, residual| {
         Some(Judged {
             slot,
@@ -291,11 +299,11 @@ fn judged<D: Domain>(
         }
         Check::RadarGap { .. } => {
             let claimed = radar_gap(inp[slot::X_PREC], len, inp[slot::X]);
-            within(slot::X_PREC, claimed.sub(&radar_gap(pred_x, len, own_x)))
+            within(slot::X_PREC, claimed.sub(&radar().gap))
         }
         Check::RadarSpeed { .. } => {
             let claimed = inp[slot::V_PREC].sub(inp[slot::V_ME]);
-            within(slot::V_PREC, claimed.sub(&pred_v.sub(own_v)))
+            within(slot::V_PREC, claimed.sub(&radar().relative_speed(own_v)))
         }
         Check::Sanity => Some(Judged {
             slot: slot::X_PREC,
@@ -314,7 +322,7 @@ fn fires<D: Domain>(
     seen: &Seen<'_, D>,
     memory: Option<[&D; 2]>,
 ) -> D {
-    match judged(m, i, check, tolerance, &seen.inputs, seen.from, memory) {
+    match judged(m, i, check, tolerance, &seen.inputs, seen, memory) {
         Some(j) => j.band.outside(&j.residual),
         None => D::constant(0.0),
     }
@@ -340,7 +348,7 @@ pub fn stealthy_inputs<D: Domain>(
     for (d, det) in m.detectors.iter().enumerate().filter(|(_, d)| d.car == i) {
         let memory = previous.map(|b| [&b[l.detector_memory(d, 0)], &b[l.detector_memory(d, 1)]]);
         let refs: [&D; 8] = core::array::from_fn(|s| &inp[s]);
-        let Some(j) = judged(m, i, &det.check, &tolerance[d], &refs, seen.from, memory) else {
+        let Some(j) = judged(m, i, &det.check, &tolerance[d], &refs, seen, memory) else {
             continue;
         };
         if j.band.holds(&j.residual) {

@@ -11,6 +11,7 @@ pub mod error;
 pub mod linear;
 pub mod model;
 pub mod property;
+pub mod radar;
 pub mod rigorous;
 pub mod scenario;
 pub mod step;

@@ -2,6 +2,7 @@
 
 use crate::attack::{Schedule, Timing};
 pub use crate::detector::{Check, Detector, Response, DETECTOR_MEMORY};
+pub use crate::radar::{Channel, RadarNoise};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -646,6 +647,10 @@ pub struct Model {
     /// real model either way.
     #[serde(default)]
     pub assume_stealthy: bool,
+    /// The radar's noise bounds (`[radar]`; 0: the exact radar) and what a
+    /// simulation plays ([`crate::radar`]).
+    #[serde(default)]
+    pub radar: RadarNoise,
 }
 
 impl Model {
@@ -704,6 +709,43 @@ impl Model {
 
     pub fn attack_index(&self, name: &str) -> Option<usize> {
         self.attacks.iter().position(|a| a.name == name)
+    }
+
+    /// Whether car `i` reads channel `c` of its radar: its law does, its
+    /// fallback's ACC, a fallback detector's ACC or a radar check of that
+    /// channel on the car does.
+    pub fn reads_radar(&self, i: usize, c: Channel) -> bool {
+        let cacc = &self.caccs[i];
+        cacc.law.reads_radar(c)
+            || cacc.fallback.is_some()
+            || self.detectors.iter().filter(|d| d.car == i).any(|d| {
+                matches!(d.response, Response::Fallback(_))
+                    || matches!(
+                        (d.check, c),
+                        (Check::RadarGap { .. }, Channel::Gap)
+                            | (Check::RadarSpeed { .. }, Channel::Speed)
+                    )
+            })
+    }
+
+    /// Whether car `i`'s radar reading on channel `c` carries noise: the
+    /// channel has a bound and the car reads it. The step function asks the
+    /// drive for that noise at every evaluation of the car's controller.
+    pub fn noisy(&self, i: usize, c: Channel) -> bool {
+        self.radar.bound(c) > 0.0 && self.reads_radar(i, c)
+    }
+
+    /// Every (car, channel) with noise ([`Model::noisy`]), cars in order.
+    pub fn noisy_channels(&self) -> Vec<(usize, Channel)> {
+        (0..self.caccs.len())
+            .flat_map(|i| Channel::ALL.map(|c| (i, c)))
+            .filter(|&(i, c)| self.noisy(i, c))
+            .collect()
+    }
+
+    /// The name of car `i`'s noise on channel `c` in reports: `radar.car2.gap`.
+    pub fn noise_name(&self, i: usize, c: Channel) -> String {
+        format!("radar.car{}.{}", i + 1, c.name())
     }
 
     pub fn detector_index(&self, name: &str) -> Option<usize> {
@@ -968,6 +1010,30 @@ impl Model {
                 format!(", attacks: {}", attacks.join("; "))
             } + &self.links_text()
         ) + &self.detectors_text()
+            + &self.radar_text()
+    }
+
+    /// ", radar noise: |gap| <= 0.2 m, |speed| <= 0 m/s at every step (read
+    /// by car2, car3)", or nothing for the exact radar.
+    fn radar_text(&self) -> String {
+        if !self.radar.any() {
+            return String::new();
+        }
+        let mut readers: Vec<String> = self
+            .noisy_channels()
+            .iter()
+            .map(|&(i, _)| format!("car{}", i + 1))
+            .collect();
+        readers.dedup();
+        let read = if readers.is_empty() {
+            " (read by no car)".to_string()
+        } else {
+            format!(" (read by {})", readers.join(", "))
+        };
+        format!(
+            ", radar noise: |gap| <= {} m, |speed| <= {} m/s, fresh at every step{read}",
+            self.radar.gap, self.radar.speed
+        )
     }
 
     /// ", detectors: sanity (sanity on car2, monitor); ..." or nothing.

@@ -11,6 +11,7 @@ use crate::domain::Domain;
 use crate::model::{
     Algebraic, AttackShape, AttackUnit, AttackValue, InPort, Integrator, Lag, Layout, Master, Model,
 };
+use crate::radar::{reading, Channel};
 use crate::vehicle::{plexe_move, Engine, Moved};
 
 /// The initial values and leader-profile parameters of one run, in domain `D`.
@@ -35,6 +36,9 @@ pub trait Drive<D: Domain> {
     fn attack_value(&mut self, j: usize, k: usize) -> D;
     /// The leader profile's shape at step `k`.
     fn shape(&mut self, k: usize) -> D;
+    /// The noise on car `car`'s radar channel `c` at evaluation step `k`, in
+    /// [-bound, bound] (only asked when [`Model::noisy`]).
+    fn radar_noise(&mut self, car: usize, c: Channel, k: usize) -> D;
 }
 
 /// One step of a vehicle (leader or car) with applied acceleration `u`:
@@ -81,15 +85,17 @@ pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
 
 /// Controller `i`'s output at step `k` from the outputs `from`, with its
 /// detectors' new alarms and memories (`before`: the outputs of the previous
-/// evaluation, none at the first).
+/// evaluation, none at the first). The car's radar reading, when anything
+/// reads it, is made once here ([`reading`]) from the true values in `from`.
 #[inline(always)]
-fn cacc_output<D: Domain>(
+fn cacc_output<D: Domain, R: Drive<D>>(
     m: &Model,
     i: usize,
     k: usize,
     from: &[D],
     before: Option<&[D]>,
     inst: &Instance<D>,
+    drive: &mut R,
 ) -> (D, Vec<(usize, D)>) {
     let c = &m.caccs[i];
     let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k, |n| {
@@ -103,10 +109,14 @@ fn cacc_output<D: Domain>(
             u: &from[l.car_u(i)],
         })
     };
-    let len = m.vehicle_length(i);
+    let radar = Channel::ALL
+        .iter()
+        .any(|&ch| m.reads_radar(i, ch))
+        .then(|| reading(m, i, k, from, drive));
+    let radar = radar.as_ref();
     if m.detectors.is_empty() {
         return (
-            law_output(&law, m.precision, m.h, len, inp, own()),
+            law_output(&law, m.precision, m.h, inp, radar, own()),
             Vec::new(),
         );
     }
@@ -114,6 +124,7 @@ fn cacc_output<D: Domain>(
         inputs: inp,
         from,
         before,
+        radar,
     };
     let kept;
     if m.assume_stealthy {
@@ -121,12 +132,12 @@ fn cacc_output<D: Domain>(
         seen.inputs = core::array::from_fn(|s| &kept[s]);
     }
     let inp = seen.inputs;
-    let u = law_output(&law, m.precision, m.h, len, inp, own());
+    let u = law_output(&law, m.precision, m.h, inp, radar, own());
     let watched = watch(m, i, k, &seen, &inst.tolerance);
     let u = match watched.fallback {
         Some((alarm, acc)) => {
-            let radar = on_radar(m, i, inp, from);
-            let degraded = law_output(&Law::Acc(acc), m.precision, m.h, len, radar, own());
+            let on = on_radar(m, i, inp, from);
+            let degraded = law_output(&Law::Acc(acc), m.precision, m.h, on, radar, own());
             alarm.select_gt(0.5, degraded, u)
         }
         None => u,
@@ -134,16 +145,14 @@ fn cacc_output<D: Domain>(
     (u, watched.store)
 }
 
-/// Controller `i`'s inputs with the predecessor's and its own position and
-/// speed as the radar measures them (the true values in `from`), not as
-/// messages: what an alarmed car's ACC reads, since the alarm says the
-/// messages are not to be trusted.
+/// Controller `i`'s inputs with its own position and speed as the car
+/// knows them (the true values in `from`), not as wired: what an alarmed
+/// car's ACC reads besides its radar ([`crate::radar::Radar`]), since the alarm says the
+/// wired data is not to be trusted.
 #[inline(always)]
 fn on_radar<'a, D>(m: &Model, i: usize, mut inp: [&'a D; 8], from: &'a [D]) -> [&'a D; 8] {
-    use crate::control::slot::{V_ME, V_PREC, X, X_PREC};
+    use crate::control::slot::{V_ME, X};
     let l = m.layout;
-    inp[X_PREC] = &from[l.vehicle_x(i)];
-    inp[V_PREC] = &from[l.vehicle_v(i)];
     inp[X] = &from[l.car_x(i)];
     inp[V_ME] = &from[l.car_v(i)];
     inp
@@ -316,7 +325,7 @@ fn algebraic<D: Domain, R: Drive<D>>(
     for &u in &m.order {
         match u {
             Algebraic::Cacc(i) => {
-                let out = cacc_output(m, i, k, o, prev, inst);
+                let out = cacc_output(m, i, k, o, prev, inst, drive);
                 store_cacc(o, l.accdes(i), out)
             }
             Algebraic::Attack(j) => {
@@ -377,7 +386,7 @@ pub fn step<D: Domain, R: Drive<D>>(
     match m.master {
         Master::Jacobi => {
             for i in 0..m.caccs.len() {
-                let out = cacc_output(m, i, k + 1, cur, Some(cur), inst);
+                let out = cacc_output(m, i, k + 1, cur, Some(cur), inst, drive);
                 store_cacc(next, l.accdes(i), out);
             }
             for j in 0..m.attacks.len() {

@@ -69,10 +69,20 @@ pub fn plexe_move<D: Domain>(
     let wanted = v.clone().axpy(h, u_ctrl);
     let max_next = v.clone().add_const(e.accel * h);
     let floor = if free { NUMERICAL_EPS } else { 0.0 };
-    // Where neither max(floor, .) nor the cap can bind, the planned speed is
-    // `wanted` itself and u is the controller's, recovered (see `recovered_rate`).
-    let u = if wanted.inf() >= floor && wanted.sup() <= max_next.inf() {
-        D::recovered_rate(&wanted, v, h, u_ctrl)
+    // Where max(floor, .) cannot bind, the planned speed is min(max_next,
+    // wanted) and u = fl(fl(min(max_next, wanted) - v) / h) is the min of the
+    // two rates recovered from them (fl is monotone, so the min commutes with
+    // the subtraction and the division): the controller's u and the engine's
+    // cap, each recovered (see `recovered_rate`), which keeps their
+    // correlations with the speed. Where the cap cannot bind on any run
+    // (wanted - max_next <= 0), u is the controller's alone.
+    let u = if wanted.inf() >= floor {
+        let rate = D::recovered_rate(&wanted, v, h, u_ctrl);
+        if wanted.sub(&max_next).sup() <= 0.0 {
+            rate
+        } else {
+            D::recovered_rate(&max_next, v, h, &D::constant(e.accel)).min(&rate)
+        }
     } else {
         let planned = wanted.clamp(0.0, f64::INFINITY).clamp(floor, f64::INFINITY);
         max_next.min(&planned).sub(v).div_const(h)

@@ -46,6 +46,9 @@ impl Drive<f64> for TestDrive<'_> {
     fn shape(&mut self, k: usize) -> f64 {
         self.0.leader.profile.shape_sim(k, self.0.h)
     }
+    fn radar_noise(&mut self, car: usize, c: platoon_model::Channel, k: usize) -> f64 {
+        self.0.radar.value(car, c, k)
+    }
 }
 
 /// `attack1.output` at every step 0..=T, from the model's own step function.

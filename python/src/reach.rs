@@ -109,9 +109,10 @@ fn range(name: &str, lo: f64, hi: f64) -> Value {
 
 fn box_doc(r: &VerifyReport) -> Value {
     json!({
-        "degenerate": r.parameters.is_empty() && r.each_step.is_empty() && r.attack_times.is_empty(),
+        "degenerate": r.parameters.is_empty() && r.each_step.is_empty() && r.radar_noise.is_empty() && r.attack_times.is_empty(),
         "parameters": r.parameters.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
         "each_step": r.each_step.iter().map(|(a, lo, hi)| json!({"attack": a, "lo": lo, "hi": hi})).collect::<Vec<_>>(),
+        "radar_noise": r.radar_noise.iter().map(|(n, b)| json!({"name": n, "bound": b})).collect::<Vec<_>>(),
         "attack_times": r.attack_times.iter().map(|(a, lo, hi, n)| json!({"attack": a, "lo": lo, "hi": hi, "schedules": n})).collect::<Vec<_>>(),
     })
 }

@@ -11,7 +11,7 @@ use inari::Interval;
 use nalgebra::DMatrix;
 use platoon_model::attack::Schedule;
 use platoon_model::step::{self, Drive, Instance};
-use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
+use platoon_model::{AttackValue, Channel, Domain, Model, Param, ParamId};
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -217,7 +217,9 @@ impl RoundingPlan {
 }
 
 /// Symbol ids of a run: 0..[`RoundingPlan::symbols`] for rounding, then the
-/// uncertain parameters, then one per active step of each each-step attack.
+/// uncertain parameters, then one per active step of each each-step attack,
+/// then one per step, car and channel of the radar's noise (step by step,
+/// for every noisy channel a car reads: [`Model::noisy_channels`]).
 #[derive(Clone, Debug)]
 pub struct Symbols {
     pub plan: RoundingPlan,
@@ -225,6 +227,8 @@ pub struct Symbols {
     pub params: Vec<(ParamId, usize, f64, f64)>,
     /// (attack, step) -> id
     pub each_step: HashMap<(usize, usize), usize>,
+    /// (car, channel, evaluation step) -> id of the radar's noise there.
+    pub noise: HashMap<(usize, Channel, usize), usize>,
     pub total: usize,
 }
 
@@ -258,11 +262,20 @@ impl Symbols {
                 }
             }
         }
+        let mut noise = HashMap::new();
+        let channels = m.noisy_channels();
+        for k in 0..=m.steps {
+            for &(i, c) in &channels {
+                noise.insert((i, c, k), id);
+                id += 1;
+            }
+        }
         Symbols {
             plan,
             rounding,
             params,
             each_step,
+            noise,
             total: id,
         }
     }
@@ -319,6 +332,14 @@ impl<D: SymDomain> Drive<D> for ReachDrive<'_, D> {
             self.model.leader.profile.shape_sim(k, self.model.h),
             self.shapes[k],
         )
+    }
+    /// A fresh symbol in [-bound, bound] per car, channel and step.
+    fn radar_noise(&mut self, car: usize, c: Channel, k: usize) -> D {
+        let b = self.model.radar.bound(c);
+        match self.symbols.noise.get(&(car, c, k)) {
+            Some(&id) => D::symbol(id, -b, b),
+            None => anywhere(-b, b),
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 //! draws them on the bands) and the self-checks (each must lie inside the
 //! box's enclosure): one generator, so both look at the same points.
 
+use platoon_model::radar::Played;
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use std::sync::Arc;
 
@@ -27,12 +28,19 @@ impl SplitMix {
     fn coin(&mut self) -> bool {
         self.next() >> 63 == 1
     }
+    /// Uniform in [-b, b].
+    fn within(&mut self, b: f64) -> f64 {
+        let u = (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        (b * (2.0 * u - 1.0)).clamp(-b, b)
+    }
 }
 
 /// Points of the box: its centre first, then corners (all of them when at most
 /// `max - 1`, else the all-low and all-high corners and random others). An
 /// each-step attacker plays its mid value at the centre and a random sequence
-/// of its bounds (bang-bang) at every corner. An uncertain attack start is a
+/// of its bounds (bang-bang) at every corner. The radar's noise is 0 at the
+/// centre, and at the corners in turn a random sequence of its bounds
+/// (bang-bang) and a uniformly random one. An uncertain attack start is a
 /// parameter like any other: its corners are the range's ends, which are
 /// starts the range covers (never rounded to the grid).
 pub fn samples(model: &Model, max: usize, seed: u64) -> Vec<Sample> {
@@ -54,8 +62,10 @@ pub fn samples(model: &Model, max: usize, seed: u64) -> Vec<Sample> {
             _ => None,
         })
         .collect();
+    let noisy = model.noisy_channels();
     let mut rng = SplitMix(seed);
-    let point = |pick: &dyn Fn(usize, f64, f64) -> f64, rng: Option<&mut SplitMix>| {
+    let mut corner = 0usize;
+    let mut point = |pick: &dyn Fn(usize, f64, f64) -> f64, rng: Option<&mut SplitMix>| {
         let mut m = model.clone();
         for (i, &(id, lo, hi)) in dims.iter().enumerate() {
             m.set_param(id, Param::Point(pick(i, lo, hi)));
@@ -76,13 +86,41 @@ pub fn samples(model: &Model, max: usize, seed: u64) -> Vec<Sample> {
                 .collect();
             m.attacks[j].value = AttackValue::Sequence(Arc::new(seq));
         }
+        let bang_bang = corner % 2 == 0;
+        if rng.is_some() {
+            corner += 1;
+        }
+        m.radar.played = noisy
+            .iter()
+            .map(|&(i, c)| {
+                let b = model.radar.bound(c);
+                let values = (0..=model.steps)
+                    .map(|_| match rng.as_deref_mut() {
+                        Some(r) if bang_bang => {
+                            if r.coin() {
+                                b
+                            } else {
+                                -b
+                            }
+                        }
+                        Some(r) => r.within(b),
+                        None => 0.0,
+                    })
+                    .collect();
+                Played {
+                    car: i,
+                    channel: c,
+                    values: Arc::new(values),
+                }
+            })
+            .collect();
         m
     };
     let mut out = vec![Sample {
         label: "centre".into(),
         model: point(&|_, lo, hi| lo + (hi - lo) / 2.0, None),
     }];
-    if dims.is_empty() && each_step.is_empty() {
+    if dims.is_empty() && each_step.is_empty() && noisy.is_empty() {
         return out;
     }
     let d = dims.len();
@@ -96,7 +134,7 @@ pub fn samples(model: &Model, max: usize, seed: u64) -> Vec<Sample> {
         }
         c
     };
-    // With only each-step attackers, every "corner" is another random sequence.
+    // With only each-step attackers and noise, every "corner" is another random sequence.
     let n = if d == 0 { want } else { corners.len() };
     for i in 0..n {
         let bits = corners.get(i).copied().unwrap_or(0);

@@ -92,7 +92,7 @@ impl<S: Spec> Observer for Inside<'_, S> {
 
 /// `name = value` of every parameter that is a range in the box.
 fn describe(sample: &Model, boxed: &Model) -> String {
-    let parts: Vec<String> = boxed
+    let mut parts: Vec<String> = boxed
         .uncertain()
         .into_iter()
         .map(|id| match sample.param(id).point() {
@@ -100,6 +100,12 @@ fn describe(sample: &Model, boxed: &Model) -> String {
             None => format!("{} = a sequence", boxed.param_name(id)),
         })
         .collect();
+    parts.extend(
+        boxed
+            .noisy_channels()
+            .into_iter()
+            .map(|(i, c)| format!("{} = a sequence", boxed.noise_name(i, c))),
+    );
     if parts.is_empty() {
         "the box is a point".into()
     } else {

@@ -468,7 +468,7 @@ impl<'a, S: Spec> Search<'a, S> {
         if self.each_step && t == 0.0 {
             m.attacks[self.attack].value = AttackValue::Const(Param::Point(0.0));
         }
-        if m.uncertain().is_empty() {
+        if m.uncertain().is_empty() && m.noisy_channels().is_empty() {
             return Ok(replay(&m, self.spec, &self.reported));
         }
         let refute = self.verify_opts(&VerifyOptions::default().max_splits(0));

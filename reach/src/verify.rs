@@ -9,6 +9,7 @@ use crate::method::{AffineReach, Algorithm, Method, Problem};
 use crate::spec::{Check, Spec, Truth, Tube};
 use inari::Interval;
 use platoon_model::property::AtomBounds;
+use platoon_model::radar::Played;
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_sim::Trace;
 use serde::Serialize;
@@ -190,7 +191,9 @@ pub struct Undecided {
 #[derive(Clone, Debug, Serialize)]
 pub struct Counterexample {
     pub point: Vec<(String, f64)>,
-    /// Values an each-step attacker chose: (attack, [(time, value)] at its active steps).
+    /// Values an each-step attacker chose: (attack, [(time, value)] at its
+    /// active steps), then the radar's noise: (`radar.car2.gap`, [(time,
+    /// value)] at every evaluation of the car's controller).
     pub each_step: Vec<(String, Vec<(f64, f64)>)>,
     pub step: usize,
     pub time: f64,
@@ -257,6 +260,9 @@ pub struct VerifyReport {
     pub parameters: Vec<Dim>,
     /// Attacks whose value is chosen afresh every active step: (name, lo, hi).
     pub each_step: Vec<(String, f64, f64)>,
+    /// The radar's noise, fresh at every step: (`radar.car2.gap`, bound) for
+    /// every noisy channel a car reads.
+    pub radar_noise: Vec<(String, f64)>,
     /// Attacks whose start is uncertain: (name, lo, hi, distinct schedules enumerated).
     pub attack_times: Vec<(String, f64, f64, usize)>,
     pub outcome: Outcome,
@@ -424,6 +430,11 @@ fn new_report<S: Spec>(
                 AttackValue::EachStep(lo, hi) => Some((a.name.clone(), lo, hi)),
                 _ => None,
             })
+            .collect(),
+        radar_noise: model
+            .noisy_channels()
+            .into_iter()
+            .map(|(i, c)| (model.noise_name(i, c), model.radar.bound(c)))
             .collect(),
         attack_times: model
             .attacks
@@ -758,12 +769,63 @@ pub fn concrete(m: &Model, symbols: &Symbols, eps: impl Fn(usize) -> f64) -> Mod
             c.attacks[j].value = AttackValue::Sequence(Arc::new(seq));
         }
     }
+    c.radar.played = m
+        .noisy_channels()
+        .into_iter()
+        .map(|(i, ch)| {
+            let b = m.radar.bound(ch);
+            let seq = (0..=m.steps)
+                .map(|k| match symbols.noise.get(&(i, ch, k)) {
+                    Some(&id) => (eps(id).clamp(-1.0, 1.0) * b).clamp(-b, b),
+                    None => 0.0,
+                })
+                .collect();
+            Played {
+                car: i,
+                channel: ch,
+                values: Arc::new(seq),
+            }
+        })
+        .collect();
     c
+}
+
+/// `m` with every noisy radar channel's noise as an explicit sequence: the
+/// one it plays already, else the seeded one a simulation would play. A
+/// counterexample then names all the noise its run used.
+pub fn with_played_noise(m: &Model) -> Model {
+    let mut c = m.clone();
+    c.radar.played = m
+        .noisy_channels()
+        .into_iter()
+        .map(|(i, ch)| Played {
+            car: i,
+            channel: ch,
+            values: Arc::new((0..=m.steps).map(|k| m.radar.value(i, ch, k)).collect()),
+        })
+        .collect();
+    c
+}
+
+/// The first step at which the controllers are evaluated (and read their
+/// radar): 0 on the synchronous master, 1 on the Jacobi one.
+fn first_evaluation(m: &Model) -> usize {
+    match m.master {
+        platoon_model::Master::Synchronous => 0,
+        platoon_model::Master::Jacobi => 1,
+    }
 }
 
 /// Simulates a concrete model; a counterexample only if the simulation violates the property.
 /// `uncertain` names the parameters to report (those that were ranges).
 pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Counterexample> {
+    let played;
+    let m = if m.radar.any() {
+        played = with_played_noise(m);
+        &played
+    } else {
+        m
+    };
     let (trace, _) = platoon_sim::record(m, false).ok()?;
     let atoms = atom_trace(m, spec, &trace);
     let k = spec.violated_at(&atoms)?;
@@ -789,6 +851,14 @@ pub fn replay<S: Spec>(m: &Model, spec: &S, uncertain: &[ParamId]) -> Option<Cou
             )),
             _ => None,
         })
+        .chain(m.radar.played.iter().map(|p| {
+            (
+                m.noise_name(p.car, p.channel),
+                (first_evaluation(m)..p.values.len())
+                    .map(|k| (m.time(k), p.values[k]))
+                    .collect(),
+            )
+        }))
         .collect();
     Some(Counterexample {
         point,

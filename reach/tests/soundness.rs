@@ -22,12 +22,16 @@
 //! detectors of every kind (range, rate, kinematic, radar gap and speed, the
 //! paper's sanity check) on any car and stream, tolerances as points, ranges
 //! or 0, monitoring or falling back to ACC, with the stealthy version of the
-//! property half the time.
+//! property half the time; and bounded radar noise (on the gap, the
+//! predecessor's speed or both, fresh at every step) that every radar
+//! reader (Plexe's laws, ACC fallbacks, radar checks) sees, sampled random
+//! and bang-bang like each-step values.
 //!
 //! `PLATOON_SOUNDNESS_CASES` scales the number of cases.
 
 use platoon_model::attack::Schedule;
 use platoon_model::property::{resolve, stealthy, Property, BUILTINS};
+use platoon_model::radar::Played;
 use platoon_model::{AttackValue, Model, Param, ParamId};
 use platoon_reach::engine::shape_table;
 use platoon_reach::selfcheck::alarmed_under_stealth;
@@ -296,7 +300,10 @@ fn scenario_of(
         proptest::collection::vec(attack_draw(), attacks),
         (any::<u8>(), 0usize..BUILTINS.len()),
         proptest::collection::vec(0.0f64..1.0, 96),
-        prop_oneof![2 => Just(None), 1 => plexe_draw().prop_map(Some)],
+        (
+            prop_oneof![2 => Just(None), 1 => plexe_draw().prop_map(Some)],
+            noise_draw(),
+        ),
     )
         .prop_map(
             |(
@@ -311,7 +318,7 @@ fn scenario_of(
                 draws,
                 (unc, prop),
                 picks,
-                plexe,
+                (plexe, noise),
             )| {
                 let (sync, zoh, f32) = modes;
                 // Plexe's vehicles move as SUMO does (no zoh, no [limits]);
@@ -341,6 +348,9 @@ fn scenario_of(
                 );
                 let topology = plexe.as_ref().map_or(0, |p| p.topology);
                 t += &attacks_text(n, h, steps, &draws, engine, topology);
+                if let Some((gap, speed)) = noise {
+                    t += &format!("\n[radar]\ngap_noise = {gap}\nspeed_noise = {speed}\n");
+                }
                 Case {
                     text: t,
                     property: BUILTINS[prop].0.to_string(),
@@ -350,6 +360,19 @@ fn scenario_of(
                 }
             },
         )
+}
+
+/// The radar's noise bounds (gap m, speed m/s), either possibly 0, or no
+/// `[radar]` table (the exact radar).
+fn noise_draw() -> impl Strategy<Value = Option<(f64, f64)>> {
+    prop_oneof![
+        2 => Just(None),
+        1 => (
+            prop_oneof![1 => Just(0.0), 3 => 0.001f64..1.5],
+            prop_oneof![1 => Just(0.0), 3 => 0.001f64..0.6],
+        )
+            .prop_map(Some),
+    ]
 }
 
 /// A detector: (kind, car pick, stream slot, tolerance, tolerance as a
@@ -601,10 +624,29 @@ fn load(case: &Case) -> Result<(Model, Property), TestCaseError> {
 
 /// A concrete model at picks inside the box: starts anywhere in their range
 /// (any double, not only typed ones), values often at the bounds, each-step
-/// values random or bang-bang.
+/// values and the radar's noise random or bang-bang.
 fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
     let mut c = m.clone();
     let bang = picks.next().unwrap_or(0.5) < 0.5;
+    c.radar.played = m
+        .noisy_channels()
+        .into_iter()
+        .map(|(i, ch)| {
+            let b = m.radar.bound(ch);
+            let values = (0..=m.steps)
+                .map(|_| {
+                    let u = picks.next().unwrap_or(0.5);
+                    let u = if bang { (u > 0.5) as u8 as f64 } else { u };
+                    (b * (2.0 * u - 1.0)).clamp(-b, b)
+                })
+                .collect();
+            Played {
+                car: i,
+                channel: ch,
+                values: Arc::new(values),
+            }
+        })
+        .collect();
     for id in m.uncertain() {
         let p = m.param(id);
         let at = |u: f64| (p.lo() + u * (p.hi() - p.lo())).clamp(p.lo(), p.hi());
@@ -785,6 +827,25 @@ fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
                     .filter(|p| p.0.ends_with(".attack_time"))
                     .count();
                 prop_assert_eq!(named, starts, "a counterexample names the start it used");
+                // It names the noise it used, within its bounds, and replays it.
+                for (i, ch) in m.noisy_channels() {
+                    let name = m.noise_name(i, ch);
+                    let b = m.radar.bound(ch);
+                    let played = cex.each_step.iter().find(|p| p.0 == name);
+                    prop_assert!(played.is_some(), "no {name} in the counterexample");
+                    let p = cex
+                        .model
+                        .radar
+                        .played
+                        .iter()
+                        .find(|p| (p.car, p.channel) == (i, ch));
+                    prop_assert!(p.is_some(), "the replay plays no {name}");
+                    prop_assert!(
+                        p.unwrap().values.iter().all(|v| v.abs() <= b),
+                        "{name} beyond its bound {b}\n{}",
+                        case.text
+                    );
+                }
             }
             Outcome::Unknown => prop_assert!(r.reason.is_some(), "UNKNOWN without a reason"),
         }
@@ -1100,4 +1161,44 @@ fn many_attacks_lie_inside_the_enclosures() {
         with_detectors(scenario_of((1usize..=6).boxed(), 3..=4)),
         |c| check_containment(c).and_then(|_| check_verdicts(c)),
     );
+}
+
+/// The containment check sees the radar's noise: a bang-bang noisy run of
+/// Plexe's ACC lies inside the noisy enclosure, and outside the exact
+/// radar's (so a reach that dropped the noise would fail the proptests).
+#[test]
+fn noisy_runs_leave_the_exact_radars_enclosure_but_not_their_own() {
+    let text = include_str!("../../specs/plexe/acc.toml");
+    let sets = [
+        ("T".to_string(), "10".to_string()),
+        ("radar.gap_noise".to_string(), "0.3".to_string()),
+        ("radar.speed_noise".to_string(), "0.1".to_string()),
+    ];
+    let m = platoon_model::load("acc.toml", text, &sets).unwrap();
+    let spec = resolve("no-collision", &m).unwrap();
+    assert_eq!(m.noisy_channels().len(), 6);
+    let mut picks = [0.9, 0.1, 0.7, 0.2, 0.95, 0.3].iter().copied().cycle();
+    let point = sample(&m, &mut picks);
+    let (trace, _) = platoon_sim::record(&point, false).unwrap();
+    let opts = RunOptions {
+        record_outputs: true,
+        capture: platoon_reach::Capture::None,
+    };
+    let outside = |boxed: &Model| {
+        let shapes = shape_table(boxed);
+        let fp = AffineReach::default()
+            .flowpipe(&platoon_reach::Problem::new(boxed, &spec, &shapes), opts);
+        (0..=m.steps)
+            .flat_map(|k| (0..m.layout.outputs()).map(move |o| (k, o)))
+            .filter(|&(k, o)| {
+                let (lo, hi) = fp.output(k, o);
+                let v = trace.row(k)[1 + o];
+                !(lo <= v && v <= hi)
+            })
+            .count()
+    };
+    assert_eq!(outside(&m), 0, "a noisy run outside its enclosure");
+    let mut exact = m.clone();
+    exact.radar = Default::default();
+    assert!(outside(&exact) > 0, "the noise changed nothing");
 }

@@ -168,6 +168,12 @@ impl Drive<Lanes> for LaneDrive<'_> {
     fn shape(&mut self, k: usize) -> Lanes {
         Lanes::splat(self.lanes[0].shape(k))
     }
+    #[inline(always)]
+    fn radar_noise(&mut self, car: usize, c: platoon_model::Channel, k: usize) -> Lanes {
+        Lanes(core::array::from_fn(|l| {
+            self.lanes[l].radar_noise(car, c, k)
+        }))
+    }
 }
 
 /// The parameters a run's [`Instance`] and its constant attack values carry:

@@ -2,7 +2,7 @@
 
 use platoon_model::attack::Schedule;
 use platoon_model::step::{self, Drive, Instance};
-use platoon_model::{AttackValue, Model, ParamId};
+use platoon_model::{AttackValue, Channel, Model, ParamId};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 
@@ -72,6 +72,15 @@ impl<'m> SimDrive<'m> {
                 _ => {}
             }
         }
+        for p in &model.radar.played {
+            if p.values.len() < model.steps + 1 {
+                return Err(SimError::ShortSequence {
+                    name: model.noise_name(p.car, p.channel),
+                    len: p.values.len(),
+                    steps: model.steps + 1,
+                });
+            }
+        }
         Ok(SimDrive { model, schedules })
     }
 }
@@ -92,6 +101,11 @@ impl Drive<f64> for SimDrive<'_> {
     #[inline(always)]
     fn shape(&mut self, k: usize) -> f64 {
         self.model.leader.profile.shape_sim(k, self.model.h)
+    }
+    /// The played sequence of a replayed counterexample, else the seeded noise.
+    #[inline(always)]
+    fn radar_noise(&mut self, car: usize, c: Channel, k: usize) -> f64 {
+        self.model.radar.value(car, c, k)
     }
 }
 

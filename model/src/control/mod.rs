@@ -13,6 +13,7 @@ pub mod rajamani;
 
 use crate::domain::Domain;
 use crate::model::Precision;
+use crate::radar::{Channel, Radar};
 pub use plexe::{Acc, Cruise, Flatbed, PlexeCacc, Ploeg};
 pub use rajamani::{cacc_law, rajamani_weights, Gains, GainsError};
 use serde::{Deserialize, Serialize};
@@ -148,15 +149,28 @@ impl Law {
         }
     }
 
-    /// The input slots the law reads (the others are wired but ignored).
+    /// The input slots the law reads (the others are wired but ignored);
+    /// Plexe's laws also read the radar ([`Law::reads_radar`]).
     pub fn reads(&self) -> &'static [usize] {
         use slot::*;
         match self {
             Law::Rajamani(_) => &[ACC_LEADER, ACC_PREC, X, X_PREC, V_LEADER, V_ME, V_PREC],
-            Law::Acc(_) => &[X, X_PREC, V_ME, V_PREC],
-            Law::CaccPlexe(_) => &[ACC_LEADER, ACC_PREC, X, X_PREC, V_LEADER, V_ME, V_PREC],
-            Law::Ploeg(_) => &[ACC_PREC, X, X_PREC, V_ME, V_PREC],
-            Law::Flatbed(_) => &[X, X_PREC, V_LEADER, V_ME, V_PREC],
+            Law::Acc(_) => &[V_ME],
+            Law::CaccPlexe(_) => &[ACC_LEADER, ACC_PREC, V_LEADER, V_ME, V_PREC],
+            Law::Ploeg(_) => &[ACC_PREC, V_ME],
+            Law::Flatbed(_) => &[V_LEADER, V_ME, V_PREC],
+        }
+    }
+
+    /// Whether the law reads the radar's channel `c` (every Plexe law its
+    /// gap; ACC and PLOEG also the predecessor's speed, as SUMO's `_v` passes
+    /// them: docs/sumo-cc.md, section 6).
+    pub fn reads_radar(&self, c: Channel) -> bool {
+        match (self, c) {
+            (Law::Rajamani(_), _) => false,
+            (_, Channel::Gap) => true,
+            (Law::Acc(_) | Law::Ploeg(_), Channel::Speed) => true,
+            (Law::CaccPlexe(_) | Law::Flatbed(_), Channel::Speed) => false,
         }
     }
 
@@ -172,27 +186,30 @@ pub fn radar_gap<D: Domain>(x_prec: &D, len_prec: f64, x: &D) -> D {
     x_prec.clone().add_const(-len_prec).sub(x)
 }
 
-/// A controller's output (its desired acceleration) from its eight inputs.
-/// `len_prec` is the true length of the vehicle ahead (the radar's);
-/// `own` is the car's accelerations when it has an engine.
+/// A controller's output (its desired acceleration) from its eight inputs
+/// (V2V messages and the car's own position and speed) and its car's radar
+/// reading (`radar`: what the Plexe laws read of the vehicle ahead, given
+/// whenever the law [`Law::reads_radar`]); `own` is the car's accelerations
+/// when it has an engine.
 #[inline(always)]
 pub fn law_output<D: Domain>(
     law: &Law,
     precision: Precision,
     h: f64,
-    len_prec: f64,
     i: [&D; 8],
+    radar: Option<&Radar<D>>,
     own: Option<Own<'_, D>>,
 ) -> D {
     use slot::*;
-    let gap = || radar_gap(i[X_PREC], len_prec, i[X]);
+    let radar = || radar.expect("a law that reads the radar is given a reading");
+    let gap = || &radar().gap;
     let own = || own.expect("a law that reads its own accelerations runs on a car with an engine");
     match law {
         Law::Rajamani(g) => cacc_law(g, precision, i),
-        Law::Acc(g) => plexe::acc_law(g, &gap(), i[V_ME], i[V_PREC]),
+        Law::Acc(g) => plexe::acc_law(g, gap(), i[V_ME], &radar().pred_speed),
         Law::CaccPlexe(g) => plexe::cacc_plexe_law(
             g,
-            &gap(),
+            gap(),
             i[V_ME],
             i[V_PREC],
             i[ACC_PREC],
@@ -201,11 +218,12 @@ pub fn law_output<D: Domain>(
         ),
         Law::Ploeg(g) => {
             let o = own();
-            plexe::ploeg_law(g, h, &gap(), i[V_ME], o.a, o.u, i[V_PREC], i[ACC_PREC])
+            let v_prec = &radar().pred_speed;
+            plexe::ploeg_law(g, h, gap(), i[V_ME], o.a, o.u, v_prec, i[ACC_PREC])
         }
         Law::Flatbed(g) => {
             let o = own();
-            plexe::flatbed_law(g, &gap(), i[V_ME], o.a, i[V_PREC], i[V_LEADER])
+            plexe::flatbed_law(g, gap(), i[V_ME], o.a, i[V_PREC], i[V_LEADER])
         }
     }
 }

@@ -115,6 +115,7 @@ pub(super) fn check_shapes(map: &SourceMap, root: &DeTable) -> Result<(), Scenar
         "broken",
         "engine",
         "controller",
+        "radar",
     ] {
         if let Some(v) = root.get(key) {
             table(v, key, &format!("write a [{key}] table"))?;

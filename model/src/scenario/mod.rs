@@ -9,7 +9,7 @@
 //! checked numbers), then one per section of the model, in the order
 //! `compile` builds it: `grid`, `leader`, `followers` (with their gains),
 //! `properties` (with `[limits]` and `[broken]`), `wiring` (and unit names),
-//! `attacks`.
+//! `attacks`, `detectors`, `radar` (the noise bounds).
 
 mod attacks;
 mod controllers;
@@ -22,6 +22,7 @@ mod leader;
 mod links;
 mod overrides;
 pub(crate) mod properties;
+mod radar;
 mod raw;
 mod vehicles;
 mod wiring;
@@ -162,6 +163,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     // The detectors' outputs come before the history slots: place them again.
     place_history(&mut attacks, &mut layout, grid.steps);
     let order = wiring::master_order(&c, &raw, grid.master, &caccs, &attacks, layout)?;
+    let radar = radar::compile_radar(&c, &raw.radar)?;
     let broken = properties::compile_broken(&c, &raw.broken, grid.horizon)?;
     let properties = properties::compile_properties(&c, &raw.property)?;
     let name = raw
@@ -196,5 +198,6 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
         properties,
         layout,
         assume_stealthy: false,
+        radar,
     })
 }

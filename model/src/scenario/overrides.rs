@@ -300,7 +300,7 @@ const UNIT_ARRAYS: [&str; 3] = ["attack", "link", "detector"];
 const MAX_KEY_DEPTH: usize = 8;
 
 /// Tables a dotted `--set` key may start with (anything else names an attack).
-const TOP_LEVEL_TABLES: [&str; 8] = [
+const TOP_LEVEL_TABLES: [&str; 9] = [
     "leader",
     "followers",
     "gains",
@@ -309,4 +309,5 @@ const TOP_LEVEL_TABLES: [&str; 8] = [
     "car",
     "engine",
     "controller",
+    "radar",
 ];

@@ -33,6 +33,7 @@ pub(super) struct RawScenario {
     pub(super) attack: Option<Vec<S<RawAttack>>>,
     pub(super) detector: Option<Vec<S<RawDetector>>>,
     pub(super) link: Option<Vec<S<RawLink>>>,
+    pub(super) radar: Option<S<RawRadar>>,
     pub(super) broken: Option<S<RawBroken>>,
     pub(super) property: Option<Vec<S<RawProperty>>>,
 }
@@ -282,6 +283,16 @@ pub(super) enum DetectorKind {
 pub(super) enum RawResponse {
     Monitor,
     Fallback,
+}
+
+/// The `[radar]` table: the bounds of every car's radar noise, and the
+/// seed of the noise a simulation plays.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRadar {
+    pub(super) gap_noise: Option<S<f64>>,
+    pub(super) speed_noise: Option<S<f64>>,
+    pub(super) seed: Option<S<i64>>,
 }
 
 #[derive(Debug, Deserialize)]

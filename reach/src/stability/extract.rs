@@ -11,6 +11,7 @@ use super::transfer::Vehicle;
 use super::{StabilityError, TimeModel};
 use num_traits::{One, Zero};
 use platoon_model::control::{law_output, Own};
+use platoon_model::radar::Radar;
 use platoon_model::step::vehicle_step;
 use platoon_model::vehicle::{plexe_move, Engine};
 use platoon_model::{Law, Master, Model, OutPort};
@@ -165,7 +166,17 @@ fn law_form(
     let refs: [&Lin; 8] = std::array::from_fn(|s| &inputs[s]);
     let (a, u) = (var(Role::Own, 2), var(Role::Own, 3));
     let own = Some(Own { a: &a, u: &u });
-    let out = law_output(law, m.precision, step, m.vehicle_length(i), refs, own);
+    // The radar measures the vehicle ahead (the leader for the first car), noise-free.
+    let ahead = if i == 0 { Role::Leader } else { Role::Prec };
+    let radar = Radar::measure(
+        &var(ahead, 0),
+        m.vehicle_length(i),
+        &var(Role::Own, 0),
+        &var(ahead, 1),
+        None,
+        None,
+    );
+    let out = law_output(law, m.precision, step, refs, Some(&radar), own);
     if let Some(why) = out.binds {
         return Err(StabilityError::NotLinear {
             car: i + 1,

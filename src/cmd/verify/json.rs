@@ -30,7 +30,16 @@ pub(super) struct BoxDoc {
     pub(super) degenerate: bool,
     pub(super) parameters: Vec<Range>,
     pub(super) each_step: Vec<EachStepDoc>,
+    /// The radar's noise on each channel a car reads: in [-bound, bound], fresh at every step.
+    pub(super) radar_noise: Vec<NoiseDoc>,
     pub(super) attack_times: Vec<StartDoc>,
+}
+
+#[derive(Serialize)]
+pub(super) struct NoiseDoc {
+    /// `radar.car2.gap`
+    pub(super) name: String,
+    pub(super) bound: f64,
 }
 
 impl BoxDoc {
@@ -38,6 +47,7 @@ impl BoxDoc {
         BoxDoc {
             degenerate: r.parameters.is_empty()
                 && r.each_step.is_empty()
+                && r.radar_noise.is_empty()
                 && r.attack_times.is_empty(),
             parameters: r
                 .parameters
@@ -55,6 +65,14 @@ impl BoxDoc {
                     attack: a.clone(),
                     lo: *lo,
                     hi: *hi,
+                })
+                .collect(),
+            radar_noise: r
+                .radar_noise
+                .iter()
+                .map(|(name, bound)| NoiseDoc {
+                    name: name.clone(),
+                    bound: *bound,
                 })
                 .collect(),
             attack_times: r

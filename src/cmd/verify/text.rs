@@ -91,6 +91,16 @@ pub(super) fn box_lines(o: &mut String, b: &BoxDoc) {
             ),
         );
     }
+    for n in &b.radar_noise {
+        line(
+            o,
+            format!(
+                "{} noise in [-{b}, {b}], fresh at every step (radar)",
+                n.name,
+                b = n.bound
+            ),
+        );
+    }
     for s in &b.attack_times {
         line(
             o,
@@ -184,6 +194,11 @@ fn refuted_lines(o: &mut String, a: &VerifyArgs, model: &Model, v: &Verified) {
 /// What an each-step attacker played, in one line (every value is in the JSON).
 fn played_line(o: &mut String, model: &Model, n: &str, s: &[(f64, f64)]) {
     let pl = Played::new(n, s);
+    let noise = model
+        .noisy_channels()
+        .into_iter()
+        .find(|&(i, c)| model.noise_name(i, c) == n)
+        .map(|(_, c)| (-model.radar.bound(c), model.radar.bound(c)));
     let lo_hi = model
         .attacks
         .iter()
@@ -191,7 +206,8 @@ fn played_line(o: &mut String, model: &Model, n: &str, s: &[(f64, f64)]) {
         .and_then(|x| match x.value {
             platoon_model::AttackValue::EachStep(lo, hi) => Some((lo, hi)),
             _ => None,
-        });
+        })
+        .or(noise);
     let at = |b: f64| s.iter().filter(|p| p.1 == b).count();
     let ends = lo_hi
         .map(|(lo, hi)| {
