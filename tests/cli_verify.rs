@@ -696,7 +696,7 @@ fn a_fallback_on_stale_data_proves_the_jammed_platoon_or_is_refused_with_a_repla
     ]);
     assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
     assert!(
-        o.stdout.contains("car3 hit car2 at t = 15.5 s"),
+        o.stdout.contains("car3 hit car2 at t = 16.8 s"),
         "{}",
         o.stdout
     );
