@@ -135,7 +135,15 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "detectors/each-step-radar",
         include_str!("../specs/detectors/each-step-radar.toml"),
     ),
+    (
+        "detectors/each-step-radar-noise",
+        include_str!("../specs/detectors/each-step-radar-noise.toml"),
+    ),
     ("plexe/acc", include_str!("../specs/plexe/acc.toml")),
+    (
+        "plexe/acc-radar-noise",
+        include_str!("../specs/plexe/acc-radar-noise.toml"),
+    ),
     ("plexe/cacc", include_str!("../specs/plexe/cacc.toml")),
     (
         "plexe/cacc-jam-fallback",
