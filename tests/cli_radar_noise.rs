@@ -204,3 +204,21 @@ fn bad_radar_tables_are_located() {
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("radar.gap_noise"), "{}", o.stderr);
 }
+
+#[test]
+fn a_detector_named_radar_keeps_its_keys_beside_the_radar_table() {
+    // `radar.response` is the detector's, `radar.gap_noise` the table's.
+    let (code, j) = run_json(&[
+        "verify",
+        "detectors/each-step-radar",
+        "--set",
+        "radar.tolerance=2.5",
+        "--set",
+        "radar.gap_noise=0.1",
+        "--stealthy",
+    ]);
+    assert_eq!(code, 0, "{j}");
+    let sem = j["semantics"].as_str().unwrap();
+    assert!(sem.contains("tolerance 2.5"), "{sem}");
+    assert!(sem.contains("|gap| <= 0.1 m"), "{sem}");
+}

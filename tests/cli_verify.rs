@@ -330,7 +330,13 @@ fn json_document_keys_and_a_degenerate_box() {
     );
     assert_eq!(
         keys(&d["box"]),
-        ["attack_times", "degenerate", "each_step", "parameters"]
+        [
+            "attack_times",
+            "degenerate",
+            "each_step",
+            "parameters",
+            "radar_noise"
+        ]
     );
     assert_eq!(d["box"]["degenerate"], true);
     assert_eq!(d["outcome"], "REFUTED");

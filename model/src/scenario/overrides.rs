@@ -146,7 +146,9 @@ pub(super) fn apply_override<'a>(
     {
         table = car_table(map, table, n, &span)?;
         rest = &parts[1..];
-    } else if parts.len() > 1 && !TOP_LEVEL_TABLES.contains(&parts[0]) {
+    } else if parts.len() > 1
+        && (!TOP_LEVEL_TABLES.contains(&parts[0]) || names_a_unit_field(table, &parts))
+    {
         table = attack_table(map, table, parts[0], &span)?;
         rest = &parts[1..];
     }
@@ -291,6 +293,26 @@ fn attack_table<'t, 'a>(
         return Err(err(format!("[[{kind}]] entries must be tables"), None));
     };
     Ok(t)
+}
+
+/// The `[radar]` table's fields: `radar.<field>` is the table's, any other
+/// `radar.<field>` is a unit's when a unit is named `radar` (a radar check
+/// often is).
+const RADAR_FIELDS: [&str; 3] = ["gap_noise", "speed_noise", "seed"];
+
+/// Whether a key that starts with a table's name (`radar`) means a unit of
+/// that name: one exists and the field is not the table's.
+fn names_a_unit_field(table: &DeTable, parts: &[&str]) -> bool {
+    parts[0] == "radar"
+        && !RADAR_FIELDS.contains(&parts[1])
+        && UNIT_ARRAYS.iter().any(|kind| {
+            let Some(DeValue::Array(units)) = table.get(*kind).map(|a| a.get_ref()) else {
+                return false;
+            };
+            units.iter().any(|a| {
+                a.get_ref().get("name").and_then(|n| n.get_ref().as_str()) == Some(parts[0])
+            })
+        })
 }
 
 /// The arrays of unit tables a `--set` key's first part may name.
