@@ -30,22 +30,41 @@ pub(crate) struct BoxDoc {
     pub(crate) degenerate: bool,
     pub(crate) parameters: Vec<Range>,
     pub(crate) each_step: Vec<EachStepDoc>,
+    /// The radar's noise on each channel a car reads: in [-bound, bound], fresh at every step.
+    pub(crate) radar_noise: Vec<NoiseDoc>,
     pub(crate) attack_times: Vec<StartDoc>,
+}
+
+#[derive(Serialize)]
+pub(crate) struct NoiseDoc {
+    /// `radar.car2.gap`
+    pub(crate) name: String,
+    pub(crate) bound: f64,
 }
 
 impl BoxDoc {
     pub(super) fn new(r: &VerifyReport) -> Self {
-        BoxDoc::of(&r.parameters, &r.each_step, &r.attack_times)
+        BoxDoc::of(
+            &r.parameters,
+            &r.each_step,
+            &r.radar_noise,
+            &r.attack_times,
+        )
     }
 
-    /// The box of the parameters' ranges, the each-step attackers and the uncertain starts.
+    /// The box of the parameters' ranges, the each-step attackers, the radar
+    /// noise and the uncertain starts.
     pub(crate) fn of(
         parameters: &[Dim],
         each_step: &[(String, f64, f64)],
+        radar_noise: &[(String, f64)],
         attack_times: &[(String, f64, f64, usize)],
     ) -> Self {
         BoxDoc {
-            degenerate: parameters.is_empty() && each_step.is_empty() && attack_times.is_empty(),
+            degenerate: parameters.is_empty()
+                && each_step.is_empty()
+                && radar_noise.is_empty()
+                && attack_times.is_empty(),
             parameters: parameters
                 .iter()
                 .map(|d| Range {
@@ -60,6 +79,13 @@ impl BoxDoc {
                     attack: a.clone(),
                     lo: *lo,
                     hi: *hi,
+                })
+                .collect(),
+            radar_noise: radar_noise
+                .iter()
+                .map(|(name, bound)| NoiseDoc {
+                    name: name.clone(),
+                    bound: *bound,
                 })
                 .collect(),
             attack_times: attack_times
