@@ -128,6 +128,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../specs/detectors/speed-ramp-rate.toml"),
     ),
     (
+        "detectors/speed-rate-radar",
+        include_str!("../specs/detectors/speed-rate-radar.toml"),
+    ),
+    (
         "detectors/position-radar-fallback",
         include_str!("../specs/detectors/position-radar-fallback.toml"),
     ),

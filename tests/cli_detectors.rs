@@ -354,3 +354,41 @@ fn a_sequence_replays_per_step_values_and_bad_ones_are_refused() {
         "missing.txt",
     );
 }
+
+#[test]
+fn the_speed_cell_against_a_rate_and_a_radar_check() {
+    let (code, j) = run_json(&["simulate", "detectors/speed-rate-radar"]);
+    assert_eq!(code, 10, "the paper's +14 collides");
+    let alarms = j["summary"]["alarms"].as_array().unwrap();
+    assert!(alarms.iter().all(|a| a["step"] == 103), "{alarms:?}");
+    let (code, j) = run_json(&[
+        "verify",
+        "detectors/speed-rate-radar",
+        "--stealthy",
+        "--set",
+        "attack1.value=[0,14]",
+        "--set",
+        "attack2.value=[0,14]",
+    ]);
+    assert_eq!(code, 0, "{j}");
+    assert_eq!(j["results"][0]["outcome"], "PROVED");
+    let (code, j) = run_json(&[
+        "threshold",
+        "detectors/speed-rate-radar",
+        "--stealthy",
+        "--tolerance",
+        "rate",
+        "--max",
+        "20",
+        "--set",
+        "attack1.value=[0,14]",
+        "--set",
+        "attack2.value=0",
+    ]);
+    assert_eq!(code, 0, "{j}");
+    let (safe, unsafe_) = (j["safe"].as_f64().unwrap(), j["unsafe"].as_f64().unwrap());
+    assert!(
+        (5.816..5.8167).contains(&safe) && unsafe_ - safe <= 1e-3,
+        "{safe} {unsafe_}"
+    );
+}

@@ -20,8 +20,8 @@ fn a_stealthy_attacker_behind_a_noisy_radar_check_is_proved_harmless() {
     let r = &j["results"][0];
     assert_eq!(r["outcome"], "PROVED", "{r}");
     let margin = r["margin"].as_f64().unwrap();
-    // Below the exact radar's 3.87 m: the attacker hides behind the noise too.
-    assert!((2.5..2.6).contains(&margin), "{margin}");
+    // Below the exact radar's 5.99 m: the attacker hides behind the noise too.
+    assert!((5.79..5.8).contains(&margin), "{margin}");
     assert!(
         j["semantics"]
             .as_str()
@@ -44,11 +44,12 @@ fn the_certified_tolerance_shrinks_with_the_noise() {
         "--tolerance",
         "radar",
         "--max",
-        "6",
+        "40",
     ]);
     assert_eq!(code, 5, "{j}");
     let safe = j["safe"].as_f64().unwrap();
-    assert!((3.9..3.95).contains(&safe), "{safe}");
+    // 0.5 m below the exact radar's 6.51 m: the noise bound.
+    assert!((6.0..6.02).contains(&safe), "{safe}");
     // The exact radar's is larger.
     let (_, j) = run_json(&[
         "threshold",
@@ -57,9 +58,9 @@ fn the_certified_tolerance_shrinks_with_the_noise() {
         "--tolerance",
         "radar",
         "--max",
-        "6",
+        "40",
     ]);
-    assert!(j["safe"].as_f64().unwrap() > 4.4, "{j}");
+    assert!(j["safe"].as_f64().unwrap() > 6.5, "{j}");
 }
 
 #[test]

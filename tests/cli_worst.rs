@@ -187,3 +187,33 @@ fn a_stealthy_tube_checks_its_samples_up_to_their_first_alarm() {
         .unwrap()
         .contains("gap.car2.lo"));
 }
+
+#[test]
+fn boxes_that_always_raise_an_alarm_bound_nothing_so_the_speed_cell_is_certified() {
+    let (code, j) = run_json(&[
+        "worst",
+        "detectors/speed-rate-radar",
+        "--stealthy",
+        "--set",
+        "attack1.value=[0,14]",
+        "--set",
+        "attack2.value=[0,14]",
+    ]);
+    assert_eq!(code, 0, "{j}");
+    let (lo, hi) = bracket(&j);
+    // The largest silent offsets (0.201 m/s) barely move the start's 5.977 m.
+    assert!(
+        hi - lo <= 1e-3 && (5.976..5.978).contains(&lo),
+        "[{lo}, {hi}]"
+    );
+    assert_eq!(j["no_stealthy_run"], false);
+    let (code, j) = run_json(&[
+        "worst",
+        "detectors/position-sanity",
+        "--stealthy",
+        "--set",
+        "attack1.value=[-30,-20]",
+    ]);
+    assert_eq!(code, 5, "{j}");
+    assert_eq!(j["no_stealthy_run"], true, "{j}");
+}

@@ -48,8 +48,8 @@ pub struct WorstArgs {
     /// Width of the bracket to reach, in the atoms' units (metres for gaps).
     #[arg(long, value_name = "WIDTH", default_value_t = 1e-3)]
     pub eps: f64,
-    /// Bisections of the parameter box allowed.
-    #[arg(long, value_name = "N", default_value_t = 256)]
+    /// Bisections of the parameter box allowed (for every method tried together).
+    #[arg(long, value_name = "N", default_value_t = 64)]
     pub max_splits: usize,
     /// Stop with the bracket reached after this many seconds.
     #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
@@ -146,8 +146,11 @@ struct Document {
     /// `certified` when the bracket is within eps, else `unknown` (as threshold's).
     outcome: &'static str,
     exit_code: i32,
-    /// Every run of the set keeps every atom at or above it; null when unbounded.
+    /// Every run of the set keeps every atom at or above it; null when
+    /// unbounded, or when no run is stealthy.
     lower: Option<f64>,
+    /// Every run of the set raises an alarm (a stealthy question about nothing).
+    no_stealthy_run: bool,
     lower_atom: Option<String>,
     lower_time: Option<f64>,
     /// The witness's value: a replayed run reaches it.
@@ -191,6 +194,7 @@ impl Document {
             outcome: if r.certified { "certified" } else { "unknown" },
             exit_code: code,
             lower: r.lower.is_finite().then_some(r.lower),
+            no_stealthy_run: r.stealthy && r.lower == f64::INFINITY,
             lower_atom: r.lower_at.and_then(|(i, _)| atom(i)),
             lower_time: r.lower_at.map(|(_, t)| export::clean_time(t)),
             upper: r.upper,
@@ -228,6 +232,7 @@ fn text(d: &Document, r: &WorstReport) -> String {
         );
     }
     let bracket = match (d.lower, d.upper) {
+        _ if d.no_stealthy_run => "none: no run of the set is stealthy".to_string(),
         (Some(l), Some(u)) => format!("[{}, {}]", num(l), num(u)),
         (None, Some(u)) => format!("[-inf, {}]", num(u)),
         (Some(l), None) => format!("[{}, no witness]", num(l)),

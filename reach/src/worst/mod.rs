@@ -50,7 +50,7 @@ impl Default for WorstOptions {
         WorstOptions {
             method: Method::default(),
             eps: 1e-3,
-            max_splits: 256,
+            max_splits: 64,
             timeout: None,
         }
     }
@@ -114,6 +114,11 @@ struct Leaf {
 struct Search<'a> {
     model: &'a Model,
     property: &'a Property,
+    /// What the enclosures are computed for: the property, and under stealth
+    /// `always (alarm.d < 0.5 and ...)` beside it, whose atoms follow.
+    spec: Property,
+    /// The atoms of `spec` that are alarms.
+    alarm_atoms: std::ops::Range<usize>,
     invariant: Invariant,
     shapes: Arc<Vec<inari::Interval>>,
     opts: &'a WorstOptions,
@@ -151,7 +156,12 @@ pub fn worst(
     let mut method = opts.method;
     let mut best: Option<WorstReport> = None;
     loop {
-        let o = opts.clone().method(method);
+        // One split budget for every method.
+        let used = best.as_ref().map_or(0, |b| b.splits);
+        let o = opts
+            .clone()
+            .method(method)
+            .max_splits(opts.max_splits.saturating_sub(used));
         // Riding the bands costs a run per trial value: once, with the first
         // method (a finer one sees the same critical vertex).
         let r = bracket(model, property, invariant.clone(), &o, t0, best.is_none())?;
@@ -159,10 +169,13 @@ pub fn worst(
             Some(b) => joined(b, r),
             None => r,
         };
-        let stuck = matches!(
-            r.stop,
-            StopReason::NothingToSplit | StopReason::SplitBudget { .. }
-        );
+        // Refine the method where bisection cannot help, or could but
+        // budget is left for the finer method's own bisections.
+        let stuck = match r.stop {
+            StopReason::NothingToSplit => true,
+            StopReason::SplitBudget { .. } => r.splits < opts.max_splits,
+            _ => false,
+        };
         match finer(method, model).filter(|_| stuck && !r.certified) {
             Some(m) => {
                 method = m;
@@ -239,6 +252,9 @@ fn why_open(r: &WorstReport, model: &Model) -> String {
         && r.covers.attack_times.is_empty();
     let (lower, eps, stop) = (r.lower, r.eps, r.stop);
     let mut s = match r.upper {
+        None if r.stealthy && r.lower == f64::INFINITY => {
+            "every run of the set raises an alarm (the enclosures show it): there is no stealthy run".to_string()
+        }
         None if r.stealthy && degenerate => {
             "the one run of the set raises an alarm: there is no stealthy run".to_string()
         }
@@ -261,6 +277,36 @@ fn why_open(r: &WorstReport, model: &Model) -> String {
     s
 }
 
+/// The property, and under stealth `always (alarm.d < 0.5 and ...)` beside
+/// it (its atoms after the property's, checked to be so), with the range of
+/// the alarm atoms.
+fn watched_spec(model: &Model, property: &Property) -> (Property, std::ops::Range<usize>) {
+    let n = property.atoms().len();
+    let plain = (property.clone(), n..n);
+    if !model.assume_stealthy || model.detectors.is_empty() {
+        return plain;
+    }
+    let silent: Vec<String> = model
+        .detectors
+        .iter()
+        .map(|d| format!("alarm.{} < 0.5", d.name))
+        .collect();
+    let text = format!(
+        "({}) and always ({})",
+        property.text(),
+        silent.join(" and ")
+    );
+    match platoon_model::property::resolve(&text, model) {
+        Ok(spec)
+            if spec.atoms().len() == n + silent.len()
+                && (0..n).all(|i| spec.atoms()[i] == property.atoms()[i]) =>
+        {
+            (spec, n..n + silent.len())
+        }
+        _ => plain,
+    }
+}
+
 /// One branch-and-bound search with one method.
 fn bracket(
     model: &Model,
@@ -272,9 +318,12 @@ fn bracket(
 ) -> Result<WorstReport, ReachError> {
     let roots = root_boxes(model)?;
     let covers = Coverage::new(model, property, opts.method, &roots);
+    let (spec, alarm_atoms) = watched_spec(model, property);
     let mut s = Search {
         model,
         property,
+        spec,
+        alarm_atoms,
         invariant,
         shapes: shape_table(model),
         opts,
@@ -352,7 +401,7 @@ impl Search<'_> {
     fn evaluate(&mut self, b: SubBox) -> Result<(), ReachError> {
         self.boxes += 1;
         let mb = b.apply(self.model);
-        let problem = Problem::new(&mb, self.property, &self.shapes);
+        let problem = Problem::new(&mb, &self.spec, &self.shapes);
         let fp = self.opts.method.flowpipe(
             &problem,
             RunOptions {
@@ -360,8 +409,18 @@ impl Search<'_> {
                 capture: Capture::MinLower,
             },
         );
-        crate::selfcheck::check_box(&mb, self.property, &fp.atoms, self.boxes as u64)
+        crate::selfcheck::check_box(&mb, &self.spec, &fp.atoms, self.boxes as u64)
             .map_err(ReachError::Escape)?;
+        if self.certainly_alarmed(&fp.atoms) {
+            // No stealthy run in this box: it bounds nothing.
+            self.leaves.push(Leaf {
+                b,
+                lower: f64::INFINITY,
+                at: None,
+                form: None,
+            });
+            return Ok(());
+        }
         let (lower, at) = lowest_bound(&fp.atoms, &self.invariant);
         // Under stealth the form's dependence on the attack goes through the
         // detectors' clamps; the sensitivities that pick a witness's vertex
@@ -381,6 +440,14 @@ impl Search<'_> {
         Ok(())
     }
 
+    /// Whether every run of the box raises an alarm: some alarm's enclosure
+    /// is certainly raised at some step. (A run silent through that step
+    /// would lie in the enclosure there, which covers each run up to its
+    /// first alarm, and so could not be.)
+    fn certainly_alarmed(&self, atoms: &Tube) -> bool {
+        (0..atoms.steps()).any(|k| self.alarm_atoms.clone().any(|a| atoms.get(k, a).1 < 0.0))
+    }
+
     /// The affine form of atom `a` at step `k` on box model `mb`, without
     /// the stealth assumption.
     fn capture(&self, mb: &Model, a: usize, k: usize) -> Option<Affine> {
@@ -395,7 +462,7 @@ impl Search<'_> {
             .and_then(|r| r.rounding)
             .unwrap_or_else(|| AffineReach::rounding_for(mb));
         let fp = AffineReach::default().with_rounding(rounding).flowpipe(
-            &Problem::new(mb, self.property, &self.shapes),
+            &Problem::new(mb, &self.spec, &self.shapes),
             RunOptions {
                 record_outputs: false,
                 capture: Capture::At(a, k),

@@ -44,12 +44,7 @@ pub(crate) struct NoiseDoc {
 
 impl BoxDoc {
     pub(super) fn new(r: &VerifyReport) -> Self {
-        BoxDoc::of(
-            &r.parameters,
-            &r.each_step,
-            &r.radar_noise,
-            &r.attack_times,
-        )
+        BoxDoc::of(&r.parameters, &r.each_step, &r.radar_noise, &r.attack_times)
     }
 
     /// The box of the parameters' ranges, the each-step attackers, the radar
