@@ -96,7 +96,9 @@ fn cacc_output<D: Domain>(
         data_older_than(m, i, k, n)
     });
     let l = m.layout;
-    let inp = c.inputs.map(|s| &from[s as usize]);
+    // Written out, not `array::map` (not always inlined: a call per controller and step).
+    let at = |s: usize| &from[c.inputs[s] as usize];
+    let inp = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
     let own = || {
         l.engine.then(|| Own {
             a: &from[l.car_a(i)],

@@ -5,7 +5,7 @@ use crate::errors::{Failure, Outcome};
 use platoon_model::property::{resolve, AtomTrace, Property};
 use platoon_model::Model;
 use platoon_sim::export::SummaryDocument;
-use platoon_sim::sweep::{run_grid_batched, Grid, PointModels, VARY_SYNTAX};
+use platoon_sim::sweep::{run_sweep, Grid, PointModels, VARY_SYNTAX};
 use platoon_sim::Trace;
 use serde_json::{json, Value};
 
@@ -82,9 +82,9 @@ pub fn sweep(
     });
     // A key or value the scenario rejects fails here, once, not once per run.
     platoon_sim::summarize(&models.model(&grid.overrides(0))?, stop_at_collision)?;
-    // Runs of the same schedules (a sweep of attack values) are simulated 4 at once.
-    let sweep = run_grid_batched(&grid, |o| models.model(o), stop_at_collision, || {})
-        .map_err(|(_, e)| e)?;
+    // Runs of the same schedules (a sweep of attack values) are simulated
+    // `LANES` at once; a sweep of attack values builds no model per point.
+    let sweep = run_sweep(&grid, &models, stop_at_collision, || {}).map_err(|(_, e)| e)?;
     serde_json::to_string(&sweep.json_rows())
         .map_err(|e| Failure::input(format!("cannot write the rows: {e}"), None))
 }

@@ -9,6 +9,7 @@
 use divan::counter::ItemsCount;
 use divan::{black_box, Bencher};
 use platoon_model::Model;
+use platoon_sim::batch::{LaneRuns, LANES};
 
 fn main() {
     divan::main();
@@ -16,6 +17,7 @@ fn main() {
 
 const NOMINAL: &str = include_str!("../../specs/paper/nominal.toml");
 const ATTACKED: &str = include_str!("../../specs/paper/acceleration-minus-permanent.toml");
+const POSITION: &str = include_str!("../../specs/paper/position-plus-permanent.toml");
 
 /// The paper's semantics and settings with `n` followers and one attack.
 fn platoon_text(n: usize) -> String {
@@ -111,22 +113,21 @@ fn plexe_steps(bencher: Bencher, controller: &str) {
         .bench(|| platoon_sim::summarize(black_box(&m), false));
 }
 
-/// Four runs of the attacked cell (values -9, -6, -3, 0): one by one, and as
-/// one batch of lanes (`platoon_sim::batch`), same summaries. Counter: runs.
-fn four_runs() -> Vec<Model> {
-    [-9.0, -6.0, -3.0, 0.0]
-        .iter()
-        .map(|v| {
-            let sets = [("attack1.value".to_string(), format!("{v}"))];
+/// A batch of runs of the attacked cell (values -9, -8, ...): one by one,
+/// and as one batch of lanes (`platoon_sim::batch`), same summaries. Counter: runs.
+fn batch_runs() -> Vec<Model> {
+    (0..LANES)
+        .map(|l| {
+            let sets = [("attack1.value".to_string(), format!("{}", l as f64 - 9.0))];
             platoon_model::load("attacked", ATTACKED, &sets).expect("bench scenarios load")
         })
         .collect()
 }
 
 #[divan::bench]
-fn four_runs_one_by_one(bencher: Bencher) {
-    let models = four_runs();
-    bencher.counter(ItemsCount::new(4usize)).bench(|| {
+fn batch_runs_one_by_one(bencher: Bencher) {
+    let models = batch_runs();
+    bencher.counter(ItemsCount::new(LANES)).bench(|| {
         models
             .iter()
             .map(|m| platoon_sim::summarize(black_box(m), false))
@@ -135,10 +136,26 @@ fn four_runs_one_by_one(bencher: Bencher) {
 }
 
 #[divan::bench]
-fn four_runs_batched(bencher: Bencher) {
-    let models = four_runs();
+fn batch_runs_batched(bencher: Bencher) {
+    let models = batch_runs();
     let refs: Vec<&Model> = models.iter().collect();
     bencher
-        .counter(ItemsCount::new(4usize))
+        .counter(ItemsCount::new(LANES))
         .bench(|| platoon_sim::batch::summarize_lanes(black_box(&refs), false));
+}
+
+/// The sweep's inner loop: 64 attack values of `paper/position-plus-permanent`
+/// through [`LaneRuns`] (one model, no model per point). Counter: runs.
+#[divan::bench]
+fn sweep_runs(bencher: Bencher) {
+    let m = load("position", POSITION);
+    let ids = vec![platoon_model::ParamId::AttackValue(0)];
+    let runs = LaneRuns::new(&m, ids, false)
+        .expect("the cell runs")
+        .expect("attack values are lane parameters");
+    let values: Vec<[f64; 1]> = (0..64).map(|i| [i as f64 * 0.5]).collect();
+    let points: Vec<&[f64]> = values.iter().map(|v| &v[..]).collect();
+    bencher
+        .counter(ItemsCount::new(points.len()))
+        .bench(|| runs.summarize(black_box(&points)));
 }

@@ -4,47 +4,77 @@
 //!
 //! Every operation of [`Lanes`] is the f64 operation of `Domain for f64`
 //! applied to each lane, so each lane is bit for bit the scalar run of its
-//! model (`lanes_are_the_scalar_runs` checks it), and the compiler may pack
-//! the four lanes into one AVX2 register. Runs share one step function call
-//! only when their models differ in nothing but what a run's [`Instance`] and
-//! constant attack values carry (initial states, the leader's amplitude and
-//! offset, attack values): the same schedules, gains, wiring and horizon.
-//! Otherwise [`summarize_lanes`] runs them one by one, with the same answers.
+//! model (`lanes_are_the_scalar_runs` checks it), and the compiler packs the
+//! lanes into AVX2 registers. Runs share one step function call only when
+//! their models differ in nothing but what a run's [`Instance`] and constant
+//! attack values carry (initial states, the leader's amplitude and offset,
+//! attack values): the same schedules, gains, wiring and horizon. Otherwise
+//! [`summarize_lanes`] runs them one by one, with the same answers.
+//!
+//! [`LaneRuns`] prepares what the batches of such runs share once (the
+//! instance, the checks of the drive, the leader's shape at every step), so a
+//! sweep of attack values builds no model per point.
 
-use crate::metrics::{Metrics, Summary};
-use crate::run::{point_instance, Observer, SimDrive, SimError};
+// Lane loops index several arrays by the same lane: `for l in 0..N` says so.
+#![allow(clippy::needless_range_loop)]
+
+use crate::metrics::{LaneMetrics, LaneValues, Summary};
+use crate::run::{point_instance, SimDrive, SimError};
 use inari::Interval;
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
 
-/// Runs per batch: four f64 fill one AVX2 register.
-pub const LANES: usize = 4;
+/// Runs per batch: the step function's bookkeeping (which law, which input,
+/// which attack) is paid once per batch, the arithmetic is two AVX2
+/// registers per value.
+pub const LANES: usize = 8;
 
-/// One model value in each of [`LANES`] runs.
+/// One model value in each of `N` runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Lanes(pub [f64; LANES]);
+pub struct Lanes<const N: usize = LANES>(pub [f64; N]);
 
-impl Lanes {
+impl<const N: usize> Lanes<N> {
     #[inline(always)]
     pub fn splat(x: f64) -> Self {
-        Lanes([x; LANES])
+        Lanes([x; N])
     }
+    // Loops over fixed-size arrays, not `array::map` (not always inlined):
+    // the lanes must stay in registers for the compiler to pack them.
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        // Written out, not `array::map`: that one is not always inlined, and
-        // the four lanes must stay in registers for the compiler to pack them.
-        let [a, b, c, d] = self.0;
-        Lanes([f(a), f(b), f(c), f(d)])
+        let mut o = self.0;
+        for x in &mut o {
+            *x = f(*x);
+        }
+        Lanes(o)
     }
     #[inline(always)]
     fn zip(&self, y: &Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        let ([a, b, c, d], [e, g, h, i]) = (self.0, y.0);
-        Lanes([f(a, e), f(b, g), f(c, h), f(d, i)])
+        let mut o = self.0;
+        for (x, y) in o.iter_mut().zip(&y.0) {
+            *x = f(*x, *y);
+        }
+        Lanes(o)
+    }
+    #[inline(always)]
+    fn zip3(&self, y: &Self, z: &Self, f: impl Fn(f64, f64, f64) -> f64) -> Self {
+        let mut o = self.0;
+        for l in 0..N {
+            o[l] = f(o[l], y.0[l], z.0[l]);
+        }
+        Lanes(o)
+    }
+}
+
+impl<const N: usize> LaneValues<N> for Lanes<N> {
+    #[inline(always)]
+    fn lanes(&self) -> [f64; N] {
+        self.0
     }
 }
 
 /// Each operation is `Domain for f64`'s, lane by lane (so its evaluation order is too).
-impl Domain for Lanes {
+impl<const N: usize> Domain for Lanes<N> {
     #[inline(always)]
     fn on_stealthy_run(msg: &Self, _residual: &Self, _kept: &Self) -> Self {
         *msg
@@ -99,13 +129,9 @@ impl Domain for Lanes {
     }
     #[inline(always)]
     fn recovered_rate(new: &Self, old: &Self, h: f64, rate: &Self) -> Self {
-        let ([a, b, c, d], [e, f, g, i], [j, k, l, m]) = (new.0, old.0, rate.0);
-        Lanes([
-            <f64 as Domain>::recovered_rate(&a, &e, h, &j),
-            <f64 as Domain>::recovered_rate(&b, &f, h, &k),
-            <f64 as Domain>::recovered_rate(&c, &g, h, &l),
-            <f64 as Domain>::recovered_rate(&d, &i, h, &m),
-        ])
+        new.zip3(old, rate, |n, o, r| {
+            <f64 as Domain>::recovered_rate(&n, &o, h, &r)
+        })
     }
     #[inline(always)]
     fn min(&self, rhs: &Self) -> Self {
@@ -113,13 +139,7 @@ impl Domain for Lanes {
     }
     #[inline(always)]
     fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
-        let ([a, b, c, d], [e, f, g, i], [j, k, l, m]) = (self.0, then.0, otherwise.0);
-        Lanes([
-            a.select_gt(threshold, e, j),
-            b.select_gt(threshold, f, k),
-            c.select_gt(threshold, g, l),
-            d.select_gt(threshold, i, m),
-        ])
+        self.zip3(&then, &otherwise, |x, t, o| x.select_gt(threshold, t, o))
     }
     /// The smallest lane (NaN if any lane is NaN: nothing is known then).
     fn inf(&self) -> f64 {
@@ -149,30 +169,37 @@ impl Domain for Lanes {
     }
 }
 
-/// The drive of each lane's scalar run, asked lane by lane. Schedules and the
-/// leader's shape are lane 0's: [`batchable`] made them every lane's.
-struct LaneDrive<'m> {
-    lanes: Vec<SimDrive<'m>>,
+/// The drive of each lane's scalar run: schedules, sequences and the
+/// leader's shape are the shared model's (the same in every lane: only lane
+/// parameters differ), constant attack values the lane's own.
+struct LaneDrive<'a, const N: usize> {
+    sim: &'a SimDrive<'a>,
+    /// Each attack's constant value in each lane (none: not a constant).
+    values: Vec<Option<Lanes<N>>>,
+    shapes: &'a [f64],
 }
 
-impl Drive<Lanes> for LaneDrive<'_> {
+impl<const N: usize> Drive<Lanes<N>> for LaneDrive<'_, N> {
     #[inline(always)]
     fn active(&self, j: usize, k: usize) -> bool {
-        self.lanes[0].active(j, k)
+        self.sim.active(j, k)
     }
     #[inline(always)]
-    fn attack_value(&mut self, j: usize, k: usize) -> Lanes {
-        Lanes(core::array::from_fn(|l| self.lanes[l].attack_value(j, k)))
+    fn attack_value(&mut self, j: usize, k: usize) -> Lanes<N> {
+        match self.values[j] {
+            Some(v) => v,
+            None => Lanes::splat(self.sim.value(j, k)),
+        }
     }
     #[inline(always)]
-    fn shape(&mut self, k: usize) -> Lanes {
-        Lanes::splat(self.lanes[0].shape(k))
+    fn shape(&mut self, k: usize) -> Lanes<N> {
+        Lanes::splat(self.shapes[k])
     }
 }
 
 /// The parameters a run's [`Instance`] and its constant attack values carry:
 /// what lanes of one batch may differ in.
-fn lane_params(m: &Model) -> Vec<ParamId> {
+pub fn lane_params(m: &Model) -> Vec<ParamId> {
     let mut ids = vec![
         ParamId::LeaderX0,
         ParamId::LeaderV0,
@@ -208,69 +235,134 @@ pub fn batchable(a: &Model, b: &Model) -> bool {
     b == *a
 }
 
-/// The lanes' instances (exactly [`LANES`]), one [`Instance`] of [`Lanes`].
-fn lane_instance(insts: &[Instance<f64>]) -> Instance<Lanes> {
-    let each = |f: &dyn Fn(&Instance<f64>) -> f64| Lanes(core::array::from_fn(|l| f(&insts[l])));
-    let cars = insts[0].car_x0.len();
-    Instance {
-        leader_x0: each(&|i| i.leader_x0),
-        leader_v0: each(&|i| i.leader_v0),
-        amplitude: each(&|i| i.amplitude),
-        offset: each(&|i| i.offset),
-        car_x0: (0..cars).map(|c| each(&|i| i.car_x0[c])).collect(),
-        car_v0: (0..cars).map(|c| each(&|i| i.car_v0[c])).collect(),
-        tolerance: (0..insts[0].tolerance.len())
-            .map(|d| each(&|i| i.tolerance[d]))
-            .collect(),
-    }
+/// Runs of one model that differ only in some lane parameters ([`lane_params`]),
+/// [`LANES`] at a time. What every batch shares is prepared once: the
+/// model's instance, its drive (checked: a model that cannot run fails here,
+/// as its scalar run does) and the leader's shape at every step (one sine
+/// per step for all the runs, not per batch).
+pub struct LaneRuns<'m> {
+    model: &'m Model,
+    ids: Vec<ParamId>,
+    instance: Instance<f64>,
+    drive: SimDrive<'m>,
+    shapes: Vec<f64>,
+    stop_at_collision: bool,
 }
 
-/// Runs [`LANES`] batchable models together, each lane observed by its own
-/// metrics until it stops (a lane stopped at its collision is no longer observed).
-fn run_batch(
-    models: &[&Model],
-    insts: &[Instance<f64>],
-    drives: Vec<SimDrive<'_>>,
-    stop_at_collision: bool,
-) -> Vec<Result<Summary, SimError>> {
-    let m = models[0];
-    let inst = lane_instance(insts);
-    let mut drive = LaneDrive { lanes: drives };
-    let mut metrics: Vec<Metrics> = models
-        .iter()
-        .map(|m| Metrics::new(m, stop_at_collision))
-        .collect();
-    let mut running = [true; LANES];
-    let mut cur = step::initial(m, &inst, &mut drive);
-    let mut next = cur.clone();
-    let mut lane = vec![0.0; cur.len()];
-    for k in 0..=m.steps {
-        for l in 0..LANES {
-            if !running[l] {
-                continue;
-            }
-            for (o, v) in lane.iter_mut().zip(&cur) {
-                *o = v.0[l];
-            }
-            running[l] = metrics[l].observe(models[l], k, &lane).is_continue();
+impl<'m> LaneRuns<'m> {
+    /// The runs of `model` with other values at `ids`; `Ok(None)` when some
+    /// id is not a lane parameter (those runs need a model each).
+    pub fn new(
+        model: &'m Model,
+        ids: Vec<ParamId>,
+        stop_at_collision: bool,
+    ) -> Result<Option<Self>, SimError> {
+        let instance = point_instance(model)?;
+        let drive = SimDrive::new(model)?;
+        let lane = lane_params(model);
+        if !ids.iter().all(|id| lane.contains(id)) {
+            return Ok(None);
         }
-        if !running.contains(&true) {
-            break;
-        }
-        if k < m.steps {
-            step::step(m, k, &cur, &mut next, &inst, &mut drive);
-            std::mem::swap(&mut cur, &mut next);
-        }
+        let shapes = (0..=model.steps).map(|k| drive.shape_at(k)).collect();
+        Ok(Some(LaneRuns {
+            model,
+            ids,
+            instance,
+            drive,
+            shapes,
+            stop_at_collision,
+        }))
     }
-    metrics
-        .into_iter()
-        .zip(models)
-        .map(|(x, m)| x.finish(m))
-        .collect()
+
+    /// The summary of each run, `points[r]` giving its values at the ids:
+    /// each exactly [`crate::summarize`] of the model with those values.
+    pub fn summarize(&self, points: &[&[f64]]) -> Vec<Result<Summary, SimError>> {
+        let mut out = Vec::with_capacity(points.len());
+        for batch in points.chunks(LANES) {
+            // A short batch repeats its last run in the lanes left over.
+            let lanes: [&[f64]; LANES] = core::array::from_fn(|l| batch[l.min(batch.len() - 1)]);
+            let summaries = self.run::<LANES>(&lanes);
+            out.extend(summaries.into_iter().take(batch.len()));
+        }
+        out
+    }
+
+    /// One batch: lane `l` runs with `points[l]` at the ids.
+    fn run<const N: usize>(&self, points: &[&[f64]; N]) -> [Result<Summary, SimError>; N] {
+        let m = self.model;
+        let (inst, values) = self.lane_instance(points);
+        let mut drive = LaneDrive {
+            sim: &self.drive,
+            values,
+            shapes: &self.shapes,
+        };
+        let mut metrics = LaneMetrics::<N>::new(m, self.stop_at_collision);
+        let mut cur = step::initial(m, &inst, &mut drive);
+        let mut next = cur.clone();
+        for k in 0..=m.steps {
+            if metrics.observe_lanes(m, k, &cur).is_break() {
+                break;
+            }
+            if k < m.steps {
+                step::step(m, k, &cur, &mut next, &inst, &mut drive);
+                std::mem::swap(&mut cur, &mut next);
+            }
+        }
+        metrics.finish_lanes(m)
+    }
+
+    /// The batch's instance and constant attack values: the model's in
+    /// every lane, but for each lane's values at the ids.
+    #[allow(clippy::type_complexity)]
+    fn lane_instance<const N: usize>(
+        &self,
+        points: &[&[f64]; N],
+    ) -> (Instance<Lanes<N>>, Vec<Option<Lanes<N>>>) {
+        let i = &self.instance;
+        let all = |v: &[f64]| v.iter().map(|&x| Lanes::splat(x)).collect();
+        let mut inst = Instance {
+            leader_x0: Lanes::splat(i.leader_x0),
+            leader_v0: Lanes::splat(i.leader_v0),
+            amplitude: Lanes::splat(i.amplitude),
+            offset: Lanes::splat(i.offset),
+            car_x0: all(&i.car_x0),
+            car_v0: all(&i.car_v0),
+            tolerance: all(&i.tolerance),
+        };
+        let mut values: Vec<Option<Lanes<N>>> = self
+            .model
+            .attacks
+            .iter()
+            .map(|a| match a.value {
+                AttackValue::Const(Param::Point(v)) => Some(Lanes::splat(v)),
+                _ => None,
+            })
+            .collect();
+        for (d, &id) in self.ids.iter().enumerate() {
+            let slot = match id {
+                ParamId::LeaderX0 => Some(&mut inst.leader_x0),
+                ParamId::LeaderV0 => Some(&mut inst.leader_v0),
+                ParamId::Amplitude => Some(&mut inst.amplitude),
+                ParamId::Offset => Some(&mut inst.offset),
+                ParamId::CarX0(c) => Some(&mut inst.car_x0[c]),
+                ParamId::CarV0(c) => Some(&mut inst.car_v0[c]),
+                ParamId::AttackValue(j) => values[j].as_mut(),
+                // `new` admits lane parameters only.
+                ParamId::AttackTime(_) | ParamId::Tolerance(_) => None,
+            };
+            if let Some(slot) = slot {
+                for (x, p) in slot.0.iter_mut().zip(points) {
+                    *x = p[d];
+                }
+            }
+        }
+        (inst, values)
+    }
 }
 
 /// The summaries of runs: each exactly `summarize(models[l], stop_at_collision)`,
-/// computed in one batch when there are [`LANES`] [`batchable`] models, else one by one.
+/// computed in batches of [`LANES`] when the models are [`batchable`] with the
+/// first (a short batch repeats a run in the lanes left over), else one by one.
 pub fn summarize_lanes(
     models: &[&Model],
     stop_at_collision: bool,
@@ -281,14 +373,22 @@ pub fn summarize_lanes(
             .map(|m| crate::summarize(m, stop_at_collision))
             .collect()
     };
-    if models.len() != LANES || !models[1..].iter().all(|m| batchable(models[0], m)) {
+    if models.len() < 2 || !models[1..].iter().all(|m| batchable(models[0], m)) {
         return scalar();
     }
-    let insts: Result<Vec<_>, _> = models.iter().map(|m| point_instance(m)).collect();
-    let drives: Result<Vec<_>, _> = models.iter().map(|m| SimDrive::new(m)).collect();
-    match (insts, drives) {
-        (Ok(insts), Ok(drives)) => run_batch(models, &insts, drives, stop_at_collision),
-        // A lane that cannot run says why, as its scalar run does.
-        _ => scalar(),
-    }
+    // A lane that cannot run says why, as its scalar run does.
+    let runnable = models
+        .iter()
+        .all(|m| point_instance(m).is_ok() && SimDrive::new(m).is_ok());
+    let ids = lane_params(models[0]);
+    let runs = match LaneRuns::new(models[0], ids.clone(), stop_at_collision) {
+        Ok(Some(runs)) if runnable => runs,
+        _ => return scalar(),
+    };
+    let points: Vec<Vec<f64>> = models
+        .iter()
+        .map(|m| ids.iter().map(|&id| m.param(id).lo()).collect())
+        .collect();
+    let points: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
+    runs.summarize(&points)
 }

@@ -1,7 +1,10 @@
 //! What users read off a run: collisions, minimum gaps, spacing errors, broken platoons.
 
+// Lane loops index several arrays by the same lane: `for l in 0..N` says so.
+#![allow(clippy::needless_range_loop)]
+
 use crate::run::{Observer, SimError};
-use platoon_model::{step, Model};
+use platoon_model::{step, Domain, Model};
 use serde::Serialize;
 use std::ops::ControlFlow;
 
@@ -66,56 +69,95 @@ pub struct Summary {
     pub alarms: Vec<FirstAlarm>,
 }
 
-/// Computes a [`Summary`] while a run goes.
-pub struct Metrics {
+/// Computes a [`Summary`] while a run goes: [`Metrics`] for one run, or
+/// `LaneMetrics<N>` for the `N` lanes of a batch ([`crate::batch`]), each
+/// lane exactly what [`Metrics`] computes of its run. The per-step work is
+/// done on all lanes at once (gaps through the model's own `step::gap`, on
+/// the batch's domain); what happens once per run (a collision, a
+/// divergence) is handled lane by lane.
+pub struct LaneMetrics<const N: usize> {
     stop_at_collision: bool,
     window_start: usize,
     tolerance: f64,
     attack_time: Option<f64>,
-    collision: Option<Collision>,
-    authors: Option<Collision>,
-    min_gaps: Vec<MinGap>,
-    /// Step of each minimum gap (its time is computed once, at the end: not in the hot loop).
-    min_steps: Vec<usize>,
-    outside: Vec<bool>,
-    last_spacing: Vec<f64>,
-    last_step: usize,
-    diverged: Option<SimError>,
-    first_alarms: Vec<Option<usize>>,
+    /// The lanes still observed: a lane stops at its divergence, or at its
+    /// collision with `stop_at_collision`, as its scalar run would.
+    live: [bool; N],
+    collision: [Option<Collision>; N],
+    authors: [Option<Collision>; N],
+    /// Live lanes without a collision (or without the authors' accident)
+    /// yet: what the hot loop checks, kept beside the options (reading an
+    /// option per lane and step costs more than the gaps).
+    collision_open: [bool; N],
+    authors_open: [bool; N],
+    /// Per car, each lane's smallest gap and its step (the time is computed
+    /// once, at the end: not in the hot loop).
+    min_gap: Vec<[f64; N]>,
+    min_step: Vec<[usize; N]>,
+    outside: Vec<[bool; N]>,
+    last_spacing: Vec<[f64; N]>,
+    last_step: [usize; N],
+    diverged: [Option<SimError>; N],
+    /// Per detector, each lane's first alarm.
+    first_alarms: Vec<[Option<usize>; N]>,
 }
 
-impl Metrics {
+/// The metrics of one run.
+pub type Metrics = LaneMetrics<1>;
+
+/// A value of the run's domain read lane by lane: an f64 is one lane, a
+/// [`crate::batch::Lanes`] is `N`.
+pub trait LaneValues<const N: usize>: Domain {
+    fn lanes(&self) -> [f64; N];
+}
+
+impl LaneValues<1> for f64 {
+    #[inline(always)]
+    fn lanes(&self) -> [f64; 1] {
+        [*self]
+    }
+}
+
+/// Whether some lane has `want` and the condition.
+#[inline(always)]
+fn any_lane<const N: usize>(want: &[bool; N], cond: impl Fn(usize) -> bool) -> bool {
+    (0..N).fold(false, |any, l| any | (want[l] & cond(l)))
+}
+
+impl<const N: usize> LaneMetrics<N> {
     pub fn new(m: &Model, stop_at_collision: bool) -> Self {
         let n = m.cars.len();
-        Metrics {
+        LaneMetrics {
             stop_at_collision,
             // The same first step as `platoon-intact`'s always[T - window, T].
             window_start: m.broken_window_start(),
             tolerance: m.broken.tolerance,
             attack_time: m.first_attack_time(),
-            collision: None,
-            authors: None,
-            min_gaps: (0..n)
-                .map(|i| MinGap {
-                    front: i,
-                    rear: i + 1,
-                    gap: f64::INFINITY,
-                    time: 0.0,
-                })
-                .collect(),
-            min_steps: vec![0; n],
-            outside: vec![true; n],
-            last_spacing: vec![0.0; n],
-            last_step: 0,
-            diverged: None,
-            first_alarms: vec![None; m.detectors.len()],
+            live: [true; N],
+            collision: core::array::from_fn(|_| None),
+            authors: core::array::from_fn(|_| None),
+            collision_open: [true; N],
+            authors_open: [true; N],
+            min_gap: vec![[f64::INFINITY; N]; n],
+            min_step: vec![[0; N]; n],
+            outside: vec![[true; N]; n],
+            last_spacing: vec![[0.0; N]; n],
+            last_step: [0; N],
+            diverged: core::array::from_fn(|_| None),
+            first_alarms: vec![[None; N]; m.detectors.len()],
         }
     }
 
-    pub fn finish(mut self, m: &Model) -> Result<Summary, SimError> {
-        let diverged = match self.diverged.take() {
+    /// Each lane's summary (or why its run has none).
+    pub fn finish_lanes(mut self, m: &Model) -> [Result<Summary, SimError>; N] {
+        core::array::from_fn(|l| self.finish_lane(m, l))
+    }
+
+    fn finish_lane(&mut self, m: &Model, l: usize) -> Result<Summary, SimError> {
+        let collision = self.collision[l].take();
+        let diverged = match self.diverged[l].take() {
             // Without a collision before it, a diverged run has no answer.
-            Some(e) if self.collision.is_none() => return Err(e),
+            Some(e) if collision.is_none() => return Err(e),
             Some(SimError::Diverged {
                 time,
                 signal,
@@ -127,13 +169,12 @@ impl Metrics {
             }),
             _ => None,
         };
-        for (g, &k) in self.min_gaps.iter_mut().zip(&self.min_steps) {
-            g.time = m.time(k);
-        }
-        let reached_window = self.last_step >= m.steps;
+        let last_step = self.last_step[l];
+        let reached_window = last_step >= m.steps;
+        let cars = self.min_gap.len();
         let broken_cars: Vec<usize> = if reached_window {
-            (0..self.outside.len())
-                .filter(|&i| self.outside[i])
+            (0..cars)
+                .filter(|&i| self.outside[i][l])
                 .map(|i| i + 1)
                 .collect()
         } else {
@@ -141,24 +182,31 @@ impl Metrics {
         };
         Ok(Summary {
             stopped_at_collision: self.stop_at_collision
-                && self.collision.is_some()
-                && self.last_step < m.steps,
-            collision: self.collision,
-            authors_accident: self.authors,
-            min_gaps: self.min_gaps,
-            final_spacing: self.last_spacing,
+                && collision.is_some()
+                && last_step < m.steps,
+            collision,
+            authors_accident: self.authors[l].take(),
+            min_gaps: (0..cars)
+                .map(|i| MinGap {
+                    front: i,
+                    rear: i + 1,
+                    gap: self.min_gap[i][l],
+                    time: m.time(self.min_step[i][l]),
+                })
+                .collect(),
+            final_spacing: self.last_spacing.iter().map(|s| s[l]).collect(),
             broken: reached_window.then_some(!broken_cars.is_empty()),
             broken_cars,
-            last_step: self.last_step,
+            last_step,
             diverged,
             alarms: m
                 .detectors
                 .iter()
                 .zip(&self.first_alarms)
-                .map(|(d, &k)| FirstAlarm {
+                .map(|(d, first)| FirstAlarm {
                     detector: d.name.clone(),
-                    step: k,
-                    time: k.map(|k| m.time(k)),
+                    step: first[l],
+                    time: first[l].map(|k| m.time(k)),
                 })
                 .collect(),
         })
@@ -175,62 +223,171 @@ impl Metrics {
             after_attack: self.attack_time.map(|t| m.round_time(time - t)),
         }
     }
+
+    /// Observes step `k` of every live lane; breaks when no lane is left.
+    #[inline]
+    pub fn observe_lanes<V: LaneValues<N>>(
+        &mut self,
+        m: &Model,
+        k: usize,
+        o: &[V],
+    ) -> ControlFlow<()> {
+        for l in 0..N {
+            if self.live[l] {
+                self.last_step[l] = k;
+            }
+        }
+        self.alarms(m, k, o);
+        let in_window = k >= self.window_start;
+        let last = k == m.steps;
+        for i in 0..m.cars.len() {
+            let g = step::gap(m, o, i).lanes();
+            if g.iter().any(|g| !g.is_finite()) {
+                self.diverge(m, k, i, &g);
+            }
+            self.lower_min_gap(i, k, &g);
+            self.contacts(m, k, i, &g, o);
+            if in_window || last {
+                let e = step::spacing(m, o, i).lanes();
+                for l in 0..N {
+                    if self.live[l] {
+                        if in_window {
+                            self.outside[i][l] &= e[l].abs() > self.tolerance;
+                        }
+                        self.last_spacing[i][l] = e[l];
+                    }
+                }
+            }
+        }
+        if self.stop_at_collision {
+            self.stop_collided(m, o);
+        }
+        if self.live.contains(&true) {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
+        }
+    }
+
+    /// Every live lane's first alarm of each detector.
+    #[inline]
+    fn alarms<V: LaneValues<N>>(&mut self, m: &Model, k: usize, o: &[V]) {
+        for (d, first) in self.first_alarms.iter_mut().enumerate() {
+            let a = o[m.layout.alarm(d)].lanes();
+            for l in 0..N {
+                if self.live[l] && first[l].is_none() && a[l] > 0.5 {
+                    first[l] = Some(k);
+                }
+            }
+        }
+    }
+
+    /// Lanes whose gap in front of car `i` left the range of f64 end here
+    /// (a gap of -inf is still a collision: cars ran into each other).
+    #[cold]
+    fn diverge(&mut self, m: &Model, k: usize, i: usize, g: &[f64; N]) {
+        for l in 0..N {
+            if !self.live[l] || g[l].is_finite() {
+                continue;
+            }
+            if g[l] < 0.0 && self.collision[l].is_none() {
+                self.collision[l] = Some(self.contact(m, k, i, g[l]));
+            }
+            self.diverged[l] = Some(SimError::Diverged {
+                time: m.time(k),
+                signal: format!("gap.car{}", i + 1),
+                value: g[l],
+            });
+            self.stop(l);
+        }
+    }
+
+    /// Lane `l` is no longer observed.
+    fn stop(&mut self, l: usize) {
+        self.live[l] = false;
+        self.collision_open[l] = false;
+        self.authors_open[l] = false;
+    }
+
+    #[inline(always)]
+    fn lower_min_gap(&mut self, i: usize, k: usize, g: &[f64; N]) {
+        let (gap, at) = (&mut self.min_gap[i], &mut self.min_step[i]);
+        for l in 0..N {
+            let lower = self.live[l] & (g[l] < gap[l]);
+            gap[l] = if lower { g[l] } else { gap[l] };
+            at[l] = if lower { k } else { at[l] };
+        }
+    }
+
+    /// The first collision (gap <= 0) and the authors' first accident
+    /// (headway <= 0) of each live lane, at car `i`.
+    #[inline(always)]
+    fn contacts<V: LaneValues<N>>(&mut self, m: &Model, k: usize, i: usize, g: &[f64; N], o: &[V]) {
+        if any_lane(&self.collision_open, |l| g[l] <= 0.0) {
+            self.collide(m, k, i, g);
+        }
+        if self.authors_open.contains(&true) {
+            let hw = step::headway(m, o, i).lanes();
+            if any_lane(&self.authors_open, |l| hw[l] <= 0.0) {
+                self.authors_accident(m, k, i, &hw);
+            }
+        }
+    }
+
+    /// The lanes whose first collision is at car `i`, step `k` (once per lane).
+    #[cold]
+    fn collide(&mut self, m: &Model, k: usize, i: usize, g: &[f64; N]) {
+        for l in 0..N {
+            if self.collision_open[l] && g[l] <= 0.0 {
+                self.collision[l] = Some(self.contact(m, k, i, g[l]));
+                self.collision_open[l] = false;
+            }
+        }
+    }
+
+    /// The lanes whose first accident by the authors' metric is at car `i`, step `k`.
+    #[cold]
+    fn authors_accident(&mut self, m: &Model, k: usize, i: usize, hw: &[f64; N]) {
+        for l in 0..N {
+            if self.authors_open[l] && hw[l] <= 0.0 {
+                self.authors[l] = Some(self.contact(m, k, i, hw[l]));
+                self.authors_open[l] = false;
+            }
+        }
+    }
+
+    /// With `stop_at_collision`, the live lanes that collided at this step
+    /// end here, with the spacing of every car at it.
+    #[inline]
+    fn stop_collided<V: LaneValues<N>>(&mut self, m: &Model, o: &[V]) {
+        let hit: [bool; N] = core::array::from_fn(|l| self.live[l] & self.collision[l].is_some());
+        if !hit.contains(&true) {
+            return;
+        }
+        for i in 0..m.cars.len() {
+            let e = step::spacing(m, o, i).lanes();
+            for l in (0..N).filter(|&l| hit[l]) {
+                self.last_spacing[i][l] = e[l];
+            }
+        }
+        for l in (0..N).filter(|&l| hit[l]) {
+            self.stop(l);
+        }
+    }
+}
+
+impl Metrics {
+    /// The run's summary (or why it has none).
+    pub fn finish(self, m: &Model) -> Result<Summary, SimError> {
+        let [s] = self.finish_lanes(m);
+        s
+    }
 }
 
 impl Observer for Metrics {
     #[inline]
     fn observe(&mut self, m: &Model, k: usize, o: &[f64]) -> ControlFlow<()> {
-        self.last_step = k;
-        for (d, first) in self.first_alarms.iter_mut().enumerate() {
-            if first.is_none() && o[m.layout.alarm(d)] > 0.5 {
-                *first = Some(k);
-            }
-        }
-        let in_window = k >= self.window_start;
-        let last = k == m.steps;
-        for i in 0..m.cars.len() {
-            let g = step::gap(m, o, i);
-            if !g.is_finite() {
-                // A gap of -inf is still a collision (cars ran into each other).
-                if g < 0.0 && self.collision.is_none() {
-                    self.collision = Some(self.contact(m, k, i, g));
-                }
-                self.diverged = Some(SimError::Diverged {
-                    time: m.time(k),
-                    signal: format!("gap.car{}", i + 1),
-                    value: g,
-                });
-                return ControlFlow::Break(());
-            }
-            let mg = &mut self.min_gaps[i];
-            if g < mg.gap {
-                mg.gap = g;
-                self.min_steps[i] = k;
-            }
-            if g <= 0.0 && self.collision.is_none() {
-                self.collision = Some(self.contact(m, k, i, g));
-            }
-            if self.authors.is_none() {
-                let hw = step::headway(m, o, i);
-                if hw <= 0.0 {
-                    self.authors = Some(self.contact(m, k, i, hw));
-                }
-            }
-            if in_window || last {
-                let e = step::spacing(m, o, i);
-                if in_window {
-                    self.outside[i] &= e.abs() > self.tolerance;
-                }
-                self.last_spacing[i] = e;
-            }
-        }
-        if self.stop_at_collision && self.collision.is_some() {
-            for i in 0..m.cars.len() {
-                self.last_spacing[i] = step::spacing(m, o, i);
-            }
-            return ControlFlow::Break(());
-        }
-        ControlFlow::Continue(())
+        self.observe_lanes(m, k, o)
     }
 }
 

@@ -76,6 +76,25 @@ impl<'m> SimDrive<'m> {
     }
 }
 
+impl SimDrive<'_> {
+    /// Attack `j`'s value at step `k` ([`Drive::attack_value`], without `&mut`:
+    /// the lanes of a batch share one drive).
+    #[inline(always)]
+    pub fn value(&self, j: usize, k: usize) -> f64 {
+        match &self.model.attacks[j].value {
+            AttackValue::Const(p) => p.lo(),
+            AttackValue::Sequence(v) => v[k],
+            AttackValue::EachStep(lo, _) => *lo,
+        }
+    }
+
+    /// The leader profile's shape at step `k` ([`Drive::shape`], without `&mut`).
+    #[inline(always)]
+    pub fn shape_at(&self, k: usize) -> f64 {
+        self.model.leader.profile.shape_sim(k, self.model.h)
+    }
+}
+
 impl Drive<f64> for SimDrive<'_> {
     #[inline(always)]
     fn active(&self, j: usize, k: usize) -> bool {
@@ -83,15 +102,11 @@ impl Drive<f64> for SimDrive<'_> {
     }
     #[inline(always)]
     fn attack_value(&mut self, j: usize, k: usize) -> f64 {
-        match &self.model.attacks[j].value {
-            AttackValue::Const(p) => p.lo(),
-            AttackValue::Sequence(v) => v[k],
-            AttackValue::EachStep(lo, _) => *lo,
-        }
+        self.value(j, k)
     }
     #[inline(always)]
     fn shape(&mut self, k: usize) -> f64 {
-        self.model.leader.profile.shape_sim(k, self.model.h)
+        self.shape_at(k)
     }
 }
 

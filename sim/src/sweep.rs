@@ -2,7 +2,7 @@
 //! their cartesian product, one simulation per point in parallel, and the
 //! table of results (text, CSV, JSON).
 
-use crate::batch::{summarize_lanes, LANES};
+use crate::batch::{summarize_lanes, LaneRuns, LANES};
 use crate::export::{clean_time, pair_text, vehicle_name};
 use crate::metrics::Summary;
 use crate::run::SimError;
@@ -446,6 +446,68 @@ where
         }
         (self.load)(overrides)
     }
+}
+
+/// Every point of `grid` with the models of `models`, as [`run_grid_batched`]
+/// with `models.model` computes it, but without a model per point when the
+/// points differ only in attack values ([`PointModels::is_shortcut`]): the
+/// batches then share the first point's model ([`LaneRuns`]) and differ in
+/// their lanes' values only.
+pub fn run_sweep<E, L, T>(
+    grid: &Grid,
+    models: &PointModels<L>,
+    stop_at_collision: bool,
+    tick: T,
+) -> Result<Sweep, (usize, E)>
+where
+    E: Send + From<SimError>,
+    L: Fn(&[(String, String)]) -> Result<Model, E> + Sync,
+    T: Fn() + Sync,
+{
+    let by_model = || run_grid_batched(grid, |o| models.model(o), stop_at_collision, &tick);
+    let Some((base, ids)) = &models.shortcut else {
+        return by_model();
+    };
+    match LaneRuns::new(base, ids.clone(), stop_at_collision) {
+        Ok(Some(runs)) => run_lanes(grid, &runs, &tick),
+        Ok(None) => by_model(),
+        // Every point has the first point's model but for its values: all fail alike.
+        Err(e) => Err((0, e.into())),
+    }
+}
+
+/// The rows of `grid`'s points run by `runs`, [`LANES`] per task.
+fn run_lanes<E, T>(grid: &Grid, runs: &LaneRuns<'_>, tick: &T) -> Result<Sweep, (usize, E)>
+where
+    E: Send + From<SimError>,
+    T: Fn() + Sync,
+{
+    let failed = AtomicBool::new(false);
+    let n = grid.len();
+    let batches: Vec<Vec<Option<Result<SweepRow, E>>>> = (0..n.div_ceil(LANES))
+        .into_par_iter()
+        .map(|b| {
+            let points = b * LANES..n.min((b + 1) * LANES);
+            if failed.load(Ordering::Relaxed) {
+                return points.map(|_| None).collect();
+            }
+            let values: Vec<Vec<f64>> = points.map(|i| grid.point(i)).collect();
+            let refs: Vec<&[f64]> = values.iter().map(Vec::as_slice).collect();
+            let summaries = runs.summarize(&refs);
+            if summaries.iter().any(|s| s.is_err()) {
+                failed.store(true, Ordering::Relaxed);
+            }
+            values
+                .into_iter()
+                .zip(summaries)
+                .map(|(v, s)| {
+                    tick();
+                    Some(s.map(|s| SweepRow::new(v, &s)).map_err(E::from))
+                })
+                .collect()
+        })
+        .collect();
+    collect_rows(grid, batches.into_iter().flatten().collect())
 }
 
 fn with_values(base: &Model, ids: &[ParamId], values: &[f64]) -> Model {

@@ -17,8 +17,8 @@ fn load(name: &str, sets: &[(&str, String)]) -> Model {
     platoon_model::load(name, &text, &sets).unwrap()
 }
 
-/// Four runs of a cell that differ in attack value and initial states.
-fn lanes_of(name: &str, values: [f64; LANES]) -> Vec<Model> {
+/// Runs of a cell that differ in attack value and initial states.
+fn lanes_of(name: &str, values: &[f64]) -> Vec<Model> {
     values
         .iter()
         .enumerate()
@@ -48,11 +48,11 @@ fn lanes_are_the_scalar_runs() {
         ("conformance/xprec_SC_inf", [-14.0, -1.0, 0.0, 3.0]),
     ];
     for (name, values) in cells {
-        let models = lanes_of(name, values);
+        let models = lanes_of(name, &values);
         let refs: Vec<&Model> = models.iter().collect();
         for stop in [false, true] {
             let batched = summarize_lanes(&refs, stop);
-            assert_eq!(batched.len(), LANES);
+            assert_eq!(batched.len(), values.len());
             for (m, b) in models.iter().zip(&batched) {
                 let s = summarize(m, stop).unwrap();
                 // `==` on f64 fields: every gap, time and spacing bit for bit (no NaN here).
@@ -107,7 +107,7 @@ fn other_schedules_or_gains_are_not_batched_but_answered_alike() {
     for (m, b) in models.iter().zip(&s) {
         assert_eq!(b.as_ref().unwrap(), &summarize(m, false).unwrap());
     }
-    // Fewer than LANES runs: one by one.
+    // Fewer than LANES runs.
     let s = summarize_lanes(&models[..2], false);
     assert_eq!(s.len(), 2);
     assert_eq!(s[1].as_ref().unwrap(), &summarize(&later, false).unwrap());
@@ -275,7 +275,7 @@ fn plexe_lanes_are_the_scalar_runs() {
 #[test]
 fn lanes_of_delays_and_replays_are_the_scalar_runs() {
     for name in ["attacks/delay-position", "attacks/replay-position"] {
-        let models = lanes_of(name, [0.0; LANES]);
+        let models = lanes_of(name, &[0.0; LANES]);
         assert!(models[0].layout.history > 0, "{name} keeps a history");
         let refs: Vec<&Model> = models.iter().collect();
         assert!(refs[1..].iter().all(|m| batchable(refs[0], m)));
@@ -283,6 +283,66 @@ fn lanes_of_delays_and_replays_are_the_scalar_runs() {
         for (m, b) in models.iter().zip(&batched) {
             let s = summarize(m, false).unwrap();
             assert_eq!(b.as_ref().unwrap(), &s, "{name}");
+        }
+    }
+}
+
+/// A sweep of attack values through [`run_sweep`] (one model, the points'
+/// values in the lanes) is the sweep of loaded models run one by one, row
+/// for row and byte for byte in its CSV: on a paper cell (hundreds of
+/// points, collisions in some lanes of a batch only) and on Plexe platoons
+/// whose engines' clamps bind in some lanes only (speeds, decelerations).
+#[test]
+fn a_lane_sweep_is_the_one_by_one_sweep() {
+    use platoon_sim::sweep::{run_grid, run_sweep, Grid, PointModels};
+    let spec = |name: &str| {
+        std::fs::read_to_string(format!(
+            "{}/../specs/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap()
+    };
+    let speed_attack = "\n[[attack]]\nname = \"attack1\"\non = \"car1.v -> cacc2.v_prec\"\nkind = \"permanent\"\nattack_time = 8\nvalue = 0\n";
+    let cases = [
+        (
+            spec("paper/position-plus-permanent"),
+            vec!["attack1.value=-40:99:0.5".to_string()],
+        ),
+        (
+            spec("plexe/cacc") + speed_attack,
+            vec!["attack1.value=-30:30:0.5".to_string()],
+        ),
+        (
+            spec("plexe/ploeg") + speed_attack,
+            vec!["attack1.value=-30:30:1.5".to_string()],
+        ),
+    ];
+    /// A point that does not load or does not run.
+    #[derive(Debug)]
+    #[allow(dead_code)]
+    enum Failed {
+        Load(platoon_model::ScenarioError),
+        Run(platoon_sim::SimError),
+    }
+    impl From<platoon_sim::SimError> for Failed {
+        fn from(e: platoon_sim::SimError) -> Self {
+            Failed::Run(e)
+        }
+    }
+    for (text, vary) in cases {
+        let load = |o: &[(String, String)]| platoon_model::load("s", &text, o);
+        let grid = Grid::parse(&vary).unwrap();
+        let models = PointModels::new(&grid, |o: &[(String, String)]| {
+            load(o).map_err(Failed::Load)
+        });
+        assert!(models.is_shortcut(), "{vary:?}");
+        for stop in [false, true] {
+            let lanes = run_sweep(&grid, &models, stop, || {}).unwrap();
+            let scalar = run_grid(&grid, |o| summarize(&load(o).unwrap(), stop), || {}).unwrap();
+            assert_eq!(lanes, scalar, "{vary:?}, stop {stop}");
+            assert_eq!(lanes.csv(), scalar.csv(), "{vary:?}, stop {stop}");
+            let hits = lanes.rows.iter().filter(|r| r.collision).count();
+            assert!(hits > 0 && hits < grid.len(), "{vary:?}: {hits} collisions");
         }
     }
 }

@@ -11,7 +11,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use platoon_model::{Model, Origin, ScenarioError};
 use platoon_sim::export;
-use platoon_sim::sweep::{run_grid_batched, Grid, PointModels, VARY_SYNTAX};
+use platoon_sim::sweep::{run_sweep, Grid, PointModels, VARY_SYNTAX};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -89,13 +89,9 @@ pub fn run(a: SweepArgs) -> CliResult {
     {
         bar.set_style(style.progress_chars("=> "));
     }
-    // Runs of the same schedules (a sweep of attack values) are simulated 4 at once.
-    let result = run_grid_batched(
-        &grid,
-        |o| models.model(o),
-        a.stop_at_collision,
-        || bar.inc(1),
-    );
+    // Runs of the same schedules (a sweep of attack values) are simulated
+    // `LANES` at once; a sweep of attack values builds no model per point.
+    let result = run_sweep(&grid, &models, a.stop_at_collision, || bar.inc(1));
     bar.finish_and_clear();
     let sweep = result.map_err(|(i, e)| {
         let point: Vec<String> = grid

@@ -59,7 +59,10 @@ pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D
     let f32 = precision == Precision::F32Cacc;
     let rounded: [D; 8];
     let i: [&D; 8] = if f32 {
-        rounded = input.map(|x| x.clone().round_f32());
+        // Written out, not `array::map`: that one is not always inlined,
+        // and on a batch of lanes it then copies every input twice.
+        let r = |s: usize| input[s].clone().round_f32();
+        rounded = [r(0), r(1), r(2), r(3), r(4), r(5), r(6), r(7)];
         [
             &rounded[0],
             &rounded[1],
