@@ -20,6 +20,7 @@
 
 use crate::metrics::{LaneMetrics, LaneValues, Summary};
 use crate::run::{point_instance, SimDrive, SimError};
+use crate::simd::F4;
 use inari::Interval;
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
@@ -27,42 +28,45 @@ use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
 /// Runs per batch: the step function's bookkeeping (which law, which input,
 /// which attack) is paid once per batch, the arithmetic is two AVX2
 /// registers per value.
-pub const LANES: usize = 8;
+pub const LANES: usize = 16;
 
 /// One model value in each of `N` runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lanes<const N: usize = LANES>(pub [f64; N]);
 
 impl<const N: usize> Lanes<N> {
+    /// Lanes go four to an AVX register.
+    const FOURS: () = assert!(N % 4 == 0, "lanes come in fours");
+
     #[inline(always)]
     pub fn splat(x: f64) -> Self {
         Lanes([x; N])
     }
-    // Loops over fixed-size arrays, not `array::map` (not always inlined):
-    // the lanes must stay in registers for the compiler to pack them.
+    /// Lanes `4 c..4 c + 4` in one register.
     #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        let mut o = self.0;
-        for x in &mut o {
-            *x = f(*x);
+    fn four(&self, c: usize) -> F4 {
+        F4::load(self.0[4 * c..4 * c + 4].try_into().expect("four lanes"))
+    }
+    #[inline(always)]
+    fn from_fours(f: impl Fn(usize) -> F4) -> Self {
+        let () = Self::FOURS;
+        let mut o = [0.0; N];
+        for c in 0..N / 4 {
+            f(c).store((&mut o[4 * c..4 * c + 4]).try_into().expect("four lanes"));
         }
         Lanes(o)
     }
     #[inline(always)]
-    fn zip(&self, y: &Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        let mut o = self.0;
-        for (x, y) in o.iter_mut().zip(&y.0) {
-            *x = f(*x, *y);
-        }
-        Lanes(o)
+    fn map(&self, f: impl Fn(F4) -> F4) -> Self {
+        Self::from_fours(|c| f(self.four(c)))
     }
     #[inline(always)]
-    fn zip3(&self, y: &Self, z: &Self, f: impl Fn(f64, f64, f64) -> f64) -> Self {
-        let mut o = self.0;
-        for l in 0..N {
-            o[l] = f(o[l], y.0[l], z.0[l]);
-        }
-        Lanes(o)
+    fn zip(&self, y: &Self, f: impl Fn(F4, F4) -> F4) -> Self {
+        Self::from_fours(|c| f(self.four(c), y.four(c)))
+    }
+    #[inline(always)]
+    fn zip3(&self, y: &Self, z: &Self, f: impl Fn(F4, F4, F4) -> F4) -> Self {
+        Self::from_fours(|c| f(self.four(c), y.four(c), z.four(c)))
     }
 }
 
@@ -73,7 +77,8 @@ impl<const N: usize> LaneValues<N> for Lanes<N> {
     }
 }
 
-/// Each operation is `Domain for f64`'s, lane by lane (so its evaluation order is too).
+/// Each operation is `Domain for f64`'s, lane by lane, in its evaluation
+/// order ([`F4`] is the same IEEE operations four lanes at a time).
 impl<const N: usize> Domain for Lanes<N> {
     #[inline(always)]
     fn on_stealthy_run(msg: &Self, _residual: &Self, _kept: &Self) -> Self {
@@ -89,57 +94,61 @@ impl<const N: usize> Domain for Lanes<N> {
     }
     #[inline(always)]
     fn add(&self, rhs: &Self) -> Self {
-        self.zip(rhs, |a, b| Domain::add(&a, &b))
+        self.zip(rhs, |a, b| a + b)
     }
     #[inline(always)]
     fn sub(&self, rhs: &Self) -> Self {
-        self.zip(rhs, |a, b| Domain::sub(&a, &b))
+        self.zip(rhs, |a, b| a - b)
     }
     #[inline(always)]
     fn add_const(self, c: f64) -> Self {
-        self.map(|a| Domain::add_const(a, c))
+        self.map(|a| a + F4::splat(c))
     }
     #[inline(always)]
     fn scale(self, c: f64) -> Self {
-        self.map(|a| Domain::scale(a, c))
+        self.map(|a| F4::splat(c) * a)
     }
     #[inline(always)]
     fn axpy(self, a: f64, x: &Self) -> Self {
-        self.zip(x, |s, x| Domain::axpy(s, a, &x))
+        self.zip(x, |s, x| s + F4::splat(a) * x)
     }
     #[inline(always)]
     fn lin2(a: f64, x: &Self, b: f64, y: &Self) -> Self {
-        x.zip(y, |x, y| <f64 as Domain>::lin2(a, &x, b, &y))
+        x.zip(y, |x, y| F4::splat(a) * x + F4::splat(b) * y)
     }
     #[inline(always)]
     fn mul(&self, rhs: &Self) -> Self {
-        self.zip(rhs, |a, b| Domain::mul(&a, &b))
+        self.zip(rhs, |a, b| a * b)
     }
     #[inline(always)]
     fn round_f32(self) -> Self {
-        self.map(Domain::round_f32)
+        self.map(F4::round_f32)
     }
+    /// `lo` below `lo`, else `hi` above `hi`, else the value (a NaN stays).
     #[inline(always)]
     fn clamp(self, lo: f64, hi: f64) -> Self {
-        self.map(|a| Domain::clamp(a, lo, hi))
-    }
-    #[inline(always)]
-    fn div_const(self, c: f64) -> Self {
-        self.map(|a| Domain::div_const(a, c))
-    }
-    #[inline(always)]
-    fn recovered_rate(new: &Self, old: &Self, h: f64, rate: &Self) -> Self {
-        new.zip3(old, rate, |n, o, r| {
-            <f64 as Domain>::recovered_rate(&n, &o, h, &r)
+        self.map(|a| {
+            let (lo, hi) = (F4::splat(lo), F4::splat(hi));
+            a.select_lt(lo, lo, a.select_gt(hi, hi, a))
         })
     }
     #[inline(always)]
+    fn div_const(self, c: f64) -> Self {
+        self.map(|a| a / F4::splat(c))
+    }
+    #[inline(always)]
+    fn recovered_rate(new: &Self, old: &Self, h: f64, _rate: &Self) -> Self {
+        new.zip(old, |n, o| (n - o) / F4::splat(h))
+    }
+    #[inline(always)]
     fn min(&self, rhs: &Self) -> Self {
-        self.zip(rhs, |a, b| Domain::min(&a, &b))
+        self.zip(rhs, F4::min)
     }
     #[inline(always)]
     fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
-        self.zip3(&then, &otherwise, |x, t, o| x.select_gt(threshold, t, o))
+        self.zip3(&then, &otherwise, |x, t, o| {
+            x.select_gt(F4::splat(threshold), t, o)
+        })
     }
     /// The smallest lane (NaN if any lane is NaN: nothing is known then).
     fn inf(&self) -> f64 {

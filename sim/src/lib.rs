@@ -8,6 +8,7 @@ pub mod maestro;
 pub mod metrics;
 pub mod plot;
 pub mod run;
+pub mod simd;
 pub mod sweep;
 pub mod trace;
 
