@@ -306,10 +306,20 @@ impl<'a> SummaryDocument<'a> {
 
 /// Vehicle `v` as users name it: 0 is the leader, i is car i.
 pub fn vehicle_name(v: usize) -> String {
-    if v == 0 {
-        "leader".into()
-    } else {
-        format!("car{v}")
+    Vehicle(v).to_string()
+}
+
+/// A vehicle's name as [`vehicle_name`] writes it, without a `String`
+/// (tables of many rows write it in place).
+#[derive(Clone, Copy, Debug)]
+pub struct Vehicle(pub usize);
+
+impl std::fmt::Display for Vehicle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            0 => f.write_str("leader"),
+            v => write!(f, "car{v}"),
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 //! table of results (text, CSV, JSON).
 
 use crate::batch::{summarize_lanes, LaneRuns, LANES};
-use crate::export::{clean_time, pair_text, vehicle_name};
+use crate::export::{clean_time, Vehicle};
 use crate::metrics::Summary;
 use crate::run::SimError;
 use platoon_model::{Model, Param, ParamId};
@@ -274,12 +274,144 @@ impl SweepRow {
 
     /// "car2 hit car1", or "" without a collision.
     pub fn pair(&self) -> String {
-        match (self.front, self.rear) {
-            (Some(f), Some(r)) => format!("{} hit {}", vehicle_name(r), vehicle_name(f)),
-            _ => String::new(),
+        let mut s = String::new();
+        self.write_pair(&mut s);
+        s
+    }
+
+    fn write_pair(&self, o: &mut String) {
+        if let (Some(f), Some(r)) = (self.front, self.rear) {
+            let _ = write!(o, "{} hit {}", Vehicle(r), Vehicle(f));
+        }
+    }
+
+    /// Appends the row's CSV line: the values, then [`CSV_COLUMNS`].
+    fn write_csv(&self, o: &mut String) {
+        for v in &self.values {
+            let _ = write!(o, "{v},");
+        }
+        o.push_str(yes_no(self.collision));
+        let (t, after) = (Blank(self.collision_time), Blank(self.after_attack));
+        let _ = write!(
+            o,
+            ",{t},{after},{},{},",
+            Blank(self.front),
+            Blank(self.rear)
+        );
+        self.write_pair(o);
+        let _ = write!(
+            o,
+            ",{},{},{},{},{},",
+            self.min_gap,
+            self.min_gap_front,
+            self.min_gap_rear,
+            self.min_gap_time,
+            broken_text(self.broken)
+        );
+        for (n, c) in self.broken_cars.iter().enumerate() {
+            let sep = if n == 0 { "" } else { " " };
+            let _ = write!(o, "{sep}{c}");
+        }
+        o.push('\n');
+    }
+
+    /// Appends the row's cells of [`Sweep::table`].
+    fn table_cells(&self, c: &mut Cells) {
+        for v in &self.values {
+            c.cell(format_args!("{v}"));
+        }
+        c.cell(format_args!("{}", yes_no(self.collision)));
+        c.cell(format_args!("{}", Blank(self.collision_time)));
+        c.cell(format_args!("{}", Blank(self.after_attack)));
+        self.write_pair(&mut c.text);
+        c.end();
+        c.cell(format_args!("{:.4}", self.min_gap));
+        let (f, r) = (Vehicle(self.min_gap_front), Vehicle(self.min_gap_rear));
+        c.cell(format_args!("{f}-{r}"));
+        c.cell(format_args!("{}", self.min_gap_time));
+        if self.broken == Some(true) {
+            c.text.push_str("yes (");
+            for (n, &v) in self.broken_cars.iter().enumerate() {
+                let sep = if n == 0 { "" } else { " " };
+                let _ = write!(c.text, "{sep}{}", Vehicle(v));
+            }
+            c.text.push(')');
+            c.end();
+        } else {
+            c.cell(format_args!("{}", broken_text(self.broken)));
         }
     }
 }
+
+/// An optional value, written as nothing when absent.
+struct Blank<T>(Option<T>);
+
+impl<T: std::fmt::Display> std::fmt::Display for Blank<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.0 {
+            Some(v) => v.fmt(f),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The cells of some rows of a table, in one string (a `String` per cell
+/// costs more than its formatting on a sweep of many rows).
+#[derive(Default)]
+struct Cells {
+    text: String,
+    /// Where each cell ends in `text`.
+    ends: Vec<usize>,
+}
+
+impl Cells {
+    /// Ends the cell written into `text` since the last one.
+    fn end(&mut self) {
+        self.ends.push(self.text.len());
+    }
+
+    fn cell(&mut self, v: std::fmt::Arguments<'_>) {
+        let _ = self.text.write_fmt(v);
+        self.end();
+    }
+
+    fn get(&self, n: usize) -> &str {
+        let start = if n == 0 { 0 } else { self.ends[n - 1] };
+        &self.text[start..self.ends[n]]
+    }
+
+    /// The widest cell of each of the `cols` columns, in chars.
+    fn widths(&self, cols: usize) -> Vec<usize> {
+        let mut w = vec![0; cols];
+        for n in 0..self.ends.len() {
+            w[n % cols] = w[n % cols].max(self.get(n).chars().count());
+        }
+        w
+    }
+
+    /// The rows right-aligned to `widths`, two spaces apart, without
+    /// trailing spaces, one line each.
+    fn lines(&self, widths: &[usize]) -> String {
+        let mut o = String::with_capacity(self.text.len() * 2);
+        for row in 0..self.ends.len() / widths.len() {
+            let start = o.len();
+            for (j, w) in widths.iter().enumerate() {
+                let cell = self.get(row * widths.len() + j);
+                let sep = if j == 0 { 0 } else { 2 };
+                let pad = sep + w.saturating_sub(cell.chars().count());
+                o.extend(std::iter::repeat_n(' ', pad));
+                o.push_str(cell);
+            }
+            let line = o[start..].trim_end().len();
+            o.truncate(start + line);
+            o.push('\n');
+        }
+        o
+    }
+}
+
+/// Rows per task when a large sweep's CSV and table are formatted in parallel.
+const ROWS_PER_TASK: usize = 1024;
 
 /// A finished sweep: the keys and one row per run, in grid order.
 #[derive(Debug, Clone, PartialEq)]
@@ -544,10 +676,6 @@ fn collect_rows<E>(
     }
 }
 
-fn opt(v: Option<f64>) -> String {
-    v.map_or(String::new(), |x| format!("{x}"))
-}
-
 fn yes_no(b: bool) -> &'static str {
     if b {
         "yes"
@@ -563,6 +691,18 @@ fn broken_text(b: Option<bool>) -> &'static str {
         None => "unknown",
     }
 }
+
+/// Columns of the sweep table after the varied keys.
+const TABLE_COLUMNS: [&str; 8] = [
+    "collision",
+    "t (s)",
+    "after attack (s)",
+    "pair",
+    "min gap (m)",
+    "between",
+    "at t (s)",
+    "broken",
+];
 
 /// Columns of the sweep CSV after the varied keys.
 pub const CSV_COLUMNS: [&str; 12] = [
@@ -588,89 +728,44 @@ impl Sweep {
     /// One row per run: the keys, then [`CSV_COLUMNS`]; empty cells for "none";
     /// `broken_cars` separated by spaces. Numbers in shortest round-trip form.
     pub fn csv(&self) -> String {
-        let mut o = String::new();
-        let mut header: Vec<String> = self.keys.clone();
-        header.extend(CSV_COLUMNS.iter().map(|s| s.to_string()));
-        let _ = writeln!(o, "{}", header.join(","));
-        for r in &self.rows {
-            let mut cells: Vec<String> = r.values.iter().map(|v| format!("{v}")).collect();
-            cells.push(yes_no(r.collision).into());
-            cells.push(opt(r.collision_time));
-            cells.push(opt(r.after_attack));
-            cells.push(r.front.map_or(String::new(), |v| v.to_string()));
-            cells.push(r.rear.map_or(String::new(), |v| v.to_string()));
-            cells.push(r.pair());
-            cells.push(format!("{}", r.min_gap));
-            cells.push(r.min_gap_front.to_string());
-            cells.push(r.min_gap_rear.to_string());
-            cells.push(format!("{}", r.min_gap_time));
-            cells.push(broken_text(r.broken).into());
-            cells.push(
-                r.broken_cars
-                    .iter()
-                    .map(|c| c.to_string())
-                    .collect::<Vec<_>>()
-                    .join(" "),
-            );
-            let _ = writeln!(o, "{}", cells.join(","));
-        }
+        let mut header: Vec<&str> = self.keys.iter().map(String::as_str).collect();
+        header.extend(CSV_COLUMNS);
+        let mut o = header.join(",") + "\n";
+        let parts: Vec<String> = self
+            .rows
+            .par_chunks(ROWS_PER_TASK)
+            .map(|rows| {
+                let mut s = String::with_capacity(rows.len() * 100);
+                rows.iter().for_each(|r| r.write_csv(&mut s));
+                s
+            })
+            .collect();
+        parts.iter().for_each(|p| o.push_str(p));
         o
     }
 
     /// An aligned table for the terminal, and a line that counts the collisions.
     pub fn table(&self) -> String {
-        let mut header: Vec<String> = self.keys.clone();
-        header.extend(
-            [
-                "collision",
-                "t (s)",
-                "after attack (s)",
-                "pair",
-                "min gap (m)",
-                "between",
-                "at t (s)",
-                "broken",
-            ]
-            .iter()
-            .map(|s| s.to_string()),
+        let mut header = Cells::default();
+        for k in &self.keys {
+            header.cell(format_args!("{k}"));
+        }
+        for h in TABLE_COLUMNS {
+            header.cell(format_args!("{h}"));
+        }
+        let cols = self.keys.len() + TABLE_COLUMNS.len();
+        let mut parts: Vec<Cells> = vec![header];
+        parts.par_extend(self.rows.par_chunks(ROWS_PER_TASK).map(|rows| {
+            let mut c = Cells::default();
+            rows.iter().for_each(|r| r.table_cells(&mut c));
+            c
+        }));
+        let widths = parts.par_iter().map(|c| c.widths(cols)).reduce(
+            || vec![0; cols],
+            |a, b| a.iter().zip(&b).map(|(a, b)| *a.max(b)).collect(),
         );
-        let mut rows: Vec<Vec<String>> = vec![header];
-        for r in &self.rows {
-            let mut c: Vec<String> = r.values.iter().map(|v| format!("{v}")).collect();
-            c.push(yes_no(r.collision).into());
-            c.push(opt(r.collision_time));
-            c.push(opt(r.after_attack));
-            c.push(r.pair());
-            c.push(format!("{:.4}", r.min_gap));
-            c.push(pair_text(r.min_gap_front, r.min_gap_rear));
-            c.push(format!("{}", r.min_gap_time));
-            let broken = match r.broken {
-                Some(true) => format!(
-                    "yes ({})",
-                    r.broken_cars
-                        .iter()
-                        .map(|&c| vehicle_name(c))
-                        .collect::<Vec<_>>()
-                        .join(" ")
-                ),
-                b => broken_text(b).into(),
-            };
-            c.push(broken);
-            rows.push(c);
-        }
-        let cols = rows[0].len();
-        let widths: Vec<usize> = (0..cols)
-            .map(|j| rows.iter().map(|r| r[j].chars().count()).max().unwrap_or(0))
-            .collect();
-        let mut o = String::new();
-        for r in &rows {
-            let line: Vec<String> = r
-                .iter()
-                .zip(&widths)
-                .map(|(c, w)| format!("{c:>w$}"))
-                .collect();
-            let _ = writeln!(o, "{}", line.join("  ").trim_end());
-        }
+        let lines: Vec<String> = parts.par_iter().map(|c| c.lines(&widths)).collect();
+        let mut o: String = lines.concat();
         let hits = self.rows.iter().filter(|r| r.collision).count();
         let _ = writeln!(o, "{} runs, {} with a collision", self.rows.len(), hits);
         o
@@ -861,6 +956,110 @@ mod tests {
         .unwrap_err();
         // Either failure may run first (the rest are then skipped); the lowest index that ran is reported.
         assert!(e.0 == 3 || e.0 == 8, "{e:?}");
+    }
+
+    /// The table and the CSV as written before they were formatted in
+    /// parallel chunks: a `String` per cell, `format!` padding.
+    fn by_cells(sweep: &Sweep) -> (String, String) {
+        use crate::export::{pair_text, vehicle_name};
+        let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+        let mut csv = String::new();
+        let mut header: Vec<String> = sweep.keys.clone();
+        header.extend(CSV_COLUMNS.iter().map(|s| s.to_string()));
+        let _ = writeln!(csv, "{}", header.join(","));
+        let mut rows: Vec<Vec<String>> = vec![sweep.keys.clone()];
+        rows[0].extend(TABLE_COLUMNS.iter().map(|s| s.to_string()));
+        for r in &sweep.rows {
+            let mut c: Vec<String> = r.values.iter().map(|v| format!("{v}")).collect();
+            let mut t = c.clone();
+            c.push(yes_no(r.collision).into());
+            c.push(opt(r.collision_time));
+            c.push(opt(r.after_attack));
+            c.push(r.front.map_or(String::new(), |v| v.to_string()));
+            c.push(r.rear.map_or(String::new(), |v| v.to_string()));
+            c.push(r.pair());
+            c.push(format!("{}", r.min_gap));
+            c.push(r.min_gap_front.to_string());
+            c.push(r.min_gap_rear.to_string());
+            c.push(format!("{}", r.min_gap_time));
+            c.push(broken_text(r.broken).into());
+            let cars: Vec<String> = r.broken_cars.iter().map(|c| c.to_string()).collect();
+            c.push(cars.join(" "));
+            let _ = writeln!(csv, "{}", c.join(","));
+            t.push(yes_no(r.collision).into());
+            t.push(opt(r.collision_time));
+            t.push(opt(r.after_attack));
+            t.push(r.pair());
+            t.push(format!("{:.4}", r.min_gap));
+            t.push(pair_text(r.min_gap_front, r.min_gap_rear));
+            t.push(format!("{}", r.min_gap_time));
+            t.push(match r.broken {
+                Some(true) => {
+                    let cars: Vec<String> =
+                        r.broken_cars.iter().map(|&c| vehicle_name(c)).collect();
+                    format!("yes ({})", cars.join(" "))
+                }
+                b => broken_text(b).into(),
+            });
+            rows.push(t);
+        }
+        let widths: Vec<usize> = (0..rows[0].len())
+            .map(|j| rows.iter().map(|r| r[j].chars().count()).max().unwrap_or(0))
+            .collect();
+        let mut table = String::new();
+        for r in &rows {
+            let line: Vec<String> = r
+                .iter()
+                .zip(&widths)
+                .map(|(c, w)| format!("{c:>w$}"))
+                .collect();
+            let _ = writeln!(table, "{}", line.join("  ").trim_end());
+        }
+        let hits = sweep.rows.iter().filter(|r| r.collision).count();
+        let _ = writeln!(
+            table,
+            "{} runs, {} with a collision",
+            sweep.rows.len(),
+            hits
+        );
+        (csv, table)
+    }
+
+    #[test]
+    fn chunked_table_and_csv_are_the_cell_by_cell_ones() {
+        // Several chunks whose widest cells differ, two keys (one not ASCII),
+        // rows with and without collisions, broken, unbroken and unknown.
+        let rows = (0..3 * ROWS_PER_TASK + 17)
+            .map(|i| {
+                let v = i as f64 * 0.37 - 400.0;
+                let hit = (i % 7 == 3).then_some(10.0 + i as f64 * 1e-3);
+                let mut s = summary(hit, &[3.0, -v * 1e-3, 1.0 / (1.0 + i as f64)]);
+                s.broken = [Some(true), Some(false), None][i % 3];
+                s.broken_cars = if i % 3 == 0 {
+                    vec![1, i % 4 + 2]
+                } else {
+                    vec![]
+                };
+                let wide = if i == 2 * ROWS_PER_TASK + 5 {
+                    1e21
+                } else {
+                    -0.0
+                };
+                SweepRow::new(vec![v, wide], &s)
+            })
+            .collect();
+        let sweep = Sweep {
+            keys: vec!["attack1.value".into(), "düse.x0".into()],
+            rows,
+        };
+        let (csv, table) = by_cells(&sweep);
+        assert_eq!(sweep.csv(), csv);
+        assert_eq!(sweep.table(), table);
+        let empty = Sweep {
+            keys: vec!["k".into()],
+            rows: vec![],
+        };
+        assert_eq!((empty.csv(), empty.table()), by_cells(&empty));
     }
 
     #[test]
