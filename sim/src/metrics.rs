@@ -83,6 +83,8 @@ pub struct LaneMetrics<const N: usize> {
     /// The lanes still observed: a lane stops at its divergence, or at its
     /// collision with `stop_at_collision`, as its scalar run would.
     live: [bool; N],
+    /// Every lane is live: the hot loop needs no mask (the usual case).
+    all_live: bool,
     collision: [Option<Collision>; N],
     authors: [Option<Collision>; N],
     /// Live lanes without a collision (or without the authors' accident)
@@ -134,6 +136,7 @@ impl<const N: usize> LaneMetrics<N> {
             tolerance: m.broken.tolerance,
             attack_time: m.first_attack_time(),
             live: [true; N],
+            all_live: true,
             collision: core::array::from_fn(|_| None),
             authors: core::array::from_fn(|_| None),
             collision_open: [true; N],
@@ -233,7 +236,7 @@ impl<const N: usize> LaneMetrics<N> {
         o: &[V],
     ) -> ControlFlow<()> {
         for l in 0..N {
-            if self.live[l] {
+            if self.all_live || self.live[l] {
                 self.last_step[l] = k;
             }
         }
@@ -248,15 +251,7 @@ impl<const N: usize> LaneMetrics<N> {
             self.lower_min_gap(i, k, &g);
             self.contacts(m, k, i, &g, o);
             if in_window || last {
-                let e = step::spacing(m, o, i).lanes();
-                for l in 0..N {
-                    if self.live[l] {
-                        if in_window {
-                            self.outside[i][l] &= e[l].abs() > self.tolerance;
-                        }
-                        self.last_spacing[i][l] = e[l];
-                    }
-                }
+                self.spacing(i, in_window, &step::spacing(m, o, i).lanes());
             }
         }
         if self.stop_at_collision {
@@ -305,6 +300,7 @@ impl<const N: usize> LaneMetrics<N> {
     /// Lane `l` is no longer observed.
     fn stop(&mut self, l: usize) {
         self.live[l] = false;
+        self.all_live = false;
         self.collision_open[l] = false;
         self.authors_open[l] = false;
     }
@@ -312,6 +308,15 @@ impl<const N: usize> LaneMetrics<N> {
     #[inline(always)]
     fn lower_min_gap(&mut self, i: usize, k: usize, g: &[f64; N]) {
         let (gap, at) = (&mut self.min_gap[i], &mut self.min_step[i]);
+        // Without a mask when every lane is live: a compare and two blends.
+        if self.all_live {
+            for l in 0..N {
+                let lower = g[l] < gap[l];
+                gap[l] = if lower { g[l] } else { gap[l] };
+                at[l] = if lower { k } else { at[l] };
+            }
+            return;
+        }
         for l in 0..N {
             let lower = self.live[l] & (g[l] < gap[l]);
             gap[l] = if lower { g[l] } else { gap[l] };
@@ -319,11 +324,40 @@ impl<const N: usize> LaneMetrics<N> {
         }
     }
 
+    /// Car `i`'s spacing error `e` at a step of the final window (`in_window`)
+    /// or at the last step.
+    #[inline(always)]
+    fn spacing(&mut self, i: usize, in_window: bool, e: &[f64; N]) {
+        let (outside, last) = (&mut self.outside[i], &mut self.last_spacing[i]);
+        if self.all_live {
+            if in_window {
+                for l in 0..N {
+                    outside[l] &= e[l].abs() > self.tolerance;
+                }
+            }
+            *last = *e;
+            return;
+        }
+        for l in (0..N).filter(|&l| self.live[l]) {
+            if in_window {
+                outside[l] &= e[l].abs() > self.tolerance;
+            }
+            last[l] = e[l];
+        }
+    }
+
     /// The first collision (gap <= 0) and the authors' first accident
     /// (headway <= 0) of each live lane, at car `i`.
     #[inline(always)]
     fn contacts<V: LaneValues<N>>(&mut self, m: &Model, k: usize, i: usize, g: &[f64; N], o: &[V]) {
-        if any_lane(&self.collision_open, |l| g[l] <= 0.0) {
+        // Mostly no gap has closed: one comparison of the lanes says so.
+        if !g.iter().fold(false, |any, &g| any | (g <= 0.0)) {
+            // A headway <= 0 gives a gap fl(headway - length) <= 0 (rounding
+            // is monotone): no gap closed, no accident of the authors' metric.
+            if m.vehicle_length(i) >= 0.0 {
+                return;
+            }
+        } else if any_lane(&self.collision_open, |l| g[l] <= 0.0) {
             self.collide(m, k, i, g);
         }
         if self.authors_open.contains(&true) {
