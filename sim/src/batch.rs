@@ -4,8 +4,8 @@
 //!
 //! Every operation of [`Lanes`] is the f64 operation of `Domain for f64`
 //! applied to each lane, so each lane is bit for bit the scalar run of its
-//! model (`lanes_are_the_scalar_runs` checks it), and the compiler packs the
-//! lanes into AVX2 registers. Runs share one step function call only when
+//! model (`lanes_are_the_scalar_runs` checks it); they go four to an AVX
+//! register ([`F4`]). Runs share one step function call only when
 //! their models differ in nothing but what a run's [`Instance`] and constant
 //! attack values carry (initial states, the leader's amplitude and offset,
 //! attack values): the same schedules, gains, wiring and horizon. Otherwise
@@ -26,8 +26,10 @@ use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
 
 /// Runs per batch: the step function's bookkeeping (which law, which input,
-/// which attack) is paid once per batch, the arithmetic is two AVX2
-/// registers per value.
+/// which attack) is paid once per batch, the arithmetic is four AVX
+/// registers per value (measured: 8 lanes cost about 1.3 times as much per
+/// run, 32 no less than 16; a sweep's last batch repeats a run in the lanes
+/// left over).
 pub const LANES: usize = 16;
 
 /// One model value in each of `N` runs.
