@@ -497,7 +497,8 @@ impl Domain for Affine {
         let chord = platoon_model::domain::kept_by_mins(self, lo, hi);
         let (fl, fh) = (rl.min(hl).max(ll), rh.min(hh).max(lh));
         let (cl, ch) = chord.bounds();
-        if !(fh - fl < ch - cl) {
+        let narrower = fh - fl < ch - cl;
+        if !narrower {
             return chord;
         }
         let (c, r) = centre_radius(fl, fh);

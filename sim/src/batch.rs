@@ -207,10 +207,9 @@ impl<const N: usize> Drive<Lanes<N>> for LaneDrive<'_, N> {
         Lanes::splat(self.shapes[k])
     }
     #[inline(always)]
-    fn radar_noise(&mut self, car: usize, c: platoon_model::Channel, k: usize) -> Lanes {
-        Lanes(core::array::from_fn(|l| {
-            self.lanes[l].radar_noise(car, c, k)
-        }))
+    /// The shared model's noise: lanes differ in no noise setting.
+    fn radar_noise(&mut self, car: usize, c: platoon_model::Channel, k: usize) -> Lanes<N> {
+        Lanes::splat(self.sim.noise(car, c, k))
     }
 }
 

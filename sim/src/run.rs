@@ -97,6 +97,12 @@ impl SimDrive<'_> {
         }
     }
 
+    /// Car `car`'s radar noise on channel `c` at step `k` ([`Drive::radar_noise`], without `&mut`).
+    #[inline(always)]
+    pub fn noise(&self, car: usize, c: Channel, k: usize) -> f64 {
+        self.model.radar.value(car, c, k)
+    }
+
     /// The leader profile's shape at step `k` ([`Drive::shape`], without `&mut`).
     #[inline(always)]
     pub fn shape_at(&self, k: usize) -> f64 {
@@ -120,7 +126,7 @@ impl Drive<f64> for SimDrive<'_> {
     /// The played sequence of a replayed counterexample, else the seeded noise.
     #[inline(always)]
     fn radar_noise(&mut self, car: usize, c: Channel, k: usize) -> f64 {
-        self.model.radar.value(car, c, k)
+        self.noise(car, c, k)
     }
 }
 
