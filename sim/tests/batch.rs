@@ -303,6 +303,7 @@ fn a_lane_sweep_is_the_one_by_one_sweep() {
         .unwrap()
     };
     let speed_attack = "\n[[attack]]\nname = \"attack1\"\non = \"car1.v -> cacc2.v_prec\"\nkind = \"permanent\"\nattack_time = 8\nvalue = 0\n";
+    let accel_attack = "\n[[attack]]\nname = \"attack1\"\non = \"car1.u -> cacc2.acc_prec\"\nkind = \"permanent\"\nattack_time = 8\nvalue = 0\n";
     let cases = [
         (
             spec("paper/position-plus-permanent"),
@@ -313,7 +314,9 @@ fn a_lane_sweep_is_the_one_by_one_sweep() {
             vec!["attack1.value=-30:30:0.5".to_string()],
         ),
         (
-            spec("plexe/ploeg") + speed_attack,
+            // PLOEG reads its predecessor's speed from the radar: attack what
+            // it reads over V2V, the predecessor's commanded acceleration.
+            spec("plexe/ploeg") + accel_attack,
             vec!["attack1.value=-30:30:1.5".to_string()],
         ),
     ];
