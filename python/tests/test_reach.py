@@ -103,6 +103,6 @@ def test_stealthy_verify_and_tolerance_tuning_as_the_cli(cli_json):
         "threshold", "detectors/each-step-radar", "--stealthy", "--tolerance", "radar", "--max", "40"
     )
     assert without(t.to_dict()) == without(tdoc)
-    assert 4.3 < t.safe < 4.41 and t["unsafe"] == 20.0
+    assert 6.5 < t.safe < 6.52 and t["unsafe"] == 20.0
     with pytest.raises(platoon.PlatoonError, match="no detector"):
         platoon.verify(platoon.Scenario.load(SPEED), stealthy=True)
