@@ -623,7 +623,7 @@ mod tests {
         let (kl, kh) = k.bounds();
         for i in 0..=200 {
             let e = -1.0 + i as f64 / 100.0;
-            let v = (r.c + r.g[0] * e).min(3.0).max(-3.0);
+            let v = (r.c + r.g[0] * e).clamp(-3.0, 3.0);
             let mine = k.c + k.coefficient(0) * e;
             assert!(
                 (v - mine).abs() <= k.e * 1.0000001 + 1e-12,
