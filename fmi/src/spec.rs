@@ -792,7 +792,7 @@ pub fn platoon(scenario: ScenarioSource) -> Result<FmuSpec, String> {
             ParamId::LeaderV0 | ParamId::CarV0(_) => MS,
             ParamId::Amplitude | ParamId::Offset => MS2,
             ParamId::AttackTime(_) => S,
-            ParamId::AttackValue(_) | ParamId::Tolerance(_) => None,
+            ParamId::AttackValue(_) | ParamId::Tolerance(_) | ParamId::Gain(..) => None,
         };
         vars.push(Var::real(
             &structured_name(&name),

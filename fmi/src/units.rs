@@ -350,6 +350,7 @@ fn leader_unit(p: &Params) -> Result<Engine, String> {
             car_x0: vec![],
             car_v0: vec![],
             tolerance: vec![],
+            tuned: vec![],
         },
         profile: Profile {
             shape,

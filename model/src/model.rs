@@ -211,13 +211,18 @@ pub struct Car {
     pub u0: f64,
 }
 
-pub use crate::control::{slot, ControllerKind, Gains, Law, CACC_INPUTS};
+pub use crate::control::{slot, ControllerKind, GainName, Gains, Law, CACC_INPUTS};
 pub use crate::vehicle::Engine;
 
 /// A controller unit (`caccN`, whatever its law).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cacc {
+    /// The law with its gains; a gain given as a range has its midpoint
+    /// here, and the range in `ranges`.
     pub law: Law,
+    /// The law's gains given as ranges, for analysis (a simulation refuses them).
+    #[serde(default)]
+    pub ranges: Vec<(GainName, Param)>,
     /// Switch to ACC from a step on (the degraded platoon).
     pub fallback: Option<crate::control::Fallback>,
     /// Output index feeding each input of [`CACC_INPUTS`].
@@ -608,6 +613,8 @@ pub enum ParamId {
     AttackTime(usize),
     /// A detector's tolerance.
     Tolerance(usize),
+    /// A gain of car `i`'s law.
+    Gain(usize, GainName),
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -786,6 +793,13 @@ impl Model {
                 .check
                 .tolerance()
                 .unwrap_or(Param::Point(0.0)),
+            ParamId::Gain(i, g) => {
+                let c = &self.caccs[i];
+                match c.ranges.iter().find(|r| r.0 == g) {
+                    Some(&(_, p)) => p,
+                    None => Param::Point(c.law.gain(g).unwrap_or(f64::NAN)),
+                }
+            }
         }
     }
 
@@ -800,6 +814,7 @@ impl Model {
             ParamId::AttackValue(j) => format!("{}.value", self.attacks[j].name),
             ParamId::AttackTime(j) => format!("{}.attack_time", self.attacks[j].name),
             ParamId::Tolerance(d) => format!("{}.tolerance", self.detectors[d].name),
+            ParamId::Gain(i, g) => format!("car{}.controller.{}", i + 1, g.name()),
         }
     }
 
@@ -820,6 +835,9 @@ impl Model {
             ids.push(ParamId::AttackTime(j));
         }
         ids.extend((0..self.detectors.len()).map(ParamId::Tolerance));
+        for (i, c) in self.caccs.iter().enumerate() {
+            ids.extend(c.ranges.iter().map(|&(g, _)| ParamId::Gain(i, g)));
+        }
         ids.retain(|&id| match id {
             ParamId::AttackValue(j) => !matches!(
                 self.attacks[j].value,
@@ -869,6 +887,24 @@ impl Model {
                 }
             }
             ParamId::Tolerance(d) => self.detectors[d].check.set_tolerance(p),
+            ParamId::Gain(i, g) => self.set_gain(i, g, p),
+        }
+    }
+
+    /// Sets gain `g` of car `i`'s law to a number or a range (its midpoint in
+    /// the law), with the spacing the law keeps. A law without that gain is
+    /// left as it is.
+    fn set_gain(&mut self, i: usize, g: GainName, p: Param) {
+        let c = &mut self.caccs[i];
+        let Some(x) = c.law.gain_mut(g) else { return };
+        *x = p.mid();
+        c.ranges.retain(|r| r.0 != g);
+        if p.point().is_none() {
+            c.ranges.push((g, p));
+        }
+        self.time_gap[i] = c.law.time_gap();
+        if let Some(s) = c.law.standstill() {
+            self.target_spacing[i] = self.vehicle_length(i) + s;
         }
     }
 

@@ -5,7 +5,7 @@
 //! law, a unit's dynamics or an attack's effect.
 
 pub use crate::control::cacc_law;
-use crate::control::{law_output, Fallback, Law, Own};
+use crate::control::{law_output, Coef, Fallback, Law, Own};
 use crate::detector::{stealthy_inputs, watch, Seen};
 use crate::domain::Domain;
 use crate::model::{
@@ -25,6 +25,10 @@ pub struct Instance<D> {
     pub car_v0: Vec<D>,
     /// Every detector's tolerance (0 for checks without one).
     pub tolerance: Vec<D>,
+    /// Each car's law with its gains as this run's values, for the cars
+    /// whose gains are given as ranges (empty, or none, for the others: they
+    /// run the model's law).
+    pub tuned: Vec<Option<Law<Coef<D>>>>,
 }
 
 /// What a run supplies at every step besides the model: the attacks' values
@@ -98,9 +102,8 @@ fn cacc_output<D: Domain, R: Drive<D>>(
     drive: &mut R,
 ) -> (D, Vec<(usize, D)>) {
     let c = &m.caccs[i];
-    let law = Fallback::law_at(c.fallback.as_ref(), &c.law, k, |n| {
-        data_older_than(m, i, k, n)
-    });
+    let fallback = Fallback::in_force(c.fallback.as_ref(), k, |n| data_older_than(m, i, k, n));
+    let tuned = inst.tuned.get(i).and_then(Option::as_ref);
     let l = m.layout;
     // Written out, not `array::map` (not always inlined: a call per controller and step).
     let at = |s: usize| &from[c.inputs[s] as usize];
@@ -116,11 +119,13 @@ fn cacc_output<D: Domain, R: Drive<D>>(
         .any(|&ch| m.reads_radar(i, ch))
         .then(|| reading(m, i, k, from, drive));
     let radar = radar.as_ref();
+    let law = |inp: [&D; 8]| match (&fallback, tuned) {
+        (Some(f), _) => law_output(f, m.precision, m.h, inp, radar, own()),
+        (None, Some(t)) => law_output(t, m.precision, m.h, inp, radar, own()),
+        (None, None) => law_output(&c.law, m.precision, m.h, inp, radar, own()),
+    };
     if m.detectors.is_empty() {
-        return (
-            law_output(&law, m.precision, m.h, inp, radar, own()),
-            Vec::new(),
-        );
+        return (law(inp), Vec::new());
     }
     let seen = Seen {
         inputs: inp,
@@ -134,7 +139,7 @@ fn cacc_output<D: Domain, R: Drive<D>>(
         kept = stealthy_inputs(m, i, k, &seen, &inst.tolerance);
         inp = core::array::from_fn(|s| &kept[s]);
     }
-    let u = law_output(&law, m.precision, m.h, inp, radar, own());
+    let u = law(inp);
     // The detectors judge the messages as they came (and remember them): on
     // a run silent so far they are the kept ones, and where every run of a
     // box fires, the alarm is certain, which a stealthy question counts.

@@ -11,6 +11,7 @@ use inari::Interval;
 use nalgebra::DMatrix;
 use platoon_model::attack::Schedule;
 use platoon_model::step::{self, Drive, Instance};
+use platoon_model::control::{Coef, Law};
 use platoon_model::{AttackValue, Channel, Domain, Model, Param, ParamId};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -225,6 +226,9 @@ pub struct Symbols {
     pub plan: RoundingPlan,
     pub rounding: usize,
     pub params: Vec<(ParamId, usize, f64, f64)>,
+    /// A gain given as a range -> the id of its reciprocal (what a law
+    /// dividing by it multiplies by: one more unknown of the run).
+    pub recips: Vec<(ParamId, usize)>,
     /// (attack, step) -> id
     pub each_step: HashMap<(usize, usize), usize>,
     /// (car, channel, evaluation step) -> id of the radar's noise there.
@@ -251,6 +255,13 @@ impl Symbols {
             params.push((pid, id, p.lo(), p.hi()));
             id += 1;
         }
+        let mut recips = Vec::new();
+        for &(pid, ..) in &params {
+            if matches!(pid, ParamId::Gain(..)) {
+                recips.push((pid, id));
+                id += 1;
+            }
+        }
         let mut each_step = HashMap::new();
         for (j, a) in m.attacks.iter().enumerate() {
             if let (AttackValue::EachStep(..), Some(s)) = (&a.value, &a.schedule) {
@@ -274,10 +285,15 @@ impl Symbols {
             plan,
             rounding,
             params,
+            recips,
             each_step,
             noise,
             total: id,
         }
+    }
+
+    pub fn recip_symbol(&self, pid: ParamId) -> Option<usize> {
+        self.recips.iter().find(|p| p.0 == pid).map(|p| p.1)
     }
 
     pub fn param_symbol(&self, pid: ParamId) -> Option<usize> {
@@ -446,6 +462,40 @@ pub fn instance<D: SymDomain>(m: &Model, symbols: &Symbols) -> Instance<D> {
         tolerance: (0..m.detectors.len())
             .map(|d| v(ParamId::Tolerance(d)))
             .collect(),
+        tuned: (0..m.caccs.len()).map(|i| tuned_law(m, symbols, i)).collect(),
+    }
+}
+
+/// Car `i`'s law with its gains given as ranges as this run's values: each
+/// gain its parameter's symbol, its reciprocal a symbol of its own over the
+/// rigorous `1 / [lo, hi]` (which holds `fl(1 / k)` too: rounding is
+/// monotone). None when the car's gains are all numbers.
+fn tuned_law<D: SymDomain>(m: &Model, symbols: &Symbols, i: usize) -> Option<Law<Coef<D>>> {
+    let c = &m.caccs[i];
+    if c.ranges.is_empty() {
+        return None;
+    }
+    Some(c.law.tuned(|g| {
+        let pid = ParamId::Gain(i, g);
+        let p = m.param(pid);
+        if p.point().is_some() {
+            return None;
+        }
+        Some(Coef::Range {
+            k: param_value(symbols, pid, p),
+            recip: reciprocal(symbols, pid, p),
+        })
+    }))
+}
+
+/// `1 / k` for every `k` of the range `p` (anywhere when the range holds 0).
+fn reciprocal<D: SymDomain>(symbols: &Symbols, pid: ParamId, p: Param) -> D {
+    let r = Interval::try_from((p.lo(), p.hi()))
+        .map(|k| k.recip())
+        .unwrap_or(Interval::ENTIRE);
+    match (symbols.recip_symbol(pid), r.is_common_interval()) {
+        (Some(id), true) => D::symbol(id, r.inf(), r.sup()),
+        _ => D::enclosing(0.0, Interval::ENTIRE),
     }
 }
 

@@ -161,6 +161,10 @@ pub struct ThresholdReport {
     pub property: String,
     pub formula: String,
     pub direction: SearchDirection,
+    /// Where the search starts when it is not 0: a gain's scenario value
+    /// (the proved range is then between it and `safe`, which are values of
+    /// the gain, as `unsafe` is).
+    pub from: Option<f64>,
     pub eps: f64,
     pub max: f64,
     pub outcome: ThresholdOutcome,
@@ -204,6 +208,7 @@ impl ThresholdReport {
             property: spec.name(),
             formula: spec.formula(),
             direction: SearchDirection::Up,
+            from: None,
             eps: 0.0,
             max: 0.0,
             outcome: ThresholdOutcome::Unknown,

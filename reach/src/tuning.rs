@@ -1,10 +1,13 @@
-//! Detector tuning: the certified largest tolerance of a detector for which a
-//! property still holds (issue 12, question 4).
+//! Detector tuning and gain margins: the certified largest tolerance of a
+//! detector for which a property still holds (issue 12, question 4), and how
+//! far a controller's gain may be from its design value (issue 10).
 //!
-//! A tolerance is a parameter like any other, so each step of the search is
-//! an ordinary verification: the property PROVED for every tolerance in
-//! [0, t] (with every other uncertain parameter), or REFUTED with a replayed
-//! counterexample at one tolerance. Bisection on t keeps a proved interval
+//! A tolerance or a gain is a parameter like any other, so each step of the
+//! search is an ordinary verification: the property PROVED for every value
+//! between the base (tolerance 0, the gain's scenario value) and t (with
+//! every other uncertain parameter), or REFUTED with a replayed
+//! counterexample at one value. The search runs on the distance from the
+//! base, so a gain searched downwards is the same bisection. Bisection on t keeps a proved interval
 //! [0, safe] and a refuted point `unsafe`; a looser detector is not always
 //! worse (a fallback's false alarms change the platoon too), so nothing above
 //! `unsafe` is claimed.
@@ -20,7 +23,7 @@ use crate::error::ReachError;
 use crate::spec::Spec;
 use crate::threshold::{SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport};
 use crate::verify::{verify, Counterexample, Outcome, VerifyOptions};
-use platoon_model::{Model, Param, ParamId};
+use platoon_model::{GainName, Model, Param, ParamId};
 use std::time::Instant;
 
 /// What one verification of tolerances [0, t] found.
@@ -59,7 +62,11 @@ pub fn tolerance_threshold<S: Spec>(
     let mut search = Bisection {
         model,
         spec,
-        d,
+        id: ParamId::Tolerance(d),
+        base: 0.0,
+        end: max,
+        sign: 1.0,
+        monotone: monotone(model),
         r: &mut r,
         deadline: opts.timeout.map(|t| t0 + t),
     };
@@ -68,10 +75,67 @@ pub fn tolerance_threshold<S: Spec>(
     Ok(r)
 }
 
+/// The certified farthest value `t` from gain `g`'s scenario value `k` of
+/// car `i`'s law towards `to` such that the property holds for every gain
+/// between `k` and `t` (and a gain beyond it REFUTED and replayed).
+pub fn gain_threshold<S: Spec>(
+    model: &Model,
+    spec: &S,
+    (i, g): (usize, GainName),
+    to: f64,
+    opts: &ThresholdOptions,
+) -> Result<ThresholdReport, ReachError> {
+    let t0 = Instant::now();
+    let id = ParamId::Gain(i, g);
+    let name = model.param_name(id);
+    let base = match (model.caccs.get(i).and_then(|c| c.law.gain(g)), model.param(id)) {
+        (Some(_), Param::Point(k)) => k,
+        (Some(_), Param::Range(..)) => return Err(ReachError::GainIsRange(name)),
+        (None, _) => return Err(ReachError::NoSuchGain(name)),
+    };
+    if !(opts.eps > 0.0 && opts.eps.is_finite()) {
+        return Err(ReachError::BadEps(opts.eps));
+    }
+    let distance = (to - base).abs();
+    if !(distance > 0.0 && distance.is_finite()) {
+        return Err(ReachError::BadGainEnd { name, base, to });
+    }
+    let mut r = ThresholdReport {
+        attack: name,
+        connection: format!("{} on car{}", model.caccs[i].law.kind(), i + 1),
+        from: Some(base),
+        eps: opts.eps,
+        max: to,
+        method: SearchMethod::Bisection,
+        ..ThresholdReport::unstarted(model, spec, id)
+    };
+    let mut search = Bisection {
+        model,
+        spec,
+        id,
+        base,
+        end: to,
+        sign: (to - base).signum(),
+        monotone: false,
+        r: &mut r,
+        deadline: opts.timeout.map(|t| t0 + t),
+    };
+    search.run(distance, opts, t0)?;
+    r.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(r)
+}
+
 struct Bisection<'a, S> {
     model: &'a Model,
     spec: &'a S,
-    d: usize,
+    /// The parameter searched: base + sign s for distances s >= 0.
+    id: ParamId,
+    base: f64,
+    /// The value at the search's largest distance (exactly, not base + sign s).
+    end: f64,
+    sign: f64,
+    /// Whether proving the point at s proves every distance below it.
+    monotone: bool,
     r: &'a mut ThresholdReport,
     /// When the search must end (`opts.timeout`); each verification gets what is left.
     deadline: Option<Instant>,
@@ -94,11 +158,12 @@ impl<S: Spec> Bisection<'_, S> {
                 return Ok(());
             }
         }
-        let (mut lo, mut hi) = (0.0, self.r.unsafe_.unwrap_or(max));
+        let (mut lo, mut hi) = (0.0, self.r.unsafe_.map_or(max, |u| self.distance(u)));
         let mut undecided = None;
         while hi - lo > opts.eps {
             if opts.timeout.is_some_and(|t| t0.elapsed() > t) {
-                self.r.reason = Some(format!("the timeout stopped the search at [{lo}, {hi}]"));
+                let (a, b) = (self.value(lo), self.value(hi));
+                self.r.reason = Some(format!("the timeout stopped the search at [{a}, {b}]"));
                 break;
             }
             let mid = lo + (hi - lo) / 2.0;
@@ -113,14 +178,17 @@ impl<S: Spec> Bisection<'_, S> {
                 }
             }
         }
-        if self.r.unsafe_.is_some_and(|u| u - lo > opts.eps) && self.r.reason.is_none() {
+        let (safe_end, eps) = (self.value(lo), opts.eps);
+        let open = move |u: f64| (u - safe_end).abs() > eps;
+        if self.r.unsafe_.is_some_and(open) && self.r.reason.is_none() {
             self.r.reason = undecided;
         }
         self.r.outcome = match (self.r.unsafe_, &self.r.reason) {
-            (Some(u), None) if u - lo <= opts.eps => ThresholdOutcome::Certified,
+            (Some(u), None) if !open(u) => ThresholdOutcome::Certified,
             (None, None) => {
+                let (b, e) = (self.value(0.0), self.value(max));
                 self.r.reason = Some(format!(
-                    "no tolerance up to {max} was refuted, and [0, {max}] is not proved"
+                    "no value up to {e} was refuted, and every value from {b} to {e} is not proved"
                 ));
                 ThresholdOutcome::Unknown
             }
@@ -129,15 +197,29 @@ impl<S: Spec> Bisection<'_, S> {
         Ok(())
     }
 
-    /// Verifies every tolerance in [0, t]; records what it proves or refutes.
-    fn probe(&mut self, t: f64) -> Result<Probe, ReachError> {
+    /// The parameter's value at distance `s` from the base.
+    fn value(&self, s: f64) -> f64 {
+        if s == self.distance(self.end) {
+            return self.end;
+        }
+        self.base + self.sign * s
+    }
+
+    fn distance(&self, value: f64) -> f64 {
+        (value - self.base).abs()
+    }
+
+    /// Verifies every value from the base to distance `s`; records what it
+    /// proves (`safe`) or refutes (`unsafe`), as values of the parameter.
+    fn probe(&mut self, s: f64) -> Result<Probe, ReachError> {
         let mut m = self.model.clone();
-        let p = if t == 0.0 || monotone(self.model) {
+        let t = self.value(s);
+        let p = if s == 0.0 || self.monotone {
             Param::Point(t)
         } else {
-            Param::Range(0.0, t)
+            Param::Range(self.base.min(t), self.base.max(t))
         };
-        m.set_param(ParamId::Tolerance(self.d), p);
+        m.set_param(self.id, p);
         let left = self
             .deadline
             .map(|d| d.saturating_duration_since(Instant::now()));
@@ -145,24 +227,27 @@ impl<S: Spec> Bisection<'_, S> {
         self.r.reach_passes += 1;
         Ok(match v.outcome {
             Outcome::Proved => {
-                self.r.safe = Some(self.r.safe.map_or(t, |s| s.max(t)));
+                let farther = self.r.safe.is_none_or(|v| self.distance(v) < s);
+                if farther {
+                    self.r.safe = Some(t);
+                }
                 Probe::Proved
             }
             Outcome::Refuted => {
                 let c = v
                     .counterexample
                     .expect("a refutation carries its counterexample");
-                let at = tolerance_of(&c, &self.model.param_name(ParamId::Tolerance(self.d)))
-                    .unwrap_or(t);
+                let at = value_of(&c, &self.model.param_name(self.id)).unwrap_or(t);
                 self.r.simulations += 1;
-                if self.r.unsafe_.is_none_or(|u| at <= u) {
+                if self.r.unsafe_.is_none_or(|u| self.distance(at) <= self.distance(u)) {
                     self.r.unsafe_ = Some(at);
                     self.r.counterexample = Some(c);
                 }
-                Probe::Refuted(at)
+                Probe::Refuted(self.distance(at))
             }
             Outcome::Unknown => Probe::Unknown(format!(
-                "tolerances in [0, {t}] are neither proved nor refuted: {}",
+                "the values from {} to {t} are neither proved nor refuted: {}",
+                self.base,
                 v.reason.unwrap_or_default()
             )),
         })
@@ -177,8 +262,8 @@ pub fn monotone(m: &Model) -> bool {
             .all(|d| d.response == platoon_model::Response::Monitor)
 }
 
-/// The tolerance a counterexample ran with (its point names it when it was uncertain).
-fn tolerance_of(c: &Counterexample, name: &str) -> Option<f64> {
+/// The value a counterexample ran with (its point names it when it was uncertain).
+fn value_of(c: &Counterexample, name: &str) -> Option<f64> {
     c.point.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
 }
 

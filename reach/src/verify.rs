@@ -606,9 +606,15 @@ impl<S: Spec> Refinement<'_, S> {
         // rescued by bisecting a parameter: stop splitting it. Unless the model has
         // detectors: a hull of both laws where a box straddles an alarm's firing
         // blows up too, and bisecting the box is what separates the runs that
-        // fire from those that do not.
+        // fire from those that do not. Nor when a law's gain is a range: its
+        // product with the state is charged with the range's width times the
+        // state's, which compounds step by step, and bisecting the gain is
+        // what shrinks it.
         let bound = undecided_bound(check, atoms);
-        let diverged = (bound.is_nan() || bound.abs() >= DIVERGED_BOUND) && mb.detectors.is_empty();
+        let gains = mb.caccs.iter().any(|c| !c.ranges.is_empty());
+        let diverged = (bound.is_nan() || bound.abs() >= DIVERGED_BOUND)
+            && mb.detectors.is_empty()
+            && !gains;
         let dim = if diverged {
             None
         } else {

@@ -99,6 +99,8 @@ struct PlexeDraw {
     topology: usize,
     leader_own: Option<f64>,
     cars: Vec<(usize, f64, Option<f64>, bool)>,
+    /// Per car, a gain given as a range: (which, relative half-width).
+    ranged: Vec<Option<(usize, f64)>>,
 }
 
 fn plexe_draw() -> impl Strategy<Value = PlexeDraw> {
@@ -115,22 +117,37 @@ fn plexe_draw() -> impl Strategy<Value = PlexeDraw> {
             ),
             20,
         ),
+        proptest::collection::vec(
+            prop_oneof![
+                3 => Just(None),
+                1 => (0usize..5, prop_oneof![Just(0.0), Just(1e-9), Just(0.005), Just(0.02)])
+                    .prop_map(Some),
+            ],
+            20,
+        ),
     )
         .prop_map(
-            |(engine, (topology, fallback), leader_own, cars)| PlexeDraw {
+            |(engine, (topology, fallback), leader_own, cars, ranged)| PlexeDraw {
                 engine,
                 fallback,
                 topology,
                 leader_own,
                 cars,
+                ranged,
             },
         )
 }
 
 /// One car's `controller = { ... }` table; `g` in [0, 1] scales the gains;
 /// with `fallback`, it switches to ACC at that time.
-fn controller_table(kind: usize, g: f64, cruise: bool, fallback: Option<&str>) -> String {
-    let table = law_table(kind, g, cruise);
+fn controller_table(
+    kind: usize,
+    g: f64,
+    cruise: bool,
+    ranged: Option<(usize, f64)>,
+    fallback: Option<&str>,
+) -> String {
+    let table = law_table(kind, g, cruise, ranged);
     match fallback {
         None => table,
         Some(t) => table.replacen(
@@ -145,38 +162,61 @@ fn controller_table(kind: usize, g: f64, cruise: bool, fallback: Option<&str>) -
     }
 }
 
-fn law_table(kind: usize, g: f64, cruise: bool) -> String {
+/// A car's law table; `ranged` = (which of its rangeable gains, relative
+/// half-width) gives that gain as an interval around its value (width 0
+/// included: a range whose ends meet).
+fn law_table(kind: usize, g: f64, cruise: bool, ranged: Option<(usize, f64)>) -> String {
     let at = |lo: f64, hi: f64| lo + g * (hi - lo);
-    match kind {
-        0 => "{ kind = \"rajamani\" }".to_string(),
-        1 => format!(
-            "{{ kind = \"acc\", headway = {}, lambda = {}{} }}",
-            at(0.8, 2.0),
-            at(0.1, 0.4),
-            if cruise { ", cruise_speed = 22.0" } else { "" }
+    let (name, fields, rangeable): (&str, Vec<(&str, f64)>, &[&str]) = match kind {
+        0 => return "{ kind = \"rajamani\" }".to_string(),
+        1 => (
+            "acc",
+            vec![("headway", at(0.8, 2.0)), ("lambda", at(0.1, 0.4))],
+            &["headway", "lambda"],
         ),
-        2 => format!(
-            "{{ kind = \"cacc-plexe\", C1 = {}, xi = {}, wn = {}, spacing = {} }}",
-            at(0.2, 0.8),
-            at(1.0, 1.5),
-            at(0.1, 0.5),
-            at(3.0, 8.0)
+        2 => (
+            "cacc-plexe",
+            vec![
+                ("C1", at(0.2, 0.8)),
+                ("xi", at(1.0, 1.5)),
+                ("wn", at(0.1, 0.5)),
+                ("spacing", at(3.0, 8.0)),
+            ],
+            &["spacing"],
         ),
-        3 => format!(
-            "{{ kind = \"ploeg\", headway = {}, kp = {}, kd = {} }}",
-            at(0.3, 1.0),
-            at(0.1, 0.5),
-            at(0.3, 1.0)
+        3 => (
+            "ploeg",
+            vec![
+                ("headway", at(0.3, 1.0)),
+                ("kp", at(0.1, 0.5)),
+                ("kd", at(0.3, 1.0)),
+            ],
+            &["headway", "kp", "kd"],
         ),
-        _ => format!(
-            "{{ kind = \"flatbed\", ka = {}, kv = {}, kp = {}, headway = {}, d = {} }}",
-            at(1.0, 3.0),
-            at(0.3, 1.0),
-            at(2.0, 12.0),
-            at(1.0, 4.0),
-            at(3.0, 8.0)
+        _ => (
+            "flatbed",
+            vec![
+                ("ka", at(1.0, 3.0)),
+                ("kv", at(0.3, 1.0)),
+                ("kp", at(2.0, 12.0)),
+                ("headway", at(1.0, 4.0)),
+                ("d", at(3.0, 8.0)),
+            ],
+            &["ka", "kv", "kp", "headway", "d"],
         ),
+    };
+    let chosen = ranged.map(|(i, w)| (rangeable[i % rangeable.len()], w));
+    let mut t = format!("{{ kind = \"{name}\"");
+    for (n, x) in fields {
+        match chosen {
+            Some((c, w)) if c == n => t += &format!(", {n} = [{}, {}]", x * (1.0 - w), x * (1.0 + w)),
+            _ => t += &format!(", {n} = {x}"),
+        }
     }
+    if cruise && kind == 1 {
+        t += ", cruise_speed = 22.0";
+    }
+    t + " }"
 }
 
 /// A time as a user types it: the shortest decimal of `k h` (18.9, never 18.900000000000002).
@@ -492,7 +532,11 @@ fn leader_and_cars(
         if let Some(p) = plexe {
             let (kind, g, own_tau, cruise) = p.cars[i % p.cars.len()];
             let fb = fallback_at.filter(|_| i % 2 == 0);
-            t += &format!("controller = {}\n", controller_table(kind, g, cruise, fb));
+            let ranged = p.ranged[i % p.ranged.len()];
+            t += &format!(
+                "controller = {}\n",
+                controller_table(kind, g, cruise, ranged, fb)
+            );
             if let Some(tau) = own_tau {
                 t += &format!("engine = {{ tau = {tau} }}\na0 = {}\n", g - 0.5);
             }
@@ -614,13 +658,30 @@ fn load(case: &Case) -> Result<(Model, Property), TestCaseError> {
             TestCaseError::fail(format!("{e}\n{}", case.text))
         }
     })?;
-    let p = resolve(&case.property, &m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let p = resolve_case(&case.property, &m)?;
     let p = match stealthy(&p, &m, &[]).filter(|_| case.stealthy) {
         Some(s) => s.map_err(|e| TestCaseError::fail(e.to_string()))?,
         None => p,
     };
     m.assume_stealthy = case.stealthy;
     Ok((m, p))
+}
+
+/// The case's property; a spacing property cannot read a car whose spacing
+/// (a standstill distance or a time gap) is a range: the compiler refuses it
+/// with the reason, and such a case checks no-collision instead.
+fn resolve_case(name: &str, m: &Model) -> Result<Property, TestCaseError> {
+    let spacing_range = m
+        .caccs
+        .iter()
+        .any(|c| c.ranges.iter().any(|r| r.0.sets_spacing()));
+    match resolve(name, m) {
+        Ok(p) => Ok(p),
+        Err(e) if spacing_range && e.to_string().contains("is a range") => {
+            resolve("no-collision", m).map_err(|e| TestCaseError::fail(e.to_string()))
+        }
+        Err(e) => Err(TestCaseError::fail(e.to_string())),
+    }
 }
 
 /// A concrete model at picks inside the box: starts anywhere in their range
@@ -998,7 +1059,7 @@ fn thresholds_agree_with_simulation() {
 /// its witness replays, silent when it must be, to exactly its upper end.
 fn check_worst(case: &Case) -> Result<(), TestCaseError> {
     let (mut m, _) = load(case)?;
-    let p = resolve(&case.property, &m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let p = resolve_case(&case.property, &m)?;
     let Some(inv) = p.invariant() else {
         return Ok(());
     };

@@ -344,6 +344,7 @@ impl<'m> LaneRuns<'m> {
             car_x0: all(&i.car_x0),
             car_v0: all(&i.car_v0),
             tolerance: all(&i.tolerance),
+            tuned: Vec::new(),
         };
         let mut values: Vec<Option<Lanes<N>>> = self
             .model
@@ -364,7 +365,7 @@ impl<'m> LaneRuns<'m> {
                 ParamId::CarV0(c) => Some(&mut inst.car_v0[c]),
                 ParamId::AttackValue(j) => values[j].as_mut(),
                 // `new` admits lane parameters only.
-                ParamId::AttackTime(_) | ParamId::Tolerance(_) => None,
+                ParamId::AttackTime(_) | ParamId::Tolerance(_) | ParamId::Gain(..) => None,
             };
             if let Some(slot) = slot {
                 for (x, p) in slot.0.iter_mut().zip(points) {

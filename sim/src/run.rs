@@ -142,6 +142,11 @@ fn uncertain(m: &Model, id: ParamId) -> SimError {
 /// Initial values and profile parameters of a fully specified model.
 pub fn point_instance(m: &Model) -> Result<Instance<f64>, SimError> {
     let get = |id: ParamId| m.param(id).point().ok_or_else(|| uncertain(m, id));
+    for (i, c) in m.caccs.iter().enumerate() {
+        if let Some(&(g, _)) = c.ranges.first() {
+            return Err(uncertain(m, ParamId::Gain(i, g)));
+        }
+    }
     Ok(Instance {
         leader_x0: get(ParamId::LeaderX0)?,
         leader_v0: get(ParamId::LeaderV0)?,
@@ -156,6 +161,7 @@ pub fn point_instance(m: &Model) -> Result<Instance<f64>, SimError> {
         tolerance: (0..m.detectors.len())
             .map(|d| get(ParamId::Tolerance(d)))
             .collect::<Result<_, _>>()?,
+        tuned: Vec::new(),
     })
 }
 

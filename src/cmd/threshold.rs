@@ -53,6 +53,13 @@ pub struct ThresholdArgs {
     /// ten times the scenario's tolerance, at least 1).
     #[arg(long, value_name = "DETECTOR", conflicts_with = "attack")]
     pub tolerance: Option<String>,
+    /// Search a controller's gain instead of an attack's value
+    /// (`car2.controller.kp`): the farthest value from its scenario value
+    /// towards --max (required: the far end, above or below) for which the
+    /// property holds for every gain in between (PROVED), a farther one
+    /// REFUTED and replayed.
+    #[arg(long, value_name = "carN.controller.GAIN", conflicts_with_all = ["attack", "tolerance"])]
+    pub gain: Option<String>,
     /// Largest width of the certified bracket [safe, unsafe]; at least 64 ulps
     /// of the search range's maximum (1.43e-13 for 10), below which f64
     /// bisection cannot separate values.
@@ -187,6 +194,9 @@ fn compute(
     if let Some(name) = &a.tolerance {
         return tuning(m, a, name, opts);
     }
+    if let Some(name) = &a.gain {
+        return gain_margin(m, a, name, opts);
+    }
     let j = attack_index(m, a.attack.as_deref())?;
     check_eps(
         "--eps",
@@ -232,6 +242,66 @@ fn tuning(
     Ok((r, property))
 }
 
+/// `--gain carN.controller.GAIN`: how far the gain may be from its value.
+fn gain_margin(
+    m: &Model,
+    a: &ThresholdArgs,
+    name: &str,
+    opts: &ThresholdOptions,
+) -> Result<(ThresholdReport, Property), CliError> {
+    let gain = parse_gain(m, name)?;
+    let Some(to) = a.max else {
+        return Err(CliError::input(
+            format!("--gain {name} needs --max: the far end of the gains searched"),
+            Some(format!("e.g. --gain {name} --max 0.5 (from the scenario's value up to 0.5, or down if it is below)")),
+        ));
+    };
+    let (property, stealthy_model) = question(m, a)?;
+    let m = stealthy_model.as_ref().unwrap_or(m);
+    let r = platoon_reach::tuning::gain_threshold(m, &property, gain, to, opts)
+        .map_err(|e| CliError::from(e).context(name))?;
+    Ok((r, property))
+}
+
+/// `carN.controller.GAIN` as a car and a gain its law has.
+fn parse_gain(m: &Model, name: &str) -> Result<(usize, platoon_model::GainName), CliError> {
+    let bad = |why: String| {
+        CliError::input(
+            format!("--gain {name}: {why}"),
+            Some("write carN.controller.GAIN, e.g. car2.controller.kp".into()),
+        )
+    };
+    let mut parts = name.trim().split('.');
+    let (Some(car), Some("controller"), Some(g), None) =
+        (parts.next(), parts.next(), parts.next(), parts.next())
+    else {
+        return Err(bad("not of the form carN.controller.GAIN".into()));
+    };
+    let i = car
+        .strip_prefix("car")
+        .and_then(|n| n.parse::<usize>().ok())
+        .filter(|&n| n >= 1 && n <= m.caccs.len())
+        .ok_or_else(|| bad(format!("the followers are car1 .. car{}", m.caccs.len())))?
+        - 1;
+    let law = &m.caccs[i].law;
+    match platoon_model::GainName::from_name(g).filter(|&g| law.gain(g).is_some()) {
+        Some(g) => Ok((i, g)),
+        None => {
+            let has: Vec<&str> = platoon_model::GainName::ALL
+                .into_iter()
+                .filter(|&g| law.gain(g).is_some())
+                .map(platoon_model::GainName::name)
+                .collect();
+            Err(bad(format!(
+                "car{}'s {} has no gain `{g}` to search (its gains that may be: {})",
+                i + 1,
+                law.kind(),
+                if has.is_empty() { "none".to_string() } else { has.join(", ") }
+            )))
+        }
+    }
+}
+
 /// The property asked, and with `--stealthy` the model its analysis runs on.
 fn question(m: &Model, a: &ThresholdArgs) -> Result<(Property, Option<Model>), CliError> {
     let property = platoon_model::property::resolve(&a.property, m)
@@ -244,6 +314,15 @@ fn question(m: &Model, a: &ThresholdArgs) -> Result<(Property, Option<Model>), C
 
 /// Refuses `--vary` of the value whose threshold is searched: it would have no effect.
 fn check_vary(m: &Model, a: &ThresholdArgs, keys: &[String]) -> Result<(), CliError> {
+    if let Some(g) = &a.gain {
+        return match keys.iter().find(|k| k.trim() == g.trim()) {
+            None => Ok(()),
+            Some(k) => Err(CliError::input(
+                format!("--vary {k}: that is the gain whose threshold is searched"),
+                Some("vary another parameter".into()),
+            )),
+        };
+    }
     if let Some(t) = &a.tolerance {
         let searched = format!("{t}.tolerance");
         return match keys.iter().find(|k| k.trim() == searched) {
@@ -307,7 +386,7 @@ fn label(r: &ThresholdReport) -> &str {
 /// The human-readable report of one threshold.
 pub fn text(r: &ThresholdReport, p: &Property) -> String {
     let unit = "";
-    let sign = if r.direction == SearchDirection::Down {
+    let sign = if r.direction == SearchDirection::Down && r.from.is_none() {
         "-"
     } else {
         ""
@@ -319,7 +398,7 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
             r.attack,
             fmt(r.safe, r.eps),
             fmt(r.unsafe_, r.eps),
-            r.unsafe_.zip(r.safe).map_or(f64::NAN, |(u, s)| u - s),
+            r.unsafe_.zip(r.safe).map_or(f64::NAN, |(u, s)| (u - s).abs()),
             r.eps
         ),
         ThresholdOutcome::NoViolation => format!(
@@ -343,9 +422,10 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
     s += &head;
     s += "\n";
     if let Some(safe) = r.safe {
-        let range = match r.direction {
-            SearchDirection::Up => format!("[0, {safe}]"),
-            SearchDirection::Down => format!("[-{safe}, 0]"),
+        let range = match (r.from, r.direction) {
+            (Some(b), _) => format!("[{}, {}]", b.min(safe), b.max(safe)),
+            (None, SearchDirection::Up) => format!("[0, {safe}]"),
+            (None, SearchDirection::Down) => format!("[-{safe}, 0]"),
         };
         // An enumerated threshold is "NAME's jam duration (s)", "NAME's delay (s)"...
         // (attack names have no apostrophe).

@@ -8,12 +8,14 @@
 //! needs ([`Law::reads`]). Plexe's laws also read their own car's actual and
 //! commanded acceleration ([`Own`]), which exist only on cars with an engine.
 
+pub mod gain;
 pub mod plexe;
 pub mod rajamani;
 
 use crate::domain::Domain;
 use crate::model::Precision;
 use crate::radar::{Channel, Radar};
+pub use gain::{Coef, Gain, GainName};
 pub use plexe::{Acc, Cruise, Flatbed, PlexeCacc, Ploeg};
 pub use rajamani::{cacc_law, rajamani_weights, Gains, GainsError};
 use serde::{Deserialize, Serialize};
@@ -78,14 +80,15 @@ impl ControllerKind {
 
 crate::attack::named_enum!(ControllerKind);
 
-/// A controller's law with its constants.
+/// A controller's law with its constants: numbers (`K = f64`, the model's),
+/// or an analysed run's [`Coef`]s where a scenario gives ranges of them.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Law {
+pub enum Law<K = f64> {
     Rajamani(Gains),
-    Acc(Acc),
-    CaccPlexe(PlexeCacc),
-    Ploeg(Ploeg),
-    Flatbed(Flatbed),
+    Acc(Acc<K>),
+    CaccPlexe(PlexeCacc<K>),
+    Ploeg(Ploeg<K>),
+    Flatbed(Flatbed<K>),
 }
 
 /// A degraded mode: the controller runs Plexe's ACC on its radar inputs
@@ -107,19 +110,19 @@ pub enum Trigger {
 }
 
 impl Fallback {
-    /// The law in force at step `k`; `older_than(n)` says whether the
-    /// controller's data is more than `n` steps old.
+    /// The fallback's law when it is in force at step `k` (else the car's own
+    /// law is); `older_than(n)` says whether the controller's data is more
+    /// than `n` steps old.
     #[inline(always)]
-    pub fn law_at(
+    pub fn in_force(
         fallback: Option<&Fallback>,
-        law: &Law,
         k: usize,
         older_than: impl Fn(usize) -> bool,
-    ) -> Law {
+    ) -> Option<Law> {
         match fallback.map(|f| (f, f.trigger)) {
-            Some((f, Trigger::From(s))) if k >= s => Law::Acc(f.acc),
-            Some((f, Trigger::Stale(n))) if older_than(n) => Law::Acc(f.acc),
-            _ => *law,
+            Some((f, Trigger::From(s))) if k >= s => Some(Law::Acc(f.acc)),
+            Some((f, Trigger::Stale(n))) if older_than(n) => Some(Law::Acc(f.acc)),
+            _ => None,
         }
     }
 }
@@ -130,7 +133,7 @@ pub struct Own<'a, D> {
     pub u: &'a D,
 }
 
-impl Law {
+impl<K> Law<K> {
     pub fn kind(&self) -> ControllerKind {
         match self {
             Law::Rajamani(_) => ControllerKind::Rajamani,
@@ -192,8 +195,8 @@ pub fn radar_gap<D: Domain>(x_prec: &D, len_prec: f64, x: &D) -> D {
 /// whenever the law [`Law::reads_radar`]); `own` is the car's accelerations
 /// when it has an engine.
 #[inline(always)]
-pub fn law_output<D: Domain>(
-    law: &Law,
+pub fn law_output<D: Domain, K: Gain<D>>(
+    law: &Law<K>,
     precision: Precision,
     h: f64,
     i: [&D; 8],
@@ -224,6 +227,86 @@ pub fn law_output<D: Domain>(
         Law::Flatbed(g) => {
             let o = own();
             plexe::flatbed_law(g, gap(), i[V_ME], o.a, i[V_PREC], i[V_LEADER])
+        }
+    }
+}
+
+impl Law {
+    /// The law for an analysed run: the gains `value` gives (those given as
+    /// ranges) as its values, the others as the numbers they are.
+    pub fn tuned<D: Domain>(&self, value: impl Fn(GainName) -> Option<Coef<D>>) -> Law<Coef<D>> {
+        use GainName::*;
+        let c = |name: GainName, x: f64| value(name).unwrap_or(Coef::Num(x));
+        match *self {
+            Law::Rajamani(g) => Law::Rajamani(g),
+            Law::Acc(g) => Law::Acc(Acc {
+                headway: c(Headway, g.headway),
+                lambda: c(Lambda, g.lambda),
+                cruise: g.cruise,
+            }),
+            Law::CaccPlexe(g) => Law::CaccPlexe(PlexeCacc {
+                a: g.a,
+                spacing: c(Spacing, g.spacing),
+            }),
+            Law::Ploeg(g) => Law::Ploeg(Ploeg {
+                headway: c(Headway, g.headway),
+                kp: c(Kp, g.kp),
+                kd: c(Kd, g.kd),
+            }),
+            Law::Flatbed(g) => Law::Flatbed(Flatbed {
+                ka: c(Ka, g.ka),
+                kv: c(Kv, g.kv),
+                kp: c(Kp, g.kp),
+                headway: c(Headway, g.headway),
+                d: c(D, g.d),
+            }),
+        }
+    }
+
+    /// The law's gain `name`, where it has one that may be given as a range.
+    pub fn gain_mut(&mut self, name: GainName) -> Option<&mut f64> {
+        use GainName::*;
+        match (self, name) {
+            (Law::Acc(g), Headway) => Some(&mut g.headway),
+            (Law::Acc(g), Lambda) => Some(&mut g.lambda),
+            (Law::CaccPlexe(g), Spacing) => Some(&mut g.spacing),
+            (Law::Ploeg(g), Headway) => Some(&mut g.headway),
+            (Law::Ploeg(g), Kp) => Some(&mut g.kp),
+            (Law::Ploeg(g), Kd) => Some(&mut g.kd),
+            (Law::Flatbed(g), Ka) => Some(&mut g.ka),
+            (Law::Flatbed(g), Kv) => Some(&mut g.kv),
+            (Law::Flatbed(g), Kp) => Some(&mut g.kp),
+            (Law::Flatbed(g), Headway) => Some(&mut g.headway),
+            (Law::Flatbed(g), D) => Some(&mut g.d),
+            _ => None,
+        }
+    }
+
+    /// The law's gain `name`, where it has one that may be given as a range.
+    pub fn gain(&self, name: GainName) -> Option<f64> {
+        let mut law = *self;
+        law.gain_mut(name).map(|x| *x)
+    }
+
+    /// The time gap of the law's spacing policy (0 for constant spacing).
+    pub fn time_gap(&self) -> f64 {
+        match self {
+            Law::Acc(g) => g.headway,
+            Law::Ploeg(g) => g.headway,
+            _ => 0.0,
+        }
+    }
+
+    /// The distance the law keeps at standstill beyond the predecessor's
+    /// length (for the `spacing` signal): CACC's constant spacing, flatbed's
+    /// d, 2 m for the time-gap laws (plus their time gap times the car's
+    /// speed); none for Rajamani's (its gains' target gap).
+    pub fn standstill(&self) -> Option<f64> {
+        match self {
+            Law::Rajamani(_) => None,
+            Law::Acc(_) | Law::Ploeg(_) => Some(2.0),
+            Law::CaccPlexe(g) => Some(g.spacing),
+            Law::Flatbed(g) => Some(g.d),
         }
     }
 }

@@ -3,6 +3,7 @@
 //! Plexe's default gains. `gap` is the radar's: the predecessor's rear bumper
 //! minus our front, (x_prec - len_prec) - x.
 
+use super::gain::Gain;
 use crate::domain::Domain;
 use serde::{Deserialize, Serialize};
 
@@ -20,41 +21,41 @@ pub struct Cruise {
 
 /// Plexe's ACC (Rajamani eq. 6.18): radar only, no V2V.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Acc {
+pub struct Acc<K = f64> {
     /// Time headway T_h (s); Plexe's default 1.5.
-    pub headway: f64,
+    pub headway: K,
     /// lambda; Plexe's default 0.1.
-    pub lambda: f64,
+    pub lambda: K,
     pub cruise: Option<Cruise>,
 }
 
 /// Plexe's CACC (Rajamani eq. 7.39) with the radar's gap: weights in Plexe's
 /// order of evaluation (`createVehicleVariables`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PlexeCacc {
+pub struct PlexeCacc<K = f64> {
     pub a: [f64; 5],
     /// Constant spacing (m); Plexe's default 5.
-    pub spacing: f64,
+    pub spacing: K,
 }
 
 /// Ploeg's constant time-gap controller: it integrates its commanded acceleration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Ploeg {
+pub struct Ploeg<K = f64> {
     /// Time gap h (s), kp, kd; Plexe's defaults 0.5, 0.2, 0.7.
-    pub headway: f64,
-    pub kp: f64,
-    pub kd: f64,
+    pub headway: K,
+    pub kp: K,
+    pub kd: K,
 }
 
 /// The flatbed controller (leader-relative time gap).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Flatbed {
+pub struct Flatbed<K = f64> {
     /// ka, kv, kp, h (s), d (m); Plexe's defaults 2.4, 0.6, 12, 4, 5.
-    pub ka: f64,
-    pub kv: f64,
-    pub kp: f64,
-    pub headway: f64,
-    pub d: f64,
+    pub ka: K,
+    pub kv: K,
+    pub kp: K,
+    pub headway: K,
+    pub d: K,
 }
 
 /// Plexe's CACC weights from (C1, xi, wn) as `createVehicleVariables` computes them.
@@ -71,12 +72,13 @@ pub fn plexe_cacc_weights(c1: f64, xi: f64, wn: f64) -> [f64; 5] {
 
 /// `_acc`, and with a cruise control `_v`'s choice between them.
 #[inline(always)]
-pub fn acc_law<D: Domain>(g: &Acc, gap: &D, v: &D, v_prec: &D) -> D {
-    let spacing_term = gap.clone().scale(-1.0).axpy(g.headway, v).add_const(2.0);
-    let acc = v
-        .sub(v_prec)
-        .axpy(g.lambda, &spacing_term)
-        .scale(-1.0 / g.headway);
+pub fn acc_law<D: Domain, K: Gain<D>>(g: &Acc<K>, gap: &D, v: &D, v_prec: &D) -> D {
+    let spacing_term = g.headway.axpy(gap.clone().scale(-1.0), v).add_const(2.0);
+    // -(1/T_h) y, as fl(fl(-1/T_h) y) = -fl(fl(1/T_h) y).
+    let acc = g
+        .headway
+        .divides(g.lambda.axpy(v.sub(v_prec), &spacing_term))
+        .scale(-1.0);
     match g.cruise {
         None => acc,
         Some(c) => {
@@ -93,8 +95,8 @@ pub fn acc_law<D: Domain>(g: &Acc, gap: &D, v: &D, v_prec: &D) -> D {
 
 /// `_cacc`: a1 acc_prec + a2 acc_leader + a3 (v - v_prec) + a4 (v - v_leader) + a5 (spacing - gap).
 #[inline(always)]
-pub fn cacc_plexe_law<D: Domain>(
-    g: &PlexeCacc,
+pub fn cacc_plexe_law<D: Domain, K: Gain<D>>(
+    g: &PlexeCacc<K>,
     gap: &D,
     v: &D,
     v_prec: &D,
@@ -103,7 +105,7 @@ pub fn cacc_plexe_law<D: Domain>(
     acc_leader: &D,
 ) -> D {
     let [a1, a2, a3, a4, a5] = g.a;
-    let epsilon = gap.clone().scale(-1.0).add_const(g.spacing);
+    let epsilon = g.spacing.added(gap.clone().scale(-1.0));
     let epsilon_dot = v.sub(v_prec);
     D::lin2(a1, acc_prec, a2, acc_leader)
         .axpy(a3, &epsilon_dot)
@@ -115,8 +117,8 @@ pub fn cacc_plexe_law<D: Domain>(
 /// u + (1/h (-u + kp (gap - (2 + h v)) + kd (v_prec - v - h a) + u_prec)) TS.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn ploeg_law<D: Domain>(
-    g: &Ploeg,
+pub fn ploeg_law<D: Domain, K: Gain<D>>(
+    g: &Ploeg<K>,
     step: f64,
     gap: &D,
     v: &D,
@@ -125,29 +127,38 @@ pub fn ploeg_law<D: Domain>(
     v_prec: &D,
     u_prec: &D,
 ) -> D {
-    let distance = gap
-        .sub(&v.clone().scale(g.headway).add_const(2.0))
-        .scale(g.kp);
-    let speed = v_prec.sub(v).sub(&a.clone().scale(g.headway)).scale(g.kd);
-    let du = u
+    let distance = g
+        .kp
+        .times(gap.sub(&g.headway.times(v.clone()).add_const(2.0)));
+    let speed = g
+        .kd
+        .times(v_prec.sub(v).sub(&g.headway.times(a.clone())));
+    let sum = u
         .clone()
         .scale(-1.0)
         .add(&distance)
         .add(&speed)
-        .add(u_prec)
-        .scale(1.0 / g.headway)
-        .scale(step);
+        .add(u_prec);
+    let du = g.headway.divides(sum).scale(step);
     u.add(&du)
 }
 
 /// `_flatbed`: -ka a + kv (v_prec - v) + kp (gap - d - h (v - v_leader)).
 #[inline(always)]
-pub fn flatbed_law<D: Domain>(g: &Flatbed, gap: &D, v: &D, a: &D, v_prec: &D, v_leader: &D) -> D {
-    let spacing = gap
-        .clone()
-        .add_const(-g.d)
-        .sub(&v.sub(v_leader).scale(g.headway));
-    D::lin2(-g.ka, a, g.kv, &v_prec.sub(v)).axpy(g.kp, &spacing)
+pub fn flatbed_law<D: Domain, K: Gain<D>>(
+    g: &Flatbed<K>,
+    gap: &D,
+    v: &D,
+    a: &D,
+    v_prec: &D,
+    v_leader: &D,
+) -> D {
+    let spacing = g
+        .d
+        .subtracted(gap.clone())
+        .sub(&g.headway.times(v.sub(v_leader)));
+    let damping = K::lin2(&g.ka.negated(), a, &g.kv, &v_prec.sub(v));
+    g.kp.axpy(damping, &spacing)
 }
 
 #[cfg(test)]

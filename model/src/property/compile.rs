@@ -820,6 +820,26 @@ impl Compiler<'_> {
                         return Err((format!("`{name}` is not a signal"), Some(help)));
                     }
                 };
+                if let Some((g, p)) = (unit == "spacing")
+                    .then(|| m.caccs[i].ranges.iter().find(|r| r.0.sets_spacing()))
+                    .flatten()
+                {
+                    return Err((
+                        format!(
+                            "`{name}` subtracts the spacing car{} keeps, and its {} is a range [{}, {}]",
+                            i + 1,
+                            g.name(),
+                            p.lo(),
+                            p.hi()
+                        ),
+                        Some(format!(
+                            "use gap.car{} (the bumper gap), or give car{}'s {} a number",
+                            i + 1,
+                            i + 1,
+                            g.name()
+                        )),
+                    ));
+                }
                 let mut s = OutLin {
                     terms: vec![(1.0, l.vehicle_x(i)), (-1.0, l.car_x(i))],
                     constant: 0.0,

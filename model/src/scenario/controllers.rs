@@ -4,14 +4,22 @@
 //! other kinds take theirs in the controller table, Plexe's defaults otherwise.
 
 use super::ctx::{Ctx, Num, WHOLE};
-use super::raw::{RawController, RawScenario};
+use super::raw::{RawController, RawParam, RawScenario};
 use super::S;
 use crate::control::plexe::plexe_cacc_weights;
 use crate::control::{
     Acc, ControllerKind, Cruise, Fallback, Flatbed, Law, PlexeCacc, Ploeg, Trigger,
 };
 use crate::error::ScenarioError;
-use crate::model::{Gains, Precision};
+use crate::control::GainName;
+use crate::model::{Gains, Param, Precision};
+
+/// A car's law, the gains of it given as ranges, and its fallback.
+pub(super) struct CarLaw {
+    pub(super) law: Law,
+    pub(super) ranges: Vec<(GainName, Param)>,
+    pub(super) fallback: Option<Fallback>,
+}
 
 /// What a car's law must fit: the platoon's vehicles and the controllers' precision.
 pub(super) struct Fit<'a> {
@@ -78,7 +86,7 @@ impl<'a> Table<'a> {
     }
 
     /// The gain `name` and the field it is blamed on.
-    fn get(&self, name: &str) -> Option<(&'a S<f64>, String)> {
+    fn get(&self, name: &str) -> Option<(&'a S<RawParam>, String)> {
         if let Some(v) = self.own.and_then(|o| o.get(name)) {
             return Some((v, format!("{}.{name}", self.own_field)));
         }
@@ -91,7 +99,7 @@ impl<'a> Table<'a> {
     }
 
     /// Every gain given for this car, with its field.
-    fn given(&self) -> Vec<(&'static str, &'a S<f64>, String)> {
+    fn given(&self) -> Vec<(&'static str, &'a S<RawParam>, String)> {
         let names = RawController::default().fields().map(|(n, _)| n);
         names
             .into_iter()
@@ -108,7 +116,7 @@ pub(super) fn compile_controllers(
     m: &Fit,
     target_spacing: &mut [f64],
     time_gap: &mut Vec<f64>,
-) -> Result<Vec<(Law, Option<Fallback>)>, ScenarioError> {
+) -> Result<Vec<CarLaw>, ScenarioError> {
     let global = raw.controller.as_ref().map(|t| t.get_ref());
     let raw_cars = raw.car.as_deref().unwrap_or(&[]);
     let mut laws = Vec::with_capacity(rajamani.len());
@@ -138,15 +146,16 @@ pub(super) fn compile_controllers(
         }
         let law = law(c, &t, kind, gains)?;
         check_fits(c, raw, m, &t, &law)?;
-        if let Some(s) = standstill(&law) {
+        let ranges = ranges(c, &t, &law)?;
+        if let Some(s) = law.standstill() {
             target_spacing[i] = m.lengths[i] + s;
         }
-        time_gap.push(match law {
-            Law::Acc(g) => g.headway,
-            Law::Ploeg(g) => g.headway,
-            _ => 0.0,
+        time_gap.push(law.time_gap());
+        laws.push(CarLaw {
+            law,
+            ranges,
+            fallback: fallback(c, &t, m.h)?,
         });
-        laws.push((law, fallback(c, &t, m.h)?));
     }
     Ok(laws)
 }
@@ -203,13 +212,14 @@ fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law,
             .find(|(n, _)| *n == name)
             .map_or(f64::NAN, |(_, d)| *d);
         match t.get(name) {
-            Some((v, field)) => c.finite(v, &field),
+            Some((v, field)) => Ok(c.param(v, &field)?.mid()),
             None => Ok(default),
         }
     };
     let positive = |name: &str| -> Result<f64, ScenarioError> {
         let x = g(name)?;
-        if x > 0.0 {
+        let lo = t.get(name).map_or(x, |(v, _)| v.get_ref().0.lo());
+        if lo > 0.0 {
             return Ok(x);
         }
         let (span, field) = t
@@ -220,7 +230,7 @@ fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law,
         Err(c.err(
             span,
             &field,
-            format!("expected a number > 0, found {}", Num(x)),
+            format!("expected a number > 0, found {}", Num(lo)),
             None,
         ))
     };
@@ -280,6 +290,42 @@ fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law,
     })
 }
 
+/// The gains given as ranges `[lo, hi]`: only those a law multiplies or
+/// adds (its `headway`, `kp`, ...: [`GainName`]) may be, for analysis.
+fn ranges(c: &Ctx, t: &Table, law: &Law) -> Result<Vec<(GainName, Param)>, ScenarioError> {
+    let mut ranges = Vec::new();
+    for (name, v, field) in t.given() {
+        let p = c.param(v, &field)?;
+        if p.point().is_some() {
+            continue;
+        }
+        let gain = GainName::from_name(name).filter(|&g| law.gain(g).is_some());
+        let Some(gain) = gain else {
+            let kind = law.kind();
+            let takes: Vec<&str> = GainName::ALL
+                .into_iter()
+                .filter(|&g| law.gain(g).is_some())
+                .map(GainName::name)
+                .collect();
+            let help = match takes.is_empty() {
+                true => format!("give {name} a number ({kind} takes no gain as a range)"),
+                false => format!(
+                    "give {name} a number; the gains of {kind} a range may be given for are: {}",
+                    takes.join(", ")
+                ),
+            };
+            return Err(c.err(
+                v.span(),
+                &field,
+                format!("{kind}'s {name} takes a number, not a range: the law depends on it nonlinearly or through a branch, which the analysis does not enclose"),
+                Some(help),
+            ));
+        };
+        ranges.push((gain, p));
+    }
+    Ok(ranges)
+}
+
 /// A law that reads its car's accelerations needs an engine; the float32
 /// controller is the authors' Rajamani only.
 fn check_fits(
@@ -311,18 +357,6 @@ fn check_fits(
         ));
     }
     Ok(())
-}
-
-/// The distance a law keeps at standstill beyond the predecessor's length
-/// (for the `spacing` signal): CACC's constant spacing, flatbed's d, 2 m for
-/// the time-gap laws (plus their time gap times the car's speed).
-fn standstill(law: &Law) -> Option<f64> {
-    match law {
-        Law::Rajamani(_) => None,
-        Law::Acc(_) | Law::Ploeg(_) => Some(2.0),
-        Law::CaccPlexe(g) => Some(g.spacing),
-        Law::Flatbed(g) => Some(g.d),
-    }
 }
 
 /// The car's `fallback` (its own table's, else the global one's): ACC from a grid time on.
@@ -395,6 +429,14 @@ fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioErro
         own_field: field.clone(),
     };
     check_fields(c, &acc, ControllerKind::Acc)?;
+    if let Some((_, v, f)) = acc.given().into_iter().find(|(_, v, _)| v.get_ref().0.point().is_none()) {
+        return Err(c.err(
+            v.span(),
+            &f,
+            "a fallback's gains take numbers, not ranges",
+            Some("give a number (analyse a range of the car's own law's gains instead)".to_string()),
+        ));
+    }
     let no_gains = Gains {
         a: [0.0; 5],
         len: 0.0,

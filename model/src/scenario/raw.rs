@@ -131,23 +131,23 @@ pub(super) struct RawEngine {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawController {
     pub(super) kind: Option<S<String>>,
-    pub(super) headway: Option<S<f64>>,
-    pub(super) lambda: Option<S<f64>>,
-    pub(super) cruise_speed: Option<S<f64>>,
-    pub(super) cruise_kp: Option<S<f64>>,
-    pub(super) cruise_accel: Option<S<f64>>,
-    pub(super) cruise_decel: Option<S<f64>>,
-    pub(super) radar_range: Option<S<f64>>,
+    pub(super) headway: Option<S<RawParam>>,
+    pub(super) lambda: Option<S<RawParam>>,
+    pub(super) cruise_speed: Option<S<RawParam>>,
+    pub(super) cruise_kp: Option<S<RawParam>>,
+    pub(super) cruise_accel: Option<S<RawParam>>,
+    pub(super) cruise_decel: Option<S<RawParam>>,
+    pub(super) radar_range: Option<S<RawParam>>,
     #[serde(rename = "C1", alias = "c1")]
-    pub(super) c1: Option<S<f64>>,
-    pub(super) xi: Option<S<f64>>,
-    pub(super) wn: Option<S<f64>>,
-    pub(super) spacing: Option<S<f64>>,
-    pub(super) kp: Option<S<f64>>,
-    pub(super) kd: Option<S<f64>>,
-    pub(super) ka: Option<S<f64>>,
-    pub(super) kv: Option<S<f64>>,
-    pub(super) d: Option<S<f64>>,
+    pub(super) c1: Option<S<RawParam>>,
+    pub(super) xi: Option<S<RawParam>>,
+    pub(super) wn: Option<S<RawParam>>,
+    pub(super) spacing: Option<S<RawParam>>,
+    pub(super) kp: Option<S<RawParam>>,
+    pub(super) kd: Option<S<RawParam>>,
+    pub(super) ka: Option<S<RawParam>>,
+    pub(super) kv: Option<S<RawParam>>,
+    pub(super) d: Option<S<RawParam>>,
     /// ACC (its gains, `at` or `stale`) instead of this law: the degraded mode.
     pub(super) fallback: Option<Box<S<RawController>>>,
     /// In a `fallback` table: ACC from this time on (s).
@@ -158,7 +158,7 @@ pub(super) struct RawController {
 
 impl RawController {
     /// Every gain field, by its name in the file.
-    pub(super) fn fields(&self) -> [(&'static str, &Option<S<f64>>); 16] {
+    pub(super) fn fields(&self) -> [(&'static str, &Option<S<RawParam>>); 16] {
         [
             ("headway", &self.headway),
             ("lambda", &self.lambda),
@@ -179,7 +179,7 @@ impl RawController {
         ]
     }
 
-    pub(super) fn get(&self, name: &str) -> Option<&S<f64>> {
+    pub(super) fn get(&self, name: &str) -> Option<&S<RawParam>> {
         self.fields()
             .into_iter()
             .find(|(n, _)| *n == name)

@@ -187,7 +187,7 @@ fn check_complete(c: &Ctx, raw: &RawScenario, wires: &Wires) -> Result<(), Scena
 /// attack's input as the later attacks left it.
 pub(super) fn assemble(
     wires: Wires,
-    laws: Vec<(Law, Option<crate::control::Fallback>)>,
+    laws: Vec<super::controllers::CarLaw>,
     attacks: &mut [AttackUnit],
 ) -> (Vec<Cacc>, Vec<u32>) {
     let Wires {
@@ -200,9 +200,10 @@ pub(super) fn assemble(
     let caccs: Vec<Cacc> = cacc_in
         .into_iter()
         .zip(laws)
-        .map(|(inp, (law, fallback))| Cacc {
-            law,
-            fallback,
+        .map(|(inp, l)| Cacc {
+            law: l.law,
+            ranges: l.ranges,
+            fallback: l.fallback,
             inputs: inp.map(|s| s.expect("checked above")),
         })
         .collect();
