@@ -155,6 +155,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
     ),
     ("plexe/flatbed", include_str!("../specs/plexe/flatbed.toml")),
     ("plexe/ploeg", include_str!("../specs/plexe/ploeg.toml")),
+    (
+        "plexe/ploeg-gain-margin",
+        include_str!("../specs/plexe/ploeg-gain-margin.toml"),
+    ),
 ];
 
 /// The bundled scenario called `name` (`paper/nominal`, `paper/nominal.toml`, `specs/paper/nominal.toml`).

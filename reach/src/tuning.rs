@@ -21,7 +21,9 @@
 
 use crate::error::ReachError;
 use crate::spec::Spec;
-use crate::threshold::{SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport};
+use crate::threshold::{
+    SearchDirection, SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+};
 use crate::verify::{verify, Counterexample, Outcome, VerifyOptions};
 use platoon_model::{GainName, Model, Param, ParamId};
 use std::time::Instant;
@@ -104,6 +106,10 @@ pub fn gain_threshold<S: Spec>(
         attack: name,
         connection: format!("{} on car{}", model.caccs[i].law.kind(), i + 1),
         from: Some(base),
+        direction: match to < base {
+            true => SearchDirection::Down,
+            false => SearchDirection::Up,
+        },
         eps: opts.eps,
         max: to,
         method: SearchMethod::Bisection,

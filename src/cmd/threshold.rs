@@ -533,6 +533,9 @@ struct ThresholdDoc<'a> {
     property: &'a str,
     formula: &'a str,
     direction: &'static str,
+    /// Where the search starts when not at 0: a gain's scenario value
+    /// (`safe`, `unsafe` and `max` are then values of the gain).
+    from: Option<f64>,
     eps: f64,
     max: f64,
     /// `certified`, `no-violation`, `violated-without-attack` or `unknown`.
@@ -581,6 +584,7 @@ fn report_json(r: &ThresholdReport, property: &str, scenario: &ScenarioArgs) -> 
         property: &r.property,
         formula: &r.formula,
         direction: r.direction.name(),
+        from: r.from,
         eps: r.eps,
         max: r.max,
         outcome: r.outcome,
