@@ -4,7 +4,9 @@
 # reruns that script against the committed reference
 # (tests/data/control/reference.json, which `cargo test` compares with the
 # certified norms): the same systems from the built CLI, python-control's
-# norms within 1e-9 of the committed ones. About 3 s once installed.
+# norms within 1e-6 (relative) of the committed ones (their last digits
+# follow the installed scipy), the transfers within 1e-9. About 3 s once
+# installed.
 # Idempotent. Set CONTROL_INSTALL=0 to skip (not fail) when it is missing.
 set -euo pipefail
 

@@ -410,6 +410,7 @@ pub fn threshold_doc(r: &ThresholdReport, p: &Property) -> Value {
         "property": r.property,
         "formula": r.formula,
         "direction": r.direction.name(),
+        "from": r.from,
         "eps": r.eps,
         "max": r.max,
         // serde's name (`certified`, `no-violation`, ...), as the CLI's document.

@@ -20,8 +20,9 @@ discrete and continuous time:
   bisection (the closed form says T >= 2 tau).
 
 Writes the JSON reference tests/data/control/reference.json (or --out);
-`--check` compares a fresh run with the committed file instead (|diff| <=
-1e-9) and exits 1 on a difference. The CLI: $PLATOON_BIN, else
+`--check` compares a fresh run with the committed file instead (the
+coefficients to 1e-9, python-control's norms to 1e-6 relative) and exits 1
+on a difference. The CLI: $PLATOON_BIN, else
 target/release/platoon. Install python-control: bash .ci/control-setup.sh
 """
 
@@ -149,7 +150,17 @@ def reference():
     }
 
 
+# python-control's norms are float iterations whose last digits follow the
+# installed numpy/scipy (a norm of exactly 1 came out as 1 - 1.5e-8 on one
+# machine and 1 + 2.8e-8 on another): they are compared to 1e-6 relative, the
+# accuracy the Rust tests ask of them against the certified norms. The
+# transfers' coefficients come from our CLI and are compared to 1e-9.
+FLOAT_ITERATED = ("hinf", "acc_continuous_min_time_gap")
+
+
 def differences(a, b, path=""):
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and path.endswith(FLOAT_ITERATED):
+        return [] if abs(a - b) <= 1e-6 * (1 + abs(b)) else [f"{path}: {a} vs {b}"]
     if isinstance(a, dict) and isinstance(b, dict):
         keys = (set(a) | set(b)) - {"tool"}
         return [d for k in sorted(keys) for d in differences(a.get(k), b.get(k), f"{path}.{k}")]
