@@ -36,8 +36,8 @@ pub enum ReachError {
     NoSuchGain(String),
     #[error("{0} is already a range: its threshold is searched from its scenario value; give it a number")]
     GainIsRange(String),
-    #[error("{name}: the search runs from its scenario value {base} to the far end, which must be another finite number, found {to}")]
-    BadGainEnd { name: String, base: f64, to: f64 },
+    #[error("the search runs from the gain's scenario value {base} to --max, the far end, which must be another finite number, found {to}")]
+    BadGainEnd { base: f64, to: f64 },
     #[error("{0} is a jam whose steps the attacker chooses: it has no duration to search; verify it (every choice of steps within its activity)")]
     ChosenJamHasNoDuration(String),
     #[error("{0} is not an invariant: a worst case brackets `always` of atoms joined by `and` (e.g. no-collision, or always (gap.car2 >= 3))")]

@@ -100,7 +100,7 @@ pub fn gain_threshold<S: Spec>(
     }
     let distance = (to - base).abs();
     if !(distance > 0.0 && distance.is_finite()) {
-        return Err(ReachError::BadGainEnd { name, base, to });
+        return Err(ReachError::BadGainEnd { base, to });
     }
     let mut r = ThresholdReport {
         attack: name,
