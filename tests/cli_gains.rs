@@ -30,6 +30,22 @@ fn every_gain_of_a_range_is_proved_collision_free() {
 }
 
 #[test]
+fn plexe_caccs_weights_follow_a_range_of_its_design() {
+    // C1 and wn enter the weights through products: each weight is the
+    // design's operations on the range.
+    for (set, lo, hi) in [
+        ("car2.controller.C1=[0.3,0.7]", 4.2, 4.3),
+        ("controller.wn=[0.18,0.22]", 2.25, 2.3),
+    ] {
+        let o = platoon(&["verify", "plexe/cacc", "--set", set, "--format", "json"]);
+        assert_eq!(o.code, 0, "{set}: {}", o.stderr);
+        let j = json(&o);
+        let margin = j["results"][0]["margin"].as_f64().unwrap();
+        assert!((lo..hi).contains(&margin), "{set}: {margin}");
+    }
+}
+
+#[test]
 fn a_gain_too_low_is_refuted_at_one_gain_that_replays() {
     let o = platoon(&["verify", MARGIN, "--set", "car2.controller.kd=[0.1,0.7]"]);
     assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
@@ -82,8 +98,8 @@ fn ranges_that_cannot_be_analysed_are_refused_with_the_way_out() {
             "car2.controller.kd is uncertain ([0.1, 0.7]); a simulation needs one value",
         ),
         (
-            &["verify", "plexe/cacc", "--set", "controller.C1=[0.4,0.6]"],
-            "cacc-plexe's C1 takes a number, not a range",
+            &["verify", "plexe/cacc", "--set", "controller.xi=[1,1.2]"],
+            "cacc-plexe's xi takes a number, not a range",
         ),
         (
             &["verify", "plexe/cacc-jam-fallback", "--set", "controller.fallback.lambda=[1,2]"],

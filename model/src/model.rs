@@ -896,8 +896,9 @@ impl Model {
     /// left as it is.
     fn set_gain(&mut self, i: usize, g: GainName, p: Param) {
         let c = &mut self.caccs[i];
-        let Some(x) = c.law.gain_mut(g) else { return };
-        *x = p.mid();
+        if !c.law.set_gain(g, p.mid()) {
+            return;
+        }
         c.ranges.retain(|r| r.0 != g);
         if p.point().is_none() {
             c.ranges.push((g, p));

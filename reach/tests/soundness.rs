@@ -182,7 +182,7 @@ fn law_table(kind: usize, g: f64, cruise: bool, ranged: Option<(usize, f64)>) ->
                 ("wn", at(0.1, 0.5)),
                 ("spacing", at(3.0, 8.0)),
             ],
-            &["spacing"],
+            &["C1", "wn", "spacing"],
         ),
         3 => (
             "ploeg",

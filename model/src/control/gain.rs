@@ -125,9 +125,10 @@ impl<D: Domain> Gain<D> for Coef<D> {
 }
 
 /// A gain a scenario may give as a range for analysis, by its name in the
-/// controller table. The others (Rajamani's and Plexe CACC's C1, xi, wn,
-/// the cruise control's, a fallback's) take numbers only: the weights depend
-/// on C1, xi and wn nonlinearly, which no enclosure here covers yet.
+/// controller table. The others take numbers only: xi (the weights take its
+/// square root, which the domains do not enclose), the cruise control's (a
+/// branch), a fallback's, and Rajamani's `[gains]` (its float32 variant
+/// rounds them first).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum GainName {
     Headway,
@@ -138,10 +139,13 @@ pub enum GainName {
     Ka,
     Kv,
     D,
+    /// Plexe's CACC design: its weights are products of C1 and wn.
+    C1,
+    Wn,
 }
 
 impl GainName {
-    pub const ALL: [GainName; 8] = [
+    pub const ALL: [GainName; 10] = [
         GainName::Headway,
         GainName::Lambda,
         GainName::Spacing,
@@ -150,6 +154,8 @@ impl GainName {
         GainName::Ka,
         GainName::Kv,
         GainName::D,
+        GainName::C1,
+        GainName::Wn,
     ];
 
     pub fn name(self) -> &'static str {
@@ -162,6 +168,8 @@ impl GainName {
             GainName::Ka => "ka",
             GainName::Kv => "kv",
             GainName::D => "d",
+            GainName::C1 => "C1",
+            GainName::Wn => "wn",
         }
     }
 
@@ -198,6 +206,6 @@ mod tests {
         for g in GainName::ALL {
             assert_eq!(GainName::from_name(g.name()), Some(g));
         }
-        assert_eq!(GainName::from_name("C1"), None);
+        assert_eq!(GainName::from_name("xi"), None);
     }
 }

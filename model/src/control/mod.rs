@@ -245,7 +245,8 @@ impl Law {
                 cruise: g.cruise,
             }),
             Law::CaccPlexe(g) => Law::CaccPlexe(PlexeCacc {
-                a: g.a,
+                a: tuned_weights(&g, value(C1), value(Wn)),
+                design: g.design,
                 spacing: c(Spacing, g.spacing),
             }),
             Law::Ploeg(g) => Law::Ploeg(Ploeg {
@@ -270,6 +271,8 @@ impl Law {
             (Law::Acc(g), Headway) => Some(&mut g.headway),
             (Law::Acc(g), Lambda) => Some(&mut g.lambda),
             (Law::CaccPlexe(g), Spacing) => Some(&mut g.spacing),
+            (Law::CaccPlexe(g), C1) => Some(&mut g.design[0]),
+            (Law::CaccPlexe(g), Wn) => Some(&mut g.design[2]),
             (Law::Ploeg(g), Headway) => Some(&mut g.headway),
             (Law::Ploeg(g), Kp) => Some(&mut g.kp),
             (Law::Ploeg(g), Kd) => Some(&mut g.kd),
@@ -280,6 +283,20 @@ impl Law {
             (Law::Flatbed(g), D) => Some(&mut g.d),
             _ => None,
         }
+    }
+
+    /// Sets gain `name` to `x`, with what derives from it (Plexe CACC's
+    /// weights from its design); false when the law has no such gain.
+    pub fn set_gain(&mut self, name: GainName, x: f64) -> bool {
+        let Some(g) = self.gain_mut(name) else {
+            return false;
+        };
+        *g = x;
+        if let Law::CaccPlexe(g) = self {
+            let [c1, xi, wn] = g.design;
+            g.a = plexe::plexe_cacc_weights(c1, xi, wn);
+        }
+        true
     }
 
     /// The law's gain `name`, where it has one that may be given as a range.
@@ -309,4 +326,27 @@ impl Law {
             Law::Flatbed(g) => Some(g.d),
         }
     }
+}
+
+/// Plexe CACC's weights for an analysed run: numbers when C1 and wn are,
+/// else the design's operations on their values ([`plexe::plexe_cacc_weights_in`]).
+/// A weight is never divided by: its reciprocal is anything.
+fn tuned_weights<D: Domain>(
+    g: &PlexeCacc,
+    c1: Option<Coef<D>>,
+    wn: Option<Coef<D>>,
+) -> [Coef<D>; 5] {
+    let value = |c: Option<Coef<D>>, x: f64| match c {
+        Some(Coef::Range { k, .. }) => k,
+        _ => D::constant(x),
+    };
+    if c1.is_none() && wn.is_none() {
+        return g.a.map(Coef::Num);
+    }
+    let [c1_0, xi, wn_0] = g.design;
+    let w = plexe::plexe_cacc_weights_in(&value(c1, c1_0), xi, &value(wn, wn_0));
+    w.map(|k| Coef::Range {
+        k,
+        recip: D::enclosing(0.0, inari::Interval::ENTIRE),
+    })
 }

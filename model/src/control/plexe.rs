@@ -33,7 +33,9 @@ pub struct Acc<K = f64> {
 /// order of evaluation (`createVehicleVariables`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlexeCacc<K = f64> {
-    pub a: [f64; 5],
+    pub a: [K; 5],
+    /// The design (C1, xi, wn) the weights come from.
+    pub design: [f64; 3],
     /// Constant spacing (m); Plexe's default 5.
     pub spacing: K,
 }
@@ -67,6 +69,21 @@ pub fn plexe_cacc_weights(c1: f64, xi: f64, wn: f64) -> [f64; 5] {
         -(2.0 * xi - c1 * (xi + root)) * wn,
         -(xi + root) * wn * c1,
         -wn * wn,
+    ]
+}
+
+/// [`plexe_cacc_weights`] where C1 or wn are model values (a range of
+/// them): the same operations in the same order, so a sound domain encloses
+/// the weights the simulator computes for every C1 and wn of the range.
+pub fn plexe_cacc_weights_in<D: Domain>(c1: &D, xi: f64, wn: &D) -> [D; 5] {
+    let root = (xi * xi - 1.0).sqrt();
+    let c = c1.clone().scale(xi + root);
+    [
+        c1.clone().scale(-1.0).add_const(1.0),
+        c1.clone(),
+        c.scale(-1.0).add_const(2.0 * xi).scale(-1.0).mul(wn),
+        wn.clone().scale(-(xi + root)).mul(c1),
+        wn.clone().scale(-1.0).mul(wn),
     ]
 }
 
@@ -104,13 +121,13 @@ pub fn cacc_plexe_law<D: Domain, K: Gain<D>>(
     v_leader: &D,
     acc_leader: &D,
 ) -> D {
-    let [a1, a2, a3, a4, a5] = g.a;
+    let [a1, a2, a3, a4, a5] = &g.a;
     let epsilon = g.spacing.added(gap.clone().scale(-1.0));
     let epsilon_dot = v.sub(v_prec);
-    D::lin2(a1, acc_prec, a2, acc_leader)
-        .axpy(a3, &epsilon_dot)
-        .axpy(a4, &v.sub(v_leader))
-        .axpy(a5, &epsilon)
+    let acc = K::lin2(a1, acc_prec, a2, acc_leader);
+    let acc = a3.axpy(acc, &epsilon_dot);
+    let acc = a4.axpy(acc, &v.sub(v_leader));
+    a5.axpy(acc, &epsilon)
 }
 
 /// `_ploeg` added to the stored commanded acceleration `u`:

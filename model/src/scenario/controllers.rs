@@ -270,8 +270,10 @@ fn law(c: &Ctx, t: &Table, kind: ControllerKind, rajamani: Gains) -> Result<Law,
                     None,
                 ));
             }
+            let (c1, wn) = (g("C1")?, g("wn")?);
             Law::CaccPlexe(PlexeCacc {
-                a: plexe_cacc_weights(g("C1")?, xi, g("wn")?),
+                a: plexe_cacc_weights(c1, xi, wn),
+                design: [c1, xi, wn],
                 spacing: g("spacing")?,
             })
         }
