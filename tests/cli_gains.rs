@@ -49,7 +49,11 @@ fn plexe_caccs_weights_follow_a_range_of_its_design() {
 fn a_gain_too_low_is_refuted_at_one_gain_that_replays() {
     let o = platoon(&["verify", MARGIN, "--set", "car2.controller.kd=[0.1,0.7]"]);
     assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
-    assert!(o.stdout.contains("car2 hit car1 at t = 16.5 s"), "{}", o.stdout);
+    assert!(
+        o.stdout.contains("car2 hit car1 at t = 16.5 s"),
+        "{}",
+        o.stdout
+    );
     let replay = o
         .stdout
         .lines()
@@ -82,11 +86,25 @@ fn the_damping_gain_has_a_certified_margin() {
     let (safe, unsafe_) = (j["safe"].as_f64().unwrap(), j["unsafe"].as_f64().unwrap());
     // Every kd in [0.1914, 0.7] PROVED, kd = 0.1908 collides (replayed).
     assert!((0.1910..0.1915).contains(&safe), "{safe}");
-    assert!((0.1905..0.1910).contains(&unsafe_) && unsafe_ < safe, "{unsafe_}");
+    assert!(
+        (0.1905..0.1910).contains(&unsafe_) && unsafe_ < safe,
+        "{unsafe_}"
+    );
     let replay = j["counterexample"]["replay"].as_str().unwrap();
     assert!(replay.contains("car2.controller.kd="), "{replay}");
-    let text = platoon(&["threshold", MARGIN, "--gain", "car2.controller.kd", "--max", "0.1"]);
-    assert!(text.stdout.contains("every value in [0.19140625"), "{}", text.stdout);
+    let text = platoon(&[
+        "threshold",
+        MARGIN,
+        "--gain",
+        "car2.controller.kd",
+        "--max",
+        "0.1",
+    ]);
+    assert!(
+        text.stdout.contains("every value in [0.19140625"),
+        "{}",
+        text.stdout
+    );
     assert!(text.stdout.contains(", 0.7] keeps"), "{}", text.stdout);
 }
 

@@ -62,6 +62,7 @@ fn delivered(m: &Model) -> Vec<f64> {
         car_x0: vec![p(ParamId::CarX0(0))],
         car_v0: vec![p(ParamId::CarV0(0))],
         tolerance: vec![],
+        tuned: vec![],
     };
     let mut d = TestDrive(m);
     let mut cur = step::initial(m, &inst, &mut d);
@@ -212,6 +213,7 @@ fn two_lags_on_one_link_compose() {
         car_x0: vec![p(ParamId::CarX0(0))],
         car_v0: vec![p(ParamId::CarV0(0))],
         tolerance: vec![],
+        tuned: vec![],
     };
     let mut d = TestDrive(&m);
     let mut cur = step::initial(&m, &inst, &mut d);
@@ -349,6 +351,7 @@ fn delivered_by(m: &Model, j: usize) -> Vec<f64> {
         car_x0: vec![p(ParamId::CarX0(0))],
         car_v0: vec![p(ParamId::CarV0(0))],
         tolerance: vec![],
+        tuned: vec![],
     };
     let mut d = TestDrive(m);
     let mut cur = step::initial(m, &inst, &mut d);

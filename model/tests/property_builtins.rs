@@ -48,6 +48,7 @@ fn simulate(m: &Model) -> Vec<Vec<f64>> {
         car_x0: (0..n).map(|i| p(ParamId::CarX0(i))).collect(),
         car_v0: (0..n).map(|i| p(ParamId::CarV0(i))).collect(),
         tolerance: vec![],
+        tuned: vec![],
     };
     let mut d = TestDrive(m);
     let mut rows = vec![step::initial(m, &inst, &mut d)];

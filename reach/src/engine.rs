@@ -10,8 +10,8 @@ use crate::spec::{Spec, Tube};
 use inari::Interval;
 use nalgebra::DMatrix;
 use platoon_model::attack::Schedule;
-use platoon_model::step::{self, Drive, Instance};
 use platoon_model::control::{Coef, Law};
+use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{AttackValue, Channel, Domain, Model, Param, ParamId};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -462,7 +462,9 @@ pub fn instance<D: SymDomain>(m: &Model, symbols: &Symbols) -> Instance<D> {
         tolerance: (0..m.detectors.len())
             .map(|d| v(ParamId::Tolerance(d)))
             .collect(),
-        tuned: (0..m.caccs.len()).map(|i| tuned_law(m, symbols, i)).collect(),
+        tuned: (0..m.caccs.len())
+            .map(|i| tuned_law(m, symbols, i))
+            .collect(),
     }
 }
 

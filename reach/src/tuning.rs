@@ -90,7 +90,10 @@ pub fn gain_threshold<S: Spec>(
     let t0 = Instant::now();
     let id = ParamId::Gain(i, g);
     let name = model.param_name(id);
-    let base = match (model.caccs.get(i).and_then(|c| c.law.gain(g)), model.param(id)) {
+    let base = match (
+        model.caccs.get(i).and_then(|c| c.law.gain(g)),
+        model.param(id),
+    ) {
         (Some(_), Param::Point(k)) => k,
         (Some(_), Param::Range(..)) => return Err(ReachError::GainIsRange(name)),
         (None, _) => return Err(ReachError::NoSuchGain(name)),
@@ -245,7 +248,11 @@ impl<S: Spec> Bisection<'_, S> {
                     .expect("a refutation carries its counterexample");
                 let at = value_of(&c, &self.model.param_name(self.id)).unwrap_or(t);
                 self.r.simulations += 1;
-                if self.r.unsafe_.is_none_or(|u| self.distance(at) <= self.distance(u)) {
+                if self
+                    .r
+                    .unsafe_
+                    .is_none_or(|u| self.distance(at) <= self.distance(u))
+                {
                     self.r.unsafe_ = Some(at);
                     self.r.counterexample = Some(c);
                 }

@@ -612,9 +612,8 @@ impl<S: Spec> Refinement<'_, S> {
         // what shrinks it.
         let bound = undecided_bound(check, atoms);
         let gains = mb.caccs.iter().any(|c| !c.ranges.is_empty());
-        let diverged = (bound.is_nan() || bound.abs() >= DIVERGED_BOUND)
-            && mb.detectors.is_empty()
-            && !gains;
+        let diverged =
+            (bound.is_nan() || bound.abs() >= DIVERGED_BOUND) && mb.detectors.is_empty() && !gains;
         let dim = if diverged {
             None
         } else {

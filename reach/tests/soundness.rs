@@ -209,7 +209,9 @@ fn law_table(kind: usize, g: f64, cruise: bool, ranged: Option<(usize, f64)>) ->
     let mut t = format!("{{ kind = \"{name}\"");
     for (n, x) in fields {
         match chosen {
-            Some((c, w)) if c == n => t += &format!(", {n} = [{}, {}]", x * (1.0 - w), x * (1.0 + w)),
+            Some((c, w)) if c == n => {
+                t += &format!(", {n} = [{}, {}]", x * (1.0 - w), x * (1.0 + w))
+            }
             _ => t += &format!(", {n} = {x}"),
         }
     }

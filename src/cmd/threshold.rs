@@ -296,7 +296,11 @@ fn parse_gain(m: &Model, name: &str) -> Result<(usize, platoon_model::GainName),
                 "car{}'s {} has no gain `{g}` to search (its gains that may be: {})",
                 i + 1,
                 law.kind(),
-                if has.is_empty() { "none".to_string() } else { has.join(", ") }
+                if has.is_empty() {
+                    "none".to_string()
+                } else {
+                    has.join(", ")
+                }
             )))
         }
     }

@@ -67,7 +67,10 @@ pub enum Coef<D> {
     Num(f64),
     /// The gain `k` over its range, and `recip` enclosing `1 / k` and its
     /// float `fl(1 / k)` for every `k` of the range.
-    Range { k: D, recip: D },
+    Range {
+        k: D,
+        recip: D,
+    },
 }
 
 impl<D: Domain> Gain<D> for Coef<D> {

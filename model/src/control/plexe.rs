@@ -144,18 +144,10 @@ pub fn ploeg_law<D: Domain, K: Gain<D>>(
     v_prec: &D,
     u_prec: &D,
 ) -> D {
-    let distance = g
-        .kp
-        .times(gap.sub(&g.headway.times(v.clone()).add_const(2.0)));
-    let speed = g
-        .kd
-        .times(v_prec.sub(v).sub(&g.headway.times(a.clone())));
-    let sum = u
-        .clone()
-        .scale(-1.0)
-        .add(&distance)
-        .add(&speed)
-        .add(u_prec);
+    let distance =
+        g.kp.times(gap.sub(&g.headway.times(v.clone()).add_const(2.0)));
+    let speed = g.kd.times(v_prec.sub(v).sub(&g.headway.times(a.clone())));
+    let sum = u.clone().scale(-1.0).add(&distance).add(&speed).add(u_prec);
     let du = g.headway.divides(sum).scale(step);
     u.add(&du)
 }
@@ -170,10 +162,9 @@ pub fn flatbed_law<D: Domain, K: Gain<D>>(
     v_prec: &D,
     v_leader: &D,
 ) -> D {
-    let spacing = g
-        .d
-        .subtracted(gap.clone())
-        .sub(&g.headway.times(v.sub(v_leader)));
+    let spacing =
+        g.d.subtracted(gap.clone())
+            .sub(&g.headway.times(v.sub(v_leader)));
     let damping = K::lin2(&g.ka.negated(), a, &g.kv, &v_prec.sub(v));
     g.kp.axpy(damping, &spacing)
 }

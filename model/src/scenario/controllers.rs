@@ -7,11 +7,11 @@ use super::ctx::{Ctx, Num, WHOLE};
 use super::raw::{RawController, RawParam, RawScenario};
 use super::S;
 use crate::control::plexe::plexe_cacc_weights;
+use crate::control::GainName;
 use crate::control::{
     Acc, ControllerKind, Cruise, Fallback, Flatbed, Law, PlexeCacc, Ploeg, Trigger,
 };
 use crate::error::ScenarioError;
-use crate::control::GainName;
 use crate::model::{Gains, Param, Precision};
 
 /// A car's law, the gains of it given as ranges, and its fallback.
@@ -431,12 +431,18 @@ fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioErro
         own_field: field.clone(),
     };
     check_fields(c, &acc, ControllerKind::Acc)?;
-    if let Some((_, v, f)) = acc.given().into_iter().find(|(_, v, _)| v.get_ref().0.point().is_none()) {
+    if let Some((_, v, f)) = acc
+        .given()
+        .into_iter()
+        .find(|(_, v, _)| v.get_ref().0.point().is_none())
+    {
         return Err(c.err(
             v.span(),
             &f,
             "a fallback's gains take numbers, not ranges",
-            Some("give a number (analyse a range of the car's own law's gains instead)".to_string()),
+            Some(
+                "give a number (analyse a range of the car's own law's gains instead)".to_string(),
+            ),
         ));
     }
     let no_gains = Gains {
