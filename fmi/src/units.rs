@@ -108,6 +108,8 @@ fn cacc_gains(p: &Params, precision: Precision, form: &str) -> Result<Gains, Str
         a,
         len: r("len")?,
         d: r("d")?,
+        // An FMU unit runs one law: no range of its gains is analysed.
+        design: None,
     })
 }
 

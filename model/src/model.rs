@@ -814,7 +814,10 @@ impl Model {
             ParamId::AttackValue(j) => format!("{}.value", self.attacks[j].name),
             ParamId::AttackTime(j) => format!("{}.attack_time", self.attacks[j].name),
             ParamId::Tolerance(d) => format!("{}.tolerance", self.detectors[d].name),
-            ParamId::Gain(i, g) => format!("car{}.controller.{}", i + 1, g.name()),
+            ParamId::Gain(i, g) => match self.caccs[i].law {
+                Law::Rajamani(_) => format!("car{}.gains.{}", i + 1, g.name()),
+                _ => format!("car{}.controller.{}", i + 1, g.name()),
+            },
         }
     }
 
@@ -904,7 +907,12 @@ impl Model {
             c.ranges.push((g, p));
         }
         self.time_gap[i] = c.law.time_gap();
-        if let Some(s) = c.law.standstill() {
+        // Rajamani's spacing is the predecessor's length plus its gains' d.
+        let standstill = match c.law {
+            Law::Rajamani(g) => Some(g.d),
+            law => law.standstill(),
+        };
+        if let Some(s) = standstill {
             self.target_spacing[i] = self.vehicle_length(i) + s;
         }
     }

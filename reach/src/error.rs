@@ -34,6 +34,8 @@ pub enum ReachError {
     NoTolerance(String),
     #[error("{0}: the car's law has no such gain (a range may be searched for its headway, lambda, spacing, kp, kd, ka, kv or d, as its kind has them)")]
     NoSuchGain(String),
+    #[error("{0}: precision = \"f32-cacc\" rounds Rajamani's gains to float32 before the law; search it with precision = \"f64\"")]
+    GainInFloat32(String),
     #[error("{0} is already a range: its threshold is searched from its scenario value; give it a number")]
     GainIsRange(String),
     #[error("the search runs from the gain's scenario value {base} to --max, the far end, which must be another finite number, found {to}")]

@@ -268,14 +268,16 @@ fn parse_gain(m: &Model, name: &str) -> Result<(usize, platoon_model::GainName),
     let bad = |why: String| {
         CliError::input(
             format!("--gain {name}: {why}"),
-            Some("write carN.controller.GAIN, e.g. car2.controller.kp".into()),
+            Some("write carN.controller.GAIN, e.g. car2.controller.kp, or carN.gains.GAIN for Rajamani's (C1, wn, d)".into()),
         )
     };
     let mut parts = name.trim().split('.');
-    let (Some(car), Some("controller"), Some(g), None) =
+    let (Some(car), Some("controller" | "gains"), Some(g), None) =
         (parts.next(), parts.next(), parts.next(), parts.next())
     else {
-        return Err(bad("not of the form carN.controller.GAIN".into()));
+        return Err(bad(
+            "not of the form carN.controller.GAIN (or carN.gains.GAIN, Rajamani's)".into(),
+        ));
     };
     let i = car
         .strip_prefix("car")
@@ -284,6 +286,12 @@ fn parse_gain(m: &Model, name: &str) -> Result<(usize, platoon_model::GainName),
         .ok_or_else(|| bad(format!("the followers are car1 .. car{}", m.caccs.len())))?
         - 1;
     let law = &m.caccs[i].law;
+    if law.rajamani().is_some() && m.precision == platoon_model::Precision::F32Cacc {
+        return Err(CliError::input(
+            format!("--gain {name}: precision = \"f32-cacc\" rounds Rajamani's gains to float32 before the law"),
+            Some("search it with --set 'precision=\"f64\"'".into()),
+        ));
+    }
     match platoon_model::GainName::from_name(g).filter(|&g| law.gain(g).is_some()) {
         Some(g) => Ok((i, g)),
         None => {

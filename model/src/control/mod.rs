@@ -17,7 +17,7 @@ use crate::model::Precision;
 use crate::radar::{Channel, Radar};
 pub use gain::{Coef, Gain, GainName};
 pub use plexe::{Acc, Cruise, Flatbed, PlexeCacc, Ploeg};
-pub use rajamani::{cacc_law, rajamani_weights, Gains, GainsError};
+pub use rajamani::{cacc_law, rajamani_weights, rajamani_weights_in, Gains, GainsError};
 use serde::{Deserialize, Serialize};
 
 /// The eight CACC inputs, in this order (model.md).
@@ -84,7 +84,7 @@ crate::attack::named_enum!(ControllerKind);
 /// or an analysed run's [`Coef`]s where a scenario gives ranges of them.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Law<K = f64> {
-    Rajamani(Gains),
+    Rajamani(Gains<K>),
     Acc(Acc<K>),
     CaccPlexe(PlexeCacc<K>),
     Ploeg(Ploeg<K>),
@@ -145,7 +145,7 @@ impl<K> Law<K> {
     }
 
     /// The authors' gains, for the laws that have them (the FMU controller unit).
-    pub fn rajamani(&self) -> Option<&Gains> {
+    pub fn rajamani(&self) -> Option<&Gains<K>> {
         match self {
             Law::Rajamani(g) => Some(g),
             _ => None,
@@ -238,14 +238,25 @@ impl Law {
         use GainName::*;
         let c = |name: GainName, x: f64| value(name).unwrap_or(Coef::Num(x));
         match *self {
-            Law::Rajamani(g) => Law::Rajamani(g),
+            Law::Rajamani(g) => Law::Rajamani(Gains {
+                a: tuned_weights(g.a, g.design, value(C1), value(Wn), rajamani_weights_in),
+                len: g.len,
+                d: c(D, g.d),
+                design: g.design,
+            }),
             Law::Acc(g) => Law::Acc(Acc {
                 headway: c(Headway, g.headway),
                 lambda: c(Lambda, g.lambda),
                 cruise: g.cruise,
             }),
             Law::CaccPlexe(g) => Law::CaccPlexe(PlexeCacc {
-                a: tuned_weights(&g, value(C1), value(Wn)),
+                a: tuned_weights(
+                    g.a,
+                    Some(g.design),
+                    value(C1),
+                    value(Wn),
+                    plexe::plexe_cacc_weights_in,
+                ),
                 design: g.design,
                 spacing: c(Spacing, g.spacing),
             }),
@@ -268,6 +279,9 @@ impl Law {
     pub fn gain_mut(&mut self, name: GainName) -> Option<&mut f64> {
         use GainName::*;
         match (self, name) {
+            (Law::Rajamani(g), C1) => g.design.as_mut().map(|d| &mut d[0]),
+            (Law::Rajamani(g), Wn) => g.design.as_mut().map(|d| &mut d[2]),
+            (Law::Rajamani(g), D) => Some(&mut g.d),
             (Law::Acc(g), Headway) => Some(&mut g.headway),
             (Law::Acc(g), Lambda) => Some(&mut g.lambda),
             (Law::CaccPlexe(g), Spacing) => Some(&mut g.spacing),
@@ -292,9 +306,19 @@ impl Law {
             return false;
         };
         *g = x;
-        if let Law::CaccPlexe(g) = self {
-            let [c1, xi, wn] = g.design;
-            g.a = plexe::plexe_cacc_weights(c1, xi, wn);
+        match self {
+            Law::CaccPlexe(g) => {
+                let [c1, xi, wn] = g.design;
+                g.a = plexe::plexe_cacc_weights(c1, xi, wn);
+            }
+            Law::Rajamani(g) => {
+                if let Some([c1, xi, wn]) = g.design {
+                    // The design was checked when loaded, and C1 and wn enter
+                    // the weights as products: finite ones stay finite.
+                    g.a = rajamani_weights(c1, xi, wn).unwrap_or(g.a);
+                }
+            }
+            _ => {}
         }
         true
     }
@@ -328,23 +352,24 @@ impl Law {
     }
 }
 
-/// Plexe CACC's weights for an analysed run: numbers when C1 and wn are,
-/// else the design's operations on their values ([`plexe::plexe_cacc_weights_in`]).
-/// A weight is never divided by: its reciprocal is anything.
+/// A design's weights for an analysed run: numbers when C1 and wn are,
+/// else the design's operations on their values (`weights_in`: Rajamani's
+/// or Plexe's). A weight is never divided by: its reciprocal is anything.
 fn tuned_weights<D: Domain>(
-    g: &PlexeCacc,
+    a: [f64; 5],
+    design: Option<[f64; 3]>,
     c1: Option<Coef<D>>,
     wn: Option<Coef<D>>,
+    weights_in: fn(&D, f64, &D) -> [D; 5],
 ) -> [Coef<D>; 5] {
     let value = |c: Option<Coef<D>>, x: f64| match c {
         Some(Coef::Range { k, .. }) => k,
         _ => D::constant(x),
     };
-    if c1.is_none() && wn.is_none() {
-        return g.a.map(Coef::Num);
-    }
-    let [c1_0, xi, wn_0] = g.design;
-    let w = plexe::plexe_cacc_weights_in(&value(c1, c1_0), xi, &value(wn, wn_0));
+    let Some([c1_0, xi, wn_0]) = design.filter(|_| c1.is_some() || wn.is_some()) else {
+        return a.map(Coef::Num);
+    };
+    let w = weights_in(&value(c1, c1_0), xi, &value(wn, wn_0));
     w.map(|k| Coef::Range {
         k,
         recip: D::enclosing(0.0, inari::Interval::ENTIRE),

@@ -3,6 +3,7 @@
 //! ([`rajamani_weights`]) and the law itself ([`cacc_law`]), in the authors'
 //! evaluation order (float32 where their C code rounds).
 
+use super::gain::Gain;
 use super::slot;
 use crate::domain::Domain;
 use crate::model::Precision;
@@ -11,13 +12,18 @@ use thiserror::Error;
 
 /// The control law's constants, as the law uses them (already float32 where the precision says so).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Gains {
+pub struct Gains<K = f64> {
     /// Weights of acc_prec, acc_leader, (v_me - v_prec), (v_me - v_leader), (x - x_prec + len + d).
-    pub a: [f64; 5],
+    pub a: [K; 5],
     /// The preceding vehicle's length as the controller assumes it.
     pub len: f64,
     /// Target gap.
-    pub d: f64,
+    pub d: K,
+    /// The design (C1, xi, wn) the weights come from, in doubles: none
+    /// when a1..a5 are given, or the law rounds its parameters to float32
+    /// (then C1 and wn are no gains a range may be given for).
+    #[serde(default)]
+    pub design: Option<[f64; 3]>,
 }
 
 /// Why a design (C1, xi, wn) gives no usable weights.
@@ -53,9 +59,23 @@ pub fn rajamani_weights(c1: f64, xi: f64, wn: f64) -> Result<[f64; 5], GainsErro
     }
 }
 
+/// [`rajamani_weights`] where C1 or wn are model values (a range of them):
+/// the same operations in the same order, so a sound domain encloses the
+/// weights the simulator computes for every C1 and wn of the range.
+pub fn rajamani_weights_in<D: Domain>(c1: &D, xi: f64, wn: &D) -> [D; 5] {
+    let c = c1.clone().scale(xi + (xi * xi - 1.0).sqrt());
+    [
+        c1.clone().scale(-1.0).add_const(1.0),
+        c1.clone(),
+        c.clone().scale(-1.0).add_const(2.0 * xi).scale(-1.0).mul(wn),
+        c.mul(wn).scale(-1.0),
+        wn.mul(wn).scale(-1.0),
+    ]
+}
+
 /// Rajamani's CACC law in the authors' evaluation order (their `cacc()` C function).
 #[inline(always)]
-pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D {
+pub fn cacc_law<D: Domain, K: Gain<D>>(g: &Gains<K>, precision: Precision, input: [&D; 8]) -> D {
     let f32 = precision == Precision::F32Cacc;
     let rounded: [D; 8];
     let i: [&D; 8] = if f32 {
@@ -76,18 +96,17 @@ pub fn cacc_law<D: Domain>(g: &Gains, precision: Precision, input: [&D; 8]) -> D
     } else {
         input
     };
-    let [a1, a2, a3, a4, a5] = g.a;
+    let [a1, a2, a3, a4, a5] = &g.a;
     // epsilon_i = x_i - x_prec + l_prec + targetDistance
-    let eps = i[slot::X]
-        .sub(i[slot::X_PREC])
-        .add_const(g.len)
-        .add_const(g.d);
+    let eps = g
+        .d
+        .added(i[slot::X].sub(i[slot::X_PREC]).add_const(g.len));
     let de = i[slot::V_ME].sub(i[slot::V_PREC]);
     let dv0 = i[slot::V_ME].sub(i[slot::V_LEADER]);
-    let acc = D::lin2(a1, i[slot::ACC_PREC], a2, i[slot::ACC_LEADER])
-        .axpy(a3, &de)
-        .axpy(a4, &dv0)
-        .axpy(a5, &eps);
+    let acc = K::lin2(a1, i[slot::ACC_PREC], a2, i[slot::ACC_LEADER]);
+    let acc = a3.axpy(acc, &de);
+    let acc = a4.axpy(acc, &dv0);
+    let acc = a5.axpy(acc, &eps);
     if f32 {
         acc.round_f32()
     } else {

@@ -112,7 +112,7 @@ impl<'a> Table<'a> {
 pub(super) fn compile_controllers(
     c: &Ctx,
     raw: &RawScenario,
-    rajamani: Vec<Gains>,
+    rajamani: Vec<(Gains, Vec<(GainName, Param)>)>,
     m: &Fit,
     target_spacing: &mut [f64],
     time_gap: &mut Vec<f64>,
@@ -120,7 +120,7 @@ pub(super) fn compile_controllers(
     let global = raw.controller.as_ref().map(|t| t.get_ref());
     let raw_cars = raw.car.as_deref().unwrap_or(&[]);
     let mut laws = Vec::with_capacity(rajamani.len());
-    for (i, gains) in rajamani.into_iter().enumerate() {
+    for (i, (gains, gain_ranges)) in rajamani.into_iter().enumerate() {
         let rc = raw_cars.get(i).map(|r| r.get_ref());
         let t = Table {
             global,
@@ -146,7 +146,10 @@ pub(super) fn compile_controllers(
         }
         let law = law(c, &t, kind, gains)?;
         check_fits(c, raw, m, &t, &law)?;
-        let ranges = ranges(c, &t, &law)?;
+        let ranges = match kind {
+            ControllerKind::Rajamani => gain_ranges,
+            _ => ranges(c, &t, &law)?,
+        };
         if let Some(s) = law.standstill() {
             target_spacing[i] = m.lengths[i] + s;
         }
@@ -449,6 +452,7 @@ fn fallback(c: &Ctx, t: &Table, h: f64) -> Result<Option<Fallback>, ScenarioErro
         a: [0.0; 5],
         len: 0.0,
         d: 0.0,
+        design: None,
     };
     let Law::Acc(acc) = law(c, &acc, ControllerKind::Acc, no_gains)? else {
         unreachable!("an ACC table gives an ACC law");

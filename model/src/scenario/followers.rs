@@ -1,11 +1,11 @@
 //! Followers: how many, their cars (initial state, length) with the
 //! defaults a car not given in full takes, and their controllers' gains.
 
-use super::ctx::{opt_f64, Ctx, Num, WHOLE};
-use super::raw::{RawCar, RawFollowers, RawGains, RawScenario};
+use super::ctx::{Ctx, Num, WHOLE};
+use super::raw::{RawCar, RawFollowers, RawGains, RawParam, RawScenario};
 use super::{MAX_FOLLOWERS, S};
 use crate::error::ScenarioError;
-use crate::model::{Car, Gains, Leader, Param};
+use crate::model::{Car, GainName, Gains, Leader, Param};
 use std::ops::Range;
 
 /// The compiled followers, car i's controller and target spacing at index i.
@@ -13,6 +13,8 @@ pub(super) struct Followers {
     pub(super) cars: Vec<Car>,
     pub(super) gains: Vec<Gains>,
     pub(super) target_spacing: Vec<f64>,
+    /// Each car's Rajamani gains given as ranges (C1, wn, d).
+    pub(super) ranges: Vec<Vec<(GainName, Param)>>,
 }
 
 /// `[followers]`, `[[car]]` and `[gains]` (with each car's own `gains`).
@@ -124,7 +126,10 @@ fn follower_defaults(
         None => leader.v0,
     };
     let global_gains = raw_gains.map(|g| g.get_ref().clone()).unwrap_or_default();
-    let def_d = opt_f64(c, &global_gains.d, "gains.d", 15.0)?;
+    let def_d = match &global_gains.d {
+        Some(v) => c.param(v, "gains.d")?.mid(),
+        None => 15.0,
+    };
     let spacing = match f.and_then(|f| f.spacing.as_ref()) {
         Some(v) => c.positive(v, "followers.spacing")?,
         None => def_len + def_d,
@@ -201,6 +206,7 @@ fn compile_cars(
     } = defaults;
     let mut cars = Vec::with_capacity(n_cars);
     let mut gains = Vec::with_capacity(n_cars);
+    let mut ranges = Vec::with_capacity(n_cars);
     let mut target_spacing = Vec::with_capacity(n_cars);
     for i in 0..n_cars {
         let rc = cars_raw.get(i).map(|r| r.get_ref());
@@ -245,7 +251,11 @@ fn compile_cars(
         let own = rc.and_then(|r| r.gains.as_ref()).map(|g| g.get_ref());
         let merged = merge_gains(&global_gains, own);
         let g = compile_gains(c, &merged, own, &prec, f32, i)?;
-        let d = opt_f64(c, &merged.d, "gains.d", 15.0)?;
+        ranges.push(gain_ranges(c, &merged)?);
+        let d = match &merged.d {
+            Some(v) => c.param(v, "gains.d")?.mid(),
+            None => 15.0,
+        };
         let target = prec.value + d;
         if !target.is_finite() {
             return Err(c.err(
@@ -279,6 +289,7 @@ fn compile_cars(
     Ok(Followers {
         cars,
         gains,
+        ranges,
         target_spacing,
     })
 }
@@ -336,9 +347,10 @@ fn compile_gains(
             format!("gains.{f}")
         }
     };
-    // A given value, finite and (for the float32 controller) within float32's range.
-    let value = |v: &S<f64>, f: &str| -> Result<f64, ScenarioError> {
-        let x = c.finite(v, &field(f))?;
+    // A given value, finite and (for the float32 controller) within
+    // float32's range; a range's midpoint (its range is the car's: `ranges`).
+    let value = |v: &S<RawParam>, f: &str| -> Result<f64, ScenarioError> {
+        let x = range_allowed(c, v, &field(f), f, f32)?.mid();
         if !f32 {
             return Ok(x);
         }
@@ -369,6 +381,7 @@ fn compile_gains(
     };
     let direct = [&g.a1, &g.a2, &g.a3, &g.a4, &g.a5];
     let given = direct.iter().filter(|a| a.is_some()).count();
+    let mut design = None;
     let a = if given > 0 {
         if let Some((name, x)) = ["C1", "xi", "wn"]
             .into_iter()
@@ -410,6 +423,7 @@ fn compile_gains(
         let c1 = opt("C1", 0.5)?;
         let xi = opt("xi", 1.0)?;
         let wn = opt("wn", 0.2)?;
+        design = (!f32).then_some([c1, xi, wn]);
         match crate::control::rajamani_weights(c1, xi, wn) {
             Ok(a) => a,
             Err(e @ crate::control::GainsError::DampingBelowOne(_)) => {
@@ -456,5 +470,49 @@ fn compile_gains(
         a,
         len,
         d: opt("d", 15.0)?,
+        design,
     })
+}
+
+/// A gain's value; a range only for C1, wn and d (the law multiplies or
+/// adds them) and in doubles (the float32 controller rounds them first).
+fn range_allowed(
+    c: &Ctx,
+    v: &S<RawParam>,
+    field: &str,
+    name: &str,
+    f32: bool,
+) -> Result<Param, ScenarioError> {
+    let p = c.param(v, field)?;
+    if p.point().is_some() {
+        return Ok(p);
+    }
+    let (why, help) = if f32 {
+        (
+            "precision = \"f32-cacc\" rounds the gains to float32 before the law, which the analysis of a range does not enclose".to_string(),
+            "give a number, or use precision = \"f64\" to analyse a range".to_string(),
+        )
+    } else if GainName::from_name(name).is_some_and(|g| matches!(g, GainName::C1 | GainName::Wn | GainName::D)) {
+        return Ok(p);
+    } else {
+        (
+            format!("Rajamani's {name} takes a number, not a range (the weights take sqrt(xi^2 - 1); a1..a5 and len are fixed)"),
+            format!("give {name} a number; a range may be given for C1, wn and d"),
+        )
+    };
+    Err(c.err(v.span(), field, why, Some(help)))
+}
+
+/// The gains of a car's merged `[gains]` given as ranges (checked by [`range_allowed`]).
+fn gain_ranges(c: &Ctx, g: &RawGains) -> Result<Vec<(GainName, Param)>, ScenarioError> {
+    let mut ranges = Vec::new();
+    for (name, gain) in [("C1", GainName::C1), ("wn", GainName::Wn), ("d", GainName::D)] {
+        if let Some(v) = g.get(name) {
+            let p = c.param(v, &format!("gains.{name}"))?;
+            if p.point().is_none() {
+                ranges.push((gain, p));
+            }
+        }
+    }
+    Ok(ranges)
 }

@@ -126,7 +126,7 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     let laws = controllers::compile_controllers(
         &c,
         &raw,
-        fleet.gains,
+        fleet.gains.into_iter().zip(fleet.ranges).collect(),
         &fit,
         &mut fleet.target_spacing,
         &mut time_gap,

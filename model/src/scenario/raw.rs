@@ -191,16 +191,16 @@ impl RawController {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawGains {
     #[serde(rename = "C1", alias = "c1")]
-    pub(super) c1: Option<S<f64>>,
-    pub(super) xi: Option<S<f64>>,
-    pub(super) wn: Option<S<f64>>,
-    pub(super) a1: Option<S<f64>>,
-    pub(super) a2: Option<S<f64>>,
-    pub(super) a3: Option<S<f64>>,
-    pub(super) a4: Option<S<f64>>,
-    pub(super) a5: Option<S<f64>>,
-    pub(super) d: Option<S<f64>>,
-    pub(super) len: Option<S<f64>>,
+    pub(super) c1: Option<S<RawParam>>,
+    pub(super) xi: Option<S<RawParam>>,
+    pub(super) wn: Option<S<RawParam>>,
+    pub(super) a1: Option<S<RawParam>>,
+    pub(super) a2: Option<S<RawParam>>,
+    pub(super) a3: Option<S<RawParam>>,
+    pub(super) a4: Option<S<RawParam>>,
+    pub(super) a5: Option<S<RawParam>>,
+    pub(super) d: Option<S<RawParam>>,
+    pub(super) len: Option<S<RawParam>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -456,7 +456,7 @@ impl<'de> Deserialize<'de> for RawAccel {
 
 impl RawGains {
     /// The field named as in the file (`C1`, `a3`, ...).
-    pub(super) fn get(&self, name: &str) -> Option<&S<f64>> {
+    pub(super) fn get(&self, name: &str) -> Option<&S<RawParam>> {
         match name {
             "C1" => self.c1.as_ref(),
             "xi" => self.xi.as_ref(),

@@ -46,6 +46,13 @@ impl TimeModel {
 pub enum StabilityError {
     #[error("string stability needs two followers or more (a follower behind a follower); the scenario has {0}")]
     TooFewFollowers(usize),
+    #[error("car{car}'s {gain} is a range [{lo}, {hi}]: the certified norm is of one law; give the gain a number (and compare values with --set)")]
+    GainRange {
+        car: usize,
+        gain: &'static str,
+        lo: f64,
+        hi: f64,
+    },
     #[error("car{car} and car{prec} differ ({what}): Gamma between consecutive cars assumes a homogeneous platoon")]
     Heterogeneous {
         car: usize,
@@ -409,6 +416,16 @@ fn analysed_car(m: &Model) -> Result<usize, StabilityError> {
     let n = m.cars.len();
     if n < 2 {
         return Err(StabilityError::TooFewFollowers(n));
+    }
+    for (i, c) in m.caccs.iter().enumerate() {
+        if let Some(&(g, p)) = c.ranges.first() {
+            return Err(StabilityError::GainRange {
+                car: i + 1,
+                gain: g.name(),
+                lo: p.lo(),
+                hi: p.hi(),
+            });
+        }
     }
     for i in 2..n {
         let (car, prec) = (i + 1, i);
