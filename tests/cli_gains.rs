@@ -46,6 +46,68 @@ fn plexe_caccs_weights_follow_a_range_of_its_design() {
 }
 
 #[test]
+fn rajamanis_design_in_doubles_has_ranges_and_a_certified_margin() {
+    let cell = [
+        "paper/acceleration-plus-permanent",
+        "--set",
+        "precision=\"f64\"",
+        "--set",
+        "attack1.value=1.0",
+    ];
+    fn with<'a>(cell: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+        [cell, extra].concat()
+    }
+    let o = platoon(
+        &[
+            &["verify"][..],
+            &with(&cell, &["--set", "gains.C1=[0.45,0.55]"]),
+        ]
+        .concat(),
+    );
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.contains("car2.gains.C1 in [0.45, 0.55]"),
+        "{}",
+        o.stdout
+    );
+    // wn from 0.2 down: every wn in [0.1852, 0.2] PROVED, 0.1844 collides.
+    let o = platoon(
+        &[
+            &["threshold"][..],
+            &with(
+                &cell,
+                &[
+                    "--gain",
+                    "car2.gains.wn",
+                    "--max",
+                    "0.1",
+                    "--format",
+                    "json",
+                ],
+            ),
+        ]
+        .concat(),
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let j = json(&o);
+    assert_eq!(j["outcome"], "certified", "{j}");
+    let (safe, unsafe_) = (j["safe"].as_f64().unwrap(), j["unsafe"].as_f64().unwrap());
+    assert!((0.1850..0.1855).contains(&safe), "{safe}");
+    assert!(
+        (0.1840..0.1850).contains(&unsafe_) && unsafe_ < safe,
+        "{unsafe_}"
+    );
+    // The authors' float32 law rounds the gains first: refused.
+    let o = platoon(&["verify", "paper/nominal", "--set", "gains.C1=[0.45,0.55]"]);
+    assert_eq!(o.code, 2, "{}", o.stdout);
+    assert!(
+        o.stderr.contains("rounds the gains to float32"),
+        "{}",
+        o.stderr
+    );
+}
+
+#[test]
 fn a_gain_too_low_is_refuted_at_one_gain_that_replays() {
     let o = platoon(&["verify", MARGIN, "--set", "car2.controller.kd=[0.1,0.7]"]);
     assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);

@@ -388,6 +388,7 @@ fn scenario_of(
                     unc,
                     plexe.as_ref(),
                     fallback_at.as_deref(),
+                    f32 && !engine,
                 );
                 let topology = plexe.as_ref().map_or(0, |p| p.topology);
                 t += &attacks_text(n, h, steps, &draws, engine, topology);
@@ -497,6 +498,7 @@ fn leader_and_cars(
     unc: u8,
     plexe: Option<&PlexeDraw>,
     fallback_at: Option<&str>,
+    f32_law: bool,
 ) -> String {
     let bit = |b: u8| unc & (1 << b) != 0 && unc % 3 == 0;
     let range = |on: bool, lo: f64, hi: f64| {
@@ -512,7 +514,14 @@ fn leader_and_cars(
         range(bit(1), amp * 0.5, amp),
         range(bit(2), off - 0.1, off),
     );
-    t += &format!("[gains]\nC1 = {c1}\nxi = {xi}\nwn = {wn}\nd = {d}\n");
+    // Rajamani's C1, wn and d as ranges (in doubles: the float32 law refuses them).
+    let gain = |b: u8, lo: f64, hi: f64| range(bit(b) && !f32_law, lo, hi);
+    t += &format!(
+        "[gains]\nC1 = {}\nxi = {xi}\nwn = {}\nd = {}\n",
+        gain(5, c1 * 0.98, c1),
+        gain(6, wn * 0.97, wn),
+        gain(7, d - 0.5, d)
+    );
     if let Some((lo, hi)) = limits {
         t += &format!("[limits]\naccel_min = {lo}\naccel_max = {hi}\n");
     }

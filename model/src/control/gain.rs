@@ -128,10 +128,10 @@ impl<D: Domain> Gain<D> for Coef<D> {
 }
 
 /// A gain a scenario may give as a range for analysis, by its name in the
-/// controller table. The others take numbers only: xi (the weights take its
-/// square root, which the domains do not enclose), the cruise control's (a
-/// branch), a fallback's, and Rajamani's `[gains]` (its float32 variant
-/// rounds them first).
+/// controller table (or Rajamani's `[gains]`). The others take numbers only:
+/// xi (the weights take its square root, which the domains do not enclose),
+/// the cruise control's (a branch), a fallback's, and any of the float32
+/// controller's (it rounds them first).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum GainName {
     Headway,
@@ -142,7 +142,7 @@ pub enum GainName {
     Ka,
     Kv,
     D,
-    /// Plexe's CACC design: its weights are products of C1 and wn.
+    /// A CACC design's (Rajamani's, Plexe's): its weights are products of C1 and wn.
     C1,
     Wn,
 }

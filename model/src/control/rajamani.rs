@@ -67,7 +67,11 @@ pub fn rajamani_weights_in<D: Domain>(c1: &D, xi: f64, wn: &D) -> [D; 5] {
     [
         c1.clone().scale(-1.0).add_const(1.0),
         c1.clone(),
-        c.clone().scale(-1.0).add_const(2.0 * xi).scale(-1.0).mul(wn),
+        c.clone()
+            .scale(-1.0)
+            .add_const(2.0 * xi)
+            .scale(-1.0)
+            .mul(wn),
         c.mul(wn).scale(-1.0),
         wn.mul(wn).scale(-1.0),
     ]
@@ -98,9 +102,7 @@ pub fn cacc_law<D: Domain, K: Gain<D>>(g: &Gains<K>, precision: Precision, input
     };
     let [a1, a2, a3, a4, a5] = &g.a;
     // epsilon_i = x_i - x_prec + l_prec + targetDistance
-    let eps = g
-        .d
-        .added(i[slot::X].sub(i[slot::X_PREC]).add_const(g.len));
+    let eps = g.d.added(i[slot::X].sub(i[slot::X_PREC]).add_const(g.len));
     let de = i[slot::V_ME].sub(i[slot::V_PREC]);
     let dv0 = i[slot::V_ME].sub(i[slot::V_LEADER]);
     let acc = K::lin2(a1, i[slot::ACC_PREC], a2, i[slot::ACC_LEADER]);

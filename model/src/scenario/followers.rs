@@ -492,7 +492,9 @@ fn range_allowed(
             "precision = \"f32-cacc\" rounds the gains to float32 before the law, which the analysis of a range does not enclose".to_string(),
             "give a number, or use precision = \"f64\" to analyse a range".to_string(),
         )
-    } else if GainName::from_name(name).is_some_and(|g| matches!(g, GainName::C1 | GainName::Wn | GainName::D)) {
+    } else if GainName::from_name(name)
+        .is_some_and(|g| matches!(g, GainName::C1 | GainName::Wn | GainName::D))
+    {
         return Ok(p);
     } else {
         (
@@ -506,7 +508,11 @@ fn range_allowed(
 /// The gains of a car's merged `[gains]` given as ranges (checked by [`range_allowed`]).
 fn gain_ranges(c: &Ctx, g: &RawGains) -> Result<Vec<(GainName, Param)>, ScenarioError> {
     let mut ranges = Vec::new();
-    for (name, gain) in [("C1", GainName::C1), ("wn", GainName::Wn), ("d", GainName::D)] {
+    for (name, gain) in [
+        ("C1", GainName::C1),
+        ("wn", GainName::Wn),
+        ("d", GainName::D),
+    ] {
         if let Some(v) = g.get(name) {
             let p = c.param(v, &format!("gains.{name}"))?;
             if p.point().is_none() {
