@@ -130,6 +130,7 @@ def threshold(
     timeout: Optional[float] = None,
     stealthy: bool = False,
     tolerance: Optional[str] = None,
+    gain: Optional[str] = None,
 ) -> Report:
     """The certified threshold of an attack's value (``platoon threshold``).
 
@@ -148,9 +149,12 @@ def threshold(
         stealthy: only the attacks no detector notices count.
         tolerance: search this detector's tolerance instead of an attack's
             value (``--tolerance``): the largest for which the property holds.
+        gain: search this gain instead (``--gain``, e.g. ``"car2.controller.kd"``)
+            from its scenario value towards ``max`` (required, the far end):
+            every gain in between proved, a farther one refuted and replayed.
     """
     doc, trace = _platoon.threshold(
-        scenario, attack, direction, property, eps, max, timeout, stealthy, tolerance
+        scenario, attack, direction, property, eps, max, timeout, stealthy, tolerance, gain
     )
     d = json.loads(doc)
     _attach_trace(d.get("counterexample"), trace)

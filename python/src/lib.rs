@@ -96,7 +96,7 @@ fn verify<'py>(
 /// A certified threshold: (document JSON, the counterexample's trace).
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (scenario, attack = None, direction = None, property = "no-collision".to_string(), eps = 1e-3, max = None, timeout = None, stealthy = false, tolerance = None))]
+#[pyo3(signature = (scenario, attack = None, direction = None, property = "no-collision".to_string(), eps = 1e-3, max = None, timeout = None, stealthy = false, tolerance = None, gain = None))]
 fn threshold<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -108,6 +108,7 @@ fn threshold<'py>(
     timeout: Option<f64>,
     stealthy: bool,
     tolerance: Option<String>,
+    gain: Option<String>,
 ) -> PyResult<(String, Option<RawTrace<'py>>)> {
     let ask = reach::ThresholdAsk {
         attack,
@@ -118,6 +119,7 @@ fn threshold<'py>(
         timeout,
         stealthy,
         tolerance,
+        gain,
     };
     let (doc, trace) = detached(py, || {
         let (r, p) = reach::threshold_report(&scenario.model, &ask)?;

@@ -39,6 +39,8 @@ pub struct ThresholdAsk {
     pub stealthy: bool,
     /// Search this detector's tolerance instead of an attack's value.
     pub tolerance: Option<String>,
+    /// Search this gain (`car2.controller.kd`) from its value towards `max`.
+    pub gain: Option<String>,
 }
 
 fn timeout(t: Option<f64>) -> Outcome<Option<Duration>> {
@@ -360,8 +362,38 @@ fn tolerance_report(
     Ok((r, property))
 }
 
+/// `gain=NAME`: how far a gain may be from its value towards `max`.
+fn gain_report(
+    model: &Model,
+    ask: &ThresholdAsk,
+    name: &str,
+    opts: &ThresholdOptions,
+) -> Outcome<(ThresholdReport, Property)> {
+    let gain = model
+        .gain_named(name)
+        .map_err(|e| Failure::input(format!("gain {name}: {e}"), None))?;
+    let to = ask.max.ok_or_else(|| {
+        Failure::input(
+            format!("gain {name} needs max: the far end of the gains searched"),
+            Some(format!("e.g. threshold(s, gain=\"{name}\", max=0.5)")),
+        )
+    })?;
+    let property = property::resolve(&ask.property, model)?;
+    let (mut props, m) = stealthy_question(model, vec![property], ask.stealthy)?;
+    let model = m.as_ref().unwrap_or(model);
+    let property = props.remove(0);
+    let r = platoon_reach::tuning::gain_threshold(model, &property, gain, to, opts)?;
+    Ok((r, property))
+}
+
 /// One certified threshold and its property.
 pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(ThresholdReport, Property)> {
+    if let Some(name) = &ask.gain {
+        let opts = ThresholdOptions::default()
+            .eps(ask.eps)
+            .timeout(timeout(ask.timeout)?);
+        return gain_report(model, ask, name, &opts);
+    }
     if let Some(m) = ask.max {
         if !(m > 0.0 && m.is_finite()) {
             return Err(Failure::input(

@@ -106,3 +106,18 @@ def test_stealthy_verify_and_tolerance_tuning_as_the_cli(cli_json):
     assert 6.5 < t.safe < 6.52 and t["unsafe"] == 20.0
     with pytest.raises(platoon.PlatoonError, match="no detector"):
         platoon.verify(platoon.Scenario.load(SPEED), stealthy=True)
+
+
+def test_gain_threshold_as_the_cli(cli_json):
+    s = platoon.Scenario.load("plexe/ploeg-gain-margin")
+    r = platoon.threshold(s, gain="car2.controller.headway", max=0.3)
+    doc = cli_json(
+        "threshold", "plexe/ploeg-gain-margin", "--gain", "car2.controller.headway", "--max", "0.3"
+    )
+    assert without(r.to_dict()) == without(doc)
+    assert r.outcome == "certified" and r["from"] == 0.5 and r.direction == "down"
+    assert 0.3645 < r.safe < 0.365 and r["unsafe"] < r.safe
+    with pytest.raises(platoon.InputError, match="needs max"):
+        platoon.threshold(s, gain="car2.controller.kd")
+    with pytest.raises(platoon.InputError, match="has no gain `C1`"):
+        platoon.threshold(s, gain="car2.controller.C1", max=1.0)

@@ -265,53 +265,15 @@ fn gain_margin(
 
 /// `carN.controller.GAIN` as a car and a gain its law has.
 fn parse_gain(m: &Model, name: &str) -> Result<(usize, platoon_model::GainName), CliError> {
-    let bad = |why: String| {
-        CliError::input(
-            format!("--gain {name}: {why}"),
-            Some("write carN.controller.GAIN, e.g. car2.controller.kp, or carN.gains.GAIN for Rajamani's (C1, wn, d)".into()),
-        )
-    };
-    let mut parts = name.trim().split('.');
-    let (Some(car), Some("controller" | "gains"), Some(g), None) =
-        (parts.next(), parts.next(), parts.next(), parts.next())
-    else {
-        return Err(bad(
-            "not of the form carN.controller.GAIN (or carN.gains.GAIN, Rajamani's)".into(),
-        ));
-    };
-    let i = car
-        .strip_prefix("car")
-        .and_then(|n| n.parse::<usize>().ok())
-        .filter(|&n| n >= 1 && n <= m.caccs.len())
-        .ok_or_else(|| bad(format!("the followers are car1 .. car{}", m.caccs.len())))?
-        - 1;
-    let law = &m.caccs[i].law;
-    if law.rajamani().is_some() && m.precision == platoon_model::Precision::F32Cacc {
-        return Err(CliError::input(
-            format!("--gain {name}: precision = \"f32-cacc\" rounds Rajamani's gains to float32 before the law"),
-            Some("search it with --set 'precision=\"f64\"'".into()),
-        ));
-    }
-    match platoon_model::GainName::from_name(g).filter(|&g| law.gain(g).is_some()) {
-        Some(g) => Ok((i, g)),
-        None => {
-            let has: Vec<&str> = platoon_model::GainName::ALL
-                .into_iter()
-                .filter(|&g| law.gain(g).is_some())
-                .map(platoon_model::GainName::name)
-                .collect();
-            Err(bad(format!(
-                "car{}'s {} has no gain `{g}` to search (its gains that may be: {})",
-                i + 1,
-                law.kind(),
-                if has.is_empty() {
-                    "none".to_string()
-                } else {
-                    has.join(", ")
-                }
-            )))
-        }
-    }
+    m.gain_named(name).map_err(|e| {
+        let help = match e {
+            platoon_model::control::GainNameError::Float32 => {
+                "search it with --set 'precision=\"f64\"'".to_string()
+            }
+            _ => "write carN.controller.GAIN, e.g. car2.controller.kp, or carN.gains.GAIN for Rajamani's (C1, wn, d)".to_string(),
+        };
+        CliError::input(format!("--gain {name}: {e}"), Some(help))
+    })
 }
 
 /// The property asked, and with `--stealthy` the model its analysis runs on.

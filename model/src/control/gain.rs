@@ -187,6 +187,68 @@ impl GainName {
     }
 }
 
+/// Why a name is not one car's gain (`car2.controller.kp`, `car2.gains.wn`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GainNameError {
+    #[error("not of the form carN.controller.GAIN (or carN.gains.GAIN, Rajamani's)")]
+    Form,
+    #[error("the followers are car1 .. car{0}")]
+    NoSuchCar(usize),
+    #[error("car{car}'s {kind} has no gain `{gain}` to search (its gains that may be: {has})")]
+    NoSuchGain {
+        car: usize,
+        kind: &'static str,
+        gain: String,
+        has: String,
+    },
+    #[error("precision = \"f32-cacc\" rounds Rajamani's gains to float32 before the law")]
+    Float32,
+}
+
+impl crate::Model {
+    /// The car and gain `name` names: `carN.controller.GAIN` (or
+    /// `carN.gains.GAIN`), a gain of that car's law a range may be given for.
+    pub fn gain_named(&self, name: &str) -> Result<(usize, GainName), GainNameError> {
+        let mut parts = name.trim().split('.');
+        let (Some(car), Some("controller" | "gains"), Some(g), None) =
+            (parts.next(), parts.next(), parts.next(), parts.next())
+        else {
+            return Err(GainNameError::Form);
+        };
+        let n = self.caccs.len();
+        let i = car
+            .strip_prefix("car")
+            .and_then(|k| k.parse::<usize>().ok())
+            .filter(|&k| (1..=n).contains(&k))
+            .ok_or(GainNameError::NoSuchCar(n))?
+            - 1;
+        let law = &self.caccs[i].law;
+        if law.rajamani().is_some() && self.precision == crate::Precision::F32Cacc {
+            return Err(GainNameError::Float32);
+        }
+        match GainName::from_name(g).filter(|&g| law.gain(g).is_some()) {
+            Some(g) => Ok((i, g)),
+            None => {
+                let has: Vec<&str> = GainName::ALL
+                    .into_iter()
+                    .filter(|&g| law.gain(g).is_some())
+                    .map(GainName::name)
+                    .collect();
+                Err(GainNameError::NoSuchGain {
+                    car: i + 1,
+                    kind: law.kind().name(),
+                    gain: g.to_string(),
+                    has: if has.is_empty() {
+                        "none".into()
+                    } else {
+                        has.join(", ")
+                    },
+                })
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,7 +15,7 @@ pub mod rajamani;
 use crate::domain::Domain;
 use crate::model::Precision;
 use crate::radar::{Channel, Radar};
-pub use gain::{Coef, Gain, GainName};
+pub use gain::{Coef, Gain, GainName, GainNameError};
 pub use plexe::{Acc, Cruise, Flatbed, PlexeCacc, Ploeg};
 pub use rajamani::{cacc_law, rajamani_weights, rajamani_weights_in, Gains, GainsError};
 use serde::{Deserialize, Serialize};
