@@ -28,6 +28,7 @@ pub struct CellOptions {
     stop_at_collision: Option<bool>,
     stealthy: Option<bool>,
     tolerance: Option<String>,
+    gain: Option<String>,
 }
 
 /// The task of every cell of a grid.
@@ -52,6 +53,7 @@ impl Task {
                 timeout: o.timeout,
                 stealthy: o.stealthy.unwrap_or(false),
                 tolerance: o.tolerance,
+                gain: o.gain,
             }),
             "verify" => Task::Verify(VerifyAsk {
                 properties: o.properties.or(o.property.map(|p| vec![p])),
