@@ -4,6 +4,7 @@
 //! the very same model code.
 
 pub mod attack;
+pub mod choice;
 pub mod control;
 pub mod detector;
 pub mod domain;
@@ -18,6 +19,7 @@ pub mod step;
 pub mod vehicle;
 
 pub use attack::{AttackKind, AttackSemantics, Schedule, Timing};
+pub use choice::{ChoiceError, JamBounds};
 pub use domain::Domain;
 pub use error::{Origin, ScenarioError};
 pub use model::*;

@@ -248,10 +248,31 @@ pub struct AttackUnit {
     pub value: AttackValue,
     /// What the attack does to the link while active.
     pub shape: AttackShape,
+    /// Bounds on a chosen jam's choices (none elsewhere).
+    #[serde(default)]
+    pub bounds: crate::choice::JamBounds,
     /// Its history slots in the output vector (empty unless its shape has a
-    /// [`Lag`]): the link's input at the previous steps, newest first. Placed
-    /// by [`place_history`], never by hand.
+    /// [`Lag`] or it is a chosen jam with a bounded burst): the link's input
+    /// at the previous steps, newest first. Placed by [`place_history`],
+    /// never by hand.
     pub history: std::ops::Range<usize>,
+}
+
+impl AttackUnit {
+    /// How many history slots the attack needs over `0..=steps`: its lag's,
+    /// or, for a chosen jam whose runs of jammed steps last at most L steps
+    /// ([`crate::choice::JamBounds::window`]), L (the link's last L inputs
+    /// are all a jammed receiver can hold).
+    pub fn history_slots(&self, steps: usize) -> usize {
+        match (self.shape.lag(), self.shape) {
+            (Some(l), _) => l.slots(steps),
+            (None, AttackShape::Jam) if crate::choice::is_choice(self) => self
+                .bounds
+                .window()
+                .map_or(0, |w| Lag::fixed(w).slots(steps)),
+            _ => 0,
+        }
+    }
 }
 
 /// What an attack does to its link while active.
@@ -319,10 +340,31 @@ impl AttackShape {
 /// How far back a delay or a replay reaches, in steps (at least 1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Lag {
+    /// The lag, or for a lag that varies the longest (what the history
+    /// must reach back).
     pub steps: usize,
+    /// A delay's lag that varies in `shortest..=steps` (`lag = [lo, hi]`):
+    /// the attack's value is then the lag in seconds, chosen at every
+    /// active step (each-step) or fixed but unknown (a constant range,
+    /// enumerated by verification). None: the lag is `steps`.
+    #[serde(default)]
+    pub shortest: Option<usize>,
 }
 
 impl Lag {
+    /// A lag of `steps` steps.
+    pub fn fixed(steps: usize) -> Lag {
+        Lag {
+            steps,
+            shortest: None,
+        }
+    }
+
+    /// Whether the lag varies (a range: chosen per step, or unknown).
+    pub fn varies(self) -> bool {
+        self.shortest.is_some()
+    }
+
     /// History slots the lag needs over `0..=steps`: one per step it reaches
     /// back, but no more than the run has steps (a longer lag reaches before
     /// the run's first step on every step, where the first value is kept).
@@ -337,7 +379,7 @@ impl Lag {
 pub fn place_history(attacks: &mut [AttackUnit], layout: &mut Layout, steps: usize) {
     let mut next = layout.outputs();
     for a in attacks.iter_mut() {
-        let n = a.shape.lag().map_or(0, |l| l.slots(steps));
+        let n = a.history_slots(steps);
         a.history = next..next + n;
         next += n;
     }
@@ -797,7 +839,11 @@ impl Model {
             ParamId::Offset => "leader.profile.offset".into(),
             ParamId::CarX0(i) => format!("car{}.x0", i + 1),
             ParamId::CarV0(i) => format!("car{}.v0", i + 1),
-            ParamId::AttackValue(j) => format!("{}.value", self.attacks[j].name),
+            ParamId::AttackValue(j) => match self.attacks[j].shape {
+                // A varying lag's value is the lag (s).
+                AttackShape::Delay(l) if l.varies() => format!("{}.lag", self.attacks[j].name),
+                _ => format!("{}.value", self.attacks[j].name),
+            },
             ParamId::AttackTime(j) => format!("{}.attack_time", self.attacks[j].name),
             ParamId::Tolerance(d) => format!("{}.tolerance", self.detectors[d].name),
         }
@@ -943,6 +989,26 @@ impl Model {
         }
     }
 
+    /// A chosen jam's bounds, as the semantics line says them: ", at most
+    /// 2 s in a row, 5 s in all, switching after at least 0.3 s", or nothing.
+    fn bounds_text(&self, b: crate::choice::JamBounds) -> String {
+        let mut each = Vec::new();
+        if let Some(l) = b.max_burst {
+            each.push(format!("at most {} s in a row", self.time(l)));
+        }
+        if let Some(k) = b.max_jammed {
+            each.push(format!("{} s in all", self.time(k)));
+        }
+        if let Some(d) = b.min_dwell {
+            each.push(format!("switching after at least {} s", self.time(d)));
+        }
+        if each.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", each.join(", "))
+        }
+    }
+
     /// The controllers' laws, each named once, in car order.
     pub fn controller_kinds(&self) -> Vec<&'static str> {
         let mut kinds: Vec<&'static str> = Vec::new();
@@ -968,9 +1034,19 @@ impl Model {
                     }
                     AttackShape::Ramp(_) => " ramp (value = rate)".to_string(),
                     AttackShape::Jam if matches!(a.value, AttackValue::EachStep(..)) => {
-                        " jam (holds the last delivered value) at the active steps the attacker chooses".to_string()
+                        format!(" jam (holds the last delivered value) at the active steps the attacker chooses{}", self.bounds_text(a.bounds))
                     }
                     AttackShape::Jam => " jam (holds the last delivered value)".to_string(),
+                    AttackShape::Delay(Lag { steps, shortest: Some(lo) }) => format!(
+                        " delay (a lag in [{}, {}] s, {}; a message sent before the burst is not delivered late, the last delivered value is held instead)",
+                        self.time(lo),
+                        self.time(steps),
+                        match a.value {
+                            AttackValue::Const(p) if p.point().is_some() => format!("this box's {} s", p.lo()),
+                            AttackValue::Const(_) => "fixed but unknown, every lag verified".to_string(),
+                            _ => "chosen at every active step".to_string(),
+                        }
+                    ),
                     AttackShape::Delay(l) => format!(
                         " delay ({} s late, the last delivered value held until the first late one arrives)",
                         self.time(l.steps)

@@ -232,8 +232,11 @@ fn attack_output<D: Domain, R: Drive<D>>(
         return input.clone();
     }
     match a.shape {
-        AttackShape::Jam => jammed(a, j, k, held.unwrap_or(input), input, drive),
-        AttackShape::Delay(lag) if !sent_while_active(a, lag, k) => held.unwrap_or(input).clone(),
+        AttackShape::Jam => jammed(a, j, k, (from, held), input, drive),
+        AttackShape::Delay(lag) if lag.varies() => varying_delay(a, j, k, lag, (from, held), drive),
+        AttackShape::Delay(lag) if !sent_while_active(a, lag.steps, k) => {
+            held.unwrap_or(input).clone()
+        }
         AttackShape::Delay(_) | AttackShape::Replay(_) | AttackShape::Latency(_) => {
             lagged(a, from).clone()
         }
@@ -249,24 +252,84 @@ fn attack_output<D: Domain, R: Drive<D>>(
 /// What a jam delivers while active: nothing (the held value), or, when
 /// the attacker chooses the steps (`chosen`, an each-step value in [0, 1]),
 /// the held value where it chose 1 and the fresh input where it chose 0;
-/// sound domains join both where the choice is open.
+/// sound domains join both where the choice is open. When the runs of
+/// jammed steps last at most L steps ([`crate::JamBounds::window`]), the held
+/// value is one of the link's last L inputs (its history slots): it is
+/// brought within their range by [`Domain::kept_in`], a no-op on every
+/// admissible run (the simulator refuses the others), which keeps a sound
+/// enclosure from growing over the whole attack. Before step L a jam may
+/// still hold the attack's value from before the run (its initial output on
+/// the Jacobi master): there the held value is kept as it is.
 #[inline(always)]
 fn jammed<D: Domain, R: Drive<D>>(
     a: &AttackUnit,
     j: usize,
     k: usize,
-    held: &D,
+    (from, held): (&[D], Option<&D>),
     input: &D,
     drive: &mut R,
 ) -> D {
+    let held = held.unwrap_or(input);
     match a.value {
         AttackValue::EachStep(..) | AttackValue::Sequence(_) => {
-            drive
-                .attack_value(j, k)
-                .select_gt(0.5, held.clone(), input.clone())
+            let held = match a.bounds.window() {
+                Some(0) => return input.clone(),
+                Some(w) if k >= w && a.history.len() >= w => {
+                    let window = &from[a.history.start..a.history.start + w];
+                    within(held, window)
+                }
+                _ => held.clone(),
+            };
+            drive.attack_value(j, k).select_gt(0.5, held, input.clone())
         }
         AttackValue::Const(_) => held.clone(),
     }
+}
+
+/// `v` brought within the range of `window` (non-empty): `v` itself when
+/// it lies there, which is exact in f64 (min and max of copies).
+#[inline(always)]
+fn within<D: Domain>(v: &D, window: &[D]) -> D {
+    let neg = |x: &D| x.clone().scale(-1.0);
+    let lo = window[1..].iter().fold(window[0].clone(), |a, x| a.min(x));
+    let hi = window[1..]
+        .iter()
+        .fold(neg(&window[0]), |a, x| a.min(&neg(x)))
+        .scale(-1.0);
+    v.kept_in(Some(&lo), Some(&hi))
+}
+
+/// A delay whose lag varies: the attack's value at step `k` is the lag in
+/// seconds (chosen at every step, or one unknown lag for the whole run),
+/// and the receiver gets what a delay of that lag delivers: the input of
+/// step k - d, if it was sent during the current burst of activity, else
+/// the last value it got. Written as a chain of selections on the lag, one
+/// per candidate, exact in f64 (it picks the candidate of lag d) and, in
+/// sound domains, the hull of the candidates the lag's range allows.
+#[inline(always)]
+fn varying_delay<D: Domain, R: Drive<D>>(
+    a: &AttackUnit,
+    j: usize,
+    k: usize,
+    lag: Lag,
+    (from, held): (&[D], Option<&D>),
+    drive: &mut R,
+) -> D {
+    let input = &from[a.input as usize];
+    let held = held.unwrap_or(input);
+    let lo = lag.shortest.unwrap_or(lag.steps);
+    let candidate = |d: usize| -> D {
+        if sent_while_active(a, d, k) {
+            lagged_by(a, from, d).clone()
+        } else {
+            held.clone()
+        }
+    };
+    let chosen = drive.attack_value(j, k);
+    let h = a.timing.h;
+    (lo + 1..=lag.steps).fold(candidate(lo), |acc, d| {
+        chosen.select_gt((d as f64 - 0.5) * h, candidate(d), acc)
+    })
 }
 
 /// Whether the message a delay delivers at step `k`, the input of step
@@ -274,13 +337,25 @@ fn jammed<D: Domain, R: Drive<D>>(
 /// is active): only those are delayed; older ones were delivered on time, so
 /// until the first delayed one arrives the receiver holds the last it got.
 #[inline(always)]
-fn sent_while_active(a: &AttackUnit, lag: Lag, k: usize) -> bool {
-    let Some(sent) = k.checked_sub(lag.steps) else {
+fn sent_while_active(a: &AttackUnit, lag: usize, k: usize) -> bool {
+    let Some(sent) = k.checked_sub(lag) else {
         return false;
     };
     a.schedule
         .as_ref()
         .is_some_and(|s| s.active_throughout(sent, k))
+}
+
+/// The link's input `d` steps before the step being evaluated (d >= 1), as
+/// attack `a`'s history holds it: slot d - 1, or the oldest slot when the
+/// history is shorter (it then holds the first value).
+#[inline(always)]
+fn lagged_by<'a, D>(a: &AttackUnit, from: &'a [D], d: usize) -> &'a D {
+    let slot = d.min(a.history.len()).saturating_sub(1);
+    match a.history.len() {
+        0 => &from[a.input as usize],
+        _ => &from[a.history.start + slot],
+    }
 }
 
 /// The link's input `lag` steps before the step being evaluated, as attack

@@ -233,7 +233,7 @@ fn set_shape_re_places_the_history() {
     let mut m = load(SYNC, "shape = \"delay\"\ndelay = 2\nattack_time = 3");
     m.set_shape(
         0,
-        platoon_model::AttackShape::Delay(platoon_model::Lag { steps: 4 }),
+        platoon_model::AttackShape::Delay(platoon_model::Lag::fixed(4)),
     );
     assert_eq!(m.layout.history, 4);
     assert_eq!(m.attacks[0].history, m.layout.outputs()..m.layout.len());

@@ -45,7 +45,7 @@ pub fn jam_of(model: &Model, j: usize, d: usize) -> Option<Model> {
 /// The model with attack `j` a delay, a replay or a link's latency (as it
 /// is) of `d` steps.
 pub fn lag_of(model: &Model, j: usize, d: usize) -> Option<Model> {
-    let lag = Lag { steps: d };
+    let lag = Lag::fixed(d);
     let shape = match model.attacks.get(j)?.shape {
         AttackShape::Delay(_) => AttackShape::Delay(lag),
         AttackShape::Replay(_) => AttackShape::Replay(lag),
@@ -53,6 +53,8 @@ pub fn lag_of(model: &Model, j: usize, d: usize) -> Option<Model> {
         _ => return None,
     };
     let mut m = model.clone();
+    // A range of lags had the lag as its value: one lag has none.
+    m.attacks[j].value = platoon_model::AttackValue::Const(Param::Point(0.0));
     m.set_shape(j, shape);
     Some(m)
 }

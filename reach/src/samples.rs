@@ -84,8 +84,16 @@ pub fn samples(model: &Model, max: usize, seed: u64) -> Vec<Sample> {
                     None => lo + (hi - lo) / 2.0,
                 })
                 .collect();
+            // Only choices the attacker may make: lags on the grid, a
+            // bounded jam's bounds kept.
+            let a = &model.attacks[j];
+            let seq = match &a.schedule {
+                Some(s) => platoon_model::choice::admissible(a, &seq, s, model.h),
+                None => seq,
+            };
             m.attacks[j].value = AttackValue::Sequence(Arc::new(seq));
         }
+        crate::verify::admissible_lags(&mut m);
         let bang_bang = corner % 2 == 0;
         if rng.is_some() {
             corner += 1;

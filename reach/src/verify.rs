@@ -293,10 +293,24 @@ pub const MAX_START_CHOICES: usize = 100_000;
 pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, ReachError> {
     let mut dims = Vec::new();
     let mut start_sets: Vec<(usize, Vec<f64>)> = Vec::new();
+    let mut lag_sets: Vec<(Dim, Vec<f64>)> = Vec::new();
     for id in m.uncertain() {
         match id {
             ParamId::AttackTime(j) => start_sets.push((j, start_choices(m, j)?)),
             ParamId::AttackValue(j) if matches!(m.attacks[j].value, AttackValue::EachStep(..)) => {}
+            // A fixed but unknown lag: each lag of its range, in turn (a
+            // finite set; as a range, the chain of selections on it would
+            // join every lag's message).
+            ParamId::AttackValue(j) if lag_choices(m, j).is_some() => {
+                let p = m.param(id);
+                let dim = Dim {
+                    id,
+                    name: m.param_name(id),
+                    lo: p.lo(),
+                    hi: p.hi(),
+                };
+                lag_sets.push((dim, lag_choices(m, j).unwrap_or_default()));
+            }
             id => {
                 let p = m.param(id);
                 dims.push(Dim {
@@ -310,7 +324,9 @@ pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, ReachError> {
     }
     let total = start_sets
         .iter()
-        .try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()))
+        .map(|(_, v)| v.len())
+        .chain(lag_sets.iter().map(|(_, v)| v.len()))
+        .try_fold(1usize, |n, len| n.checked_mul(len))
         .filter(|&n| n <= MAX_START_CHOICES);
     if total.is_none() {
         return Err(ReachError::TooManyStartCombinations {
@@ -333,7 +349,50 @@ pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, ReachError> {
             })
             .collect();
     }
+    for (dim, lags) in lag_sets {
+        boxes = boxes
+            .into_iter()
+            .flat_map(|b| {
+                let dim = dim.clone();
+                lags.iter().map(move |&d| {
+                    let mut b = b.clone();
+                    b.dims.push(Dim {
+                        lo: d,
+                        hi: d,
+                        ..dim.clone()
+                    });
+                    b
+                })
+            })
+            .collect();
+    }
     Ok(boxes)
+}
+
+/// The lags (s) of attack `j`'s fixed but unknown lag, one per step of its
+/// range; None unless it is a delay with a range of lags that is no
+/// per-step choice.
+pub fn lag_choices(m: &Model, j: usize) -> Option<Vec<f64>> {
+    let a = &m.attacks[j];
+    let platoon_model::AttackShape::Delay(l) = a.shape else {
+        return None;
+    };
+    let lo = l.shortest?;
+    matches!(a.value, AttackValue::Const(_))
+        .then(|| (lo..=l.steps).map(|d| d as f64 * m.h).collect())
+}
+
+/// The box the roots cover together: each parameter's range over all of
+/// them (an enumerated lag is a point in each root).
+fn whole_box(roots: &[SubBox]) -> Vec<Dim> {
+    let mut dims = roots.first().map(|b| b.dims.clone()).unwrap_or_default();
+    for b in roots.iter().skip(1) {
+        for (d, e) in dims.iter_mut().zip(&b.dims) {
+            d.lo = d.lo.min(e.lo);
+            d.hi = d.hi.max(e.hi);
+        }
+    }
+    dims
 }
 
 /// How many distinct starts of attack `j` the boxes enumerate.
@@ -440,7 +499,7 @@ impl Coverage {
             method,
             property: spec.name(),
             formula: spec.formula(),
-            parameters: roots.first().map(|b| b.dims.clone()).unwrap_or_default(),
+            parameters: whole_box(roots),
             each_step: model
                 .attacks
                 .iter()
@@ -786,12 +845,36 @@ fn search_counterexample<S: Spec>(
     let symbols = Symbols::new(m, rounding);
     let vertex =
         |sign: f64| -> Model { concrete(m, &symbols, |id| -sign * form.coefficient(id).signum()) };
-    for candidate in [vertex(1.0), concrete(m, &symbols, |_| 0.0), vertex(-1.0)] {
+    let mut candidates = vec![vertex(1.0), concrete(m, &symbols, |_| 0.0), vertex(-1.0)];
+    if m.attacks.iter().any(|a| a.bounds.any()) {
+        // A bounded jam's longest first burst alone (jamming again later
+        // may help the receiver: a fresh message in between).
+        candidates.push(first_bursts(&candidates[2]));
+    }
+    for candidate in candidates {
         if let Some(c) = replay(&candidate, spec, reported) {
             return (Some(c), Some(form));
         }
     }
     (None, Some(form))
+}
+
+/// `m` with every bounded jam's choices cut after their first run of
+/// jammed steps (still admissible: the run is whole, and a dwell binds no
+/// run of delivered steps that ends no jam).
+pub fn first_bursts(m: &Model) -> Model {
+    let mut c = m.clone();
+    for a in c.attacks.iter_mut().filter(|a| a.bounds.any()) {
+        if let AttackValue::Sequence(v) = &a.value {
+            let mut v = (**v).clone();
+            if let Some(first) = v.iter().position(|&x| x > 0.5) {
+                let end = (first..v.len()).find(|&k| v[k] <= 0.5).unwrap_or(v.len());
+                v[end..].fill(0.0);
+            }
+            a.value = AttackValue::Sequence(Arc::new(v));
+        }
+    }
+    c
 }
 
 /// The parameters a counterexample reports: every range of `m` but the
@@ -822,9 +905,13 @@ pub fn concrete(m: &Model, symbols: &Symbols, eps: impl Fn(usize) -> f64) -> Mod
                     *slot = (mid + e * (hi - lo) / 2.0).clamp(lo, hi);
                 }
             }
+            if let Some(s) = &a.schedule {
+                seq = platoon_model::choice::admissible(a, &seq, s, m.h);
+            }
             c.attacks[j].value = AttackValue::Sequence(Arc::new(seq));
         }
     }
+    admissible_lags(&mut c);
     c.radar.played = m
         .noisy_channels()
         .into_iter()
@@ -844,6 +931,22 @@ pub fn concrete(m: &Model, symbols: &Symbols, eps: impl Fn(usize) -> f64) -> Mod
         })
         .collect();
     c
+}
+
+/// `m` with every one unknown lag (a constant value of a delay whose lag
+/// varies) a lag on the grid within its range: the nearest to the value.
+pub fn admissible_lags(m: &mut Model) {
+    let h = m.h;
+    for a in &mut m.attacks {
+        if let (platoon_model::AttackShape::Delay(l), AttackValue::Const(Param::Point(v))) =
+            (a.shape, a.value.clone())
+        {
+            if l.varies() {
+                a.value =
+                    AttackValue::Const(Param::Point(platoon_model::choice::snap_lag(l, v, h)));
+            }
+        }
+    }
 }
 
 /// `m` with every noisy radar channel's noise as an explicit sequence: the

@@ -551,10 +551,22 @@ fn attacks_text(
         }
         if let Some((replay, d)) = a.lag {
             // A delay or a replay delivers the link's own values: no value.
+            // A delay's lag is sometimes a range [d, d + w] (w from 0: width
+            // 0 too), chosen at every step or one unknown lag.
             let shape = if replay { "replay" } else { "delay" };
+            let w = (width * 5.0) as usize;
+            let lag = match (replay, form) {
+                (false, 1) => format!(
+                    "lag = [{}, {}]\nchosen = true\n",
+                    typed(d, h),
+                    typed(d + w, h)
+                ),
+                (false, 2) => format!("lag = [{}, {}]\n", typed(d, h), typed(d + w.min(3), h)),
+                _ => format!("delay = {}\n", typed(d, h)),
+            };
             t = t.replacen(
                 &format!("value = {value}\n"),
-                &format!("shape = \"{shape}\"\ndelay = {}\n", typed(d, h)),
+                &format!("shape = \"{shape}\"\n{lag}"),
                 1,
             );
         } else if let (Some(cap), 0..=2) = (a.ramp, form) {
@@ -565,10 +577,22 @@ fn attacks_text(
         } else if a.jam && form == 0 {
             // A jam holds the last delivered value: it has no value; half the
             // time the attacker chooses its steps.
+            // A chosen jam is sometimes bounded (bursts of 0 to 6 steps,
+            // 0 to 27 jammed steps in all, dwells of 0 to 3 steps).
             let chosen = if a.period_steps % 2 == 1 {
-                "chosen = true\n"
+                let mut c = "chosen = true\n".to_string();
+                if width < 0.7 {
+                    c += &format!("max_burst = {}\n", typed((width * 10.0) as usize, h));
+                }
+                if v > 0.3 {
+                    c += &format!("max_jammed = {}\n", typed(((v - 0.3) * 40.0) as usize, h));
+                }
+                if v < -0.4 {
+                    c += &format!("min_dwell = {}\n", typed(((-v - 0.4) * 8.0) as usize, h));
+                }
+                c
             } else {
-                ""
+                String::new()
             };
             t = t.replacen(
                 &format!("value = {value}\n"),
@@ -672,7 +696,26 @@ fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
             }
         }
     }
+    // Only choices the attacker may make: lags on the grid, a bounded
+    // jam's bounds kept (the schedules are known now).
+    for a in &mut c.attacks {
+        if let (AttackValue::Sequence(v), Some(s)) = (&a.value, &a.schedule) {
+            let v = platoon_model::choice::admissible(a, v, s, m.h);
+            a.value = AttackValue::Sequence(Arc::new(v));
+        }
+    }
+    platoon_reach::verify::admissible_lags(&mut c);
     c
+}
+
+/// Whether root box `b` holds `point`: the same schedules, and each of its
+/// parameters (an enumerated lag among them) covering the point's value.
+fn holds(m: &Model, b: &platoon_reach::verify::SubBox, point: &Model) -> bool {
+    schedules(&b.apply(m)) == schedules(point)
+        && b.dims.iter().all(|d| {
+            let v = point.param(d.id).lo();
+            d.lo <= v && v <= d.hi
+        })
 }
 
 fn schedules(m: &Model) -> Vec<Option<Arc<Schedule>>> {
@@ -702,9 +745,7 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
             None => point,
         };
         // The enumerated start choice whose schedules are the point's.
-        let b = boxes
-            .iter()
-            .find(|b| schedules(&b.apply(&m)) == schedules(&point));
+        let b = boxes.iter().find(|b| holds(&m, b, &point));
         let Some(b) = b else {
             return Err(TestCaseError::fail(format!(
                 "the starts of {:?} give a schedule no enumerated choice has\n{}",
@@ -845,6 +886,14 @@ fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
                 let v = violates(&cex.model, &spec)?;
                 prop_assert_eq!(v, Some(cex.step), "REFUTED must replay\n{}", case.text);
                 inside_box(&m, &cex.point, &case.text)?;
+                // Its choices are ones the attacker may make (a bounded
+                // jam's bounds kept, lags on the grid in their range).
+                for a in &cex.model.attacks {
+                    if let (AttackValue::Sequence(v), Some(s)) = (&a.value, &a.schedule) {
+                        let ok = platoon_model::choice::check(a, v, s, m.h);
+                        prop_assert!(ok.is_ok(), "{}: {ok:?}\n{}", a.name, case.text);
+                    }
+                }
                 let starts = m
                     .attacks
                     .iter()
@@ -1187,7 +1236,7 @@ fn check_lag_threshold(case: &Case) -> Result<(), TestCaseError> {
         return Ok(());
     };
     // Whatever the case drew for it, this attack becomes a delay or a replay.
-    let lag = Lag { steps: 1 };
+    let lag = Lag::fixed(1);
     let replay = case.picks[0] < 0.5;
     m.set_shape(
         j,

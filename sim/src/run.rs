@@ -17,6 +17,12 @@ pub enum SimError {
         len: usize,
         steps: usize,
     },
+    #[error("{name}: {error}")]
+    BadChoice {
+        name: String,
+        #[source]
+        error: platoon_model::ChoiceError,
+    },
     #[error("the simulation diverged at t = {time} s ({signal} = {value}): the model left the range of f64")]
     Diverged {
         time: f64,
@@ -71,6 +77,7 @@ impl<'m> SimDrive<'m> {
                 }
                 _ => {}
             }
+            check_choices(model, j)?;
         }
         for p in &model.radar.played {
             if p.values.len() < model.steps + 1 {
@@ -128,6 +135,32 @@ impl Drive<f64> for SimDrive<'_> {
     fn radar_noise(&mut self, car: usize, c: Channel, k: usize) -> f64 {
         self.noise(car, c, k)
     }
+}
+
+/// Refuses choices attack `j`'s attacker may not make: a jam's outside [0,
+/// 1] or breaking its bounds, a lag off the grid or outside its range (one
+/// lag for the whole run, or one per step).
+fn check_choices(model: &Model, j: usize) -> Result<(), SimError> {
+    let a = &model.attacks[j];
+    if !platoon_model::choice::is_choice(a) {
+        return Ok(());
+    }
+    let Some(s) = a.schedule.as_deref() else {
+        return Ok(());
+    };
+    let constant;
+    let seq: &[f64] = match &a.value {
+        AttackValue::Sequence(v) => v,
+        AttackValue::Const(p) => {
+            constant = vec![p.lo(); model.steps + 1];
+            &constant
+        }
+        AttackValue::EachStep(..) => return Ok(()),
+    };
+    platoon_model::choice::check(a, seq, s, model.h).map_err(|error| SimError::BadChoice {
+        name: a.name.clone(),
+        error,
+    })
 }
 
 fn uncertain(m: &Model, id: ParamId) -> SimError {

@@ -4,10 +4,11 @@
 
 use super::ctx::{check_param, on_grid, Ctx, Num};
 use super::grid::Grid;
-use super::raw::{RawAttack, RawLink, RawValue, Shape};
+use super::raw::{RawAttack, RawLink, RawParam, RawValue, Shape};
 use super::wiring::{Names, Wires};
 use super::{MAX_ATTACKS, MAX_ATTACK_STEPS, S};
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
+use crate::choice::JamBounds;
 use crate::error::ScenarioError;
 use crate::model::{
     place_history, AttackShape, AttackUnit, AttackValue, InPort, Lag, Layout, Param, Ramp,
@@ -128,12 +129,17 @@ fn check_history(
         return Ok(());
     };
     let a = &attacks[j];
-    let at = |table: Range<usize>, v: Option<&S<f64>>| v.map_or(table, |d| d.span());
     let (span, key) = match raw.get(j) {
-        Some(r) => (at(r.span(), r.get_ref().delay.as_ref()), "delay"),
+        Some(r) => {
+            let r2 = r.get_ref();
+            (r2.delay.as_ref().map_or(r.span(), |d| d.span()), "delay")
+        }
         None => {
             let l = &links[j - raw.len()];
-            (at(l.span(), l.get_ref().latency.as_ref()), "latency")
+            (
+                l.get_ref().latency.as_ref().map_or(l.span(), |d| d.span()),
+                "latency",
+            )
         }
     };
     Err(c.err(
@@ -188,7 +194,8 @@ fn compile_attack(
     let end = attack_end(c, &t, grid, at)?;
     let value = attack_value(c, &t)?;
     let shape = attack_shape(c, &t, &value, grid)?;
-    let value = chosen_jam(c, &t, shape)?.unwrap_or(value);
+    let value = chosen(c, &t, shape, grid)?.unwrap_or(value);
+    let bounds = jam_bounds(c, &t, shape, &value, grid)?;
     let (from, to) = reroute(c, &t, j, names, layout, wires)?;
     let timing = Timing {
         kind,
@@ -209,6 +216,7 @@ fn compile_attack(
         schedule,
         value,
         shape,
+        bounds,
         history: 0..0,
     })
 }
@@ -252,7 +260,10 @@ fn attack_shape(
         Shape::Offset => return Ok(AttackShape::Offset),
         Shape::Ramp => return ramp(c, t, value),
         Shape::Jam => AttackShape::Jam,
-        Shape::Delay => AttackShape::Delay(lag(c, t, grid)?),
+        Shape::Delay => AttackShape::Delay(match &ra.delay {
+            Some(d) => lag_range(c, t, d, grid)?,
+            None => lag(c, t, grid)?,
+        }),
         Shape::Replay => AttackShape::Replay(lag(c, t, grid)?),
     };
     no_value(c, t, value, shape)?;
@@ -261,23 +272,94 @@ fn attack_shape(
 
 /// `chosen = true` on a jam: at every active step the attacker chooses to
 /// jam (1) or to let the message through (0), an each-step value in [0, 1].
-fn chosen_jam(
+/// On a delay with a range of lags: the lag (s) it picks at every active
+/// step. Without `chosen`, a delay's range is one lag, unknown: a constant
+/// range of the value.
+fn chosen(
     c: &Ctx,
     t: &Table,
     shape: AttackShape,
+    grid: &Grid,
 ) -> Result<Option<AttackValue>, ScenarioError> {
+    let on = t.raw.chosen.as_ref().is_some_and(|ch| *ch.get_ref());
+    if let AttackShape::Delay(Lag {
+        steps,
+        shortest: Some(lo),
+    }) = shape
+    {
+        let (lo, hi) = (lo as f64 * grid.h, steps as f64 * grid.h);
+        return Ok(Some(if on {
+            AttackValue::EachStep(lo, hi)
+        } else {
+            AttackValue::Const(Param::Range(lo, hi))
+        }));
+    }
     let Some(ch) = &t.raw.chosen else {
         return Ok(None);
     };
-    if shape != AttackShape::Jam {
-        return Err(c.err(
+    let field = format!("{}.chosen", t.name);
+    match shape {
+        AttackShape::Jam => Ok(on.then_some(AttackValue::EachStep(0.0, 1.0))),
+        AttackShape::Delay(l) => Err(c.err(
             ch.span(),
-            &format!("{}.chosen", t.name),
-            "`chosen` says that the attacker picks the steps a jam is jammed; this attack is no jam",
-            Some("add shape = \"jam\", or drop chosen".to_string()),
-        ));
+            &field,
+            format!(
+                "`chosen` lets the attacker pick a delay's lag at every step from a range; this delay has one lag ({} s)",
+                Num(l.steps as f64 * grid.h)
+            ),
+            Some(format!(
+                "give the range, e.g. lag = [{}, {}], or drop chosen",
+                Num(grid.h),
+                Num(l.steps as f64 * grid.h)
+            )),
+        )),
+        _ => Err(c.err(
+            ch.span(),
+            &field,
+            "`chosen` says that the attacker picks the steps a jam is jammed, or a delay's lag at every step; this attack is neither",
+            Some("add shape = \"jam\" (or a delay with lag = [lo, hi]), or drop chosen".to_string()),
+        )),
     }
-    Ok((*ch.get_ref()).then_some(AttackValue::EachStep(0.0, 1.0)))
+}
+
+/// A chosen jam's bounds (`max_burst`, `max_jammed`, `min_dwell`: seconds,
+/// whole steps, 0 allowed), refused on anything else.
+fn jam_bounds(
+    c: &Ctx,
+    t: &Table,
+    shape: AttackShape,
+    value: &AttackValue,
+    grid: &Grid,
+) -> Result<JamBounds, ScenarioError> {
+    let ra = t.raw;
+    let chosen_jam = shape == AttackShape::Jam && matches!(value, AttackValue::EachStep(..));
+    let mut b = JamBounds::default();
+    for (key, v, slot) in [
+        ("max_burst", &ra.max_burst, &mut b.max_burst),
+        ("max_jammed", &ra.max_jammed, &mut b.max_jammed),
+        ("min_dwell", &ra.min_dwell, &mut b.min_dwell),
+    ] {
+        let Some(v) = v else { continue };
+        let field = format!("{}.{key}", t.name);
+        if !chosen_jam {
+            let (what, hint) = if shape == AttackShape::Jam {
+                (
+                    format!("`{key}` bounds the steps the attacker chooses to jam; this jam jams every active step"),
+                    format!("add chosen = true, or drop {key}"),
+                )
+            } else {
+                (
+                    format!("`{key}` bounds a chosen jam's steps; this attack is no jam"),
+                    format!("add shape = \"jam\" and chosen = true, or drop {key}"),
+                )
+            };
+            return Err(c.err(v.span(), &field, what, Some(hint)));
+        }
+        let x = c.finite(v, &field)?;
+        let n = on_grid(c, x, grid.h, v.span(), &field)?;
+        *slot = Some(usize::try_from(n).unwrap_or(usize::MAX));
+    }
+    Ok(b)
 }
 
 /// Refuses a value on a shape that delivers none of its own (a jam, a
@@ -343,7 +425,39 @@ fn lag(c: &Ctx, t: &Table, grid: &Grid) -> Result<Lag, ScenarioError> {
         needs: "a delay or a replay needs `delay`",
         table: &t.span,
     };
-    parse_lag(c, t.raw.delay.as_ref(), &field, grid)
+    let Some(d) = &t.raw.delay else {
+        return parse_lag(c, None, &field, grid);
+    };
+    match d.get_ref().0 {
+        Param::Point(x) => parse_lag(c, Some(&S::new(d.span(), x)), &field, grid),
+        Param::Range(..) => Err(c.err(
+            d.span(),
+            &format!("{}.delay", t.name),
+            "a replay reaches back one lag, not a range of them",
+            Some("give one lag, e.g. delay = 10 (a range of lags is a delay's)".to_string()),
+        )),
+    }
+}
+
+/// A delay's `lag` (or `delay`): one (a fixed lag) or a range `[lo, hi]`,
+/// both ends lags on the grid of at least one step.
+fn lag_range(c: &Ctx, t: &Table, l: &S<RawParam>, grid: &Grid) -> Result<Lag, ScenarioError> {
+    let key = "delay";
+    let f = LagField {
+        unit: &t.name,
+        key,
+        needs: "a delay needs `lag`",
+        table: &t.span,
+    };
+    let p = c.param(l, &format!("{}.{key}", t.name))?;
+    let end = |x: f64| parse_lag(c, Some(&S::new(l.span(), x)), &f, grid);
+    match p {
+        Param::Point(x) => end(x),
+        Param::Range(lo, hi) => Ok(Lag {
+            steps: end(hi)?.steps,
+            shortest: Some(end(lo)?.steps),
+        }),
+    }
 }
 
 /// Where a lag is written: its unit, key, what is missing without it, and
@@ -395,9 +509,9 @@ pub(super) fn parse_lag(
         )));
     }
     let steps = on_grid(c, x, h, d.span(), &field)?;
-    Ok(Lag {
-        steps: usize::try_from(steps).unwrap_or(usize::MAX).max(1),
-    })
+    Ok(Lag::fixed(
+        usize::try_from(steps).unwrap_or(usize::MAX).max(1),
+    ))
 }
 
 /// The attack's `name`, checked, or the first free `attackN` from its position.
@@ -749,14 +863,33 @@ pub(super) fn refuse_chosen_jams_on_stale_fallbacks(
     };
     for (a, r) in attacks.iter().zip(raw) {
         let chosen = a.shape == AttackShape::Jam && matches!(a.value, AttackValue::EachStep(..));
-        if let (true, InPort::Cacc(i, _)) = (chosen, a.to) {
+        let varying = matches!(a.shape, AttackShape::Delay(l) if l.varies());
+        if let (true, InPort::Cacc(i, _)) = (chosen || varying, a.to) {
             if stale(i) {
-                let span = r.get_ref().chosen.as_ref().map_or(r.span(), |s| s.span());
+                let rr = r.get_ref();
+                let (span, key, what, hint) = if chosen {
+                    (
+                        rr.chosen.as_ref().map(|s| s.span()),
+                        "chosen",
+                        "a jam of chosen steps depends on the choices",
+                        "drop chosen (a jam over its whole activity)",
+                    )
+                } else {
+                    (
+                        rr.delay.as_ref().map(|s| s.span()),
+                        "delay",
+                        "a delay whose lag varies depends on the lag",
+                        "give one lag, delay = ...",
+                    )
+                };
                 return Err(c.err(
-                    span,
-                    &format!("{}.chosen", a.name),
-                    format!("car{} falls back on stale data, whose age under a jam of chosen steps depends on the choices", i + 1),
-                    Some("drop chosen (a jam over its whole activity), or give the fallback `at` a time".into()),
+                    span.unwrap_or_else(|| r.span()),
+                    &format!("{}.{key}", a.name),
+                    format!(
+                        "car{} falls back on stale data, whose age under {what}",
+                        i + 1
+                    ),
+                    Some(format!("{hint}, or give the fallback `at` a time")),
                 ));
             }
         }

@@ -63,6 +63,7 @@ pub(super) fn compile_link(
         schedule: Some(Arc::new(Schedule::build(timing, grid.steps))),
         value: AttackValue::Const(Param::Point(0.0)),
         shape: AttackShape::Latency(lag),
+        bounds: Default::default(),
         history: 0..0,
     })
 }

@@ -64,7 +64,7 @@ fn shift<'a>(v: &mut Spanned<DeValue<'a>>, base: usize) {
     *v = Spanned::new(span, inner);
 }
 
-const ALIASES: [(&str, &str); 2] = [("horizon", "T"), ("start", "attack_time")];
+const ALIASES: [(&str, &str); 3] = [("horizon", "T"), ("start", "attack_time"), ("lag", "delay")];
 
 /// A field given under both its names (`T` and `horizon`, `attack_time` and
 /// `start`): serde would say "duplicate field `T`" at 1:1; name both, with their lines.

@@ -226,10 +226,19 @@ pub(super) struct RawAttack {
     pub(super) shape: Option<S<String>>,
     /// A ramp's largest |offset|.
     pub(super) cap: Option<S<f64>>,
-    /// A delay's or a replay's lag (s).
-    pub(super) delay: Option<S<f64>>,
-    /// A jam whose every active step the attacker chooses (jam or deliver).
+    /// A delay's or a replay's lag (s); a delay's may be a range `[lo, hi]`
+    /// (chosen per step with `chosen`, else fixed but unknown). `lag` is
+    /// the same field.
+    #[serde(alias = "lag")]
+    pub(super) delay: Option<S<RawParam>>,
+    /// A jam whose every active step the attacker chooses (jam or deliver),
+    /// or a delay whose lag it chooses at every active step.
     pub(super) chosen: Option<S<bool>>,
+    /// A chosen jam's bounds (s, whole steps): the longest run of jammed
+    /// steps, the jammed steps in all, the least time between switches.
+    pub(super) max_burst: Option<S<f64>>,
+    pub(super) max_jammed: Option<S<f64>>,
+    pub(super) min_dwell: Option<S<f64>>,
 }
 
 /// A link with a latency (`[[link]]`): part of the network, not an attack.

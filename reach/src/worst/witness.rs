@@ -52,6 +52,19 @@ pub(super) fn towards_no_attack(candidate: &Model, boxed: &Model, c: f64) -> Mod
             other => other.clone(),
         };
     }
+    admissible(m)
+}
+
+/// `m` with only choices its attackers may make (lags on the grid, a
+/// bounded jam's bounds kept).
+fn admissible(mut m: Model) -> Model {
+    for a in &mut m.attacks {
+        if let (AttackValue::Sequence(v), Some(s)) = (&a.value, &a.schedule) {
+            let v = platoon_model::choice::admissible(a, v, s, m.h);
+            a.value = AttackValue::Sequence(Arc::new(v));
+        }
+    }
+    crate::verify::admissible_lags(&mut m);
     m
 }
 
@@ -150,6 +163,10 @@ fn set_from(m: &mut Model, j: usize, from: usize, to: usize, v: f64) {
     if let AttackValue::Sequence(seq) = &m.attacks[j].value {
         let mut s = (**seq).clone();
         s[from..=to].fill(v);
+        let a = &m.attacks[j];
+        if let Some(sch) = &a.schedule {
+            s = platoon_model::choice::admissible(a, &s, sch, m.h);
+        }
         m.attacks[j].value = AttackValue::Sequence(Arc::new(s));
     }
 }
