@@ -93,6 +93,21 @@ pub enum ChoiceError {
     },
 }
 
+impl ChoiceError {
+    /// The first step whose choice breaks the rule (of a burst too long,
+    /// the step after its last allowed one).
+    pub fn step(&self) -> usize {
+        match *self {
+            ChoiceError::NotAChoice { step, .. }
+            | ChoiceError::LagOffGrid { step, .. }
+            | ChoiceError::LagOutOfRange { step, .. }
+            | ChoiceError::Jammed { step, .. }
+            | ChoiceError::Dwell { step, .. } => step,
+            ChoiceError::Burst { first, bound, .. } => first + bound,
+        }
+    }
+}
+
 /// Whether attack `a`'s value is a per-step choice the attacker makes
 /// (a chosen jam, a delay of chosen lag), as opposed to a value it adds.
 pub fn is_choice(a: &AttackUnit) -> bool {

@@ -289,6 +289,44 @@ fn scenario_of(
     followers: BoxedStrategy<usize>,
     attacks: std::ops::RangeInclusive<usize>,
 ) -> impl Strategy<Value = Case> {
+    scenario_with(followers, attacks, attack_draw().boxed())
+}
+
+/// Attacks that are all the attacker's choices on a link: a delay whose lag
+/// varies (chosen per step, or one unknown lag; ranges of width 0 to 4
+/// steps, from one step to past the horizon), or a chosen jam, bounded or
+/// not (bursts, totals and dwells of 0, 1 and more steps).
+fn choice_draw() -> impl Strategy<Value = AttackDraw> {
+    (attack_draw(), 0usize..4, 1usize..12).prop_map(|(mut a, pick, d)| {
+        a.ramp = None;
+        a.link = a.link.filter(|_| pick == 0);
+        let d = if a.period_steps % 5 == 0 { 400 + d } else { d };
+        if pick < 2 {
+            a.lag = Some((false, a.lag.map_or(d, |l| l.1)));
+            a.value.2 = 1 + (pick as u8 + a.period_steps as u8) % 2;
+        } else {
+            a.lag = None;
+            a.jam = true;
+            a.value.2 = 0;
+            a.period_steps |= 1;
+        }
+        a
+    })
+}
+
+fn choice_scenario() -> impl Strategy<Value = Case> {
+    with_detectors(scenario_with(
+        (1usize..=5).boxed(),
+        1..=3,
+        choice_draw().boxed(),
+    ))
+}
+
+fn scenario_with(
+    followers: BoxedStrategy<usize>,
+    attacks: std::ops::RangeInclusive<usize>,
+    draw: BoxedStrategy<AttackDraw>,
+) -> impl Strategy<Value = Case> {
     (
         followers,
         prop_oneof![Just(0.1), Just(0.05), Just(0.2), Just(0.25), Just(0.5)],
@@ -298,7 +336,7 @@ fn scenario_of(
         (0.2f64..0.8, 1.0f64..1.6, 0.1f64..0.6, 5.0f64..20.0),
         proptest::option::of((-9.0f64..-2.0, 1.0f64..5.0)),
         proptest::collection::vec((8.0f64..25.0, 0.0f64..20.0), 20),
-        proptest::collection::vec(attack_draw(), attacks),
+        proptest::collection::vec(draw, attacks),
         (any::<u8>(), 0usize..BUILTINS.len()),
         proptest::collection::vec(0.0f64..1.0, 96),
         (
@@ -1031,6 +1069,14 @@ fn simulations_lie_inside_the_enclosures() {
 #[test]
 fn verdicts_agree_with_simulation() {
     run(cases(1500), scenario(), check_verdicts);
+}
+
+/// The attacker's choices on links alone, several at once: delays of a lag
+/// chosen per step or unknown, chosen jams with and without bounds.
+#[test]
+fn link_choices_lie_inside_and_agree_with_simulation() {
+    run(cases(1500) / 3, choice_scenario(), check_containment);
+    run(cases(1500) / 3, choice_scenario(), check_verdicts);
 }
 
 #[test]

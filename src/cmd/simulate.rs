@@ -166,6 +166,39 @@ fn parse_sequence(text: &str, file: &Path, steps: usize) -> Result<Vec<f64>, Cli
     Ok(values)
 }
 
+/// Refuses a sequence of choices attack `j`'s attacker may not make (a
+/// chosen jam's 0s and 1s within its bounds, a lag per step on the grid
+/// within its range), at the line of the step that breaks it.
+fn check_choices(model: &Model, j: usize, values: &[f64], file: &Path) -> Result<(), CliError> {
+    let a = &model.attacks[j];
+    let (true, Some(s)) = (platoon_model::choice::is_choice(a), a.schedule.as_deref()) else {
+        return Ok(());
+    };
+    platoon_model::choice::check(a, values, s, model.h).map_err(|e| {
+        let step = e.step();
+        let help = match a.shape {
+            platoon_model::AttackShape::Jam => "one choice per step: 1 jams, 0 delivers, within the jam's bounds (max_burst, max_jammed, min_dwell)".to_string(),
+            _ => {
+                let p = model.param(platoon_model::ParamId::AttackValue(j));
+                format!(
+                    "one lag per step in seconds, a whole number of steps within [{}, {}]",
+                    p.lo(),
+                    p.hi()
+                )
+            }
+        };
+        CliError::input(
+            format!(
+                "--sequence {}: line {} (step {step}): {}: {e}",
+                file.display(),
+                step + 1,
+                a.name
+            ),
+            Some(help),
+        )
+    })
+}
+
 /// Puts each `--sequence` on its attack.
 fn replay_sequences(model: &mut Model, args: &[(&str, &Path)]) -> Result<(), CliError> {
     for &(name, file) in args {
@@ -183,6 +216,7 @@ fn replay_sequences(model: &mut Model, args: &[(&str, &Path)]) -> Result<(), Cli
         let text = std::fs::read_to_string(file)
             .map_err(|e| CliError::input(format!("--sequence {}: {e}", file.display()), None))?;
         let values = parse_sequence(&text, file, model.steps)?;
+        check_choices(model, j, &values, file)?;
         model.attacks[j].value = AttackValue::Sequence(Arc::new(values));
     }
     Ok(())
