@@ -18,7 +18,10 @@
 //! fall back to ACC at a time or while their V2V data is stale; ramps (capped or not), jams (the receiver
 //! holds the last delivered value), delays and replays (of one step, of a few,
 //! of longer than the horizon; with start ranges, chained, several at once)
-//! among the attacks, and links with a latency after them; and 0 to 3
+//! among the attacks, delays whose lag is a range (chosen per step, or one
+//! unknown lag; of width 0, past the horizon), chosen jams with and without
+//! bounds (bursts, totals, dwells of 0, 1 and more steps; a bounded jam's
+//! run bit for bit the unbounded one's), and links with a latency after them; and 0 to 3
 //! detectors of every kind (range, rate, kinematic, radar gap and speed, the
 //! paper's sanity check) on any car and stream, tolerances as points, ranges
 //! or 0, monitoring or falling back to ACC, with the stealthy version of the
@@ -814,6 +817,23 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
         ];
         let (trace, _) =
             platoon_sim::record(&point, false).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        // A bounded jam's bounds restrict the choices, not what they do:
+        // the same run without them, bit for bit.
+        if point.attacks.iter().any(|a| a.bounds.any()) {
+            let mut free = point.clone();
+            for j in 0..free.attacks.len() {
+                free.attacks[j].bounds = Default::default();
+                free.set_shape(j, free.attacks[j].shape);
+            }
+            let (other, _) = platoon_sim::record(&free, false)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let n = m.layout.outputs();
+            for k in 0..=m.steps {
+                let (a, b) = (&trace.row(k)[..=n], &other.row(k)[..=n]);
+                let same = a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+                prop_assert!(same, "bounds changed the run at step {k}\n{}", case.text);
+            }
+        }
         // The ports' outputs (history slots are no column; they feed the attacks' outputs).
         let n_out = m.layout.outputs();
         for (name, fp) in &tubes {
