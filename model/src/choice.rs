@@ -289,7 +289,14 @@ pub fn admissible(a: &AttackUnit, wanted: &[f64], s: &Schedule, h: f64) -> Vec<f
 pub fn snap_lag(l: crate::model::Lag, v: f64, h: f64) -> f64 {
     let lo = l.shortest.unwrap_or(l.steps) as f64;
     let d = if v.is_finite() { (v / h).round() } else { lo };
-    d.clamp(lo, l.steps as f64) * h
+    lag_seconds(d.clamp(lo, l.steps as f64) as usize, h)
+}
+
+/// A lag of `d` steps in seconds as reports and sequences write it: d h
+/// rounded as times are ([`crate::model::round_time`]: 0.3, not
+/// 0.30000000000000004), still d steps on the grid.
+pub fn lag_seconds(d: usize, h: f64) -> f64 {
+    crate::model::round_time(d as f64 * h, h)
 }
 
 #[cfg(test)]
@@ -451,10 +458,7 @@ mod tests {
             "{e}"
         );
         let snapped = admissible(&a, &[0.0, 0.26, 0.34, 0.9, f64::NAN], &s, h);
-        assert_eq!(
-            snapped,
-            vec![0.2, 0.30000000000000004, 0.30000000000000004, 0.5, 0.2]
-        );
+        assert_eq!(snapped, vec![0.2, 0.3, 0.3, 0.5, 0.2]);
         check(&a, &snapped, &s, h).unwrap();
     }
 }

@@ -1042,7 +1042,7 @@ impl Model {
                         self.time(lo),
                         self.time(steps),
                         match a.value {
-                            AttackValue::Const(p) if p.point().is_some() => format!("this box's {} s", p.lo()),
+                            AttackValue::Const(p) if p.point().is_some() => format!("this box's {} s", self.round_time(p.lo())),
                             AttackValue::Const(_) => "fixed but unknown, every lag verified".to_string(),
                             _ => "chosen at every active step".to_string(),
                         }

@@ -378,8 +378,11 @@ pub fn lag_choices(m: &Model, j: usize) -> Option<Vec<f64>> {
         return None;
     };
     let lo = l.shortest?;
-    matches!(a.value, AttackValue::Const(_))
-        .then(|| (lo..=l.steps).map(|d| d as f64 * m.h).collect())
+    matches!(a.value, AttackValue::Const(_)).then(|| {
+        (lo..=l.steps)
+            .map(|d| platoon_model::choice::lag_seconds(d, m.h))
+            .collect()
+    })
 }
 
 /// The box the roots cover together: each parameter's range over all of

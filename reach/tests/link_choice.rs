@@ -198,8 +198,8 @@ fn delivered_as_defined(m: &Model, seq: &[f64]) {
     let a = &m.attacks[0];
     let s = a.schedule.clone().unwrap();
     let (inp, out) = (1 + a.input as usize, 1 + m.layout.attack(0));
-    for k in 0..=m.steps {
-        let d = (seq[k] / m.h).round() as usize;
+    for (k, &lag) in seq.iter().enumerate().take(m.steps + 1) {
+        let d = (lag / m.h).round() as usize;
         let want = if !s.active(k) {
             trace.row(k)[inp]
         } else if k >= d && (k - d..=k).all(|i| s.active(i)) {

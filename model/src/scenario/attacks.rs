@@ -287,7 +287,8 @@ fn chosen(
         shortest: Some(lo),
     }) = shape
     {
-        let (lo, hi) = (lo as f64 * grid.h, steps as f64 * grid.h);
+        let seconds = |d: usize| crate::choice::lag_seconds(d, grid.h);
+        let (lo, hi) = (seconds(lo), seconds(steps));
         return Ok(Some(if on {
             AttackValue::EachStep(lo, hi)
         } else {
