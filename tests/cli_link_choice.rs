@@ -470,6 +470,30 @@ fn bad_lags_bounds_and_sequences_are_located() {
             o.stderr
         );
     }
+    // A car that falls back on stale data cannot read a lag that varies
+    // (the data's age would follow it), as it cannot a chosen jam.
+    let o = platoon(&[
+        "verify",
+        "plexe/cacc-jam-fallback",
+        "--set",
+        "jam_acc.shape=\"delay\"",
+        "--set",
+        "jam_acc.lag=[0.1, 1]",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("car2 falls back on stale data, whose age under a delay whose lag varies depends on the lag"),
+        "{}",
+        o.stderr
+    );
+    // `chosen = false` on a delay of one lag says nothing new.
+    let o = platoon(&[
+        "verify",
+        "attacks/delay-position",
+        "--set",
+        "attack1.chosen=false",
+    ]);
+    assert_eq!(o.code, 10, "{}", o.stderr);
     // Without a sequence, a chosen lag is no one run.
     let mut a = vec!["simulate", CELL];
     a.extend(chosen);

@@ -301,6 +301,7 @@ fn chosen(
     let field = format!("{}.chosen", t.name);
     match shape {
         AttackShape::Jam => Ok(on.then_some(AttackValue::EachStep(0.0, 1.0))),
+        AttackShape::Delay(_) if !on => Ok(None),
         AttackShape::Delay(l) => Err(c.err(
             ch.span(),
             &field,
