@@ -18,7 +18,10 @@
 //! fall back to ACC at a time or while their V2V data is stale; ramps (capped or not), jams (the receiver
 //! holds the last delivered value), delays and replays (of one step, of a few,
 //! of longer than the horizon; with start ranges, chained, several at once)
-//! among the attacks, and links with a latency after them; and 0 to 3
+//! among the attacks, delays whose lag is a range (chosen per step, or one
+//! unknown lag; of width 0, past the horizon), chosen jams with and without
+//! bounds (bursts, totals, dwells of 0, 1 and more steps; a bounded jam's
+//! run bit for bit the unbounded one's), and links with a latency after them; and 0 to 3
 //! detectors of every kind (range, rate, kinematic, radar gap and speed, the
 //! paper's sanity check) on any car and stream, tolerances as points, ranges
 //! or 0, monitoring or falling back to ACC, with the stealthy version of the
@@ -331,6 +334,44 @@ fn scenario_of(
     followers: BoxedStrategy<usize>,
     attacks: std::ops::RangeInclusive<usize>,
 ) -> impl Strategy<Value = Case> {
+    scenario_with(followers, attacks, attack_draw().boxed())
+}
+
+/// Attacks that are all the attacker's choices on a link: a delay whose lag
+/// varies (chosen per step, or one unknown lag; ranges of width 0 to 4
+/// steps, from one step to past the horizon), or a chosen jam, bounded or
+/// not (bursts, totals and dwells of 0, 1 and more steps).
+fn choice_draw() -> impl Strategy<Value = AttackDraw> {
+    (attack_draw(), 0usize..4, 1usize..12).prop_map(|(mut a, pick, d)| {
+        a.ramp = None;
+        a.link = a.link.filter(|_| pick == 0);
+        let d = if a.period_steps % 5 == 0 { 400 + d } else { d };
+        if pick < 2 {
+            a.lag = Some((false, a.lag.map_or(d, |l| l.1)));
+            a.value.2 = 1 + (pick as u8 + a.period_steps as u8) % 2;
+        } else {
+            a.lag = None;
+            a.jam = true;
+            a.value.2 = 0;
+            a.period_steps |= 1;
+        }
+        a
+    })
+}
+
+fn choice_scenario() -> impl Strategy<Value = Case> {
+    with_detectors(scenario_with(
+        (1usize..=5).boxed(),
+        1..=3,
+        choice_draw().boxed(),
+    ))
+}
+
+fn scenario_with(
+    followers: BoxedStrategy<usize>,
+    attacks: std::ops::RangeInclusive<usize>,
+    draw: BoxedStrategy<AttackDraw>,
+) -> impl Strategy<Value = Case> {
     (
         followers,
         prop_oneof![Just(0.1), Just(0.05), Just(0.2), Just(0.25), Just(0.5)],
@@ -340,7 +381,7 @@ fn scenario_of(
         (0.2f64..0.8, 1.0f64..1.6, 0.1f64..0.6, 5.0f64..20.0),
         proptest::option::of((-9.0f64..-2.0, 1.0f64..5.0)),
         proptest::collection::vec((8.0f64..25.0, 0.0f64..20.0), 20),
-        proptest::collection::vec(attack_draw(), attacks),
+        proptest::collection::vec(draw, attacks),
         (any::<u8>(), 0usize..BUILTINS.len()),
         proptest::collection::vec(0.0f64..1.0, 96),
         (
@@ -606,10 +647,22 @@ fn attacks_text(
         }
         if let Some((replay, d)) = a.lag {
             // A delay or a replay delivers the link's own values: no value.
+            // A delay's lag is sometimes a range [d, d + w] (w from 0: width
+            // 0 too), chosen at every step or one unknown lag.
             let shape = if replay { "replay" } else { "delay" };
+            let w = (width * 5.0) as usize;
+            let lag = match (replay, form) {
+                (false, 1) => format!(
+                    "lag = [{}, {}]\nchosen = true\n",
+                    typed(d, h),
+                    typed(d + w, h)
+                ),
+                (false, 2) => format!("lag = [{}, {}]\n", typed(d, h), typed(d + w.min(3), h)),
+                _ => format!("delay = {}\n", typed(d, h)),
+            };
             t = t.replacen(
                 &format!("value = {value}\n"),
-                &format!("shape = \"{shape}\"\ndelay = {}\n", typed(d, h)),
+                &format!("shape = \"{shape}\"\n{lag}"),
                 1,
             );
         } else if let (Some(cap), 0..=2) = (a.ramp, form) {
@@ -620,10 +673,22 @@ fn attacks_text(
         } else if a.jam && form == 0 {
             // A jam holds the last delivered value: it has no value; half the
             // time the attacker chooses its steps.
+            // A chosen jam is sometimes bounded (bursts of 0 to 6 steps,
+            // 0 to 27 jammed steps in all, dwells of 0 to 3 steps).
             let chosen = if a.period_steps % 2 == 1 {
-                "chosen = true\n"
+                let mut c = "chosen = true\n".to_string();
+                if width < 0.7 {
+                    c += &format!("max_burst = {}\n", typed((width * 10.0) as usize, h));
+                }
+                if v > 0.3 {
+                    c += &format!("max_jammed = {}\n", typed(((v - 0.3) * 40.0) as usize, h));
+                }
+                if v < -0.4 {
+                    c += &format!("min_dwell = {}\n", typed(((-v - 0.4) * 8.0) as usize, h));
+                }
+                c
             } else {
-                ""
+                String::new()
             };
             t = t.replacen(
                 &format!("value = {value}\n"),
@@ -744,7 +809,26 @@ fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
             }
         }
     }
+    // Only choices the attacker may make: lags on the grid, a bounded
+    // jam's bounds kept (the schedules are known now).
+    for a in &mut c.attacks {
+        if let (AttackValue::Sequence(v), Some(s)) = (&a.value, &a.schedule) {
+            let v = platoon_model::choice::admissible(a, v, s, m.h);
+            a.value = AttackValue::Sequence(Arc::new(v));
+        }
+    }
+    platoon_reach::verify::admissible_lags(&mut c);
     c
+}
+
+/// Whether root box `b` holds `point`: the same schedules, and each of its
+/// parameters (an enumerated lag among them) covering the point's value.
+fn holds(m: &Model, b: &platoon_reach::verify::SubBox, point: &Model) -> bool {
+    schedules(&b.apply(m)) == schedules(point)
+        && b.dims.iter().all(|d| {
+            let v = point.param(d.id).lo();
+            d.lo <= v && v <= d.hi
+        })
 }
 
 fn schedules(m: &Model) -> Vec<Option<Arc<Schedule>>> {
@@ -774,9 +858,7 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
             None => point,
         };
         // The enumerated start choice whose schedules are the point's.
-        let b = boxes
-            .iter()
-            .find(|b| schedules(&b.apply(&m)) == schedules(&point));
+        let b = boxes.iter().find(|b| holds(&m, b, &point));
         let Some(b) = b else {
             return Err(TestCaseError::fail(format!(
                 "the starts of {:?} give a schedule no enumerated choice has\n{}",
@@ -807,6 +889,23 @@ fn check_containment(case: &Case) -> Result<(), TestCaseError> {
         ];
         let (trace, _) =
             platoon_sim::record(&point, false).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        // A bounded jam's bounds restrict the choices, not what they do:
+        // the same run without them, bit for bit.
+        if point.attacks.iter().any(|a| a.bounds.any()) {
+            let mut free = point.clone();
+            for j in 0..free.attacks.len() {
+                free.attacks[j].bounds = Default::default();
+                free.set_shape(j, free.attacks[j].shape);
+            }
+            let (other, _) = platoon_sim::record(&free, false)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let n = m.layout.outputs();
+            for k in 0..=m.steps {
+                let (a, b) = (&trace.row(k)[..=n], &other.row(k)[..=n]);
+                let same = a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+                prop_assert!(same, "bounds changed the run at step {k}\n{}", case.text);
+            }
+        }
         // The ports' outputs (history slots are no column; they feed the attacks' outputs).
         let n_out = m.layout.outputs();
         for (name, fp) in &tubes {
@@ -917,6 +1016,14 @@ fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
                 let v = violates(&cex.model, &spec)?;
                 prop_assert_eq!(v, Some(cex.step), "REFUTED must replay\n{}", case.text);
                 inside_box(&m, &cex.point, &case.text)?;
+                // Its choices are ones the attacker may make (a bounded
+                // jam's bounds kept, lags on the grid in their range).
+                for a in &cex.model.attacks {
+                    if let (AttackValue::Sequence(v), Some(s)) = (&a.value, &a.schedule) {
+                        let ok = platoon_model::choice::check(a, v, s, m.h);
+                        prop_assert!(ok.is_ok(), "{}: {ok:?}\n{}", a.name, case.text);
+                    }
+                }
                 let starts = m
                     .attacks
                     .iter()
@@ -1054,6 +1161,14 @@ fn simulations_lie_inside_the_enclosures() {
 #[test]
 fn verdicts_agree_with_simulation() {
     run(cases(1500), scenario(), check_verdicts);
+}
+
+/// The attacker's choices on links alone, several at once: delays of a lag
+/// chosen per step or unknown, chosen jams with and without bounds.
+#[test]
+fn link_choices_lie_inside_and_agree_with_simulation() {
+    run(cases(1500) / 3, choice_scenario(), check_containment);
+    run(cases(1500) / 3, choice_scenario(), check_verdicts);
 }
 
 #[test]
@@ -1259,7 +1374,7 @@ fn check_lag_threshold(case: &Case) -> Result<(), TestCaseError> {
         return Ok(());
     };
     // Whatever the case drew for it, this attack becomes a delay or a replay.
-    let lag = Lag { steps: 1 };
+    let lag = Lag::fixed(1);
     let replay = case.picks[0] < 0.5;
     m.set_shape(
         j,
