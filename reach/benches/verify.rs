@@ -169,6 +169,22 @@ fn ploeg_u_pred_threshold(bencher: divan::Bencher) {
     });
 }
 
+/// A PLOEG attack cell (an offset of 2 m/s² on car2's received u_pred from
+/// 10 s, `plexe/ploeg-gain-margin`) over 100 s: PROVED (target < 20 ms);
+/// and over every kd of car2 in [0.3, 0.7] (PROVED, bisecting the gain).
+#[divan::bench(args = ["cell", "kd-range"], sample_count = 10)]
+fn verify_ploeg_cell(bencher: Bencher, case: &str) {
+    let text = include_str!("../../specs/plexe/ploeg-gain-margin.toml");
+    let mut set = vec![("T".to_string(), "100".to_string())];
+    if case == "kd-range" {
+        set.push(("car2.controller.kd".to_string(), "[0.3, 0.7]".to_string()));
+    }
+    let m = platoon_model::load("ploeg", text, &set).expect("loads");
+    let p = resolve("no-collision", &m).expect("built-in");
+    let opts = VerifyOptions::default();
+    bencher.bench(|| black_box(verify(&m, &p, &opts).expect("verifies")));
+}
+
 /// Stealthy attacks (issue 12): an each-step attacker in [0, 40] m on car1's
 /// position seen by cacc2 from 10 s, over 100 s, below a 3 m radar
 /// cross-check: PROVED that none collides (target < 1 s); and the fallback

@@ -113,6 +113,18 @@ fn plexe_steps(bencher: Bencher, controller: &str) {
         .bench(|| platoon_sim::summarize(black_box(&m), false));
 }
 
+/// Plexe's PLOEG platoon with 4 and 64 followers (120 s of 0.1 s):
+/// unit-steps per second, beside the point-mass platoons'.
+#[divan::bench(args = [4, 64])]
+fn ploeg_followers(bencher: Bencher, n: usize) {
+    let text = include_str!("../../specs/plexe/ploeg.toml");
+    let set = [("followers.count".to_string(), n.to_string())];
+    let m = platoon_model::load("ploeg", text, &set).expect("loads");
+    bencher
+        .counter(unit_steps(&m))
+        .bench(|| platoon_sim::summarize(black_box(&m), false));
+}
+
 /// A batch of runs of the attacked cell (values -9, -8, ...): one by one,
 /// and as one batch of lanes (`platoon_sim::batch`), same summaries. Counter: runs.
 fn batch_runs() -> Vec<Model> {
