@@ -226,14 +226,10 @@ impl crate::Model {
         if law.rajamani().is_some() && self.precision == crate::Precision::F32Cacc {
             return Err(GainNameError::Float32);
         }
-        match GainName::from_name(g).filter(|&g| law.gain(g).is_some()) {
+        match law.gain_named(g) {
             Some(g) => Ok((i, g)),
             None => {
-                let has: Vec<&str> = GainName::ALL
-                    .into_iter()
-                    .filter(|&g| law.gain(g).is_some())
-                    .map(GainName::name)
-                    .collect();
+                let has = law.gain_names();
                 Err(GainNameError::NoSuchGain {
                     car: i + 1,
                     kind: law.kind().name(),

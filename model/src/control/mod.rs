@@ -323,6 +323,20 @@ impl Law {
         true
     }
 
+    /// The names of the law's gains that may be given as ranges.
+    pub fn gain_names(&self) -> Vec<&'static str> {
+        GainName::ALL
+            .into_iter()
+            .filter(|&g| self.gain(g).is_some())
+            .map(GainName::name)
+            .collect()
+    }
+
+    /// The gain of the law named `name` in the file, if it may be a range.
+    pub fn gain_named(&self, name: &str) -> Option<GainName> {
+        GainName::from_name(name).filter(|&g| self.gain(g).is_some())
+    }
+
     /// The law's gain `name`, where it has one that may be given as a range.
     pub fn gain(&self, name: GainName) -> Option<f64> {
         let mut law = *self;

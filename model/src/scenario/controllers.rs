@@ -304,14 +304,9 @@ fn ranges(c: &Ctx, t: &Table, law: &Law) -> Result<Vec<(GainName, Param)>, Scena
         if p.point().is_some() {
             continue;
         }
-        let gain = GainName::from_name(name).filter(|&g| law.gain(g).is_some());
-        let Some(gain) = gain else {
+        let Some(gain) = law.gain_named(name) else {
             let kind = law.kind();
-            let takes: Vec<&str> = GainName::ALL
-                .into_iter()
-                .filter(|&g| law.gain(g).is_some())
-                .map(GainName::name)
-                .collect();
+            let takes = law.gain_names();
             let help = match takes.is_empty() {
                 true => format!("give {name} a number ({kind} takes no gain as a range)"),
                 false => format!(
