@@ -87,6 +87,14 @@ fn a_lag_chosen_per_step_on_the_position_cell_is_proved_up_to_0_7_s() {
         "{}",
         o.stdout
     );
+    // The box says what is chosen: the lag, not a value.
+    assert!(
+        o.stdout.contains(
+            "box        attack1.lag chosen afresh at every active step in [0.1, 0.7] s (a delay of chosen lag)"
+        ),
+        "{}",
+        o.stdout
+    );
     // Up to 0.5 s the margin is 4.98 m; up to 0.8 s the enclosure reaches
     // a collision no sampled choice makes: UNKNOWN, with the reason.
     let o = chosen_lag("[0.1, 0.5]", &[]);
@@ -220,6 +228,8 @@ fn a_bounded_chosen_jam_is_refuted_within_its_bound_and_proved_for_a_tighter_one
             .contains("at the active steps the attacker chooses (at most 11 s in a row)"),
         "{j}"
     );
+    assert_eq!(j["box"]["each_step"][0]["chooses"], "jam");
+    assert_eq!(j["box"]["each_step"][0]["hi"], 1.0);
     let c = &j["results"][0]["counterexample"];
     assert_eq!(c["time"], 21.6);
     let values: Vec<f64> = c["each_step"][0]["values"]
@@ -269,6 +279,13 @@ fn a_bounded_chosen_jam_is_refuted_within_its_bound_and_proved_for_a_tighter_one
     assert!(
         o.stdout.starts_with(
             "PROVED   no-collision: holds for every run of the box, certified margin 0.092197"
+        ),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout.contains(
+            "box        attack1 jams or delivers, chosen afresh at every active step (a chosen jam, within its bounds)"
         ),
         "{}",
         o.stdout

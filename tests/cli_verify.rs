@@ -521,6 +521,7 @@ fn each_step_attacker_is_decided() {
     assert_eq!(small.code, 0, "{}", small.stdout);
     let d = json(&small);
     assert_eq!(d["box"]["each_step"][0]["attack"], "attack1");
+    assert_eq!(d["box"]["each_step"][0]["chooses"], "value");
     assert_eq!(d["box"]["each_step"][0]["lo"].as_f64(), Some(-1.0));
     assert_eq!(d["box"]["parameters"].as_array().unwrap().len(), 0);
     assert_eq!(d["box"]["degenerate"], false);

@@ -14,6 +14,39 @@ use crate::attack::Schedule;
 use crate::model::{AttackShape, AttackUnit, AttackValue};
 use serde::{Deserialize, Serialize};
 
+/// What an each-step attacker chooses afresh at every active step: the value
+/// it adds, a delay's lag (in seconds), or whether to jam. A verdict's box
+/// names it, so that a chosen jam's choice in [0, 1] never reads as a value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Chooses {
+    Value,
+    Lag,
+    Jam,
+}
+
+impl Chooses {
+    /// What attack `a` chooses, when its value is chosen at every step.
+    pub fn of(a: &AttackUnit) -> Option<Chooses> {
+        if !matches!(a.value, AttackValue::EachStep(..)) {
+            return None;
+        }
+        Some(match a.shape {
+            AttackShape::Jam => Chooses::Jam,
+            AttackShape::Delay(_) => Chooses::Lag,
+            _ => Chooses::Value,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Chooses::Value => "value",
+            Chooses::Lag => "lag",
+            Chooses::Jam => "jam",
+        }
+    }
+}
+
 /// Bounds on the steps a chosen jam jams (`chosen = true`), in steps; none
 /// means unbounded. The choice c_k is 1 at an active step the attacker jams
 /// and 0 elsewhere (an inactive step delivers):

@@ -161,6 +161,38 @@ def threshold(
     return Report(d)
 
 
+def worst(
+    scenario: Scenario,
+    property: str = "no-collision",
+    stealthy: bool = False,
+    domain: str = "affine",
+    eps: float = 1e-3,
+    max_splits: int = 64,
+    timeout: Optional[float] = None,
+) -> Report:
+    """The certified worst value of an invariant (``platoon worst``): by
+    default the smallest gap any attack of the set can force.
+
+    Returns the ``worst --format json`` document: ``outcome`` (``certified``
+    when ``upper - lower <= eps``, else ``unknown`` with ``reason``), ``lower``
+    (proved: every run keeps every atom at or above it), ``upper`` (the
+    ``witness``'s value: a replayed run reaches it, with its ``trace``),
+    ``method``, ``box``.
+
+    Args:
+        property: the invariant (a built-in, a [[property]] name, or ``always (...)``).
+        stealthy: only the runs during which every detector stays silent count.
+        domain: ``"affine"`` or ``"interval"``.
+        eps: the bracket's width to reach, in the atoms' units.
+        max_splits: bisections of the box allowed.
+        timeout: seconds before the bracket so far is returned.
+    """
+    doc, trace = _platoon.worst(scenario, property, stealthy, domain, eps, max_splits, timeout)
+    d = json.loads(doc)
+    _attach_trace(d.get("witness"), trace)
+    return Report(d)
+
+
 def paper(semantics: str = "authors", eps: float = 1e-3) -> List[Report]:
     """The paper's Section 4 study (``platoon paper``): its 12 cells, each with
     the probe run (collision, cars, time after the attack, broken) and the
@@ -236,6 +268,7 @@ __all__ = [
     "simulate",
     "verify",
     "threshold",
+    "worst",
     "paper",
     "sweep",
     "grid_points",

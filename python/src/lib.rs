@@ -130,6 +130,37 @@ fn threshold<'py>(
     Ok((doc.to_string(), trace))
 }
 
+/// The certified worst value of an invariant: (document JSON, the witness's trace).
+#[pyfunction]
+#[pyo3(signature = (scenario, property = "no-collision".to_string(), stealthy = false, domain = "affine".to_string(), eps = 1e-3, max_splits = 64, timeout = None))]
+fn worst<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    property: String,
+    stealthy: bool,
+    domain: String,
+    eps: f64,
+    max_splits: usize,
+    timeout: Option<f64>,
+) -> PyResult<(String, Option<RawTrace<'py>>)> {
+    let ask = reach::WorstAsk {
+        property,
+        stealthy,
+        domain,
+        eps,
+        max_splits,
+        timeout,
+    };
+    let (doc, trace) = detached(py, || {
+        let t0 = std::time::Instant::now();
+        let (r, p, model) = reach::worst_report(&scenario.model, &ask)?;
+        let doc = reach::worst_doc(&model, &p, &r, t0.elapsed().as_secs_f64() * 1e3);
+        Ok((doc, r.witness.map(|w| w.trace)))
+    })?;
+    let trace = trace.as_ref().map(|t| raw_trace(py, t)).transpose()?;
+    Ok((doc.to_string(), trace))
+}
+
 /// The paper's study: `paper.json` (12 cells) as JSON.
 #[pyfunction]
 #[pyo3(signature = (semantics = "authors".to_string(), eps = 1e-3))]
@@ -185,6 +216,7 @@ fn _platoon(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_svg, m)?)?;
     m.add_function(wrap_pyfunction!(verify, m)?)?;
     m.add_function(wrap_pyfunction!(threshold, m)?)?;
+    m.add_function(wrap_pyfunction!(worst, m)?)?;
     m.add_function(wrap_pyfunction!(paper, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(grid_points, m)?)?;

@@ -10,8 +10,10 @@ use platoon_reach::threshold::{
     ThresholdReport,
 };
 use platoon_reach::verify::{
-    verify as prove, Counterexample, DomainKind, Outcome as Verdict, VerifyOptions, VerifyReport,
+    verify as prove, Counterexample, Dim, DomainKind, EachStep, Outcome as Verdict, VerifyOptions,
+    VerifyReport,
 };
+use platoon_reach::worst::{worst as bracket, WorstOptions, WorstReport};
 use platoon_sim::export::{clean_time, vehicle_name};
 use platoon_sim::Trace;
 use rayon::prelude::*;
@@ -110,12 +112,23 @@ fn range(name: &str, lo: f64, hi: f64) -> Value {
 }
 
 fn box_doc(r: &VerifyReport) -> Value {
+    box_of(&r.parameters, &r.each_step, &r.radar_noise, &r.attack_times)
+}
+
+/// The CLI's `box`: the parameters' ranges, the each-step attackers, the
+/// radar noise and the uncertain starts.
+fn box_of(
+    parameters: &[Dim],
+    each_step: &[EachStep],
+    radar_noise: &[(String, f64)],
+    attack_times: &[(String, f64, f64, usize)],
+) -> Value {
     json!({
-        "degenerate": r.parameters.is_empty() && r.each_step.is_empty() && r.radar_noise.is_empty() && r.attack_times.is_empty(),
-        "parameters": r.parameters.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
-        "each_step": r.each_step.iter().map(|(a, lo, hi)| json!({"attack": a, "lo": lo, "hi": hi})).collect::<Vec<_>>(),
-        "radar_noise": r.radar_noise.iter().map(|(n, b)| json!({"name": n, "bound": b})).collect::<Vec<_>>(),
-        "attack_times": r.attack_times.iter().map(|(a, lo, hi, n)| json!({"attack": a, "lo": lo, "hi": hi, "schedules": n})).collect::<Vec<_>>(),
+        "degenerate": parameters.is_empty() && each_step.is_empty() && radar_noise.is_empty() && attack_times.is_empty(),
+        "parameters": parameters.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
+        "each_step": each_step.iter().map(|e| json!({"attack": e.attack, "chooses": e.chooses, "lo": e.lo, "hi": e.hi})).collect::<Vec<_>>(),
+        "radar_noise": radar_noise.iter().map(|(n, b)| json!({"name": n, "bound": b})).collect::<Vec<_>>(),
+        "attack_times": attack_times.iter().map(|(a, lo, hi, n)| json!({"attack": a, "lo": lo, "hi": hi, "schedules": n})).collect::<Vec<_>>(),
     })
 }
 
@@ -195,19 +208,22 @@ fn verify_properties(model: &Model, asked: Option<&[String]>) -> Outcome<Vec<Pro
         .collect()
 }
 
+/// `domain="affine"|"interval"`, as the CLI's `--domain`.
+fn domain_kind(d: &str) -> Outcome<DomainKind> {
+    match d {
+        "affine" => Ok(DomainKind::Affine),
+        "interval" => Ok(DomainKind::Interval),
+        d => Err(Failure::input(
+            format!("domain `{d}`: expected `affine` or `interval`"),
+            None,
+        )),
+    }
+}
+
 /// The verify document and each result's counterexample trace (or None).
 pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trace>>)> {
     let t0 = Instant::now();
-    let domain = match ask.domain.as_str() {
-        "affine" => DomainKind::Affine,
-        "interval" => DomainKind::Interval,
-        d => {
-            return Err(Failure::input(
-                format!("domain `{d}`: expected `affine` or `interval`"),
-                None,
-            ))
-        }
-    };
+    let domain = domain_kind(&ask.domain)?;
     let props = verify_properties(model, ask.properties.as_deref())?;
     let (props, stealthy_model) = stealthy_question(model, props, ask.stealthy)?;
     let model = stealthy_model.as_ref().unwrap_or(model);
@@ -557,4 +573,74 @@ pub fn paper(semantics: &str, eps: f64) -> Outcome<Value> {
         .map(|&c| paper_cell(c, synchronous, eps))
         .collect();
     Ok(Value::Array(cells.into_iter().collect::<Outcome<_>>()?))
+}
+
+// ---- worst ---------------------------------------------------------------
+
+/// What `worst` is asked.
+pub struct WorstAsk {
+    pub property: String,
+    pub stealthy: bool,
+    pub domain: String,
+    pub eps: f64,
+    pub max_splits: usize,
+    pub timeout: Option<f64>,
+}
+
+/// The certified bracket of the worst value and its property.
+pub fn worst_report(model: &Model, ask: &WorstAsk) -> Outcome<(WorstReport, Property, Model)> {
+    if !(ask.eps > 0.0 && ask.eps.is_finite()) {
+        return Err(Failure::input(
+            format!("eps {}: expected a number > 0", ask.eps),
+            None,
+        ));
+    }
+    let property = property::resolve(&ask.property, model)?;
+    // As the CLI: the invariant stays as asked; the model assumes stealth,
+    // and the search restricts its bracket to the silent runs.
+    let (_, m) = stealthy_question(model, vec![property.clone()], ask.stealthy)?;
+    let model = m.unwrap_or_else(|| model.clone());
+    let opts = WorstOptions::default()
+        .method(VerifyOptions::default().domain(domain_kind(&ask.domain)?).method)
+        .eps(ask.eps)
+        .max_splits(ask.max_splits)
+        .timeout(timeout(ask.timeout)?);
+    let r = bracket(&model, &property, &opts)?;
+    Ok((r, property, model))
+}
+
+/// The `worst --format json` document (minus the files written).
+pub fn worst_doc(model: &Model, p: &Property, r: &WorstReport, elapsed_ms: f64) -> Value {
+    let c = &r.covers;
+    let atom = |i: usize| p.atoms().get(i).map(|x| x.text().to_string());
+    json!({
+        "scenario": c.scenario,
+        "source": c.source,
+        "semantics": c.semantics,
+        "h": model.h,
+        "horizon": c.horizon,
+        "steps": c.steps,
+        "domain": c.method.name(),
+        "method": c.method,
+        "box": box_of(&c.parameters, &c.each_step, &c.radar_noise, &c.attack_times),
+        "property": c.property,
+        "formula": c.formula,
+        "atoms": p.atoms().iter().map(|x| x.text().to_string()).collect::<Vec<_>>(),
+        "stealthy": r.stealthy,
+        "outcome": if r.certified { "certified" } else { "unknown" },
+        "exit_code": if r.certified { 0 } else { 5 },
+        "lower": r.lower.is_finite().then_some(r.lower),
+        "no_stealthy_run": r.stealthy && r.lower == f64::INFINITY,
+        "lower_atom": r.lower_at.and_then(|(i, _)| atom(i)),
+        "lower_time": r.lower_at.map(|(_, t)| clean_time(t)),
+        "upper": r.upper,
+        "witness": r.witness.as_ref().map(|w| cex_doc(model, p, w)),
+        "eps": r.eps,
+        "stop": r.stop.name(),
+        "reason": r.reason,
+        "boxes": r.boxes,
+        "splits": r.splits,
+        "files": [],
+        "elapsed_ms": elapsed_ms,
+    })
 }

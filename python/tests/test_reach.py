@@ -80,6 +80,34 @@ def test_threshold_refuses_bad_options():
         platoon.threshold(platoon.Scenario.load("paper/nominal"))
 
 
+def test_worst_is_the_cli_worst(cli_json):
+    s = platoon.Scenario.load("detectors/each-step-radar")
+    r = platoon.worst(s)
+    doc = cli_json("worst", "detectors/each-step-radar")
+    assert without(r.to_dict()) == without(doc)
+    assert r.outcome == "certified" and r.upper - r.lower <= 1e-3
+    assert -23.7975 < r.lower < r.upper < -23.7968
+    assert r.witness.trace.column("gap.car2").min() == pytest.approx(r.upper, abs=1e-9)
+
+
+def test_stealthy_worst_as_the_cli(cli_json):
+    s = platoon.Scenario.load("detectors/each-step-radar")
+    r = platoon.worst(s, stealthy=True, eps=1e-2)
+    doc = cli_json("worst", "detectors/each-step-radar", "--stealthy", "--eps", "1e-2")
+    assert without(r.to_dict()) == without(doc)
+    assert r.stealthy and r.lower > 5
+
+
+def test_worst_refuses_bad_options():
+    s = platoon.Scenario.load("detectors/each-step-radar")
+    with pytest.raises(platoon.InputError, match="eps -1"):
+        platoon.worst(s, eps=-1)
+    with pytest.raises(platoon.InputError, match="domain `zonotope`"):
+        platoon.worst(s, domain="zonotope")
+    with pytest.raises(platoon.InputError, match="stealthy: scenario `paper-nominal` has no detector"):
+        platoon.worst(platoon.Scenario.load("paper/nominal"), stealthy=True)
+
+
 def test_paper_is_paper_json(cli_json):
     cells = platoon.paper()
     doc = cli_json("paper", "--out", "/tmp/platoon-pytest-paper", "--force")

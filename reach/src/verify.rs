@@ -8,6 +8,7 @@ use crate::error::ReachError;
 use crate::method::{AffineReach, Algorithm, Method, Problem};
 use crate::spec::{Check, Spec, Truth, Tube};
 use inari::Interval;
+use platoon_model::choice::Chooses;
 use platoon_model::property::AtomBounds;
 use platoon_model::radar::Played;
 use platoon_model::{AttackValue, Model, Param, ParamId};
@@ -258,8 +259,8 @@ pub struct VerifyReport {
     pub formula: String,
     /// The whole box verified.
     pub parameters: Vec<Dim>,
-    /// Attacks whose value is chosen afresh every active step: (name, lo, hi).
-    pub each_step: Vec<(String, f64, f64)>,
+    /// Attacks that choose afresh at every active step, and what.
+    pub each_step: Vec<EachStep>,
     /// The radar's noise, fresh at every step: (`radar.car2.gap`, bound) for
     /// every noisy channel a car reads.
     pub radar_noise: Vec<(String, f64)>,
@@ -483,8 +484,8 @@ pub struct Coverage {
     pub formula: String,
     /// The whole box.
     pub parameters: Vec<Dim>,
-    /// Attacks whose value is chosen afresh every active step: (name, lo, hi).
-    pub each_step: Vec<(String, f64, f64)>,
+    /// Attacks that choose afresh at every active step, and what.
+    pub each_step: Vec<EachStep>,
     /// Radar channels with a fresh noise every step: (name, bound).
     pub radar_noise: Vec<(String, f64)>,
     /// Attacks whose start is uncertain: (name, lo, hi, distinct schedules enumerated).
@@ -503,14 +504,7 @@ impl Coverage {
             property: spec.name(),
             formula: spec.formula(),
             parameters: whole_box(roots),
-            each_step: model
-                .attacks
-                .iter()
-                .filter_map(|a| match a.value {
-                    AttackValue::EachStep(lo, hi) => Some((a.name.clone(), lo, hi)),
-                    _ => None,
-                })
-                .collect(),
+            each_step: EachStep::of(model),
             radar_noise: model
                 .noisy_channels()
                 .into_iter()
@@ -527,6 +521,35 @@ impl Coverage {
                 })
                 .collect(),
         }
+    }
+}
+
+/// An attacker that chooses afresh at every active step: its `chooses`
+/// (a value, a lag in seconds, or to jam: a choice in [0, 1]) in [lo, hi].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EachStep {
+    pub attack: String,
+    pub chooses: Chooses,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl EachStep {
+    /// The model's each-step attackers.
+    pub fn of(model: &Model) -> Vec<EachStep> {
+        model
+            .attacks
+            .iter()
+            .filter_map(|a| match (&a.value, Chooses::of(a)) {
+                (&AttackValue::EachStep(lo, hi), Some(chooses)) => Some(EachStep {
+                    attack: a.name.clone(),
+                    chooses,
+                    lo,
+                    hi,
+                }),
+                _ => None,
+            })
+            .collect()
     }
 }
 

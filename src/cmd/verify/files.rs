@@ -116,11 +116,15 @@ pub(super) fn tube_files(
                 .iter()
                 .map(|d| format!("{} in [{}, {}]", d.name, d.lo, d.hi))
                 .collect();
-            parts.extend(
-                b.each_step
-                    .iter()
-                    .map(|e| format!("{}.value each step in [{}, {}]", e.attack, e.lo, e.hi)),
-            );
+            parts.extend(b.each_step.iter().map(|e| {
+                format!(
+                    "{}.{} each step in [{}, {}]",
+                    e.attack,
+                    e.chooses.name(),
+                    e.lo,
+                    e.hi
+                )
+            }));
             parts.extend(
                 b.attack_times
                     .iter()

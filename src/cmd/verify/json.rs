@@ -12,6 +12,8 @@ pub(crate) struct Range {
 #[derive(Serialize)]
 pub(crate) struct EachStepDoc {
     pub(crate) attack: String,
+    /// `value`, `lag` (seconds) or `jam` (a choice in [0, 1]: above 0.5 jams).
+    pub(crate) chooses: Chooses,
     pub(crate) lo: f64,
     pub(crate) hi: f64,
 }
@@ -51,7 +53,7 @@ impl BoxDoc {
     /// noise and the uncertain starts.
     pub(crate) fn of(
         parameters: &[Dim],
-        each_step: &[(String, f64, f64)],
+        each_step: &[EachStep],
         radar_noise: &[(String, f64)],
         attack_times: &[(String, f64, f64, usize)],
     ) -> Self {
@@ -70,10 +72,11 @@ impl BoxDoc {
                 .collect(),
             each_step: each_step
                 .iter()
-                .map(|(a, lo, hi)| EachStepDoc {
-                    attack: a.clone(),
-                    lo: *lo,
-                    hi: *hi,
+                .map(|e| EachStepDoc {
+                    attack: e.attack.clone(),
+                    chooses: e.chooses,
+                    lo: e.lo,
+                    hi: e.hi,
                 })
                 .collect(),
             radar_noise: radar_noise

@@ -24,12 +24,13 @@ use super::{
 use crate::cli::{Format, ScenarioArgs};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use platoon_model::choice::Chooses;
 use platoon_model::property::{self, Property};
 use platoon_model::{Model, PropertySource};
 use platoon_reach::export::TubeTable;
 use platoon_reach::verify::{
-    verify_with_progress, Counterexample, Dim, DomainKind, Outcome, StopReason, Undecided,
-    VerifyOptions, VerifyReport,
+    verify_with_progress, Counterexample, Dim, DomainKind, EachStep, Outcome, StopReason,
+    Undecided, VerifyOptions, VerifyReport,
 };
 use platoon_sim::export::{self, clean_time};
 use serde::Serialize;

@@ -83,13 +83,7 @@ pub(crate) fn box_lines(o: &mut String, b: &BoxDoc) {
         line(o, format!("{} in [{}, {}]", d.name, d.lo, d.hi));
     }
     for e in &b.each_step {
-        line(
-            o,
-            format!(
-                "{}.value chosen afresh at every active step in [{}, {}] (each-step attacker)",
-                e.attack, e.lo, e.hi
-            ),
-        );
+        line(o, each_step_line(e));
     }
     for n in &b.radar_noise {
         line(
@@ -359,3 +353,21 @@ pub(super) fn text_report(
 }
 
 // ---- files ---------------------------------------------------------------
+
+/// An each-step attacker's line of the box: what it chooses, and in what.
+fn each_step_line(e: &EachStepDoc) -> String {
+    match e.chooses {
+        Chooses::Value => format!(
+            "{}.value chosen afresh at every active step in [{}, {}] (each-step attacker)",
+            e.attack, e.lo, e.hi
+        ),
+        Chooses::Lag => format!(
+            "{}.lag chosen afresh at every active step in [{}, {}] s (a delay of chosen lag)",
+            e.attack, e.lo, e.hi
+        ),
+        Chooses::Jam => format!(
+            "{} jams or delivers, chosen afresh at every active step (a chosen jam, within its bounds)",
+            e.attack
+        ),
+    }
+}
