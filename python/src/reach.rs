@@ -10,7 +10,7 @@ use platoon_reach::threshold::{
     ThresholdReport,
 };
 use platoon_reach::verify::{
-    verify as prove, Counterexample, Dim, DomainKind, EachStep, Outcome as Verdict, VerifyOptions,
+    verify as prove, Counterexample, Coverage, DomainKind, Outcome as Verdict, VerifyOptions,
     VerifyReport,
 };
 use platoon_reach::worst::{worst as bracket, WorstOptions, WorstReport};
@@ -111,18 +111,11 @@ fn range(name: &str, lo: f64, hi: f64) -> Value {
     json!({"name": name, "lo": lo, "hi": hi})
 }
 
-fn box_doc(r: &VerifyReport) -> Value {
-    box_of(&r.parameters, &r.each_step, &r.radar_noise, &r.attack_times)
-}
-
 /// The CLI's `box`: the parameters' ranges, the each-step attackers, the
-/// radar noise and the uncertain starts.
-fn box_of(
-    parameters: &[Dim],
-    each_step: &[EachStep],
-    radar_noise: &[(String, f64)],
-    attack_times: &[(String, f64, f64, usize)],
-) -> Value {
+/// radar noise and the uncertain starts of what a verdict covers.
+fn box_doc(c: &Coverage) -> Value {
+    let (parameters, each_step) = (&c.parameters, &c.each_step);
+    let (radar_noise, attack_times) = (&c.radar_noise, &c.attack_times);
     json!({
         "degenerate": parameters.is_empty() && each_step.is_empty() && radar_noise.is_empty() && attack_times.is_empty(),
         "parameters": parameters.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
@@ -169,8 +162,8 @@ fn result_doc(model: &Model, p: &Property, r: &VerifyReport) -> Value {
         })
         .collect();
     json!({
-        "property": r.property,
-        "formula": r.formula,
+        "property": r.covers.property,
+        "formula": r.covers.formula,
         "atoms": p.atoms().iter().map(|x| x.text().to_string()).collect::<Vec<_>>(),
         "outcome": r.outcome.name(),
         "stop": r.stop.name(),
@@ -251,10 +244,10 @@ pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trac
         "h": model.h,
         "horizon": model.horizon(),
         "steps": model.steps,
-        "domain": first.method.name(),
+        "domain": first.covers.method.name(),
         "max_splits": ask.max_splits,
         "timeout_s": ask.timeout,
-        "box": box_doc(first),
+        "box": box_doc(&first.covers),
         "outcome": outcome.name(),
         "exit_code": code,
         "results": props.iter().zip(&reports).map(|(p, r)| result_doc(model, p, r)).collect::<Vec<_>>(),
@@ -601,7 +594,11 @@ pub fn worst_report(model: &Model, ask: &WorstAsk) -> Outcome<(WorstReport, Prop
     let (_, m) = stealthy_question(model, vec![property.clone()], ask.stealthy)?;
     let model = m.unwrap_or_else(|| model.clone());
     let opts = WorstOptions::default()
-        .method(VerifyOptions::default().domain(domain_kind(&ask.domain)?).method)
+        .method(
+            VerifyOptions::default()
+                .domain(domain_kind(&ask.domain)?)
+                .method,
+        )
         .eps(ask.eps)
         .max_splits(ask.max_splits)
         .timeout(timeout(ask.timeout)?);
@@ -622,7 +619,7 @@ pub fn worst_doc(model: &Model, p: &Property, r: &WorstReport, elapsed_ms: f64) 
         "steps": c.steps,
         "domain": c.method.name(),
         "method": c.method,
-        "box": box_of(&c.parameters, &c.each_step, &c.radar_noise, &c.attack_times),
+        "box": box_doc(c),
         "property": c.property,
         "formula": c.formula,
         "atoms": p.atoms().iter().map(|x| x.text().to_string()).collect::<Vec<_>>(),

@@ -249,23 +249,9 @@ impl Counterexample {
 /// Everything a verdict says about what was verified.
 #[derive(Clone, Debug, Serialize)]
 pub struct VerifyReport {
-    pub scenario: String,
-    pub source: String,
-    pub semantics: String,
-    pub horizon: f64,
-    pub steps: usize,
-    pub method: Method,
-    pub property: String,
-    pub formula: String,
-    /// The whole box verified.
-    pub parameters: Vec<Dim>,
-    /// Attacks that choose afresh at every active step, and what.
-    pub each_step: Vec<EachStep>,
-    /// The radar's noise, fresh at every step: (`radar.car2.gap`, bound) for
-    /// every noisy channel a car reads.
-    pub radar_noise: Vec<(String, f64)>,
-    /// Attacks whose start is uncertain: (name, lo, hi, distinct schedules enumerated).
-    pub attack_times: Vec<(String, f64, f64, usize)>,
+    /// What the verdict covers: the model, its semantics, the horizon, the box.
+    #[serde(flatten)]
+    pub covers: Coverage,
     pub outcome: Outcome,
     pub stop: StopReason,
     /// Why the outcome is not PROVED/REFUTED, in words.
@@ -560,33 +546,8 @@ fn new_report<S: Spec>(
     opts: &VerifyOptions,
     roots: &[SubBox],
 ) -> VerifyReport {
-    let Coverage {
-        scenario,
-        source,
-        semantics,
-        horizon,
-        steps,
-        method,
-        property,
-        formula,
-        parameters,
-        each_step,
-        radar_noise,
-        attack_times,
-    } = Coverage::new(model, spec, opts.method, roots);
     VerifyReport {
-        scenario,
-        source,
-        semantics,
-        horizon,
-        steps,
-        method,
-        property,
-        formula,
-        parameters,
-        each_step,
-        radar_noise,
-        attack_times,
+        covers: Coverage::new(model, spec, opts.method, roots),
         outcome: Outcome::Unknown,
         stop: StopReason::Decided,
         reason: None,
@@ -798,7 +759,7 @@ fn unknown_reason(r: &VerifyReport, m: &Model) -> String {
         .undecided
         .iter()
         .any(|u| u.atom.is_some() && (u.margin.is_nan() || u.margin <= -WRAPPING_BOUND));
-    if r.method.kind() == DomainKind::Interval && diverged {
+    if r.covers.method.kind() == DomainKind::Interval && diverged {
         s += "; the interval enclosure diverges (the wrapping effect: an interval box of the state widens by a constant factor at every step, so its bounds grow exponentially with the horizon and no practical bisection recovers them); the affine domain keeps the correlations";
     }
     if m.precision == platoon_model::Precision::F32Cacc || m.limits.is_some() {

@@ -22,7 +22,7 @@ pub(super) fn cex_files(
         several.then(|| {
             format!(
                 "the counterexample of `{}`, the first refuted property",
-                v.report.property
+                v.report.covers.property
             )
         })
     };
@@ -110,7 +110,7 @@ pub(super) fn tube_files(
             ),
         ];
         if let Some(first) = results.first() {
-            let b = BoxDoc::new(&first.report);
+            let b = BoxDoc::of(&first.report.covers);
             let mut parts: Vec<String> = b
                 .parameters
                 .iter()
@@ -142,7 +142,7 @@ pub(super) fn tube_files(
         for v in results {
             preamble.push(format!(
                 "property {}: {}",
-                v.report.property, v.report.formula
+                v.report.covers.property, v.report.covers.formula
             ));
         }
         written(export::write_atomic_with(p, |w| {
@@ -158,7 +158,7 @@ pub(super) fn tube_files(
     if let Some(p) = &a.tube_plot {
         let verdicts: Vec<String> = results
             .iter()
-            .map(|v| format!("{} {}", v.report.property, v.report.outcome.name()))
+            .map(|v| format!("{} {}", v.report.covers.property, v.report.outcome.name()))
             .collect();
         let headline = format!(
             "{}: enclosure of every run of the box ({}); {}",

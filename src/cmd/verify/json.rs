@@ -45,18 +45,11 @@ pub(crate) struct NoiseDoc {
 }
 
 impl BoxDoc {
-    pub(super) fn new(r: &VerifyReport) -> Self {
-        BoxDoc::of(&r.parameters, &r.each_step, &r.radar_noise, &r.attack_times)
-    }
-
-    /// The box of the parameters' ranges, the each-step attackers, the radar
-    /// noise and the uncertain starts.
-    pub(crate) fn of(
-        parameters: &[Dim],
-        each_step: &[EachStep],
-        radar_noise: &[(String, f64)],
-        attack_times: &[(String, f64, f64, usize)],
-    ) -> Self {
+    /// The box a verdict covers: the parameters' ranges, the each-step
+    /// attackers, the radar noise and the uncertain starts.
+    pub(crate) fn of(c: &Coverage) -> Self {
+        let (parameters, each_step) = (&c.parameters, &c.each_step);
+        let (radar_noise, attack_times) = (&c.radar_noise, &c.attack_times);
         BoxDoc {
             degenerate: parameters.is_empty()
                 && each_step.is_empty()
@@ -225,8 +218,8 @@ pub(super) fn result_doc(a: &VerifyArgs, model: &Model, v: &Verified) -> ResultD
         })
         .collect();
     ResultDoc {
-        property: r.property.clone(),
-        formula: r.formula.clone(),
+        property: r.covers.property.clone(),
+        formula: r.covers.formula.clone(),
         atoms: p.atoms().iter().map(|x| x.text().to_string()).collect(),
         outcome: r.outcome.name(),
         stop: r.stop.name(),

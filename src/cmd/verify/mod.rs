@@ -29,8 +29,8 @@ use platoon_model::property::{self, Property};
 use platoon_model::{Model, PropertySource};
 use platoon_reach::export::TubeTable;
 use platoon_reach::verify::{
-    verify_with_progress, Counterexample, Dim, DomainKind, EachStep, Outcome, StopReason,
-    Undecided, VerifyOptions, VerifyReport,
+    verify_with_progress, Counterexample, Coverage, DomainKind, Outcome, StopReason, Undecided,
+    VerifyOptions, VerifyReport,
 };
 use platoon_sim::export::{self, clean_time};
 use serde::Serialize;
@@ -313,10 +313,10 @@ pub fn run(a: VerifyArgs) -> CliResult {
                 h: model.h,
                 horizon: model.horizon(),
                 steps: model.steps,
-                domain: first.method.name(),
+                domain: first.covers.method.name(),
                 max_splits: a.max_splits,
                 timeout_s: a.timeout,
-                box_: BoxDoc::new(first),
+                box_: BoxDoc::of(&first.covers),
                 outcome: outcome.name(),
                 exit_code: code,
                 results: results.iter().map(|v| result_doc(&a, &model, v)).collect(),

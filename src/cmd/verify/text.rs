@@ -5,7 +5,7 @@ use super::*;
 /// The first line about one property: the verdict in capitals, then the gist.
 pub(super) fn headline(model: &Model, v: &Verified) -> String {
     let r = &v.report;
-    let name = &r.property;
+    let name = &r.covers.property;
     match r.outcome {
         Outcome::Proved => format!(
             "PROVED   {name}: holds for every run of the box, certified margin {}",
@@ -35,7 +35,7 @@ pub(super) fn headline(model: &Model, v: &Verified) -> String {
             )
         }
         Outcome::Unknown => {
-            let wrapped = r.method.kind() == DomainKind::Interval
+            let wrapped = r.covers.method.kind() == DomainKind::Interval
                 && v.smallest_bound().is_some_and(|u| {
                     u.margin.is_nan() || u.margin <= -platoon_reach::verify::WRAPPING_BOUND
                 });
@@ -109,8 +109,8 @@ pub(crate) fn box_lines(o: &mut String, b: &BoxDoc) {
 pub(super) fn details(o: &mut String, a: &VerifyArgs, model: &Model, v: &Verified) {
     let r = &v.report;
     let _ = writeln!(o);
-    let _ = writeln!(o, "property   {}", r.property);
-    let _ = writeln!(o, "formula    {}", r.formula);
+    let _ = writeln!(o, "property   {}", r.covers.property);
+    let _ = writeln!(o, "formula    {}", r.covers.formula);
     match r.outcome {
         Outcome::Proved => proved_lines(o, v),
         Outcome::Refuted => refuted_lines(o, a, model, v),
@@ -132,7 +132,7 @@ fn proved_lines(o: &mut String, v: &Verified) {
     let _ = writeln!(
         o,
         "verdict    PROVED: every run of the box satisfies it (certified enclosure, {} domain)",
-        r.method.name()
+        r.covers.method.name()
     );
     if let Some(m) = r.margin {
         let at = r
@@ -318,7 +318,7 @@ pub(super) fn text_report(
         model.h
     );
     if let Some(first) = results.first() {
-        box_lines(&mut o, &BoxDoc::new(&first.report));
+        box_lines(&mut o, &BoxDoc::of(&first.report.covers));
     }
     let _ = writeln!(
         o,
