@@ -2,7 +2,7 @@
 //! 100 s horizon with affine forms (target < 10 ms), the same with intervals,
 //! the certified threshold of a cell, the whole 12-cell threshold study, and a
 //! 100-follower platoon with an each-step attacker on one connection (target
-//! < 1 s).
+//! < 1 s), PLOEG cells, detectors, stealthy worst cases and a bounded jammer.
 //!
 //! `cargo bench -p platoon-reach`
 
@@ -235,4 +235,28 @@ fn worst_each_step_radar(bencher: Bencher, question: &str) {
         assert!(r.certified, "{:?}", r.reason);
         black_box(r)
     });
+}
+
+/// A bounded any-time jammer on the paper's 4-car platoon over 100 s (issue
+/// 11): car1's position for car2 jammed at the steps the attacker chooses,
+/// in bursts of at most 0.6 s (PROVED, margin 0.09 m), and unbounded
+/// (REFUTED by jamming throughout, the witness replayed).
+#[divan::bench(args = ["max_burst=0.6", "unbounded"], sample_count = 10)]
+fn verify_bounded_jammer(bencher: Bencher, case: &str) {
+    let text = include_str!("../../specs/paper/position-plus-permanent.toml");
+    let mut set: Vec<(String, String)> = [
+        ("attack1.shape", "\"jam\""),
+        ("attack1.value", "0"),
+        ("attack1.chosen", "true"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    if let Some(b) = case.strip_prefix("max_burst=") {
+        set.push(("attack1.max_burst".to_string(), b.to_string()));
+    }
+    let m = platoon_model::load("jammer", text, &set).expect("loads");
+    let p = resolve("no-collision", &m).expect("built-in");
+    let opts = VerifyOptions::default();
+    bencher.bench(|| black_box(verify(&m, &p, &opts).expect("verifies")));
 }
