@@ -763,6 +763,7 @@ impl Model {
     /// Whether car `i` reads channel `c` of its radar: its law does, its
     /// fallback's ACC, a fallback detector's ACC or a radar check of that
     /// channel on the car does.
+    #[inline]
     pub fn reads_radar(&self, i: usize, c: Channel) -> bool {
         let cacc = &self.caccs[i];
         cacc.law.reads_radar(c)

@@ -87,6 +87,39 @@ pub fn alter<D: Domain>(input: &D, value: Option<D>) -> D {
     }
 }
 
+/// The law in force on inputs `inp`: the car's (or its fallback's), or the
+/// car's law with its gains as the run's values when they are ranges.
+/// A function, not a closure: `inline(always)` keeps the f64 and lane runs'
+/// law in the step (an outlined closure cost 13 % of a sweep).
+#[inline(always)]
+fn evaluate<D: Domain>(
+    m: &Model,
+    law: &Law,
+    tuned: Option<&Law<Coef<D>>>,
+    inp: [&D; 8],
+    radar: Option<&crate::radar::Radar<D>>,
+    own: Option<Own<'_, D>>,
+) -> D {
+    match tuned {
+        Some(t) => tuned_output(t, m, inp, radar, own),
+        None => law_output(law, m.precision, m.h, inp, radar, own),
+    }
+}
+
+/// A law whose gains are a run's values ([`Instance::tuned`]): only sound
+/// domains have them. Out of line, so that the f64 and lane runs, which
+/// never do, carry one law evaluation in their step.
+#[inline(never)]
+fn tuned_output<D: Domain>(
+    t: &Law<Coef<D>>,
+    m: &Model,
+    inp: [&D; 8],
+    radar: Option<&crate::radar::Radar<D>>,
+    own: Option<Own<'_, D>>,
+) -> D {
+    law_output(t, m.precision, m.h, inp, radar, own)
+}
+
 /// Controller `i`'s output at step `k` from the outputs `from`, with its
 /// detectors' new alarms and memories (`before`: the outputs of the previous
 /// evaluation, none at the first). The car's radar reading, when anything
@@ -119,13 +152,11 @@ fn cacc_output<D: Domain, R: Drive<D>>(
         .any(|&ch| m.reads_radar(i, ch))
         .then(|| reading(m, i, k, from, drive));
     let radar = radar.as_ref();
-    let law = |inp: [&D; 8]| match (&fallback, tuned) {
-        (Some(f), _) => law_output(f, m.precision, m.h, inp, radar, own()),
-        (None, Some(t)) => law_output(t, m.precision, m.h, inp, radar, own()),
-        (None, None) => law_output(&c.law, m.precision, m.h, inp, radar, own()),
-    };
+    // A fallback in force replaces the car's law, tuned or not.
+    let tuned = tuned.filter(|_| fallback.is_none());
+    let in_force = fallback.as_ref().unwrap_or(&c.law);
     if m.detectors.is_empty() {
-        return (law(inp), Vec::new());
+        return (evaluate(m, in_force, tuned, inp, radar, own()), Vec::new());
     }
     let seen = Seen {
         inputs: inp,
@@ -139,7 +170,7 @@ fn cacc_output<D: Domain, R: Drive<D>>(
         kept = stealthy_inputs(m, i, k, &seen, &inst.tolerance);
         inp = core::array::from_fn(|s| &kept[s]);
     }
-    let u = law(inp);
+    let u = evaluate(m, in_force, tuned, inp, radar, own());
     // The detectors judge the messages as they came (and remember them): on
     // a run silent so far they are the kept ones, and where every run of a
     // box fires, the alarm is certain, which a stealthy question counts.

@@ -168,6 +168,7 @@ impl<K> Law<K> {
     /// Whether the law reads the radar's channel `c` (every Plexe law its
     /// gap; ACC and PLOEG also the predecessor's speed, as SUMO's `_v` passes
     /// them: docs/sumo-cc.md, section 6).
+    #[inline]
     pub fn reads_radar(&self, c: Channel) -> bool {
         match (self, c) {
             (Law::Rajamani(_), _) => false,
