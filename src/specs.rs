@@ -3,12 +3,24 @@
 /// (name, TOML text) of every file under specs/.
 pub const BUNDLED: &[(&str, &str)] = &[
     (
+        "attacks/chosen-jam-position",
+        include_str!("../specs/attacks/chosen-jam-position.toml"),
+    ),
+    (
         "attacks/delay-position",
         include_str!("../specs/attacks/delay-position.toml"),
     ),
     (
         "attacks/delay-speed",
         include_str!("../specs/attacks/delay-speed.toml"),
+    ),
+    (
+        "attacks/jam-position",
+        include_str!("../specs/attacks/jam-position.toml"),
+    ),
+    (
+        "attacks/ramp-speed",
+        include_str!("../specs/attacks/ramp-speed.toml"),
     ),
     (
         "attacks/replay-position",

@@ -1,8 +1,9 @@
 //! The f64 interpretation of the model: the simulator.
 
 use platoon_model::attack::Schedule;
+use platoon_model::choice::Chooses;
 use platoon_model::step::{self, Drive, Instance};
-use platoon_model::{AttackValue, Channel, Model, ParamId};
+use platoon_model::{AttackUnit, AttackValue, Channel, Model, ParamId};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 
@@ -11,6 +12,13 @@ use std::sync::Arc;
 pub enum SimError {
     #[error("{name} is uncertain ([{lo}, {hi}]); a simulation needs one value")]
     Uncertain { name: String, lo: f64, hi: f64 },
+    #[error("{name} {what}; a simulation needs one choice per step")]
+    Chosen {
+        name: String,
+        /// What is chosen, in words: "is chosen afresh at every active step in [0, 40]".
+        what: String,
+        chooses: Chooses,
+    },
     #[error("{name} has a value per step ({len} values) but the run has {steps} steps")]
     ShortSequence {
         name: String,
@@ -43,9 +51,40 @@ impl SimError {
             SimError::Uncertain { name, .. } => Some(format!(
                 "give a number (e.g. --set {name}=...), or use `platoon verify` to analyse the whole range"
             )),
+            SimError::Chosen { name, chooses, .. } => Some(chosen_help(name, *chooses)),
             SimError::TooLarge { .. } => Some("increase h, shorten T, or drop the trace output".into()),
             _ => None,
         }
+    }
+}
+
+/// How to give an each-step attacker's choices to a simulation.
+fn chosen_help(name: &str, chooses: Chooses) -> String {
+    let attack = name.split('.').next().unwrap_or(name);
+    let one = match chooses {
+        Chooses::Value => format!("one value per step; or one value for every step with --set {attack}.value=..."),
+        Chooses::Lag => format!("one lag in seconds per step; or one lag with --set {attack}.lag=... --set {attack}.chosen=false"),
+        Chooses::Jam => format!("1 jams, 0 delivers, one per step; or jam at every active step with --set {attack}.chosen=false"),
+    };
+    format!("give the choices with --sequence {attack}=FILE ({one}), or use `platoon verify` or `platoon worst` to cover every choice")
+}
+
+/// Why attack `a`, whose choice in [lo, hi] is made at every step, needs them.
+fn chosen(a: &AttackUnit, lo: f64, hi: f64) -> SimError {
+    let chooses = Chooses::of(a).unwrap_or(Chooses::Value);
+    let what = match chooses {
+        Chooses::Value => format!("is chosen afresh at every active step in [{lo}, {hi}]"),
+        Chooses::Lag => format!("is chosen afresh at every active step in [{lo}, {hi}] s"),
+        Chooses::Jam => "jams at the active steps its attacker chooses".to_string(),
+    };
+    let name = match chooses {
+        Chooses::Jam => a.name.clone(),
+        c => format!("{}.{}", a.name, c.name()),
+    };
+    SimError::Chosen {
+        name,
+        what,
+        chooses,
     }
 }
 
@@ -67,7 +106,7 @@ impl<'m> SimDrive<'m> {
                 AttackValue::Const(p) if p.point().is_none() => {
                     return Err(uncertain(model, ParamId::AttackValue(j)))
                 }
-                AttackValue::EachStep(..) => return Err(uncertain(model, ParamId::AttackValue(j))),
+                AttackValue::EachStep(lo, hi) => return Err(chosen(a, *lo, *hi)),
                 AttackValue::Sequence(v) if v.len() < model.steps + 1 => {
                     return Err(SimError::ShortSequence {
                         name: a.name.clone(),
