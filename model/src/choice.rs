@@ -318,6 +318,7 @@ mod tests {
             shape: AttackShape::Jam,
             bounds,
             history: 0..0,
+            beacon: None,
         }
     }
 

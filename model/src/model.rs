@@ -261,6 +261,41 @@ pub struct AttackUnit {
     /// at the previous steps, newest first. Placed by [`place_history`],
     /// never by hand.
     pub history: std::ops::Range<usize>,
+    /// A link's beacon (`[[link]]` with `beacon` or `loss`): the unit is a
+    /// jam of the network, not an attack (see [`Beacon`]). None elsewhere.
+    #[serde(default)]
+    pub beacon: Option<Beacon>,
+}
+
+/// A link's beacon period: the sender's message reaches the link only at
+/// the steps k with k mod `period` == `phase` (phase < period); between
+/// them the receiver holds the last value it got, a jam's `held(k)`. A
+/// `[[link]]` with a beacon or a loss is one attack unit of shape
+/// [`AttackShape::Jam`] active at every step, so the jam's one
+/// implementation (`step::jammed`), its bounds ([`crate::choice`]), its
+/// history window and its reach symbols serve it unchanged: the beacon
+/// only forces the jam at the steps without a message. With a `loss`, the
+/// unit's value is the chosen jam's each-step choice: the network is down
+/// at the steps it chooses (within the bounds, counted in steps like any
+/// chosen jam's), and a message sent while it is down is lost. One unit,
+/// not a beacon unit and a loss unit in series: in series the receiver
+/// would get a lost message later (or a message between beacons).
+/// The phase given as a range is the unit's `attack_time` (each phase on
+/// the grid is a start choice, [`AttackUnit::phase_choices`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Beacon {
+    /// m >= 1 steps between messages.
+    pub period: usize,
+    /// The first message's step, in 0..period.
+    pub phase: usize,
+}
+
+impl Beacon {
+    /// Whether a message is sent at step `k`.
+    #[inline(always)]
+    pub fn sends(self, k: usize) -> bool {
+        k % self.period == self.phase
+    }
 }
 
 impl AttackUnit {
@@ -271,12 +306,72 @@ impl AttackUnit {
     pub fn history_slots(&self, steps: usize) -> usize {
         match (self.shape.lag(), self.shape) {
             (Some(l), _) => l.slots(steps),
-            (None, AttackShape::Jam) if crate::choice::is_choice(self) => self
-                .bounds
-                .window()
-                .map_or(0, |w| Lag::fixed(w).slots(steps)),
+            (None, AttackShape::Jam) if crate::choice::is_choice(self) => {
+                self.held_window().map_or(0, |w| Lag::fixed(w).slots(steps))
+            }
             _ => 0,
         }
+    }
+
+    /// Whether the unit is part of the network (a link's latency, beacon
+    /// or loss), not an attack.
+    pub fn is_link(&self) -> bool {
+        self.shape.is_link() || self.beacon.is_some()
+    }
+
+    /// The most steps a chosen jam's receiver goes without a delivery
+    /// (the age of the value it holds), when its bounds limit it: from
+    /// step W on the held value is one of the link's last W inputs. Without
+    /// a beacon (or a beacon of one step) it is min(L, K)
+    /// ([`crate::choice::JamBounds::window`]). With a beacon of m > 1 steps
+    /// a message waits up to m - 1 steps, and K steps down in all lose at
+    /// most K messages: (K + 1) m - 1. Outages of at most L steps lose at
+    /// most what one outage covers only when the network stays up at least
+    /// m steps between them (min_dwell D >= m: such a run holds a message):
+    /// then a gap is at most L + 2m - 2 steps. Otherwise one-step outages
+    /// at every message lose them all: no bound.
+    pub fn held_window(&self) -> Option<usize> {
+        let b = self.bounds;
+        let m = match self.beacon {
+            Some(beacon) if beacon.period > 1 => beacon.period,
+            _ => return b.window(),
+        };
+        if b.window() == Some(0) {
+            return Some(m - 1);
+        }
+        let by_total = b
+            .max_jammed
+            .map(|k| k.saturating_add(1).saturating_mul(m) - 1);
+        let by_burst = b
+            .max_burst
+            .filter(|_| b.min_dwell.is_some_and(|d| d >= m))
+            .map(|l| l.saturating_add(2 * m - 2));
+        match (by_total, by_burst) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        }
+    }
+
+    /// A link's beacon phases (s) in its phase range, one per step on the
+    /// grid, ascending: each is a distinct schedule of messages that
+    /// verification covers (like an uncertain attack start). None for a
+    /// unit without a beacon.
+    pub fn phase_choices(&self, h: f64) -> Option<Vec<f64>> {
+        self.beacon?;
+        let (lo, hi) = (self.attack_time.lo(), self.attack_time.hi());
+        let (first, last) = ((lo / h).round() as usize, (hi / h).round() as usize);
+        Some(
+            (first..=last)
+                .map(|k| round_time(k as f64 * h, h))
+                .collect(),
+        )
+    }
+
+    /// Whether the link delivers nothing new at step `k` whatever the
+    /// network's choice: its beacon sends no message then.
+    #[inline(always)]
+    pub fn silent(&self, k: usize) -> bool {
+        self.beacon.is_some_and(|b| !b.sends(k))
     }
 }
 
@@ -752,7 +847,7 @@ impl Model {
     /// command picks from when no attack is named.
     pub fn attacks_proper(&self) -> Vec<usize> {
         (0..self.attacks.len())
-            .filter(|&j| !self.attacks[j].shape.is_link())
+            .filter(|&j| !self.attacks[j].is_link())
             .collect()
     }
 
@@ -856,8 +951,14 @@ impl Model {
             ParamId::AttackValue(j) => match self.attacks[j].shape {
                 // A varying lag's value is the lag (s).
                 AttackShape::Delay(l) if l.varies() => format!("{}.lag", self.attacks[j].name),
+                // A link's each-step value is the network's choice of losses.
+                _ if self.attacks[j].beacon.is_some() => format!("{}.loss", self.attacks[j].name),
                 _ => format!("{}.value", self.attacks[j].name),
             },
+            // A link's start choices are its beacon's phases.
+            ParamId::AttackTime(j) if self.attacks[j].beacon.is_some() => {
+                format!("{}.phase", self.attacks[j].name)
+            }
             ParamId::AttackTime(j) => format!("{}.attack_time", self.attacks[j].name),
             ParamId::Tolerance(d) => format!("{}.tolerance", self.detectors[d].name),
             ParamId::Gain(i, g) => match self.caccs[i].law {
@@ -922,6 +1023,7 @@ impl Model {
                     _ => AttackValue::Const(p),
                 };
             }
+            ParamId::AttackTime(j) if self.attacks[j].beacon.is_some() => self.set_phase(j, p),
             ParamId::AttackTime(j) => {
                 let steps = self.steps;
                 let a = &mut self.attacks[j];
@@ -938,6 +1040,24 @@ impl Model {
             ParamId::Tolerance(d) => self.detectors[d].check.set_tolerance(p),
             ParamId::Gain(i, g) => self.set_gain(i, g, p),
         }
+    }
+
+    /// Sets link `j`'s beacon phase (s) to a point, or a range of phases
+    /// (then it has no schedule, like an attack of uncertain start, until
+    /// verification picks each phase in turn). The link is active
+    /// from step 0 whatever its phase: only the beacon moves.
+    fn set_phase(&mut self, j: usize, p: Param) {
+        let (h, steps) = (self.h, self.steps);
+        let a = &mut self.attacks[j];
+        a.attack_time = p;
+        let Some(t) = p.point() else {
+            a.schedule = None;
+            return;
+        };
+        if let Some(b) = a.beacon.as_mut() {
+            b.phase = (t / h).round().max(0.0) as usize % b.period;
+        }
+        a.schedule = Some(Arc::new(Schedule::build(a.timing, steps)));
     }
 
     /// Sets gain `g` of car `i`'s law to a number or a range (its midpoint in
@@ -972,7 +1092,7 @@ impl Model {
     pub fn first_attack_time(&self) -> Option<f64> {
         self.attacks
             .iter()
-            .filter(|a| a.timing.kind != crate::attack::AttackKind::None && !a.shape.is_link())
+            .filter(|a| a.timing.kind != crate::attack::AttackKind::None && !a.is_link())
             .map(|a| a.attack_time.lo())
             .reduce(f64::min)
     }
@@ -1007,30 +1127,60 @@ impl Model {
         }
     }
 
-    /// The links with a latency: ", links: link1 leader.v -> cacc1.v_leader
-    /// 0.2 s late (the first value until the first message arrives)", or nothing.
+    /// The links: ", links: link1 leader.v -> cacc1.v_leader 0.2 s late
+    /// (the first value until the first message arrives); link2 car1.x ->
+    /// cacc2.x_prec a message every 0.5 s at phase 0.1 s (the last value
+    /// held between them), lost where the network chooses (at most 0.3 s
+    /// in a row)", or nothing.
     fn links_text(&self) -> String {
         let each: Vec<String> = self
             .attacks
             .iter()
-            .filter_map(|a| match a.shape {
-                AttackShape::Latency(l) => Some(format!(
-                    "{} {} -> {} {} s late",
+            .filter_map(|a| {
+                let what = match (a.shape, a.beacon) {
+                    (AttackShape::Latency(l), _) => format!("{} s late", self.time(l.steps)),
+                    (_, Some(b)) => self.beacon_text(a, b),
+                    _ => return None,
+                };
+                Some(format!(
+                    "{} {} -> {} {what}",
                     a.name,
                     self.output_name(a.from as usize),
-                    self.input_name(a.to),
-                    self.time(l.steps)
-                )),
-                _ => None,
+                    self.input_name(a.to)
+                ))
             })
             .collect();
-        if each.is_empty() {
-            String::new()
-        } else {
-            format!(
+        let late = self.attacks.iter().any(|a| a.shape.is_link());
+        match (each.is_empty(), late) {
+            (true, _) => String::new(),
+            (false, true) => format!(
                 ", links: {} (the first value until the first message arrives)",
                 each.join("; ")
-            )
+            ),
+            (false, false) => format!(", links: {}", each.join("; ")),
+        }
+    }
+
+    /// What a link's beacon and loss do, for [`Model::links_text`].
+    fn beacon_text(&self, a: &AttackUnit, b: Beacon) -> String {
+        let phase = match a.attack_time {
+            Param::Range(lo, hi) => format!(
+                "every phase in [{}, {}] s",
+                self.round_time(lo),
+                self.round_time(hi)
+            ),
+            Param::Point(_) => format!("phase {} s", self.time(b.phase)),
+        };
+        let beacon = format!(
+            "a message every {} s at {phase} (the last delivered value held between them, its age growing)",
+            self.time(b.period)
+        );
+        match a.value {
+            AttackValue::Const(_) => beacon,
+            _ => format!(
+                "{beacon}, lost while the network is down, at the steps it chooses{}",
+                self.bounds_text(a.bounds)
+            ),
         }
     }
 
@@ -1071,7 +1221,7 @@ impl Model {
         let attacks: Vec<String> = self
             .attacks
             .iter()
-            .filter(|a| !a.shape.is_link())
+            .filter(|a| !a.is_link())
             .map(|a| {
                 let shape = match a.shape {
                     AttackShape::Ramp(r) if r.cap.is_finite() => {

@@ -5,7 +5,7 @@
 //! law, a unit's dynamics or an attack's effect.
 
 pub use crate::control::cacc_law;
-use crate::control::{law_output, Coef, Fallback, Law, Own};
+use crate::control::{law_output, Coef, Fallback, Law, Own, Trigger};
 use crate::detector::{stealthy_inputs, watch, Seen};
 use crate::domain::Domain;
 use crate::model::{
@@ -103,6 +103,17 @@ fn cacc_output<D: Domain, R: Drive<D>>(
 ) -> (D, Vec<(usize, D)>) {
     let c = &m.caccs[i];
     let fallback = Fallback::in_force(c.fallback.as_ref(), k, |n| data_older_than(m, i, k, n));
+    // Stale or not by the network's choices: both laws, selected.
+    let by_choice = match (&fallback, c.fallback) {
+        (
+            None,
+            Some(Fallback {
+                acc,
+                trigger: Trigger::Stale(n),
+            }),
+        ) => stale_by_choice(m, i, k, n, drive).map(|s| (Law::Acc(acc), s)),
+        _ => None,
+    };
     let tuned = inst.tuned.get(i).and_then(Option::as_ref);
     let l = m.layout;
     // Written out, not `array::map` (not always inlined: a call per controller and step).
@@ -119,10 +130,19 @@ fn cacc_output<D: Domain, R: Drive<D>>(
         .any(|&ch| m.reads_radar(i, ch))
         .then(|| reading(m, i, k, from, drive));
     let radar = radar.as_ref();
-    let law = |inp: [&D; 8]| match (&fallback, tuned) {
-        (Some(f), _) => law_output(f, m.precision, m.h, inp, radar, own()),
-        (None, Some(t)) => law_output(t, m.precision, m.h, inp, radar, own()),
-        (None, None) => law_output(&c.law, m.precision, m.h, inp, radar, own()),
+    let law = |inp: [&D; 8]| {
+        let u = match (&fallback, tuned) {
+            (Some(f), _) => law_output(f, m.precision, m.h, inp, radar, own()),
+            (None, Some(t)) => law_output(t, m.precision, m.h, inp, radar, own()),
+            (None, None) => law_output(&c.law, m.precision, m.h, inp, radar, own()),
+        };
+        match &by_choice {
+            Some((acc, stale)) => {
+                let degraded = law_output(acc, m.precision, m.h, inp, radar, own());
+                stale.select_gt(0.5, degraded, u)
+            }
+            None => u,
+        }
     };
     if m.detectors.is_empty() {
         return (law(inp), Vec::new());
@@ -177,34 +197,95 @@ fn store_cacc<D>(o: &mut [D], accdes: usize, (u, detectors): (D, Vec<(usize, D)>
     }
 }
 
-/// Whether the V2V data controller `i` reads at step `k` is more than `n`
-/// steps old: some jam on one of its inputs has been active for more than `n`
-/// steps up to the step whose delivery it reads (step k on the synchronous
-/// master; k - 2 on the Jacobi one, where the attack unit and the controller
-/// each delay one step), or a delay of more than `n` steps has (its data is
-/// as old as a jam's until the first late message arrives, then `lag` steps
-/// old), or a link's latency of more than `n` steps has (the same ages from
-/// the run's start). A replay forges fresh data: it never looks stale. Looks back at
-/// most n + 1 steps.
-fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
-    let last = match m.master {
+/// The step whose delivery controller `i`, evaluated at step `k`, reads:
+/// step k on the synchronous master; k - 2 on the Jacobi one, where the
+/// attack unit and the controller each delay one step (none yet before).
+fn last_delivery(m: &Model, k: usize) -> Option<usize> {
+    match m.master {
         Master::Synchronous => Some(k),
         Master::Jacobi => k.checked_sub(2),
+    }
+}
+
+/// Whether the V2V data controller `i` reads at step `k` is more than `n`
+/// steps old, whatever the choices: some jam on one of its inputs has
+/// been active for more than `n` steps up to the step whose delivery it
+/// reads ([`last_delivery`]), or a link's beacon has sent nothing for as
+/// long, or a delay of more than `n` steps has (its data is as old as a
+/// jam's until the first late message arrives, then `lag` steps old), or a
+/// link's latency of more than `n` steps has (the same ages from the run's
+/// start). A replay forges fresh data: it never looks stale. A jam whose
+/// steps are chosen (a link's loss) is [`stale_by_choice`]'s. Looks back
+/// at most n + 1 steps.
+fn data_older_than(m: &Model, i: usize, k: usize, n: usize) -> bool {
+    let Some(last) = last_delivery(m, k) else {
+        return false;
     };
-    let Some(last) = last else { return false };
     let window = n.saturating_add(1);
     m.attacks
         .iter()
-        .filter(|a| ages_beyond(a.shape, n) && matches!(a.to, InPort::Cacc(c, _) if c == i))
-        .filter_map(|a| a.schedule.as_ref())
-        .any(|s| {
+        .filter(|a| ages_beyond(a.shape, n) && feeds(a, i) && !chosen_jam(a))
+        .filter_map(|a| a.schedule.as_ref().map(|s| (a, s)))
+        .any(|(a, s)| {
+            let undelivered = |k: usize| s.active(k) && (a.beacon.is_none() || a.silent(k));
             (0..=last)
                 .rev()
                 .take(window)
-                .take_while(|&k| s.active(k))
+                .take_while(|&k| undelivered(k))
                 .count()
                 > n
         })
+}
+
+/// Whether unit `a` feeds controller `i`.
+fn feeds(a: &AttackUnit, i: usize) -> bool {
+    matches!(a.to, InPort::Cacc(c, _) if c == i)
+}
+
+/// Whether unit `a` is a jam whose steps a choice picks (a chosen jam, a
+/// link's loss).
+fn chosen_jam(a: &AttackUnit) -> bool {
+    a.shape == AttackShape::Jam && crate::choice::is_choice(a)
+}
+
+/// Where controller `i`'s data at step `k` is more than `n` steps old by
+/// the choices of a chosen jam on one of its inputs (a link's losses): a
+/// value above 0.5 exactly there. Per such jam, the least over the last n
+/// + 1 steps up to [`last_delivery`] of "nothing delivered": 1 at a step
+/// its beacon is silent, the choice (above 0.5: lost) elsewhere; the
+/// greatest over the jams. The stale trigger's count of a jam's run, read
+/// through the choices: in f64 the same count; in sound domains, where a
+/// choice is open, both laws joined. None when no chosen jam can make it
+/// stale (none feeds the car, the window reaches before step 0 or an
+/// inactive step of the jam).
+fn stale_by_choice<D: Domain, R: Drive<D>>(
+    m: &Model,
+    i: usize,
+    k: usize,
+    n: usize,
+    drive: &mut R,
+) -> Option<D> {
+    let last = last_delivery(m, k)?;
+    let first = last.checked_sub(n)?;
+    let mut stale: Option<D> = None;
+    for (j, a) in m.attacks.iter().enumerate() {
+        if !(chosen_jam(a) && feeds(a, i)) || !(first..=last).all(|s| drive.active(j, s)) {
+            continue;
+        }
+        let lost = |s: usize, drive: &mut R| match a.silent(s) {
+            true => D::constant(1.0),
+            false => drive.attack_value(j, s),
+        };
+        let mut all = lost(first, drive);
+        for s in first + 1..=last {
+            all = all.min(&lost(s, drive));
+        }
+        stale = Some(match stale {
+            None => all,
+            Some(x) => x.scale(-1.0).min(&all.scale(-1.0)).scale(-1.0),
+        });
+    }
+    stale
 }
 
 /// Whether an attack of this shape, active long enough, makes the data its
@@ -264,7 +345,10 @@ fn attack_output<D: Domain, R: Drive<D>>(
 /// admissible run (the simulator refuses the others), which keeps a sound
 /// enclosure from growing over the whole attack. Before step L a jam may
 /// still hold the attack's value from before the run (its initial output on
-/// the Jacobi master): there the held value is kept as it is.
+/// the Jacobi master): there the held value is kept as it is. A link's
+/// beacon ([`crate::model::Beacon`]) forces the held value at the steps it
+/// sends nothing; its window counts those steps too
+/// ([`AttackUnit::held_window`]).
 #[inline(always)]
 fn jammed<D: Domain, R: Drive<D>>(
     a: &AttackUnit,
@@ -275,9 +359,10 @@ fn jammed<D: Domain, R: Drive<D>>(
     drive: &mut R,
 ) -> D {
     let held = held.unwrap_or(input);
+    let silent = a.silent(k);
     match a.value {
         AttackValue::EachStep(..) | AttackValue::Sequence(_) => {
-            let held = match a.bounds.window() {
+            let held = match a.held_window() {
                 Some(0) => return input.clone(),
                 Some(w) if k >= w && a.history.len() >= w => {
                     let window = &from[a.history.start..a.history.start + w];
@@ -285,8 +370,13 @@ fn jammed<D: Domain, R: Drive<D>>(
                 }
                 _ => held.clone(),
             };
+            if silent {
+                return held;
+            }
             drive.attack_value(j, k).select_gt(0.5, held, input.clone())
         }
+        // A link's beacon delivers at its message steps.
+        AttackValue::Const(_) if a.beacon.is_some() && !silent => input.clone(),
         AttackValue::Const(_) => held.clone(),
     }
 }

@@ -412,6 +412,10 @@ fn distinct_starts(boxes: &[SubBox], j: usize) -> usize {
 /// One start of attack `j` per distinct schedule its `attack_time` range produces.
 pub fn start_choices(m: &Model, j: usize) -> Result<Vec<f64>, ReachError> {
     let a = &m.attacks[j];
+    // A link's beacon: every phase on the grid of its range.
+    if let Some(phases) = a.phase_choices(m.h) {
+        return Ok(phases);
+    }
     let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
     a.timing
         .start_representatives(lo, hi, m.steps, MAX_START_CHOICES)

@@ -32,10 +32,9 @@ pub(super) fn compile_attacks(
 ) -> Result<Attacks, ScenarioError> {
     let steps = grid.steps;
     check_unit_count(c, raw_attacks, raw_links, steps)?;
-    let m_att = raw_attacks.len();
     let mut layout = Layout {
         followers: n_cars,
-        attacks: m_att + raw_links.len(),
+        attacks: unit_count(raw_attacks, raw_links),
         engine: wires.engine,
         detectors: 0,
         history: 0,
@@ -53,17 +52,35 @@ pub(super) fn compile_attacks(
     }
     // Links after the attacks: next to their receivers (the network
     // delivers late what the attacker sent).
+    let mut owner = Vec::new();
     for (l, rl) in raw_links.iter().enumerate() {
-        let unit = super::links::compile_link(c, l, m_att + l, rl, &names, grid, layout, wires)?;
-        names.attacks.push(unit.name.clone());
-        attacks.push(unit);
+        let j = attacks.len();
+        for unit in super::links::compile_link(c, l, j, rl, &names, grid, layout, wires)? {
+            names.attacks.push(unit.name.clone());
+            attacks.push(unit);
+            owner.push(l);
+        }
     }
+    debug_assert_eq!(
+        layout.attacks,
+        attacks.len(),
+        "unit_count counts every unit"
+    );
     place_history(&mut attacks, &mut layout, steps);
-    check_history(c, raw_attacks, raw_links, &attacks, layout)?;
+    check_history(c, raw_attacks, (raw_links, &owner), &attacks, layout)?;
     Ok(Attacks {
         units: attacks,
         layout,
     })
+}
+
+/// The attack units of the tables: one per attack, one or two per link.
+fn unit_count(raw_attacks: &[S<RawAttack>], raw_links: &[S<RawLink>]) -> usize {
+    raw_attacks.len()
+        + raw_links
+            .iter()
+            .map(|l| super::links::link_units(l.get_ref()))
+            .sum::<usize>()
 }
 
 /// Refuses more attack units (attacks and links) than the tool holds, or
@@ -75,11 +92,15 @@ fn check_unit_count(
     raw_links: &[S<RawLink>],
     steps: usize,
 ) -> Result<(), ScenarioError> {
-    let total = raw_attacks.len() + raw_links.len();
+    let total = unit_count(raw_attacks, raw_links);
+    // The table of unit i: links may have two units each.
+    let owners: Vec<usize> = (0..raw_links.len())
+        .flat_map(|l| std::iter::repeat_n(l, super::links::link_units(raw_links[l].get_ref())))
+        .collect();
     let blame = |i: usize| match raw_attacks.get(i) {
         Some(a) => (a.span(), format!("attack[{}]", i + 1)),
         None => {
-            let l = i - raw_attacks.len();
+            let l = owners[(i - raw_attacks.len()).min(owners.len() - 1)];
             (raw_links[l].span(), format!("link[{}]", l + 1))
         }
     };
@@ -120,7 +141,7 @@ pub const MAX_HISTORY: usize = 100_000;
 fn check_history(
     c: &Ctx,
     raw: &[S<RawAttack>],
-    links: &[S<RawLink>],
+    (links, owner): (&[S<RawLink>], &[usize]),
     attacks: &[AttackUnit],
     layout: Layout,
 ) -> Result<(), ScenarioError> {
@@ -135,11 +156,12 @@ fn check_history(
             (r2.delay.as_ref().map_or(r.span(), |d| d.span()), "delay")
         }
         None => {
-            let l = &links[j - raw.len()];
-            (
-                l.get_ref().latency.as_ref().map_or(l.span(), |d| d.span()),
-                "latency",
-            )
+            let l = &links[owner[j - raw.len()]];
+            let r = l.get_ref();
+            match (&r.loss, a.beacon.is_some()) {
+                (Some(loss), true) => (loss.span(), "loss"),
+                _ => (r.latency.as_ref().map_or(l.span(), |d| d.span()), "latency"),
+            }
         }
     };
     Err(c.err(
@@ -218,6 +240,7 @@ fn compile_attack(
         shape,
         bounds,
         history: 0..0,
+        beacon: None,
     })
 }
 

@@ -249,6 +249,23 @@ pub(super) struct RawLink {
     pub(super) on: S<String>,
     /// Seconds, a whole number of steps.
     pub(super) latency: Option<S<f64>>,
+    /// Seconds between messages, a whole number of steps (>= 1).
+    pub(super) beacon: Option<S<f64>>,
+    /// The first message's time (s) in [0, beacon), or a range of them
+    /// (every phase on the grid in it).
+    pub(super) phase: Option<S<RawParam>>,
+    /// Messages lost where the network chooses, within these bounds.
+    pub(super) loss: Option<S<RawLoss>>,
+}
+
+/// A link's `loss`: the bounds (s, whole steps) on the steps the network is
+/// down (a chosen jam's `max_burst`, `max_jammed`, `min_dwell`); none: any.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLoss {
+    pub(super) max_burst: Option<S<f64>>,
+    pub(super) max_lost: Option<S<f64>>,
+    pub(super) min_dwell: Option<S<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
