@@ -250,8 +250,8 @@ fn chosen_jam(a: &AttackUnit) -> bool {
 
 /// Where controller `i`'s data at step `k` is more than `n` steps old by
 /// the choices of a chosen jam on one of its inputs (a link's losses): a
-/// value above 0.5 exactly there. Per such jam, the least over the last n
-/// + 1 steps up to [`last_delivery`] of "nothing delivered": 1 at a step
+/// value above 0.5 exactly there. Per such jam, the least over the last
+/// n + 1 steps up to [`last_delivery`] of "nothing delivered": 1 at a step
 /// its beacon is silent, the choice (above 0.5: lost) elsewhere; the
 /// greatest over the jams. The stale trigger's count of a jam's run, read
 /// through the choices: in f64 the same count; in sound domains, where a
@@ -269,7 +269,7 @@ fn stale_by_choice<D: Domain, R: Drive<D>>(
     let first = last.checked_sub(n)?;
     let mut stale: Option<D> = None;
     for (j, a) in m.attacks.iter().enumerate() {
-        if !(chosen_jam(a) && feeds(a, i)) || !(first..=last).all(|s| drive.active(j, s)) {
+        if !(chosen_jam(a) && feeds(a, i) && (first..=last).all(|s| drive.active(j, s))) {
             continue;
         }
         let lost = |s: usize, drive: &mut R| match a.silent(s) {
