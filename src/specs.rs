@@ -35,8 +35,16 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../specs/arch/plan01-bnd50.toml"),
     ),
     (
+        "links/beacon-car2",
+        include_str!("../specs/links/beacon-car2.toml"),
+    ),
+    (
         "links/latency-car2",
         include_str!("../specs/links/latency-car2.toml"),
+    ),
+    (
+        "links/lossy-car2",
+        include_str!("../specs/links/lossy-car2.toml"),
     ),
     (
         "paper/acceleration-minus-periodic",

@@ -257,7 +257,8 @@ fn chosen_jam(a: &AttackUnit) -> bool {
 /// through the choices: in f64 the same count; in sound domains, where a
 /// choice is open, both laws joined. None when no chosen jam can make it
 /// stale (none feeds the car, the window reaches before step 0 or an
-/// inactive step of the jam).
+/// inactive step of the jam, or its bounds keep its gaps within n steps,
+/// [`AttackUnit::held_window`]).
 fn stale_by_choice<D: Domain, R: Drive<D>>(
     m: &Model,
     i: usize,
@@ -270,6 +271,11 @@ fn stale_by_choice<D: Domain, R: Drive<D>>(
     let mut stale: Option<D> = None;
     for (j, a) in m.attacks.iter().enumerate() {
         if !(chosen_jam(a) && feeds(a, i) && (first..=last).all(|s| drive.active(j, s))) {
+            continue;
+        }
+        // Its bounds keep every gap within n steps: never stale (exactly,
+        // on the admissible runs the simulator plays).
+        if a.held_window().is_some_and(|w| w <= n) {
             continue;
         }
         let lost = |s: usize, drive: &mut R| match a.silent(s) {

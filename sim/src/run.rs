@@ -40,6 +40,11 @@ pub enum SimError {
 impl SimError {
     pub fn help(&self) -> Option<String> {
         match self {
+            // A link's losses are a choice per step, not one number.
+            SimError::Uncertain { name, .. } if name.ends_with(".loss") => Some(format!(
+                "play the network's choices, one per step (1 loses, 0 delivers), with --sequence {}=FILE, or use `platoon verify` to cover every loss pattern",
+                name.trim_end_matches(".loss")
+            )),
             SimError::Uncertain { name, .. } => Some(format!(
                 "give a number (e.g. --set {name}=...), or use `platoon verify` to analyse the whole range"
             )),

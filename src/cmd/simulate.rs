@@ -177,6 +177,7 @@ fn check_choices(model: &Model, j: usize, values: &[f64], file: &Path) -> Result
     platoon_model::choice::check(a, values, s, model.h).map_err(|e| {
         let step = e.step();
         let help = match a.shape {
+            platoon_model::AttackShape::Jam if a.beacon.is_some() => "one choice per step: 1 loses (the network is down), 0 delivers, within the link's loss bounds (max_burst, max_lost, min_dwell)".to_string(),
             platoon_model::AttackShape::Jam => "one choice per step: 1 jams, 0 delivers, within the jam's bounds (max_burst, max_jammed, min_dwell)".to_string(),
             _ => {
                 let p = model.param(platoon_model::ParamId::AttackValue(j));

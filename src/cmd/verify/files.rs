@@ -110,7 +110,7 @@ pub(super) fn tube_files(
             ),
         ];
         if let Some(first) = results.first() {
-            let b = BoxDoc::new(&first.report);
+            let b = BoxDoc::new(&first.report).with_links(model);
             let mut parts: Vec<String> = b
                 .parameters
                 .iter()
@@ -121,11 +121,10 @@ pub(super) fn tube_files(
                     .iter()
                     .map(|e| format!("{}.value each step in [{}, {}]", e.attack, e.lo, e.hi)),
             );
-            parts.extend(
-                b.attack_times
-                    .iter()
-                    .map(|s| format!("{}.attack_time in [{}, {}]", s.attack, s.lo, s.hi)),
-            );
+            parts.extend(b.attack_times.iter().map(|s| {
+                let key = if s.phase { "phase" } else { "attack_time" };
+                format!("{}.{key} in [{}, {}]", s.attack, s.lo, s.hi)
+            }));
             preamble.push(format!(
                 "box: {}",
                 if parts.is_empty() {

@@ -14,6 +14,10 @@ pub(crate) struct EachStepDoc {
     pub(crate) attack: String,
     pub(crate) lo: f64,
     pub(crate) hi: f64,
+    /// A link's losses, not an attacker's values (the text says so; the
+    /// JSON shape is the each-step attackers').
+    #[serde(skip)]
+    pub(crate) loss: bool,
 }
 
 #[derive(Serialize)]
@@ -22,6 +26,10 @@ pub(crate) struct StartDoc {
     pub(crate) lo: f64,
     pub(crate) hi: f64,
     pub(crate) schedules: usize,
+    /// A link's beacon phases, not an attack's starts (the text says so;
+    /// the JSON shape is the starts').
+    #[serde(skip)]
+    pub(crate) phase: bool,
 }
 
 #[derive(Serialize)]
@@ -74,6 +82,7 @@ impl BoxDoc {
                     attack: a.clone(),
                     lo: *lo,
                     hi: *hi,
+                    loss: false,
                 })
                 .collect(),
             radar_noise: radar_noise
@@ -90,9 +99,27 @@ impl BoxDoc {
                     lo: *lo,
                     hi: *hi,
                     schedules: *n,
+                    phase: false,
                 })
                 .collect(),
         }
+    }
+
+    /// Marks the starts that are links' beacon phases in `model`, and the
+    /// each-step values that are links' losses.
+    pub(crate) fn with_links(mut self, model: &platoon_model::Model) -> Self {
+        let link = |name: &str| {
+            model
+                .attack_index(name)
+                .is_some_and(|j| model.attacks[j].beacon.is_some())
+        };
+        for s in &mut self.attack_times {
+            s.phase = link(&s.attack);
+        }
+        for e in &mut self.each_step {
+            e.loss = link(&e.attack);
+        }
+        self
     }
 }
 

@@ -83,13 +83,17 @@ pub(crate) fn box_lines(o: &mut String, b: &BoxDoc) {
         line(o, format!("{} in [{}, {}]", d.name, d.lo, d.hi));
     }
     for e in &b.each_step {
-        line(
-            o,
-            format!(
+        let text = match e.loss {
+            true => format!(
+                "{}.loss: the network down or up at every step as it chooses, within the loss bounds (1 loses, 0 delivers)",
+                e.attack
+            ),
+            false => format!(
                 "{}.value chosen afresh at every active step in [{}, {}] (each-step attacker)",
                 e.attack, e.lo, e.hi
             ),
-        );
+        };
+        line(o, text);
     }
     for n in &b.radar_noise {
         line(
@@ -102,13 +106,17 @@ pub(crate) fn box_lines(o: &mut String, b: &BoxDoc) {
         );
     }
     for s in &b.attack_times {
-        line(
-            o,
-            format!(
+        let text = match s.phase {
+            true => format!(
+                "{}.phase in [{}, {}]: every phase on the grid in it, {} phases, each verified",
+                s.attack, s.lo, s.hi, s.schedules
+            ),
+            false => format!(
                 "{}.attack_time in [{}, {}]: every start in it, {} distinct schedules, each verified",
                 s.attack, s.lo, s.hi, s.schedules
             ),
-        );
+        };
+        line(o, text);
     }
 }
 
@@ -324,7 +332,7 @@ pub(super) fn text_report(
         model.h
     );
     if let Some(first) = results.first() {
-        box_lines(&mut o, &BoxDoc::new(&first.report));
+        box_lines(&mut o, &BoxDoc::new(&first.report).with_links(model));
     }
     let _ = writeln!(
         o,
