@@ -21,7 +21,11 @@
 //! among the attacks, delays whose lag is a range (chosen per step, or one
 //! unknown lag; of width 0, past the horizon), chosen jams with and without
 //! bounds (bursts, totals, dwells of 0, 1 and more steps; a bounded jam's
-//! run bit for bit the unbounded one's), and links with a latency after them; and 0 to 3
+//! run bit for bit the unbounded one's), and links after them: a latency,
+//! a beacon period (of one step too; a phase at the period's last step, or
+//! a range of phases), a loss (unbounded, or with bursts, totals and dwells
+//! of 0 and more steps; under stale-data fallbacks too), or a beacon with
+//! its latency in one table; and 0 to 3
 //! detectors of every kind (range, rate, kinematic, radar gap and speed, the
 //! paper's sanity check) on any car and stream, tolerances as points, ranges
 //! or 0, monitoring or falling back to ACC, with the stealthy version of the
@@ -251,6 +255,46 @@ struct AttackDraw {
     lag: Option<(bool, usize)>,
     /// A `[[link]]` with this latency (steps) on the same connection, after the attacks.
     link: Option<usize>,
+    /// A `[[link]]` beacon and loss on the same connection (with the latency
+    /// above in the same table when both are drawn).
+    net: Option<NetDraw>,
+}
+
+/// A link's beacon period (steps, 1 often), its phase (a point, at the
+/// period's last step too, or a range of phases) and a loss, bounded or not.
+#[derive(Debug, Clone)]
+struct NetDraw {
+    period: usize,
+    /// The phase's low end and, for a range, its width (both cut to the period).
+    phase: (usize, Option<usize>),
+    /// Bounds (steps) of max_burst, max_lost, min_dwell; none: no loss.
+    loss: Option<(Option<usize>, Option<usize>, Option<usize>)>,
+}
+
+fn net_draw() -> impl Strategy<Value = Option<NetDraw>> {
+    let period = prop_oneof![2 => Just(1usize), 3 => 2usize..6, 1 => 6usize..12];
+    let phase = (
+        0usize..12,
+        prop_oneof![2 => Just(None), 1 => (0usize..12).prop_map(Some)],
+    );
+    let bound = || prop_oneof![1 => Just(None), 1 => (0usize..8).prop_map(Some)];
+    let loss = prop_oneof![1 => Just(None), 2 => (bound(), bound(), bound()).prop_map(Some)];
+    let net = (period, phase, loss).prop_map(|(period, (lo, w), loss)| {
+        // Phases in [0, period): the last one half the time a point is drawn at it.
+        let lo = if lo >= period { period - 1 } else { lo };
+        let w = w.map(|w| w.min(period - 1 - lo));
+        // A dwell longer than a burst fits no outage: the loader refuses it.
+        let loss = loss.map(|(l, k, d)| match (l, d) {
+            (Some(l), Some(d)) if l > 0 && d > l => (Some(l), k, Some(l)),
+            _ => (l, k, d),
+        });
+        NetDraw {
+            period,
+            phase: (lo, w),
+            loss,
+        }
+    });
+    prop_oneof![4 => Just(None), 1 => net.prop_map(Some)]
 }
 
 /// Latencies of one step, a few, and longer than any drawn horizon.
@@ -280,6 +324,7 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
             proptest::bool::weighted(0.25),
             lag_draw(),
             link_draw(),
+            net_draw(),
         ),
     )
         .prop_map(
@@ -292,13 +337,14 @@ fn attack_draw() -> impl Strategy<Value = AttackDraw> {
                 period_steps,
                 window,
                 value,
-                (ramp, jam, lag, link),
+                (ramp, jam, lag, link, net),
             )| {
                 AttackDraw {
                     ramp,
                     jam,
                     lag,
                     link,
+                    net,
                     conn,
                     kind,
                     listing,
@@ -345,6 +391,7 @@ fn choice_draw() -> impl Strategy<Value = AttackDraw> {
     (attack_draw(), 0usize..4, 1usize..12).prop_map(|(mut a, pick, d)| {
         a.ramp = None;
         a.link = a.link.filter(|_| pick == 0);
+        a.net = a.net.filter(|_| pick != 1);
         let d = if a.period_steps % 5 == 0 { 400 + d } else { d };
         if pick < 2 {
             a.lag = Some((false, a.lag.map_or(d, |l| l.1)));
@@ -705,13 +752,38 @@ fn attacks_text(
     // Links after every attack, on the connections as written (a link sits
     // after the attacks on its connection).
     for a in draws {
-        if let Some(d) = a.link {
-            let (from, to, _) = &conns[a.conn % conns.len()];
-            t += &format!(
-                "[[link]]\non = \"{from} -> {to}\"\nlatency = {}\n",
-                typed(d, h)
-            );
+        if a.link.is_none() && a.net.is_none() {
+            continue;
         }
+        let (from, to, _) = &conns[a.conn % conns.len()];
+        t += &format!("[[link]]\non = \"{from} -> {to}\"\n");
+        if let Some(d) = a.link {
+            t += &format!("latency = {}\n", typed(d, h));
+        }
+        if let Some(n) = &a.net {
+            t += &net_text(n, h);
+        }
+    }
+    t
+}
+
+/// A link's `beacon`, `phase` and `loss` fields.
+fn net_text(n: &NetDraw, h: f64) -> String {
+    let mut t = String::new();
+    if n.period > 1 || n.phase.1.is_some() || n.loss.is_none() {
+        t += &format!("beacon = {}\n", typed(n.period, h));
+        t += &match n.phase {
+            (lo, Some(w)) => format!("phase = [{}, {}]\n", typed(lo, h), typed(lo + w, h)),
+            (0, None) => String::new(),
+            (lo, None) => format!("phase = {}\n", typed(lo, h)),
+        };
+    }
+    if let Some((l, k, d)) = n.loss {
+        let b: Vec<String> = [("max_burst", l), ("max_lost", k), ("min_dwell", d)]
+            .into_iter()
+            .filter_map(|(key, v)| v.map(|v| format!("{key} = {}", typed(v, h))))
+            .collect();
+        t += &format!("loss = {{ {} }}\n", b.join(", "));
     }
     t
 }
@@ -827,7 +899,10 @@ fn sample(m: &Model, picks: &mut impl Iterator<Item = f64>) -> Model {
 /// Whether root box `b` holds `point`: the same schedules, and each of its
 /// parameters (an enumerated lag among them) covering the point's value.
 fn holds(m: &Model, b: &platoon_reach::verify::SubBox, point: &Model) -> bool {
-    schedules(&b.apply(m)) == schedules(point)
+    let applied = b.apply(m);
+    let beacons = |m: &Model| m.attacks.iter().map(|a| a.beacon).collect::<Vec<_>>();
+    schedules(&applied) == schedules(point)
+        && beacons(&applied) == beacons(point)
         && b.dims.iter().all(|d| {
             let v = point.param(d.id).lo();
             d.lo <= v && v <= d.hi
@@ -1043,7 +1118,7 @@ fn check_verdicts(case: &Case) -> Result<(), TestCaseError> {
                 let named = cex
                     .point
                     .iter()
-                    .filter(|p| p.0.ends_with(".attack_time"))
+                    .filter(|p| p.0.ends_with(".attack_time") || p.0.ends_with(".phase"))
                     .count();
                 prop_assert_eq!(named, starts, "a counterexample names the start it used");
                 // It names the noise it used, within its bounds, and replays it.
