@@ -1,0 +1,240 @@
+//! Links with a beacon period and a loss through the built binary: the
+//! bundled `links/beacon-car2` and `links/lossy-car2` (Plexe's CACC, car2's
+//! V2V links from car1, a stale-data fallback after 0.5 s): what simulate
+//! shows, verify's verdicts over every phase and every loss pattern (exit
+//! 0, 10, 5), the witnesses replayed by `simulate --sequence`, the JSON
+//! shape, and the located errors (exit 2).
+
+mod common;
+use common::*;
+use serde_json::Value;
+
+const BEACON: &str = "links/beacon-car2";
+const LOSSY: &str = "links/lossy-car2";
+
+fn run(args: &[&str]) -> Out {
+    platoon(args)
+}
+
+#[test]
+fn simulate_shows_the_held_values_between_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("t.csv");
+    let o = run(&[
+        "simulate",
+        BEACON,
+        "--set",
+        "acc.phase=0.2",
+        "--set",
+        "speed.phase=0.2",
+        "--csv",
+        path_arg(&csv),
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(o.stdout.contains("collision  no"), "{}", o.stdout);
+    let (head, rows) = read_csv(&csv);
+    let col = |n: &str| head.iter().position(|h| h == n).unwrap();
+    let (speed, v1) = (col("speed.output"), col("car1.v"));
+    for (k, r) in rows.iter().enumerate() {
+        // Messages at steps 2, 7, 12, ...: car1's speed then, held until the next.
+        let sent = if k < 2 { 0 } else { k - (k - 2) % 5 };
+        let want = rows[sent][v1];
+        assert_eq!(r[speed].to_bits(), want.to_bits(), "step {k}");
+    }
+}
+
+#[test]
+fn every_phase_is_verified_and_a_slow_beacon_is_refuted() {
+    let o = run(&[
+        "verify",
+        BEACON,
+        "--set",
+        "acc.phase=[0, 0.1]",
+        "--set",
+        "speed.phase=0.2",
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.starts_with("PROVED   no-collision"),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout.contains(
+            "acc.phase in [0, 0.1]: every phase on the grid in it, 2 phases, each verified"
+        ),
+        "{}",
+        o.stdout
+    );
+    assert!(
+        o.stdout.contains(
+            "links: acc car1.u -> cacc2.acc_prec a message every 0.5 s at every phase in [0, 0.1] s"
+        ),
+        "{}",
+        o.stdout
+    );
+    // A message every second: the data is older than the timeout between
+    // messages, car2 flaps between ACC and CACC, and car3 hits it.
+    let o = run(&[
+        "verify",
+        BEACON,
+        "--set",
+        "acc.beacon=1",
+        "--set",
+        "speed.beacon=1",
+        "--set",
+        "acc.phase=0",
+        "--set",
+        "speed.phase=[0, 0.2]",
+    ]);
+    assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
+    assert!(o.stdout.contains("car3 hit car2"), "{}", o.stdout);
+    let replay = o
+        .stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("replay   platoon "))
+        .expect("a replay command");
+    assert!(replay.contains("--set speed.phase="), "{replay}");
+    let args: Vec<&str> = replay.split(' ').collect();
+    let o = run(&args);
+    assert_eq!(o.code, 10, "the replay collides: {}{}", o.stdout, o.stderr);
+}
+
+/// The each-step choices of a counterexample as one `--sequence` file per link.
+fn sequences(dir: &std::path::Path, cex: &Value) -> Vec<String> {
+    let mut args = Vec::new();
+    for e in cex["each_step"].as_array().unwrap() {
+        let mut v = vec![0.0; 1201];
+        for p in e["values"].as_array().unwrap() {
+            v[(p[0].as_f64().unwrap() / 0.1).round() as usize] = p[1].as_f64().unwrap();
+        }
+        let name = e["attack"].as_str().unwrap();
+        let f = dir.join(format!("{name}.txt"));
+        let text: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+        std::fs::write(&f, text.join("\n") + "\n").unwrap();
+        args.push("--sequence".to_string());
+        args.push(format!("{name}={}", f.display()));
+    }
+    args
+}
+
+#[test]
+fn short_bursts_of_loss_are_proved_and_longer_ones_refuted_and_replayed() {
+    let o = run(&["verify", LOSSY, "--format", "json"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    let d = json(&o);
+    assert_eq!(d["outcome"], "PROVED");
+    let each: Vec<&str> = d["box"]["each_step"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["attack"].as_str().unwrap())
+        .collect();
+    assert_eq!(each, ["acc", "speed"]);
+    assert!(
+        d["semantics"].as_str().unwrap().contains(
+            "lost while the network is down, at the steps it chooses (at most 0.3 s in a row)"
+        ),
+        "{}",
+        d["semantics"]
+    );
+    let set = [
+        "--set",
+        "acc.loss.max_burst=0.6",
+        "--set",
+        "speed.loss.max_burst=0.6",
+    ];
+    let mut args = vec!["verify", LOSSY, "--format", "json"];
+    args.extend(set);
+    let o = run(&args);
+    assert_eq!(o.code, 10, "{}{}", o.stdout, o.stderr);
+    let d = json(&o);
+    assert_eq!(d["outcome"], "REFUTED");
+    let cex = &d["results"][0]["counterexample"];
+    let dir = tempfile::tempdir().unwrap();
+    let seq = sequences(dir.path(), cex);
+    let mut args: Vec<&str> = vec!["simulate", LOSSY];
+    args.extend(set);
+    args.extend(seq.iter().map(String::as_str));
+    let o = run(&args);
+    assert_eq!(o.code, 10, "the witness collides: {}{}", o.stdout, o.stderr);
+    assert!(o.stdout.contains("car3 hit car2"), "{}", o.stdout);
+    // Its bursts break the scenario's own 0.3 s: refused, at the line.
+    let mut args: Vec<&str> = vec!["simulate", LOSSY];
+    args.extend(seq.iter().map(String::as_str));
+    let o = run(&args);
+    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stderr.contains("acc: the jam at steps")
+            && o.stderr.contains("more than max_burst = 3 steps"),
+        "{}",
+        o.stderr
+    );
+    assert!(o.stderr.contains("max_lost"), "{}", o.stderr);
+}
+
+#[test]
+fn bursts_between_the_two_are_unknown_with_a_reason() {
+    let o = run(&[
+        "verify",
+        LOSSY,
+        "--set",
+        "acc.loss.max_burst=0.4",
+        "--set",
+        "speed.loss.max_burst=0.4",
+    ]);
+    assert_eq!(o.code, 5, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.starts_with("UNKNOWN  no-collision: "),
+        "{}",
+        o.stdout
+    );
+}
+
+#[test]
+fn bad_beacons_phases_and_losses_are_refused_with_the_field() {
+    let cases = [
+        (
+            BEACON,
+            "acc.beacon=0.15",
+            "--set acc.beacon: 0.15 s is not on the step grid",
+        ),
+        (
+            BEACON,
+            "acc.beacon=0",
+            "acc.beacon: a beacon period of 0 s is shorter than one step",
+        ),
+        (
+            BEACON,
+            "acc.phase=0.5",
+            "acc.phase: a phase of 0.5 s is not within the beacon period [0, 0.5) s",
+        ),
+        (BEACON, "acc.phase=-0.1", "acc.phase: expected a time >= 0"),
+        (
+            LOSSY,
+            "acc.phase=0.1",
+            "acc.phase: a phase places a beacon's messages",
+        ),
+        (
+            LOSSY,
+            "acc.loss.max_burst=-1",
+            "acc.loss.max_burst: expected a time >= 0",
+        ),
+        (
+            LOSSY,
+            "acc.loss.min_dwell=0.5",
+            "acc.loss.min_dwell: an outage lasts at least min_dwell = 0.5 s",
+        ),
+        (LOSSY, "acc.loss.burst=1", "unknown field `burst`"),
+    ];
+    for (spec, set, says) in cases {
+        let o = run(&["verify", spec, "--set", set]);
+        assert_eq!(o.code, 2, "{set}: {}{}", o.stdout, o.stderr);
+        assert!(o.stderr.contains(says), "{set}: {}", o.stderr);
+        assert!(!o.stderr.contains("panicked"), "{set}: {}", o.stderr);
+    }
+    // Without a sequence a loss is no one run: the hint says how to play one.
+    let o = run(&["simulate", LOSSY]);
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(o.stderr.contains("--sequence acc=FILE"), "{}", o.stderr);
+}
