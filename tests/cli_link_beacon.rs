@@ -238,3 +238,20 @@ fn bad_beacons_phases_and_losses_are_refused_with_the_field() {
     assert_eq!(o.code, 2, "{}", o.stderr);
     assert!(o.stderr.contains("--sequence acc=FILE"), "{}", o.stderr);
 }
+
+#[test]
+fn threshold_searches_the_longest_burst_of_loss() {
+    let o = run(&["threshold", LOSSY, "--attack", "acc", "--max", "0.2"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout.starts_with(
+            "PROVED: no value of acc's longest burst of loss (s) up to 0.2 makes `no-collision` fail"
+        ),
+        "{}",
+        o.stdout
+    );
+    // A beacon alone loses nothing: no burst to search.
+    let o = run(&["threshold", BEACON, "--attack", "acc"]);
+    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
+    assert!(o.stderr.contains("without a loss"), "{}", o.stderr);
+}

@@ -1,6 +1,6 @@
 //! Certified thresholds counted in steps: the longest jam, from the
-//! attack's start, and the longest delay, replay lag or link latency that keep the
-//! property, with every shorter one PROVED and the next one REFUTED by a
+//! attack's start, the longest delay, replay lag or link latency, and the
+//! longest burst of a link's loss that keep the property, with every shorter one PROVED and the next one REFUTED by a
 //! replayed counterexample.
 //!
 //! A jam of d steps is a window attack active for d steps; a delay, a
@@ -59,6 +59,20 @@ pub fn lag_of(model: &Model, j: usize, d: usize) -> Option<Model> {
     Some(m)
 }
 
+/// The model with link `j`'s loss bursts of at most `d` steps (its other
+/// bounds kept), or None for a unit without a loss.
+pub fn loss_burst_of(model: &Model, j: usize, d: usize) -> Option<Model> {
+    let a = model.attacks.get(j)?;
+    if a.beacon.is_none() || !platoon_model::choice::is_choice(a) {
+        return None;
+    }
+    let mut m = model.clone();
+    m.attacks[j].bounds.max_burst = Some(d);
+    // The window of held values follows the bound: its history slots too.
+    m.set_shape(j, m.attacks[j].shape);
+    Some(m)
+}
+
 /// What a threshold counted in steps varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Counted {
@@ -66,6 +80,8 @@ enum Counted {
     JamDuration,
     /// A delay's, a replay's or a link's latency lag.
     Lag,
+    /// A link's longest burst of loss (`loss.max_burst`).
+    LossBurst,
 }
 
 impl Counted {
@@ -73,6 +89,7 @@ impl Counted {
         match self {
             Counted::JamDuration => jam_of(model, j, d),
             Counted::Lag => lag_of(model, j, d),
+            Counted::LossBurst => loss_burst_of(model, j, d),
         }
     }
 
@@ -80,6 +97,9 @@ impl Counted {
     /// lag (s)", "link1's latency (s)".
     fn label(self, model: &Model, j: usize) -> String {
         let a = &model.attacks[j];
+        if self == Counted::LossBurst {
+            return format!("{}'s longest burst of loss (s)", a.name);
+        }
         match a.shape {
             AttackShape::Replay(_) => format!("{}'s replay lag (s)", a.name),
             AttackShape::Latency(_) => format!("{}'s latency (s)", a.name),
@@ -94,6 +114,9 @@ impl Counted {
     /// first value throughout).
     fn default_max(self, model: &Model, j: usize) -> f64 {
         let a = &model.attacks[j];
+        if self == Counted::LossBurst {
+            return model.horizon();
+        }
         match a.shape {
             AttackShape::Replay(_) | AttackShape::Latency(_) => model.horizon(),
             _ => model.round_time(model.horizon() - a.attack_time.lo()),
@@ -111,6 +134,9 @@ pub fn counted_threshold<S: Spec>(
     opts: &ThresholdOptions,
 ) -> Result<ThresholdReport, ReachError> {
     let a = model.attacks.get(j).ok_or(ReachError::NoSuchAttack(j))?;
+    if a.beacon.is_some() {
+        return loss_burst(model, spec, j, opts);
+    }
     match a.shape {
         AttackShape::Jam => jam_duration(model, spec, j, opts),
         AttackShape::Delay(_) | AttackShape::Replay(_) | AttackShape::Latency(_) => {
@@ -142,6 +168,22 @@ pub fn jam_duration<S: Spec>(
         return Err(ReachError::ChosenJamHasNoDuration(a.name.clone()));
     }
     enumerate(model, spec, j, opts, Counted::JamDuration)
+}
+
+/// The certified longest burst of loss (seconds) link `j` tolerates, its
+/// other loss bounds kept, up to `opts.max` seconds; a link without a loss
+/// (a beacon alone) has none to search.
+pub fn loss_burst<S: Spec>(
+    model: &Model,
+    spec: &S,
+    j: usize,
+    opts: &ThresholdOptions,
+) -> Result<ThresholdReport, ReachError> {
+    let a = model.attacks.get(j).ok_or(ReachError::NoSuchAttack(j))?;
+    if !platoon_model::choice::is_choice(a) {
+        return Err(ReachError::NoLossToSearch(a.name.clone()));
+    }
+    enumerate(model, spec, j, opts, Counted::LossBurst)
 }
 
 /// Verifies every count d = 1, 2, ... steps in turn up to the maximum; the
@@ -181,9 +223,12 @@ fn enumerate<S: Spec>(
                 break;
             }
             Outcome::Unknown => {
+                let what = match what {
+                    Counted::LossBurst => "burst of loss",
+                    _ => model.attacks[j].shape.name(),
+                };
                 r.reason = Some(format!(
-                    "a {} of {} s is neither proved nor refuted: {}",
-                    model.attacks[j].shape.name(),
+                    "a {what} of {} s is neither proved nor refuted: {}",
                     secs(d),
                     v.reason.unwrap_or_default()
                 ));
@@ -217,6 +262,11 @@ fn without_attack<S: Spec>(
     j: usize,
     r: &mut ThresholdReport,
 ) -> Result<(), ReachError> {
+    // A link's loss is the network's: without it, no message is lost (its
+    // beacon still sends when it sends).
+    if let Some(m) = loss_burst_of(model, j, 0) {
+        return settle_without_attack(&m, spec, r);
+    }
     let mut m = model.clone();
     m.set_param(
         ParamId::AttackTime(j),
@@ -225,7 +275,16 @@ fn without_attack<S: Spec>(
     let a = &mut m.attacks[j];
     a.timing.kind = AttackKind::None;
     a.schedule = Some(Arc::new(Schedule::build(a.timing, model.steps)));
-    let v = verify(&m, spec, &VerifyOptions::default())?;
+    settle_without_attack(&m, spec, r)
+}
+
+/// [`without_attack`]'s verdict on the attack-free model `m`, into `r`.
+fn settle_without_attack<S: Spec>(
+    m: &Model,
+    spec: &S,
+    r: &mut ThresholdReport,
+) -> Result<(), ReachError> {
+    let v = verify(m, spec, &VerifyOptions::default())?;
     r.reach_passes += 1;
     match v.outcome {
         Outcome::Proved => r.safe = Some(0.0),

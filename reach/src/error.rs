@@ -42,6 +42,8 @@ pub enum ReachError {
     BadGainEnd { base: f64, to: f64 },
     #[error("{0} is a jam whose steps the attacker chooses: it has no duration to search; verify it (every choice of steps within its activity)")]
     ChosenJamHasNoDuration(String),
+    #[error("{0} is a link's beacon without a loss: it has no burst of loss to search; give it a loss (loss = {{ max_burst = ... }}) or verify it")]
+    NoLossToSearch(String),
     #[error("{0} is not an invariant: a worst case brackets `always` of atoms joined by `and` (e.g. no-collision, or always (gap.car2 >= 3))")]
     NotAnInvariant(String),
     #[error("eps must be a positive number, found {0}")]
