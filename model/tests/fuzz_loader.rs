@@ -432,7 +432,7 @@ const ATTACK: [&str; 13] = [
     "value",
     "vaule",
 ];
-const LINK: [&str; 4] = ["name", "on", "latency", "delay"];
+const LINK: [&str; 7] = ["name", "on", "latency", "delay", "beacon", "phase", "loss"];
 const BROKEN: [&str; 3] = ["window", "tolerance", "windows"];
 const PROPERTY: [&str; 3] = ["name", "formula", "formulas"];
 const ALL_KEYS: [&str; 23] = [
@@ -508,6 +508,16 @@ fn value_for(key: &str) -> BoxedStrategy<String> {
             .prop_map(|k| format!("{{ kind = {k} }}"))
             .boxed(),
         "engine" => n(&["{ tau = 0.3 }", "{ tau = -1 }", "{ accel = 0 }", "{}"]),
+        "loss" => n(&[
+            "{}",
+            "{ max_burst = 0.3 }",
+            "{ max_burst = 0.3, max_lost = 2, min_dwell = 0.1 }",
+            "{ max_burst = 0.1, min_dwell = 0.5 }",
+            "{ max_burst = -1 }",
+            "{ burst = 1 }",
+            "0.5",
+        ]),
+        "phase" => prop_oneof![number(), interval()].boxed(),
         "fallback" => n(&[
             "{ at = 10 }",
             "{ stale = 0.5 }",
