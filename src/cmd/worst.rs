@@ -186,7 +186,8 @@ impl Document {
             steps: c.steps,
             domain: c.method.name(),
             method: c.method,
-            box_: BoxDoc::of(&c.parameters, &c.each_step, &c.radar_noise, &c.attack_times),
+            box_: BoxDoc::of(&c.parameters, &c.each_step, &c.radar_noise, &c.attack_times)
+                .with_links(model),
             property: c.property.clone(),
             formula: c.formula.clone(),
             atoms: p.atoms().iter().map(|x| x.text().to_string()).collect(),
