@@ -61,8 +61,8 @@ fn delivered_as_defined(m: &Model, seq: &[f64]) {
     let a = &m.attacks[0];
     let b = a.beacon.unwrap();
     let (inp, out) = (1 + a.input as usize, 1 + m.layout.attack(0));
-    for k in 0..=m.steps {
-        let want = if k % b.period == b.phase && seq[k] <= 0.5 {
+    for (k, &c) in seq.iter().enumerate().take(m.steps + 1) {
+        let want = if k % b.period == b.phase && c <= 0.5 {
             trace.row(k)[inp]
         } else if k == 0 {
             trace.row(0)[inp]
