@@ -1403,7 +1403,9 @@ fn tolerances_agree_with_simulation() {
 fn check_jam_duration(case: &Case) -> Result<(), TestCaseError> {
     let (mut m, spec) = load(case)?;
     let Some(j) = m.attacks.iter().position(|a| {
-        a.timing.kind != platoon_model::AttackKind::None && a.attack_time.point().is_some()
+        a.timing.kind != platoon_model::AttackKind::None
+            && a.attack_time.point().is_some()
+            && a.beacon.is_none()
     }) else {
         return Ok(());
     };
@@ -1455,11 +1457,12 @@ fn check_lag_threshold(case: &Case) -> Result<(), TestCaseError> {
     let Some(j) = m
         .attacks
         .iter()
-        .position(|a| a.timing.kind != platoon_model::AttackKind::None)
+        .position(|a| a.timing.kind != platoon_model::AttackKind::None && a.beacon.is_none())
     else {
         return Ok(());
     };
-    // Whatever the case drew for it, this attack becomes a delay or a replay.
+    // Whatever the case drew for it, this attack becomes a delay or a replay
+    // (a link's beacon and loss unit stays what it is).
     let lag = Lag::fixed(1);
     let replay = case.picks[0] < 0.5;
     m.set_shape(
