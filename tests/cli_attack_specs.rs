@@ -108,7 +108,19 @@ fn simulating_a_chosen_attack_asks_for_its_choices() {
     ]);
     assert_eq!(o.code, 2, "{}", o.stdout);
     assert!(
-        o.stderr.contains("lasts 900 steps, more than max_burst = 6 steps"),
+        o.stderr
+            .contains("lasts 900 steps, more than max_burst = 6 steps"),
+        "{}",
+        o.stderr
+    );
+    // A lossy link's losses are the network's choices.
+    let o = platoon(&["simulate", "links/lossy-car2"]);
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr
+            .contains("link acc loses the messages the network chooses")
+            && o.stderr
+                .contains("--sequence acc=FILE (the network's choices: 1 loses, 0 delivers"),
         "{}",
         o.stderr
     );

@@ -517,7 +517,8 @@ fn bad_lags_bounds_and_sequences_are_located() {
     let o = platoon(&a);
     assert_eq!(o.code, 2);
     assert!(
-        o.stderr.contains("attack1.lag is uncertain ([0.1, 0.5])"),
+        o.stderr
+            .contains("attack1.lag is chosen afresh at every active step in [0.1, 0.5] s"),
         "{}",
         o.stderr
     );

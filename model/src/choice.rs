@@ -15,7 +15,8 @@ use crate::model::{AttackShape, AttackUnit, AttackValue};
 use serde::{Deserialize, Serialize};
 
 /// What an each-step attacker chooses afresh at every active step: the value
-/// it adds, a delay's lag (in seconds), or whether to jam. A verdict's box
+/// it adds, a delay's lag (in seconds), whether to jam, or (the network on a
+/// lossy link) whether a message is lost. A verdict's box
 /// names it, so that a chosen jam's choice in [0, 1] never reads as a value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -23,6 +24,8 @@ pub enum Chooses {
     Value,
     Lag,
     Jam,
+    /// A link's losses: the network down or up at every step as it chooses.
+    Loss,
 }
 
 impl Chooses {
@@ -32,6 +35,7 @@ impl Chooses {
             return None;
         }
         Some(match a.shape {
+            AttackShape::Jam if a.beacon.is_some() => Chooses::Loss,
             AttackShape::Jam => Chooses::Jam,
             AttackShape::Delay(_) => Chooses::Lag,
             _ => Chooses::Value,
@@ -43,6 +47,7 @@ impl Chooses {
             Chooses::Value => "value",
             Chooses::Lag => "lag",
             Chooses::Jam => "jam",
+            Chooses::Loss => "loss",
         }
     }
 }
@@ -351,6 +356,7 @@ mod tests {
             shape: AttackShape::Jam,
             bounds,
             history: 0..0,
+            beacon: None,
         }
     }
 

@@ -60,11 +60,14 @@ impl SimError {
 
 /// How to give an each-step attacker's choices to a simulation.
 fn chosen_help(name: &str, chooses: Chooses) -> String {
-    let attack = name.split('.').next().unwrap_or(name);
+    // "attack1.value", "attack1" or "link acc": the unit's name.
+    let unit = name.trim_start_matches("link ");
+    let attack = unit.split('.').next().unwrap_or(unit);
     let one = match chooses {
         Chooses::Value => format!("one value per step; or one value for every step with --set {attack}.value=..."),
         Chooses::Lag => format!("one lag in seconds per step; or one lag with --set {attack}.lag=... --set {attack}.chosen=false"),
         Chooses::Jam => format!("1 jams, 0 delivers, one per step; or jam at every active step with --set {attack}.chosen=false"),
+        Chooses::Loss => "the network's choices: 1 loses, 0 delivers, one per step".to_string(),
     };
     format!("give the choices with --sequence {attack}=FILE ({one}), or use `platoon verify` or `platoon worst` to cover every choice")
 }
@@ -76,9 +79,13 @@ fn chosen(a: &AttackUnit, lo: f64, hi: f64) -> SimError {
         Chooses::Value => format!("is chosen afresh at every active step in [{lo}, {hi}]"),
         Chooses::Lag => format!("is chosen afresh at every active step in [{lo}, {hi}] s"),
         Chooses::Jam => "jams at the active steps its attacker chooses".to_string(),
+        Chooses::Loss => {
+            "loses the messages the network chooses, within its loss bounds".to_string()
+        }
     };
     let name = match chooses {
         Chooses::Jam => a.name.clone(),
+        Chooses::Loss => format!("link {}", a.name),
         c => format!("{}.{}", a.name, c.name()),
     };
     SimError::Chosen {

@@ -133,6 +133,14 @@ pub struct Own<'a, D> {
     pub u: &'a D,
 }
 
+// By hand: derived, they would ask `D: Copy` of references.
+impl<D> Clone for Own<'_, D> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<D> Copy for Own<'_, D> {}
+
 impl<K> Law<K> {
     pub fn kind(&self) -> ControllerKind {
         match self {

@@ -24,6 +24,10 @@ pub(crate) struct StartDoc {
     pub(crate) lo: f64,
     pub(crate) hi: f64,
     pub(crate) schedules: usize,
+    /// A link's beacon phases, not an attack's starts (the text says so;
+    /// the JSON shape is the starts').
+    #[serde(skip)]
+    pub(crate) phase: bool,
 }
 
 #[derive(Serialize)]
@@ -86,9 +90,23 @@ impl BoxDoc {
                     lo: *lo,
                     hi: *hi,
                     schedules: *n,
+                    phase: false,
                 })
                 .collect(),
         }
+    }
+
+    /// Marks the starts that are links' beacon phases in `model`.
+    pub(crate) fn with_links(mut self, model: &platoon_model::Model) -> Self {
+        let link = |name: &str| {
+            model
+                .attack_index(name)
+                .is_some_and(|j| model.attacks[j].beacon.is_some())
+        };
+        for s in &mut self.attack_times {
+            s.phase = link(&s.attack);
+        }
+        self
     }
 }
 

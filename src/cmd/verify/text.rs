@@ -96,13 +96,17 @@ pub(crate) fn box_lines(o: &mut String, b: &BoxDoc) {
         );
     }
     for s in &b.attack_times {
-        line(
-            o,
-            format!(
+        let text = match s.phase {
+            true => format!(
+                "{}.phase in [{}, {}]: every phase on the grid in it, {} phases, each verified",
+                s.attack, s.lo, s.hi, s.schedules
+            ),
+            false => format!(
                 "{}.attack_time in [{}, {}]: every start in it, {} distinct schedules, each verified",
                 s.attack, s.lo, s.hi, s.schedules
             ),
-        );
+        };
+        line(o, text);
     }
 }
 
@@ -318,7 +322,7 @@ pub(super) fn text_report(
         model.h
     );
     if let Some(first) = results.first() {
-        box_lines(&mut o, &BoxDoc::of(&first.report.covers));
+        box_lines(&mut o, &BoxDoc::of(&first.report.covers).with_links(model));
     }
     let _ = writeln!(
         o,
@@ -367,6 +371,10 @@ fn each_step_line(e: &EachStepDoc) -> String {
         ),
         Chooses::Jam => format!(
             "{} jams or delivers, chosen afresh at every active step (a chosen jam, within its bounds)",
+            e.attack
+        ),
+        Chooses::Loss => format!(
+            "{}.loss: the network down or up at every step as it chooses, within the loss bounds (1 loses, 0 delivers)",
             e.attack
         ),
     }
