@@ -10,10 +10,13 @@
 //! boundaries. The enclosure contains every exact run and every run of the f64
 //! simulator (see `zonotope.rs`).
 
+pub mod costate;
+mod exact;
 pub mod step;
 pub mod witness;
 pub mod zonotope;
 
+use costate::{Costates, Enclosures};
 use platoon_model::linear::{LinearSystem, Switching};
 use platoon_model::property::{AtomBounds, AtomTube, Direction, Property, Truth};
 use platoon_sim::linear::{simulate, LinearSimError, LinearTrace};
@@ -35,6 +38,13 @@ pub struct LinearOptions {
     /// Any-time switching: products of the step's mode symbol with earlier
     /// symbols kept as generators per step (the largest), the rest boxed.
     pub bilinear_kept: usize,
+    /// The exact worst search (`costate.rs`): steps whose bound cannot go
+    /// below the best replayed value less this are not searched further.
+    pub exact_tolerance: f64,
+    /// Costate pairs made at most per atom (0: no exact search). The search
+    /// doubles its pairs per step back unless they merge or are cut, so
+    /// this decides which horizons it closes (see README, ARCH section).
+    pub exact_budget: usize,
 }
 
 impl Default for LinearOptions {
@@ -44,6 +54,8 @@ impl Default for LinearOptions {
             goals_per_atom: 3,
             error_flush: 1.0,
             bilinear_kept: 64,
+            exact_tolerance: 2.5e-4,
+            exact_budget: 20_000,
         }
     }
 }
@@ -112,17 +124,21 @@ pub struct LinearReport {
     pub generators: usize,
 }
 
-/// The per-step enclosures of every atom of `p`, and the largest generator count.
+/// The per-step enclosures of every atom of `p`, the largest generator
+/// count, and the per-step boxes the exact worst search bounds with.
 pub fn tube(
     sys: &LinearSystem,
     steps: &Steps,
     p: &Property,
     opts: &LinearOptions,
-) -> Result<(AtomTube, usize), LinearReachError> {
+) -> Result<(AtomTube, usize, Enclosures), LinearReachError> {
     let mut t = AtomTube::new(p);
     let mut most = 0;
+    let mut enc = Enclosures::default();
+    let (abs_phi, abs_gamma) = steps.abs_max();
     flowpipe(sys, steps, opts, |k, z| {
         most = most.max(z.count());
+        enc.record(z, &abs_phi, &abs_gamma, &steps.u_abs);
         let hull = z.hull_abs();
         let b: Vec<(f64, f64)> = p
             .atoms()
@@ -135,7 +151,7 @@ pub fn tube(
         t.push_bounds(&b);
         Ok(())
     })?;
-    Ok((t, most))
+    Ok((t, most, enc))
 }
 
 /// Calls `f` with the enclosure of every step 0..=steps. Under any-time
@@ -193,9 +209,10 @@ pub fn verify_linear(
         });
     }
     let steps = Steps::new(sys);
-    let (tube, generators) = tube(sys, &steps, p, opts)?;
-    let verdict = p.three_valued(&tube);
-    let worst = worst_runs(sys, &steps, p, &tube, opts)?;
+    let (tube, generators, enc) = tube(sys, &steps, p, opts)?;
+    let mut verdict = p.three_valued(&tube);
+    let worst = worst_runs(sys, &steps, p, &tube, &enc, opts)?;
+    exact::tighten_margin(p, &worst.0, &mut verdict);
     let worst_run = worst.1;
     let mut report = LinearReport {
         outcome: Outcome::Unknown,
@@ -256,10 +273,12 @@ fn worst_runs(
     steps: &Steps,
     p: &Property,
     tube: &AtomTube,
+    enc: &Enclosures,
     opts: &LinearOptions,
 ) -> Result<(Vec<AtomWorst>, Option<LinearRun>), LinearReachError> {
     let mut worst = Vec::new();
     let mut best: Option<LinearRun> = None;
+    let costates = (opts.exact_budget > 0).then(|| Costates::new(sys));
     for (a, atom) in p.atoms().iter().enumerate() {
         let mut ks: Vec<usize> = (0..tube.len()).collect();
         ks.sort_by(|&i, &j| tube.bounds(a, i).0.total_cmp(&tube.bounds(a, j).0));
@@ -289,12 +308,25 @@ fn worst_runs(
                 best = Some(run);
             }
         }
-        worst.push(AtomWorst {
+        let mut w = AtomWorst {
             atom: a,
             lower: tube.bounds(a, ks[0]).0,
             step: ks[0],
             achieved,
-        });
+        };
+        if let Some(costates) = &costates {
+            let cx = exact::Ctx {
+                sys,
+                steps,
+                p,
+                tube,
+                enc,
+                costates,
+                opts,
+            };
+            exact::refine(&cx, a, &mut w, &mut best)?;
+        }
+        worst.push(w);
     }
     Ok((worst, best))
 }

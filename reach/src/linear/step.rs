@@ -63,6 +63,16 @@ impl Steps {
         }
     }
 
+    /// Entrywise max over the modes of the simulator's |Φ̃| and |Γ̃|.
+    pub fn abs_max(&self) -> (Vec<f64>, Vec<f64>) {
+        let maxabs = |mats: &[Vec<f64>]| -> Vec<f64> {
+            (0..mats[0].len())
+                .map(|i| mats.iter().map(|m| m[i].abs()).fold(0.0, f64::max))
+                .collect()
+        };
+        (maxabs(&self.sim.phi), maxabs(&self.sim.gamma))
+    }
+
     /// Appends the inputs' generators `Γ u_rad` (one per input) for Γ (n x p).
     fn input_gens(&self, g: &[f64], z: &mut Zonotope) {
         for j in (0..self.p).filter(|&j| self.u_rad[j] > 0.0) {

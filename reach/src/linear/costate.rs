@@ -1,0 +1,340 @@
+//! The exact worst value of a linear functional at one step over every mode
+//! sequence and every input, by a best-first search over costates.
+//!
+//! For `x_{j+1} = Φ_{m_j} x_j + Γ_{m_j} u_j`, the minimum of `dᵀ x_k` over the
+//! inputs of one mode sequence is `Σ_j min_u (Γ_{m_j}ᵀ p_{j+1})ᵀ u + min_{x0} p_0ᵀ x0`
+//! with the costates `p_k = d`, `p_j = Φ_{m_j}ᵀ p_{j+1}`. The search goes
+//! backwards from step k over pairs (costate p at step j, accumulated c of the
+//! steps j..k), ordered by the lower bound `c + min_{x ∈ R_j} pᵀ x` where `R_j`
+//! is the box of the zonotope enclosure at step j (which contains every
+//! exact and every simulated state there). A pair at step 0 popped first is
+//! the optimum: every other pair's completions are at least its bound (A*,
+//! the bound is admissible). Pairs whose bound reaches a cutoff (the best
+//! replayed value, less a tolerance) are never expanded: the step cannot be
+//! worse than the cutoff.
+//!
+//! Soundness: Φ and Γ are the rigorous interval enclosures (`expm.rs`), so
+//! the interval costates contain those of the exact matrices and of the
+//! simulator's midpoints; c is accumulated with outward rounding and, per
+//! step, less `|p_{j+1}|ᵀ ε_j` where `ε_j` bounds the simulator's rounding of
+//! that step (γ times `|Φ̃| |x_j| + |Γ̃| |u|`, `|x_j|` from the enclosure), so
+//! the bound holds for the exact zero-order hold and for every f64 run.
+//! Minimum dwells are relaxed (a superset of the sequences: still sound); the
+//! initial mode and fixed switching are kept.
+
+use super::zonotope::{gamma, up, Zonotope};
+use inari::Interval;
+use platoon_model::linear::{IMat, LinearSystem, Switching};
+use std::collections::HashMap;
+
+fn pt(x: f64) -> Interval {
+    Interval::try_from((x, x)).unwrap_or(Interval::ENTIRE)
+}
+
+fn iv(lo: f64, hi: f64) -> Interval {
+    Interval::try_from((lo, hi)).unwrap_or(Interval::ENTIRE)
+}
+
+/// What the search needs of a step's enclosure: the box of its states and
+/// the bound of the simulator's rounding on the step that starts there.
+#[derive(Clone, Debug)]
+pub struct StepBox {
+    pub states: Vec<Interval>,
+    /// Per state, a bound of the simulator's rounding error of the step from here.
+    pub sim_err: Vec<f64>,
+}
+
+/// The per-step boxes of a flowpipe, recorded as it runs.
+#[derive(Clone, Debug, Default)]
+pub struct Enclosures {
+    pub steps: Vec<StepBox>,
+}
+
+impl Enclosures {
+    /// Records the box of `z` (step `steps.len()`); `abs_phi`, `abs_gamma`
+    /// are the entrywise max over the modes of the simulator's |Φ̃|, |Γ̃|.
+    pub fn record(&mut self, z: &Zonotope, abs_phi: &[f64], abs_gamma: &[f64], u_abs: &[f64]) {
+        let n = z.n;
+        let hull = z.hull_abs();
+        let states = (0..n)
+            .map(|i| {
+                let (lo, hi) = z.range_with(&[(1.0, i)], 0.0, &hull);
+                iv(lo, hi)
+            })
+            .collect();
+        let p = u_abs.len();
+        let g = gamma(n + p + 2);
+        let sim_err = (0..n)
+            .map(|i| {
+                let mut s = 0.0;
+                for j in 0..n {
+                    s += abs_phi[i * n + j] * hull[j];
+                }
+                for q in 0..p {
+                    s += abs_gamma[i * p + q] * u_abs[q];
+                }
+                up(g * up(s, n + p), 2)
+            })
+            .collect();
+        self.steps.push(StepBox { states, sim_err });
+    }
+}
+
+/// The rigorous matrices and the ranges a search runs over.
+#[derive(Clone, Debug)]
+pub struct Costates {
+    n: usize,
+    phi: Vec<IMat>,
+    gamma: Vec<IMat>,
+    inputs: Vec<Interval>,
+    initial: Vec<Interval>,
+    /// Per step, the modes the switching allows there (dwells relaxed).
+    allowed: Vec<Vec<usize>>,
+}
+
+/// The result of one step's search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepWorst {
+    /// A lower bound of `dᵀ x_k` over every exact and simulated run.
+    pub lower: f64,
+    /// The best mode sequence found (steps 0..k), when the search reached step 0.
+    pub modes: Option<Vec<usize>>,
+    /// Pairs made.
+    pub expanded: usize,
+    /// The search stopped at its budget (the bound is the frontier's smallest).
+    pub budget_hit: bool,
+}
+
+/// A pair: `c + pᵀ x_j` bounds below every run through it (p a point).
+#[derive(Clone, Debug)]
+struct Node {
+    p: Vec<f64>,
+    c: f64,
+    path: u32,
+}
+
+const ROOT: u32 = u32::MAX;
+
+/// How a step's search merges and cuts.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchLimits {
+    /// Pairs whose bound reaches this are dropped.
+    pub cutoff: f64,
+    /// The most the merges may lower the bound, over the whole search.
+    pub merge_loss: f64,
+    /// Pairs made at most.
+    pub budget: usize,
+}
+
+impl Costates {
+    pub fn new(sys: &LinearSystem) -> Self {
+        let d = sys.discretise();
+        let all: Vec<usize> = (0..sys.modes.len()).collect();
+        let allowed = (0..sys.steps)
+            .map(|k| match &sys.switching {
+                Switching::Fixed(_) => vec![sys.fixed_mode(k).unwrap_or(0)],
+                Switching::Any {
+                    initial: Some(m), ..
+                } if k == 0 => vec![*m],
+                Switching::Any { .. } => all.clone(),
+            })
+            .collect();
+        Costates {
+            n: sys.n(),
+            phi: d.iter().map(|m| m.phi.clone()).collect(),
+            gamma: d.iter().map(|m| m.gamma.clone()).collect(),
+            inputs: sys.inputs.iter().map(|r| iv(r.lo, r.hi)).collect(),
+            initial: sys.initial.iter().map(|&(lo, hi)| iv(lo, hi)).collect(),
+            allowed,
+        }
+    }
+
+    /// The states' box at step j (the initial box at step 0).
+    fn states<'e>(&'e self, j: usize, enc: &'e Enclosures) -> &'e [Interval] {
+        if j == 0 {
+            &self.initial
+        } else {
+            &enc.steps[j].states
+        }
+    }
+
+    /// `min (p - q)ᵀ x` over the box of step j, rounded down (q may be absent: 0).
+    fn box_min(&self, p: &[Interval], q: Option<&[f64]>, j: usize, enc: &Enclosures) -> f64 {
+        let b = self.states(j, enc);
+        let mut acc = pt(0.0);
+        for (i, (pi, xi)) in p.iter().zip(b).enumerate() {
+            let d = match q {
+                Some(q) => *pi - pt(q[i]),
+                None => *pi,
+            };
+            acc += d * *xi;
+        }
+        acc.inf()
+    }
+
+    /// The pair of step j from the pair of step j + 1 under mode m: the
+    /// inputs' and the simulator's rounding's worst share of step j, then
+    /// the costate `Φ_mᵀ p` re-anchored at its f64 midpoint (the enclosure's
+    /// width paid into c over the box of step j).
+    fn back(&self, node: &Node, m: usize, j: usize, enc: &Enclosures) -> (Vec<f64>, f64) {
+        let n = self.n;
+        let (phi, gam) = (&self.phi[m], &self.gamma[m]);
+        let p: Vec<Interval> = node.p.iter().map(|&x| pt(x)).collect();
+        let mut acc = pt(node.c);
+        for (q, u) in self.inputs.iter().enumerate() {
+            let g = (0..n).fold(pt(0.0), |a, i| a + gam.get(i, q) * p[i]);
+            acc += g * *u;
+        }
+        for (pi, e) in node.p.iter().zip(&enc.steps[j].sim_err) {
+            acc -= pt(pi.abs()) * pt(*e);
+        }
+        let q: Vec<Interval> = (0..n)
+            .map(|l| (0..n).fold(pt(0.0), |a, i| a + phi.get(i, l) * p[i]))
+            .collect();
+        let mid: Vec<f64> = q.iter().map(|x| x.mid()).collect();
+        acc += pt(self.box_min(&q, Some(&mid), j, enc));
+        (mid, acc.inf())
+    }
+
+    /// The certified minimum of `Σ c_i x_i` at step `k` (up to the merges'
+    /// loss), or a bound at least `cutoff` when no run goes below it.
+    ///
+    /// Level by level backwards, every pair is expanded by every allowed mode;
+    /// pairs whose bound over the step's box reaches the cutoff are dropped
+    /// (their bound kept), the rest merged by cell: a pair (p', c') moved to
+    /// its cell's anchor p becomes (p, c' + min (p' - p)ᵀ x), sound for every
+    /// x in the box and at most the cell's share of `merge_loss` lower.
+    pub fn worst_at(
+        &self,
+        terms: &[(f64, usize)],
+        k: usize,
+        enc: &Enclosures,
+        lim: SearchLimits,
+    ) -> StepWorst {
+        let mut d = vec![0.0; self.n];
+        for &(c, i) in terms {
+            d[i] += c;
+        }
+        let mut level = vec![Node {
+            p: d,
+            c: 0.0,
+            path: ROOT,
+        }];
+        let mut arena: Vec<(u32, u8)> = Vec::new();
+        let mut dropped = f64::INFINITY;
+        let mut made = 0usize;
+        let share = lim.merge_loss / k.max(1) as f64;
+        for j in (0..k).rev() {
+            let cell = self.cell_size(j, enc, share);
+            let mut anchors: Vec<Node> = Vec::new();
+            let mut index: HashMap<Vec<i64>, usize> = HashMap::new();
+            for node in &level {
+                for &m in &self.allowed[j] {
+                    made += 1;
+                    let (p, c) = self.back(node, m, j, enc);
+                    let pi: Vec<Interval> = p.iter().map(|&x| pt(x)).collect();
+                    let lb = (pt(c) + pt(self.box_min(&pi, None, j, enc))).inf();
+                    if lb.is_nan() || lb >= lim.cutoff {
+                        dropped = dropped.min(if lb.is_nan() { f64::NEG_INFINITY } else { lb });
+                        continue;
+                    }
+                    arena.push((node.path, m as u8));
+                    let path = (arena.len() - 1) as u32;
+                    self.merge(Node { p, c, path }, cell, j, enc, &mut anchors, &mut index);
+                }
+            }
+            level = anchors;
+            if made >= lim.budget && j > 0 {
+                let front = level
+                    .iter()
+                    .map(|nd| {
+                        let pi: Vec<Interval> = nd.p.iter().map(|&x| pt(x)).collect();
+                        (pt(nd.c) + pt(self.box_min(&pi, None, j, enc))).inf()
+                    })
+                    .fold(dropped, f64::min);
+                return StepWorst {
+                    lower: front,
+                    modes: None,
+                    expanded: made,
+                    budget_hit: true,
+                };
+            }
+        }
+        let mut best: Option<(f64, u32)> = None;
+        for nd in &level {
+            let pi: Vec<Interval> = nd.p.iter().map(|&x| pt(x)).collect();
+            let v = (pt(nd.c) + pt(self.box_min(&pi, None, 0, enc))).inf();
+            if best.is_none_or(|b| v < b.0) {
+                best = Some((v, nd.path));
+            }
+        }
+        let lower = best.map_or(f64::INFINITY, |b| b.0).min(dropped);
+        StepWorst {
+            lower,
+            modes: best
+                .filter(|b| b.0 < lim.cutoff)
+                .map(|b| unwind(&arena, b.1)),
+            expanded: made,
+            budget_hit: false,
+        }
+    }
+
+    /// The costate cell width of step j: a move within a cell changes
+    /// `pᵀ x` by at most `share` over the step's box.
+    fn cell_size(&self, j: usize, enc: &Enclosures, share: f64) -> f64 {
+        let mag = self
+            .states(j, enc)
+            .iter()
+            .fold(pt(0.0), |a, x| a + pt(x.mag()))
+            .sup();
+        if mag > 0.0 {
+            share / mag
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Adds `nd` to its cell's anchor (re-anchored, the smaller c kept), or
+    /// makes it the anchor of a new cell.
+    fn merge(
+        &self,
+        nd: Node,
+        cell: f64,
+        j: usize,
+        enc: &Enclosures,
+        anchors: &mut Vec<Node>,
+        index: &mut HashMap<Vec<i64>, usize>,
+    ) {
+        let key: Vec<i64> = if cell.is_finite() {
+            nd.p.iter().map(|x| (x / cell).floor() as i64).collect()
+        } else {
+            vec![0; self.n]
+        };
+        match index.get(&key) {
+            Some(&a) => {
+                let anchor = &mut anchors[a];
+                let pi: Vec<Interval> = nd.p.iter().map(|&x| pt(x)).collect();
+                let c = (pt(nd.c) + pt(self.box_min(&pi, Some(&anchor.p), j, enc))).inf();
+                if c < anchor.c {
+                    anchor.c = c;
+                    anchor.path = nd.path;
+                }
+            }
+            None => {
+                index.insert(key, anchors.len());
+                anchors.push(nd);
+            }
+        }
+    }
+}
+
+/// The modes of steps 0.. of a path (the last expansion is step 0).
+fn unwind(arena: &[(u32, u8)], mut at: u32) -> Vec<usize> {
+    let mut modes = Vec::new();
+    while at != ROOT {
+        let (parent, m) = arena[at as usize];
+        modes.push(m as usize);
+        at = parent;
+    }
+    modes
+}
