@@ -149,3 +149,43 @@ fn a_bound_between_the_enclosure_and_the_worst_run_is_unknown_with_its_data() {
     );
     assert_eq!(w["certified_1e3"], false);
 }
+
+#[test]
+fn worst_on_a_linear_scenario_brackets_every_atom_with_the_exact_search() {
+    // One second of PLAA01: 2^10 mode sequences, searched to the end.
+    let o = platoon(&[
+        "worst",
+        "arch/plaa01-bnd42",
+        "--set",
+        "T=1",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    let j = json(&o);
+    assert_eq!(j["kind"], "linear");
+    assert_eq!(j["outcome"], "certified");
+    assert_eq!(j["property"], "bnd42");
+    let atoms = j["atoms"].as_array().unwrap();
+    assert_eq!(atoms.len(), 3);
+    for (a, want) in atoms.iter().zip([-3.537244, -0.881044, -0.072741]) {
+        let (lo, hi) = (a["lower"].as_f64().unwrap(), a["upper"].as_f64().unwrap());
+        assert!(lo <= hi && hi - lo <= 1e-3, "{a}");
+        assert!((hi - want).abs() < 1e-5, "{a}");
+        assert_eq!(a["search"], "closed");
+    }
+    let t = platoon(&["worst", "arch/plaa01-bnd42", "--set", "T=1"]);
+    assert_eq!(t.code, 0);
+    assert!(
+        t.stdout.contains("worst      e1         CERTIFIED"),
+        "{}",
+        t.stdout
+    );
+    let s = platoon(&["worst", "arch/plaa01-bnd42", "--stealthy"]);
+    assert_eq!(s.code, 2);
+    assert!(
+        s.stderr.contains("--stealthy is for platoon scenarios"),
+        "{}",
+        s.stderr
+    );
+}

@@ -36,8 +36,12 @@ const SPECS: [(&str, &str); 4] = [
 ];
 
 fn instance(name: &str, h: &str) -> (LinearSystem, Property) {
+    instance_with(name, &[("h".into(), h.into())])
+}
+
+fn instance_with(name: &str, sets: &[(String, String)]) -> (LinearSystem, Property) {
     let text = SPECS.iter().find(|s| s.0 == name).unwrap().1;
-    let sys = load_linear(name, text, &[("h".into(), h.into())]).unwrap();
+    let sys = load_linear(name, text, sets).unwrap();
     let scope = StateScope {
         names: &sys.states,
         h: sys.h,
@@ -69,4 +73,17 @@ fn plaa01_h_0_1(b: divan::Bencher, name: &str) {
 fn plaa01_h_0_02(b: divan::Bencher, name: &str) {
     let (sys, p) = instance(name, "0.02");
     b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+}
+
+/// `platoon worst arch/plaa01-bnd42` (its budget of pairs per atom) on the
+/// horizons the exact search closes (every bracket within 1e-3) and on the
+/// full 20 s, where it runs out of pairs and the zonotope's bounds stay.
+#[divan::bench(args = ["1", "1.5", "20"], sample_count = 1)]
+fn plaa01_worst(b: divan::Bencher, horizon: &str) {
+    let (sys, p) = instance_with("plaa01-bnd42", &[("T".into(), horizon.into())]);
+    let opts = LinearOptions {
+        exact_budget: 150_000,
+        ..LinearOptions::default()
+    };
+    b.bench(|| verify_linear(black_box(&sys), &p, &opts).unwrap());
 }

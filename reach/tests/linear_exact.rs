@@ -134,7 +134,11 @@ fn a_small_switched_system_matches_the_brute_force_over_every_mode_sequence() {
 #[test]
 fn plaa01_on_one_second_is_certified_to_1e3_and_contains_the_brute_force() {
     let sys = arch("plaa01-bnd42", &[("T", "1")]);
-    let (p, r) = verify(&sys, &LinearOptions::default());
+    let opts = LinearOptions {
+        exact_budget: 1 << 16,
+        ..LinearOptions::default()
+    };
+    let (p, r) = verify(&sys, &opts);
     for w in &r.worst {
         let c = p.atoms()[w.atom].constant();
         let want = brute_force(&sys, &p, w.atom);
@@ -160,7 +164,8 @@ proptest! {
         plaa in proptest::bool::ANY,
     ) {
         let sys = if plaa { arch("plaa01-bnd42", &[("T", "1.2")]) } else { load("two-modes", TWO_MODES, &[]) };
-        let (p, r) = verify(&sys, &LinearOptions::default());
+        let opts = LinearOptions { exact_budget: 1 << 14, ..LinearOptions::default() };
+        let (p, r) = verify(&sys, &opts);
         let steps = Steps::new(&sys);
         let (lo, hi) = (sys.inputs[0].lo, sys.inputs[0].hi);
         let u: Vec<Vec<f64>> = inputs.iter().map(|&t| vec![(lo + t * (hi - lo)).clamp(lo, hi)]).collect();

@@ -15,6 +15,7 @@ pub mod sweep;
 pub mod threshold;
 pub mod verify;
 pub mod worst;
+pub mod worst_linear;
 
 pub const EXIT_OK: i32 = 0;
 pub const EXIT_FAILURE: i32 = 1;

@@ -71,6 +71,10 @@ pub fn run(a: WorstArgs) -> CliResult {
         ],
         &[("--witness-csv", &a.witness_csv, false)],
     )?;
+    let (name, source) = super::scenario_text(&a.scenario.scenario)?;
+    if platoon_model::linear::is_linear(&source) {
+        return super::worst_linear::run(&a, &name, &source, t0);
+    }
     let model = load(&a.scenario, &[])?;
     let lib = library(&model, a.properties.as_deref())?;
     let property = resolve_properties(std::slice::from_ref(&a.property), &model, &lib)?.remove(0);

@@ -8,7 +8,9 @@ use super::costate::{Costates, Enclosures, SearchLimits};
 use super::step::Steps;
 use super::witness::{bang_bang, Goal};
 use super::zonotope::{gamma, up};
-use super::{replay, self_check, AtomWorst, LinearOptions, LinearReachError, LinearRun};
+use super::{
+    replay, self_check, AtomWorst, ExactSearch, LinearOptions, LinearReachError, LinearRun,
+};
 use inari::Interval;
 use platoon_model::linear::LinearSystem;
 use platoon_model::property::{AtomBounds, AtomTube, Direction, Property, Truth, TubeVerdict};
@@ -40,8 +42,10 @@ pub(super) fn refine(
     let mut lower = f64::INFINITY;
     let mut at = w.step;
     let mut budget = cx.opts.exact_budget;
+    let (mut pairs, mut spent) = (0, false);
     for &k in &ks {
         let zono = cx.tube.bounds(a, k).0;
+        spent |= budget == 0 && zono < w.achieved - tol;
         if zono >= w.achieved - tol || budget == 0 {
             // Sorted: every later step's bound is at least this one's (and
             // with the budget spent, the zonotope's bounds are the answer).
@@ -58,6 +62,8 @@ pub(super) fn refine(
         };
         let r = cx.costates.worst_at(atom.terms(), k, cx.enc, lim);
         budget = budget.saturating_sub(r.expanded);
+        pairs += r.expanded;
+        spent |= r.budget_hit;
         let bound = with_constant(r.lower, atom.constant(), eval_slack(cx, a, k)).max(zono);
         if bound < lower {
             (lower, at) = (bound, k);
@@ -68,6 +74,11 @@ pub(super) fn refine(
     }
     w.lower = lower;
     w.step = at;
+    w.search = match (pairs, spent) {
+        (0, _) => ExactSearch::Off,
+        (_, true) => ExactSearch::BudgetSpent { pairs },
+        (_, false) => ExactSearch::Closed { pairs },
+    };
     Ok(())
 }
 

@@ -55,7 +55,7 @@ impl Default for LinearOptions {
             error_flush: 1.0,
             bilinear_kept: 64,
             exact_tolerance: 2.5e-4,
-            exact_budget: 20_000,
+            exact_budget: 4_096,
         }
     }
 }
@@ -107,6 +107,19 @@ pub struct AtomWorst {
     pub step: usize,
     /// The smallest value of the expression on the worst replayed run (over its steps).
     pub achieved: f64,
+    /// How the exact search ended for this atom.
+    pub search: ExactSearch,
+}
+
+/// How an atom's exact worst search (`costate.rs`) ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExactSearch {
+    /// Not run (no budget), or not needed (the zonotope's bracket was within the tolerance).
+    Off,
+    /// Every step searched to the end or cut at the replayed value.
+    Closed { pairs: usize },
+    /// The budget of pairs ran out: the remaining steps keep the zonotope's bound.
+    BudgetSpent { pairs: usize },
 }
 
 /// The verdict on one property.
@@ -313,6 +326,7 @@ fn worst_runs(
             lower: tube.bounds(a, ks[0]).0,
             step: ks[0],
             achieved,
+            search: ExactSearch::Off,
         };
         if let Some(costates) = &costates {
             let cx = exact::Ctx {

@@ -206,7 +206,8 @@ struct CexDoc {
     modes: Vec<String>,
 }
 
-fn expression(sys: &LinearSystem, terms: &[(f64, usize)]) -> String {
+/// The atom's expression over the states, as written (`e1`, `2*x - y`).
+pub(crate) fn expression(sys: &LinearSystem, terms: &[(f64, usize)]) -> String {
     let mut s = String::new();
     for (k, &(c, i)) in terms.iter().enumerate() {
         let sign = if c < 0.0 {

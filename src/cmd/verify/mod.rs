@@ -5,7 +5,7 @@
 
 mod files;
 mod json;
-mod linear;
+pub(crate) mod linear;
 mod text;
 
 use files::*;
