@@ -265,6 +265,46 @@ proptest! {
         let tube = state_tube(&sys);
         check_inside(&sys, &tube, &seed, bang)?;
     }
+
+    /// The same random systems on 10 steps (24 under fixed switching): the exact costate search's
+    /// certified worst of x0 and -x1 (`linear/costate.rs`) is at or below
+    /// their values on every sampled run.
+    #[test]
+    fn random_systems_stay_above_the_certified_worst(
+        n in 2usize..5, p in 1usize..3, m in 1usize..4, any_time in any::<bool>(),
+        coefs in proptest::collection::vec(-30i32..30, 3 * 4 * 4 + 3 * 4 * 2),
+        hk in 1u32..11, seed in proptest::collection::vec(any::<u8>(), 64..128), bang in any::<bool>())
+    {
+        let h = f64::from(hk) * 0.05;
+        let text = random_system(n, p, m, any_time, &coefs, h);
+        // Fixed switching changes mode every 10 steps: keep its switches.
+        let steps = if any_time || m == 1 { 10.0 } else { 24.0 };
+        let horizon = format!("{}", platoon_model::model::round_time(steps * h, h));
+        let sys = load_linear("random", &text, &[("T".into(), horizon)]).unwrap();
+        let prop = property(&sys, "always (x0 >= -1000 and x1 <= 1000)");
+        let opts = LinearOptions { exact_budget: 1 << 12, ..LinearOptions::default() };
+        let Ok(r) = verify_linear(&sys, &prop, &opts) else {
+            return Err(TestCaseError::reject("the enclosure diverges"));
+        };
+        let sim = LinearSim::new(&sys);
+        let pick = |k: usize, lo: f64, hi: f64| {
+            let b = seed[(k * 5 + 1) % seed.len()];
+            if bang { if b % 2 == 0 { lo } else { hi } } else { lo + (hi - lo) * f64::from(b) / 255.0 }
+        };
+        let x0: Vec<f64> = sys.initial.iter().enumerate().map(|(i, &(lo, hi))| pick(i, lo, hi)).collect();
+        let inputs: Vec<Vec<f64>> = (0..sys.steps)
+            .map(|k| sys.inputs.iter().enumerate().map(|(j, u)| pick(k * 3 + j + 7, u.lo, u.hi)).collect())
+            .collect();
+        let t = simulate(&sys, &sim, &x0, &inputs, &modes(&sys, &seed)).unwrap();
+        let values = t.atom_trace(&prop);
+        for w in &r.worst {
+            prop_assert!(w.lower <= w.achieved, "{w:?}");
+            for k in 0..values.len() {
+                let v = values.value(w.atom, k);
+                prop_assert!(v >= w.lower, "atom {} step {k}: {v} below the certified {}", w.atom, w.lower);
+            }
+        }
+    }
 }
 
 fn random_system(n: usize, p: usize, m: usize, any_time: bool, c: &[i32], h: f64) -> String {
