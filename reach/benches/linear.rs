@@ -54,25 +54,25 @@ fn instance_with(name: &str, sets: &[(String, String)]) -> (LinearSystem, Proper
 #[divan::bench(args = ["plad01-bnd42", "plad01-bnd30"], sample_count = 20)]
 fn plad01_h_0_1(b: divan::Bencher, name: &str) {
     let (sys, p) = instance(name, "0.1");
-    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
 }
 
 #[divan::bench(args = ["plad01-bnd42", "plad01-bnd30"], sample_count = 5)]
 fn plad01_h_0_02(b: divan::Bencher, name: &str) {
     let (sys, p) = instance(name, "0.02");
-    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
 }
 
 #[divan::bench(args = ["plaa01-bnd42", "plaa01-bnd50"], sample_count = 3)]
 fn plaa01_h_0_1(b: divan::Bencher, name: &str) {
     let (sys, p) = instance(name, "0.1");
-    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
 }
 
 #[divan::bench(args = ["plaa01-bnd42", "plaa01-bnd50"], sample_count = 1)]
 fn plaa01_h_0_02(b: divan::Bencher, name: &str) {
     let (sys, p) = instance(name, "0.02");
-    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::default()).unwrap());
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
 }
 
 /// `platoon worst arch/plaa01-bnd42` (its budget of pairs per atom) on the

@@ -45,6 +45,10 @@ pub struct LinearOptions {
     /// doubles its pairs per step back unless they merge or are cut, so
     /// this decides which horizons it closes (see README, ARCH section).
     pub exact_budget: usize,
+    /// Whether the exact search runs when the enclosure alone proves the
+    /// property (it then tightens the margin and the worst values only):
+    /// `platoon worst` wants it, a verdict does not.
+    pub exact_when_proved: bool,
 }
 
 impl Default for LinearOptions {
@@ -56,6 +60,18 @@ impl Default for LinearOptions {
             bilinear_kept: 64,
             exact_tolerance: 2.5e-4,
             exact_budget: 4_096,
+            exact_when_proved: true,
+        }
+    }
+}
+
+impl LinearOptions {
+    /// What a verdict needs (`platoon verify`): the exact search only where
+    /// the enclosure leaves the property open.
+    pub fn verdict() -> Self {
+        LinearOptions {
+            exact_when_proved: false,
+            ..LinearOptions::default()
         }
     }
 }
@@ -224,7 +240,19 @@ pub fn verify_linear(
     let steps = Steps::new(sys);
     let (tube, generators, enc) = tube(sys, &steps, p, opts)?;
     let mut verdict = p.three_valued(&tube);
-    let worst = worst_runs(sys, &steps, p, &tube, &enc, opts)?;
+    // The exact search decides what the enclosure leaves open; on a proved
+    // property it only tightens the margin and the worst values (on the
+    // ARCH instances' verdicts it did not move the margin) at up to a
+    // second's cost, which `exact_when_proved` decides.
+    let searched = LinearOptions {
+        exact_budget: if verdict.truth == Truth::True && !opts.exact_when_proved {
+            0
+        } else {
+            opts.exact_budget
+        },
+        ..*opts
+    };
+    let worst = worst_runs(sys, &steps, p, &tube, &enc, &searched)?;
     exact::tighten_margin(p, &worst.0, &mut verdict);
     let worst_run = worst.1;
     let mut report = LinearReport {

@@ -40,7 +40,7 @@ pub(super) fn run(a: &VerifyArgs, name: &str, text: &str, t0: Instant) -> CliRes
     let sets = parse_sets(&a.scenario.set)?;
     let sys = load_linear(name, text, &sets)?;
     let props = properties(a, &sys)?;
-    let opts = LinearOptions::default();
+    let opts = LinearOptions::verdict();
     let mut results = Vec::new();
     for p in props {
         let t = Instant::now();
