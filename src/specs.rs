@@ -59,6 +59,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../specs/links/lossy-car2.toml"),
     ),
     (
+        "links/network-latency",
+        include_str!("../specs/links/network-latency.toml"),
+    ),
+    (
         "paper/acceleration-minus-periodic",
         include_str!("../specs/paper/acceleration-minus-periodic.toml"),
     ),

@@ -1134,23 +1134,22 @@ impl Model {
     /// held between them), lost where the network chooses (at most 0.3 s
     /// in a row)", or nothing.
     fn links_text(&self) -> String {
-        let each: Vec<String> = self
-            .attacks
-            .iter()
-            .filter_map(|a| {
-                let what = match (a.shape, a.beacon) {
-                    (AttackShape::Latency(l), _) => format!("{} s late", self.time(l.steps)),
-                    (_, Some(b)) => self.beacon_text(a, b),
-                    _ => return None,
-                };
-                Some(format!(
-                    "{} {} -> {} {what}",
-                    a.name,
-                    self.output_name(a.from as usize),
-                    self.input_name(a.to)
-                ))
-            })
-            .collect();
+        // `[network]`'s links (`net.caccI.<input>`) are said once.
+        let net = |a: &&AttackUnit| a.name.starts_with("net.");
+        let mut each: Vec<String> = self.network_text().into_iter().collect();
+        each.extend(self.attacks.iter().filter(|a| !net(a)).filter_map(|a| {
+            let what = match (a.shape, a.beacon) {
+                (AttackShape::Latency(l), _) => format!("{} s late", self.time(l.steps)),
+                (_, Some(b)) => self.beacon_text(a, b),
+                _ => return None,
+            };
+            Some(format!(
+                "{} {} -> {} {what}",
+                a.name,
+                self.output_name(a.from as usize),
+                self.input_name(a.to)
+            ))
+        }));
         let late = self.attacks.iter().any(|a| a.shape.is_link());
         match (each.is_empty(), late) {
             (true, _) => String::new(),
@@ -1160,6 +1159,39 @@ impl Model {
             ),
             (false, false) => format!(", links: {}", each.join("; ")),
         }
+    }
+
+    /// `[network]`'s links in one phrase: "network: every V2V message
+    /// link (6 of them; 3 have their own [[link]]) 0.5 s late", or none.
+    fn network_text(&self) -> Option<String> {
+        let net: Vec<&AttackUnit> = self
+            .attacks
+            .iter()
+            .filter(|a| a.name.starts_with("net."))
+            .collect();
+        let first = net.first()?;
+        // The first connection's units (a beacon, then `<name>.latency`):
+        // every connection's are the same.
+        let what: Vec<String> = net
+            .iter()
+            .filter(|a| a.name == first.name || a.name == format!("{}.latency", first.name))
+            .map(|a| match (a.shape, a.beacon) {
+                (AttackShape::Latency(l), _) => format!("{} s late", self.time(l.steps)),
+                (_, Some(b)) => self.beacon_text(a, b),
+                _ => String::new(),
+            })
+            .collect();
+        let links = net.iter().filter(|a| !a.name.ends_with(".latency")).count();
+        let own = (6 * self.cars.len()).saturating_sub(links);
+        let own = match own {
+            0 => String::new(),
+            1 => "; 1 more has a [[link]] of its own".to_string(),
+            n => format!("; {n} more have a [[link]] of their own"),
+        };
+        Some(format!(
+            "network: every V2V message link ({links} of them, net.caccI.<input>{own}) {}",
+            what.join(", then ")
+        ))
     }
 
     /// What a link's beacon and loss do, for [`Model::links_text`].

@@ -433,6 +433,7 @@ const ATTACK: [&str; 13] = [
     "vaule",
 ];
 const LINK: [&str; 7] = ["name", "on", "latency", "delay", "beacon", "phase", "loss"];
+const NETWORK: [&str; 5] = ["latency", "beacon", "phase", "loss", "on"];
 const BROKEN: [&str; 3] = ["window", "tolerance", "windows"];
 const PROPERTY: [&str; 3] = ["name", "formula", "formulas"];
 const ALL_KEYS: [&str; 23] = [
@@ -590,6 +591,7 @@ fn section() -> BoxedStrategy<String> {
         1 => with("[limits]", &LIMITS),
         3 => with("[[attack]]", &ATTACK),
         1 => with("[[link]]", &LINK),
+        1 => with("[network]", &NETWORK),
         2 => with("[engine]", &ENGINE),
         2 => with("[controller]", &CONTROLLER),
         1 => with("[broken]", &BROKEN),

@@ -434,6 +434,7 @@ fn scenario_with(
         (
             prop_oneof![2 => Just(None), 1 => plexe_draw().prop_map(Some)],
             noise_draw(),
+            network_draw(),
         ),
     )
         .prop_map(
@@ -449,7 +450,7 @@ fn scenario_with(
                 draws,
                 (unc, prop),
                 picks,
-                (plexe, noise),
+                (plexe, noise, network),
             )| {
                 let (sync, zoh, f32) = modes;
                 // Plexe's vehicles move as SUMO does (no zoh, no [limits]);
@@ -483,6 +484,9 @@ fn scenario_with(
                 if let Some((gap, speed)) = noise {
                     t += &format!("\n[radar]\ngap_noise = {gap}\nspeed_noise = {speed}\n");
                 }
+                if let Some((latency, beacon)) = network {
+                    t += &network_text(latency, beacon, h);
+                }
                 Case {
                     text: t,
                     property: BUILTINS[prop].0.to_string(),
@@ -492,6 +496,41 @@ fn scenario_with(
                 }
             },
         )
+}
+
+/// `[network]`'s latency (steps) and beacon (steps, at its last phase).
+type NetworkDraw = (Option<usize>, Option<(usize, bool)>);
+
+/// A `[network]` table (every V2V message link not drawn its own
+/// `[[link]]`): a latency (steps: one, a few, past the horizon) and a
+/// beacon (steps, at phase 0 or its last step); either or both.
+fn network_draw() -> impl Strategy<Value = Option<NetworkDraw>> {
+    let latency = prop_oneof![
+        1 => Just(None),
+        3 => (1usize..6).prop_map(Some),
+        1 => (401usize..450).prop_map(Some),
+    ];
+    let beacon = prop_oneof![2 => Just(None), 1 => (2usize..6, any::<bool>()).prop_map(Some)];
+    let network = (latency, beacon).prop_map(|(l, b)| match (l, b) {
+        (None, None) => (Some(1), None),
+        lb => lb,
+    });
+    prop_oneof![5 => Just(None), 1 => network.prop_map(Some)]
+}
+
+/// `[network]`'s text: its latency and beacon (with the phase drawn).
+fn network_text(latency: Option<usize>, beacon: Option<(usize, bool)>, h: f64) -> String {
+    let mut t = "\n[network]\n".to_string();
+    if let Some(d) = latency {
+        t += &format!("latency = {}\n", typed(d, h));
+    }
+    if let Some((m, last)) = beacon {
+        t += &format!("beacon = {}\n", typed(m, h));
+        if last {
+            t += &format!("phase = {}\n", typed(m - 1, h));
+        }
+    }
+    t
 }
 
 /// The radar's noise bounds (gap m, speed m/s), either possibly 0, or no

@@ -116,6 +116,7 @@ pub(super) fn check_shapes(map: &SourceMap, root: &DeTable) -> Result<(), Scenar
         "engine",
         "controller",
         "radar",
+        "network",
     ] {
         if let Some(v) = root.get(key) {
             table(v, key, &format!("write a [{key}] table"))?;

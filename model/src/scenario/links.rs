@@ -15,7 +15,7 @@
 use super::attacks::{parse_lag, reroute_unit, unit_name, LagField, Unit};
 use super::ctx::{on_grid, Ctx, Num};
 use super::grid::Grid;
-use super::raw::{RawLink, RawLoss};
+use super::raw::{RawLink, RawLoss, RawNetwork};
 use super::wiring::{Names, Wires};
 use super::S;
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
@@ -45,7 +45,10 @@ pub(super) fn compile_link(
 ) -> Result<Vec<AttackUnit>, ScenarioError> {
     let span = rl.span();
     let raw = rl.get_ref();
-    let name = unit_name(c, "link", l, &raw.name, names)?;
+    let name = match (&raw.name, raw.network) {
+        (Some(n), true) => n.get_ref().clone(),
+        _ => unit_name(c, "link", l, &raw.name, names)?,
+    };
     let beacon = compile_beacon(c, &name, raw, grid)?;
     if beacon.is_none() && raw.latency.is_none() {
         return Err(c.err(
@@ -104,6 +107,109 @@ pub(super) fn compile_link(
         units.push(unit);
     }
     Ok(units)
+}
+
+/// The controller inputs that carry a V2V message: every one but the
+/// car's own position `x` and speed `v_me` (on board). Whatever the wiring
+/// feeds them (the leader's or another car's outputs, a controller's
+/// `accdes`), `[network]` puts a link on each.
+pub(super) const MESSAGE_SLOTS: [usize; 6] = [
+    crate::control::slot::ACC_LEADER,
+    crate::control::slot::ACC_PREC,
+    crate::control::slot::X_LEADER,
+    crate::control::slot::X_PREC,
+    crate::control::slot::V_LEADER,
+    crate::control::slot::V_PREC,
+];
+
+/// `[network]` expanded: one link per message connection (car by car, in
+/// [`MESSAGE_SLOTS`]'s order) that no `[[link]]` of `explicit` is on,
+/// named `net.caccI.<input>` (a name no user's unit may take: `net` is
+/// reserved, and a user's name has no dot). Its values are checked once,
+/// as `network.<key>`, with the link's own checks; each generated link
+/// carries the table's spans, so a later error points at `[network]`.
+/// Called before the attacks are compiled: `wires` holds the wiring as
+/// written, and a link sits after any attack on its connection.
+pub(super) fn network_links(
+    c: &Ctx,
+    network: &S<RawNetwork>,
+    explicit: &[S<RawLink>],
+    wires: &Wires,
+    grid: &Grid,
+) -> Result<Vec<S<RawLink>>, ScenarioError> {
+    let span = network.span();
+    let n = network.get_ref();
+    let template = RawLink {
+        name: None,
+        on: S::new(span.clone(), String::new()),
+        latency: n.latency.clone(),
+        beacon: n.beacon.clone(),
+        phase: n.phase.clone(),
+        loss: n.loss.clone(),
+        network: true,
+    };
+    // The link's checks, named `network.latency` and so on.
+    let beacon = compile_beacon(c, "network", &template, grid)?;
+    if beacon.is_none() && n.latency.is_none() {
+        return Err(c.err(
+            span,
+            "network",
+            "[network] needs `latency`, `beacon` or `loss` (the defaults of every V2V link)",
+            Some(format!(
+                "e.g. latency = {} (every message {} s late)",
+                Num(5.0 * grid.h),
+                Num(5.0 * grid.h)
+            )),
+        ));
+    }
+    if n.latency.is_some() {
+        let field = LagField {
+            unit: "network",
+            key: "latency",
+            needs: "",
+            table: &span,
+        };
+        parse_lag(c, n.latency.as_ref(), &field, grid)?;
+    }
+    let n_cars = wires.cacc_in.len();
+    let names = Names {
+        n: n_cars,
+        attacks: Vec::new(),
+        engine: wires.engine,
+    };
+    let layout = Layout {
+        followers: n_cars,
+        attacks: 0,
+        engine: wires.engine,
+        detectors: 0,
+        history: 0,
+    };
+    // The inputs a `[[link]]` of its own is on keep it (an `on` that does
+    // not parse is reported when that link is compiled).
+    let own: Vec<crate::model::InPort> = explicit
+        .iter()
+        .filter_map(|l| names.connection(l.get_ref().on.get_ref()).ok())
+        .map(|(_, to)| to)
+        .collect();
+    let mut links = Vec::new();
+    for (i, inputs) in wires.cacc_in.iter().enumerate() {
+        for s in MESSAGE_SLOTS {
+            let to = crate::model::InPort::Cacc(i, s);
+            let Some(from) = inputs[s] else { continue };
+            if own.contains(&to) {
+                continue;
+            }
+            let input = names.input_name(to);
+            let mut link = template.clone();
+            link.name = Some(S::new(span.clone(), format!("net.{input}")));
+            link.on = S::new(
+                span.clone(),
+                format!("{} -> {input}", names.output_name(from as usize, layout)),
+            );
+            links.push(S::new(span.clone(), link));
+        }
+    }
+    Ok(links)
 }
 
 /// A link's unit put on its connection, active at every step from 0 (the

@@ -135,7 +135,12 @@ fn compile(raw: RawScenario, map: &SourceMap) -> Result<Model, ScenarioError> {
     vehicles::check_point_mass_options(&c, &raw, engine)?;
     let mut wires = wiring::compile_wiring(&c, &raw, fleet.cars.len(), engine)?;
     let raw_attacks = raw.attack.as_deref().unwrap_or(&[]);
-    let raw_links = raw.link.as_deref().unwrap_or(&[]);
+    let mut raw_links = raw.link.clone().unwrap_or_default();
+    if let Some(network) = &raw.network {
+        let generated = links::network_links(&c, network, &raw_links, &wires, &grid)?;
+        raw_links.extend(generated);
+    }
+    let raw_links = &raw_links[..];
     let attacks::Attacks {
         units: mut attacks,
         mut layout,

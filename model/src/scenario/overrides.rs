@@ -322,7 +322,7 @@ const UNIT_ARRAYS: [&str; 3] = ["attack", "link", "detector"];
 const MAX_KEY_DEPTH: usize = 8;
 
 /// Tables a dotted `--set` key may start with (anything else names an attack).
-const TOP_LEVEL_TABLES: [&str; 9] = [
+const TOP_LEVEL_TABLES: [&str; 10] = [
     "leader",
     "followers",
     "gains",
@@ -332,4 +332,5 @@ const TOP_LEVEL_TABLES: [&str; 9] = [
     "engine",
     "controller",
     "radar",
+    "network",
 ];

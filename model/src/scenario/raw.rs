@@ -33,6 +33,7 @@ pub(super) struct RawScenario {
     pub(super) attack: Option<Vec<S<RawAttack>>>,
     pub(super) detector: Option<Vec<S<RawDetector>>>,
     pub(super) link: Option<Vec<S<RawLink>>>,
+    pub(super) network: Option<S<RawNetwork>>,
     pub(super) radar: Option<S<RawRadar>>,
     pub(super) broken: Option<S<RawBroken>>,
     pub(super) property: Option<Vec<S<RawProperty>>>,
@@ -242,7 +243,7 @@ pub(super) struct RawAttack {
 }
 
 /// A link with a latency (`[[link]]`): part of the network, not an attack.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLink {
     pub(super) name: Option<S<String>>,
@@ -256,11 +257,26 @@ pub(super) struct RawLink {
     pub(super) phase: Option<S<RawParam>>,
     /// Messages lost where the network chooses, within these bounds.
     pub(super) loss: Option<S<RawLoss>>,
+    /// Made by the loader from `[network]` (its name is the loader's, not
+    /// checked as a user's), never read from a file.
+    #[serde(skip)]
+    pub(super) network: bool,
+}
+
+/// `[network]`: the defaults of every V2V message link, a `[[link]]`
+/// without `on` and `name` (`scenario/links.rs`, `network_links`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawNetwork {
+    pub(super) latency: Option<S<f64>>,
+    pub(super) beacon: Option<S<f64>>,
+    pub(super) phase: Option<S<RawParam>>,
+    pub(super) loss: Option<S<RawLoss>>,
 }
 
 /// A link's `loss`: the bounds (s, whole steps) on the steps the network is
 /// down (a chosen jam's `max_burst`, `max_jammed`, `min_dwell`); none: any.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLoss {
     pub(super) max_burst: Option<S<f64>>,

@@ -263,6 +263,9 @@ impl Names {
             || self.car_index(s, "cacc").is_some()
             || s == "gap"
             || s == "spacing"
+            // `[network]`'s table and its links' names (`net.cacc2.x_prec`).
+            || s == "network"
+            || s == "net"
     }
 
     fn car_index(&self, unit: &str, prefix: &str) -> Option<usize> {
