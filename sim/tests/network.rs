@@ -178,3 +178,34 @@ fn a_cars_own_position_and_speed_are_never_delayed() {
         assert_eq!(c.inputs[slot::V_ME] as usize, m.layout.car_v(i));
     }
 }
+
+#[test]
+fn with_engines_and_another_topology_the_wiring_says_the_sources() {
+    // Plexe's vehicles send their commanded acceleration `u`; predecessor
+    // following: the `*_leader` inputs read the predecessor.
+    let text = include_str!("../../specs/links/beacon-car2.toml");
+    let head = text.split("[[link]]").next().unwrap();
+    let text = format!("topology = \"predecessor\"\n{head}\n[network]\nlatency = 0.3\n");
+    let m = load(&text, &[]);
+    let on = |name: &str| {
+        let a = m.attacks.iter().find(|a| a.name == name).unwrap();
+        format!(
+            "{} -> {}",
+            m.output_name(a.from as usize),
+            m.input_name(a.to)
+        )
+    };
+    assert_eq!(on("net.cacc2.acc_prec"), "car1.u -> cacc2.acc_prec");
+    assert_eq!(on("net.cacc2.acc_leader"), "car1.u -> cacc2.acc_leader");
+    assert_eq!(on("net.cacc1.v_leader"), "leader.v -> cacc1.v_leader");
+    let cars = m.cars.len();
+    assert_eq!(m.attacks.len(), 6 * cars);
+    // The same tables written out run bit for bit alike.
+    let each: String = m
+        .attacks
+        .iter()
+        .map(|a| format!("[[link]]\non = \"{}\"\nlatency = 0.3\n", on(&a.name)))
+        .collect();
+    let written = load(&format!("topology = \"predecessor\"\n{head}\n{each}"), &[]);
+    assert_eq!(values(&m), values(&written));
+}
