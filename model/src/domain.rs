@@ -78,14 +78,22 @@ pub trait Domain: Clone + core::fmt::Debug + Send + Sync + 'static {
     fn sup(&self) -> f64;
 }
 
-/// `max(min(r, hi), lo)` by [`Domain::min`] alone (`max(a, b) = -min(-a, -b)`).
+/// `max(min(r, hi), lo)` by [`Domain::min`] alone (see [`max_by_mins`]).
 pub fn kept_by_mins<D: Domain>(r: &D, lo: Option<&D>, hi: Option<&D>) -> D {
-    let neg = |x: D| x.scale(-1.0);
     let below = hi.map_or_else(|| r.clone(), |hi| r.min(hi));
     match lo {
-        Some(lo) => neg(neg(below).min(&lo.clone().scale(-1.0))),
+        Some(lo) => max_by_mins([&below, lo]),
         None => below,
     }
+}
+
+/// The greatest of `items` (at least one) by [`Domain::min`] alone:
+/// `-min(-a, -b, ...)`, each item negated once and the least negated back.
+pub fn max_by_mins<'a, D: Domain + 'a>(items: impl IntoIterator<Item = &'a D>) -> D {
+    let neg = |x: &D| x.clone().scale(-1.0);
+    let mut items = items.into_iter();
+    let first = neg(items.next().expect("max_by_mins of at least one value"));
+    items.fold(first, |a, x| a.min(&neg(x))).scale(-1.0)
 }
 
 impl Domain for f64 {

@@ -332,7 +332,7 @@ fn stale_by_choice<D: Domain, R: Drive<D>>(
         }
         stale = Some(match stale {
             None => all,
-            Some(x) => x.scale(-1.0).min(&all.scale(-1.0)).scale(-1.0),
+            Some(x) => crate::domain::max_by_mins([&x, &all]),
         });
     }
     stale
@@ -435,12 +435,8 @@ fn jammed<D: Domain, R: Drive<D>>(
 /// it lies there, which is exact in f64 (min and max of copies).
 #[inline(always)]
 fn within<D: Domain>(v: &D, window: &[D]) -> D {
-    let neg = |x: &D| x.clone().scale(-1.0);
     let lo = window[1..].iter().fold(window[0].clone(), |a, x| a.min(x));
-    let hi = window[1..]
-        .iter()
-        .fold(neg(&window[0]), |a, x| a.min(&neg(x)))
-        .scale(-1.0);
+    let hi = crate::domain::max_by_mins(window);
     v.kept_in(Some(&lo), Some(&hi))
 }
 
