@@ -1182,7 +1182,7 @@ impl Model {
             })
             .collect();
         let links = net.iter().filter(|a| !a.name.ends_with(".latency")).count();
-        let own = (6 * self.cars.len()).saturating_sub(links);
+        let own = (slot::MESSAGES.len() * self.cars.len()).saturating_sub(links);
         let own = match own {
             0 => String::new(),
             1 => "; 1 more has a [[link]] of its own".to_string(),

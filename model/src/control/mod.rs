@@ -41,6 +41,11 @@ pub mod slot {
     pub const V_LEADER: usize = 5;
     pub const V_ME: usize = 6;
     pub const V_PREC: usize = 7;
+    /// The inputs that carry a V2V message: every one but the car's own
+    /// position `x` and speed `v_me` (on board). Whatever the wiring feeds
+    /// them (the leader's or another car's outputs, a controller's
+    /// `accdes`), `[network]` puts a link on each.
+    pub const MESSAGES: [usize; 6] = [ACC_LEADER, ACC_PREC, X_LEADER, X_PREC, V_LEADER, V_PREC];
 }
 
 /// Which law a controller unit runs.

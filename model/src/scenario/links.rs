@@ -109,21 +109,8 @@ pub(super) fn compile_link(
     Ok(units)
 }
 
-/// The controller inputs that carry a V2V message: every one but the
-/// car's own position `x` and speed `v_me` (on board). Whatever the wiring
-/// feeds them (the leader's or another car's outputs, a controller's
-/// `accdes`), `[network]` puts a link on each.
-pub(super) const MESSAGE_SLOTS: [usize; 6] = [
-    crate::control::slot::ACC_LEADER,
-    crate::control::slot::ACC_PREC,
-    crate::control::slot::X_LEADER,
-    crate::control::slot::X_PREC,
-    crate::control::slot::V_LEADER,
-    crate::control::slot::V_PREC,
-];
-
 /// `[network]` expanded: one link per message connection (car by car, in
-/// [`MESSAGE_SLOTS`]'s order) that no `[[link]]` of `explicit` is on,
+/// [`slot::MESSAGES`](crate::control::slot::MESSAGES)'s order) that no `[[link]]` of `explicit` is on,
 /// named `net.caccI.<input>` (a name no user's unit may take: `net` is
 /// reserved, and a user's name has no dot). Its values are checked once,
 /// as `network.<key>`, with the link's own checks; each generated link
@@ -193,7 +180,7 @@ pub(super) fn network_links(
         .collect();
     let mut links = Vec::new();
     for (i, inputs) in wires.cacc_in.iter().enumerate() {
-        for s in MESSAGE_SLOTS {
+        for s in crate::control::slot::MESSAGES {
             let to = crate::model::InPort::Cacc(i, s);
             let Some(from) = inputs[s] else { continue };
             if own.contains(&to) {
