@@ -3,7 +3,7 @@
 use platoon_model::attack::Schedule;
 use platoon_model::choice::Chooses;
 use platoon_model::step::{self, Drive, Instance};
-use platoon_model::{AttackUnit, AttackValue, Channel, Model, ParamId};
+use platoon_model::{AttackValue, Channel, Model, ParamId};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 
@@ -12,12 +12,14 @@ use std::sync::Arc;
 pub enum SimError {
     #[error("{name} is uncertain ([{lo}, {hi}]); a simulation needs one value")]
     Uncertain { name: String, lo: f64, hi: f64 },
-    #[error("{name} {what}; a simulation needs one choice per step")]
+    #[error("{}; a simulation needs one choice per step", chosen_text(.unit, *.chooses, *.lo, *.hi))]
     Chosen {
-        name: String,
-        /// What is chosen, in words: "is chosen afresh at every active step in [0, 40]".
-        what: String,
+        /// The attack unit (an attack, or a lossy link).
+        unit: String,
         chooses: Chooses,
+        /// The range of the choice: a value, a lag in seconds, or [0, 1].
+        lo: f64,
+        hi: f64,
     },
     #[error("{name} has a value per step ({len} values) but the run has {steps} steps")]
     ShortSequence {
@@ -51,48 +53,39 @@ impl SimError {
             SimError::Uncertain { name, .. } => Some(format!(
                 "give a number (e.g. --set {name}=...), or use `platoon verify` to analyse the whole range"
             )),
-            SimError::Chosen { name, chooses, .. } => Some(chosen_help(name, *chooses)),
+            SimError::Chosen { unit, chooses, .. } => Some(chosen_help(unit, *chooses)),
             SimError::TooLarge { .. } => Some("increase h, shorten T, or drop the trace output".into()),
             _ => None,
         }
     }
 }
 
-/// How to give an each-step attacker's choices to a simulation.
-fn chosen_help(name: &str, chooses: Chooses) -> String {
-    // "attack1.value", "attack1" or "link acc": the unit's name.
-    let unit = name.trim_start_matches("link ");
-    let attack = unit.split('.').next().unwrap_or(unit);
-    let one = match chooses {
-        Chooses::Value => format!("one value per step; or one value for every step with --set {attack}.value=..."),
-        Chooses::Lag => format!("one lag in seconds per step; or one lag with --set {attack}.lag=... --set {attack}.chosen=false"),
-        Chooses::Jam => format!("1 jams, 0 delivers, one per step; or jam at every active step with --set {attack}.chosen=false"),
-        Chooses::Loss => "the network's choices: 1 loses, 0 delivers, one per step".to_string(),
-    };
-    format!("give the choices with --sequence {attack}=FILE ({one}), or use `platoon verify` or `platoon worst` to cover every choice")
+/// What unit `unit` chooses at every step, in words.
+fn chosen_text(unit: &str, chooses: Chooses, lo: f64, hi: f64) -> String {
+    match chooses {
+        Chooses::Value | Chooses::Lag => {
+            let unit_s = if chooses == Chooses::Lag { " s" } else { "" };
+            format!(
+                "{unit}.{} is chosen afresh at every active step in [{lo}, {hi}]{unit_s}",
+                chooses.name()
+            )
+        }
+        Chooses::Jam => format!("{unit} jams at the active steps its attacker chooses"),
+        Chooses::Loss => {
+            format!("link {unit} loses the messages the network chooses, within its loss bounds")
+        }
+    }
 }
 
-/// Why attack `a`, whose choice in [lo, hi] is made at every step, needs them.
-fn chosen(a: &AttackUnit, lo: f64, hi: f64) -> SimError {
-    let chooses = Chooses::of(a).unwrap_or(Chooses::Value);
-    let what = match chooses {
-        Chooses::Value => format!("is chosen afresh at every active step in [{lo}, {hi}]"),
-        Chooses::Lag => format!("is chosen afresh at every active step in [{lo}, {hi}] s"),
-        Chooses::Jam => "jams at the active steps its attacker chooses".to_string(),
-        Chooses::Loss => {
-            "loses the messages the network chooses, within its loss bounds".to_string()
-        }
+/// How to give unit `unit`'s choices to a simulation.
+fn chosen_help(unit: &str, chooses: Chooses) -> String {
+    let one = match chooses {
+        Chooses::Value => format!("one value per step; or one value for every step with --set {unit}.value=..."),
+        Chooses::Lag => format!("one lag in seconds per step; or one lag with --set {unit}.lag=... --set {unit}.chosen=false"),
+        Chooses::Jam => format!("1 jams, 0 delivers, one per step; or jam at every active step with --set {unit}.chosen=false"),
+        Chooses::Loss => "the network's choices: 1 loses, 0 delivers, one per step".to_string(),
     };
-    let name = match chooses {
-        Chooses::Jam => a.name.clone(),
-        Chooses::Loss => format!("link {}", a.name),
-        c => format!("{}.{}", a.name, c.name()),
-    };
-    SimError::Chosen {
-        name,
-        what,
-        chooses,
-    }
+    format!("give the choices with --sequence {unit}=FILE ({one}), or use `platoon verify` or `platoon worst` to cover every choice")
 }
 
 /// The simulator's inputs at each step.
@@ -113,7 +106,14 @@ impl<'m> SimDrive<'m> {
                 AttackValue::Const(p) if p.point().is_none() => {
                     return Err(uncertain(model, ParamId::AttackValue(j)))
                 }
-                AttackValue::EachStep(lo, hi) => return Err(chosen(a, *lo, *hi)),
+                AttackValue::EachStep(lo, hi) => {
+                    return Err(SimError::Chosen {
+                        unit: a.name.clone(),
+                        chooses: Chooses::of(a).unwrap_or(Chooses::Value),
+                        lo: *lo,
+                        hi: *hi,
+                    })
+                }
                 AttackValue::Sequence(v) if v.len() < model.steps + 1 => {
                     return Err(SimError::ShortSequence {
                         name: a.name.clone(),
