@@ -122,11 +122,24 @@ pub fn run(a: WorstArgs) -> CliResult {
     Ok(code)
 }
 
+/// A file `worst` was asked to write (the witness's trace), and whether it did.
 #[derive(Serialize)]
-struct FileDoc {
-    flag: &'static str,
-    path: String,
-    written: bool,
+pub(super) struct FileDoc {
+    pub(super) flag: &'static str,
+    pub(super) path: String,
+    pub(super) written: bool,
+}
+
+/// The text report's `file` lines.
+pub(super) fn file_lines(o: &mut String, files: &[FileDoc]) {
+    for f in files {
+        let what = if f.written {
+            "written"
+        } else {
+            "not written: no witness"
+        };
+        let _ = writeln!(o, "file       {} {} ({what})", f.flag, f.path);
+    }
 }
 
 /// `worst --format json`.
@@ -292,14 +305,7 @@ fn text(d: &Document, r: &WorstReport) -> String {
     if let Some(why) = &d.reason {
         let _ = writeln!(o, "open       {why}");
     }
-    for f in &d.files {
-        let what = if f.written {
-            "written"
-        } else {
-            "not written: no witness"
-        };
-        let _ = writeln!(o, "file       {} {} ({what})", f.flag, f.path);
-    }
+    file_lines(&mut o, &d.files);
     let _ = writeln!(
         o,
         "search     {} boxes, {} splits, {} domain, {:.1} ms",

@@ -3,14 +3,14 @@
 //! step (the zonotope's bound, tightened by the exact costate search) and the
 //! value a replayed bang-bang run reaches; text or JSON.
 
-use super::verify::linear::expression;
+use super::verify::linear::{expression, resolve_over_states, state_library};
 use super::verify::num;
-use super::worst::WorstArgs;
+use super::worst::{file_lines, FileDoc, WorstArgs};
 use super::{parse_sets, print_stdout, CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN};
 use crate::cli::Format;
 use crate::cmd::outputs::written;
 use platoon_model::linear::{load_linear, LinearSystem, Switching};
-use platoon_model::property::{self, Property, StateScope};
+use platoon_model::property::Property;
 use platoon_reach::linear::{verify_linear, ExactSearch, LinearOptions, LinearReport};
 use platoon_sim::export;
 use serde::Serialize;
@@ -81,25 +81,12 @@ fn refuse_flags(a: &WorstArgs) -> Result<(), CliError> {
 /// `--property` (a name, a formula over the states), or the scenario's first
 /// property when left at the platoon default; it must be an invariant.
 fn invariant(a: &WorstArgs, sys: &LinearSystem) -> Result<Property, CliError> {
-    let mut lib = sys.properties.clone();
-    if let Some(path) = &a.properties {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| CliError::input(format!("{name}: cannot read: {e}"), None))?;
-        lib.extend(property::parse_property_file(&name, &text)?);
-    }
+    let lib = state_library(sys, a.properties.as_deref())?;
     let wanted = match (a.property.as_str(), lib.first()) {
         ("no-collision", Some(first)) => first.name.clone(),
         (w, _) => w.to_string(),
     };
-    let scope = StateScope {
-        names: &sys.states,
-        h: sys.h,
-        steps: sys.steps,
-    };
-    let p = property::resolve_states(&wanted, &scope, &lib)
-        .map_err(|e| CliError::input(format!("--property: {e}"), None))?;
-    super::refuse_cut_windows(&p)?;
+    let p = resolve_over_states(&wanted, sys, &lib)?;
     if p.invariant().is_none() {
         return Err(CliError::input(
             format!("--property {wanted}: not an invariant"),
@@ -107,13 +94,6 @@ fn invariant(a: &WorstArgs, sys: &LinearSystem) -> Result<Property, CliError> {
         ));
     }
     Ok(p)
-}
-
-#[derive(Serialize)]
-struct FileDoc {
-    flag: &'static str,
-    path: String,
-    written: bool,
 }
 
 /// One atom's bracket: its expression (without the atom's constant) is at
@@ -256,14 +236,7 @@ fn text_report(d: &Document) -> String {
             let _ = writeln!(o, "open       {why}");
         }
     }
-    for f in &d.files {
-        let what = if f.written {
-            "written"
-        } else {
-            "not written: no witness"
-        };
-        let _ = writeln!(o, "file       {} {} ({what})", f.flag, f.path);
-    }
+    file_lines(&mut o, &d.files);
     let _ = writeln!(o, "elapsed    {:.1} ms", d.elapsed_ms);
     o
 }

@@ -75,13 +75,7 @@ pub(super) fn run(a: &VerifyArgs, name: &str, text: &str, t0: Instant) -> CliRes
 
 /// `--property` values (names or formulas over the states), else every property of the scenario.
 fn properties(a: &VerifyArgs, sys: &LinearSystem) -> Result<Vec<Property>, CliError> {
-    let mut lib: Vec<PropertySource> = sys.properties.clone();
-    if let Some(path) = &a.properties {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| CliError::input(format!("{name}: cannot read: {e}"), None))?;
-        lib.extend(property::parse_property_file(&name, &text)?);
-    }
+    let lib = state_library(sys, a.properties.as_deref())?;
     let wanted: Vec<String> = if a.property.is_empty() {
         lib.iter().map(|p| p.name.clone()).collect()
     } else {
@@ -93,20 +87,43 @@ fn properties(a: &VerifyArgs, sys: &LinearSystem) -> Result<Vec<Property>, CliEr
             Some("give --property FORMULA over the states, or add a [[property]]".into()),
         ));
     }
+    wanted
+        .iter()
+        .map(|w| resolve_over_states(w, sys, &lib))
+        .collect()
+}
+
+/// The properties a linear scenario's questions may name: its own, then a
+/// `--properties` file's.
+pub(crate) fn state_library(
+    sys: &LinearSystem,
+    file: Option<&std::path::Path>,
+) -> Result<Vec<PropertySource>, CliError> {
+    let mut lib: Vec<PropertySource> = sys.properties.clone();
+    if let Some(path) = file {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CliError::input(format!("{name}: cannot read: {e}"), None))?;
+        lib.extend(property::parse_property_file(&name, &text)?);
+    }
+    Ok(lib)
+}
+
+/// `--property` `wanted` (a name of `lib` or a formula over the states) on `sys`.
+pub(crate) fn resolve_over_states(
+    wanted: &str,
+    sys: &LinearSystem,
+    lib: &[PropertySource],
+) -> Result<Property, CliError> {
     let scope = StateScope {
         names: &sys.states,
         h: sys.h,
         steps: sys.steps,
     };
-    wanted
-        .iter()
-        .map(|w| {
-            let p = property::resolve_states(w, &scope, &lib)
-                .map_err(|e| CliError::input(format!("--property: {e}"), None))?;
-            super::super::refuse_cut_windows(&p)?;
-            Ok(p)
-        })
-        .collect()
+    let p = property::resolve_states(wanted, &scope, lib)
+        .map_err(|e| CliError::input(format!("--property: {e}"), None))?;
+    super::super::refuse_cut_windows(&p)?;
+    Ok(p)
 }
 
 fn cex_file(
