@@ -272,6 +272,11 @@ struct NetDraw {
 }
 
 fn net_draw() -> impl Strategy<Value = Option<NetDraw>> {
+    prop_oneof![4 => Just(None), 1 => net_fields().prop_map(Some)]
+}
+
+/// A link's beacon period, phase (a point or a range) and losses.
+fn net_fields() -> impl Strategy<Value = NetDraw> {
     let period = prop_oneof![2 => Just(1usize), 3 => 2usize..6, 1 => 6usize..12];
     let phase = (
         0usize..12,
@@ -279,7 +284,7 @@ fn net_draw() -> impl Strategy<Value = Option<NetDraw>> {
     );
     let bound = || prop_oneof![1 => Just(None), 1 => (0usize..8).prop_map(Some)];
     let loss = prop_oneof![1 => Just(None), 2 => (bound(), bound(), bound()).prop_map(Some)];
-    let net = (period, phase, loss).prop_map(|(period, (lo, w), loss)| {
+    (period, phase, loss).prop_map(|(period, (lo, w), loss)| {
         // Phases in [0, period): the last one half the time a point is drawn at it.
         let lo = if lo >= period { period - 1 } else { lo };
         let w = w.map(|w| w.min(period - 1 - lo));
@@ -293,8 +298,7 @@ fn net_draw() -> impl Strategy<Value = Option<NetDraw>> {
             phase: (lo, w),
             loss,
         }
-    });
-    prop_oneof![4 => Just(None), 1 => net.prop_map(Some)]
+    })
 }
 
 /// Latencies of one step, a few, and longer than any drawn horizon.
@@ -484,8 +488,8 @@ fn scenario_with(
                 if let Some((gap, speed)) = noise {
                     t += &format!("\n[radar]\ngap_noise = {gap}\nspeed_noise = {speed}\n");
                 }
-                if let Some((latency, beacon)) = network {
-                    t += &network_text(latency, beacon, h);
+                if let Some((latency, net)) = &network {
+                    t += &network_text(*latency, net.as_ref(), h);
                 }
                 Case {
                     text: t,
@@ -498,37 +502,43 @@ fn scenario_with(
         )
 }
 
-/// `[network]`'s latency (steps) and beacon (steps, at its last phase).
-type NetworkDraw = (Option<usize>, Option<(usize, bool)>);
+/// `[network]`'s latency (steps) and its beacon, phase and loss (a link's).
+type NetworkDraw = (Option<usize>, Option<NetDraw>);
 
 /// A `[network]` table (every V2V message link not drawn its own
-/// `[[link]]`): a latency (steps: one, a few, past the horizon) and a
-/// beacon (steps, at phase 0 or its last step); either or both.
+/// `[[link]]`): a latency (steps: one, a few, past the horizon) and the
+/// fields of a drawn link: a beacon (at a phase, at its last step, or over
+/// a range of two phases, which every generated link draws on its own, so
+/// platoons of more than two followers exceed the root cap and are
+/// refused), losses (bounded or not); any of them, or several.
 fn network_draw() -> impl Strategy<Value = Option<NetworkDraw>> {
     let latency = prop_oneof![
         1 => Just(None),
         3 => (1usize..6).prop_map(Some),
         1 => (401usize..450).prop_map(Some),
     ];
-    let beacon = prop_oneof![2 => Just(None), 1 => (2usize..6, any::<bool>()).prop_map(Some)];
-    let network = (latency, beacon).prop_map(|(l, b)| match (l, b) {
+    let net = prop_oneof![
+        1 => Just(None),
+        1 => net_fields().prop_map(|mut n| {
+            n.phase.1 = n.phase.1.map(|w| w.min(1));
+            Some(n)
+        }),
+    ];
+    let network = (latency, net).prop_map(|(l, n)| match (l, n) {
         (None, None) => (Some(1), None),
-        lb => lb,
+        ln => ln,
     });
     prop_oneof![5 => Just(None), 1 => network.prop_map(Some)]
 }
 
-/// `[network]`'s text: its latency and beacon (with the phase drawn).
-fn network_text(latency: Option<usize>, beacon: Option<(usize, bool)>, h: f64) -> String {
+/// `[network]`'s text: its latency and its link fields.
+fn network_text(latency: Option<usize>, net: Option<&NetDraw>, h: f64) -> String {
     let mut t = "\n[network]\n".to_string();
     if let Some(d) = latency {
         t += &format!("latency = {}\n", typed(d, h));
     }
-    if let Some((m, last)) = beacon {
-        t += &format!("beacon = {}\n", typed(m, h));
-        if last {
-            t += &format!("phase = {}\n", typed(m - 1, h));
-        }
+    if let Some(n) = net {
+        t += &net_text(n, h);
     }
     t
 }
