@@ -153,3 +153,72 @@ fn network_errors_are_located() {
         o.stderr
     );
 }
+
+#[test]
+fn a_bad_value_reads_the_same_in_network_and_in_a_link() {
+    // The spec's head (h = 0.1, three cars), then `fields` in `[network]`
+    // or in a `[[link]]` of its own: the same check, so the same words
+    // after the field, each blamed at its own table's line.
+    let head = include_str!("../specs/links/network-latency.toml")
+        .split("[network]")
+        .next()
+        .unwrap()
+        .to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let run = |table: &str, fields: &str| {
+        let text = format!("{head}{table}\n{fields}\n");
+        let f = dir.path().join("bad.toml");
+        std::fs::write(&f, &text).unwrap();
+        let o = platoon(&["simulate", path_arg(&f)]);
+        assert_eq!(o.code, 2, "{table} {fields}: {}{}", o.stdout, o.stderr);
+        let table_line = head.lines().count() + 1;
+        (o.stderr, table_line)
+    };
+    let link = "[[link]]\non = \"car1.x -> cacc2.x_prec\"";
+    for (fields, key, says) in [
+        (
+            "beacon = 0.15",
+            "beacon",
+            "0.15 s is not on the step grid of h = 0.1 s\n  help: use a multiple of h, e.g. 0.1 or 0.2",
+        ),
+        (
+            "latency = -1",
+            "latency",
+            "a latency of -1 s reaches no earlier message\n  help: use at least one step, latency = 0.1",
+        ),
+        (
+            "latency = 0.25",
+            "latency",
+            "0.25 s is not on the step grid of h = 0.1 s\n  help: use a multiple of h, e.g. 0.2 or 0.3",
+        ),
+    ] {
+        let (net, at) = run("[network]", fields);
+        let want = format!("bad.toml:{}:", at + 1);
+        assert!(net.contains(&want), "{fields}: {net}");
+        assert!(
+            net.contains(&format!(": network.{key}: {says}")),
+            "{fields}: {net}"
+        );
+        let (own, at) = run(link, fields);
+        let want = format!("bad.toml:{}:", at + 2);
+        assert!(own.contains(&want), "{fields}: {own}");
+        assert!(
+            own.contains(&format!(": link1.{key}: {says}")),
+            "{fields}: {own}"
+        );
+    }
+    // Nothing given: each table named, the same help.
+    let help = "help: e.g. latency = 1 (s late), beacon = 1 (a message every 1 s) or loss = { max_burst = 0.3 }";
+    let (net, _) = run("[network]", "");
+    assert!(
+        net.contains("network: [network] needs `latency`, `beacon` or `loss`"),
+        "{net}"
+    );
+    assert!(net.contains(help), "{net}");
+    let (own, _) = run(link, "");
+    assert!(
+        own.contains("link1: a link needs `latency`, `beacon` or `loss`"),
+        "{own}"
+    );
+    assert!(own.contains(help), "{own}");
+}

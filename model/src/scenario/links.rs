@@ -21,7 +21,7 @@ use super::S;
 use crate::attack::{AttackKind, AttackSemantics, Schedule, Timing};
 use crate::choice::JamBounds;
 use crate::error::ScenarioError;
-use crate::model::{AttackShape, AttackUnit, AttackValue, Beacon, Layout, Param};
+use crate::model::{AttackShape, AttackUnit, AttackValue, Beacon, Lag, Layout, Param};
 use std::sync::Arc;
 
 /// How many attack units `[[link]]` table `rl` becomes (at least one: a
@@ -49,21 +49,7 @@ pub(super) fn compile_link(
         (Some(n), true) => n.get_ref().clone(),
         _ => unit_name(c, "link", l, &raw.name, names)?,
     };
-    let beacon = compile_beacon(c, &name, raw, grid)?;
-    if beacon.is_none() && raw.latency.is_none() {
-        return Err(c.err(
-            span,
-            &name,
-            "a link needs `latency`, `beacon` or `loss`",
-            Some(format!(
-                "e.g. latency = {} (s late), beacon = {} (a message every {} s) or loss = {{ max_burst = {} }}",
-                Num(10.0 * grid.h),
-                Num(10.0 * grid.h),
-                Num(10.0 * grid.h),
-                Num(3.0 * grid.h)
-            )),
-        ));
-    }
+    let Values { beacon, latency } = link_values(c, &name, "a link", raw, &span, grid)?;
     let mut units = Vec::new();
     if let Some(b) = beacon {
         let place = Unit {
@@ -83,19 +69,12 @@ pub(super) fn compile_link(
         }
         units.push(unit);
     }
-    if raw.latency.is_some() {
+    if let Some(lag) = latency {
         // Beside a beacon, the latency is its own unit, `<link>.latency`.
         let unit_name = match units.is_empty() {
             true => name.clone(),
             false => format!("{name}.latency"),
         };
-        let field = LagField {
-            unit: &name,
-            key: "latency",
-            needs: "a link needs `latency`",
-            table: &span,
-        };
-        let lag = parse_lag(c, raw.latency.as_ref(), &field, grid)?;
         let place = Unit {
             on: &raw.on,
             name: &unit_name,
@@ -136,28 +115,7 @@ pub(super) fn network_links(
         network: true,
     };
     // The link's checks, named `network.latency` and so on.
-    let beacon = compile_beacon(c, "network", &template, grid)?;
-    if beacon.is_none() && n.latency.is_none() {
-        return Err(c.err(
-            span,
-            "network",
-            "[network] needs `latency`, `beacon` or `loss` (the defaults of every V2V link)",
-            Some(format!(
-                "e.g. latency = {} (every message {} s late)",
-                Num(5.0 * grid.h),
-                Num(5.0 * grid.h)
-            )),
-        ));
-    }
-    if n.latency.is_some() {
-        let field = LagField {
-            unit: "network",
-            key: "latency",
-            needs: "",
-            table: &span,
-        };
-        parse_lag(c, n.latency.as_ref(), &field, grid)?;
-    }
+    link_values(c, "network", "[network]", &template, &span, grid)?;
     let n_cars = wires.cacc_in.len();
     let names = Names {
         n: n_cars,
@@ -197,6 +155,59 @@ pub(super) fn network_links(
         }
     }
     Ok(links)
+}
+
+/// A link's values as checked: its beacon (with phase and loss) and its
+/// latency, each if given.
+struct Values {
+    beacon: Option<Compiled>,
+    latency: Option<Lag>,
+}
+
+/// The one check of a link's values, for a `[[link]]` (`name` its unit,
+/// `table` "a link") and for `[network]` (`name` "network", `table`
+/// "[network]"), so the same bad value reads the same in either: fields
+/// are `<name>.<key>`, and a table with none of `latency`, `beacon` and
+/// `loss` is blamed at `span`.
+fn link_values(
+    c: &Ctx,
+    name: &str,
+    table: &str,
+    raw: &RawLink,
+    span: &std::ops::Range<usize>,
+    grid: &Grid,
+) -> Result<Values, ScenarioError> {
+    let beacon = compile_beacon(c, name, raw, grid)?;
+    let latency = match &raw.latency {
+        Some(d) => {
+            let field = LagField {
+                unit: name,
+                key: "latency",
+                needs: "",
+                table: span,
+            };
+            Some(parse_lag(c, Some(d), &field, grid)?)
+        }
+        None => None,
+    };
+    if beacon.is_none() && latency.is_none() {
+        return Err(c.err(
+            span.clone(),
+            name,
+            format!("{table} needs `latency`, `beacon` or `loss`"),
+            Some({
+                let steps = |n: f64| Num(crate::model::round_time(n * grid.h, grid.h));
+                format!(
+                    "e.g. latency = {} (s late), beacon = {} (a message every {} s) or loss = {{ max_burst = {} }}",
+                    steps(10.0),
+                    steps(10.0),
+                    steps(10.0),
+                    steps(3.0)
+                )
+            }),
+        ));
+    }
+    Ok(Values { beacon, latency })
 }
 
 /// A link's unit put on its connection, active at every step from 0 (the
