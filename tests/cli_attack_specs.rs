@@ -109,7 +109,7 @@ fn simulating_a_chosen_attack_asks_for_its_choices() {
     assert_eq!(o.code, 2, "{}", o.stdout);
     assert!(
         o.stderr
-            .contains("lasts 900 steps, more than max_burst = 6 steps"),
+            .contains("lasts 900 steps, more than max_burst = 0.6 s (6 steps)"),
         "{}",
         o.stderr
     );

@@ -165,8 +165,8 @@ fn short_bursts_of_loss_are_proved_and_longer_ones_refuted_and_replayed() {
     let o = run(&args);
     assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
     assert!(
-        o.stderr.contains("acc: the jam at steps")
-            && o.stderr.contains("more than max_burst = 3 steps"),
+        o.stderr.contains("acc: the outage at steps")
+            && o.stderr.contains("more than max_burst = 0.3 s (3 steps)"),
         "{}",
         o.stderr
     );
@@ -254,4 +254,66 @@ fn threshold_searches_the_longest_burst_of_loss() {
     let o = run(&["threshold", BEACON, "--attack", "acc"]);
     assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
     assert!(o.stderr.contains("without a loss"), "{}", o.stderr);
+}
+
+#[test]
+fn a_bad_loss_sequence_is_refused_in_the_words_of_its_loss() {
+    // lossy-car2: h = 0.1, T = 120 (1201 steps), both links down at most
+    // 0.3 s in a row. `acc` is down at the steps given, `speed` never.
+    let dir = tempfile::tempdir().unwrap();
+    let simulate = |down: &[usize], value: &str, set: &[&str]| {
+        let mut acc = vec!["0"; 1201];
+        for &k in down {
+            acc[k] = value;
+        }
+        let (a, s) = (dir.path().join("acc.txt"), dir.path().join("speed.txt"));
+        std::fs::write(&a, acc.join("\n")).unwrap();
+        std::fs::write(&s, vec!["0"; 1201].join("\n")).unwrap();
+        let (a, s) = (
+            format!("acc={}", a.display()),
+            format!("speed={}", s.display()),
+        );
+        let mut args = vec!["simulate", LOSSY, "--sequence", &a, "--sequence", &s];
+        for kv in set {
+            args.extend(["--set", kv]);
+        }
+        let o = run(&args);
+        assert_eq!(o.code, 2, "{down:?} {set:?}: {}{}", o.stdout, o.stderr);
+        o.stderr
+    };
+    let cases: [(&[usize], &str, &[&str], &str); 4] = [
+        (
+            &[10, 11, 12, 13, 14],
+            "1",
+            &[],
+            "line 14 (step 13): acc: the outage at steps 10..=14 (t = 1 to 1.4 s) lasts 5 steps, more than max_burst = 0.3 s (3 steps)",
+        ),
+        (
+            &[10, 20, 30],
+            "1",
+            &["acc.loss.max_lost=0.2"],
+            "line 31 (step 30): acc: the network is down 3 steps (the 3rd at step 30, t = 3 s), more than max_lost = 0.2 s (2 steps)",
+        ),
+        (
+            &[10],
+            "1",
+            &["acc.loss.min_dwell=0.2"],
+            "line 12 (step 11): acc: the network comes back up at step 11 (t = 1.1 s) after 1 step down, fewer than min_dwell = 0.2 s (2 steps)",
+        ),
+        (
+            &[7],
+            "2",
+            &[],
+            "line 8 (step 7): acc: the choice at step 7 (t = 0.7 s) is 2, not a number in [0, 1] (1 loses, 0 delivers)",
+        ),
+    ];
+    for (down, value, set, says) in cases {
+        let e = simulate(down, value, set);
+        assert!(e.contains(says), "{set:?}: {e}");
+        assert!(!e.contains("jam"), "a loss is no jam: {e}");
+        assert!(
+            e.contains("max_lost"),
+            "the help names the loss's keys: {e}"
+        );
+    }
 }

@@ -262,7 +262,7 @@ fn a_bounded_chosen_jam_is_refuted_within_its_bound_and_proved_for_a_tighter_one
     let o = run("simulate", CELL, &tight, &["--sequence", &seq]);
     assert_eq!(o.code, 2, "{}", o.stdout);
     assert!(
-        o.stderr.contains("line 202 (step 201): attack1: the jam at steps 101..=210 (t = 10.1 to 21 s) lasts 110 steps, more than max_burst = 100 steps"),
+        o.stderr.contains("line 202 (step 201): attack1: the jam at steps 101..=210 (t = 10.1 to 21 s) lasts 110 steps, more than max_burst = 10 s (100 steps)"),
         "{}",
         o.stderr
     );
@@ -331,10 +331,22 @@ fn bounds_in_all_and_between_switches_are_kept_by_the_witness() {
     let o = run("simulate", CELL, &args, &["--sequence", &short]);
     assert_eq!(o.code, 2);
     assert!(
-        o.stderr.contains("line 156 (step 155): attack1: the choice switches at step 155 (t = 15.5 s) after 5 steps, fewer than min_dwell = 10 steps"),
+        o.stderr.contains("line 156 (step 155): attack1: the jam ends at step 155 (t = 15.5 s) after 5 steps jammed, fewer than min_dwell = 1 s (10 steps)"),
         "{}",
         o.stderr
     );
+    // Jammed 12.1 s in all (steps 150 to 270) breaks the 11 s, at the 111th.
+    let mut v = vec!["0"; 1001];
+    v[150..=270].fill("1");
+    std::fs::write(&g, v.join("\n")).unwrap();
+    let o = run("simulate", CELL, &args, &["--sequence", &short]);
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("line 261 (step 260): attack1: the sequence jams 121 steps (the 111th at step 260, t = 26 s), more than max_jammed = 11 s (110 steps)"),
+        "{}",
+        o.stderr
+    );
+    assert!(o.stderr.contains("max_jammed, min_dwell"), "{}", o.stderr);
 }
 
 #[test]

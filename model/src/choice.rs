@@ -35,11 +35,19 @@ impl Chooses {
             return None;
         }
         Some(match a.shape {
-            AttackShape::Jam if a.beacon.is_some() => Chooses::Loss,
-            AttackShape::Jam => Chooses::Jam,
+            AttackShape::Jam => Chooses::jam_of(a),
             AttackShape::Delay(_) => Chooses::Lag,
             _ => Chooses::Value,
         })
+    }
+
+    /// Whose jam jam unit `a` is, however its choices are given: a link's
+    /// loss (the jam of a beacon) or an attacker's jam.
+    pub fn jam_of(a: &AttackUnit) -> Chooses {
+        match a.beacon {
+            Some(_) => Chooses::Loss,
+            None => Chooses::Jam,
+        }
     }
 
     pub fn name(self) -> &'static str {
@@ -85,11 +93,20 @@ impl JamBounds {
     }
 }
 
-/// Why a replayed choice sequence is not one the attacker may make.
+/// Why a replayed choice sequence is not one the attacker may make. A
+/// jam's errors say whose jam it is (`of`: an attacker's [`Chooses::Jam`]
+/// or a link's [`Chooses::Loss`]) and are worded in the keys written for
+/// it: `max_jammed` for a jam, `max_lost` for a loss; a bound is given in
+/// seconds as written, then in steps.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ChoiceError {
-    #[error("the choice at step {step} (t = {time} s) is {value}, not a number in [0, 1] (1 jams, 0 delivers)")]
-    NotAChoice { step: usize, time: f64, value: f64 },
+    #[error("the choice at step {step} (t = {time} s) is {value}, not a number in [0, 1] ({})", match of { Chooses::Loss => "1 loses, 0 delivers", _ => "1 jams, 0 delivers" })]
+    NotAChoice {
+        of: Chooses,
+        step: usize,
+        time: f64,
+        value: f64,
+    },
     #[error("the lag at step {step} (t = {time} s) is {value} s, not a whole number of steps of h = {h} s")]
     LagOffGrid {
         step: usize,
@@ -105,30 +122,88 @@ pub enum ChoiceError {
         lo: f64,
         hi: f64,
     },
-    #[error("the jam at steps {first}..={last} (t = {from} to {to} s) lasts {len} steps, more than max_burst = {bound} steps")]
+    #[error("the {} at steps {first}..={last} (t = {from} to {to} s) lasts {}, more than max_burst = {bound}", match of { Chooses::Loss => "outage", _ => "jam" }, steps(*len))]
     Burst {
+        of: Chooses,
         first: usize,
         last: usize,
         from: f64,
         to: f64,
         len: usize,
-        bound: usize,
+        bound: Bound,
     },
-    #[error("the sequence jams {count} steps (the {bound_plus}th at step {step}, t = {time} s), more than max_jammed = {bound} steps")]
+    #[error("{} {} (the {} at step {step}, t = {time} s), more than {} = {bound}", match of { Chooses::Loss => "the network is down", _ => "the sequence jams" }, steps(*count), ordinal(bound.steps + 1), match of { Chooses::Loss => "max_lost", _ => "max_jammed" })]
     Jammed {
+        of: Chooses,
         count: usize,
         step: usize,
         time: f64,
-        bound: usize,
-        bound_plus: usize,
+        bound: Bound,
     },
-    #[error("the choice switches at step {step} (t = {time} s) after {len} steps, fewer than min_dwell = {bound} steps")]
+    #[error("{} at step {step} (t = {time} s) after {} {}, fewer than min_dwell = {bound}", dwell_switch(*of, *jammed), steps(*len), dwell_run(*of, *jammed))]
     Dwell {
+        of: Chooses,
         step: usize,
         time: f64,
         len: usize,
-        bound: usize,
+        /// Whether the run that ended too soon was jammed (the network down).
+        jammed: bool,
+        bound: Bound,
     },
+}
+
+/// A bound on a jam's steps, in steps and in the seconds it was written in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bound {
+    pub steps: usize,
+    pub seconds: f64,
+}
+
+impl std::fmt::Display for Bound {
+    /// As written, then in steps: `0.3 s (3 steps)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} s ({})", self.seconds, steps(self.steps))
+    }
+}
+
+/// `n` steps in words: 1 step, 3 steps.
+fn steps(n: usize) -> String {
+    match n {
+        1 => "1 step".to_string(),
+        _ => format!("{n} steps"),
+    }
+}
+
+/// `n` as an English ordinal: 1st, 2nd, 3rd, 4th, 11th, 21st.
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
+/// How a jam's choice switched too soon (the run before was `jammed`).
+fn dwell_switch(of: Chooses, jammed: bool) -> &'static str {
+    match (of, jammed) {
+        (Chooses::Loss, true) => "the network comes back up",
+        (Chooses::Loss, false) => "the network goes down again",
+        (_, true) => "the jam ends",
+        (_, false) => "the jam starts again",
+    }
+}
+
+/// The run that was too short, in words.
+fn dwell_run(of: Chooses, jammed: bool) -> &'static str {
+    match (of, jammed) {
+        (Chooses::Loss, true) => "down",
+        (Chooses::Loss, false) => "up",
+        (_, true) => "jammed",
+        (_, false) => "delivered",
+    }
 }
 
 impl ChoiceError {
@@ -141,7 +216,7 @@ impl ChoiceError {
             | ChoiceError::LagOutOfRange { step, .. }
             | ChoiceError::Jammed { step, .. }
             | ChoiceError::Dwell { step, .. } => step,
-            ChoiceError::Burst { first, bound, .. } => first + bound,
+            ChoiceError::Burst { first, bound, .. } => first + bound.steps,
         }
     }
 }
@@ -166,6 +241,7 @@ pub fn check(a: &AttackUnit, seq: &[f64], s: &Schedule, h: f64) -> Result<(), Ch
             for (k, &v) in seq.iter().enumerate().filter(|(k, _)| active(*k)) {
                 if !(0.0..=1.0).contains(&v) {
                     return Err(ChoiceError::NotAChoice {
+                        of: Chooses::jam_of(a),
                         step: k,
                         time: time(k),
                         value: v,
@@ -173,7 +249,7 @@ pub fn check(a: &AttackUnit, seq: &[f64], s: &Schedule, h: f64) -> Result<(), Ch
                 }
             }
             let c: Vec<bool> = (0..seq.len()).map(|k| active(k) && seq[k] > 0.5).collect();
-            check_bounds(a.bounds, &c, s, &time)
+            check_bounds(Chooses::jam_of(a), a.bounds, &c, s, &time)
         }
         AttackShape::Delay(l) => {
             let Some(lo) = l.shortest else { return Ok(()) };
@@ -204,26 +280,32 @@ pub fn check(a: &AttackUnit, seq: &[f64], s: &Schedule, h: f64) -> Result<(), Ch
     }
 }
 
-/// The bounds on a jam's choices `c` (true: jammed at that step).
+/// The bounds on a jam's choices `c` (true: jammed at that step), the jam
+/// `of` an attacker or a link's loss.
 fn check_bounds(
+    of: Chooses,
     b: JamBounds,
     c: &[bool],
     s: &Schedule,
     time: &dyn Fn(usize) -> f64,
 ) -> Result<(), ChoiceError> {
+    let bound = |steps: usize| Bound {
+        steps,
+        seconds: time(steps),
+    };
     let mut count = 0;
     // Runs of equal choices: (value, first step, length).
     let mut runs: Vec<(bool, usize, usize)> = Vec::new();
     for (k, &j) in c.iter().enumerate() {
         if j {
             count += 1;
-            if let Some(bound) = b.max_jammed.filter(|&n| count > n) {
+            if let Some(n) = b.max_jammed.filter(|&n| count > n) {
                 return Err(ChoiceError::Jammed {
+                    of,
                     count: c.iter().filter(|&&x| x).count(),
                     step: k,
                     time: time(k),
-                    bound,
-                    bound_plus: bound + 1,
+                    bound: bound(n),
                 });
             }
         }
@@ -234,17 +316,18 @@ fn check_bounds(
     }
     for (i, &(j, first, len)) in runs.iter().enumerate() {
         let last = first + len - 1;
-        if let Some(bound) = b.max_burst.filter(|&n| j && len > n) {
+        if let Some(n) = b.max_burst.filter(|&n| j && len > n) {
             return Err(ChoiceError::Burst {
+                of,
                 first,
                 last,
                 from: time(first),
                 to: time(last),
                 len,
-                bound,
+                bound: bound(n),
             });
         }
-        let Some(bound) = b.min_dwell.filter(|&d| len < d) else {
+        let Some(d) = b.min_dwell.filter(|&d| len < d) else {
             continue;
         };
         // A run of 1s the attacker ended itself (an active step follows);
@@ -253,10 +336,12 @@ fn check_bounds(
         let between = !j && i > 0 && i + 1 < runs.len();
         if ended_by_attacker || between {
             return Err(ChoiceError::Dwell {
+                of,
                 step: last + 1,
                 time: time(last + 1),
                 len,
-                bound,
+                jammed: j,
+                bound: bound(d),
             });
         }
     }
@@ -425,10 +510,15 @@ mod tests {
         assert_eq!(
             e,
             ChoiceError::Dwell {
+                of: Chooses::Jam,
                 step: 5,
                 time: 5.0,
                 len: 2,
-                bound: 4
+                jammed: true,
+                bound: Bound {
+                    steps: 4,
+                    seconds: 4.0
+                }
             }
         );
         // Two jams 2 steps apart.
@@ -457,7 +547,7 @@ mod tests {
         let e = check(&a, &seq("000111100000000000000"), &s, 1.0).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "the jam at steps 3..=6 (t = 3 to 6 s) lasts 4 steps, more than max_burst = 3 steps"
+            "the jam at steps 3..=6 (t = 3 to 6 s) lasts 4 steps, more than max_burst = 3 s (3 steps)"
         );
         let e = check(&a, &seq("000111011100000000000"), &s, 1.0).unwrap_err();
         assert!(

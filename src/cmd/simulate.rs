@@ -5,6 +5,7 @@ use super::outputs::{self, written};
 use super::{load, print_stdout, scenario_file, CliError, CliResult, EXIT_OK, EXIT_VIOLATED};
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
+use platoon_model::choice::Chooses;
 use platoon_model::property::{resolve, AtomTrace, Property};
 use platoon_model::{AttackValue, Model};
 use platoon_sim::export::{self, SummaryDocument};
@@ -176,9 +177,9 @@ fn check_choices(model: &Model, j: usize, values: &[f64], file: &Path) -> Result
     };
     platoon_model::choice::check(a, values, s, model.h).map_err(|e| {
         let step = e.step();
-        let help = match a.shape {
-            platoon_model::AttackShape::Jam if a.beacon.is_some() => "one choice per step: 1 loses (the network is down), 0 delivers, within the link's loss bounds (max_burst, max_lost, min_dwell)".to_string(),
-            platoon_model::AttackShape::Jam => "one choice per step: 1 jams, 0 delivers, within the jam's bounds (max_burst, max_jammed, min_dwell)".to_string(),
+        let help = match (a.shape, Chooses::jam_of(a)) {
+            (platoon_model::AttackShape::Jam, Chooses::Loss) => "one choice per step: 1 loses (the network is down), 0 delivers, within the link's loss bounds (max_burst, max_lost, min_dwell)".to_string(),
+            (platoon_model::AttackShape::Jam, _) => "one choice per step: 1 jams, 0 delivers, within the jam's bounds (max_burst, max_jammed, min_dwell)".to_string(),
             _ => {
                 let p = model.param(platoon_model::ParamId::AttackValue(j));
                 format!(
