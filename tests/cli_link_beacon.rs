@@ -317,3 +317,29 @@ fn a_bad_loss_sequence_is_refused_in_the_words_of_its_loss() {
         );
     }
 }
+
+#[test]
+fn phases_and_starts_over_the_cap_are_named_with_their_counts() {
+    // The two links' 5 phases each times two attacks' 601 starts each.
+    let attack = |on: &str| {
+        format!("\n[[attack]]\non = \"{on}\"\nkind = \"permanent\"\nattack_time = [0, 60]\nvalue = 5.0\n")
+    };
+    let text = include_str!("../specs/links/beacon-car2.toml").to_string()
+        + &attack("car1.x -> cacc2.x_prec")
+        + &attack("car2.x -> cacc3.x_prec");
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("many.toml");
+    std::fs::write(&f, text).unwrap();
+    let o = run(&["verify", path_arg(&f)]);
+    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stderr.contains("more than 100000 combinations of schedules: attack1.attack_time (601 starts) x attack2.attack_time (601 starts) x acc.phase (5 phases) x speed.phase (5 phases)\n"),
+        "{}",
+        o.stderr
+    );
+    assert!(
+        o.stderr.contains("  help: narrow the attack_time ranges (or give points); narrow the [[link]] phase ranges (or give points)"),
+        "{}",
+        o.stderr
+    );
+}

@@ -222,3 +222,31 @@ fn a_bad_value_reads_the_same_in_network_and_in_a_link() {
     );
     assert!(own.contains(help), "{own}");
 }
+
+#[test]
+fn a_network_phase_range_over_the_cap_says_so_and_how_to_fix_it() {
+    // A phase in [0, 0.4] (5 phases) on each of the 18 generated links:
+    // 5^18 combinations, far over the 100000 verify enumerates.
+    let text = include_str!("../specs/links/network-latency.toml").replace(
+        "[network]\nlatency = 0.5",
+        "[network]\nbeacon = 0.5\nphase = [0, 0.4]",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("phases.toml");
+    std::fs::write(&f, text).unwrap();
+    let o = platoon(&["verify", path_arg(&f)]);
+    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stderr.contains(
+            "the enumerated ranges give more than 100000 combinations of schedules: network.phase (5 phases on each of 18 links)\n"
+        ),
+        "{}",
+        o.stderr
+    );
+    assert!(
+        o.stderr.contains("  help: give [network] a point phase (its range is every generated link's), and a connection whose phase must range a [[link]] of its own"),
+        "{}",
+        o.stderr
+    );
+    assert!(!o.stderr.contains("attack_time"), "{}", o.stderr);
+}

@@ -319,6 +319,12 @@ impl AttackUnit {
         self.shape.is_link() || self.beacon.is_some()
     }
 
+    /// Whether the unit is one of `[network]`'s generated links
+    /// (`net.caccI.<input>`, a name no user's unit may take).
+    pub fn of_network(&self) -> bool {
+        self.name.starts_with("net.")
+    }
+
     /// The most steps a chosen jam's receiver goes without a delivery
     /// (the age of the value it holds), when its bounds limit it: from
     /// step W on the held value is one of the link's last W inputs. Without
@@ -1135,7 +1141,7 @@ impl Model {
     /// in a row)", or nothing.
     fn links_text(&self) -> String {
         // `[network]`'s links (`net.caccI.<input>`) are said once.
-        let net = |a: &&AttackUnit| a.name.starts_with("net.");
+        let net = |a: &&AttackUnit| a.of_network();
         let mut each: Vec<String> = self.network_text().into_iter().collect();
         each.extend(self.attacks.iter().filter(|a| !net(a)).filter_map(|a| {
             let what = match (a.shape, a.beacon) {
@@ -1164,11 +1170,7 @@ impl Model {
     /// `[network]`'s links in one phrase: "network: every V2V message
     /// link (6 of them; 3 have their own [[link]]) 0.5 s late", or none.
     fn network_text(&self) -> Option<String> {
-        let net: Vec<&AttackUnit> = self
-            .attacks
-            .iter()
-            .filter(|a| a.name.starts_with("net."))
-            .collect();
+        let net: Vec<&AttackUnit> = self.attacks.iter().filter(|a| a.of_network()).collect();
         let first = net.first()?;
         // The first connection's units (a beacon, then `<name>.latency`):
         // every connection's are the same.

@@ -57,7 +57,10 @@ impl Failure {
                 Some(h) => format!("{e}\n  help: {h}"),
                 None => e.to_string(),
             },
-            Failure::Reach(e) => e.to_string(),
+            Failure::Reach(e) => match e.help() {
+                Some(h) => format!("{e}\n  help: {h}"),
+                None => e.to_string(),
+            },
             Failure::Input { message, help } => match help {
                 Some(h) => format!("{message}\n  help: {h}"),
                 None => message.clone(),
@@ -70,7 +73,7 @@ impl Failure {
             Failure::Scenario(e) => e.help.clone(),
             Failure::Property(e) => e.help.clone(),
             Failure::Sim(e) => e.help(),
-            Failure::Reach(_) => None,
+            Failure::Reach(e) => e.help(),
             Failure::Input { help, .. } => help.clone(),
         }
     }

@@ -14,8 +14,12 @@ pub enum ReachError {
         hi: f64,
         limit: usize,
     },
-    #[error("the uncertain attack starts give more than {limit} combinations of schedules; narrow the attack_time ranges")]
-    TooManyStartCombinations { limit: usize },
+    #[error("{}", combinations_text(*.limit, .factors))]
+    TooManyStartCombinations {
+        limit: usize,
+        /// The enumerated ranges multiplied, each with its choices.
+        factors: Vec<Enumerated>,
+    },
     #[error("no attack number {0} in the scenario")]
     NoSuchAttack(usize),
     #[error("{0} is of kind \"none\": it never alters its input")]
@@ -57,10 +61,109 @@ pub enum ReachError {
 }
 
 impl ReachError {
+    /// How to fix the question, where the message alone does not say.
+    pub fn help(&self) -> Option<String> {
+        match self {
+            ReachError::TooManyStartCombinations { factors, .. } => {
+                Some(combinations_help(factors))
+            }
+            _ => None,
+        }
+    }
+
     /// Whether the question, not the tool, is at fault (a usage or input error).
     pub fn is_input(&self) -> bool {
         !matches!(self, ReachError::Escape(_) | ReachError::Internal(_))
     }
+}
+
+/// One range a verification enumerates, a root per choice: its parameter
+/// (`attack1.attack_time`, `acc.phase`, `attack1.lag`), how many choices
+/// it has, what they are, and whether `[network]` wrote it (its range is
+/// then every generated link's).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Enumerated {
+    pub name: String,
+    pub count: usize,
+    pub of: Enumerates,
+    pub network: bool,
+}
+
+/// What an enumerated range's choices are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Enumerates {
+    /// An attack's starts, one per distinct schedule of its `attack_time`.
+    Start,
+    /// A link beacon's phases on the grid of its `phase`.
+    Phase,
+    /// A fixed but unknown lag's lags on the grid.
+    Lag,
+}
+
+impl Enumerates {
+    fn plural(self) -> &'static str {
+        match self {
+            Enumerates::Start => "starts",
+            Enumerates::Phase => "phases",
+            Enumerates::Lag => "lags",
+        }
+    }
+}
+
+/// The most factors [`ReachError::TooManyStartCombinations`] lists.
+const LISTED: usize = 4;
+
+/// What multiplied past `limit`: each range of more than one choice, the
+/// `[network]` links' phases said once (the same range on each).
+fn combinations_text(limit: usize, factors: &[Enumerated]) -> String {
+    let many = || factors.iter().filter(|f| f.count > 1);
+    let network: Vec<&Enumerated> = many().filter(|f| f.network).collect();
+    let mut product: Vec<String> = Vec::new();
+    if let Some(f) = network.first() {
+        product.push(format!(
+            "network.phase ({} {} on each of {} links)",
+            f.count,
+            f.of.plural(),
+            network.len()
+        ));
+    }
+    let own: Vec<&Enumerated> = many().filter(|f| !f.network).collect();
+    product.extend(
+        own.iter()
+            .take(LISTED)
+            .map(|f| format!("{} ({} {})", f.name, f.count, f.of.plural())),
+    );
+    if own.len() > LISTED {
+        product.push(format!("{} more", own.len() - LISTED));
+    }
+    format!(
+        "the enumerated ranges give more than {limit} combinations of schedules: {}",
+        product.join(" x ")
+    )
+}
+
+/// How to bring the combinations of `factors` under the limit: narrow the
+/// kinds of range that multiplied.
+fn combinations_help(factors: &[Enumerated]) -> String {
+    let has = |of: Enumerates, network: bool| {
+        factors
+            .iter()
+            .any(|f| f.count > 1 && f.of == of && f.network == network)
+    };
+    let mut fix = Vec::new();
+    if has(Enumerates::Start, false) {
+        fix.push("narrow the attack_time ranges (or give points)");
+    }
+    if has(Enumerates::Phase, false) {
+        fix.push("narrow the [[link]] phase ranges (or give points)");
+    }
+    if has(Enumerates::Phase, true) {
+        fix.push("give [network] a point phase (its range is every generated link's), and a connection whose phase must range a [[link]] of its own");
+    }
+    if has(Enumerates::Lag, false) || has(Enumerates::Lag, true) {
+        fix.push("narrow the lag ranges (or give points)");
+    }
+    fix.join("; ")
 }
 
 /// A simulated run of a box that leaves the box's enclosure: a soundness bug.

@@ -4,7 +4,7 @@
 
 use crate::affine::Affine;
 use crate::engine::{shape_table, Capture, RunOptions, Symbols};
-use crate::error::ReachError;
+use crate::error::{Enumerated, Enumerates, ReachError};
 use crate::method::{AffineReach, Algorithm, Method, Problem};
 use crate::spec::{Check, Spec, Truth, Tube};
 use inari::Interval;
@@ -316,8 +316,27 @@ pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, ReachError> {
         .try_fold(1usize, |n, len| n.checked_mul(len))
         .filter(|&n| n <= MAX_START_CHOICES);
     if total.is_none() {
+        let starts = start_sets.iter().map(|(j, v)| {
+            let a = &m.attacks[*j];
+            Enumerated {
+                name: m.param_name(ParamId::AttackTime(*j)),
+                count: v.len(),
+                of: match a.beacon {
+                    Some(_) => Enumerates::Phase,
+                    None => Enumerates::Start,
+                },
+                network: a.of_network(),
+            }
+        });
+        let lags = lag_sets.iter().map(|(d, v)| Enumerated {
+            name: d.name.clone(),
+            count: v.len(),
+            of: Enumerates::Lag,
+            network: false,
+        });
         return Err(ReachError::TooManyStartCombinations {
             limit: MAX_START_CHOICES,
+            factors: starts.chain(lags).collect(),
         });
     }
     let mut boxes = vec![SubBox {

@@ -104,8 +104,8 @@ impl From<platoon_reach::ReachError> for CliError {
             } else {
                 EXIT_FAILURE
             },
+            help: e.help(),
             message: e.to_string(),
-            help: None,
         }
     }
 }
