@@ -343,3 +343,29 @@ fn phases_and_starts_over_the_cap_are_named_with_their_counts() {
         o.stderr
     );
 }
+
+#[test]
+fn the_json_box_says_a_phase_from_an_attack_time() {
+    let o = run(&[
+        "verify",
+        BEACON,
+        "--set",
+        "acc.phase=[0, 0.1]",
+        "--set",
+        "speed.phase=0.2",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert_eq!(
+        json(&o)["box"]["attack_times"],
+        serde_json::json!([{"attack": "acc", "of": "phase", "lo": 0.0, "hi": 0.1, "schedules": 2}])
+    );
+    // An attack's start range: the same shape, `of` its key.
+    let o = run(&["verify", "attacks/delay-speed", "--format", "json"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert_eq!(
+        json(&o)["box"]["attack_times"],
+        serde_json::json!([{"attack": "attack1", "of": "attack_time", "lo": 10.0, "hi": 12.0, "schedules": 21}])
+    );
+}

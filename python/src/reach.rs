@@ -121,7 +121,7 @@ fn box_doc(c: &Coverage) -> Value {
         "parameters": parameters.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
         "each_step": each_step.iter().map(|e| json!({"attack": e.attack, "chooses": e.chooses, "lo": e.lo, "hi": e.hi})).collect::<Vec<_>>(),
         "radar_noise": radar_noise.iter().map(|(n, b)| json!({"name": n, "bound": b})).collect::<Vec<_>>(),
-        "attack_times": attack_times.iter().map(|(a, lo, hi, n)| json!({"attack": a, "lo": lo, "hi": hi, "schedules": n})).collect::<Vec<_>>(),
+        "attack_times": attack_times,
     })
 }
 

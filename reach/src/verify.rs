@@ -321,9 +321,9 @@ pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, ReachError> {
             Enumerated {
                 name: m.param_name(ParamId::AttackTime(*j)),
                 count: v.len(),
-                of: match a.beacon {
-                    Some(_) => Enumerates::Phase,
-                    None => Enumerates::Start,
+                of: match StartOf::of(a) {
+                    StartOf::Phase => Enumerates::Phase,
+                    StartOf::AttackTime => Enumerates::Start,
                 },
                 network: a.of_network(),
             }
@@ -497,8 +497,49 @@ pub struct Coverage {
     pub each_step: Vec<EachStep>,
     /// Radar channels with a fresh noise every step: (name, bound).
     pub radar_noise: Vec<(String, f64)>,
-    /// Attacks whose start is uncertain: (name, lo, hi, distinct schedules enumerated).
-    pub attack_times: Vec<(String, f64, f64, usize)>,
+    /// Units whose start is uncertain: an attack's `attack_time`, a
+    /// link beacon's `phase`.
+    pub attack_times: Vec<StartRange>,
+}
+
+/// An uncertain start that a verdict covers start by start: unit
+/// `attack`'s range [lo, hi], what it is (`of`), and the distinct
+/// schedules (a beacon's phases) enumerated in it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StartRange {
+    pub attack: String,
+    pub of: StartOf,
+    pub lo: f64,
+    pub hi: f64,
+    pub schedules: usize,
+}
+
+/// What an uncertain start is, named by the key it is written with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartOf {
+    /// An attack's `attack_time`: every start in it.
+    AttackTime,
+    /// A link beacon's `phase`: every phase on the grid in it.
+    Phase,
+}
+
+impl StartOf {
+    /// What unit `a`'s start is: a beacon's phase, or an attack's start.
+    pub fn of(a: &platoon_model::AttackUnit) -> StartOf {
+        match a.beacon {
+            Some(_) => StartOf::Phase,
+            None => StartOf::AttackTime,
+        }
+    }
+
+    /// The key it is written with.
+    pub fn key(self) -> &'static str {
+        match self {
+            StartOf::AttackTime => "attack_time",
+            StartOf::Phase => "phase",
+        }
+    }
 }
 
 impl Coverage {
@@ -524,9 +565,12 @@ impl Coverage {
                 .iter()
                 .enumerate()
                 .filter(|(_, a)| a.attack_time.point().is_none())
-                .map(|(j, a)| {
-                    let (lo, hi) = (a.attack_time.lo(), a.attack_time.hi());
-                    (a.name.clone(), lo, hi, distinct_starts(roots, j))
+                .map(|(j, a)| StartRange {
+                    attack: a.name.clone(),
+                    of: StartOf::of(a),
+                    lo: a.attack_time.lo(),
+                    hi: a.attack_time.hi(),
+                    schedules: distinct_starts(roots, j),
                 })
                 .collect(),
         }

@@ -203,7 +203,7 @@ impl Document {
             steps: c.steps,
             domain: c.method.name(),
             method: c.method,
-            box_: BoxDoc::of(c).with_links(model),
+            box_: BoxDoc::of(c),
             property: c.property.clone(),
             formula: c.formula.clone(),
             atoms: p.atoms().iter().map(|x| x.text().to_string()).collect(),

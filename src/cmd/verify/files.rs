@@ -110,7 +110,7 @@ pub(super) fn tube_files(
             ),
         ];
         if let Some(first) = results.first() {
-            let b = BoxDoc::of(&first.report.covers).with_links(model);
+            let b = BoxDoc::of(&first.report.covers);
             let mut parts: Vec<String> = b
                 .parameters
                 .iter()
@@ -125,10 +125,11 @@ pub(super) fn tube_files(
                     e.hi
                 )
             }));
-            parts.extend(b.attack_times.iter().map(|s| {
-                let key = if s.phase { "phase" } else { "attack_time" };
-                format!("{}.{key} in [{}, {}]", s.attack, s.lo, s.hi)
-            }));
+            parts.extend(
+                b.attack_times
+                    .iter()
+                    .map(|s| format!("{}.{} in [{}, {}]", s.attack, s.of.key(), s.lo, s.hi)),
+            );
             preamble.push(format!(
                 "box: {}",
                 if parts.is_empty() {

@@ -19,18 +19,6 @@ pub(crate) struct EachStepDoc {
 }
 
 #[derive(Serialize)]
-pub(crate) struct StartDoc {
-    pub(crate) attack: String,
-    pub(crate) lo: f64,
-    pub(crate) hi: f64,
-    pub(crate) schedules: usize,
-    /// A link's beacon phases, not an attack's starts (the text says so;
-    /// the JSON shape is the starts').
-    #[serde(skip)]
-    pub(crate) phase: bool,
-}
-
-#[derive(Serialize)]
 pub(crate) struct BoxDoc {
     /// No uncertain parameter: one run, verified with the sound enclosure.
     pub(crate) degenerate: bool,
@@ -38,7 +26,9 @@ pub(crate) struct BoxDoc {
     pub(crate) each_step: Vec<EachStepDoc>,
     /// The radar's noise on each channel a car reads: in [-bound, bound], fresh at every step.
     pub(crate) radar_noise: Vec<NoiseDoc>,
-    pub(crate) attack_times: Vec<StartDoc>,
+    /// Each uncertain start, `of` an attack's `attack_time` or a link
+    /// beacon's `phase` (reach's `StartRange`, as the Python package gives it).
+    pub(crate) attack_times: Vec<StartRange>,
 }
 
 #[derive(Serialize)]
@@ -83,30 +73,8 @@ impl BoxDoc {
                     bound: *bound,
                 })
                 .collect(),
-            attack_times: attack_times
-                .iter()
-                .map(|(a, lo, hi, n)| StartDoc {
-                    attack: a.clone(),
-                    lo: *lo,
-                    hi: *hi,
-                    schedules: *n,
-                    phase: false,
-                })
-                .collect(),
+            attack_times: attack_times.clone(),
         }
-    }
-
-    /// Marks the starts that are links' beacon phases in `model`.
-    pub(crate) fn with_links(mut self, model: &platoon_model::Model) -> Self {
-        let link = |name: &str| {
-            model
-                .attack_index(name)
-                .is_some_and(|j| model.attacks[j].beacon.is_some())
-        };
-        for s in &mut self.attack_times {
-            s.phase = link(&s.attack);
-        }
-        self
     }
 }
 

@@ -29,8 +29,8 @@ use platoon_model::property::{self, Property};
 use platoon_model::{Model, PropertySource};
 use platoon_reach::export::TubeTable;
 use platoon_reach::verify::{
-    verify_with_progress, Counterexample, Coverage, DomainKind, Outcome, StopReason, Undecided,
-    VerifyOptions, VerifyReport,
+    verify_with_progress, Counterexample, Coverage, DomainKind, Outcome, StartOf, StartRange,
+    StopReason, Undecided, VerifyOptions, VerifyReport,
 };
 use platoon_sim::export::{self, clean_time};
 use serde::Serialize;

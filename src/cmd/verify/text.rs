@@ -96,12 +96,12 @@ pub(crate) fn box_lines(o: &mut String, b: &BoxDoc) {
         );
     }
     for s in &b.attack_times {
-        let text = match s.phase {
-            true => format!(
+        let text = match s.of {
+            StartOf::Phase => format!(
                 "{}.phase in [{}, {}]: every phase on the grid in it, {} phases, each verified",
                 s.attack, s.lo, s.hi, s.schedules
             ),
-            false => format!(
+            StartOf::AttackTime => format!(
                 "{}.attack_time in [{}, {}]: every start in it, {} distinct schedules, each verified",
                 s.attack, s.lo, s.hi, s.schedules
             ),
@@ -322,7 +322,7 @@ pub(super) fn text_report(
         model.h
     );
     if let Some(first) = results.first() {
-        box_lines(&mut o, &BoxDoc::of(&first.report.covers).with_links(model));
+        box_lines(&mut o, &BoxDoc::of(&first.report.covers));
     }
     let _ = writeln!(
         o,
