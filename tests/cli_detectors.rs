@@ -85,6 +85,7 @@ fn a_slow_ramp_slips_past_the_rate_check_and_collides() {
     let (code, j) = run_json(&["threshold", "detectors/speed-ramp-rate", "--stealthy"]);
     assert_eq!(code, 0, "{j}");
     assert_eq!(j["outcome"], "certified");
+    assert_eq!(j["attack"], "attack1's drift rate");
     let unsafe_ = j["unsafe"].as_f64().unwrap();
     assert!((0.0742..0.0743).contains(&unsafe_), "{unsafe_}");
     let rate = format!("attack1.value={unsafe_}");
@@ -95,6 +96,25 @@ fn a_slow_ramp_slips_past_the_rate_check_and_collides() {
     // The bundled 1 m/s per s ramp is caught, late.
     let (_, s) = run_json(&["simulate", "detectors/speed-ramp-rate"]);
     assert_eq!(s["summary"]["alarms"][0]["step"], 235);
+    // The rate check's tolerance: the text says what is searched.
+    let o = platoon(&[
+        "threshold",
+        "detectors/speed-ramp-rate",
+        "--stealthy",
+        "--tolerance",
+        "rate",
+        "--max",
+        "2",
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout
+            .contains("CERTIFIED threshold of rate's tolerance: between 0.212891 and 0.213867")
+            && o.stdout
+                .contains("\n  PROVED:  every tolerance in [0, 0.212890625] keeps"),
+        "{}",
+        o.stdout
+    );
 }
 
 #[test]

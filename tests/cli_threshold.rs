@@ -317,4 +317,17 @@ fn a_jam_has_a_certified_duration_and_a_ramp_a_certified_rate() {
             .contains("ramp (value = rate)"),
         "{v}"
     );
+    assert_eq!(v["attack"], "attack1's drift rate");
+    // The text says what a ramp's value is: its drift rate.
+    let o = platoon(&["threshold", "attacks/ramp-speed"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    for says in [
+        "CERTIFIED threshold of attack1's drift rate: between 0.074148 and 0.074273",
+        "\n  PROVED:  every drift rate in [0, 0.0741481",
+        "\n  REFUTED: attack1's drift rate = 0.0742731",
+        "\n  attack:    attack1's drift rate on leader.v -> cacc1.v_leader, direction up",
+    ] {
+        assert!(o.stdout.contains(says), "{says}: {}", o.stdout);
+    }
+    assert!(!o.stdout.contains("every value"), "{}", o.stdout);
 }

@@ -14,7 +14,7 @@
 use crate::error::ReachError;
 use crate::spec::Spec;
 use crate::threshold::{
-    connection_name, SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+    connection_name, SearchMethod, Searched, ThresholdOptions, ThresholdOutcome, ThresholdReport,
 };
 use crate::verify::{verify, Outcome, VerifyOptions};
 use platoon_model::attack::{AttackKind, Schedule};
@@ -93,18 +93,17 @@ impl Counted {
         }
     }
 
-    /// "attack1's jam duration (s)", "attack1's delay (s)", "attack1's replay
-    /// lag (s)", "link1's latency (s)".
-    fn label(self, model: &Model, j: usize) -> String {
-        let a = &model.attacks[j];
+    /// What is searched: a jam's duration, a delay's, a replay's or a
+    /// latency's lag, a loss's longest burst.
+    fn searched(self, model: &Model, j: usize) -> Searched {
         if self == Counted::LossBurst {
-            return format!("{}'s longest burst of loss (s)", a.name);
+            return Searched::LossBurst;
         }
-        match a.shape {
-            AttackShape::Replay(_) => format!("{}'s replay lag (s)", a.name),
-            AttackShape::Latency(_) => format!("{}'s latency (s)", a.name),
-            AttackShape::Delay(_) => format!("{}'s delay (s)", a.name),
-            _ => format!("{}'s jam duration (s)", a.name),
+        match model.attacks[j].shape {
+            AttackShape::Replay(_) => Searched::ReplayLag,
+            AttackShape::Latency(_) => Searched::Latency,
+            AttackShape::Delay(_) => Searched::Delay,
+            _ => Searched::JamDuration,
         }
     }
 
@@ -304,7 +303,8 @@ fn settle_without_attack<S: Spec>(
 
 fn report<S: Spec>(model: &Model, spec: &S, j: usize, max: f64, what: Counted) -> ThresholdReport {
     ThresholdReport {
-        attack: what.label(model, j),
+        attack: what.searched(model, j).label(&model.attacks[j].name),
+        searched: what.searched(model, j),
         connection: connection_name(model, j),
         eps: model.h,
         max,

@@ -16,7 +16,9 @@ use crate::error::ReachError;
 use crate::method::{AffineReach, Algorithm, Problem};
 use crate::spec::{Spec, Truth, Tube};
 use crate::verify::{replay, verify, Counterexample, Outcome, StopReason, VerifyOptions};
-use platoon_model::{AttackKind, AttackValue, InPort, Model, Param, ParamId, CACC_INPUTS};
+use platoon_model::{
+    AttackKind, AttackShape, AttackValue, InPort, Model, Param, ParamId, CACC_INPUTS,
+};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -146,13 +148,67 @@ impl std::fmt::Display for SearchMethod {
     }
 }
 
+/// What a threshold searches, as its report words it: an offset's value,
+/// a ramp's drift rate, a jam's duration, a lag, a loss's longest burst, a
+/// detector's tolerance or a gain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Searched {
+    Value,
+    DriftRate,
+    JamDuration,
+    Delay,
+    ReplayLag,
+    Latency,
+    LossBurst,
+    Tolerance,
+    Gain,
+}
+
+impl Searched {
+    /// What the value of attack `a` is: a ramp's drift rate, or a value.
+    pub fn value_of(a: &platoon_model::AttackUnit) -> Searched {
+        match a.shape {
+            AttackShape::Ramp(_) => Searched::DriftRate,
+            _ => Searched::Value,
+        }
+    }
+
+    /// The quantity in words ("every drift rate in [0, 0.07]").
+    pub fn noun(self) -> &'static str {
+        match self {
+            Searched::Value | Searched::Gain => "value",
+            Searched::DriftRate => "drift rate",
+            Searched::JamDuration => "jam duration (s)",
+            Searched::Delay => "delay (s)",
+            Searched::ReplayLag => "replay lag (s)",
+            Searched::Latency => "latency (s)",
+            Searched::LossBurst => "longest burst of loss (s)",
+            Searched::Tolerance => "tolerance",
+        }
+    }
+
+    /// What the report names as searched on unit `name`: "attack1" for a
+    /// value (and a gain, whose name is `name`), else "attack1's drift
+    /// rate", "attack1's jam duration (s)", "det1's tolerance".
+    pub fn label(self, name: &str) -> String {
+        match self {
+            Searched::Value | Searched::Gain => name.to_string(),
+            _ => format!("{name}'s {}", self.noun()),
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct ThresholdReport {
     pub scenario: String,
     pub source: String,
     pub semantics: String,
     pub horizon: f64,
+    /// What is searched, named ([`Searched::label`]).
     pub attack: String,
+    /// What is searched.
+    pub searched: Searched,
     pub connection: String,
     /// The attacker chooses a value afresh at every active step (the bracket bounds those values).
     pub each_step: bool,
@@ -194,6 +250,7 @@ impl ThresholdReport {
             semantics: model.semantics_line(),
             horizon: model.horizon(),
             attack: String::new(),
+            searched: Searched::Value,
             connection: String::new(),
             each_step: false,
             over: model
@@ -373,8 +430,10 @@ impl<'a, S: Spec> Search<'a, S> {
 
     fn empty_report(&self) -> ThresholdReport {
         let (model, attack) = (self.model, self.attack);
+        let searched = Searched::value_of(&model.attacks[attack]);
         ThresholdReport {
-            attack: model.attacks[attack].name.clone(),
+            attack: searched.label(&model.attacks[attack].name),
+            searched,
             connection: connection_name(model, attack),
             each_step: self.each_step,
             direction: self.direction,

@@ -22,7 +22,7 @@
 use crate::error::ReachError;
 use crate::spec::Spec;
 use crate::threshold::{
-    SearchDirection, SearchMethod, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+    SearchDirection, SearchMethod, Searched, ThresholdOptions, ThresholdOutcome, ThresholdReport,
 };
 use crate::verify::{verify, Counterexample, Outcome, VerifyOptions};
 use platoon_model::{GainName, Model, Param, ParamId};
@@ -106,7 +106,8 @@ pub fn gain_threshold<S: Spec>(
         return Err(ReachError::BadGainEnd { base, to });
     }
     let mut r = ThresholdReport {
-        attack: name,
+        attack: Searched::Gain.label(&name),
+        searched: Searched::Gain,
         connection: format!("{} on car{}", model.caccs[i].law.kind(), i + 1),
         from: Some(base),
         direction: match to < base {
@@ -283,7 +284,8 @@ fn value_of(c: &Counterexample, name: &str) -> Option<f64> {
 fn report<S: Spec>(model: &Model, spec: &S, d: usize, max: f64, eps: f64) -> ThresholdReport {
     let det = &model.detectors[d];
     ThresholdReport {
-        attack: format!("{}'s tolerance", det.name),
+        attack: Searched::Tolerance.label(&det.name),
+        searched: Searched::Tolerance,
         connection: format!("{} check on car{}", det.check.kind_name(), det.car + 1),
         eps,
         max,

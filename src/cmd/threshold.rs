@@ -16,7 +16,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use platoon_model::property::Property;
 use platoon_model::Model;
 use platoon_reach::threshold::{
-    default_max, threshold, SearchDirection, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+    default_max, threshold, SearchDirection, Searched, ThresholdOptions, ThresholdOutcome,
+    ThresholdReport,
 };
 use platoon_sim::export;
 use platoon_sim::sweep::{Grid, VARY_SYNTAX};
@@ -401,18 +402,12 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
             (None, SearchDirection::Up) => format!("[0, {safe}]"),
             (None, SearchDirection::Down) => format!("[-{safe}, 0]"),
         };
-        // An enumerated threshold is "NAME's jam duration (s)", "NAME's delay (s)"...
-        // (attack names have no apostrophe).
-        let counted = r
-            .attack
-            .split_once("'s ")
-            .map_or(r.attack.as_str(), |(_, w)| w);
-        let what = if r.each_step {
-            "every sequence of per-step values".to_string()
-        } else if r.method == platoon_reach::threshold::SearchMethod::Enumeration {
-            format!("every {counted}")
-        } else {
-            "every value".to_string()
+        // The quantity searched: "every value", "every drift rate",
+        // "every jam duration (s)", "every tolerance"...
+        let noun = r.searched.noun();
+        let what = match r.each_step {
+            true => format!("every sequence of per-step {noun}s"),
+            false => format!("every {noun}"),
         };
         s += &format!(
             "  PROVED:  {what} in {range} keeps `{}` for the whole horizon\n",
@@ -421,7 +416,10 @@ pub fn text(r: &ThresholdReport, p: &Property) -> String {
     }
     if let (Some(u), Some(c)) = (r.unsafe_, &r.counterexample) {
         let what = if r.each_step {
-            format!("a sequence of {} values within {sign}{u}", r.attack)
+            match r.searched {
+                Searched::Value => format!("a sequence of {} values within {sign}{u}", r.attack),
+                _ => format!("a sequence of {}s within {sign}{u}", r.attack),
+            }
         } else {
             format!("{} = {sign}{u}", r.attack)
         };
