@@ -153,3 +153,100 @@ fn network_errors_are_located() {
         o.stderr
     );
 }
+
+#[test]
+fn a_bad_value_reads_the_same_in_network_and_in_a_link() {
+    // The spec's head (h = 0.1, three cars), then `fields` in `[network]`
+    // or in a `[[link]]` of its own: the same check, so the same words
+    // after the field, each blamed at its own table's line.
+    let head = include_str!("../specs/links/network-latency.toml")
+        .split("[network]")
+        .next()
+        .unwrap()
+        .to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let run = |table: &str, fields: &str| {
+        let text = format!("{head}{table}\n{fields}\n");
+        let f = dir.path().join("bad.toml");
+        std::fs::write(&f, &text).unwrap();
+        let o = platoon(&["simulate", path_arg(&f)]);
+        assert_eq!(o.code, 2, "{table} {fields}: {}{}", o.stdout, o.stderr);
+        let table_line = head.lines().count() + 1;
+        (o.stderr, table_line)
+    };
+    let link = "[[link]]\non = \"car1.x -> cacc2.x_prec\"";
+    for (fields, key, says) in [
+        (
+            "beacon = 0.15",
+            "beacon",
+            "0.15 s is not on the step grid of h = 0.1 s\n  help: use a multiple of h, e.g. 0.1 or 0.2",
+        ),
+        (
+            "latency = -1",
+            "latency",
+            "a latency of -1 s reaches no earlier message\n  help: use at least one step, latency = 0.1",
+        ),
+        (
+            "latency = 0.25",
+            "latency",
+            "0.25 s is not on the step grid of h = 0.1 s\n  help: use a multiple of h, e.g. 0.2 or 0.3",
+        ),
+    ] {
+        let (net, at) = run("[network]", fields);
+        let want = format!("bad.toml:{}:", at + 1);
+        assert!(net.contains(&want), "{fields}: {net}");
+        assert!(
+            net.contains(&format!(": network.{key}: {says}")),
+            "{fields}: {net}"
+        );
+        let (own, at) = run(link, fields);
+        let want = format!("bad.toml:{}:", at + 2);
+        assert!(own.contains(&want), "{fields}: {own}");
+        assert!(
+            own.contains(&format!(": link1.{key}: {says}")),
+            "{fields}: {own}"
+        );
+    }
+    // Nothing given: each table named, the same help.
+    let help = "help: e.g. latency = 1 (s late), beacon = 1 (a message every 1 s) or loss = { max_burst = 0.3 }";
+    let (net, _) = run("[network]", "");
+    assert!(
+        net.contains("network: [network] needs `latency`, `beacon` or `loss`"),
+        "{net}"
+    );
+    assert!(net.contains(help), "{net}");
+    let (own, _) = run(link, "");
+    assert!(
+        own.contains("link1: a link needs `latency`, `beacon` or `loss`"),
+        "{own}"
+    );
+    assert!(own.contains(help), "{own}");
+}
+
+#[test]
+fn a_network_phase_range_over_the_cap_says_so_and_how_to_fix_it() {
+    // A phase in [0, 0.4] (5 phases) on each of the 18 generated links:
+    // 5^18 combinations, far over the 100000 verify enumerates.
+    let text = include_str!("../specs/links/network-latency.toml").replace(
+        "[network]\nlatency = 0.5",
+        "[network]\nbeacon = 0.5\nphase = [0, 0.4]",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("phases.toml");
+    std::fs::write(&f, text).unwrap();
+    let o = platoon(&["verify", path_arg(&f)]);
+    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stderr.contains(
+            "the enumerated ranges give more than 100000 combinations of schedules: network.phase (5 phases on each of 18 links)\n"
+        ),
+        "{}",
+        o.stderr
+    );
+    assert!(
+        o.stderr.contains("  help: give [network] a point phase (its range is every generated link's), and a connection whose phase must range a [[link]] of its own"),
+        "{}",
+        o.stderr
+    );
+    assert!(!o.stderr.contains("attack_time"), "{}", o.stderr);
+}
