@@ -442,6 +442,7 @@ mod tests {
             bounds,
             history: 0..0,
             beacon: None,
+            network: false,
         }
     }
 

@@ -265,6 +265,10 @@ pub struct AttackUnit {
     /// jam of the network, not an attack (see [`Beacon`]). None elsewhere.
     #[serde(default)]
     pub beacon: Option<Beacon>,
+    /// Made by the loader from `[network]` (one of its generated links,
+    /// `net.caccI.<input>`), not written as a `[[link]]`.
+    #[serde(default)]
+    pub network: bool,
 }
 
 /// A link's beacon period: the sender's message reaches the link only at
@@ -319,10 +323,9 @@ impl AttackUnit {
         self.shape.is_link() || self.beacon.is_some()
     }
 
-    /// Whether the unit is one of `[network]`'s generated links
-    /// (`net.caccI.<input>`, a name no user's unit may take).
+    /// Whether the unit is one of `[network]`'s generated links.
     pub fn of_network(&self) -> bool {
-        self.name.starts_with("net.")
+        self.network
     }
 
     /// The most steps a chosen jam's receiver goes without a delivery

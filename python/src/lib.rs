@@ -131,6 +131,7 @@ fn threshold<'py>(
 }
 
 /// The certified worst value of an invariant: (document JSON, the witness's trace).
+#[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (scenario, property = "no-collision".to_string(), stealthy = false, domain = "affine".to_string(), eps = 1e-3, max_splits = 64, timeout = None))]
 fn worst<'py>(

@@ -241,6 +241,7 @@ fn compile_attack(
         bounds,
         history: 0..0,
         beacon: None,
+        network: false,
     })
 }
 

@@ -85,6 +85,9 @@ pub(super) fn compile_link(
         unit.shape = AttackShape::Latency(lag);
         units.push(unit);
     }
+    for u in &mut units {
+        u.network = raw.network;
+    }
     Ok(units)
 }
 
@@ -243,6 +246,7 @@ fn link_unit(
         bounds: Default::default(),
         history: 0..0,
         beacon: None,
+        network: false,
     })
 }
 
