@@ -8,7 +8,7 @@
 //! times the sum of magnitudes) and the distance from Φ̃ to every matrix of
 //! the enclosure, so every run of this simulator lies in its enclosure.
 
-use platoon_model::linear::{Discretised, LinearSystem, Switching};
+use platoon_model::linear::{Discretised, LinearSystem, Switching, SwitchingError};
 use platoon_model::property::{AtomTrace, Evaluation, Property};
 use std::fmt::Write as _;
 
@@ -26,7 +26,7 @@ pub enum LinearSimError {
         hi: f64,
     },
     #[error("the mode sequence breaks the switching rule: {0}")]
-    Modes(String),
+    Modes(#[from] SwitchingError),
     #[error("initial state {name} = {value} is outside [{lo}, {hi}]")]
     InitialOutside {
         name: String,

@@ -48,6 +48,27 @@ pub enum Switching {
     },
 }
 
+/// How a mode sequence breaks a system's switching rule (the first step that
+/// does, [`LinearSystem::admissible`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SwitchingError {
+    #[error("{modes} modes for {steps} steps")]
+    StepCount { modes: usize, steps: usize },
+    #[error("step {step}: no mode {mode}")]
+    NoMode { step: usize, mode: usize },
+    #[error("step {step}: the schedule fixes another mode")]
+    NotScheduled { step: usize },
+    #[error("step 0: not the initial mode")]
+    NotInitial,
+    #[error("step {step}: leaves mode {mode} after {kept} steps, its minimum dwell is {need}")]
+    Dwell {
+        step: usize,
+        mode: usize,
+        kept: usize,
+        need: usize,
+    },
+}
+
 /// A compiled linear hybrid scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinearSystem {
@@ -101,24 +122,28 @@ impl LinearSystem {
 
     /// Whether a mode per step (`steps` of them) obeys the switching rule;
     /// `Err` says the first step that does not.
-    pub fn admissible(&self, modes: &[usize]) -> Result<(), String> {
+    pub fn admissible(&self, modes: &[usize]) -> Result<(), SwitchingError> {
         if modes.len() != self.steps {
-            return Err(format!("{} modes for {} steps", modes.len(), self.steps));
+            return Err(SwitchingError::StepCount {
+                modes: modes.len(),
+                steps: self.steps,
+            });
         }
-        if let Some(k) = modes.iter().position(|&m| m >= self.modes.len()) {
-            return Err(format!("step {k}: no mode {}", modes[k]));
+        if let Some(step) = modes.iter().position(|&m| m >= self.modes.len()) {
+            let mode = modes[step];
+            return Err(SwitchingError::NoMode { step, mode });
         }
         match &self.switching {
             Switching::Fixed(_) => {
                 match (0..self.steps).find(|&k| self.fixed_mode(k) != Some(modes[k])) {
-                    Some(k) => Err(format!("step {k}: the schedule fixes another mode")),
+                    Some(step) => Err(SwitchingError::NotScheduled { step }),
                     None => Ok(()),
                 }
             }
             Switching::Any { initial, min_dwell } => {
                 if let (Some(i), Some(&m0)) = (initial, modes.first()) {
                     if *i != m0 {
-                        return Err("step 0: not the initial mode".into());
+                        return Err(SwitchingError::NotInitial);
                     }
                 }
                 dwell_ok(modes, min_dwell)
@@ -163,20 +188,44 @@ impl LinearSystem {
 }
 
 /// Every run of a mode m but the last lasts at least `min_dwell[m]` steps.
-fn dwell_ok(modes: &[usize], min_dwell: &[usize]) -> Result<(), String> {
+fn dwell_ok(modes: &[usize], min_dwell: &[usize]) -> Result<(), SwitchingError> {
     let mut start = 0;
     for k in 1..modes.len() {
         if modes[k] != modes[k - 1] {
             let need = min_dwell.get(modes[k - 1]).copied().unwrap_or(0);
             if k - start < need {
-                return Err(format!(
-                    "step {k}: leaves mode {} after {} steps, its minimum dwell is {need}",
-                    modes[k - 1],
-                    k - start
-                ));
+                return Err(SwitchingError::Dwell {
+                    step: k,
+                    mode: modes[k - 1],
+                    kept: k - start,
+                    need,
+                });
             }
             start = k;
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_short_dwell_names_its_step_mode_and_bound() {
+        let e = dwell_ok(&[0, 0, 1, 1], &[3, 0]).unwrap_err();
+        assert_eq!(
+            e,
+            SwitchingError::Dwell {
+                step: 2,
+                mode: 0,
+                kept: 2,
+                need: 3
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "step 2: leaves mode 0 after 2 steps, its minimum dwell is 3"
+        );
+    }
 }
