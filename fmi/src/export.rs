@@ -152,7 +152,8 @@ impl Instance {
     /// Builds the engine from the current parameters if they changed.
     fn ensure_built(&mut self) -> Result<(), String> {
         if self.dirty || self.engine.is_none() {
-            let mut e = Engine::build(&self.spec, &self.values, self.stop)?;
+            let mut e =
+                Engine::build(&self.spec, &self.values, self.stop).map_err(|e| e.to_string())?;
             e.initial_outputs(&self.spec, &mut self.values);
             self.engine = Some(e);
             self.dirty = false;
@@ -239,7 +240,7 @@ impl Instance {
         }
         if let Err(e) = engine.step(&self.spec, &mut self.values) {
             self.mode = Mode::Failed;
-            return Err(e);
+            return Err(e.to_string());
         }
         self.time = t + h;
         Ok(())

@@ -5,9 +5,57 @@
 use crate::spec::{self, FmuSpec, Kind, Value};
 use platoon_model::attack::UnknownName;
 use platoon_model::attack::{AttackKind, AttackSemantics, Automaton, Timing};
-use platoon_model::control::rajamani_weights;
+use platoon_model::control::{rajamani_weights, GainsError};
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{Gains, Integrator, Model, Param, Precision, Profile, Shape};
+use platoon_sim::SimError;
+
+/// Why a unit cannot be built from its parameters, or cannot step.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum UnitError {
+    #[error("internal: no variable `{0}`")]
+    NoVariable(String),
+    #[error("{name} must be a finite number, found {value}")]
+    NotFinite { name: String, value: f64 },
+    #[error("{name} must be > 0, found {value}")]
+    NotPositive { name: String, value: f64 },
+    #[error("{name} = {value} is not one of {}", items(of))]
+    NotAnItem {
+        name: String,
+        value: i32,
+        of: &'static spec::EnumType,
+    },
+    #[error(transparent)]
+    UnknownName(#[from] UnknownName),
+    #[error(
+        "{name} = {value}: expected a finite number within float32's range (precision f32-cacc)"
+    )]
+    OutsideF32 { name: String, value: f64 },
+    #[error(transparent)]
+    Gains(#[from] GainsError),
+    #[error("frequency must be >= 0 Hz, found {0}")]
+    NegativeFrequency(f64),
+    #[error("accel_min = {lo} is above accel_max = {hi}")]
+    AccelLimits { lo: f64, hi: f64 },
+    #[error("internal: a platoon FMU without its scenario")]
+    NoScenario,
+    #[error("{0}")]
+    Scenario(String),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("the scenario ends at T = {horizon} s ({steps} steps); give a later stop time to fmi2SetupExperiment")]
+    PastHorizon { horizon: f64, steps: usize },
+}
+
+/// An enumeration's items as `value = name`, for [`UnitError::NotAnItem`].
+fn items(e: &spec::EnumType) -> String {
+    let items: Vec<String> = e
+        .items
+        .iter()
+        .map(|i| format!("{} = {}", i.1, i.0))
+        .collect();
+    items.join(", ")
+}
 
 /// A unit's state between steps.
 #[derive(Clone, Debug)]
@@ -26,47 +74,44 @@ struct Params<'a> {
 }
 
 impl Params<'_> {
-    fn idx(&self, name: &str) -> Result<usize, String> {
+    fn idx(&self, name: &str) -> Result<usize, UnitError> {
         self.spec
             .index(name)
-            .ok_or_else(|| format!("internal: no variable `{name}`"))
+            .ok_or_else(|| UnitError::NoVariable(name.to_string()))
     }
-    fn real(&self, name: &str) -> Result<f64, String> {
-        let x = self.values[self.idx(name)?].real();
-        if x.is_finite() {
-            Ok(x)
+    fn real(&self, name: &str) -> Result<f64, UnitError> {
+        let value = self.values[self.idx(name)?].real();
+        if value.is_finite() {
+            Ok(value)
         } else {
-            Err(format!("{name} must be a finite number, found {x}"))
+            let name = name.to_string();
+            Err(UnitError::NotFinite { name, value })
         }
     }
-    fn positive(&self, name: &str) -> Result<f64, String> {
-        let x = self.real(name)?;
-        if x > 0.0 {
-            Ok(x)
+    fn positive(&self, name: &str) -> Result<f64, UnitError> {
+        let value = self.real(name)?;
+        if value > 0.0 {
+            Ok(value)
         } else {
-            Err(format!("{name} must be > 0, found {x}"))
+            let name = name.to_string();
+            Err(UnitError::NotPositive { name, value })
         }
     }
-    fn choice(&self, name: &str, e: &spec::EnumType) -> Result<&'static str, String> {
-        let v = self.values[self.idx(name)?].int();
-        e.item(v).ok_or_else(|| {
-            let items: Vec<String> = e
-                .items
-                .iter()
-                .map(|i| format!("{} = {}", i.1, i.0))
-                .collect();
-            format!("{name} = {v} is not one of {}", items.join(", "))
+    fn choice(&self, name: &str, of: &'static spec::EnumType) -> Result<&'static str, UnitError> {
+        let value = self.values[self.idx(name)?].int();
+        of.item(value).ok_or_else(|| UnitError::NotAnItem {
+            name: name.to_string(),
+            value,
+            of,
         })
     }
-    fn bool(&self, name: &str) -> Result<bool, String> {
+    fn bool(&self, name: &str) -> Result<bool, UnitError> {
         Ok(self.values[self.idx(name)?].bool())
     }
 }
 
-fn integrator(p: &Params, name: &str) -> Result<Integrator, String> {
-    p.choice(name, &spec::INTEGRATOR)?
-        .parse()
-        .map_err(|e: UnknownName| e.to_string())
+fn integrator(p: &Params, name: &str) -> Result<Integrator, UnitError> {
+    Ok(p.choice(name, &spec::INTEGRATOR)?.parse()?)
 }
 
 /// Shortest round-trip form of a finite double, valid TOML.
@@ -77,17 +122,16 @@ fn toml_f64(x: f64) -> String {
 /// The law's constants from a controller unit's parameters, by the control
 /// module's design rule; float32 precision rounds what the authors' C code
 /// keeps in float32 (every given parameter but compiled weights).
-fn cacc_gains(p: &Params, precision: Precision, form: &str) -> Result<Gains, String> {
+fn cacc_gains(p: &Params, precision: Precision, form: &str) -> Result<Gains, UnitError> {
     let f32 = precision == Precision::F32Cacc;
-    let r = |name: &str| -> Result<f64, String> {
-        let x = p.real(name)?;
-        let y = if f32 { x as f32 as f64 } else { x };
+    let r = |name: &str| -> Result<f64, UnitError> {
+        let value = p.real(name)?;
+        let y = if f32 { value as f32 as f64 } else { value };
         if y.is_finite() {
             Ok(y)
         } else {
-            Err(format!(
-                "{name} = {x}: expected a finite number within float32's range (precision f32-cacc)"
-            ))
+            let name = name.to_string();
+            Err(UnitError::OutsideF32 { name, value })
         }
     };
     let mut a = [0.0; 5];
@@ -102,7 +146,7 @@ fn cacc_gains(p: &Params, precision: Precision, form: &str) -> Result<Gains, Str
                 *a = r(&format!("a{}", k + 1))?;
             }
         }
-        _ => a = rajamani_weights(r("C1")?, r("xi")?, r("wn")?).map_err(|e| e.to_string())?,
+        _ => a = rajamani_weights(r("C1")?, r("xi")?, r("wn")?)?,
     }
     Ok(Gains {
         a,
@@ -200,7 +244,7 @@ impl Engine {
     }
 
     /// Builds the unit from its parameters; `stop` extends a scenario's horizon.
-    pub fn build(spec: &FmuSpec, values: &[Value], stop: Option<f64>) -> Result<Engine, String> {
+    pub fn build(spec: &FmuSpec, values: &[Value], stop: Option<f64>) -> Result<Engine, UnitError> {
         let p = Params { spec, values };
         match spec.kind {
             Kind::Attack => attack_unit(&p),
@@ -236,7 +280,7 @@ impl Engine {
     }
 
     /// One step: outputs at k + 1 from the inputs and state at k.
-    pub fn step(&mut self, spec: &FmuSpec, values: &mut [Value]) -> Result<(), String> {
+    pub fn step(&mut self, spec: &FmuSpec, values: &mut [Value]) -> Result<(), UnitError> {
         match self {
             Engine::Attack(a) => {
                 let active = a.automaton.tick();
@@ -276,13 +320,12 @@ impl Engine {
             Engine::Platoon(p) => {
                 let m = &p.model;
                 if p.k >= m.steps {
-                    return Err(format!(
-                        "the scenario ends at T = {} s ({} steps); give a later stop time to fmi2SetupExperiment",
-                        m.horizon(),
-                        m.steps
-                    ));
+                    return Err(UnitError::PastHorizon {
+                        horizon: m.horizon(),
+                        steps: m.steps,
+                    });
                 }
-                let mut drive = platoon_sim::SimDrive::new(m).map_err(|e| e.to_string())?;
+                let mut drive = platoon_sim::SimDrive::new(m)?;
                 step::step(m, p.k, &p.cur, &mut p.next, &p.inst, &mut drive);
                 std::mem::swap(&mut p.cur, &mut p.next);
                 p.k += 1;
@@ -294,15 +337,9 @@ impl Engine {
 }
 
 /// An attack unit: its automaton's timing, the value it adds, its ports.
-fn attack_unit(p: &Params) -> Result<Engine, String> {
-    let kind: AttackKind = p
-        .choice("kind", &spec::ATTACK_KIND)?
-        .parse()
-        .map_err(|e: UnknownName| e.to_string())?;
-    let semantics: AttackSemantics = p
-        .choice("semantics", &spec::ATTACK_SEMANTICS)?
-        .parse()
-        .map_err(|e: UnknownName| e.to_string())?;
+fn attack_unit(p: &Params) -> Result<Engine, UnitError> {
+    let kind: AttackKind = p.choice("kind", &spec::ATTACK_KIND)?.parse()?;
+    let semantics: AttackSemantics = p.choice("semantics", &spec::ATTACK_SEMANTICS)?.parse()?;
     let h = p.positive("step_size")?;
     let timing = Timing {
         kind,
@@ -323,13 +360,13 @@ fn attack_unit(p: &Params) -> Result<Engine, String> {
 }
 
 /// A leader unit: its start, profile shape and integrator.
-fn leader_unit(p: &Params) -> Result<Engine, String> {
+fn leader_unit(p: &Params) -> Result<Engine, UnitError> {
     let shape = match p.choice("profile", &spec::PROFILE)? {
         "constant" => Shape::Zero,
         _ => {
             let frequency = p.real("frequency")?;
             if frequency < 0.0 {
-                return Err(format!("frequency must be >= 0 Hz, found {frequency}"));
+                return Err(UnitError::NegativeFrequency(frequency));
             }
             Shape::Sine {
                 frequency,
@@ -366,11 +403,11 @@ fn leader_unit(p: &Params) -> Result<Engine, String> {
 }
 
 /// A car unit: its integrator and acceleration limits.
-fn car_unit(p: &Params) -> Result<Engine, String> {
+fn car_unit(p: &Params) -> Result<Engine, UnitError> {
     let limits = if p.bool("limits")? {
         let (lo, hi) = (p.real("accel_min")?, p.real("accel_max")?);
         if lo > hi {
-            return Err(format!("accel_min = {lo} is above accel_max = {hi}"));
+            return Err(UnitError::AccelLimits { lo, hi });
         }
         Some((lo, hi))
     } else {
@@ -387,11 +424,8 @@ fn car_unit(p: &Params) -> Result<Engine, String> {
 }
 
 /// A controller unit: its precision, gains and input slots.
-fn cacc_unit(p: &Params) -> Result<Engine, String> {
-    let precision: Precision = p
-        .choice("precision", &spec::PRECISION)?
-        .parse()
-        .map_err(|e: UnknownName| e.to_string())?;
+fn cacc_unit(p: &Params) -> Result<Engine, UnitError> {
+    let precision: Precision = p.choice("precision", &spec::PRECISION)?.parse()?;
     let form = p.choice("gains", &spec::GAIN_FORM)?;
     let gains = cacc_gains(p, precision, form)?;
     let mut inputs = [0; 8];
@@ -408,12 +442,9 @@ fn cacc_unit(p: &Params) -> Result<Engine, String> {
 
 /// A whole scenario: its model with the FMU's parameter values, horizon
 /// extended to `stop`, and its state at step 0.
-fn platoon_unit(spec: &FmuSpec, p: &Params, stop: Option<f64>) -> Result<Engine, String> {
-    let scenario = spec
-        .scenario
-        .as_ref()
-        .ok_or("internal: a platoon FMU without its scenario")?;
-    let base = scenario.load(&[])?;
+fn platoon_unit(spec: &FmuSpec, p: &Params, stop: Option<f64>) -> Result<Engine, UnitError> {
+    let scenario = spec.scenario.as_ref().ok_or(UnitError::NoScenario)?;
+    let base = scenario.load(&[]).map_err(UnitError::Scenario)?;
     let mut sets = vec![];
     if let Some(stop) = stop {
         if stop > base.horizon() * (1.0 + 1e-12) {
@@ -421,13 +452,13 @@ fn platoon_unit(spec: &FmuSpec, p: &Params, stop: Option<f64>) -> Result<Engine,
             sets.push(("T".to_string(), toml_f64(steps * base.h)));
         }
     }
-    let mut model = scenario.load(&sets)?;
+    let mut model = scenario.load(&sets).map_err(UnitError::Scenario)?;
     let params = spec::platoon_params(&base);
     for (vr, (id, _)) in params.iter().enumerate() {
         model.set_param(*id, Param::Point(p.real(&spec.vars[vr].name)?));
     }
-    let inst = platoon_sim::point_instance(&model).map_err(|e| e.to_string())?;
-    let mut drive = platoon_sim::SimDrive::new(&model).map_err(|e| e.to_string())?;
+    let inst = platoon_sim::point_instance(&model)?;
+    let mut drive = platoon_sim::SimDrive::new(&model)?;
     let cur = step::initial(&model, &inst, &mut drive);
     let next = cur.clone();
     Ok(Engine::Platoon(Box::new(PlatoonUnit {
@@ -469,5 +500,32 @@ fn get_real(values: &[Value], spec: &FmuSpec, name: &str) -> f64 {
 fn set_real(values: &mut [Value], spec: &FmuSpec, name: &str, x: f64) {
     if let Some(i) = spec.index(name) {
         values[i] = Value::Real(x);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_integer_outside_an_enumeration_lists_its_items() {
+        let spec = spec::unit(Kind::Car).unwrap();
+        let mut values = spec.starts();
+        values[spec.index("integrator").unwrap()] = Value::Int(9);
+        let e = Engine::build(&spec, &values, None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "integrator = 9 is not one of 1 = euler, 2 = zoh"
+        );
+        let UnitError::NotAnItem { name, value, .. } = e else {
+            panic!("{e:?}")
+        };
+        assert_eq!((name.as_str(), value), ("integrator", 9));
+    }
+
+    #[test]
+    fn accel_limits_the_wrong_way_round_name_both() {
+        let e = UnitError::AccelLimits { lo: 2.0, hi: -3.0 };
+        assert_eq!(e.to_string(), "accel_min = 2 is above accel_max = -3");
     }
 }
