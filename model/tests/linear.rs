@@ -3,7 +3,7 @@
 
 // Matrices are indexed by (row, column): index loops say so best.
 #![allow(clippy::needless_range_loop)]
-use platoon_model::linear::{discretise, load_linear, Switching};
+use platoon_model::linear::{discretise, load_linear, Switching, SwitchingError};
 use platoon_testkit::exact::{abs, inside, pow2, q, Q};
 
 const PLAD01: &str = include_str!("../../specs/arch/plad01-bnd42.toml");
@@ -133,17 +133,28 @@ fn specs_load_with_their_switching() {
     );
     let mut m = vec![0; 200];
     m[99..].fill(1);
-    assert!(plan
-        .admissible(&m)
-        .unwrap_err()
-        .contains("leaves mode 0 after 99 steps"));
+    let e = plan.admissible(&m).unwrap_err();
+    assert_eq!(
+        e,
+        SwitchingError::Dwell {
+            step: 99,
+            mode: 0,
+            kept: 99,
+            need: 100
+        }
+    );
+    assert!(e.to_string().contains("leaves mode 0 after 99 steps"));
     m[99] = 0;
     m[101..].fill(0);
     assert!(
         plan.admissible(&m).is_ok(),
         "one step disconnected is allowed"
     );
-    assert!(plan.admissible(&[1; 200]).is_err(), "connected first");
+    assert_eq!(
+        plan.admissible(&[1; 200]),
+        Err(SwitchingError::NotInitial),
+        "connected first"
+    );
 }
 
 #[test]
