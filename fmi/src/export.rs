@@ -54,6 +54,7 @@ pub fn spec_from_resources(dir: &Path) -> Result<FmuSpec, String> {
                 text,
                 sets: r.sets,
             })
+            .map_err(|e| e.to_string())
         }
         k => spec::unit(k)
             .ok_or_else(|| "internal: unit without a spec".to_string())?

@@ -3,7 +3,7 @@
 //! written by `platoon fmu` and the FMU's runtime (value reference = index in
 //! the table), so the two cannot disagree; the GUID is a hash of the table.
 
-use platoon_model::{AttackValue, Model, ParamId, Shape};
+use platoon_model::{AttackValue, Model, ParamId, ScenarioError, Shape};
 use serde::{Deserialize, Serialize};
 
 /// The unit an FMU implements.
@@ -336,10 +336,10 @@ pub struct ScenarioSource {
 }
 
 impl ScenarioSource {
-    pub fn load(&self, extra: &[(String, String)]) -> Result<Model, String> {
+    pub fn load(&self, extra: &[(String, String)]) -> Result<Model, ScenarioError> {
         let mut sets = self.sets.clone();
         sets.extend_from_slice(extra);
-        platoon_model::load(&self.source, &self.text, &sets).map_err(|e| e.to_string())
+        platoon_model::load(&self.source, &self.text, &sets)
     }
 }
 
@@ -782,7 +782,7 @@ fn column_unit(name: &str) -> Option<&'static str> {
 }
 
 /// The whole scenario as one FMU: its scalar parameters, and every trace column as an output.
-pub fn platoon(scenario: ScenarioSource) -> Result<FmuSpec, String> {
+pub fn platoon(scenario: ScenarioSource) -> Result<FmuSpec, ScenarioError> {
     let m = scenario.load(&[])?;
     let mut vars = Vec::new();
     for (id, p) in platoon_params(&m) {
@@ -845,5 +845,23 @@ pub fn unit(kind: Kind) -> Option<FmuSpec> {
         Kind::Car => Some(car()),
         Kind::Cacc => Some(cacc()),
         Kind::Platoon => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use platoon_model::Origin;
+
+    #[test]
+    fn a_bad_override_of_a_platoon_fmu_is_a_located_scenario_error() {
+        let scenario = ScenarioSource {
+            source: "periodic.toml".into(),
+            text: include_str!("../../specs/paper/acceleration-plus-periodic.toml").into(),
+            sets: vec![("T".into(), "-1".into())],
+        };
+        let e = platoon(scenario).unwrap_err();
+        assert_eq!(e.origin, Origin::Set { key: "T".into() });
+        assert!(e.to_string().starts_with("--set T: "), "{e}");
     }
 }

@@ -7,7 +7,7 @@ use platoon_model::attack::UnknownName;
 use platoon_model::attack::{AttackKind, AttackSemantics, Automaton, Timing};
 use platoon_model::control::{rajamani_weights, GainsError};
 use platoon_model::step::{self, Drive, Instance};
-use platoon_model::{Gains, Integrator, Model, Param, Precision, Profile, Shape};
+use platoon_model::{Gains, Integrator, Model, Param, Precision, Profile, ScenarioError, Shape};
 use platoon_sim::SimError;
 
 /// Why a unit cannot be built from its parameters, or cannot step.
@@ -39,8 +39,8 @@ pub enum UnitError {
     AccelLimits { lo: f64, hi: f64 },
     #[error("internal: a platoon FMU without its scenario")]
     NoScenario,
-    #[error("{0}")]
-    Scenario(String),
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
     #[error(transparent)]
     Sim(#[from] SimError),
     #[error("the scenario ends at T = {horizon} s ({steps} steps); give a later stop time to fmi2SetupExperiment")]
@@ -444,7 +444,7 @@ fn cacc_unit(p: &Params) -> Result<Engine, UnitError> {
 /// extended to `stop`, and its state at step 0.
 fn platoon_unit(spec: &FmuSpec, p: &Params, stop: Option<f64>) -> Result<Engine, UnitError> {
     let scenario = spec.scenario.as_ref().ok_or(UnitError::NoScenario)?;
-    let base = scenario.load(&[]).map_err(UnitError::Scenario)?;
+    let base = scenario.load(&[])?;
     let mut sets = vec![];
     if let Some(stop) = stop {
         if stop > base.horizon() * (1.0 + 1e-12) {
@@ -452,7 +452,7 @@ fn platoon_unit(spec: &FmuSpec, p: &Params, stop: Option<f64>) -> Result<Engine,
             sets.push(("T".to_string(), toml_f64(steps * base.h)));
         }
     }
-    let mut model = scenario.load(&sets).map_err(UnitError::Scenario)?;
+    let mut model = scenario.load(&sets)?;
     let params = spec::platoon_params(&base);
     for (vr, (id, _)) in params.iter().enumerate() {
         model.set_param(*id, Param::Point(p.real(&spec.vars[vr].name)?));

@@ -190,7 +190,7 @@ pub fn run(a: FmuArgs) -> CliResult {
             let (source, text) = super::scenario_text(&scenario.scenario)?;
             let sets = super::parse_sets(&scenario.set)?;
             let spec = spec::platoon(spec::ScenarioSource { source, text, sets })
-                .map_err(|e| CliError::input(e, None))?;
+                .map_err(|e| CliError::input(e.to_string(), None))?;
             write(&spec, &out)
         }
         FmuCommand::Multimodel { scenario, out } => {
