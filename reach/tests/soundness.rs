@@ -489,6 +489,12 @@ fn scenario_with(
                     t += &format!("\n[radar]\ngap_noise = {gap}\nspeed_noise = {speed}\n");
                 }
                 if let Some((latency, net)) = &network {
+                    // A phase range is every generated link's: with more
+                    // than one follower its roots (2^(6 n)) cost minutes.
+                    let mut net = net.clone();
+                    if let Some(d) = net.as_mut().filter(|_| n > 1) {
+                        d.phase.1 = None;
+                    }
                     t += &network_text(*latency, net.as_ref(), h);
                 }
                 Case {
@@ -508,9 +514,9 @@ type NetworkDraw = (Option<usize>, Option<NetDraw>);
 /// A `[network]` table (every V2V message link not drawn its own
 /// `[[link]]`): a latency (steps: one, a few, past the horizon) and the
 /// fields of a drawn link: a beacon (at a phase, at its last step, or over
-/// a range of two phases, which every generated link draws on its own, so
-/// platoons of more than two followers exceed the root cap and are
-/// refused), losses (bounded or not); any of them, or several.
+/// a range of two phases, which every generated link draws on its own:
+/// kept for one follower only), losses (bounded or not); any of them, or
+/// several.
 fn network_draw() -> impl Strategy<Value = Option<NetworkDraw>> {
     let latency = prop_oneof![
         1 => Just(None),
