@@ -323,11 +323,6 @@ impl AttackUnit {
         self.shape.is_link() || self.beacon.is_some()
     }
 
-    /// Whether the unit is one of `[network]`'s generated links.
-    pub fn of_network(&self) -> bool {
-        self.network
-    }
-
     /// The most steps a chosen jam's receiver goes without a delivery
     /// (the age of the value it holds), when its bounds limit it: from
     /// step W on the held value is one of the link's last W inputs. Without
@@ -1144,7 +1139,7 @@ impl Model {
     /// in a row)", or nothing.
     fn links_text(&self) -> String {
         // `[network]`'s links (`net.caccI.<input>`) are said once.
-        let net = |a: &&AttackUnit| a.of_network();
+        let net = |a: &&AttackUnit| a.network;
         let mut each: Vec<String> = self.network_text().into_iter().collect();
         each.extend(self.attacks.iter().filter(|a| !net(a)).filter_map(|a| {
             let what = match (a.shape, a.beacon) {
@@ -1173,7 +1168,7 @@ impl Model {
     /// `[network]`'s links in one phrase: "network: every V2V message
     /// link (6 of them; 3 have their own [[link]]) 0.5 s late", or none.
     fn network_text(&self) -> Option<String> {
-        let net: Vec<&AttackUnit> = self.attacks.iter().filter(|a| a.of_network()).collect();
+        let net: Vec<&AttackUnit> = self.attacks.iter().filter(|a| a.network).collect();
         let first = net.first()?;
         // The first connection's units (a beacon, then `<name>.latency`):
         // every connection's are the same.

@@ -325,7 +325,7 @@ pub fn root_boxes(m: &Model) -> Result<Vec<SubBox>, ReachError> {
                     StartOf::Phase => Enumerates::Phase,
                     StartOf::AttackTime => Enumerates::Start,
                 },
-                network: a.of_network(),
+                network: a.network,
             }
         });
         let lags = lag_sets.iter().map(|(d, v)| Enumerated {

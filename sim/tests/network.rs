@@ -136,8 +136,8 @@ fn a_link_of_its_own_overrides_the_network_default() {
     assert_eq!(net.attacks[0].name, "position");
     assert!(net.attacks.iter().all(|a| a.name != "net.cacc2.x_prec"));
     // The loader marks what `[network]` made; the user's own link is not.
-    assert!(!net.attacks[0].of_network());
-    assert!(net.attacks[1..].iter().all(|a| a.of_network()));
+    assert!(!net.attacks[0].network);
+    assert!(net.attacks[1..].iter().all(|a| a.network));
     let each = load(
         &with(&format!(
             "{own}{}",
