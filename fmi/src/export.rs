@@ -12,8 +12,9 @@
 
 use crate::fmi2::{self, *};
 
-use crate::spec::{self, Causality, FmuSpec, Kind, Value, VarType};
-use crate::units::Engine;
+use crate::spec::{self, Causality, FmuSpec, Kind, StartError, Value, VarType, Variability};
+use crate::units::{Engine, UnitError};
+use platoon_model::ScenarioError;
 use serde::{Deserialize, Serialize};
 use std::ffi::{CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -36,41 +37,193 @@ pub struct Resource {
 
 pub const RESOURCE_FILE: &str = "platoon-fmu.json";
 
+/// Why a call of the FMU's C API fails. The C boundary logs it as
+/// `{call}: {error}` (see `with`); nothing else formats it.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// A file of the resources folder (platoon-fmu.json or the scenario) cannot be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// platoon-fmu.json is not a [`Resource`].
+    #[error("{}: {source}", path.display())]
+    Resource {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The start values given at export do not fit the unit.
+    #[error("{}: {source}", path.display())]
+    Starts {
+        path: PathBuf,
+        #[source]
+        source: StartError,
+    },
+    /// A platoon FMU's scenario does not load.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error("internal: unit without a spec")]
+    NoUnitSpec(Kind),
+    #[error("the resource location `{0}` is not a file: URI")]
+    NotFileUri(String),
+    #[error("`{0}` is not UTF-8")]
+    NotUtf8(String),
+    #[error("this FMU supports Co-Simulation only (fmi2CoSimulation)")]
+    NotCoSimulation(FmiType),
+    #[error("no resource location given (this FMU reads its unit kind from resources/)")]
+    NoResourceLocation,
+    #[error("GUID mismatch: the importer passed {given}, the FMU's resources give {ours} (modelDescription.xml and resources/ come from different FMUs)")]
+    GuidMismatch { given: String, ours: String },
+    /// The unit cannot be built from its parameters, or cannot step; also a
+    /// value outside an enumeration ([`UnitError::NotAnItem`]).
+    #[error(transparent)]
+    Unit(#[from] UnitError),
+    #[error("no variable has value reference {0}")]
+    NoVariable(ValueReference),
+    #[error("no String variable has value reference {0}")]
+    NoStringVariable(ValueReference),
+    #[error("variable `{name}` (value reference {vr}) is not of type {want}")]
+    WrongType {
+        name: String,
+        vr: ValueReference,
+        want: CallType,
+    },
+    #[error(
+        "variable `{name}` ({} {}) cannot be set {}",
+        causality.name(),
+        variability.name(),
+        mode.when_set()
+    )]
+    NotSettable {
+        name: String,
+        causality: Causality,
+        variability: Variability,
+        mode: Mode,
+    },
+    #[error("null array")]
+    NullArray,
+    #[error("only allowed before initialisation")]
+    SetupAfterInstantiation,
+    #[error("only allowed once, after fmi2Instantiate")]
+    InitialisedTwice,
+    #[error("not in initialisation mode")]
+    NotInitialising,
+    #[error("fmi2DoStep before fmi2ExitInitializationMode")]
+    StepBeforeInitialisation,
+    #[error("internal: no engine after initialisation")]
+    NoEngine,
+    /// A communication step other than the unit's own `h`.
+    #[error(
+        "this unit advances by h = {h} s ({}) at every step, but fmi2DoStep was called at t = {t} with a step of {step} s; use a fixed communication step of {h} s (or change {})",
+        step_fix(*kind),
+        step_fix(*kind)
+    )]
+    StepSize {
+        kind: Kind,
+        h: f64,
+        t: f64,
+        step: f64,
+    },
+    #[error("null state pointer")]
+    NullStatePointer,
+    #[error("null state")]
+    NullState,
+    #[error("the state belongs to another kind of unit")]
+    StateOfOtherKind { state: Kind, unit: Kind },
+    #[error("not supported ({0})")]
+    Unsupported(Capability),
+    #[error("no asynchronous step to cancel")]
+    NoStepToCancel,
+}
+
+/// What sets a unit's `h`, for [`ExportError::StepSize`].
+fn step_fix(kind: Kind) -> &'static str {
+    if kind == Kind::Platoon {
+        "the scenario's h"
+    } else {
+        "the step_size parameter"
+    }
+}
+
+/// The variable type a get or set call is for (`fmi2GetReal`: `Real`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CallType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+impl std::fmt::Display for CallType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            CallType::Real => "Real",
+            CallType::Integer => "Integer",
+            CallType::Boolean => "Boolean",
+        })
+    }
+}
+
+/// An optional FMI capability this FMU does not have, as its
+/// modelDescription.xml declares it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Capability {
+    SerializeState,
+    DirectionalDerivative,
+    InterpolateInputs,
+    OutputDerivatives,
+}
+
+impl std::fmt::Display for Capability {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Capability::SerializeState => "canSerializeFMUstate = false",
+            Capability::DirectionalDerivative => "providesDirectionalDerivative = false",
+            Capability::InterpolateInputs => "canInterpolateInputs = false",
+            Capability::OutputDerivatives => "maxOutputDerivativeOrder = 0",
+        })
+    }
+}
+
 /// Reads the spec an FMU was generated from, out of its resources folder.
-pub fn spec_from_resources(dir: &Path) -> Result<FmuSpec, String> {
+pub fn spec_from_resources(dir: &Path) -> Result<FmuSpec, ExportError> {
+    let read = |path: PathBuf| match std::fs::read_to_string(&path) {
+        Ok(text) => Ok(text),
+        Err(source) => Err(ExportError::Read { path, source }),
+    };
     let file = dir.join(RESOURCE_FILE);
-    let text = std::fs::read_to_string(&file)
-        .map_err(|e| format!("cannot read {}: {e}", file.display()))?;
-    let r: Resource =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    let text = read(file.clone())?;
+    let r: Resource = match serde_json::from_str(&text) {
+        Ok(r) => r,
+        Err(source) => return Err(ExportError::Resource { path: file, source }),
+    };
     match r.kind {
         Kind::Platoon => {
             let name = r.scenario.as_deref().unwrap_or("scenario.toml");
-            let path = dir.join(name);
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            spec::platoon(spec::ScenarioSource {
+            let text = read(dir.join(name))?;
+            Ok(spec::platoon(spec::ScenarioSource {
                 source: r.source.unwrap_or_else(|| name.to_string()),
                 text,
                 sets: r.sets,
-            })
-            .map_err(|e| e.to_string())
+            })?)
         }
         k => spec::unit(k)
-            .ok_or_else(|| "internal: unit without a spec".to_string())?
+            .ok_or(ExportError::NoUnitSpec(k))?
             .with_starts(&r.sets)
-            .map_err(|e| format!("{}: {e}", file.display())),
+            .map_err(|source| ExportError::Starts { path: file, source }),
     }
 }
 
 /// A `file:` URI (as FMI importers pass the resource location) to a path.
-pub fn uri_to_path(uri: &str) -> Result<PathBuf, String> {
+pub fn uri_to_path(uri: &str) -> Result<PathBuf, ExportError> {
     let rest = uri
         .strip_prefix("file://localhost/")
         .map(|r| format!("/{r}"))
         .or_else(|| uri.strip_prefix("file:///").map(|r| format!("/{r}")))
         .or_else(|| uri.strip_prefix("file:/").map(|r| format!("/{r}")))
-        .ok_or_else(|| format!("the resource location `{uri}` is not a file: URI"))?;
+        .ok_or_else(|| ExportError::NotFileUri(uri.to_string()))?;
     let bytes = rest.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
@@ -86,17 +239,30 @@ pub fn uri_to_path(uri: &str) -> Result<PathBuf, String> {
         out.push(bytes[i]);
         i += 1;
     }
-    let s = String::from_utf8(out).map_err(|_| format!("`{uri}` is not UTF-8"))?;
+    let s = String::from_utf8(out).map_err(|_| ExportError::NotUtf8(uri.to_string()))?;
     Ok(PathBuf::from(s))
 }
 
+/// Where an instance is in FMI 2.0's Co-Simulation state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Mode {
+pub enum Mode {
     Instantiated,
     Initialization,
     Step,
     Terminated,
     Failed,
+}
+
+impl Mode {
+    /// When a refused set happened, for [`ExportError::NotSettable`].
+    fn when_set(self) -> &'static str {
+        match self {
+            Mode::Instantiated => "before initialisation",
+            Mode::Initialization => "in initialisation mode",
+            Mode::Step => "after initialisation (only inputs can)",
+            Mode::Terminated | Mode::Failed => "after the instance terminated or failed",
+        }
+    }
 }
 
 /// One FMU instance.
@@ -151,10 +317,9 @@ impl Instance {
     }
 
     /// Builds the engine from the current parameters if they changed.
-    fn ensure_built(&mut self) -> Result<(), String> {
+    fn ensure_built(&mut self) -> Result<(), ExportError> {
         if self.dirty || self.engine.is_none() {
-            let mut e =
-                Engine::build(&self.spec, &self.values, self.stop).map_err(|e| e.to_string())?;
+            let mut e = Engine::build(&self.spec, &self.values, self.stop)?;
             e.initial_outputs(&self.spec, &mut self.values);
             self.engine = Some(e);
             self.dirty = false;
@@ -162,37 +327,34 @@ impl Instance {
         Ok(())
     }
 
-    fn var(&self, vr: ValueReference, want: &str) -> Result<usize, String> {
+    fn var(&self, vr: ValueReference, want: CallType) -> Result<usize, ExportError> {
         let i = vr as usize;
-        let v = self
-            .spec
-            .vars
-            .get(i)
-            .ok_or_else(|| format!("no variable has value reference {vr}"))?;
+        let v = self.spec.vars.get(i).ok_or(ExportError::NoVariable(vr))?;
         let ok = matches!(
             (v.ty, want),
-            (VarType::Real, "Real")
-                | (VarType::Integer | VarType::Enum(_), "Integer")
-                | (VarType::Boolean, "Boolean")
+            (VarType::Real, CallType::Real)
+                | (VarType::Integer | VarType::Enum(_), CallType::Integer)
+                | (VarType::Boolean, CallType::Boolean)
         );
         if ok {
             Ok(i)
         } else {
-            Err(format!(
-                "variable `{}` (value reference {vr}) is not of type {want}",
-                v.name
-            ))
+            Err(ExportError::WrongType {
+                name: v.name.clone(),
+                vr,
+                want,
+            })
         }
     }
 
-    fn before_get(&mut self) -> Result<(), String> {
+    fn before_get(&mut self) -> Result<(), ExportError> {
         if self.mode == Mode::Initialization {
             self.ensure_built()?;
         }
         Ok(())
     }
 
-    fn check_set(&mut self, i: usize) -> Result<(), String> {
+    fn check_set(&mut self, i: usize) -> Result<(), ExportError> {
         let v = &self.spec.vars[i];
         let ok = match self.mode {
             Mode::Instantiated => v.is_settable_before_init(),
@@ -201,18 +363,12 @@ impl Instance {
             Mode::Terminated | Mode::Failed => false,
         };
         if !ok {
-            return Err(format!(
-                "variable `{}` ({} {}) cannot be set {}",
-                v.name,
-                v.causality.name(),
-                v.variability.name(),
-                match self.mode {
-                    Mode::Instantiated => "before initialisation",
-                    Mode::Initialization => "in initialisation mode",
-                    Mode::Step => "after initialisation (only inputs can)",
-                    _ => "after the instance terminated or failed",
-                }
-            ));
+            return Err(ExportError::NotSettable {
+                name: v.name.clone(),
+                causality: v.causality,
+                variability: v.variability,
+                mode: self.mode,
+            });
         }
         if v.causality == Causality::Parameter {
             self.dirty = true;
@@ -220,28 +376,26 @@ impl Instance {
         Ok(())
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), ExportError> {
         if self.mode != Mode::Step {
-            return Err("fmi2DoStep before fmi2ExitInitializationMode".into());
+            return Err(ExportError::StepBeforeInitialisation);
         }
         let Some(engine) = self.engine.as_mut() else {
-            return Err("internal: no engine after initialisation".into());
+            return Err(ExportError::NoEngine);
         };
         let own = engine.h();
         if own.is_finite() && (h - own).abs() > 1e-9 * own {
             self.mode = Mode::Failed;
-            let fix = if self.spec.kind == Kind::Platoon {
-                "the scenario's h"
-            } else {
-                "the step_size parameter"
-            };
-            return Err(format!(
-                "this unit advances by h = {own} s ({fix}) at every step, but fmi2DoStep was called at t = {t} with a step of {h} s; use a fixed communication step of {own} s (or change {fix})"
-            ));
+            return Err(ExportError::StepSize {
+                kind: self.spec.kind,
+                h: own,
+                t,
+                step: h,
+            });
         }
         if let Err(e) = engine.step(&self.spec, &mut self.values) {
             self.mode = Mode::Failed;
-            return Err(e.to_string());
+            return Err(e.into());
         }
         self.time = t + h;
         Ok(())
@@ -264,11 +418,12 @@ fn cstr<'a>(p: FmiString) -> Option<&'a str> {
     }
 }
 
-/// Runs `f` on the instance behind `c`, turning errors and panics into a logged status.
+/// Runs `f` on the instance behind `c`, turning errors and panics into a
+/// logged status: the one place an [`ExportError`] becomes text.
 fn with(
     c: fmi2::Component,
     what: &str,
-    f: impl FnOnce(&mut Instance) -> Result<Status, String>,
+    f: impl FnOnce(&mut Instance) -> Result<Status, ExportError>,
 ) -> Status {
     if c.is_null() {
         return ERROR;
@@ -279,8 +434,8 @@ fn with(
     let comp = unsafe { &mut *(c as *mut Instance) };
     match catch_unwind(AssertUnwindSafe(|| f(comp))) {
         Ok(Ok(s)) => s,
-        Ok(Err(msg)) => {
-            comp.log(ERROR, "logStatusError", &format!("{what}: {msg}"));
+        Ok(Err(e)) => {
+            comp.log(ERROR, "logStatusError", &format!("{what}: {e}"));
             ERROR
         }
         Err(_) => {
@@ -294,22 +449,22 @@ fn with(
 /// The slices behind an (array, length) pair, or an error for a null array.
 ///
 /// SAFETY (for callers): `p` must point to `n` valid elements when non-null.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Result<&'a [T], String> {
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Result<&'a [T], ExportError> {
     if n == 0 {
         Ok(&[])
     } else if p.is_null() {
-        Err("null array".into())
+        Err(ExportError::NullArray)
     } else {
         // SAFETY: guaranteed by the caller (the FMI calling convention).
         Ok(unsafe { std::slice::from_raw_parts(p, n) })
     }
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Result<&'a mut [T], String> {
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Result<&'a mut [T], ExportError> {
     if n == 0 {
         Ok(&mut [])
     } else if p.is_null() {
-        Err("null array".into())
+        Err(ExportError::NullArray)
     } else {
         // SAFETY: guaranteed by the caller (the FMI calling convention).
         Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
@@ -346,19 +501,19 @@ fn instantiate(
     resources: Option<&str>,
     callbacks: CallbackFunctions,
     logging_on: bool,
-) -> Result<Box<Instance>, String> {
+) -> Result<Box<Instance>, ExportError> {
     if fmu_type != CO_SIMULATION {
-        return Err("this FMU supports Co-Simulation only (fmi2CoSimulation)".into());
+        return Err(ExportError::NotCoSimulation(fmu_type));
     }
-    let resources = resources
-        .ok_or("no resource location given (this FMU reads its unit kind from resources/)")?;
+    let resources = resources.ok_or(ExportError::NoResourceLocation)?;
     let dir = uri_to_path(resources)?;
     let spec = spec_from_resources(&dir)?;
     let ours = spec.guid();
     if ours != guid {
-        return Err(format!(
-            "GUID mismatch: the importer passed {guid}, the FMU's resources give {ours} (modelDescription.xml and resources/ come from different FMUs)"
-        ));
+        return Err(ExportError::GuidMismatch {
+            given: guid.to_string(),
+            ours,
+        });
     }
     Ok(Box::new(Instance {
         name: CString::new(name).unwrap_or_default(),
@@ -409,11 +564,11 @@ pub extern "C" fn fmi2Instantiate(
             logging_on != FALSE,
         ) {
             Ok(b) => Box::into_raw(b) as fmi2::Component,
-            Err(msg) => {
+            Err(e) => {
                 // Log through a throwaway instance shell so the message reaches the importer.
                 if let Some(logger) = callbacks.logger {
                     let n = CString::new(name).unwrap_or_default();
-                    let m = format_safe(&format!("fmi2Instantiate: {msg}"));
+                    let m = format_safe(&format!("fmi2Instantiate: {e}"));
                     // SAFETY: as in Component::log.
                     unsafe {
                         logger(
@@ -455,7 +610,7 @@ pub extern "C" fn fmi2SetupExperiment(
 ) -> Status {
     with(c, "fmi2SetupExperiment", |comp| {
         if comp.mode != Mode::Instantiated {
-            return Err("only allowed before initialisation".into());
+            return Err(ExportError::SetupAfterInstantiation);
         }
         if start_time != 0.0 {
             comp.log(
@@ -475,7 +630,7 @@ pub extern "C" fn fmi2SetupExperiment(
 pub extern "C" fn fmi2EnterInitializationMode(c: fmi2::Component) -> Status {
     with(c, "fmi2EnterInitializationMode", |comp| {
         if comp.mode != Mode::Instantiated {
-            return Err("only allowed once, after fmi2Instantiate".into());
+            return Err(ExportError::InitialisedTwice);
         }
         comp.mode = Mode::Initialization;
         comp.dirty = true;
@@ -487,7 +642,7 @@ pub extern "C" fn fmi2EnterInitializationMode(c: fmi2::Component) -> Status {
 pub extern "C" fn fmi2ExitInitializationMode(c: fmi2::Component) -> Status {
     with(c, "fmi2ExitInitializationMode", |comp| {
         if comp.mode != Mode::Initialization {
-            return Err("not in initialisation mode".into());
+            return Err(ExportError::NotInitialising);
         }
         comp.ensure_built()?;
         comp.mode = Mode::Step;
@@ -529,7 +684,7 @@ pub extern "C" fn fmi2GetReal(
         let (vr, out) = unsafe { (slice(vr, nvr)?, slice_mut(value, nvr)?) };
         comp.before_get()?;
         for (r, o) in vr.iter().zip(out.iter_mut()) {
-            *o = comp.values[comp.var(*r, "Real")?].real();
+            *o = comp.values[comp.var(*r, CallType::Real)?].real();
         }
         Ok(OK)
     })
@@ -547,7 +702,7 @@ pub extern "C" fn fmi2GetInteger(
         let (vr, out) = unsafe { (slice(vr, nvr)?, slice_mut(value, nvr)?) };
         comp.before_get()?;
         for (r, o) in vr.iter().zip(out.iter_mut()) {
-            *o = comp.values[comp.var(*r, "Integer")?].int();
+            *o = comp.values[comp.var(*r, CallType::Integer)?].int();
         }
         Ok(OK)
     })
@@ -565,7 +720,7 @@ pub extern "C" fn fmi2GetBoolean(
         let (vr, out) = unsafe { (slice(vr, nvr)?, slice_mut(value, nvr)?) };
         comp.before_get()?;
         for (r, o) in vr.iter().zip(out.iter_mut()) {
-            *o = comp.values[comp.var(*r, "Boolean")?].bool() as Boolean;
+            *o = comp.values[comp.var(*r, CallType::Boolean)?].bool() as Boolean;
         }
         Ok(OK)
     })
@@ -583,7 +738,7 @@ pub extern "C" fn fmi2GetString(
         let vr = unsafe { slice(vr, nvr)? };
         match vr.first() {
             None => Ok(OK),
-            Some(r) => Err(format!("no String variable has value reference {r}")),
+            Some(r) => Err(ExportError::NoStringVariable(*r)),
         }
     })
 }
@@ -599,7 +754,7 @@ pub extern "C" fn fmi2SetReal(
         // SAFETY: FMI guarantees `vr` and `value` have `nvr` elements.
         let (vr, val) = unsafe { (slice(vr, nvr)?, slice(value, nvr)?) };
         for (r, v) in vr.iter().zip(val) {
-            let i = comp.var(*r, "Real")?;
+            let i = comp.var(*r, CallType::Real)?;
             comp.check_set(i)?;
             comp.values[i] = Value::Real(*v);
         }
@@ -618,19 +773,15 @@ pub extern "C" fn fmi2SetInteger(
         // SAFETY: FMI guarantees `vr` and `value` have `nvr` elements.
         let (vr, val) = unsafe { (slice(vr, nvr)?, slice(value, nvr)?) };
         for (r, v) in vr.iter().zip(val) {
-            let i = comp.var(*r, "Integer")?;
+            let i = comp.var(*r, CallType::Integer)?;
             if let VarType::Enum(e) = comp.spec.vars[i].ty {
                 if e.item(*v).is_none() {
-                    let items: Vec<String> = e
-                        .items
-                        .iter()
-                        .map(|i| format!("{} = {}", i.1, i.0))
-                        .collect();
-                    return Err(format!(
-                        "{} = {v} is not one of {}",
-                        comp.spec.vars[i].name,
-                        items.join(", ")
-                    ));
+                    return Err(UnitError::NotAnItem {
+                        name: comp.spec.vars[i].name.clone(),
+                        value: *v,
+                        of: e,
+                    }
+                    .into());
                 }
             }
             comp.check_set(i)?;
@@ -651,7 +802,7 @@ pub extern "C" fn fmi2SetBoolean(
         // SAFETY: FMI guarantees `vr` and `value` have `nvr` elements.
         let (vr, val) = unsafe { (slice(vr, nvr)?, slice(value, nvr)?) };
         for (r, v) in vr.iter().zip(val) {
-            let i = comp.var(*r, "Boolean")?;
+            let i = comp.var(*r, CallType::Boolean)?;
             comp.check_set(i)?;
             comp.values[i] = Value::Bool(*v != FALSE);
         }
@@ -671,7 +822,7 @@ pub extern "C" fn fmi2SetString(
         let vr = unsafe { slice(vr, nvr)? };
         match vr.first() {
             None => Ok(OK),
-            Some(r) => Err(format!("no String variable has value reference {r}")),
+            Some(r) => Err(ExportError::NoStringVariable(*r)),
         }
     })
 }
@@ -680,7 +831,7 @@ pub extern "C" fn fmi2SetString(
 pub extern "C" fn fmi2GetFMUstate(c: fmi2::Component, state: *mut FmuState) -> Status {
     with(c, "fmi2GetFMUstate", |comp| {
         if state.is_null() {
-            return Err("null state pointer".into());
+            return Err(ExportError::NullStatePointer);
         }
         let snap = Snapshot {
             kind: comp.spec.kind,
@@ -707,12 +858,15 @@ pub extern "C" fn fmi2GetFMUstate(c: fmi2::Component, state: *mut FmuState) -> S
 pub extern "C" fn fmi2SetFMUstate(c: fmi2::Component, state: FmuState) -> Status {
     with(c, "fmi2SetFMUstate", |comp| {
         if state.is_null() {
-            return Err("null state".into());
+            return Err(ExportError::NullState);
         }
         // SAFETY: a non-null state given back to us came from fmi2GetFMUstate.
         let snap = unsafe { &*(state as *const Snapshot) };
         if snap.kind != comp.spec.kind {
-            return Err("the state belongs to another kind of unit".into());
+            return Err(ExportError::StateOfOtherKind {
+                state: snap.kind,
+                unit: comp.spec.kind,
+            });
         }
         comp.values = snap.values.clone();
         comp.mode = snap.mode;
@@ -748,7 +902,7 @@ pub extern "C" fn fmi2SerializedFMUstateSize(
     _size: *mut usize,
 ) -> Status {
     with(c, "fmi2SerializedFMUstateSize", |_| {
-        Err("not supported (canSerializeFMUstate = false)".into())
+        Err(ExportError::Unsupported(Capability::SerializeState))
     })
 }
 
@@ -760,7 +914,7 @@ pub extern "C" fn fmi2SerializeFMUstate(
     _size: usize,
 ) -> Status {
     with(c, "fmi2SerializeFMUstate", |_| {
-        Err("not supported (canSerializeFMUstate = false)".into())
+        Err(ExportError::Unsupported(Capability::SerializeState))
     })
 }
 
@@ -772,7 +926,7 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
     _state: *mut FmuState,
 ) -> Status {
     with(c, "fmi2DeSerializeFMUstate", |_| {
-        Err("not supported (canSerializeFMUstate = false)".into())
+        Err(ExportError::Unsupported(Capability::SerializeState))
     })
 }
 
@@ -787,7 +941,7 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
     _dv_unknown: *mut Real,
 ) -> Status {
     with(c, "fmi2GetDirectionalDerivative", |_| {
-        Err("not supported (providesDirectionalDerivative = false)".into())
+        Err(ExportError::Unsupported(Capability::DirectionalDerivative))
     })
 }
 
@@ -800,7 +954,7 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
     _value: *const Real,
 ) -> Status {
     with(c, "fmi2SetRealInputDerivatives", |_| {
-        Err("not supported (canInterpolateInputs = false)".into())
+        Err(ExportError::Unsupported(Capability::InterpolateInputs))
     })
 }
 
@@ -813,7 +967,7 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
     _value: *mut Real,
 ) -> Status {
     with(c, "fmi2GetRealOutputDerivatives", |_| {
-        Err("not supported (maxOutputDerivativeOrder = 0)".into())
+        Err(ExportError::Unsupported(Capability::OutputDerivatives))
     })
 }
 
@@ -832,9 +986,7 @@ pub extern "C" fn fmi2DoStep(
 
 #[no_mangle]
 pub extern "C" fn fmi2CancelStep(c: fmi2::Component) -> Status {
-    with(c, "fmi2CancelStep", |_| {
-        Err("no asynchronous step to cancel".into())
-    })
+    with(c, "fmi2CancelStep", |_| Err(ExportError::NoStepToCancel))
 }
 
 #[no_mangle]
@@ -900,4 +1052,106 @@ pub extern "C" fn fmi2GetStringStatus(
     _value: *mut FmiString,
 ) -> Status {
     with(c, "fmi2GetStringStatus", |_| Ok(DISCARD))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_the_ones_importers_see() {
+        assert_eq!(
+            uri_to_path("http://example.org/r").unwrap_err().to_string(),
+            "the resource location `http://example.org/r` is not a file: URI"
+        );
+        let e = ExportError::GuidMismatch {
+            given: "{a}".into(),
+            ours: "{b}".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "GUID mismatch: the importer passed {a}, the FMU's resources give {b} (modelDescription.xml and resources/ come from different FMUs)"
+        );
+        let step = |kind| ExportError::StepSize {
+            kind,
+            h: 0.1,
+            t: 2.5,
+            step: 0.05,
+        };
+        assert_eq!(
+            step(Kind::Attack).to_string(),
+            "this unit advances by h = 0.1 s (the step_size parameter) at every step, but fmi2DoStep was called at t = 2.5 with a step of 0.05 s; use a fixed communication step of 0.1 s (or change the step_size parameter)"
+        );
+        assert_eq!(
+            step(Kind::Platoon).to_string(),
+            "this unit advances by h = 0.1 s (the scenario's h) at every step, but fmi2DoStep was called at t = 2.5 with a step of 0.05 s; use a fixed communication step of 0.1 s (or change the scenario's h)"
+        );
+        let set = |mode| ExportError::NotSettable {
+            name: "attack_value".into(),
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            mode,
+        };
+        assert_eq!(
+            set(Mode::Step).to_string(),
+            "variable `attack_value` (parameter fixed) cannot be set after initialisation (only inputs can)"
+        );
+        assert_eq!(
+            set(Mode::Terminated).to_string(),
+            "variable `attack_value` (parameter fixed) cannot be set after the instance terminated or failed"
+        );
+        let wrong = ExportError::WrongType {
+            name: "kind".into(),
+            vr: 5,
+            want: CallType::Boolean,
+        };
+        assert_eq!(
+            wrong.to_string(),
+            "variable `kind` (value reference 5) is not of type Boolean"
+        );
+        let item: ExportError = UnitError::NotAnItem {
+            name: "kind".into(),
+            value: 7,
+            of: &spec::ATTACK_KIND,
+        }
+        .into();
+        assert_eq!(
+            item.to_string(),
+            "kind = 7 is not one of 0 = none, 1 = permanent, 2 = periodic, 3 = window"
+        );
+        assert_eq!(
+            ExportError::Unsupported(Capability::OutputDerivatives).to_string(),
+            "not supported (maxOutputDerivativeOrder = 0)"
+        );
+    }
+
+    #[test]
+    fn unreadable_resources_carry_their_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join(RESOURCE_FILE);
+        match spec_from_resources(dir.path()) {
+            Err(ExportError::Read { path, source }) => {
+                assert_eq!(path, file);
+                assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+            }
+            other => panic!("{other:?}"),
+        }
+        std::fs::write(&file, r#"{"kind": "car", "sets": [["no_such", "1"]]}"#).unwrap();
+        let e = spec_from_resources(dir.path()).unwrap_err();
+        let ExportError::Starts { path, source } = &e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(path, &file);
+        assert!(matches!(source, StartError::NoParameter { name, .. } if name == "no_such"));
+        assert_eq!(e.to_string(), format!("{}: {source}", file.display()));
+        std::fs::write(&file, r#"{"kind": "platoon"}"#).unwrap();
+        let e = spec_from_resources(dir.path()).unwrap_err();
+        let ExportError::Read { path, .. } = &e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(path, &dir.path().join("scenario.toml"));
+        assert!(e
+            .to_string()
+            .starts_with(&format!("cannot read {}: ", path.display())));
+    }
 }

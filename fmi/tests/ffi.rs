@@ -255,10 +255,193 @@ fn resource_uris_and_variable_names() {
         uri_to_path("file:/tmp/x").unwrap(),
         std::path::PathBuf::from("/tmp/x")
     );
-    assert!(uri_to_path("http://example.org/x").is_err());
+    assert_eq!(
+        uri_to_path("http://example.org/x").unwrap_err().to_string(),
+        "the resource location `http://example.org/x` is not a file: URI"
+    );
+    assert_eq!(
+        uri_to_path("file:///tmp/%FF").unwrap_err().to_string(),
+        "`file:///tmp/%FF` is not UTF-8"
+    );
     assert_eq!(spec::structured_name("attack1.output"), "attack1.output");
     assert_eq!(
         spec::structured_name("my-attack.output"),
         "'my-attack'.output"
     );
+}
+
+/// Whether the logger received exactly `message`.
+fn logged(message: &str) -> bool {
+    LOG.lock().unwrap().iter().any(|m| m == message)
+}
+
+fn assert_logged(message: &str) {
+    assert!(
+        logged(message),
+        "not logged: {message:?}\nlogged: {:#?}",
+        LOG.lock().unwrap()
+    );
+}
+
+/// The C boundary logs `{call}: {error}`; these are the exact texts importers see.
+#[test]
+fn logged_error_messages_are_exact() {
+    let cb = callbacks();
+    let (dir, uri) = resources(Kind::Attack);
+    let guid = spec::attack().guid();
+    let zero = "{00000000-0000-0000-0000-000000000000}";
+    assert!(instantiate("x", zero, &uri, &cb).is_null());
+    assert_logged(&format!(
+        "fmi2Instantiate: GUID mismatch: the importer passed {zero}, the FMU's resources give {guid} (modelDescription.xml and resources/ come from different FMUs)"
+    ));
+    let http = CString::new("http://example.org/x").unwrap();
+    assert!(instantiate("x", &guid, &http, &cb).is_null());
+    assert_logged(
+        "fmi2Instantiate: the resource location `http://example.org/x` is not a file: URI",
+    );
+    let (n, g) = (
+        CString::new("x").unwrap(),
+        CString::new(guid.clone()).unwrap(),
+    );
+    let me = fmi2Instantiate(
+        n.as_ptr(),
+        fmi2::MODEL_EXCHANGE,
+        g.as_ptr(),
+        uri.as_ptr(),
+        &cb,
+        0,
+        0,
+    );
+    assert!(me.is_null());
+    assert_logged("fmi2Instantiate: this FMU supports Co-Simulation only (fmi2CoSimulation)");
+    let none = fmi2Instantiate(
+        n.as_ptr(),
+        fmi2::CO_SIMULATION,
+        g.as_ptr(),
+        std::ptr::null(),
+        &cb,
+        0,
+        0,
+    );
+    assert!(none.is_null());
+    assert_logged(
+        "fmi2Instantiate: no resource location given (this FMU reads its unit kind from resources/)",
+    );
+
+    // Unreadable and malformed resources, and start values that do not fit.
+    let empty = tempfile::tempdir().unwrap();
+    let empty_uri = CString::new(format!("file://{}", empty.path().display())).unwrap();
+    assert!(instantiate("x", &guid, &empty_uri, &cb).is_null());
+    let file = empty.path().join(RESOURCE_FILE);
+    let io = std::fs::read_to_string(&file).unwrap_err();
+    assert_logged(&format!(
+        "fmi2Instantiate: cannot read {}: {io}",
+        file.display()
+    ));
+    std::fs::write(&file, "{").unwrap();
+    assert!(instantiate("x", &guid, &empty_uri, &cb).is_null());
+    let json = serde_json::from_str::<Resource>("{").unwrap_err();
+    assert_logged(&format!("fmi2Instantiate: {}: {json}", file.display()));
+    let sets = vec![("nope".to_string(), "1".to_string())];
+    let r = Resource {
+        kind: Kind::Attack,
+        scenario: None,
+        source: None,
+        sets: sets.clone(),
+    };
+    std::fs::write(&file, serde_json::to_string(&r).unwrap()).unwrap();
+    assert!(instantiate("x", &guid, &empty_uri, &cb).is_null());
+    let start = spec::attack().with_starts(&sets).unwrap_err();
+    assert_logged(&format!("fmi2Instantiate: {}: {start}", file.display()));
+
+    let c = instantiate("x", &guid, &uri, &cb);
+    assert!(!c.is_null());
+    assert_eq!(fmi2SetBoolean(c, &vr("active"), 1, &1), ERROR);
+    assert_logged(
+        "fmi2SetBoolean: variable `active` (local discrete) cannot be set before initialisation",
+    );
+    assert_eq!(fmi2SetInteger(c, &vr("kind"), 1, &7), ERROR);
+    assert_logged(
+        "fmi2SetInteger: kind = 7 is not one of 0 = none, 1 = permanent, 2 = periodic, 3 = window",
+    );
+    assert_eq!(fmi2SetInteger(c, &vr("attack_value"), 1, &1), ERROR);
+    assert_logged(&format!(
+        "fmi2SetInteger: variable `attack_value` (value reference {}) is not of type Integer",
+        vr("attack_value")
+    ));
+    let mut v = 0.0;
+    assert_eq!(fmi2GetReal(c, &999, 1, &mut v), ERROR);
+    assert_logged("fmi2GetReal: no variable has value reference 999");
+    assert_eq!(fmi2GetReal(c, std::ptr::null(), 1, &mut v), ERROR);
+    assert_logged("fmi2GetReal: null array");
+    assert_eq!(fmi2SetString(c, &0, 1, std::ptr::null()), ERROR);
+    assert_logged("fmi2SetString: no String variable has value reference 0");
+    assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), ERROR);
+    assert_logged("fmi2DoStep: fmi2DoStep before fmi2ExitInitializationMode");
+    assert_eq!(fmi2ExitInitializationMode(c), ERROR);
+    assert_logged("fmi2ExitInitializationMode: not in initialisation mode");
+    assert_eq!(fmi2EnterInitializationMode(c), OK);
+    assert_eq!(fmi2EnterInitializationMode(c), ERROR);
+    assert_logged("fmi2EnterInitializationMode: only allowed once, after fmi2Instantiate");
+    assert_eq!(set_real(c, "output", 1.0), ERROR);
+    assert_logged(
+        "fmi2SetReal: variable `output` (output continuous) cannot be set in initialisation mode",
+    );
+    assert_eq!(fmi2ExitInitializationMode(c), OK);
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), ERROR);
+    assert_logged("fmi2SetupExperiment: only allowed before initialisation");
+    assert_eq!(set_real(c, "attack_value", 3.0), ERROR);
+    assert_logged(
+        "fmi2SetReal: variable `attack_value` (parameter fixed) cannot be set after initialisation (only inputs can)",
+    );
+    assert_eq!(fmi2DoStep(c, 0.0, 0.05, 1), ERROR);
+    assert_logged(
+        "fmi2DoStep: this unit advances by h = 0.1 s (the step_size parameter) at every step, but fmi2DoStep was called at t = 0 with a step of 0.05 s; use a fixed communication step of 0.1 s (or change the step_size parameter)",
+    );
+    assert_eq!(set_real(c, "input", 3.0), ERROR);
+    assert_logged(
+        "fmi2SetReal: variable `input` (input continuous) cannot be set after the instance terminated or failed",
+    );
+    assert_eq!(fmi2GetFMUstate(c, std::ptr::null_mut()), ERROR);
+    assert_logged("fmi2GetFMUstate: null state pointer");
+    assert_eq!(fmi2SetFMUstate(c, std::ptr::null_mut()), ERROR);
+    assert_logged("fmi2SetFMUstate: null state");
+    let mut size = 0;
+    assert_eq!(
+        fmi2SerializedFMUstateSize(c, std::ptr::null_mut(), &mut size),
+        ERROR
+    );
+    assert_logged("fmi2SerializedFMUstateSize: not supported (canSerializeFMUstate = false)");
+    assert_eq!(
+        fmi2GetDirectionalDerivative(
+            c,
+            std::ptr::null(),
+            0,
+            std::ptr::null(),
+            0,
+            std::ptr::null(),
+            std::ptr::null_mut()
+        ),
+        ERROR
+    );
+    assert_logged(
+        "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative = false)",
+    );
+    assert_eq!(fmi2CancelStep(c), ERROR);
+    assert_logged("fmi2CancelStep: no asynchronous step to cancel");
+    fmi2FreeInstance(c);
+
+    // A state of another kind of unit.
+    let (_ldir, luri) = resources(Kind::Leader);
+    let l = instantiate("l", &spec::leader().guid(), &luri, &cb);
+    let a = instantiate("a", &guid, &uri, &cb);
+    assert!(!l.is_null() && !a.is_null());
+    let mut saved: fmi2::FmuState = std::ptr::null_mut();
+    assert_eq!(fmi2GetFMUstate(l, &mut saved), OK);
+    assert_eq!(fmi2SetFMUstate(a, saved), ERROR);
+    assert_logged("fmi2SetFMUstate: the state belongs to another kind of unit");
+    assert_eq!(fmi2FreeFMUstate(l, &mut saved), OK);
+    fmi2FreeInstance(l);
+    fmi2FreeInstance(a);
+    drop(dir);
 }
