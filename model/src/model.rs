@@ -877,6 +877,14 @@ impl Model {
             })
     }
 
+    /// Whether anything reads car `i`'s radar, on either channel. Written
+    /// out, not `Channel::ALL.iter().any`: that one was a call per
+    /// controller and step in the lane runs.
+    #[inline(always)]
+    pub fn reads_any_radar(&self, i: usize) -> bool {
+        self.reads_radar(i, Channel::Gap) || self.reads_radar(i, Channel::Speed)
+    }
+
     /// Whether car `i`'s radar reading on channel `c` carries noise: the
     /// channel has a bound and the car reads it. The step function asks the
     /// drive for that noise at every evaluation of the car's controller.

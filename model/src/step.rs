@@ -175,10 +175,7 @@ fn cacc_output<D: Domain, R: Drive<D>>(
             u: &from[l.car_u(i)],
         })
     };
-    let radar = Channel::ALL
-        .iter()
-        .any(|&ch| m.reads_radar(i, ch))
-        .then(|| reading(m, i, k, from, drive));
+    let radar = m.reads_any_radar(i).then(|| reading(m, i, k, from, drive));
     let radar = radar.as_ref();
     // A fallback in force replaces the car's law, tuned or not.
     let tuned = tuned.filter(|_| fallback.is_none());

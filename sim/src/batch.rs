@@ -263,6 +263,90 @@ pub struct LaneRuns<'m> {
     drive: SimDrive<'m>,
     shapes: Vec<f64>,
     stop_at_collision: bool,
+    /// The steps every batch has in common, run once.
+    shared: Option<Shared>,
+}
+
+/// The first steps of every batch, when they are the same in every lane:
+/// runs that differ only in attack values are the same run until one of
+/// those attacks is first active. [`LaneRuns::new`] runs those steps once
+/// and every batch goes on from where they end: the same operations on the
+/// same values, so the same bits as running them in each batch.
+#[derive(Clone)]
+struct Shared {
+    /// The first step each batch runs itself.
+    from: usize,
+    cur: Vec<Lanes>,
+    metrics: LaneMetrics<LANES>,
+    /// No lane is left to run (every one stopped at a collision in them).
+    ended: bool,
+}
+
+/// A batch's drive that notes whether a varied attack's value was read: a
+/// [`Shared`] prefix is only kept when none was (else its lanes would not
+/// all be the same run; a guard, since the prefix is chosen to end first).
+struct Watched<'a, 'd> {
+    inner: &'a mut LaneDrive<'d, LANES>,
+    varied: &'a [bool],
+    read: bool,
+}
+
+impl Drive<Lanes> for Watched<'_, '_> {
+    #[inline(always)]
+    fn active(&self, j: usize, k: usize) -> bool {
+        self.inner.active(j, k)
+    }
+    fn attack_value(&mut self, j: usize, k: usize) -> Lanes {
+        self.read |= self.varied[j];
+        self.inner.attack_value(j, k)
+    }
+    fn shape(&mut self, k: usize) -> Lanes {
+        self.inner.shape(k)
+    }
+    fn radar_noise(&mut self, car: usize, c: platoon_model::Channel, k: usize) -> Lanes {
+        self.inner.radar_noise(car, c, k)
+    }
+}
+
+/// Observes and steps a batch over steps `ks` (each observed, then stepped
+/// unless it is the last); breaks when no lane is left live.
+fn advance<R: Drive<Lanes>>(
+    m: &Model,
+    ks: std::ops::Range<usize>,
+    cur: &mut Vec<Lanes>,
+    metrics: &mut LaneMetrics<LANES>,
+    inst: &Instance<Lanes>,
+    drive: &mut R,
+) -> std::ops::ControlFlow<()> {
+    let mut next = cur.clone();
+    for k in ks {
+        metrics.observe_lanes(m, k, cur)?;
+        if k < m.steps {
+            step::step(m, k, cur, &mut next, inst, drive);
+            std::mem::swap(cur, &mut next);
+        }
+    }
+    std::ops::ControlFlow::Continue(())
+}
+
+/// The number of loop steps (observe, then step) before any attack of
+/// `varied` is read: up to its first active step, one fewer on the
+/// synchronous master (whose step k computes the attack outputs of k + 1).
+fn unvaried_steps(m: &Model, varied: &[bool]) -> usize {
+    let first = m
+        .attacks
+        .iter()
+        .zip(varied)
+        .filter(|(_, &v)| v)
+        .map(|(a, _)| a.schedule.as_ref().and_then(|s| s.first_active()))
+        .map(|k| k.unwrap_or(m.steps + 1))
+        .min()
+        .unwrap_or(0);
+    let first = first.min(m.steps + 1);
+    match m.master {
+        platoon_model::Master::Jacobi => first,
+        platoon_model::Master::Synchronous => first.saturating_sub(1),
+    }
 }
 
 impl<'m> LaneRuns<'m> {
@@ -280,14 +364,68 @@ impl<'m> LaneRuns<'m> {
             return Ok(None);
         }
         let shapes = (0..=model.steps).map(|k| drive.shape_at(k)).collect();
-        Ok(Some(LaneRuns {
+        let mut runs = LaneRuns {
             model,
             ids,
             instance,
             drive,
             shapes,
             stop_at_collision,
-        }))
+            shared: None,
+        };
+        runs.shared = runs.shared_prefix();
+        Ok(Some(runs))
+    }
+
+    /// The steps before any varied value is read, run once ([`Shared`]),
+    /// when only attack values vary (an initial state differs from step 0).
+    fn shared_prefix(&self) -> Option<Shared> {
+        let m = self.model;
+        let mut varied = vec![false; m.attacks.len()];
+        for id in &self.ids {
+            match *id {
+                ParamId::AttackValue(j) => varied[j] = true,
+                _ => return None,
+            }
+        }
+        let steps = unvaried_steps(m, &varied);
+        if steps == 0 {
+            return None;
+        }
+        let own = self.ids_values();
+        let (inst, values) = self.lane_instance(&[&own[..]; LANES]);
+        let mut lane = LaneDrive {
+            sim: &self.drive,
+            values,
+            shapes: &self.shapes,
+        };
+        let mut drive = Watched {
+            inner: &mut lane,
+            varied: &varied,
+            read: false,
+        };
+        let mut metrics = LaneMetrics::new(m, self.stop_at_collision);
+        let mut cur = step::initial(m, &inst, &mut drive);
+        let ended = advance(m, 0..steps, &mut cur, &mut metrics, &inst, &mut drive).is_break();
+        (!drive.read).then_some(Shared {
+            from: steps,
+            cur,
+            metrics,
+            ended,
+        })
+    }
+
+    /// The model's own values at the ids (any would do where they are not read).
+    fn ids_values(&self) -> Vec<f64> {
+        self.ids
+            .iter()
+            .map(|&id| self.model.param(id).lo())
+            .collect()
+    }
+
+    /// How many steps every batch shares (run once, in [`LaneRuns::new`]).
+    pub fn shared_steps(&self) -> usize {
+        self.shared.as_ref().map_or(0, |s| s.from)
     }
 
     /// The summary of each run, `points[r]` giving its values at the ids:
@@ -297,14 +435,15 @@ impl<'m> LaneRuns<'m> {
         for batch in points.chunks(LANES) {
             // A short batch repeats its last run in the lanes left over.
             let lanes: [&[f64]; LANES] = core::array::from_fn(|l| batch[l.min(batch.len() - 1)]);
-            let summaries = self.run::<LANES>(&lanes);
+            let summaries = self.run(&lanes);
             out.extend(summaries.into_iter().take(batch.len()));
         }
         out
     }
 
-    /// One batch: lane `l` runs with `points[l]` at the ids.
-    fn run<const N: usize>(&self, points: &[&[f64]; N]) -> [Result<Summary, SimError>; N] {
+    /// One batch: lane `l` runs with `points[l]` at the ids, from the
+    /// steps every batch shares when there are some.
+    fn run(&self, points: &[&[f64]; LANES]) -> [Result<Summary, SimError>; LANES] {
         let m = self.model;
         let (inst, values) = self.lane_instance(points);
         let mut drive = LaneDrive {
@@ -312,18 +451,23 @@ impl<'m> LaneRuns<'m> {
             values,
             shapes: &self.shapes,
         };
-        let mut metrics = LaneMetrics::<N>::new(m, self.stop_at_collision);
-        let mut cur = step::initial(m, &inst, &mut drive);
-        let mut next = cur.clone();
-        for k in 0..=m.steps {
-            if metrics.observe_lanes(m, k, &cur).is_break() {
-                break;
-            }
-            if k < m.steps {
-                step::step(m, k, &cur, &mut next, &inst, &mut drive);
-                std::mem::swap(&mut cur, &mut next);
-            }
-        }
+        let (from, mut cur, mut metrics) = match self.shared.clone() {
+            Some(s) if s.ended => return s.metrics.finish_lanes(m),
+            Some(s) => (s.from, s.cur, s.metrics),
+            None => (
+                0,
+                step::initial(m, &inst, &mut drive),
+                LaneMetrics::new(m, self.stop_at_collision),
+            ),
+        };
+        let _ = advance(
+            m,
+            from..m.steps + 1,
+            &mut cur,
+            &mut metrics,
+            &inst,
+            &mut drive,
+        );
         metrics.finish_lanes(m)
     }
 

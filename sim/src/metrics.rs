@@ -4,6 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::run::{Observer, SimError};
+use crate::simd::F4;
 use platoon_model::{step, Domain, Model};
 use serde::Serialize;
 use std::ops::ControlFlow;
@@ -75,6 +76,7 @@ pub struct Summary {
 /// done on all lanes at once (gaps through the model's own `step::gap`, on
 /// the batch's domain); what happens once per run (a collision, a
 /// divergence) is handled lane by lane.
+#[derive(Clone)]
 pub struct LaneMetrics<const N: usize> {
     stop_at_collision: bool,
     window_start: usize,
@@ -95,7 +97,8 @@ pub struct LaneMetrics<const N: usize> {
     /// Per car, each lane's smallest gap and its step (the time is computed
     /// once, at the end: not in the hot loop).
     min_gap: Vec<[f64; N]>,
-    min_step: Vec<[usize; N]>,
+    /// (A step index held as an f64, exact, so that it blends with the gaps.)
+    min_step: Vec<[f64; N]>,
     outside: Vec<[bool; N]>,
     last_spacing: Vec<[f64; N]>,
     last_step: [usize; N],
@@ -142,7 +145,7 @@ impl<const N: usize> LaneMetrics<N> {
             collision_open: [true; N],
             authors_open: [true; N],
             min_gap: vec![[f64::INFINITY; N]; n],
-            min_step: vec![[0; N]; n],
+            min_step: vec![[0.0; N]; n],
             outside: vec![[true; N]; n],
             last_spacing: vec![[0.0; N]; n],
             last_step: [0; N],
@@ -194,7 +197,7 @@ impl<const N: usize> LaneMetrics<N> {
                     front: i,
                     rear: i + 1,
                     gap: self.min_gap[i][l],
-                    time: m.time(self.min_step[i][l]),
+                    time: m.time(self.min_step[i][l] as usize),
                 })
                 .collect(),
             final_spacing: self.last_spacing.iter().map(|s| s[l]).collect(),
@@ -245,7 +248,8 @@ impl<const N: usize> LaneMetrics<N> {
         let last = k == m.steps;
         for i in 0..m.cars.len() {
             let g = step::gap(m, o, i).lanes();
-            if g.iter().any(|g| !g.is_finite()) {
+            // A fold, not `any`: one pass the compiler vectorises.
+            if g.iter().fold(false, |any, g| any | !g.is_finite()) {
                 self.diverge(m, k, i, &g);
             }
             self.lower_min_gap(i, k, &g);
@@ -308,19 +312,24 @@ impl<const N: usize> LaneMetrics<N> {
     #[inline(always)]
     fn lower_min_gap(&mut self, i: usize, k: usize, g: &[f64; N]) {
         let (gap, at) = (&mut self.min_gap[i], &mut self.min_step[i]);
-        // Without a mask when every lane is live: a compare and two blends.
-        if self.all_live {
-            for l in 0..N {
-                let lower = g[l] < gap[l];
-                gap[l] = if lower { g[l] } else { gap[l] };
-                at[l] = if lower { k } else { at[l] };
+        // Every lane live, in fours: a compare and two blends per register
+        // (written with them: the compiler left the lane loop scalar).
+        if self.all_live && N % 4 == 0 {
+            let k = F4::splat(k as f64);
+            for c in (0..N).step_by(4) {
+                let four = |a: &[f64; N]| F4::load(a[c..c + 4].try_into().expect("four lanes"));
+                let (g4, gap4, at4) = (four(g), four(gap), four(at));
+                let lowered = g4.select_lt(gap4, g4, gap4);
+                let when = g4.select_lt(gap4, k, at4);
+                lowered.store((&mut gap[c..c + 4]).try_into().expect("four lanes"));
+                when.store((&mut at[c..c + 4]).try_into().expect("four lanes"));
             }
             return;
         }
         for l in 0..N {
-            let lower = self.live[l] & (g[l] < gap[l]);
+            let lower = (self.all_live || self.live[l]) & (g[l] < gap[l]);
             gap[l] = if lower { g[l] } else { gap[l] };
-            at[l] = if lower { k } else { at[l] };
+            at[l] = if lower { k as f64 } else { at[l] };
         }
     }
 

@@ -349,3 +349,60 @@ fn a_lane_sweep_is_the_one_by_one_sweep() {
         }
     }
 }
+
+/// A sweep of attack values runs the steps before the attack once
+/// ([`LaneRuns::shared_steps`]), and every batch goes on from there: each
+/// lane is still bit for bit its value's scalar run, on the Jacobi and the
+/// synchronous master, stopping at collisions or not, and when the attack
+/// starts at step 0 (nothing shared) or never (everything shared).
+#[test]
+fn shared_steps_change_no_lane() {
+    use platoon_model::ParamId;
+    use platoon_sim::batch::LaneRuns;
+    // (cell, its settings, the steps shared)
+    type Case<'a> = (&'a str, &'a [(&'a str, String)], usize);
+    let cases: [Case; 5] = [
+        // The authors' FMU first alters step 101 of an attack from 10 s (h = 0.1).
+        ("paper/position-plus-permanent", &[], 101),
+        // Synchronous: step k computes the attack outputs of step k + 1.
+        ("plexe/ploeg-gain-margin", &[], 100),
+        (
+            "paper/speed-plus-periodic",
+            &[("attack1.attack_time", "0".into())],
+            0,
+        ),
+        (
+            "paper/speed-plus-permanent",
+            &[("attack1.attack_time", "100".into())],
+            1001,
+        ),
+        (
+            "paper/acceleration-minus-permanent",
+            &[("attack1.attack_time", "18".into())],
+            181,
+        ),
+    ];
+    let values: Vec<[f64; 1]> = (0..LANES + 3).map(|l| [l as f64 * 2.5 - 20.0]).collect();
+    let points: Vec<&[f64]> = values.iter().map(|v| &v[..]).collect();
+    for (name, sets, shared) in cases {
+        let m = load(name, sets);
+        for stop in [false, true] {
+            let runs = LaneRuns::new(&m, vec![ParamId::AttackValue(0)], stop)
+                .unwrap()
+                .unwrap();
+            assert_eq!(runs.shared_steps(), shared, "{name}");
+            let batched = runs.summarize(&points);
+            for (v, b) in values.iter().zip(&batched) {
+                let mut all: Vec<(&str, String)> = sets.to_vec();
+                all.push(("attack1.value", format!("{}", v[0])));
+                let s = summarize(&load(name, &all), stop).unwrap();
+                assert_eq!(
+                    b.as_ref().unwrap(),
+                    &s,
+                    "{name}, value {}, stop {stop}",
+                    v[0]
+                );
+            }
+        }
+    }
+}
