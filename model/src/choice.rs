@@ -100,7 +100,7 @@ impl JamBounds {
 /// seconds as written, then in steps.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ChoiceError {
-    #[error("the choice at step {step} (t = {time} s) is {value}, not a number in [0, 1] ({})", match of { Chooses::Loss => "1 loses, 0 delivers", _ => "1 jams, 0 delivers" })]
+    #[error("the choice at step {step} (t = {time} s) is {value}, not a number in [0, 1] ({})", words(*of).choice)]
     NotAChoice {
         of: Chooses,
         step: usize,
@@ -122,7 +122,7 @@ pub enum ChoiceError {
         lo: f64,
         hi: f64,
     },
-    #[error("the {} at steps {first}..={last} (t = {from} to {to} s) lasts {}, more than max_burst = {bound}", match of { Chooses::Loss => "outage", _ => "jam" }, steps(*len))]
+    #[error("the {} at steps {first}..={last} (t = {from} to {to} s) lasts {}, more than max_burst = {bound}", words(*of).run, steps(*len))]
     Burst {
         of: Chooses,
         first: usize,
@@ -132,7 +132,7 @@ pub enum ChoiceError {
         len: usize,
         bound: Bound,
     },
-    #[error("{} {} (the {} at step {step}, t = {time} s), more than {} = {bound}", match of { Chooses::Loss => "the network is down", _ => "the sequence jams" }, steps(*count), ordinal(bound.steps + 1), match of { Chooses::Loss => "max_lost", _ => "max_jammed" })]
+    #[error("{} {} (the {} at step {step}, t = {time} s), more than {} = {bound}", words(*of).count, steps(*count), ordinal(bound.steps + 1), words(*of).key)]
     Jammed {
         of: Chooses,
         count: usize,
@@ -184,6 +184,36 @@ fn ordinal(n: usize) -> String {
         _ => "th",
     };
     format!("{n}{suffix}")
+}
+
+/// The words of a jam's errors: a link's loss is worded as a loss, an
+/// attacker's jam as a jam (one place for the choice between them).
+struct Words {
+    /// What a choice's values mean.
+    choice: &'static str,
+    /// A run of chosen steps.
+    run: &'static str,
+    /// The chosen steps counted.
+    count: &'static str,
+    /// The key that bounds their count.
+    key: &'static str,
+}
+
+fn words(of: Chooses) -> Words {
+    match of {
+        Chooses::Loss => Words {
+            choice: "1 loses, 0 delivers",
+            run: "outage",
+            count: "the network is down",
+            key: "max_lost",
+        },
+        _ => Words {
+            choice: "1 jams, 0 delivers",
+            run: "jam",
+            count: "the sequence jams",
+            key: "max_jammed",
+        },
+    }
 }
 
 /// How a jam's choice switched too soon (the run before was `jammed`).
