@@ -57,17 +57,20 @@ fn resources(kind: Kind) -> (tempfile::TempDir, CString) {
 }
 
 fn instantiate(name: &str, guid: &str, uri: &CString, cb: &CallbackFunctions) -> fmi2::Component {
+    instantiate_as(fmi2::CO_SIMULATION, name, guid, uri.as_ptr(), cb)
+}
+
+/// `fmi2Instantiate` of any FMU type, with any resource location (null too).
+fn instantiate_as(
+    ty: fmi2::FmiType,
+    name: &str,
+    guid: &str,
+    uri: fmi2::FmiString,
+    cb: &CallbackFunctions,
+) -> fmi2::Component {
     let n = CString::new(name).unwrap();
     let g = CString::new(guid).unwrap();
-    fmi2Instantiate(
-        n.as_ptr(),
-        fmi2::CO_SIMULATION,
-        g.as_ptr(),
-        uri.as_ptr(),
-        cb,
-        0,
-        0,
-    )
+    fmi2Instantiate(n.as_ptr(), ty, g.as_ptr(), uri, cb, 0, 0)
 }
 
 fn vr(name: &str) -> u32 {
@@ -162,17 +165,8 @@ fn bad_calls_return_errors_with_messages() {
         .iter()
         .any(|m| m.contains("GUID mismatch")));
     // Wrong kind of FMU: Model Exchange.
-    let n = CString::new("me").unwrap();
-    let g = CString::new(spec::attack().guid()).unwrap();
-    let me = fmi2Instantiate(
-        n.as_ptr(),
-        fmi2::MODEL_EXCHANGE,
-        g.as_ptr(),
-        uri.as_ptr(),
-        &cb,
-        0,
-        0,
-    );
+    let guid = spec::attack().guid();
+    let me = instantiate_as(fmi2::MODEL_EXCHANGE, "me", &guid, uri.as_ptr(), &cb);
     assert!(me.is_null());
 
     let c = instantiate("x", &spec::attack().guid(), &uri, &cb);
@@ -299,30 +293,10 @@ fn logged_error_messages_are_exact() {
     assert_logged(
         "fmi2Instantiate: the resource location `http://example.org/x` is not a file: URI",
     );
-    let (n, g) = (
-        CString::new("x").unwrap(),
-        CString::new(guid.clone()).unwrap(),
-    );
-    let me = fmi2Instantiate(
-        n.as_ptr(),
-        fmi2::MODEL_EXCHANGE,
-        g.as_ptr(),
-        uri.as_ptr(),
-        &cb,
-        0,
-        0,
-    );
+    let me = instantiate_as(fmi2::MODEL_EXCHANGE, "x", &guid, uri.as_ptr(), &cb);
     assert!(me.is_null());
     assert_logged("fmi2Instantiate: this FMU supports Co-Simulation only (fmi2CoSimulation)");
-    let none = fmi2Instantiate(
-        n.as_ptr(),
-        fmi2::CO_SIMULATION,
-        g.as_ptr(),
-        std::ptr::null(),
-        &cb,
-        0,
-        0,
-    );
+    let none = instantiate_as(fmi2::CO_SIMULATION, "x", &guid, std::ptr::null(), &cb);
     assert!(none.is_null());
     assert_logged(
         "fmi2Instantiate: no resource location given (this FMU reads its unit kind from resources/)",
