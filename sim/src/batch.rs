@@ -553,3 +553,33 @@ pub fn summarize_lanes(
     let points: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
     runs.summarize(&points)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The guard of [`Shared`]: a read of a varied attack's value is noted,
+    /// of another's is not.
+    #[test]
+    fn the_watched_drive_notes_reads_of_varied_values() {
+        let text = "h = 0.1\nT = 10\n[followers]\ncount = 2\n[[attack]]\non = \"car1.x -> cacc2.x_prec\"\nattack_time = 1\nvalue = 3\n[[attack]]\non = \"car1.v -> cacc2.v_prec\"\nattack_time = 1\nvalue = -2\n";
+        let m = platoon_model::load("t.toml", text, &[]).unwrap();
+        let sim = SimDrive::new(&m).unwrap();
+        let shapes = vec![0.0; m.steps + 1];
+        let mut lane = LaneDrive::<LANES> {
+            sim: &sim,
+            values: vec![Some(Lanes::splat(3.0)), Some(Lanes::splat(-2.0))],
+            shapes: &shapes,
+        };
+        let varied = [false, true];
+        let mut w = Watched {
+            inner: &mut lane,
+            varied: &varied,
+            read: false,
+        };
+        assert_eq!(w.attack_value(0, 20).0[0], 3.0);
+        assert!(!w.read);
+        assert_eq!(w.attack_value(1, 20).0[0], -2.0);
+        assert!(w.read);
+    }
+}
