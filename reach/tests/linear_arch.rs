@@ -267,13 +267,14 @@ proptest! {
     }
 
     /// The same random systems on 10 steps (24 under fixed switching): the exact costate search's
-    /// certified worst of x0 and -x1 (`linear/costate.rs`) is at or below
-    /// their values on every sampled run.
+    /// certified worst of x0 and -x1 (`linear/costate.rs`), over the steps' boxes or their
+    /// zonotopes reduced to 1 to 1000 generators, is at or below their values on every sampled run.
     #[test]
     fn random_systems_stay_above_the_certified_worst(
         n in 2usize..5, p in 1usize..3, m in 1usize..4, any_time in any::<bool>(),
         coefs in proptest::collection::vec(-30i32..30, 3 * 4 * 4 + 3 * 4 * 2),
-        hk in 1u32..11, seed in proptest::collection::vec(any::<u8>(), 64..128), bang in any::<bool>())
+        hk in 1u32..11, seed in proptest::collection::vec(any::<u8>(), 64..128), bang in any::<bool>(),
+        gens in proptest::sample::select(vec![0usize, 1, 3, 9, 1000]))
     {
         let h = f64::from(hk) * 0.05;
         let text = random_system(n, p, m, any_time, &coefs, h);
@@ -282,7 +283,8 @@ proptest! {
         let horizon = format!("{}", platoon_model::model::round_time(steps * h, h));
         let sys = load_linear("random", &text, &[("T".into(), horizon)]).unwrap();
         let prop = property(&sys, "always (x0 >= -1000 and x1 <= 1000)");
-        let opts = LinearOptions { exact_budget: 1 << 12, ..LinearOptions::default() };
+        // The search bounds over the boxes (0) or over zonotopes of a few to every generator.
+        let opts = LinearOptions { exact_budget: 1 << 12, exact_generators: gens, ..LinearOptions::default() };
         let Ok(r) = verify_linear(&sys, &prop, &opts) else {
             return Err(TestCaseError::reject("the enclosure diverges"));
         };

@@ -7,7 +7,7 @@ use platoon_model::linear::{load_linear, LinearSystem};
 use platoon_model::property::{resolve_states, Direction, Property, StateScope};
 use platoon_reach::linear::step::Steps;
 use platoon_reach::linear::witness::{bang_bang, Goal};
-use platoon_reach::linear::{verify_linear, LinearOptions, LinearReport};
+use platoon_reach::linear::{verify_linear, ExactSearch, LinearOptions, LinearReport};
 use platoon_sim::linear::simulate;
 use proptest::prelude::*;
 
@@ -150,6 +150,36 @@ fn plaa01_on_one_second_is_certified_to_1e3_and_contains_the_brute_force() {
         );
         assert!(hi - lo <= 1e-3, "atom {}: [{lo}, {hi}]", w.atom);
     }
+    // Over the steps' boxes alone the search also closes, with more pairs: the
+    // zonotopes cut what the boxes cannot (on e1, 2046 pairs against a handful).
+    let (_, b) = verify(
+        &sys,
+        &LinearOptions {
+            exact_generators: 0,
+            ..opts
+        },
+    );
+    let pairs = |r: &LinearReport, a: usize| match r.worst[a].search {
+        ExactSearch::Closed { pairs } => pairs,
+        s => panic!("atom {a}: {s:?}"),
+    };
+    for a in 0..r.worst.len() {
+        let c = p.atoms()[a].constant();
+        let want = brute_force(&sys, &p, a);
+        assert!(b.worst[a].lower - c <= want + 1e-12, "atom {a}");
+        assert!(
+            pairs(&r, a) <= pairs(&b, a),
+            "atom {a}: {} vs {}",
+            pairs(&r, a),
+            pairs(&b, a)
+        );
+    }
+    assert!(
+        pairs(&r, 0) * 10 < pairs(&b, 0),
+        "{} vs {}",
+        pairs(&r, 0),
+        pairs(&b, 0)
+    );
 }
 
 proptest! {

@@ -6,8 +6,18 @@
 //! with the costates `p_k = d`, `p_j = Φ_{m_j}ᵀ p_{j+1}`. The search goes
 //! backwards from step k over pairs (costate p at step j, accumulated c of the
 //! steps j..k), ordered by the lower bound `c + min_{x ∈ R_j} pᵀ x` where `R_j`
-//! is the box of the zonotope enclosure at step j (which contains every
-//! exact and every simulated state there). A pair at step 0 popped first is
+//! is the zonotope enclosure at step j (which contains every exact and every
+//! simulated state there) reduced to `LinearOptions::exact_generators`
+//! generators, the others boxed into its error box ([`Reduced`]: it contains
+//! the enclosure), intersected with the enclosure's box: the bound is
+//! `pᵀ c - Σ_j |pᵀ g_j| - Σ_i |p_i| E_i` rounded outward, or the box's where
+//! that is larger (the initial step is its box). The box alone was too loose
+//! to cut the any-time PLAA01's pairs in the directions their costates part
+//! in; the zonotope keeps those directions' correlations. The cut, the merge
+//! and the frontier's bound use it; the re-anchoring of `back` keeps the box,
+//! its costate difference being an interval centred on zero, whose worst over
+//! a set depends only on the set's `|x_i|`, which the box gives. A pair at
+//! step 0 popped first is
 //! the optimum: every other pair's completions are at least its bound (A*,
 //! the bound is admissible). Pairs whose bound reaches a cutoff (the best
 //! replayed value, less a tolerance) are never expanded: the step cannot be
@@ -35,24 +45,180 @@ fn iv(lo: f64, hi: f64) -> Interval {
     Interval::try_from((lo, hi)).unwrap_or(Interval::ENTIRE)
 }
 
-/// What the search needs of a step's enclosure: the box of its states and
-/// the bound of the simulator's rounding on the step that starts there.
+/// What the search needs of a step's enclosure: the box of its states, the
+/// enclosure itself with few generators, and the bound of the simulator's
+/// rounding on the step that starts there.
 #[derive(Clone, Debug)]
 pub struct StepBox {
     pub states: Vec<Interval>,
     /// Per state, a bound of the simulator's rounding error of the step from here.
     pub sim_err: Vec<f64>,
+    /// The step's zonotope reduced to a few generators (it contains the
+    /// enclosure, error box included); none when the search keeps to the box.
+    pub zono: Option<Reduced>,
 }
 
-/// The per-step boxes of a flowpipe, recorded as it runs.
+/// A zonotope `{c + G s : s ∈ [-1, 1]^g} ⊕ [-E, E]` that contains a step's
+/// enclosure: its `g` least flat generators kept, the others boxed into E
+/// (Girard's reduction, sound: the box of a sum of generators contains it).
+#[derive(Clone, Debug)]
+pub struct Reduced {
+    center: Vec<f64>,
+    /// The generators by rows: `rows[i][j]` is state i of generator j.
+    rows: Vec<Vec<f64>>,
+    err: Vec<f64>,
+    /// Per state, an upper bound of `|c_i| + Σ_j |g_ij| + E_i` (of `|x_i|` over the set).
+    mag: Vec<f64>,
+}
+
+impl Reduced {
+    /// `z` with at most `g` generators.
+    pub fn of(z: &Zonotope, g: usize) -> Self {
+        let (n, m) = (z.n, z.count());
+        let mut order: Vec<usize> = (0..m).collect();
+        if g < m {
+            let mut key = vec![0.0f64; m];
+            let mut li = vec![0.0f64; m];
+            for r in &z.rows {
+                for (j, x) in r.iter().enumerate() {
+                    key[j] += x.abs();
+                    li[j] = li[j].max(x.abs());
+                }
+            }
+            for (k, l) in key.iter_mut().zip(&li) {
+                *k -= l;
+            }
+            order.select_nth_unstable_by(g, |&a, &b| key[b].total_cmp(&key[a]));
+        }
+        let (kept, boxed) = order.split_at_mut(g.min(m));
+        // The largest first, so that a partial sum soon shows a bound short of a cut.
+        let norm = |j: usize| -> f64 { z.rows.iter().map(|r| r[j].abs()).sum() };
+        let mut kept: Vec<(f64, usize)> = kept.iter().map(|&j| (norm(j), j)).collect();
+        kept.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let kept: Vec<usize> = kept.into_iter().map(|x| x.1).collect();
+        let boxed = &*boxed;
+        let rows: Vec<Vec<f64>> = z
+            .rows
+            .iter()
+            .map(|r| kept.iter().map(|&j| r[j]).collect())
+            .collect();
+        let err: Vec<f64> = (0..n)
+            .map(|i| {
+                let s: f64 = boxed.iter().map(|&j| z.rows[i][j].abs()).sum();
+                up(z.err[i] + s, boxed.len() + 1)
+            })
+            .collect();
+        let mag = (0..n)
+            .map(|i| {
+                let a: f64 = rows[i].iter().map(|x| x.abs()).sum();
+                up(z.center[i].abs() + up(a, kept.len()) + err[i], 3)
+            })
+            .collect();
+        Reduced {
+            center: z.center.clone(),
+            rows,
+            err,
+            mag,
+        }
+    }
+
+    /// How many generators.
+    pub fn count(&self) -> usize {
+        self.rows.first().map_or(0, Vec::len)
+    }
+
+    /// `c + min pᵀ x` over the set rounded down as [`Reduced::min`] bounds
+    /// it, or none when that bound is below `cutoff`: the generators are
+    /// summed by blocks, largest first, and the sum stops once the part
+    /// summed already takes the bound below the cutoff.
+    pub fn cut_min(&self, p: &[f64], c: f64, cutoff: f64) -> Option<f64> {
+        const BLOCK: usize = 32;
+        let n = self.center.len();
+        let k = self.count();
+        let (mut mid, mut e, mut m) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            mid += p[i] * self.center[i];
+            e += p[i].abs() * self.err[i];
+            m += p[i].abs() * self.mag[i];
+        }
+        let mut spread = 0.0;
+        let mut t = [0.0; BLOCK];
+        let mut start = 0;
+        while start < k {
+            let len = BLOCK.min(k - start);
+            let t = &mut t[..len];
+            t.fill(0.0);
+            for (i, &d) in p.iter().enumerate() {
+                if d != 0.0 {
+                    for (a, g) in t.iter_mut().zip(&self.rows[i][start..start + len]) {
+                        *a += d * g;
+                    }
+                }
+            }
+            spread += t.iter().map(|x| x.abs()).sum::<f64>();
+            start += len;
+            // The f64 sums of non-negative terms only grow, so the whole
+            // spread is at least this part: the bound is below `c + mid - spread`.
+            if (pt(c) + pt(mid) - pt(spread)).sup() < cutoff {
+                return None;
+            }
+        }
+        let slack = up(gamma(n + 2) * up(m, n), 2);
+        let r = up(up(spread, k) + up(e, n) + slack, 3);
+        Some((pt(c) + pt((mid - r).next_down())).inf())
+    }
+
+    /// A lower bound of `min (p - q)ᵀ x` over the set (q may be absent: 0),
+    /// for the exact difference of the f64 vectors p and q:
+    /// `dᵀ c - Σ_j |dᵀ g_j| - Σ_i |d_i| E_i` with d = fl(p - q), less
+    /// `(γ_n + 2u) Σ |d_i| mag_i` for the rounding of d and of the dot
+    /// products (each within γ_n of its exact value relative to Σ |d_i| |·|).
+    pub fn min(&self, p: &[f64], q: Option<&[f64]>) -> f64 {
+        let n = self.center.len();
+        let k = self.count();
+        let mut t = vec![0.0; k];
+        let (mut mid, mut e, mut m) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            let d = match q {
+                Some(q) => p[i] - q[i],
+                None => p[i],
+            };
+            mid += d * self.center[i];
+            e += d.abs() * self.err[i];
+            m += d.abs() * self.mag[i];
+            if d != 0.0 {
+                for (a, g) in t.iter_mut().zip(&self.rows[i]) {
+                    *a += d * g;
+                }
+            }
+        }
+        let spread: f64 = t.iter().map(|x| x.abs()).sum();
+        let slack = up(gamma(n + 2) * up(m, n), 2);
+        let r = up(up(spread, k) + up(e, n) + slack, 3);
+        (mid - r).next_down()
+    }
+}
+
+/// The per-step boxes (and reduced zonotopes) of a flowpipe, recorded as it runs.
 #[derive(Clone, Debug, Default)]
 pub struct Enclosures {
     pub steps: Vec<StepBox>,
+    /// Generators kept per step's zonotope (0: the search bounds over the boxes only).
+    pub generators: usize,
 }
 
 impl Enclosures {
-    /// Records the box of `z` (step `steps.len()`); `abs_phi`, `abs_gamma`
-    /// are the entrywise max over the modes of the simulator's |Φ̃|, |Γ̃|.
+    /// Enclosures whose steps keep their zonotope with `generators` generators (0: none).
+    pub fn new(generators: usize) -> Self {
+        Enclosures {
+            steps: Vec::new(),
+            generators,
+        }
+    }
+
+    /// Records the box of `z` (step `steps.len()`) and its reduced zonotope;
+    /// `abs_phi`, `abs_gamma` are the entrywise max over the modes of the
+    /// simulator's |Φ̃|, |Γ̃|.
     pub fn record(&mut self, z: &Zonotope, abs_phi: &[f64], abs_gamma: &[f64], u_abs: &[f64]) {
         let n = z.n;
         let hull = z.hull_abs();
@@ -76,7 +242,13 @@ impl Enclosures {
                 up(g * up(s, n + p), 2)
             })
             .collect();
-        self.steps.push(StepBox { states, sim_err });
+        let zono = (self.generators > 0 && !self.steps.is_empty())
+            .then(|| Reduced::of(z, self.generators));
+        self.steps.push(StepBox {
+            states,
+            sim_err,
+            zono,
+        });
     }
 }
 
@@ -172,6 +344,58 @@ impl Costates {
         acc.inf()
     }
 
+    /// `min (p - q)ᵀ x` over the states of step j for point vectors p and q
+    /// (q may be absent: 0), rounded down: the larger of the box's and the
+    /// reduced zonotope's bounds (both sound).
+    fn set_min(&self, p: &[f64], q: Option<&[f64]>, j: usize, enc: &Enclosures) -> f64 {
+        let pi: Vec<Interval> = p.iter().map(|&x| pt(x)).collect();
+        let b = self.box_min(&pi, q, j, enc);
+        match (j, &enc.steps.get(j).and_then(|s| s.zono.as_ref())) {
+            (1.., Some(z)) => b.max(z.min(p, q)),
+            _ => b,
+        }
+    }
+
+    /// The smallest bound `c + min pᵀ x` of the pairs of step j (and `start`):
+    /// the pairs in the order of their box bounds, the zonotope's bound
+    /// computed only while the box's is below the smallest so far.
+    fn front(&self, level: &[Node], start: f64, j: usize, enc: &Enclosures) -> f64 {
+        let mut boxed: Vec<(f64, usize)> = level
+            .iter()
+            .enumerate()
+            .map(|(i, nd)| {
+                let pi: Vec<Interval> = nd.p.iter().map(|&x| pt(x)).collect();
+                ((pt(nd.c) + pt(self.box_min(&pi, None, j, enc))).inf(), i)
+            })
+            .collect();
+        boxed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut m = start;
+        for (b, i) in boxed {
+            if b >= m {
+                // Sorted: every pair left has a box bound at least b.
+                return m.min(b);
+            }
+            let nd = &level[i];
+            m = m.min((pt(nd.c) + pt(self.set_min(&nd.p, None, j, enc))).inf());
+        }
+        m
+    }
+
+    /// `c + min pᵀ x` over the states of step j, rounded down, where it
+    /// decides the cut: the box's bound where it reaches `cutoff` or where the
+    /// zonotope's cannot ([`Reduced::cut_min`] stops early), else the
+    /// zonotope's. Either way the pair is cut exactly when [`Costates::set_min`]
+    /// would cut it, at a cost of O(n) for most pairs left.
+    fn cut_bound(&self, p: &[f64], c: f64, cutoff: f64, j: usize, enc: &Enclosures) -> f64 {
+        let pi: Vec<Interval> = p.iter().map(|&x| pt(x)).collect();
+        let b = (pt(c) + pt(self.box_min(&pi, None, j, enc))).inf();
+        let z = match enc.steps.get(j).and_then(|s| s.zono.as_ref()) {
+            Some(z) if j > 0 && b < cutoff => z,
+            _ => return b,
+        };
+        z.cut_min(p, c, cutoff).map_or(b, |v| b.max(v))
+    }
+
     /// The pair of step j from the pair of step j + 1 under mode m: the
     /// inputs' and the simulator's rounding's worst share of step j, then
     /// the costate `Φ_mᵀ p` re-anchored at its f64 midpoint (the enclosure's
@@ -232,8 +456,7 @@ impl Costates {
                 for &m in &self.allowed[j] {
                     made += 1;
                     let (p, c) = self.back(node, m, j, enc);
-                    let pi: Vec<Interval> = p.iter().map(|&x| pt(x)).collect();
-                    let lb = (pt(c) + pt(self.box_min(&pi, None, j, enc))).inf();
+                    let lb = self.cut_bound(&p, c, lim.cutoff, j, enc);
                     if lb.is_nan() || lb >= lim.cutoff {
                         dropped = dropped.min(if lb.is_nan() { f64::NEG_INFINITY } else { lb });
                         continue;
@@ -245,13 +468,7 @@ impl Costates {
             }
             level = anchors;
             if made >= lim.budget && j > 0 {
-                let front = level
-                    .iter()
-                    .map(|nd| {
-                        let pi: Vec<Interval> = nd.p.iter().map(|&x| pt(x)).collect();
-                        (pt(nd.c) + pt(self.box_min(&pi, None, j, enc))).inf()
-                    })
-                    .fold(dropped, f64::min);
+                let front = self.front(&level, dropped, j, enc);
                 return StepWorst {
                     lower: front,
                     modes: None,
@@ -262,8 +479,7 @@ impl Costates {
         }
         let mut best: Option<(f64, u32)> = None;
         for nd in &level {
-            let pi: Vec<Interval> = nd.p.iter().map(|&x| pt(x)).collect();
-            let v = (pt(nd.c) + pt(self.box_min(&pi, None, 0, enc))).inf();
+            let v = (pt(nd.c) + pt(self.set_min(&nd.p, None, 0, enc))).inf();
             if best.is_none_or(|b| v < b.0) {
                 best = Some((v, nd.path));
             }
@@ -313,8 +529,7 @@ impl Costates {
         match index.get(&key) {
             Some(&a) => {
                 let anchor = &mut anchors[a];
-                let pi: Vec<Interval> = nd.p.iter().map(|&x| pt(x)).collect();
-                let c = (pt(nd.c) + pt(self.box_min(&pi, Some(&anchor.p), j, enc))).inf();
+                let c = (pt(nd.c) + pt(self.set_min(&nd.p, Some(&anchor.p), j, enc))).inf();
                 if c < anchor.c {
                     anchor.c = c;
                     anchor.path = nd.path;

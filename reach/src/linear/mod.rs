@@ -45,6 +45,11 @@ pub struct LinearOptions {
     /// doubles its pairs per step back unless they merge or are cut, so
     /// this decides which horizons it closes (see README, ARCH section).
     pub exact_budget: usize,
+    /// Generators kept per step's zonotope for the exact search's bounds
+    /// (`costate.rs`; 0: the steps' boxes only; any-time switching only). On
+    /// PLAA01 at 5 s, 1000 closes e1 and e2 where 144 does not (the README's
+    /// ARCH section); most pairs' bounds stop after a few blocks of 32.
+    pub exact_generators: usize,
     /// Whether the exact search runs when the enclosure alone proves the
     /// property (it then tightens the margin and the worst values only):
     /// `platoon worst` wants it, a verdict does not.
@@ -60,6 +65,7 @@ impl Default for LinearOptions {
             bilinear_kept: 64,
             exact_tolerance: 2.5e-4,
             exact_budget: 4_096,
+            exact_generators: 1000,
             exact_when_proved: true,
         }
     }
@@ -163,7 +169,13 @@ pub fn tube(
 ) -> Result<(AtomTube, usize, Enclosures), LinearReachError> {
     let mut t = AtomTube::new(p);
     let mut most = 0;
-    let mut enc = Enclosures::default();
+    // Under fixed switching the search follows one sequence (one pair per
+    // step, nothing to cut): the boxes suffice.
+    let gens = match sys.switching {
+        Switching::Any { .. } if sys.modes.len() > 1 => opts.exact_generators,
+        _ => 0,
+    };
+    let mut enc = Enclosures::new(gens);
     let (abs_phi, abs_gamma) = steps.abs_max();
     flowpipe(sys, steps, opts, |k, z| {
         most = most.max(z.count());
