@@ -154,18 +154,30 @@ fn the_zonotope_bound_lies_between_the_box_bound_and_the_exact_minimum() {
             if q.is_none() {
                 // The cut's form: c + min pᵀ x, or none exactly when that is below the cutoff.
                 let c = 2.0 * rng.unit() - 1.0;
-                let full = r.cut_min(&p, c, f64::NEG_INFINITY).unwrap();
+                let full = r.bound(&p, c, f64::NEG_INFINITY, f64::INFINITY).unwrap();
+                let sound = &exact + &Dy::of(c);
                 assert!(
-                    Dy::of(full) <= &exact + &Dy::of(c),
-                    "case {case}, g = {g}: cut bound above the exact"
+                    Dy::of(full) <= sound,
+                    "case {case}, g = {g}: bound above the exact"
                 );
-                for cutoff in [full - 1.0, full, full + 1e-9, full + 1.0] {
-                    match r.cut_min(&p, c, cutoff) {
-                        Some(x) => assert_eq!(x, full, "case {case}, g = {g}"),
-                        None => assert!(
-                            full < cutoff,
-                            "case {case}, g = {g}: stopped at {full} >= {cutoff}"
-                        ),
+                for below in [f64::NEG_INFINITY, full - 1.0, full, full + 1e-9, full + 1.0] {
+                    for above in [f64::NEG_INFINITY, full - 1.0, full, f64::INFINITY] {
+                        match r.bound(&p, c, below, above) {
+                            Some(x) => {
+                                assert!(
+                                    Dy::of(x) <= sound,
+                                    "case {case}, g = {g}: early bound above the exact"
+                                );
+                                assert!(
+                                    x == full || x >= above,
+                                    "case {case}, g = {g}: stopped at {x} < {above}"
+                                );
+                            }
+                            None => assert!(
+                                full < below,
+                                "case {case}, g = {g}: none for {full} >= {below}"
+                            ),
+                        }
                     }
                 }
             }

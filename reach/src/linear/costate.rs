@@ -69,7 +69,12 @@ pub struct Reduced {
     err: Vec<f64>,
     /// Per state, an upper bound of `|c_i| + Σ_j |g_ij| + E_i` (of `|x_i|` over the set).
     mag: Vec<f64>,
+    /// `rest[b][i]`: an upper bound of `Σ_{j >= b BLOCK} |g_ij|` (the blocks not yet summed).
+    rest: Vec<Vec<f64>>,
 }
+
+/// Generators summed at a time by [`Reduced::bound`] before it checks whether to stop.
+const BLOCK: usize = 32;
 
 impl Reduced {
     /// `z` with at most `g` generators.
@@ -114,11 +119,21 @@ impl Reduced {
                 up(z.center[i].abs() + up(a, kept.len()) + err[i], 3)
             })
             .collect();
+        let blocks = kept.len().div_ceil(BLOCK);
+        let mut rest = vec![vec![0.0; n]; blocks + 1];
+        for b in (0..blocks).rev() {
+            for i in 0..n {
+                let part = &rows[i][b * BLOCK..((b + 1) * BLOCK).min(kept.len())];
+                let s: f64 = part.iter().map(|x| x.abs()).sum();
+                rest[b][i] = up(rest[b + 1][i] + up(s, part.len()), 2);
+            }
+        }
         Reduced {
             center: z.center.clone(),
             rows,
             err,
             mag,
+            rest,
         }
     }
 
@@ -127,12 +142,13 @@ impl Reduced {
         self.rows.first().map_or(0, Vec::len)
     }
 
-    /// `c + min pᵀ x` over the set rounded down as [`Reduced::min`] bounds
-    /// it, or none when that bound is below `cutoff`: the generators are
-    /// summed by blocks, largest first, and the sum stops once the part
-    /// summed already takes the bound below the cutoff.
-    pub fn cut_min(&self, p: &[f64], c: f64, cutoff: f64) -> Option<f64> {
-        const BLOCK: usize = 32;
+    /// A lower bound of `c + min pᵀ x` over the set, rounded down, or none
+    /// when that is surely below `below`: the generators are summed by blocks,
+    /// largest first, and the sum stops once the part summed shows the bound
+    /// below `below` (none), or once the part summed plus the blocks left
+    /// bounded by their rows' magnitudes (`rest`) shows it at least `above`
+    /// (that weaker bound). At the end, the bound of [`Reduced::min`].
+    pub fn bound(&self, p: &[f64], c: f64, below: f64, above: f64) -> Option<f64> {
         let n = self.center.len();
         let k = self.count();
         let (mut mid, mut e, mut m) = (0.0, 0.0, 0.0);
@@ -141,10 +157,12 @@ impl Reduced {
             e += p[i].abs() * self.err[i];
             m += p[i].abs() * self.mag[i];
         }
+        let (e, slack) = (up(e, n), up(gamma(n + 2) * up(m, n), 2));
+        // c + mid - r rounded down, for an upper bound r of the spread and the error box.
+        let lower = |r: f64| (pt(c) + pt((mid - up(r + e + slack, 3)).next_down())).inf();
         let mut spread = 0.0;
         let mut t = [0.0; BLOCK];
-        let mut start = 0;
-        while start < k {
+        for (b, start) in (0..k).step_by(BLOCK).enumerate() {
             let len = BLOCK.min(k - start);
             let t = &mut t[..len];
             t.fill(0.0);
@@ -156,16 +174,29 @@ impl Reduced {
                 }
             }
             spread += t.iter().map(|x| x.abs()).sum::<f64>();
-            start += len;
+            if start + len == k {
+                break;
+            }
             // The f64 sums of non-negative terms only grow, so the whole
             // spread is at least this part: the bound is below `c + mid - spread`.
-            if (pt(c) + pt(mid) - pt(spread)).sup() < cutoff {
+            // (In f64 first: the interval check only where it may hold.)
+            if c + mid - spread < below && (pt(c) + pt(mid) - pt(spread)).sup() < below {
                 return None;
             }
+            // The blocks left add at most Σ_i |p_i| rest_i to the spread.
+            let mut left = 0.0;
+            for (d, r) in p.iter().zip(&self.rest[b + 1]) {
+                left += d.abs() * r;
+            }
+            if c + mid - (spread + left + e + slack) >= above {
+                let v = lower(up(up(spread, k) + up(left, n), 2));
+                if v >= above {
+                    return Some(v);
+                }
+            }
         }
-        let slack = up(gamma(n + 2) * up(m, n), 2);
-        let r = up(up(spread, k) + up(e, n) + slack, 3);
-        Some((pt(c) + pt((mid - r).next_down())).inf())
+        let v = lower(up(spread, k));
+        (v >= below).then_some(v)
     }
 
     /// A lower bound of `min (p - q)ᵀ x` over the set (q may be absent: 0),
@@ -358,7 +389,8 @@ impl Costates {
 
     /// The smallest bound `c + min pᵀ x` of the pairs of step j (and `start`):
     /// the pairs in the order of their box bounds, the zonotope's bound
-    /// computed only while the box's is below the smallest so far.
+    /// computed only while the box's is below the smallest so far, and only
+    /// as far as it can lower it.
     fn front(&self, level: &[Node], start: f64, j: usize, enc: &Enclosures) -> f64 {
         let mut boxed: Vec<(f64, usize)> = level
             .iter()
@@ -376,16 +408,20 @@ impl Costates {
                 return m.min(b);
             }
             let nd = &level[i];
-            m = m.min((pt(nd.c) + pt(self.set_min(&nd.p, None, j, enc))).inf());
+            let v = match enc.steps.get(j).and_then(|s| s.zono.as_ref()) {
+                // Stopped at a bound of at least m, which m does not need.
+                Some(z) if j > 0 => z.bound(&nd.p, nd.c, f64::NEG_INFINITY, m),
+                _ => None,
+            };
+            m = m.min(v.map_or(b, |v| b.max(v)));
         }
         m
     }
 
     /// `c + min pᵀ x` over the states of step j, rounded down, where it
     /// decides the cut: the box's bound where it reaches `cutoff` or where the
-    /// zonotope's cannot ([`Reduced::cut_min`] stops early), else the
-    /// zonotope's. Either way the pair is cut exactly when [`Costates::set_min`]
-    /// would cut it, at a cost of O(n) for most pairs left.
+    /// zonotope's cannot, else the zonotope's ([`Reduced::bound`] stops as
+    /// soon as the cut is decided: a few blocks of generators for most pairs).
     fn cut_bound(&self, p: &[f64], c: f64, cutoff: f64, j: usize, enc: &Enclosures) -> f64 {
         let pi: Vec<Interval> = p.iter().map(|&x| pt(x)).collect();
         let b = (pt(c) + pt(self.box_min(&pi, None, j, enc))).inf();
@@ -393,7 +429,7 @@ impl Costates {
             Some(z) if j > 0 && b < cutoff => z,
             _ => return b,
         };
-        z.cut_min(p, c, cutoff).map_or(b, |v| b.max(v))
+        z.bound(p, c, cutoff, cutoff).map_or(b, |v| b.max(v))
     }
 
     /// The pair of step j from the pair of step j + 1 under mode m: the
