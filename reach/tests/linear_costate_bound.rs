@@ -6,6 +6,9 @@
 //! minimum over the set's box (the bound the search used before), less the
 //! rounding room of the two.
 
+// The oracle's sums run over several arrays by one index, as the formulas read.
+#![allow(clippy::needless_range_loop)]
+
 mod oracle;
 
 use oracle::Rng;

@@ -152,10 +152,10 @@ impl Reduced {
         let n = self.center.len();
         let k = self.count();
         let (mut mid, mut e, mut m) = (0.0, 0.0, 0.0);
-        for i in 0..n {
-            mid += p[i] * self.center[i];
-            e += p[i].abs() * self.err[i];
-            m += p[i].abs() * self.mag[i];
+        for (i, &d) in p.iter().enumerate().take(n) {
+            mid += d * self.center[i];
+            e += d.abs() * self.err[i];
+            m += d.abs() * self.mag[i];
         }
         let (e, slack) = (up(e, n), up(gamma(n + 2) * up(m, n), 2));
         // c + mid - r rounded down, for an upper bound r of the spread and the error box.
