@@ -2,8 +2,9 @@
 //! verdicts, the certified worst spacing errors, replayed counterexamples, and
 //! the containment of every sampled simulator run in the enclosure.
 
-use platoon_model::linear::{load_linear, LinearSystem, Switching};
+use platoon_model::linear::{discretise, load_linear, LinearSystem, Switching};
 use platoon_model::property::{resolve_states, Property, StateScope};
+use platoon_reach::linear::dense::{self, Functional};
 use platoon_reach::linear::step::Steps;
 use platoon_reach::linear::{flowpipe, verify_linear, LinearOptions, LinearReport};
 use platoon_reach::Outcome;
@@ -226,6 +227,236 @@ fn check_inside(
     Ok(())
 }
 
+/// Per step and state, the dense-time tube's `[lo, hi]` over the instants of
+/// [kh, (k+1) h] (the last step: at T).
+fn dense_state_tube(sys: &LinearSystem) -> Vec<Vec<(f64, f64)>> {
+    let steps = Steps::new(sys);
+    let fs: Vec<Functional> = (0..sys.n())
+        .map(|i| Functional {
+            terms: vec![(1.0, i)],
+            constant: 0.0,
+        })
+        .collect();
+    dense::ranges(sys, &steps, &LinearOptions::default(), &fs)
+        .unwrap()
+        .0
+}
+
+/// Per step and state, `[lo, hi]` of the dense flowpipe's X_k (every
+/// dense-time state at the sample time k h, no instants between).
+fn dense_sample_tube(sys: &LinearSystem) -> Vec<Vec<(f64, f64)>> {
+    let steps = Steps::new(sys);
+    let modes = dense::mode_bounds(sys, &steps).unwrap();
+    let mut out = Vec::new();
+    dense::flowpipe(sys, &steps, &LinearOptions::default(), &modes, |_, z, _| {
+        out.push((0..sys.n()).map(|i| z.range(&[(1.0, i)], 0.0)).collect());
+        Ok(())
+    })
+    .unwrap();
+    out
+}
+
+/// A dense-time run by sub-stepping: each step of h split into `m` sub-steps
+/// of h/m, each with its own input (bang-bang or random in the box), stepped
+/// by the midpoints of the rigorous discretisation for h/m. Returns, per step
+/// k, the states at kh + j h/m for j = 0..=m (the sub-step states of step k,
+/// both ends included).
+fn substepped(sys: &LinearSystem, seed: &[u8], bang: bool, m: usize) -> Vec<Vec<Vec<f64>>> {
+    let (n, p) = (sys.n(), sys.p());
+    let sub: Vec<(Vec<f64>, Vec<f64>)> = sys
+        .modes
+        .iter()
+        .map(|md| {
+            let d = discretise(&md.a, &md.b, n, p, sys.h / m as f64);
+            (d.phi.mid(), d.gamma.mid())
+        })
+        .collect();
+    let pick = |k: usize, lo: f64, hi: f64| {
+        let b = seed[(k * 7 + 3) % seed.len()];
+        let b2 = seed[(k * 13 + 5) % seed.len()];
+        if bang {
+            if (b ^ b2) % 2 == 0 {
+                lo
+            } else {
+                hi
+            }
+        } else {
+            lo + (hi - lo) * f64::from(b ^ b2) / 255.0
+        }
+    };
+    let mut x: Vec<f64> = sys
+        .initial
+        .iter()
+        .enumerate()
+        .map(|(i, &(lo, hi))| pick(i, lo, hi))
+        .collect();
+    let mut out = Vec::new();
+    for k in 0..sys.steps {
+        let mode = sys.fixed_mode(k).unwrap();
+        let (phi, gam) = &sub[mode];
+        let mut within = vec![x.clone()];
+        for j in 0..m {
+            let u: Vec<f64> = sys
+                .inputs
+                .iter()
+                .enumerate()
+                .map(|(q, r)| pick((k * m + j) * 3 + q + 11, r.lo, r.hi))
+                .collect();
+            x = (0..n)
+                .map(|i| {
+                    let mut acc = 0.0;
+                    for l in 0..n {
+                        acc += phi[i * n + l] * x[l];
+                    }
+                    for q in 0..p {
+                        acc += gam[i * p + q] * u[q];
+                    }
+                    acc
+                })
+                .collect();
+            within.push(x.clone());
+        }
+        out.push(within);
+    }
+    out.push(vec![x]);
+    out
+}
+
+/// Every sub-step state of a dense-time run lies in its step's dense tube.
+/// The tolerance 1e-9 (1 + |v|) is for the sub-stepping's own error only: its
+/// matrices are the midpoints of enclosures for h/m (not the exact e^{A h/m},
+/// off by up to their radii, ~1e-16 relative) and m times as many f64 steps
+/// round, unlike the simulator whose rounding the tube encloses; over a few
+/// thousand stable sub-steps that is far below 1e-9 relative, and far below
+/// what the dense tube adds to the sampled one (1e-3 and more).
+/// The states at the sample times lie in the dense flowpipe's X_k itself
+/// (which needs the input-variation box: `samples`, from [`dense_sample_tube`]).
+fn check_dense_inside(
+    sys: &LinearSystem,
+    tube: &[Vec<(f64, f64)>],
+    samples: &[Vec<(f64, f64)>],
+    seed: &[u8],
+    bang: bool,
+) -> Result<(), TestCaseError> {
+    let run = substepped(sys, seed, bang, 10);
+    let inside = |v: f64, (lo, hi): (f64, f64)| {
+        let tol = 1e-9 * (1.0 + v.abs());
+        lo - tol <= v && v <= hi + tol
+    };
+    for (k, within) in run.iter().enumerate() {
+        for (j, x) in within.iter().enumerate() {
+            for (i, &v) in x.iter().enumerate() {
+                prop_assert!(
+                    inside(v, tube[k][i]),
+                    "step {k} sub-step {j} state {i}: {v} outside {:?}",
+                    tube[k][i]
+                );
+            }
+        }
+        for (i, &v) in within[0].iter().enumerate() {
+            prop_assert!(
+                inside(v, samples[k][i]),
+                "t = {k} h, state {i}: {v} outside the dense X_k {:?}",
+                samples[k][i]
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A rotation at 20 rad/s, driven in its second state by |u| <= 1, over 1 s
+/// in steps of 0.1 s: e^{Aτ} B = (sin 20τ, cos 20τ) changes sign within a step
+/// (at τ = π/40), so an input that changes sign there (which no zero-order
+/// hold does) drives x2 beyond every sampled state at the very first sample.
+fn rotation(time: &str) -> LinearSystem {
+    let text = format!(
+        "kind = \"linear\"\nh = 0.1\nT = 1\nstates = [\"x1\", \"x2\"]\ntime = \"{time}\"\n[[input]]\nname = \"u\"\nlo = -1\nhi = 1\n[[mode]]\nname = \"m\"\nA = [[0, 20], [-20, 0]]\nB = [[0], [1]]\n[switching]\nkind = \"fixed\"\nat = [0]\nmodes = [\"m\"]\n"
+    );
+    load_linear("rotation", &text, &[]).unwrap()
+}
+
+#[test]
+fn a_dense_run_leaves_the_sampled_enclosure_and_stays_in_the_dense_one() {
+    let sys = rotation("dense");
+    let sampled = state_tube(&rotation("sampled"));
+    let dense = dense_state_tube(&sys);
+    let samples = dense_sample_tube(&sys);
+    // u = -1 on [0, 0.02) and +1 on [0.02, 0.1): x2(0.1) = ∫_0^0.08 cos 20τ dτ - ∫_0.08^0.1 cos 20τ dτ
+    // = (2 sin 1.6 - sin 2) / 20 = 0.054491, beyond the sampled sup sin(2) / 20 = 0.045465.
+    let mut seed = vec![0u8; 64];
+    let run = {
+        let d = discretise(&sys.modes[0].a, &sys.modes[0].b, 2, 1, 0.01);
+        let (phi, gam) = (d.phi.mid(), d.gamma.mid());
+        let mut x = vec![0.0, 0.0];
+        for j in 0..10 {
+            let u = if j < 2 { -1.0 } else { 1.0 };
+            x = vec![
+                phi[0] * x[0] + phi[1] * x[1] + gam[0] * u,
+                phi[2] * x[0] + phi[3] * x[1] + gam[1] * u,
+            ];
+        }
+        x
+    };
+    let want = (2.0 * 1.6f64.sin() - 2.0f64.sin()) / 20.0;
+    assert!((run[1] - want).abs() < 1e-4, "{} vs {want}", run[1]);
+    let (lo, hi) = sampled[1][1];
+    assert!(
+        run[1] > hi + 5e-3,
+        "the sampled tube [{lo}, {hi}] holds {}",
+        run[1]
+    );
+    let (lo, hi) = dense[1][1];
+    assert!(
+        lo <= run[1] && run[1] <= hi,
+        "{} outside the dense [{lo}, {hi}]",
+        run[1]
+    );
+    // At the sample time itself it is in the dense X_1 (the sampled step and the input-variation box).
+    let (lo, hi) = samples[1][1];
+    assert!(
+        lo <= run[1] && run[1] <= hi,
+        "{} outside the dense X_1 [{lo}, {hi}]",
+        run[1]
+    );
+    // (The dense tube is loose here, [-1.33, 1.33]: h ‖A‖ = 2, a rotation by 2 rad per
+    // step, is far from what its first-order segment and series remainders are made for.)
+    // The same kind of run from the sub-stepping generator stays inside the dense tube.
+    seed[0] = 1;
+    check_dense_inside(&sys, &dense, &samples, &seed, true).unwrap();
+}
+
+#[test]
+fn plad01_in_dense_time_is_proved_below_the_sampled_margin() {
+    for (name, d) in [("plad01-bnd42", 42.0), ("plad01-bnd30", 30.0)] {
+        let sys = spec(name, &[("time", "dense")]);
+        let r = verify(&sys, &sys.properties[0].name);
+        assert_eq!(r.outcome, Outcome::Proved, "{name}");
+        let m = r.margin.unwrap();
+        let sampled = d - 26.846215;
+        assert!(
+            m > 0.0 && m < sampled - 1e-3,
+            "{name}: {m} vs sampled {sampled}"
+        );
+        // Every worst bracket holds the sampled worst run's value: [dense bound, replayed].
+        for w in &r.worst {
+            assert!(w.lower <= w.achieved, "{w:?}");
+        }
+        assert!(
+            (r.worst[0].achieved - (-26.846215 + d)).abs() < 1e-5,
+            "{:?}",
+            r.worst[0]
+        );
+    }
+    // What dense time does not cover is refused with its reason.
+    let sys = spec("plad01-bnd42", &[("time", "dense")]);
+    let p = property(&sys, "eventually (e1 <= -1)");
+    let e = verify_linear(&sys, &p, &LinearOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("covers invariants only"), "{e}");
+    let text = spec_text("plaa01-bnd42");
+    let e = load_linear("plaa01-bnd42", &text, &[("time".into(), "dense".into())]).unwrap_err();
+    assert!(e.to_string().contains("fixed switching only"), "{e}");
+}
+
 fn cases() -> u32 {
     std::env::var("PLATOON_SOUNDNESS_CASES")
         .ok()
@@ -250,6 +481,37 @@ proptest! {
         let inputs: Vec<Vec<f64>> = (0..sys.steps).map(|k| vec![if seed[k % seed.len()] % 2 == 0 { -9.0 } else { 1.0 }]).collect();
         let t = simulate(&sys, &sim, &[0.0; 9], &inputs, &modes(&sys, &seed)).unwrap();
         prop_assert!(t.evaluate(&p).satisfied, "a run of a PROVED instance violates it");
+    }
+
+    /// Dense-time runs (sub-stepped, ten inputs per step, bang-bang or random)
+    /// of PLAD01 (h = 0.1 and 0.05), the fast rotation and random small systems
+    /// with fixed switching lie in the dense tube at every sub-step, and in the
+    /// dense flowpipe's X_k at the sample times.
+    #[test]
+    fn dense_runs_lie_in_the_dense_tube(
+        seed in proptest::collection::vec(any::<u8>(), 64..256), which in 0usize..4, bang in any::<bool>(),
+        n in 2usize..5, p in 1usize..3, m in 2usize..4,
+        coefs in proptest::collection::vec(-30i32..30, 3 * 4 * 4 + 3 * 4 * 2), hk in 1u32..5)
+    {
+        let sys = match which {
+            0 => spec("plad01-bnd42", &[("time", "dense")]),
+            1 => spec("plad01-bnd30", &[("time", "dense"), ("h", "0.05")]),
+            2 => rotation("dense"),
+            _ => {
+                let text = random_system(n, p, m, false, &coefs, f64::from(hk) * 0.05);
+                let Ok(sys) = load_linear("random", &text, &[("time".into(), "dense".into())]) else {
+                    return Err(TestCaseError::reject("h ‖A‖ too large for the dense bounds"));
+                };
+                sys
+            }
+        };
+        let steps = Steps::new(&sys);
+        let fs: Vec<Functional> = (0..sys.n()).map(|i| Functional { terms: vec![(1.0, i)], constant: 0.0 }).collect();
+        let Ok((tube, _)) = dense::ranges(&sys, &steps, &LinearOptions::default(), &fs) else {
+            return Err(TestCaseError::reject("the enclosure diverges or h ‖A‖ is too large"));
+        };
+        let samples = dense_sample_tube(&sys);
+        check_dense_inside(&sys, &tube, &samples, &seed, bang)?;
     }
 
     /// Random small systems (2-4 states, 1-2 inputs, 1-3 modes, any switching,

@@ -3,13 +3,13 @@
 //! step (the zonotope's bound, tightened by the exact costate search) and the
 //! value a replayed bang-bang run reaches; text or JSON.
 
-use super::verify::linear::{expression, resolve_over_states, state_library};
+use super::verify::linear::{expression, reach_error, resolve_over_states, state_library};
 use super::verify::num;
 use super::worst::{file_lines, FileDoc, WorstArgs};
 use super::{parse_sets, print_stdout, CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN};
 use crate::cli::Format;
 use crate::cmd::outputs::written;
-use platoon_model::linear::{load_linear, LinearSystem, Switching};
+use platoon_model::linear::{load_linear, LinearSystem, Switching, TimeSemantics};
 use platoon_model::property::Property;
 use platoon_reach::linear::{verify_linear, ExactSearch, LinearOptions, LinearReport};
 use platoon_sim::export;
@@ -27,17 +27,15 @@ pub fn run(a: &WorstArgs, name: &str, text: &str, t0: Instant) -> CliResult {
     refuse_flags(a)?;
     let sys = load_linear(name, text, &parse_sets(&a.scenario.set)?)?;
     let p = invariant(a, &sys)?;
+    // The exact search is sampled-time: in dense time it does not run.
+    let dense = sys.time == TimeSemantics::Dense;
     let opts = LinearOptions {
-        exact_budget: WORST_BUDGET,
+        exact_budget: if dense { 0 } else { WORST_BUDGET },
         exact_tolerance: a.eps / 4.0,
         ..LinearOptions::default()
     };
-    let r = verify_linear(&sys, &p, &opts).map_err(|e| {
-        CliError::other(format!(
-            "cannot bracket the worst case of {}: {e}",
-            sys.name
-        ))
-    })?;
+    let r = verify_linear(&sys, &p, &opts)
+        .map_err(|e| reach_error(&sys, e, "bracket the worst case of"))?;
     let atoms = atom_docs(&sys, &p, &r, a.eps);
     let certified = atoms.iter().all(|d| d.certified);
     let code = if certified { EXIT_OK } else { EXIT_UNKNOWN };
@@ -121,6 +119,10 @@ struct Document {
     source: String,
     kind: &'static str,
     semantics: String,
+    /// `sampled` or `dense`.
+    time: &'static str,
+    /// Dense time: why the brackets come from the enclosure alone.
+    note: Option<&'static str>,
     h: f64,
     horizon: f64,
     steps: usize,
@@ -150,6 +152,8 @@ impl Document {
             source: sys.source.clone(),
             kind: "linear",
             semantics: sys.semantics_line(),
+            time: sys.time.name(),
+            note: (sys.time == TimeSemantics::Dense).then_some(DENSE_NOTE),
             h: sys.h,
             horizon: sys.horizon(),
             steps: sys.steps,
@@ -197,8 +201,14 @@ fn atom_docs(sys: &LinearSystem, p: &Property, r: &LinearReport, eps: f64) -> Ve
         .collect()
 }
 
+/// What `worst` says in dense time.
+const DENSE_NOTE: &str = "dense time: the exact search is sampled-time and does not run; each bracket is the dense enclosure's bound and the value of a replayed sampled run (an admissible dense-time run)";
+
 /// Why a bracket stays open.
 fn reason(sys: &LinearSystem, search: &str, pairs: usize) -> String {
+    if sys.time == TimeSemantics::Dense {
+        return "dense time: the bracket is the dense enclosure's bound and a replayed run's value (no exact search)".to_string();
+    }
     let dwell = match &sys.switching {
         Switching::Any { min_dwell, .. } if min_dwell.iter().any(|&d| d > 0) => {
             " (minimum dwells are relaxed in the bound, so its sequence may not be replayable)"
@@ -218,6 +228,9 @@ fn text_report(d: &Document) -> String {
     let _ = writeln!(o, "scenario   {} ({})", d.scenario, d.source);
     let _ = writeln!(o, "semantics  {}", d.semantics);
     let _ = writeln!(o, "property   {}: {}", d.property, d.formula);
+    if let Some(note) = d.note {
+        let _ = writeln!(o, "note       {note}");
+    }
     for w in &d.atoms {
         let cert = if w.certified { "CERTIFIED" } else { "UNKNOWN" };
         let _ = writeln!(

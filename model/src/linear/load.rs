@@ -2,7 +2,7 @@
 //! located errors through the scenario loader's own machinery (`with_root`
 //! for `--set`, `Ctx` for located messages, `toml_error` for serde's).
 
-use super::{InputRange, LinearSystem, Mode, Switching};
+use super::{InputRange, LinearSystem, Mode, Switching, TimeSemantics};
 use crate::error::ScenarioError;
 use crate::model::PropertySource;
 use crate::scenario::ctx::{on_grid, Ctx, Num, WHOLE};
@@ -31,6 +31,8 @@ struct RawLinear {
     initial: Option<BTreeMap<S<String>, S<RawRange>>>,
     mode: Vec<S<RawMode>>,
     switching: S<RawSwitching>,
+    /// `sampled` (default) or `dense`.
+    time: Option<S<String>>,
     property: Option<Vec<S<RawProp>>>,
 }
 
@@ -146,6 +148,7 @@ fn compile(c: &Ctx, raw: RawLinear) -> Result<LinearSystem, ScenarioError> {
     let modes = compile_modes(c, &raw.mode, states.len(), inputs.len())?;
     let initial = compile_initial(c, &raw.initial, &states)?;
     let switching = compile_switching(c, &raw.switching, &modes, h, steps)?;
+    let time = compile_time(c, &raw.time, &switching)?;
     let properties = compile_props(c, &raw.property)?;
     let name = raw.name.unwrap_or_else(|| {
         std::path::Path::new(&c.map.name)
@@ -163,8 +166,44 @@ fn compile(c: &Ctx, raw: RawLinear) -> Result<LinearSystem, ScenarioError> {
         h,
         steps,
         switching,
+        time,
         properties,
     })
+}
+
+/// `time`: `sampled` (default) or `dense`; dense time needs fixed switching
+/// (whose times `fixed` has already put on the step grid).
+fn compile_time(
+    c: &Ctx,
+    raw: &Option<S<String>>,
+    switching: &Switching,
+) -> Result<TimeSemantics, ScenarioError> {
+    let Some(v) = raw else {
+        return Ok(TimeSemantics::Sampled);
+    };
+    let time = match v.get_ref().as_str() {
+        "sampled" => TimeSemantics::Sampled,
+        "dense" => TimeSemantics::Dense,
+        other => {
+            return Err(c.err(
+                v.span(),
+                "time",
+                format!("unknown time semantics `{other}`: expected \"sampled\" or \"dense\""),
+                Some(
+                    "\"sampled\": the states at the steps k h, the input held over each step; \"dense\": every instant, inputs varying within a step".into(),
+                ),
+            ))
+        }
+    };
+    if time == TimeSemantics::Dense && matches!(switching, Switching::Any { .. }) {
+        return Err(c.err(
+            v.span(),
+            "time",
+            "dense time covers fixed switching only: switching at any instant within a step is not enclosed; use time = \"sampled\"",
+            None,
+        ));
+    }
+    Ok(time)
 }
 
 fn compile_states(c: &Ctx, raw: &S<Vec<String>>) -> Result<Vec<String>, ScenarioError> {

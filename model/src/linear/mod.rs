@@ -3,10 +3,13 @@
 //! step h, and switching rules (fixed times, any time, any time with a minimum
 //! dwell). The ARCH-COMP platoon benchmark (PLAD01, PLAA01) is one.
 //!
-//! Semantics (stated in every verdict, [`LinearSystem::semantics_line`]):
-//! discrete time with step h; the input is held constant over each step
-//! (exact zero-order hold); the mode is chosen at step boundaries and governs
-//! the step it starts; properties are checked at the grid times k h.
+//! Semantics (stated in every verdict, [`LinearSystem::semantics_line`]),
+//! [`TimeSemantics`]: sampled time (the default): discrete time with step h;
+//! the input is held constant over each step (exact zero-order hold); the
+//! mode is chosen at step boundaries and governs the step it starts;
+//! properties are checked at the grid times k h. Dense time (`time =
+//! "dense"`, fixed switching only): every instant of [0, T], every measurable
+//! input in its box.
 
 pub mod expm;
 mod load;
@@ -32,6 +35,36 @@ pub struct InputRange {
     pub name: String,
     pub lo: f64,
     pub hi: f64,
+}
+
+/// Which instants a verdict covers (`time = "sampled"` or `"dense"`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TimeSemantics {
+    /// The states at the steps k h, the input held constant over each step
+    /// (exact zero-order hold).
+    #[default]
+    Sampled,
+    /// Every instant of [0, T], every measurable input with values in its box
+    /// (varying arbitrarily within a step); fixed switching at step boundaries.
+    Dense,
+}
+
+impl TimeSemantics {
+    /// The value of the scenario field `time`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TimeSemantics::Sampled => "sampled",
+            TimeSemantics::Dense => "dense",
+        }
+    }
+
+    /// How a verdict names it: "sampled time" or "dense time".
+    pub fn words(self) -> &'static str {
+        match self {
+            TimeSemantics::Sampled => "sampled time",
+            TimeSemantics::Dense => "dense time",
+        }
+    }
 }
 
 /// When modes change (at step boundaries).
@@ -83,6 +116,8 @@ pub struct LinearSystem {
     pub h: f64,
     pub steps: usize,
     pub switching: Switching,
+    /// Sampled (the default) or dense time.
+    pub time: TimeSemantics,
     pub properties: Vec<PropertySource>,
 }
 
@@ -178,12 +213,21 @@ impl LinearSystem {
                 format!("any-time switching at step boundaries (starting in {first}, {dwell})")
             }
         };
-        format!(
-            "linear hybrid, sampled time (step h = {} s, properties checked at k h), input held over each step (exact zero-order hold), {switching}, horizon {} s ({} steps)",
-            self.h,
-            self.horizon(),
-            self.steps
-        )
+        match self.time {
+            TimeSemantics::Sampled => format!(
+                "linear hybrid, sampled time (step h = {} s, properties checked at k h), input held over each step (exact zero-order hold), {switching}, horizon {} s ({} steps)",
+                self.h,
+                self.horizon(),
+                self.steps
+            ),
+            TimeSemantics::Dense => format!(
+                "linear hybrid, dense time (every instant of [0, {}] s, enclosed with step h = {} s), every measurable input in its box (varying within a step), {switching}, horizon {} s ({} steps)",
+                self.horizon(),
+                self.h,
+                self.horizon(),
+                self.steps
+            ),
+        }
     }
 }
 

@@ -242,6 +242,26 @@ impl Property {
         })
     }
 
+    /// Whether the property is `always` over the whole run (from step 0 to
+    /// the last) of a propositional body (atoms, their negations, `and`,
+    /// `or`, constants; no temporal operator inside). Its truth at every
+    /// instant then follows from the body's three-valued truth on bounds that
+    /// hold over each instant (dense-time verdicts, `reach::linear::dense`).
+    pub fn is_global_invariant(&self) -> bool {
+        let Some(Node::Always { a: 0, b, body }) = self.nodes.last() else {
+            return false;
+        };
+        b.is_none_or(|b| b >= self.steps) && self.propositional(*body)
+    }
+
+    fn propositional(&self, n: usize) -> bool {
+        match &self.nodes[n] {
+            Node::Const(_) | Node::Leaf { .. } => true,
+            Node::And(cs) | Node::Or(cs) => cs.iter().all(|&c| self.propositional(c)),
+            Node::Always { .. } | Node::Eventually { .. } => false,
+        }
+    }
+
     /// The atoms of node `n` when it is an atom or a conjunction of them
     /// (nested, as `abs(x) <= c` compiles), else `None`.
     fn conjoined_atoms(&self, n: usize, atoms: &mut Vec<usize>) -> Option<()> {

@@ -8,16 +8,18 @@
 //! Semantics: sampled time (step h), the input held over each step (exact
 //! zero-order hold, Φ and Γ enclosed rigorously), modes switched at step
 //! boundaries. The enclosure contains every exact run and every run of the f64
-//! simulator (see `zonotope.rs`).
+//! simulator (see `zonotope.rs`). Dense time (`time = "dense"`, fixed
+//! switching, invariants): `dense.rs`.
 
 pub mod costate;
+pub mod dense;
 mod exact;
 pub mod step;
 pub mod witness;
 pub mod zonotope;
 
 use costate::{Costates, Enclosures};
-use platoon_model::linear::{LinearSystem, Switching};
+use platoon_model::linear::{LinearSystem, Switching, TimeSemantics};
 use platoon_model::property::{AtomBounds, AtomTube, Direction, Property, Truth};
 use platoon_sim::linear::{simulate, LinearSimError, LinearTrace};
 use step::Steps;
@@ -85,6 +87,8 @@ pub enum LinearReachError {
         outputs: usize,
         states: usize,
     },
+    #[error("{0}")]
+    Dense(#[from] dense::DenseError),
     #[error("replaying a counterexample failed: {0}")]
     Replay(#[from] LinearSimError),
     #[error("the enclosure is not finite at step {step}: the system diverges")]
@@ -238,14 +242,20 @@ pub fn verify_linear(
         });
     }
     let steps = Steps::new(sys);
-    let (tube, generators, enc) = tube(sys, &steps, p, opts)?;
+    let dense = sys.time == TimeSemantics::Dense;
+    let (tube, generators, enc) = if dense {
+        dense::tube(sys, &steps, p, opts)?
+    } else {
+        tube(sys, &steps, p, opts)?
+    };
     let mut verdict = p.three_valued(&tube);
     // The exact search decides what the enclosure leaves open; on a proved
     // property it only tightens the margin and the worst values (on the
     // ARCH instances' verdicts it did not move the margin) at up to a
-    // second's cost, which `exact_when_proved` decides.
+    // second's cost, which `exact_when_proved` decides. It is sampled-time:
+    // in dense time the bracket is the dense tube's bound and a replayed run.
     let searched = LinearOptions {
-        exact_budget: if verdict.truth == Truth::True && !opts.exact_when_proved {
+        exact_budget: if dense || (verdict.truth == Truth::True && !opts.exact_when_proved) {
             0
         } else {
             opts.exact_budget

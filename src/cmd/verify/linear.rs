@@ -8,10 +8,12 @@ use super::{EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN, EXIT_VIOLATED};
 use crate::cli::Format;
 use crate::cmd::outputs::written;
 use crate::cmd::parse_sets;
-use platoon_model::linear::{load_linear, LinearSystem};
+use platoon_model::linear::{load_linear, LinearSystem, TimeSemantics};
 use platoon_model::property::{self, Property, StateScope};
 use platoon_model::PropertySource;
-use platoon_reach::linear::{verify_linear, LinearOptions, LinearReport, LinearRun};
+use platoon_reach::linear::{
+    verify_linear, LinearOptions, LinearReachError, LinearReport, LinearRun,
+};
 use platoon_reach::Outcome;
 use platoon_sim::export;
 use serde::Serialize;
@@ -44,8 +46,7 @@ pub(super) fn run(a: &VerifyArgs, name: &str, text: &str, t0: Instant) -> CliRes
     let mut results = Vec::new();
     for p in props {
         let t = Instant::now();
-        let r = verify_linear(&sys, &p, &opts)
-            .map_err(|e| CliError::other(format!("cannot verify {}: {e}", sys.name)))?;
+        let r = verify_linear(&sys, &p, &opts).map_err(|e| reach_error(&sys, e, "verify"))?;
         results.push((p, r, t.elapsed().as_secs_f64()));
     }
     let mut files = Vec::new();
@@ -71,6 +72,18 @@ pub(super) fn run(a: &VerifyArgs, name: &str, text: &str, t0: Instant) -> CliRes
         }
     }
     Ok(code)
+}
+
+/// A reach error in words: a question dense time does not cover is the
+/// input's (exit 2), anything else a failure.
+pub(crate) fn reach_error(sys: &LinearSystem, e: LinearReachError, what: &str) -> CliError {
+    match e {
+        LinearReachError::Dense(d) => CliError::input(
+            format!("cannot {what} {}: {d}", sys.name),
+            Some("dense time is set by `time = \"dense\"` or --set time=dense".into()),
+        ),
+        e => CliError::other(format!("cannot {what} {}: {e}", sys.name)),
+    }
 }
 
 /// `--property` values (names or formulas over the states), else every property of the scenario.
@@ -172,6 +185,8 @@ struct Document {
     source: String,
     kind: &'static str,
     semantics: String,
+    /// `sampled` or `dense`: which instants and inputs the verdicts cover.
+    time: &'static str,
     h: f64,
     horizon: f64,
     steps: usize,
@@ -322,6 +337,7 @@ fn document(
         source: sys.source.clone(),
         kind: "linear",
         semantics: sys.semantics_line(),
+        time: sys.time.name(),
         h: sys.h,
         horizon: sys.horizon(),
         steps: sys.steps,
@@ -340,12 +356,21 @@ fn document(
 fn headline(sys: &LinearSystem, p: &Property, r: &LinearReport) -> String {
     let name = p.name().unwrap_or(p.text());
     match r.outcome {
-        Outcome::Proved => format!(
-            "PROVED   {name}: holds at every step (sampled time, h = {} s) for every input sequence{}, certified margin {}",
-            sys.h,
-            switching_words(sys),
-            r.margin.map_or("-".into(), num)
-        ),
+        Outcome::Proved => match sys.time {
+            TimeSemantics::Sampled => format!(
+                "PROVED   {name}: holds at every step (sampled time, h = {} s) for every input sequence{}, certified margin {}",
+                sys.h,
+                switching_words(sys),
+                r.margin.map_or("-".into(), num)
+            ),
+            TimeSemantics::Dense => format!(
+                "PROVED   {name}: holds at every instant of [0, {}] s (dense time, enclosed with step h = {} s) for every measurable input signal{}, certified margin {}",
+                sys.horizon(),
+                sys.h,
+                switching_words(sys),
+                r.margin.map_or("-".into(), num)
+            ),
+        },
         Outcome::Refuted => match &r.counterexample {
             Some(c) => format!(
                 "REFUTED  {name}: {} fails at t = {} s on a run the simulator replays (robustness {})",

@@ -1,0 +1,497 @@
+//! Dense time (`time = "dense"`) for linear scenarios with fixed switching at
+//! step boundaries: every instant of [0, T] and every measurable input with
+//! values in its box, varying arbitrarily within a step.
+//!
+//! Per mode (A, B, step h, input box U = c ± r, u_abs = max |u|):
+//!
+//! 1. **Inputs varying within a step.** `x_{k+1} = Φ x_k + Γ ū + w` where ū
+//!    is the input's mean over the step (in U, so `Γ ū` is the sampled step
+//!    that `Steps::fixed` encloses) and `w = ∫_0^h M(τ) (u - c) dτ` with
+//!    `M(τ) = e^{Aτ} B - Γ / h = Σ_{k≥1} A^k B (τ^k / k! - h^k / (k+1)!)`, so
+//!    `|w| <= Σ_{k≥1} c_k |A^k B| r` with `c_k = ∫_0^h |τ^k/k! - h^k/(k+1)!| dτ
+//!    = 2 g τ0 k / (k+1)` (g = h^k/(k+1)!, τ0 = h (k+1)^{-1/k} <= h the root),
+//!    hence `c_1 = h²/4` and `c_k <= 2 h^{k+1} k / ((k+1) (k+1)!)`; terms
+//!    beyond [`TERMS`] are bounded by `‖A‖∞^k ‖|B| r‖∞` and a geometric
+//!    series. This box is added, one fresh generator per state, after every
+//!    step: the set of step k+1 contains every dense-time state at (k+1) h.
+//! 2. **Between the samples.** For t in [0, h],
+//!    `x(kh + t) = (1 - t/h) x_k + (t/h) (I + hA) x_k + R(t) x_k
+//!    + Σ_{k≥0} A^k B ∫_0^t (t-s)^k/k! u(s) ds` with `R(t) = e^{At} - I - tA`,
+//!    `|R(t)| <= R̄ = Σ_{k≥2} |A^k| h^k / k!` (plus tail). The first two terms
+//!    are a convex combination of x_k and (I + hA) x_k, so a functional d
+//!    over them lies in the hull of its ranges over X_k and (I + hA) X_k;
+//!    each input integral lies in `h^{k+1}/(k+1)! [min(0, lo), max(0, hi)]`
+//!    (the weight is non-negative and at most h^{k+1}/(k+1)! for t <= h).
+//!    This set is contained in the Ω_k of the design note, `(I + (h/2) A) X ⊕
+//!    [-h/2, h/2] (A X) ⊕ B [min(0, h lo), max(0, h hi)] ⊕ box(R̄ |X| +
+//!    Σ_{k≥1} |A^k B| h^{k+1}/(k+1)! u_abs)` (its bound on d is never lower:
+//!    `|a + b|/2 + |b - a|/2 = max(|a|, |b|)` per generator), and tighter.
+//!
+//! The tube entry of step k (k < steps) is the hull of an atom's ranges over
+//! X_k and over the instants of [kh, (k+1)h]; the last entry is X_steps
+//! alone. `always` of a propositional body over the whole horizon, PROVED
+//! from these hulls, holds at every instant: each instant's atom values lie
+//! in the product of its step's hulls, on which the body's three-valued truth
+//! is sound. Every bound is computed in outward-rounded interval arithmetic
+//! (inari) from the decimals the scenario wrote, or with the a-priori
+//! rounding bounds of `zonotope.rs`.
+
+use super::costate::Enclosures;
+use super::step::Steps;
+use super::zonotope::{up, Zonotope};
+use super::{LinearOptions, LinearReachError};
+use inari::Interval;
+use platoon_model::linear::expm::decimal;
+use platoon_model::linear::{LinearSystem, Mode, Switching};
+use platoon_model::property::{AtomTube, Property};
+use platoon_model::rigorous::point as pt;
+
+/// Series terms kept exactly (the rest is a geometric tail).
+pub const TERMS: u32 = 15;
+
+/// Why dense time does not cover a question.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DenseError {
+    #[error("dense time covers fixed switching only: switching at any instant within a step is not enclosed; use time = \"sampled\"")]
+    AnyTimeSwitching,
+    #[error("dense time covers invariants only, `always` over the whole horizon of a formula without temporal operators inside; `{property}` is not one: use time = \"sampled\" for it")]
+    NotInvariant { property: String },
+    #[error("dense time: in mode {mode}, h ‖A‖∞ = {ha} is too large for the series bounds (at most {limit}); use a smaller h")]
+    StepTooLong { mode: String, ha: f64, limit: f64 },
+}
+
+/// A linear functional `Σ c_i x_i + constant` whose range is wanted.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Functional {
+    pub terms: Vec<(f64, usize)>,
+    pub constant: f64,
+}
+
+/// Whether dense time covers `p` on `sys` (fixed switching, an invariant).
+pub fn check(sys: &LinearSystem, p: &Property) -> Result<(), DenseError> {
+    if matches!(sys.switching, Switching::Any { .. }) {
+        return Err(DenseError::AnyTimeSwitching);
+    }
+    if !p.is_global_invariant() {
+        return Err(DenseError::NotInvariant {
+            property: p.name().unwrap_or(p.text()).to_string(),
+        });
+    }
+    Ok(())
+}
+
+/// The dense-time tube of every atom of `p` (see the module's doc), its
+/// largest generator count, and no boxes for the exact search (which is
+/// sampled-time and does not run in dense time).
+pub fn tube(
+    sys: &LinearSystem,
+    steps: &Steps,
+    p: &Property,
+    opts: &LinearOptions,
+) -> Result<(AtomTube, usize, Enclosures), LinearReachError> {
+    check(sys, p)?;
+    let fs: Vec<Functional> = p
+        .atoms()
+        .iter()
+        .map(|a| Functional {
+            terms: a.terms().to_vec(),
+            constant: a.constant(),
+        })
+        .collect();
+    let (rows, most) = ranges(sys, steps, opts, &fs)?;
+    let mut t = AtomTube::new(p);
+    for r in &rows {
+        t.push_bounds(r);
+    }
+    Ok((t, most, Enclosures::default()))
+}
+
+/// Per step k (0..=steps) and functional, `[lo, hi]` over every dense-time
+/// state of the instants [kh, (k+1) h] (the last step: at T), and the largest
+/// generator count.
+pub fn ranges(
+    sys: &LinearSystem,
+    steps: &Steps,
+    opts: &LinearOptions,
+    fs: &[Functional],
+) -> Result<(Vec<Vec<(f64, f64)>>, usize), LinearReachError> {
+    if matches!(sys.switching, Switching::Any { .. }) {
+        return Err(DenseError::AnyTimeSwitching.into());
+    }
+    let modes = mode_bounds(sys, steps)?;
+    let along: Vec<Vec<Along>> = modes
+        .iter()
+        .map(|b| fs.iter().map(|f| b.along(f)).collect())
+        .collect();
+    let mut out = Vec::with_capacity(sys.steps + 1);
+    let mut most = 0;
+    flowpipe(sys, steps, opts, &modes, |k, z, mode| {
+        most = most.max(z.count());
+        let hull = z.hull_abs();
+        let row: Vec<(f64, f64)> = match mode {
+            Some(m) => fs
+                .iter()
+                .zip(&along[m])
+                .map(|(f, a)| a.range(z, &hull, f))
+                .collect(),
+            None => fs
+                .iter()
+                .map(|f| z.range_with(&f.terms, f.constant, &hull))
+                .collect(),
+        };
+        if row.iter().any(|r| !r.0.is_finite() || !r.1.is_finite()) {
+            return Err(LinearReachError::Diverged { step: k });
+        }
+        out.push(row);
+        Ok(())
+    })?;
+    Ok((out, most))
+}
+
+/// Every mode's [`ModeBounds`], or why dense time cannot bound them.
+pub fn mode_bounds(sys: &LinearSystem, steps: &Steps) -> Result<Vec<ModeBounds>, DenseError> {
+    sys.modes
+        .iter()
+        .map(|m| ModeBounds::new(sys, steps, m))
+        .collect()
+}
+
+/// Calls `f(k, X_k, mode of step k)` for k = 0..=steps (no mode at the last):
+/// X_k contains every dense-time state at time k h (the sampled step of
+/// `Steps::fixed`, then the input-variation box of [`ModeBounds`]).
+pub fn flowpipe(
+    sys: &LinearSystem,
+    steps: &Steps,
+    opts: &LinearOptions,
+    modes: &[ModeBounds],
+    mut f: impl FnMut(usize, &Zonotope, Option<usize>) -> Result<(), LinearReachError>,
+) -> Result<(), LinearReachError> {
+    let mut z = Zonotope::from_box(&sys.initial);
+    let flush = ((opts.error_flush / sys.h).round() as usize).max(1);
+    for k in 0..sys.steps {
+        let Some(m) = sys.fixed_mode(k) else {
+            return Err(DenseError::AnyTimeSwitching.into());
+        };
+        f(k, &z, Some(m))?;
+        if k % flush == 0 {
+            z.flush_err();
+        }
+        z = steps.fixed(&z, m);
+        modes[m].add_variation(&mut z);
+        z.reduce(opts.max_generators.max(2 * sys.n()));
+    }
+    f(sys.steps, &z, None)
+}
+
+/// One mode's dense-time bounds.
+#[derive(Clone, Debug)]
+pub struct ModeBounds {
+    n: usize,
+    p: usize,
+    h: Interval,
+    a: Vec<Interval>,
+    /// `A^k B` for k = 0..=TERMS (n x p each).
+    akb: Vec<Vec<Interval>>,
+    /// Per state, the input-variation bound `Σ c_k |A^k B| r` (+ tail), rounded up.
+    pub variation: Vec<f64>,
+    /// `R̄` (n x n): `|e^{At} - I - tA| <= R̄` for t in [0, h].
+    r_bar: Vec<f64>,
+    /// `h Σ_{k>TERMS} h^k ‖A‖^k / (k+1)!` times `‖|B| u_abs‖∞`: the input series' tail per state.
+    input_tail: f64,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+/// `ha^first / first! / (1 - ha / den)`, rounded up (ha < den).
+fn geometric(ha: f64, first: u32, den: u32) -> f64 {
+    let x = pt(ha);
+    let mut pow = pt(1.0);
+    let mut fact = pt(1.0);
+    for k in 1..=first {
+        pow *= x;
+        fact *= pt(f64::from(k));
+    }
+    (pow / fact / (pt(1.0) - x / pt(f64::from(den)))).sup()
+}
+
+fn mul(a: &[Interval], b: &[Interval], n: usize, k: usize, m: usize) -> Vec<Interval> {
+    let mut out = vec![pt(0.0); n * m];
+    for i in 0..n {
+        for l in 0..k {
+            let x = a[i * k + l];
+            for j in 0..m {
+                out[i * m + j] += x * b[l * m + j];
+            }
+        }
+    }
+    out
+}
+
+/// Upper bound of the infinity norm of `m` (rows x cols), times `v` per column when given.
+fn norm_inf(m: &[Interval], rows: usize, cols: usize, v: Option<&[f64]>) -> f64 {
+    (0..rows)
+        .map(|i| {
+            (0..cols)
+                .map(|j| pt(m[i * cols + j].mag()) * pt(v.map_or(1.0, |v| v[j])))
+                .fold(pt(0.0), |a, b| a + b)
+                .sup()
+        })
+        .fold(0.0, f64::max)
+}
+
+impl ModeBounds {
+    pub fn new(sys: &LinearSystem, steps: &Steps, mode: &Mode) -> Result<Self, DenseError> {
+        let (n, p) = (sys.n(), sys.p());
+        let h = decimal(sys.h);
+        let a: Vec<Interval> = mode.a.iter().map(|&x| decimal(x)).collect();
+        let b: Vec<Interval> = mode.b.iter().map(|&x| decimal(x)).collect();
+        let norm_a = norm_inf(&a, n, n, None);
+        let ha = (h * pt(norm_a)).sup();
+        let limit = f64::from(TERMS + 2) / 2.0;
+        if !(ha < limit) {
+            return Err(DenseError::StepTooLong {
+                mode: mode.name.clone(),
+                ha,
+                limit,
+            });
+        }
+        let mut akb = vec![b.clone()];
+        for k in 1..=TERMS as usize {
+            let next = mul(&a, &akb[k - 1], n, n, p);
+            akb.push(next);
+        }
+        // h^k / k! for k = 0..=TERMS + 1.
+        let mut hk = vec![pt(1.0)];
+        for k in 1..=TERMS + 1 {
+            let prev = hk[k as usize - 1];
+            hk.push(prev * h / pt(f64::from(k)));
+        }
+        // 1. The input variation: c_1 = h²/4, c_k <= 2 h^{k+1} k / ((k+1) (k+1)!) = 2 h (h^k/k!) k / (k+1)².
+        let r = &steps.u_rad;
+        let mut variation = vec![pt(0.0); n];
+        for k in 1..=TERMS as usize {
+            let kf = pt(k as f64);
+            let c = if k == 1 {
+                h * h / pt(4.0)
+            } else {
+                pt(2.0) * h * hk[k] * kf / ((kf + pt(1.0)) * (kf + pt(1.0)))
+            };
+            for (i, v) in variation.iter_mut().enumerate() {
+                for j in 0..p {
+                    *v += c * pt(akb[k][i * p + j].mag()) * pt(r[j]);
+                }
+            }
+        }
+        let br = norm_inf(&b, n, p, Some(r));
+        // Σ_{k>K} 2 h (ha)^k/(k+1)! ‖|B| r‖: first term 2h ha^{K+1}/(K+2)!, ratio <= ha/(K+3).
+        let ha_next = geometric(ha, TERMS + 1, TERMS + 3) / f64::from(TERMS + 2);
+        let tail_w = (pt(2.0) * h * pt(ha_next.next_up()) * pt(br)).sup();
+        let variation: Vec<f64> = variation.iter().map(|v| (*v + pt(tail_w)).sup()).collect();
+        // 2. R̄ = Σ_{k=2}^{K} |A^k| h^k/k! + Σ_{k>K} (ha)^k/k! (per entry: |A^k|_il <= ‖A‖^k).
+        let tail_r = geometric(ha, TERMS + 1, TERMS + 2);
+        let mut r_bar = vec![pt(tail_r); n * n];
+        let mut ak = a.clone();
+        for k in 2..=TERMS as usize {
+            ak = mul(&a, &ak, n, n, n);
+            for (rb, x) in r_bar.iter_mut().zip(&ak) {
+                *rb += pt(x.mag()) * hk[k];
+            }
+        }
+        let bu = norm_inf(&b, n, p, Some(&steps.u_abs));
+        let input_tail = (h * pt(ha_next.next_up()) * pt(bu)).sup();
+        Ok(ModeBounds {
+            n,
+            p,
+            h,
+            a,
+            akb,
+            variation,
+            r_bar: r_bar.iter().map(|x| x.sup()).collect(),
+            input_tail,
+            lo: sys.inputs.iter().map(|u| u.lo).collect(),
+            hi: sys.inputs.iter().map(|u| u.hi).collect(),
+        })
+    }
+
+    /// Adds the input-variation box to `z`, a fresh generator per state.
+    pub fn add_variation(&self, z: &mut Zonotope) {
+        for (i, &w) in self.variation.iter().enumerate() {
+            if w > 0.0 {
+                z.push_axis(i, w);
+            }
+        }
+    }
+
+    /// What a functional needs over the instants of a step of this mode.
+    fn along(&self, f: &Functional) -> Along {
+        let (n, p) = (self.n, self.p);
+        let mut d = vec![pt(0.0); n];
+        for &(c, i) in &f.terms {
+            d[i] += pt(c);
+        }
+        // v = d^T (I + h A).
+        let mut v_mid = Vec::new();
+        let mut v_rad = vec![0.0; n];
+        for l in 0..n {
+            let mut s = pt(0.0);
+            for (i, di) in d.iter().enumerate() {
+                s += *di * self.a[i * n + l];
+            }
+            let v = d[l] + self.h * s;
+            let m = v.mid();
+            v_rad[l] = (pt(v.sup()) - pt(m)).sup().max((pt(m) - pt(v.inf())).sup());
+            if m != 0.0 {
+                v_mid.push((m, l));
+            }
+        }
+        // |d|^T R̄.
+        let rem: Vec<f64> = (0..n)
+            .map(|l| {
+                d.iter()
+                    .enumerate()
+                    .map(|(i, di)| pt(di.mag()) * pt(self.r_bar[i * n + l]))
+                    .fold(pt(0.0), |a, b| a + b)
+                    .sup()
+            })
+            .collect();
+        // Σ_k d^T A^k B h^{k+1}/(k+1)! [min(0, lo), max(0, hi)] + the tail.
+        let mut input = pt(0.0);
+        let mut w = pt(1.0); // h^{k+1}/(k+1)!
+        for (k, akb) in self.akb.iter().enumerate() {
+            w = w * self.h / pt((k + 1) as f64);
+            for j in 0..p {
+                let mut c = pt(0.0);
+                for (i, di) in d.iter().enumerate() {
+                    c += *di * akb[i * p + j];
+                }
+                let u = Interval::try_from((self.lo[j].min(0.0), self.hi[j].max(0.0)))
+                    .unwrap_or(Interval::ENTIRE);
+                input += c * u * w;
+            }
+        }
+        let d1 = d.iter().fold(pt(0.0), |a, x| a + pt(x.mag()));
+        let tail = (d1 * pt(self.input_tail)).sup();
+        input += Interval::try_from((-tail, tail)).unwrap_or(Interval::ENTIRE);
+        Along {
+            v_mid,
+            v_rad,
+            rem,
+            input,
+        }
+    }
+}
+
+/// A functional's bounds over the instants of a step of one mode.
+#[derive(Clone, Debug)]
+struct Along {
+    /// `d^T (I + h A)`: midpoints (non-zero, as atom terms) and radii.
+    v_mid: Vec<(f64, usize)>,
+    v_rad: Vec<f64>,
+    /// `|d|^T R̄`.
+    rem: Vec<f64>,
+    /// The inputs' share over every t in [0, h].
+    input: Interval,
+}
+
+impl Along {
+    /// `[lo, hi]` of `f` over `x(kh + t)`, t in [0, h], x_k in `z`; contains `f` over `z`.
+    fn range(&self, z: &Zonotope, hull: &[f64], f: &Functional) -> (f64, f64) {
+        let (xl, xh) = z.range_with(&f.terms, f.constant, hull);
+        let (yl, yh) = z.range_with(&self.v_mid, f.constant, hull);
+        let mut s = 0.0;
+        for (l, hl) in hull.iter().enumerate() {
+            s += (self.v_rad[l] + self.rem[l]) * hl;
+        }
+        let widen = up(s, 2 * hull.len() + 1);
+        let lo = (pt(xl.min(yl)) + pt(self.input.inf()) - pt(widen)).inf();
+        let hi = (pt(xh.max(yh)) + pt(self.input.sup()) + pt(widen)).sup();
+        (lo.min(xl), hi.max(xh))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use platoon_model::linear::load_linear;
+    use platoon_model::property::{resolve_states, StateScope};
+
+    fn scalar(time: &str) -> LinearSystem {
+        let text = format!(
+            "kind = \"linear\"\nh = 0.1\nT = 1\nstates = [\"x\"]\ntime = \"{time}\"\n[[input]]\nname = \"u\"\nlo = -1\nhi = 1\n[[mode]]\nname = \"m\"\nA = [[-1]]\nB = [[1]]\n[switching]\nkind = \"fixed\"\nat = [0]\nmodes = [\"m\"]\n"
+        );
+        load_linear("scalar", &text, &[]).unwrap()
+    }
+
+    #[test]
+    fn the_input_variation_bound_is_above_the_exact_sup_and_within_twice_it() {
+        // x' = -x + u, |u| <= 1: M(τ) = e^{-τ} - g with g = (1 - e^{-h})/h,
+        // positive before its root τ0 = -ln g; ∫|M| = 2 ∫_0^τ0 M = 2 (1 - e^{-τ0} - g τ0),
+        // attained by u = sign M.
+        let sys = scalar("dense");
+        let steps = Steps::new(&sys);
+        let b = ModeBounds::new(&sys, &steps, &sys.modes[0]).unwrap();
+        let h: f64 = 0.1;
+        let g = (1.0 - (-h).exp()) / h;
+        let t0 = -g.ln();
+        let exact = 2.0 * (1.0 - (-t0).exp() - g * t0);
+        let w = b.variation[0];
+        assert!(exact > 2.3e-3 && exact < 2.5e-3, "{exact}");
+        assert!(w >= exact, "{w} < {exact}");
+        assert!(w <= 2.0 * exact, "{w} > 2 x {exact}");
+        // In fact within 15 % (c_1 = h²/4 is exact; c_2 |A² B| adds 9 %).
+        assert!(w <= 1.15 * exact, "{w} vs {exact}");
+    }
+
+    #[test]
+    fn between_samples_the_exact_solution_is_inside() {
+        // From x0 = 0 with u = 1 the solution is 1 - e^{-t}; with u = -1 its negative.
+        let sys = scalar("dense");
+        let steps = Steps::new(&sys);
+        let f = Functional {
+            terms: vec![(1.0, 0)],
+            constant: 0.0,
+        };
+        let (rows, _) = ranges(&sys, &steps, &LinearOptions::default(), &[f]).unwrap();
+        for (k, row) in rows.iter().enumerate().take(sys.steps) {
+            let (lo, hi) = row[0];
+            for j in 0..=20 {
+                let t = (k as f64 + f64::from(j) / 20.0) * 0.1;
+                let x = 1.0 - (-t).exp();
+                assert!(
+                    lo <= -x && x <= hi,
+                    "step {k}, t = {t}: ±{x} outside [{lo}, {hi}]"
+                );
+            }
+            // Not wildly loose: over the step the reachable set is [-(1 - e^{-t1}), 1 - e^{-t1}]
+            // (t1 its end). The bound takes the state's part and the inputs' part at their
+            // worst instants separately (the state's own decay within the step, h |a| x = 0.1 x,
+            // is not credited), and it pays the variation boxes of the steps so far, which the
+            // mean input and the variation cannot both reach (up to 0.0027 / (1 - e^{-h}) = 0.028).
+            let t1 = (k + 1) as f64 * 0.1;
+            let sup = 1.0 - (-t1).exp();
+            assert!(hi <= 1.1 * sup + 0.04, "step {k}: {hi} vs {sup}");
+        }
+    }
+
+    #[test]
+    fn only_global_invariants_are_covered() {
+        let sys = scalar("dense");
+        let scope = StateScope {
+            names: &sys.states,
+            h: sys.h,
+            steps: sys.steps,
+        };
+        let p = |f: &str| resolve_states(f, &scope, &[]).unwrap();
+        assert_eq!(check(&sys, &p("always (x <= 2 or x >= 3)")), Ok(()));
+        assert_eq!(check(&sys, &p("always[0, 1] (x <= 2)")), Ok(()));
+        for f in [
+            "always[0, 0.5] (x <= 2)",
+            "eventually (x <= 2)",
+            "always (eventually (x >= 0))",
+        ] {
+            let e = check(&sys, &p(f)).unwrap_err();
+            assert!(matches!(e, DenseError::NotInvariant { .. }), "{f}");
+            assert!(e.to_string().contains("covers invariants only"), "{e}");
+        }
+    }
+}
