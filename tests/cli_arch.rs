@@ -189,3 +189,138 @@ fn worst_on_a_linear_scenario_brackets_every_atom_with_the_exact_search() {
         s.stderr
     );
 }
+
+/// The margin of `verify NAME` with `sets`, from its JSON document.
+fn margin(name: &str, sets: &[&str]) -> (f64, serde_json::Value) {
+    let mut args = vec!["verify", name, "--format", "json"];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let o = platoon(&args);
+    assert_eq!(o.code, 0, "{name} {sets:?}: {}{}", o.stdout, o.stderr);
+    let j = json(&o);
+    (j["results"][0]["margin"].as_f64().unwrap(), j)
+}
+
+#[test]
+fn plad01_in_dense_time_is_proved_with_a_smaller_margin() {
+    for name in ["arch/plad01-bnd42", "arch/plad01-bnd30"] {
+        let o = platoon(&["verify", name, "--set", "time=dense"]);
+        assert_eq!(o.code, 0, "{name}: {}{}", o.stdout, o.stderr);
+        assert!(
+            o.stdout.starts_with("PROVED")
+                && o.stdout
+                    .contains("holds at every instant of [0, 20] s (dense time")
+                && o.stdout.contains("certified margin"),
+            "{}",
+            o.stdout
+        );
+        assert!(
+            o.stdout.contains("semantics  linear hybrid, dense time")
+                && !o.stdout.contains("sampled time"),
+            "{}",
+            o.stdout
+        );
+        let (sampled, js) = margin(name, &[]);
+        let (dense, jd) = margin(name, &["time=dense"]);
+        assert_eq!(js["time"], "sampled");
+        assert_eq!(jd["time"], "dense");
+        assert!(
+            jd["semantics"].as_str().unwrap().contains("dense time"),
+            "{jd}"
+        );
+        assert!(
+            js["semantics"].as_str().unwrap().contains("sampled time"),
+            "{js}"
+        );
+        // Dense time covers more runs and instants: a smaller margin, still positive.
+        assert!(
+            0.0 < dense && dense < sampled - 1e-3,
+            "{name}: dense {dense}, sampled {sampled}"
+        );
+        assert!(
+            sampled - dense < 2.0,
+            "{name}: dense {dense}, sampled {sampled}"
+        );
+        // The printed margin is the JSON's.
+        let printed = o.stdout.lines().next().unwrap().rsplit(' ').next().unwrap();
+        assert!(
+            (printed.parse::<f64>().unwrap() - dense).abs() < 1e-5,
+            "{printed} vs {dense}"
+        );
+    }
+}
+
+#[test]
+fn dense_time_refuses_what_it_does_not_cover() {
+    let o = platoon(&["verify", "arch/plaa01-bnd42", "--set", "time=dense"]);
+    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stderr.contains("dense time covers fixed switching only")
+            && o.stderr.contains("use time = \"sampled\""),
+        "{}",
+        o.stderr
+    );
+    let o = platoon(&["verify", "arch/plad01-bnd42", "--set", "time=densee"]);
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("time")
+            && o.stderr.contains("`densee`")
+            && o.stderr.contains("\"sampled\" or \"dense\""),
+        "{}",
+        o.stderr
+    );
+    // A switch time off the step grid (5 s with h = 0.4 s).
+    let o = platoon(&[
+        "verify",
+        "arch/plad01-bnd42",
+        "--set",
+        "time=dense",
+        "--set",
+        "h=0.4",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("switching.at") && o.stderr.contains("not on the step grid"),
+        "{}",
+        o.stderr
+    );
+    let o = platoon(&[
+        "verify",
+        "arch/plad01-bnd42",
+        "--set",
+        "time=dense",
+        "--property",
+        "always[0, 10] (e1 >= -42)",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("covers invariants only"), "{}", o.stderr);
+}
+
+#[test]
+fn worst_in_dense_time_says_the_exact_search_does_not_run() {
+    let o = platoon(&["worst", "arch/plad01-bnd42", "--set", "time=dense"]);
+    // The brackets are the enclosure's bound and a replayed run: wider than eps.
+    assert_eq!(o.code, 5, "{}{}", o.stdout, o.stderr);
+    assert!(
+        o.stdout
+            .contains("dense time: the exact search is sampled-time and does not run"),
+        "{}",
+        o.stdout
+    );
+    let o = platoon(&[
+        "worst",
+        "arch/plad01-bnd42",
+        "--set",
+        "time=dense",
+        "--format",
+        "json",
+    ]);
+    let j = json(&o);
+    assert_eq!(j["time"], "dense");
+    let a = &j["atoms"][0];
+    assert_eq!(a["search"], "off");
+    let (lo, hi) = (a["lower"].as_f64().unwrap(), a["upper"].as_f64().unwrap());
+    // The replayed sampled worst run (e1 = -26.846215) is a dense-time run too.
+    assert!(lo < -26.846215 && (hi - -26.846215).abs() < 1e-5, "{a}");
+}
