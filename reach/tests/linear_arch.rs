@@ -4,7 +4,7 @@
 
 use platoon_model::linear::{discretise, load_linear, LinearSystem, Switching};
 use platoon_model::property::{resolve_states, Property, StateScope};
-use platoon_reach::linear::dense::{self, Functional};
+use platoon_reach::linear::dense::{self, Functional, Within};
 use platoon_reach::linear::step::Steps;
 use platoon_reach::linear::{flowpipe, verify_linear, LinearOptions, LinearReport};
 use platoon_reach::Outcome;
@@ -244,9 +244,9 @@ fn dense_state_tube(sys: &LinearSystem) -> Vec<Vec<(f64, f64)>> {
 
 /// Per step and state, `[lo, hi]` of the dense flowpipe's X_k (every
 /// dense-time state at the sample time k h, no instants between).
-fn dense_sample_tube(sys: &LinearSystem) -> Vec<Vec<(f64, f64)>> {
+fn dense_sample_tube(sys: &LinearSystem, within: Within) -> Vec<Vec<(f64, f64)>> {
     let steps = Steps::new(sys);
-    let modes = dense::mode_bounds(sys, &steps).unwrap();
+    let modes = dense::mode_bounds(sys, &steps, within).unwrap();
     let mut out = Vec::new();
     dense::flowpipe(sys, &steps, &LinearOptions::default(), &modes, |_, z, _| {
         out.push((0..sys.n()).map(|i| z.range(&[(1.0, i)], 0.0)).collect());
@@ -380,7 +380,8 @@ fn a_dense_run_leaves_the_sampled_enclosure_and_stays_in_the_dense_one() {
     let sys = rotation("dense");
     let sampled = state_tube(&rotation("sampled"));
     let dense = dense_state_tube(&sys);
-    let samples = dense_sample_tube(&sys);
+    let samples = dense_sample_tube(&sys, Within::Lens);
+    let boxed = dense_sample_tube(&sys, Within::Box);
     // u = -1 on [0, 0.02) and +1 on [0.02, 0.1): x2(0.1) = ∫_0^0.08 cos 20τ dτ - ∫_0.08^0.1 cos 20τ dτ
     // = (2 sin 1.6 - sin 2) / 20 = 0.054491, beyond the sampled sup sin(2) / 20 = 0.045465.
     let mut seed = vec![0u8; 64];
@@ -425,6 +426,75 @@ fn a_dense_run_leaves_the_sampled_enclosure_and_stays_in_the_dense_one() {
     check_dense_inside(&sys, &dense, &samples, &seed, true).unwrap();
 }
 
+/// The double integrator x1' = x2, x2' = u, |u| <= 1, h = 0.1: e^{Aτ} B = (τ, 1)
+/// has no second derivative, so the lens (dense.rs, `Within::Lens`) is all
+/// that encloses the inputs' variation. Along d = (1, -h/4), d^T e^{Aτ} B =
+/// τ - h/4 changes sign at τ = h/4: its sup over dense inputs at t = h is
+/// ∫|τ - h/4| dτ = 10 h²/32 = 0.003125, over held inputs h²/4 = 0.0025; the
+/// lens's support there is (1/4 + 1/16) h² = 0.003125, exactly, and without
+/// its third generator 0.0025.
+#[test]
+fn the_lens_holds_the_extreme_dense_run_of_the_double_integrator() {
+    let text = |time: &str| {
+        format!(
+        "kind = \"linear\"\nh = 0.1\nT = 0.5\nstates = [\"x1\", \"x2\"]\ntime = \"{time}\"\n[[input]]\nname = \"u\"\nlo = -1\nhi = 1\n[[mode]]\nname = \"m\"\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\n[switching]\nkind = \"fixed\"\nat = [0]\nmodes = [\"m\"]\n"
+    )
+    };
+    let sys = load_linear("double", &text("dense"), &[]).unwrap();
+    let d = [(1.0, 0), (-0.025, 1)];
+    // u = +1 on [0, 0.07), -1 on [0.07, 0.1) (τ = 0.1 - s below 0.03: -1):
+    // d^T x(h) = ∫_0.03^0.1 (τ - 0.025) dτ - ∫_0^0.03 (τ - 0.025) dτ = 0.0031.
+    let dd = discretise(&sys.modes[0].a, &sys.modes[0].b, 2, 1, 0.01);
+    let (phi, gam) = (dd.phi.mid(), dd.gamma.mid());
+    let mut x = [0.0f64, 0.0];
+    for j in 0..10 {
+        let u = if j < 7 { 1.0 } else { -1.0 };
+        x = [
+            phi[0] * x[0] + phi[1] * x[1] + gam[0] * u,
+            phi[2] * x[0] + phi[3] * x[1] + gam[1] * u,
+        ];
+    }
+    let v = x[0] - 0.025 * x[1];
+    assert!((v - 0.0031).abs() < 1e-12, "{v}");
+    let at_h = |sys: &LinearSystem, within: Option<Within>| {
+        let steps = Steps::new(sys);
+        let mut r = (0.0, 0.0);
+        let mut keep = |k: usize, z: &platoon_reach::linear::Zonotope| {
+            if k == 1 {
+                r = z.range(&d, 0.0);
+            }
+        };
+        match within {
+            Some(w) => {
+                let modes = dense::mode_bounds(sys, &steps, w).unwrap();
+                dense::flowpipe(sys, &steps, &LinearOptions::default(), &modes, |k, z, _| {
+                    keep(k, z);
+                    Ok(())
+                })
+                .unwrap();
+            }
+            None => flowpipe(sys, &steps, &LinearOptions::default(), |k, z| {
+                keep(k, z);
+                Ok(())
+            })
+            .unwrap(),
+        }
+        r
+    };
+    let sampled = at_h(&load_linear("double", &text("sampled"), &[]).unwrap(), None);
+    assert!(
+        sampled.1 < 0.0025 + 1e-9 && v > sampled.1 + 5e-4,
+        "{sampled:?}"
+    );
+    for w in [Within::Lens, Within::Box] {
+        let (lo, hi) = at_h(&sys, Some(w));
+        assert!(lo <= v && v <= hi, "{w:?}: {v} outside [{lo}, {hi}]");
+    }
+    // The lens is tight here: its bound is the dense sup 0.003125 (up to rounding).
+    let (_, hi) = at_h(&sys, Some(Within::Lens));
+    assert!(hi < 0.003125 + 1e-9, "{hi}");
+}
+
 #[test]
 fn plad01_in_dense_time_is_proved_below_the_sampled_margin() {
     for (name, d) in [("plad01-bnd42", 42.0), ("plad01-bnd30", 30.0)] {
@@ -447,6 +517,23 @@ fn plad01_in_dense_time_is_proved_below_the_sampled_margin() {
             r.worst[0]
         );
     }
+    // The lens (the default) is tighter than the design note's box on PLAD01: the
+    // lowest e1 over the dense tube.
+    let sys = spec("plad01-bnd42", &[("time", "dense")]);
+    let e1 = [Functional {
+        terms: vec![(1.0, 0)],
+        constant: 0.0,
+    }];
+    let low = |w: Within| {
+        let (t, _) =
+            dense::ranges_with(&sys, &Steps::new(&sys), &LinearOptions::default(), &e1, w).unwrap();
+        t.iter().map(|r| r[0].0).fold(f64::INFINITY, f64::min)
+    };
+    let (lens, boxed) = (low(Within::Lens), low(Within::Box));
+    assert!(
+        lens > boxed + 0.5 && lens < -26.846215,
+        "lens {lens}, box {boxed}"
+    );
     // What dense time does not cover is refused with its reason.
     let sys = spec("plad01-bnd42", &[("time", "dense")]);
     let p = property(&sys, "eventually (e1 <= -1)");
@@ -510,8 +597,11 @@ proptest! {
         let Ok((tube, _)) = dense::ranges(&sys, &steps, &LinearOptions::default(), &fs) else {
             return Err(TestCaseError::reject("the enclosure diverges or h ‖A‖ is too large"));
         };
-        let samples = dense_sample_tube(&sys);
+        let samples = dense_sample_tube(&sys, Within::default());
         check_dense_inside(&sys, &tube, &samples, &seed, bang)?;
+        // The design note's input-variation box (item 1 of dense.rs) is sound too.
+        let boxed = dense_sample_tube(&sys, Within::Box);
+        check_dense_inside(&sys, &tube, &boxed, &seed, bang)?;
     }
 
     /// Random small systems (2-4 states, 1-2 inputs, 1-3 modes, any switching,

@@ -12,8 +12,13 @@
 //!    = 2 g τ0 k / (k+1)` (g = h^k/(k+1)!, τ0 = h (k+1)^{-1/k} <= h the root),
 //!    hence `c_1 = h²/4` and `c_k <= 2 h^{k+1} k / ((k+1) (k+1)!)`; terms
 //!    beyond [`TERMS`] are bounded by `‖A‖∞^k ‖|B| r‖∞` and a geometric
-//!    series. This box is added, one fresh generator per state, after every
-//!    step: the set of step k+1 contains every dense-time state at (k+1) h.
+//!    series. This box, one fresh generator per state after every step
+//!    ([`Within::Box`]), makes the set of step k+1 contain every dense-time
+//!    state at (k+1) h. The default, [`Within::Lens`], encloses the inputs'
+//!    whole share `∫ e^{Aτ} B (u - c)` instead by its first-order expansion at
+//!    h/2 in three generators per input (the lemma at [`Within::Lens`]) and a
+//!    remainder of order h³: on PLAD01 at h = 0.1 it keeps 14.76 of the
+//!    sampled margin 15.15 where the box keeps 13.81.
 //! 2. **Between the samples.** For t in [0, h],
 //!    `x(kh + t) = (1 - t/h) x_k + (t/h) (I + hA) x_k + R(t) x_k
 //!    + Σ_{k≥0} A^k B ∫_0^t (t-s)^k/k! u(s) ds` with `R(t) = e^{At} - I - tA`,
@@ -115,10 +120,21 @@ pub fn ranges(
     opts: &LinearOptions,
     fs: &[Functional],
 ) -> Result<(Vec<Vec<(f64, f64)>>, usize), LinearReachError> {
+    ranges_with(sys, steps, opts, fs, Within::default())
+}
+
+/// [`ranges`] with the inputs' variation within a step enclosed as `within` says.
+pub fn ranges_with(
+    sys: &LinearSystem,
+    steps: &Steps,
+    opts: &LinearOptions,
+    fs: &[Functional],
+    within: Within,
+) -> Result<(Vec<Vec<(f64, f64)>>, usize), LinearReachError> {
     if matches!(sys.switching, Switching::Any { .. }) {
         return Err(DenseError::AnyTimeSwitching.into());
     }
-    let modes = mode_bounds(sys, steps)?;
+    let modes = mode_bounds(sys, steps, within)?;
     let along: Vec<Vec<Along>> = modes
         .iter()
         .map(|b| fs.iter().map(|f| b.along(f)).collect())
@@ -149,16 +165,20 @@ pub fn ranges(
 }
 
 /// Every mode's [`ModeBounds`], or why dense time cannot bound them.
-pub fn mode_bounds(sys: &LinearSystem, steps: &Steps) -> Result<Vec<ModeBounds>, DenseError> {
+pub fn mode_bounds(
+    sys: &LinearSystem,
+    steps: &Steps,
+    within: Within,
+) -> Result<Vec<ModeBounds>, DenseError> {
     sys.modes
         .iter()
-        .map(|m| ModeBounds::new(sys, steps, m))
+        .map(|m| ModeBounds::new(sys, steps, m, within))
         .collect()
 }
 
 /// Calls `f(k, X_k, mode of step k)` for k = 0..=steps (no mode at the last):
 /// X_k contains every dense-time state at time k h (the sampled step of
-/// `Steps::fixed`, then the input-variation box of [`ModeBounds`]).
+/// `Steps::fixed`, its inputs' share then made dense by [`ModeBounds`]).
 pub fn flowpipe(
     sys: &LinearSystem,
     steps: &Steps,
@@ -176,11 +196,40 @@ pub fn flowpipe(
         if k % flush == 0 {
             z.flush_err();
         }
+        let first_input = z.count();
         z = steps.fixed(&z, m);
-        modes[m].add_variation(&mut z);
+        modes[m].add_variation(&mut z, first_input);
         z.reduce(opts.max_generators.max(2 * sys.n()));
     }
     f(sys.steps, &z, None)
+}
+
+/// How a step encloses the inputs' variation within it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Within {
+    /// The sampled step's generator `Γ̃ r` for the mean input, plus the box
+    /// `Σ c_k |A^k B| r` per state (fresh generators): item 1 of the module doc.
+    Box,
+    /// Tighter (the default): the input's whole share `∫ F(τ) v(τ) dτ`, with
+    /// F(τ) = e^{Aτ} B_j and v = u_j - c_j, by F's first-order expansion at h/2,
+    /// `F_m a + F'_m b` with `(a, b) = (∫ v, ∫ (τ - h/2) v)`, plus the remainder
+    /// `r h³/24 max |A² e^{Aσ} B_j|`. The set of (a, b) over |v| <= r (support
+    /// `r ∫ |α + β (τ - h/2)| dτ`) lies in the zonotope with generators
+    /// (hr/2, h²r/8), (hr/2, -h²r/8), (0, h²r/16): with x = |α| / (|β| h) the
+    /// supports are `|β| h² (1/4 + x²)` (x <= 1/2; `|α| h` beyond) and
+    /// `|β| h² (max(x, 1/4) + 1/16)`, and `x + 1/16 >= 1/4 + x²` on [1/4, 3/4].
+    /// Its three generators replace the sampled step's `Γ̃ r`; the box's
+    /// first-order term `h²/4 |AB| r` per state is gone.
+    #[default]
+    Lens,
+}
+
+/// One input's share of a step in [`Within::Lens`]: the three generators
+/// (midpoints) and per state what they and the remainder miss.
+#[derive(Clone, Debug)]
+struct Lens {
+    gens: [Vec<f64>; 3],
+    err: Vec<f64>,
 }
 
 /// One mode's dense-time bounds.
@@ -194,12 +243,78 @@ pub struct ModeBounds {
     akb: Vec<Vec<Interval>>,
     /// Per state, the input-variation bound `Σ c_k |A^k B| r` (+ tail), rounded up.
     pub variation: Vec<f64>,
+    within: Within,
+    /// Per input with a positive radius, in the order of `Steps::fixed`'s generators.
+    lens: Vec<Lens>,
     /// `R̄` (n x n): `|e^{At} - I - tA| <= R̄` for t in [0, h].
     r_bar: Vec<f64>,
     /// `h Σ_{k>TERMS} h^k ‖A‖^k / (k+1)!` times `‖|B| u_abs‖∞`: the input series' tail per state.
     input_tail: f64,
     lo: Vec<f64>,
     hi: Vec<f64>,
+}
+
+/// Input `j`'s [`Lens`] (`hk[k] = h^k / k!`, `ha >= h ‖A‖∞`, `norm_a >= ‖A‖∞`, radius `r`).
+#[allow(clippy::too_many_arguments)]
+fn lens(
+    akb: &[Vec<Interval>],
+    b: &[Interval],
+    n: usize,
+    p: usize,
+    j: usize,
+    h: Interval,
+    ha: f64,
+    norm_a: f64,
+    r: f64,
+    hk: &[Interval],
+) -> Lens {
+    let k_max = TERMS as usize;
+    let bj = (0..n).map(|i| b[i * p + j].mag()).fold(0.0, f64::max);
+    let half = h / pt(2.0);
+    // F(h/2) = Σ_k A^k B_j (h/2)^k/k!, F'(h/2) = Σ_k A^{k+1} B_j (h/2)^k/k!; tails per
+    // entry by ‖A‖^k ‖B_j‖∞ with ratio (ha/2)/(k+1).
+    let tail_f = (pt(bj) * pt(geometric(ha / 2.0, TERMS + 1, TERMS + 2))).sup();
+    let tail_d = (pt(norm_a) * pt(bj) * pt(geometric(ha / 2.0, TERMS, TERMS + 1))).sup();
+    let sym = |t: f64| Interval::try_from((-t, t)).unwrap_or(Interval::ENTIRE);
+    let mut f = vec![sym(tail_f); n];
+    let mut d = vec![sym(tail_d); n];
+    let mut w = pt(1.0); // (h/2)^k / k!
+    for k in 0..=k_max {
+        if k > 0 {
+            w = w * half / pt(k as f64);
+        }
+        for i in 0..n {
+            f[i] += akb[k][i * p + j] * w;
+            if k < k_max {
+                d[i] += akb[k + 1][i * p + j] * w;
+            }
+        }
+    }
+    // max over σ in [0, h] of |A² e^{Aσ} B_j| <= Σ_k |A^{k+2} B_j| h^k/k! + ‖A‖² ‖B_j‖ Σ_{k>=K-1} (ha)^k/k!.
+    let tail_2 = (pt(norm_a) * pt(norm_a) * pt(bj) * pt(geometric(ha, TERMS - 1, TERMS))).sup();
+    let q1 = h * pt(r) / pt(2.0);
+    let q2 = h * h * pt(r) / pt(8.0);
+    let q3 = h * h * pt(r) / pt(16.0);
+    let q_rem = h * h * h * pt(r) / pt(24.0);
+    let mut gens = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let mut err = vec![0.0; n];
+    for i in 0..n {
+        let mut second = pt(tail_2);
+        for k in 0..=k_max - 2 {
+            second += pt(akb[k + 2][i * p + j].mag()) * hk[k];
+        }
+        let g = [f[i] * q1 + d[i] * q2, f[i] * q1 - d[i] * q2, d[i] * q3];
+        let mut miss = pt(second.sup()) * q_rem;
+        for (out, gi) in gens.iter_mut().zip(g) {
+            let m = gi.mid();
+            out[i] = m;
+            miss += pt((pt(gi.sup()) - pt(m))
+                .sup()
+                .max((pt(m) - pt(gi.inf())).sup()));
+        }
+        err[i] = miss.sup();
+    }
+    Lens { gens, err }
 }
 
 /// `ha^first / first! / (1 - ha / den)`, rounded up (ha < den).
@@ -240,7 +355,12 @@ fn norm_inf(m: &[Interval], rows: usize, cols: usize, v: Option<&[f64]>) -> f64 
 }
 
 impl ModeBounds {
-    pub fn new(sys: &LinearSystem, steps: &Steps, mode: &Mode) -> Result<Self, DenseError> {
+    pub fn new(
+        sys: &LinearSystem,
+        steps: &Steps,
+        mode: &Mode,
+        within: Within,
+    ) -> Result<Self, DenseError> {
         let (n, p) = (sys.n(), sys.p());
         let h = decimal(sys.h);
         let a: Vec<Interval> = mode.a.iter().map(|&x| decimal(x)).collect();
@@ -299,7 +419,13 @@ impl ModeBounds {
         }
         let bu = norm_inf(&b, n, p, Some(&steps.u_abs));
         let input_tail = (h * pt(ha_next.next_up()) * pt(bu)).sup();
+        let lens = (0..p)
+            .filter(|&j| steps.u_rad[j] > 0.0)
+            .map(|j| lens(&akb, &b, n, p, j, h, ha, norm_a, steps.u_rad[j], &hk))
+            .collect();
         Ok(ModeBounds {
+            within,
+            lens,
             n,
             p,
             h,
@@ -313,11 +439,29 @@ impl ModeBounds {
         })
     }
 
-    /// Adds the input-variation box to `z`, a fresh generator per state.
-    pub fn add_variation(&self, z: &mut Zonotope) {
-        for (i, &w) in self.variation.iter().enumerate() {
-            if w > 0.0 {
-                z.push_axis(i, w);
+    /// Makes the sampled step `z` (from `Steps::fixed`, whose input
+    /// generators start at column `first_input`) contain every dense-time
+    /// state at the step's end (see [`Within`]).
+    pub fn add_variation(&self, z: &mut Zonotope, first_input: usize) {
+        match self.within {
+            Within::Box => {
+                for (i, &w) in self.variation.iter().enumerate() {
+                    if w > 0.0 {
+                        z.push_axis(i, w);
+                    }
+                }
+            }
+            Within::Lens => {
+                for (c, l) in self.lens.iter().enumerate() {
+                    for (i, row) in z.rows.iter_mut().enumerate() {
+                        row[first_input + c] = l.gens[0][i];
+                    }
+                    z.push(&l.gens[1]);
+                    z.push(&l.gens[2]);
+                    for (e, x) in z.err.iter_mut().zip(&l.err) {
+                        *e = up(*e + x, 1);
+                    }
+                }
             }
         }
     }
@@ -429,7 +573,7 @@ mod tests {
         // attained by u = sign M.
         let sys = scalar("dense");
         let steps = Steps::new(&sys);
-        let b = ModeBounds::new(&sys, &steps, &sys.modes[0]).unwrap();
+        let b = ModeBounds::new(&sys, &steps, &sys.modes[0], Within::Box).unwrap();
         let h: f64 = 0.1;
         let g = (1.0 - (-h).exp()) / h;
         let t0 = -g.ln();
