@@ -1,4 +1,4 @@
-//! The ARCH-COMP platoon (linear hybrid, sampled time): one `verify_linear`
+//! The ARCH-COMP platoon (linear hybrid, sampled and dense time): one `verify_linear`
 //! per instance and step, the whole verdict (rigorous discretisation, the
 //! zonotope flowpipe, the worst runs replayed by the simulator), as the CLI
 //! runs it. Hylaa 2.0.2 takes 0.56 to 0.86 s per PLAD01 specification at step
@@ -60,6 +60,16 @@ fn plad01_h_0_1(b: divan::Bencher, name: &str) {
 #[divan::bench(args = ["plad01-bnd42", "plad01-bnd30"], sample_count = 5)]
 fn plad01_h_0_02(b: divan::Bencher, name: &str) {
     let (sys, p) = instance(name, "0.02");
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
+}
+
+/// PLAD01 in dense time (`time = "dense"`: every instant, inputs varying within a step).
+#[divan::bench(args = ["0.1", "0.02"], sample_count = 5)]
+fn plad01_dense(b: divan::Bencher, h: &str) {
+    let (sys, p) = instance_with(
+        "plad01-bnd42",
+        &[("h".into(), h.into()), ("time".into(), "dense".into())],
+    );
     b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
 }
 
