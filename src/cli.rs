@@ -56,7 +56,8 @@ pub enum Command {
     ///
     /// A `kind = "linear"` scenario (a linear hybrid system such as the
     /// ARCH-COMP platoon, `arch/plad01-bnd42`) is decided in sampled time by
-    /// zonotope reach, with the certified worst value of every atom.
+    /// zonotope reach, with the certified worst value of every atom, or in
+    /// dense time with `--set time=dense` (fixed switching, invariants).
     #[command(after_help = AFTER_HELP)]
     Verify(crate::cmd::verify::VerifyArgs),
     /// Certified attack threshold: the smallest attack value that can make a property fail.
