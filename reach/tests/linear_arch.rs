@@ -412,13 +412,16 @@ fn a_dense_run_leaves_the_sampled_enclosure_and_stays_in_the_dense_one() {
         "{} outside the dense [{lo}, {hi}]",
         run[1]
     );
-    // At the sample time itself it is in the dense X_1 (the sampled step and the input-variation box).
-    let (lo, hi) = samples[1][1];
-    assert!(
-        lo <= run[1] && run[1] <= hi,
-        "{} outside the dense X_1 [{lo}, {hi}]",
-        run[1]
-    );
+    // At the sample time itself it is in the dense X_1 (the sampled step made dense), by
+    // either enclosure of the inputs' variation.
+    for (t, how) in [(&samples, "lens"), (&boxed, "box")] {
+        let (lo, hi) = t[1][1];
+        assert!(
+            lo <= run[1] && run[1] <= hi,
+            "{} outside the dense X_1 [{lo}, {hi}] ({how})",
+            run[1]
+        );
+    }
     // (The dense tube is loose here, [-1.33, 1.33]: h ‖A‖ = 2, a rotation by 2 rad per
     // step, is far from what its first-order segment and series remainders are made for.)
     // The same kind of run from the sub-stepping generator stays inside the dense tube.

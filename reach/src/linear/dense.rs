@@ -27,10 +27,12 @@
 //!    over them lies in the hull of its ranges over X_k and (I + hA) X_k;
 //!    each input integral lies in `h^{k+1}/(k+1)! [min(0, lo), max(0, hi)]`
 //!    (the weight is non-negative and at most h^{k+1}/(k+1)! for t <= h).
-//!    This set is contained in the Ω_k of the design note, `(I + (h/2) A) X ⊕
-//!    [-h/2, h/2] (A X) ⊕ B [min(0, h lo), max(0, h hi)] ⊕ box(R̄ |X| +
-//!    Σ_{k≥1} |A^k B| h^{k+1}/(k+1)! u_abs)` (its bound on d is never lower:
-//!    `|a + b|/2 + |b - a|/2 = max(|a|, |b|)` per generator), and tighter.
+//!    This set is contained in the Ω_k of the design note, the sum of
+//!    `(I + (h/2) A) X`, `[-h/2, h/2] (A X)`, `B [min(0, h lo), max(0, h hi)]`
+//!    and `box(R̄ abs(X) + Σ_{k≥1} abs(A^k B) h^{k+1}/(k+1)! u_abs)`, whose
+//!      bound on d is never lower (per generator, the magnitudes of the half-sum
+//!      and the half-difference of two numbers add up to the larger magnitude),
+//!      and tighter.
 //!
 //! The tube entry of step k (k < steps) is the hull of an atom's ranges over
 //! X_k and over the instants of [kh, (k+1)h]; the last entry is X_steps
@@ -64,6 +66,9 @@ pub enum DenseError {
     #[error("dense time: in mode {mode}, h ‖A‖∞ = {ha} is too large for the series bounds (at most {limit}); use a smaller h")]
     StepTooLong { mode: String, ha: f64, limit: f64 },
 }
+
+/// Per step and functional `[lo, hi]`, and the largest generator count.
+pub type Ranges = (Vec<Vec<(f64, f64)>>, usize);
 
 /// A linear functional `Σ c_i x_i + constant` whose range is wanted.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,7 +124,7 @@ pub fn ranges(
     steps: &Steps,
     opts: &LinearOptions,
     fs: &[Functional],
-) -> Result<(Vec<Vec<(f64, f64)>>, usize), LinearReachError> {
+) -> Result<Ranges, LinearReachError> {
     ranges_with(sys, steps, opts, fs, Within::default())
 }
 
@@ -130,7 +135,7 @@ pub fn ranges_with(
     opts: &LinearOptions,
     fs: &[Functional],
     within: Within,
-) -> Result<(Vec<Vec<(f64, f64)>>, usize), LinearReachError> {
+) -> Result<Ranges, LinearReachError> {
     if matches!(sys.switching, Switching::Any { .. }) {
         return Err(DenseError::AnyTimeSwitching.into());
     }
@@ -368,7 +373,7 @@ impl ModeBounds {
         let norm_a = norm_inf(&a, n, n, None);
         let ha = (h * pt(norm_a)).sup();
         let limit = f64::from(TERMS + 2) / 2.0;
-        if !(ha < limit) {
+        if ha.is_nan() || ha >= limit {
             return Err(DenseError::StepTooLong {
                 mode: mode.name.clone(),
                 ha,
@@ -411,10 +416,10 @@ impl ModeBounds {
         let tail_r = geometric(ha, TERMS + 1, TERMS + 2);
         let mut r_bar = vec![pt(tail_r); n * n];
         let mut ak = a.clone();
-        for k in 2..=TERMS as usize {
+        for hkk in hk.iter().take(TERMS as usize + 1).skip(2) {
             ak = mul(&a, &ak, n, n, n);
             for (rb, x) in r_bar.iter_mut().zip(&ak) {
-                *rb += pt(x.mag()) * hk[k];
+                *rb += pt(x.mag()) * *hkk;
             }
         }
         let bu = norm_inf(&b, n, p, Some(&steps.u_abs));
