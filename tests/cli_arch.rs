@@ -253,48 +253,27 @@ fn plad01_in_dense_time_is_proved_with_a_smaller_margin() {
 
 #[test]
 fn dense_time_refuses_what_it_does_not_cover() {
-    let o = platoon(&["verify", "arch/plaa01-bnd42", "--set", "time=dense"]);
-    assert_eq!(o.code, 2, "{}{}", o.stdout, o.stderr);
-    assert!(
-        o.stderr.contains("dense time covers fixed switching only")
-            && o.stderr.contains("use time = \"sampled\""),
-        "{}",
-        o.stderr
+    let dense = ["verify", "arch/plad01-bnd42", "--set", "time=dense"];
+    assert_refused(
+        &["verify", "arch/plaa01-bnd42", "--set", "time=dense"],
+        &[
+            "dense time covers fixed switching only",
+            "use time = \"sampled\"",
+        ],
     );
-    let o = platoon(&["verify", "arch/plad01-bnd42", "--set", "time=densee"]);
-    assert_eq!(o.code, 2);
-    assert!(
-        o.stderr.contains("time")
-            && o.stderr.contains("`densee`")
-            && o.stderr.contains("\"sampled\" or \"dense\""),
-        "{}",
-        o.stderr
+    assert_refused(
+        &["verify", "arch/plad01-bnd42", "--set", "time=densee"],
+        &["time", "`densee`", "\"sampled\" or \"dense\""],
     );
     // A switch time off the step grid (5 s with h = 0.4 s).
-    let o = platoon(&[
-        "verify",
-        "arch/plad01-bnd42",
-        "--set",
-        "time=dense",
-        "--set",
-        "h=0.4",
-    ]);
-    assert_eq!(o.code, 2);
-    assert!(
-        o.stderr.contains("switching.at") && o.stderr.contains("not on the step grid"),
-        "{}",
-        o.stderr
+    assert_refused(
+        &[&dense[..], &["--set", "h=0.4"]].concat(),
+        &["switching.at", "not on the step grid"],
     );
-    let o = platoon(&[
-        "verify",
-        "arch/plad01-bnd42",
-        "--set",
-        "time=dense",
-        "--property",
-        "always[0, 10] (e1 >= -42)",
-    ]);
-    assert_eq!(o.code, 2);
-    assert!(o.stderr.contains("covers invariants only"), "{}", o.stderr);
+    assert_refused(
+        &[&dense[..], &["--property", "always[0, 10] (e1 >= -42)"]].concat(),
+        &["covers invariants only"],
+    );
 }
 
 #[test]

@@ -63,3 +63,13 @@ pub fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (header, rows)
 }
+
+/// Runs `platoon args`, which must refuse its input (exit 2) with every
+/// one of `needles` in its error.
+pub fn assert_refused(args: &[&str], needles: &[&str]) {
+    let o = platoon(args);
+    assert_eq!(o.code, 2, "{args:?}: {}{}", o.stdout, o.stderr);
+    for n in needles {
+        assert!(o.stderr.contains(n), "{args:?}: no `{n}` in {}", o.stderr);
+    }
+}
