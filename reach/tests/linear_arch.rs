@@ -263,14 +263,13 @@ fn dense_sample_tube(sys: &LinearSystem, within: Within) -> Vec<Vec<(f64, f64)>>
 /// both ends included).
 fn substepped(sys: &LinearSystem, seed: &[u8], bang: bool, m: usize) -> Vec<Vec<Vec<f64>>> {
     let (n, p) = (sys.n(), sys.p());
-    let sub: Vec<(Vec<f64>, Vec<f64>)> = sys
+    // The simulator's step, on the matrices of h/m.
+    let d: Vec<_> = sys
         .modes
         .iter()
-        .map(|md| {
-            let d = discretise(&md.a, &md.b, n, p, sys.h / m as f64);
-            (d.phi.mid(), d.gamma.mid())
-        })
+        .map(|md| discretise(&md.a, &md.b, n, p, sys.h / m as f64))
         .collect();
+    let sub = platoon_sim::linear::LinearSim::from_discretised(sys, &d);
     let pick = |k: usize, lo: f64, hi: f64| {
         let b = seed[(k * 7 + 3) % seed.len()];
         let b2 = seed[(k * 13 + 5) % seed.len()];
@@ -293,7 +292,6 @@ fn substepped(sys: &LinearSystem, seed: &[u8], bang: bool, m: usize) -> Vec<Vec<
     let mut out = Vec::new();
     for k in 0..sys.steps {
         let mode = sys.fixed_mode(k).unwrap();
-        let (phi, gam) = &sub[mode];
         let mut within = vec![x.clone()];
         for j in 0..m {
             let u: Vec<f64> = sys
@@ -302,18 +300,7 @@ fn substepped(sys: &LinearSystem, seed: &[u8], bang: bool, m: usize) -> Vec<Vec<
                 .enumerate()
                 .map(|(q, r)| pick((k * m + j) * 3 + q + 11, r.lo, r.hi))
                 .collect();
-            x = (0..n)
-                .map(|i| {
-                    let mut acc = 0.0;
-                    for l in 0..n {
-                        acc += phi[i * n + l] * x[l];
-                    }
-                    for q in 0..p {
-                        acc += gam[i * p + q] * u[q];
-                    }
-                    acc
-                })
-                .collect();
+            x = sub.step(&x, mode, &u);
             within.push(x.clone());
         }
         out.push(within);
