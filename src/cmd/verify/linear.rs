@@ -356,21 +356,27 @@ fn document(
 fn headline(sys: &LinearSystem, p: &Property, r: &LinearReport) -> String {
     let name = p.name().unwrap_or(p.text());
     match r.outcome {
-        Outcome::Proved => match sys.time {
-            TimeSemantics::Sampled => format!(
-                "PROVED   {name}: holds at every step (sampled time, h = {} s) for every input sequence{}, certified margin {}",
-                sys.h,
+        Outcome::Proved => {
+            let (instants, inputs) = match sys.time {
+                TimeSemantics::Sampled => (
+                    format!("at every step (sampled time, h = {} s)", sys.h),
+                    "every input sequence",
+                ),
+                TimeSemantics::Dense => (
+                    format!(
+                        "at every instant of [0, {}] s (dense time, enclosed with step h = {} s)",
+                        sys.horizon(),
+                        sys.h
+                    ),
+                    "every measurable input signal",
+                ),
+            };
+            format!(
+                "PROVED   {name}: holds {instants} for {inputs}{}, certified margin {}",
                 switching_words(sys),
                 r.margin.map_or("-".into(), num)
-            ),
-            TimeSemantics::Dense => format!(
-                "PROVED   {name}: holds at every instant of [0, {}] s (dense time, enclosed with step h = {} s) for every measurable input signal{}, certified margin {}",
-                sys.horizon(),
-                sys.h,
-                switching_words(sys),
-                r.margin.map_or("-".into(), num)
-            ),
-        },
+            )
+        }
         Outcome::Refuted => match &r.counterexample {
             Some(c) => format!(
                 "REFUTED  {name}: {} fails at t = {} s on a run the simulator replays (robustness {})",
