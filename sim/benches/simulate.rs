@@ -171,3 +171,23 @@ fn sweep_runs(bencher: Bencher) {
         .counter(ItemsCount::new(points.len()))
         .bench(|| runs.summarize(black_box(&points)));
 }
+
+/// [`sweep_runs`] with the batches' steps compiled ([`LaneRuns::compiled`],
+/// as `platoon sweep` runs more than one batch): what is the same in every
+/// lane (the leader, car 1 and its controller) computed once per step for
+/// all batches. Counter: runs.
+#[divan::bench]
+fn sweep_runs_compiled(bencher: Bencher) {
+    let m = load("position", POSITION);
+    let ids = vec![platoon_model::ParamId::AttackValue(0)];
+    let runs = LaneRuns::new(&m, ids, false)
+        .expect("the cell runs")
+        .expect("attack values are lane parameters")
+        .compiled();
+    assert!(runs.compiled_steps().is_some(), "the cell's steps compile");
+    let values: Vec<[f64; 1]> = (0..64).map(|i| [i as f64 * 0.5]).collect();
+    let points: Vec<&[f64]> = values.iter().map(|v| &v[..]).collect();
+    bencher
+        .counter(ItemsCount::new(points.len()))
+        .bench(|| runs.summarize(black_box(&points)));
+}

@@ -24,13 +24,16 @@ use crate::simd::F4;
 use inari::Interval;
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{AttackValue, Domain, Model, Param, ParamId};
+use tape::Tape;
+
+mod tape;
 
 /// Runs per batch: the step function's bookkeeping (which law, which input,
 /// which attack) is paid once per batch, the arithmetic is four AVX
 /// registers per value (measured: 8 lanes cost about 1.3 times as much per
 /// run, 32 no less than 16; a sweep's last batch repeats a run in the lanes
 /// left over).
-pub const LANES: usize = 16;
+pub const LANES: usize = 64;
 
 /// One model value in each of `N` runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,9 +47,26 @@ impl<const N: usize> Lanes<N> {
     pub fn splat(x: f64) -> Self {
         Lanes([x; N])
     }
+    /// Every lane becomes `x`.
+    #[inline(always)]
+    pub(crate) fn fill(&mut self, x: f64) {
+        let x = F4::splat(x);
+        for c in 0..N / 4 {
+            self.set_reg(c, x);
+        }
+    }
+    /// Lanes `4 c..4 c + 4` become `r`'s.
+    #[inline(always)]
+    pub(crate) fn set_reg(&mut self, c: usize, r: F4) {
+        r.store(
+            (&mut self.0[4 * c..4 * c + 4])
+                .try_into()
+                .expect("four lanes"),
+        );
+    }
     /// Lanes `4 c..4 c + 4` in one register.
     #[inline(always)]
-    fn four(&self, c: usize) -> F4 {
+    pub(crate) fn reg(&self, c: usize) -> F4 {
         F4::load(self.0[4 * c..4 * c + 4].try_into().expect("four lanes"))
     }
     #[inline(always)]
@@ -60,15 +80,15 @@ impl<const N: usize> Lanes<N> {
     }
     #[inline(always)]
     fn map(&self, f: impl Fn(F4) -> F4) -> Self {
-        Self::from_fours(|c| f(self.four(c)))
+        Self::from_fours(|c| f(self.reg(c)))
     }
     #[inline(always)]
     fn zip(&self, y: &Self, f: impl Fn(F4, F4) -> F4) -> Self {
-        Self::from_fours(|c| f(self.four(c), y.four(c)))
+        Self::from_fours(|c| f(self.reg(c), y.reg(c)))
     }
     #[inline(always)]
     fn zip3(&self, y: &Self, z: &Self, f: impl Fn(F4, F4, F4) -> F4) -> Self {
-        Self::from_fours(|c| f(self.four(c), y.four(c), z.four(c)))
+        Self::from_fours(|c| f(self.reg(c), y.reg(c), z.reg(c)))
     }
 }
 
@@ -79,8 +99,8 @@ impl<const N: usize> LaneValues<N> for Lanes<N> {
     }
 }
 
-/// Each operation is `Domain for f64`'s, lane by lane, in its evaluation
-/// order ([`F4`] is the same IEEE operations four lanes at a time).
+/// Each operation is [`F4`]'s ([`Domain`] on four lanes: `Domain for
+/// f64`'s in every lane) register by register.
 impl<const N: usize> Domain for Lanes<N> {
     #[inline(always)]
     fn on_stealthy_run(msg: &Self, _residual: &Self, _kept: &Self) -> Self {
@@ -88,68 +108,64 @@ impl<const N: usize> Domain for Lanes<N> {
     }
     #[inline(always)]
     fn constant(c: f64) -> Self {
-        Lanes::splat(<f64 as Domain>::constant(c))
+        Self::from_fours(|_| F4::constant(c))
     }
     #[inline(always)]
     fn enclosing(sim: f64, exact: Interval) -> Self {
-        Lanes::splat(<f64 as Domain>::enclosing(sim, exact))
+        Self::from_fours(|_| F4::enclosing(sim, exact))
     }
     #[inline(always)]
     fn add(&self, rhs: &Self) -> Self {
-        self.zip(rhs, |a, b| a + b)
+        self.zip(rhs, |a, b| Domain::add(&a, &b))
     }
     #[inline(always)]
     fn sub(&self, rhs: &Self) -> Self {
-        self.zip(rhs, |a, b| a - b)
+        self.zip(rhs, |a, b| Domain::sub(&a, &b))
     }
     #[inline(always)]
     fn add_const(self, c: f64) -> Self {
-        self.map(|a| a + F4::splat(c))
+        self.map(|a| a.add_const(c))
     }
     #[inline(always)]
     fn scale(self, c: f64) -> Self {
-        self.map(|a| F4::splat(c) * a)
+        self.map(|a| a.scale(c))
     }
     #[inline(always)]
     fn axpy(self, a: f64, x: &Self) -> Self {
-        self.zip(x, |s, x| s + F4::splat(a) * x)
+        self.zip(x, |s, x| s.axpy(a, &x))
     }
     #[inline(always)]
     fn lin2(a: f64, x: &Self, b: f64, y: &Self) -> Self {
-        x.zip(y, |x, y| F4::splat(a) * x + F4::splat(b) * y)
+        x.zip(y, |x, y| F4::lin2(a, &x, b, &y))
     }
     #[inline(always)]
     fn mul(&self, rhs: &Self) -> Self {
-        self.zip(rhs, |a, b| a * b)
+        self.zip(rhs, |a, b| Domain::mul(&a, &b))
     }
     #[inline(always)]
     fn round_f32(self) -> Self {
-        self.map(F4::round_f32)
+        self.map(Domain::round_f32)
     }
-    /// `lo` below `lo`, else `hi` above `hi`, else the value (a NaN stays).
     #[inline(always)]
     fn clamp(self, lo: f64, hi: f64) -> Self {
-        self.map(|a| {
-            let (lo, hi) = (F4::splat(lo), F4::splat(hi));
-            a.select_lt(lo, lo, a.select_gt(hi, hi, a))
-        })
+        self.map(|a| Domain::clamp(a, lo, hi))
     }
     #[inline(always)]
     fn div_const(self, c: f64) -> Self {
-        self.map(|a| a / F4::splat(c))
+        self.map(|a| a.div_const(c))
     }
     #[inline(always)]
     fn recovered_rate(new: &Self, old: &Self, h: f64, _rate: &Self) -> Self {
-        new.zip(old, |n, o| (n - o) / F4::splat(h))
+        new.zip(old, |n, o| F4::recovered_rate(&n, &o, h, &n))
     }
     #[inline(always)]
     fn min(&self, rhs: &Self) -> Self {
-        self.zip(rhs, F4::min)
+        self.zip(rhs, |a, b| Domain::min(&a, &b))
     }
     #[inline(always)]
     fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
         self.zip3(&then, &otherwise, |x, t, o| {
-            x.select_gt(F4::splat(threshold), t, o)
+            Domain::select_gt(&x, threshold, t, o)
         })
     }
     /// The smallest lane (NaN if any lane is NaN: nothing is known then).
@@ -190,6 +206,17 @@ struct LaneDrive<'a, const N: usize> {
     shapes: &'a [f64],
 }
 
+impl<const N: usize> LaneDrive<'_, N> {
+    /// Attack `j`'s value at step `k`: the lane's own constant, or the model's.
+    #[inline(always)]
+    fn value(&self, j: usize, k: usize) -> Lanes<N> {
+        match self.values[j] {
+            Some(v) => v,
+            None => Lanes::splat(self.sim.value(j, k)),
+        }
+    }
+}
+
 impl<const N: usize> Drive<Lanes<N>> for LaneDrive<'_, N> {
     #[inline(always)]
     fn active(&self, j: usize, k: usize) -> bool {
@@ -197,10 +224,7 @@ impl<const N: usize> Drive<Lanes<N>> for LaneDrive<'_, N> {
     }
     #[inline(always)]
     fn attack_value(&mut self, j: usize, k: usize) -> Lanes<N> {
-        match self.values[j] {
-            Some(v) => v,
-            None => Lanes::splat(self.sim.value(j, k)),
-        }
+        self.value(j, k)
     }
     #[inline(always)]
     fn shape(&mut self, k: usize) -> Lanes<N> {
@@ -265,6 +289,9 @@ pub struct LaneRuns<'m> {
     stop_at_collision: bool,
     /// The steps every batch has in common, run once.
     shared: Option<Shared>,
+    /// The steps after them, compiled ([`Tape`]); none where they cannot
+    /// be traced (the lanes then run the step function).
+    tape: Option<Tape>,
 }
 
 /// The first steps of every batch, when they are the same in every lane:
@@ -329,6 +356,28 @@ fn advance<R: Drive<Lanes>>(
     std::ops::ControlFlow::Continue(())
 }
 
+/// [`advance`] with the steps of `tape`, from the state `cur`.
+fn advance_taped(
+    tape: &Tape,
+    m: &Model,
+    ks: std::ops::Range<usize>,
+    cur: Vec<Lanes>,
+    metrics: &mut LaneMetrics<LANES>,
+    inst: &Instance<Lanes>,
+    drive: &LaneDrive<LANES>,
+) -> std::ops::ControlFlow<()> {
+    let params: Vec<Lanes> = tape::instance_values(inst).into_iter().copied().collect();
+    let len = cur.len();
+    let mut lanes = tape.buffer(cur);
+    for k in ks {
+        metrics.observe_lanes(m, k, &lanes[..len])?;
+        if k < m.steps {
+            tape.step(k, &mut lanes, &params, drive);
+        }
+    }
+    std::ops::ControlFlow::Continue(())
+}
+
 /// The number of loop steps (observe, then step) before any attack of
 /// `varied` is read: up to its first active step, one fewer on the
 /// synchronous master (whose step k computes the attack outputs of k + 1).
@@ -372,6 +421,7 @@ impl<'m> LaneRuns<'m> {
             shapes,
             stop_at_collision,
             shared: None,
+            tape: None,
         };
         runs.shared = runs.shared_prefix();
         Ok(Some(runs))
@@ -460,15 +510,48 @@ impl<'m> LaneRuns<'m> {
                 LaneMetrics::new(m, self.stop_at_collision),
             ),
         };
-        let _ = advance(
-            m,
-            from..m.steps + 1,
-            &mut cur,
-            &mut metrics,
-            &inst,
-            &mut drive,
-        );
+        let ks = from..m.steps + 1;
+        let _ = match &self.tape {
+            Some(tape) => advance_taped(tape, m, ks, cur, &mut metrics, &inst, &drive),
+            None => advance(m, ks, &mut cur, &mut metrics, &inst, &mut drive),
+        };
         metrics.finish_lanes(m)
+    }
+
+    /// These runs with their steps compiled ([`Tape`]), when they can be
+    /// traced: worth it for several batches (tracing costs about as much as
+    /// a few batches of the paper's cell), the same answers either way.
+    #[must_use]
+    pub fn compiled(mut self) -> Self {
+        let m = self.model;
+        let own = self.ids_values();
+        let (inst, values) = self.lane_instance(&[&own[..]; LANES]);
+        let mut drive = LaneDrive {
+            sim: &self.drive,
+            values,
+            shapes: &self.shapes,
+        };
+        let state = match &self.shared {
+            Some(s) if s.ended => return self,
+            Some(s) => s.cur.clone(),
+            None => step::initial(m, &inst, &mut drive),
+        };
+        let params: Vec<Lanes> = tape::instance_values(&inst).into_iter().copied().collect();
+        let start = tape::Start {
+            state: &state,
+            params: &params,
+            drive: &drive,
+        };
+        let from = self.shared_steps();
+        let tape = Tape::compile(m, &self.ids, &self.instance, from, start);
+        self.tape = tape;
+        self
+    }
+
+    /// How many distinct steps the batches run compiled ([`Tape`]): none
+    /// when they run the step function.
+    pub fn compiled_steps(&self) -> Option<usize> {
+        self.tape.as_ref().map(Tape::programs)
     }
 
     /// The batch's instance and constant attack values: the model's in

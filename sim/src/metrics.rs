@@ -101,7 +101,10 @@ pub struct LaneMetrics<const N: usize> {
     min_step: Vec<[f64; N]>,
     outside: Vec<[bool; N]>,
     last_spacing: Vec<[f64; N]>,
+    /// The step each stopped lane was last observed at.
     last_step: [usize; N],
+    /// The step last observed (the live lanes' last).
+    observed: usize,
     diverged: [Option<SimError>; N],
     /// Per detector, each lane's first alarm.
     first_alarms: Vec<[Option<usize>; N]>,
@@ -149,6 +152,7 @@ impl<const N: usize> LaneMetrics<N> {
             outside: vec![[true; N]; n],
             last_spacing: vec![[0.0; N]; n],
             last_step: [0; N],
+            observed: 0,
             diverged: core::array::from_fn(|_| None),
             first_alarms: vec![[None; N]; m.detectors.len()],
         }
@@ -175,7 +179,10 @@ impl<const N: usize> LaneMetrics<N> {
             }),
             _ => None,
         };
-        let last_step = self.last_step[l];
+        let last_step = match self.live[l] {
+            true => self.observed,
+            false => self.last_step[l],
+        };
         let reached_window = last_step >= m.steps;
         let cars = self.min_gap.len();
         let broken_cars: Vec<usize> = if reached_window {
@@ -238,11 +245,7 @@ impl<const N: usize> LaneMetrics<N> {
         k: usize,
         o: &[V],
     ) -> ControlFlow<()> {
-        for l in 0..N {
-            if self.all_live || self.live[l] {
-                self.last_step[l] = k;
-            }
-        }
+        self.observed = k;
         self.alarms(m, k, o);
         let in_window = k >= self.window_start;
         let last = k == m.steps;
@@ -303,6 +306,7 @@ impl<const N: usize> LaneMetrics<N> {
 
     /// Lane `l` is no longer observed.
     fn stop(&mut self, l: usize) {
+        self.last_step[l] = self.observed;
         self.live[l] = false;
         self.all_live = false;
         self.collision_open[l] = false;

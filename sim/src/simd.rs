@@ -182,6 +182,104 @@ impl Div for Plain {
     }
 }
 
+/// Each operation is `Domain for f64`'s in every lane, in its evaluation
+/// order (the same IEEE operations): the one definition of a model value on
+/// four lanes, which [`crate::batch::Lanes`] applies register by register.
+macro_rules! domain_on_four_lanes {
+    ($t:ty) => {
+        impl platoon_model::Domain for $t {
+            #[inline(always)]
+            fn on_stealthy_run(msg: &Self, _residual: &Self, _kept: &Self) -> Self {
+                *msg
+            }
+            #[inline(always)]
+            fn constant(c: f64) -> Self {
+                <$t>::splat(c)
+            }
+            #[inline(always)]
+            fn enclosing(sim: f64, _exact: inari::Interval) -> Self {
+                <$t>::splat(sim)
+            }
+            #[inline(always)]
+            fn add(&self, rhs: &Self) -> Self {
+                *self + *rhs
+            }
+            #[inline(always)]
+            fn sub(&self, rhs: &Self) -> Self {
+                *self - *rhs
+            }
+            #[inline(always)]
+            fn add_const(self, c: f64) -> Self {
+                self + <$t>::splat(c)
+            }
+            #[inline(always)]
+            fn scale(self, c: f64) -> Self {
+                <$t>::splat(c) * self
+            }
+            #[inline(always)]
+            fn axpy(self, a: f64, x: &Self) -> Self {
+                self + <$t>::splat(a) * *x
+            }
+            #[inline(always)]
+            fn lin2(a: f64, x: &Self, b: f64, y: &Self) -> Self {
+                <$t>::splat(a) * *x + <$t>::splat(b) * *y
+            }
+            #[inline(always)]
+            fn mul(&self, rhs: &Self) -> Self {
+                *self * *rhs
+            }
+            #[inline(always)]
+            fn round_f32(self) -> Self {
+                <$t>::round_f32(self)
+            }
+            /// `lo` below `lo`, else `hi` above `hi`, else the value (a NaN stays).
+            #[inline(always)]
+            fn clamp(self, lo: f64, hi: f64) -> Self {
+                let (lo, hi) = (<$t>::splat(lo), <$t>::splat(hi));
+                self.select_lt(lo, lo, self.select_gt(hi, hi, self))
+            }
+            #[inline(always)]
+            fn div_const(self, c: f64) -> Self {
+                self / <$t>::splat(c)
+            }
+            #[inline(always)]
+            fn recovered_rate(new: &Self, old: &Self, h: f64, _rate: &Self) -> Self {
+                (*new - *old) / <$t>::splat(h)
+            }
+            #[inline(always)]
+            fn min(&self, rhs: &Self) -> Self {
+                <$t>::min(*self, *rhs)
+            }
+            #[inline(always)]
+            fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
+                <$t>::select_gt(*self, <$t>::splat(threshold), then, otherwise)
+            }
+            /// The smallest lane (NaN if any lane is NaN: nothing is known then).
+            fn inf(&self) -> f64 {
+                let mut a = [0.0; 4];
+                self.store(&mut a);
+                a.iter().fold(
+                    f64::INFINITY,
+                    |m, &x| if x < m || x.is_nan() { x } else { m },
+                )
+            }
+            /// The largest lane (NaN if any lane is NaN).
+            fn sup(&self) -> f64 {
+                let mut a = [0.0; 4];
+                self.store(&mut a);
+                a.iter().fold(
+                    f64::NEG_INFINITY,
+                    |m, &x| if x > m || x.is_nan() { x } else { m },
+                )
+            }
+        }
+    };
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+domain_on_four_lanes!(F4);
+domain_on_four_lanes!(Plain);
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -406,3 +406,90 @@ fn shared_steps_change_no_lane() {
         }
     }
 }
+
+/// Batches whose steps are compiled ([`LaneRuns::compiled`]) give every
+/// lane its scalar run, bit for bit: on both masters, both integrators and
+/// precisions, with delays' and replays' histories, jams, links with
+/// latencies, a fallback controller, a ramp (too many distinct steps: not
+/// compiled) and a detector (not traceable), varying an offset's value
+/// alone (the cars ahead of it uniform) or initial states too (less
+/// uniform), stopping at collisions or not.
+#[test]
+fn compiled_lanes_are_the_scalar_runs() {
+    use platoon_model::ParamId;
+    use platoon_sim::batch::LaneRuns;
+    // (cell, settings, whether attack1 has a value, whether its steps compile)
+    type Case<'a> = (&'a str, &'a [(&'a str, &'a str)], bool, bool);
+    let cases: [Case; 11] = [
+        ("paper/position-plus-permanent", &[], true, true),
+        (
+            "paper/speed-minus-periodic",
+            &[("master", "synchronous")],
+            true,
+            true,
+        ),
+        (
+            "paper/acceleration-plus-periodic",
+            &[("precision", "f64"), ("integrator", "zoh")],
+            true,
+            true,
+        ),
+        ("attacks/delay-position", &[], false, true),
+        ("attacks/replay-position", &[], false, true),
+        ("attacks/jam-position", &[], false, true),
+        ("links/latency-car2", &[], false, true),
+        ("links/network-latency", &[], false, true),
+        (
+            "plexe/cacc-jam-fallback",
+            &[
+                ("jam_acc.attack_time", "10"),
+                ("jam_speed.attack_time", "10.5"),
+            ],
+            false,
+            false,
+        ),
+        ("attacks/ramp-speed", &[], true, false),
+        ("detectors/position-sanity", &[], true, false),
+    ];
+    for (name, sets, valued, compiles) in cases {
+        let sets: Vec<(&str, String)> = sets.iter().map(|(k, v)| (*k, v.to_string())).collect();
+        let m = load(name, &sets);
+        let last = m.cars.len() - 1;
+        let v0 = format!("car{}.v0", last + 1);
+        let mut id_sets = vec![vec![ParamId::CarV0(last), ParamId::LeaderX0]];
+        if valued {
+            id_sets.push(vec![ParamId::AttackValue(0)]);
+            id_sets.push(vec![ParamId::AttackValue(0), ParamId::CarV0(last)]);
+        }
+        for ids in id_sets {
+            // A point's value at each id, and its settings.
+            let point = |l: usize| -> Vec<(f64, (&str, String))> {
+                ids.iter()
+                    .map(|id| {
+                        let (x, key) = match id {
+                            ParamId::AttackValue(_) => (l as f64 * 1.75 - 30.0, "attack1.value"),
+                            ParamId::LeaderX0 => (40.0 + l as f64 * 0.5, "leader.x0"),
+                            _ => (4.0 + l as f64 * 0.125, v0.as_str()),
+                        };
+                        (x, (key, format!("{x}")))
+                    })
+                    .collect()
+            };
+            let points: Vec<Vec<f64>> = (0..LANES + 5)
+                .map(|l| point(l).into_iter().map(|p| p.0).collect())
+                .collect();
+            let refs: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
+            for stop in [false, true] {
+                let runs = LaneRuns::new(&m, ids.clone(), stop).unwrap().unwrap();
+                let runs = runs.compiled();
+                assert_eq!(runs.compiled_steps().is_some(), compiles, "{name}");
+                for (l, b) in runs.summarize(&refs).into_iter().enumerate() {
+                    let mut all = sets.clone();
+                    all.extend(point(l).into_iter().map(|p| p.1));
+                    let s = summarize(&load(name, &all), stop).unwrap();
+                    assert_eq!(b.unwrap(), s, "{name}, {ids:?}, lane {l}, stop {stop}");
+                }
+            }
+        }
+    }
+}
