@@ -493,3 +493,88 @@ fn compiled_lanes_are_the_scalar_runs() {
         }
     }
 }
+
+/// A platoon of `cars` followers with `attacks` (TOML `[[attack]]` tables)
+/// on the given master, integrator and precision.
+fn platoon(cars: usize, setting: (&str, &str, &str), attacks: &str) -> String {
+    let (master, integrator, precision) = setting;
+    let mut t = format!(
+        "h = 0.1\nT = 30\nmaster = \"{master}\"\nintegrator = \"{integrator}\"\nprecision = \"{precision}\"\n\
+         [leader]\nx0 = {x0}\nv0 = 10.0\nlength = 4.0\n\
+         profile = {{ kind = \"sine\", amplitude = 1.2, frequency = 0.05, phase = 0.0, offset = -0.01 }}\n\
+         [gains]\nC1 = 0.5\nxi = 1.0\nwn = 0.2\nd = 15.0\n",
+        x0 = 10.0 * (cars + 1) as f64
+    );
+    for i in 0..cars {
+        t += &format!("[[car]]\nx0 = {}\nv0 = 5.0\n", 10.0 * (cars - i) as f64 - 5.0);
+    }
+    t + attacks
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Compiled batches of generated platoons under one or two attacks of
+    /// every shape (offsets permanent or periodic, delays, replays, jams,
+    /// link latencies), on both masters, integrators and precisions, with
+    /// an offset's value and a car's initial speed varied in the lanes:
+    /// every lane is its scalar run, bit for bit.
+    #[test]
+    fn compiled_batches_of_generated_platoons_are_their_scalar_runs(
+        cars in 2usize..5,
+        setting in proptest::sample::select(vec![
+            ("jacobi", "euler", "f32-cacc"),
+            ("synchronous", "euler", "f64"),
+            ("jacobi", "zoh", "f64"),
+            ("synchronous", "zoh", "f32-cacc"),
+        ]),
+        shape in proptest::sample::select(vec!["permanent", "periodic", "delay", "replay", "jam", "latency"]),
+        to in 2usize..4,
+        signal in proptest::sample::select(vec![("x", "x_prec"), ("v", "v_prec")]),
+        start in 0u32..120,
+        second in proptest::bool::ANY,
+        stop in proptest::bool::ANY,
+    ) {
+        use platoon_model::ParamId;
+        use platoon_sim::batch::LaneRuns;
+        let to = to.min(cars);
+        let on = format!("car{}.{} -> cacc{to}.{}", to - 1, signal.0, signal.1);
+        let at = f64::from(start) / 10.0;
+        let first = match shape {
+            "permanent" => format!(
+                "[[attack]]\nname = \"attack1\"\non = \"{on}\"\nkind = \"permanent\"\nattack_time = {at}\nvalue = 0.0\n"
+            ),
+            "periodic" => format!(
+                "[[attack]]\nname = \"attack1\"\non = \"{on}\"\nkind = \"periodic\"\nperiod = 1.5\nattack_time = {at}\nvalue = 0.0\n"
+            ),
+            "latency" => format!("[[link]]\nname = \"attack1\"\non = \"{on}\"\nlatency = 0.3\n"),
+            "jam" => format!(
+                "[[attack]]\nname = \"attack1\"\non = \"{on}\"\nkind = \"permanent\"\nattack_time = {at}\nshape = \"jam\"\n"
+            ),
+            s => format!(
+                "[[attack]]\nname = \"attack1\"\non = \"{on}\"\nkind = \"permanent\"\nattack_time = {at}\nshape = \"{s}\"\ndelay = 2.0\n"
+            ),
+        };
+        // A second attack, an offset on the leader's speed seen by cacc1.
+        let other = "[[attack]]\nname = \"attack2\"\non = \"leader.v -> cacc1.v_leader\"\nkind = \"permanent\"\nattack_time = 5.0\nvalue = -1.5\n";
+        let text = platoon(cars, setting, &(first + if second { other } else { "" }));
+        let m = platoon_model::load("gen", &text, &[]).unwrap();
+        let valued = matches!(shape, "permanent" | "periodic");
+        let mut ids = vec![ParamId::CarV0(cars - 1)];
+        let mut keys = vec![format!("car{cars}.v0")];
+        if valued {
+            ids.push(ParamId::AttackValue(0));
+            keys.push("attack1.value".into());
+        }
+        let points: Vec<Vec<f64>> = (0..LANES + 3)
+            .map(|l| vec![4.0 + l as f64 * 0.125, l as f64 * 2.5 - 40.0][..ids.len()].to_vec())
+            .collect();
+        let refs: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
+        let runs = LaneRuns::new(&m, ids, stop).unwrap().unwrap().compiled();
+        proptest::prop_assert!(runs.compiled_steps().is_some(), "{text}");
+        for (p, b) in points.iter().zip(runs.summarize(&refs)) {
+            let sets: Vec<(String, String)> = keys.iter().cloned().zip(p.iter().map(|v| format!("{v}"))).collect();
+            let s = summarize(&platoon_model::load("gen", &text, &sets).unwrap(), stop).unwrap();
+            proptest::prop_assert_eq!(b.unwrap(), s, "{}\n{:?}", text, p);
+        }
+    }
+}

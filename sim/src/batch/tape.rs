@@ -33,6 +33,9 @@ use std::cell::RefCell;
 /// Distinct steps compiled at most (else the lane step function runs).
 pub const MAX_PROGRAMS: usize = 64;
 
+/// Steps traced at a time: their traces are held until told apart.
+const TRACED_AT_ONCE: usize = 512;
+
 /// An f64 by its bits (hashable, and -0 is not 0).
 type Bits = u64;
 
@@ -556,22 +559,24 @@ impl Tape {
     ) -> Option<Tape> {
         let sim = start.drive.sim;
         use rayon::prelude::*;
-        // The steps traced in parallel (each thread its recorder), then
-        // told apart in order.
-        let steps: Vec<Trace> = (from..m.steps)
-            .into_par_iter()
-            .map(|k| trace_step(m, k, inst, sim))
-            .collect::<Option<_>>()?;
         let mut distinct: HashMap<Trace, u16> = HashMap::new();
         let mut traces = Vec::new();
-        let mut at = Vec::with_capacity(steps.len());
-        for t in steps {
-            let n = distinct.len();
-            if n == MAX_PROGRAMS && !distinct.contains_key(&t) {
-                return None;
+        let mut at = Vec::with_capacity(m.steps.saturating_sub(from));
+        // The steps traced in parallel (each thread its recorder), a chunk
+        // at a time (the distinct ones kept), then told apart in order.
+        for chunk in (from..m.steps).step_by(TRACED_AT_ONCE) {
+            let ks = chunk..(chunk + TRACED_AT_ONCE).min(m.steps);
+            let steps: Vec<Trace> = ks
+                .into_par_iter()
+                .map(|k| trace_step(m, k, inst, sim))
+                .collect::<Option<_>>()?;
+            for t in steps {
+                let n = distinct.len();
+                if n == MAX_PROGRAMS && !distinct.contains_key(&t) {
+                    return None;
+                }
+                at.push(*distinct.entry(t).or_insert(n as u16));
             }
-            let p = *distinct.entry(t).or_insert(n as u16);
-            at.push(p);
         }
         traces.resize_with(distinct.len(), || None);
         for (t, p) in distinct {
