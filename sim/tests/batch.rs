@@ -506,7 +506,10 @@ fn platoon(cars: usize, setting: (&str, &str, &str), attacks: &str) -> String {
         x0 = 10.0 * (cars + 1) as f64
     );
     for i in 0..cars {
-        t += &format!("[[car]]\nx0 = {}\nv0 = 5.0\n", 10.0 * (cars - i) as f64 - 5.0);
+        t += &format!(
+            "[[car]]\nx0 = {}\nv0 = 5.0\n",
+            10.0 * (cars - i) as f64 - 5.0
+        );
     }
     t + attacks
 }
