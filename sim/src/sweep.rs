@@ -601,7 +601,8 @@ where
         return by_model();
     };
     match LaneRuns::new(base, ids.clone(), stop_at_collision) {
-        Ok(Some(runs)) if grid.len() > LANES => run_lanes(grid, &runs.compiled(), &tick),
+        // Tracing the steps costs about what compiling saves on 4 batches.
+        Ok(Some(runs)) if grid.len() > 4 * LANES => run_lanes(grid, &runs.compiled(), &tick),
         Ok(Some(runs)) => run_lanes(grid, &runs, &tick),
         Ok(None) => by_model(),
         // Every point has the first point's model but for its values: all fail alike.

@@ -29,6 +29,7 @@ use inari::Interval;
 use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{Channel, Domain, Model, ParamId};
 use std::cell::RefCell;
+use std::collections::hash_map::Entry;
 
 /// Distinct steps compiled at most (else the lane step function runs).
 pub const MAX_PROGRAMS: usize = 64;
@@ -197,7 +198,6 @@ struct Recorder {
     /// A trace is being recorded.
     on: bool,
     nodes: Vec<Node>,
-    index: HashMap<Node, u32>,
     /// Something asked for a value's bounds: a branch the trace cannot record.
     opaque: bool,
 }
@@ -208,16 +208,16 @@ thread_local! {
 }
 
 impl Recorder {
-    /// `n`, folded when its operands are constants, shared when recorded before.
+    /// `n`, folded when its operands are constants (equal operations are
+    /// shared later, in the distinct steps only: [`Trace::shared`]).
     fn push(&mut self, n: Node) -> Traced {
-        let n = self.fold(n);
-        if let Some(&i) = self.index.get(&n) {
-            return Traced(i);
+        match self.fold(n) {
+            Ok(n) => {
+                self.nodes.push(n);
+                Traced(self.nodes.len() as u32 - 1)
+            }
+            Err(same) => same,
         }
-        let i = self.nodes.len() as u32;
-        self.nodes.push(n);
-        self.index.insert(n, i);
-        Traced(i)
     }
 
     fn constant(&self, i: u32) -> Option<f64> {
@@ -228,28 +228,27 @@ impl Recorder {
     }
 
     /// An operation on constants is the constant f64 computes; a selection
-    /// on a constant is the operand it selects.
-    fn fold(&self, n: Node) -> Node {
-        let Node::Op(op) = n else { return n };
+    /// on a constant is the operand it selects (`Err`: that value).
+    fn fold(&self, n: Node) -> Result<Node, Traced> {
+        let Node::Op(op) = n else { return Ok(n) };
         if let Arith::SelectGt(x, t, a, b) = op {
             if let Some(x) = self.constant(x) {
-                let pick = if x > f64::from_bits(t) { a } else { b };
-                return self.nodes[pick as usize];
+                return Err(Traced(if x > f64::from_bits(t) { a } else { b }));
             }
         }
         let (ops, count) = op.operands();
-        let values: Option<Vec<f64>> = ops[..count].iter().map(|&i| self.constant(i)).collect();
-        match values {
-            Some(v) => {
-                let at = |i: u32| ops[..count].iter().position(|&o| o == i).unwrap_or(0) as u32;
-                {
-                    let mut ap = OnScalars { v: &v, out: 0.0 };
-                    op.map(at).eval(&mut ap);
-                    Node::Const(ap.out.to_bits())
-                }
+        let mut v = [0.0; 3];
+        for k in 0..count {
+            match self.constant(ops[k]) {
+                Some(c) => v[k] = c,
+                None => return Ok(n),
             }
-            None => n,
         }
+        // The operands renumbered as their places in `v`.
+        let at = |i: u32| ops[..count].iter().position(|&o| o == i).unwrap_or(0) as u32;
+        let mut ap = OnScalars { v: &v, out: 0.0 };
+        op.map(at).eval(&mut ap);
+        Ok(Node::Const(ap.out.to_bits()))
     }
 }
 
@@ -418,7 +417,6 @@ fn trace(f: impl FnOnce() -> Vec<Traced>) -> Option<Trace> {
         let mut r = r.borrow_mut();
         assert!(!r.on, "a trace within a trace");
         r.nodes.clear();
-        r.index.clear();
         r.opaque = false;
         r.on = true;
     });
@@ -473,6 +471,29 @@ impl Trace {
             u.push(same);
         }
         u
+    }
+
+    /// The same graph with equal operations on equal operands one node
+    /// (the roundings of a message several controllers read).
+    fn shared(&self) -> Trace {
+        let mut index: HashMap<Node, u32> = HashMap::with_capacity(self.nodes.len());
+        let mut nodes = Vec::with_capacity(self.nodes.len());
+        let mut to = Vec::with_capacity(self.nodes.len());
+        for n in &self.nodes {
+            let n = match *n {
+                Node::Op(a) => Node::Op(a.map(|o| to[o as usize])),
+                other => other,
+            };
+            let id = *index.entry(n).or_insert_with(|| {
+                nodes.push(n);
+                nodes.len() as u32 - 1
+            });
+            to.push(id);
+        }
+        Trace {
+            nodes,
+            out: self.out.iter().map(|&o| to[o as usize]).collect(),
+        }
     }
 
     /// Whether slot `i` keeps its value through the step (not written, or
@@ -571,18 +592,22 @@ impl Tape {
                 .map(|k| trace_step(m, k, inst, sim))
                 .collect::<Option<_>>()?;
             for t in steps {
-                let n = distinct.len();
-                if n == MAX_PROGRAMS && !distinct.contains_key(&t) {
-                    return None;
+                let n = distinct.len() as u16;
+                match distinct.entry(t) {
+                    Entry::Occupied(e) => at.push(*e.get()),
+                    Entry::Vacant(_) if n as usize == MAX_PROGRAMS => return None,
+                    Entry::Vacant(e) => at.push(*e.insert(n)),
                 }
-                at.push(*distinct.entry(t).or_insert(n as u16));
             }
         }
         traces.resize_with(distinct.len(), || None);
         for (t, p) in distinct {
             traces[p as usize] = Some(t);
         }
-        let traces: Vec<Trace> = traces.into_iter().map(Option::unwrap).collect();
+        let traces: Vec<Trace> = traces
+            .into_iter()
+            .map(|t| t.map(|t| t.shared()))
+            .collect::<Option<_>>()?;
         let varied = varied(m, ids);
         let state = uniform_states(&traces, &trace_initial(m, inst, sim)?, &varied)?;
         let len = m.layout.len();
@@ -1074,7 +1099,8 @@ mod tests {
                 x.add_const(-0.0),
             ]
         })
-        .unwrap();
+        .unwrap()
+        .shared();
         assert_eq!(t.out[0], t.out[1]);
         assert_ne!(t.out[2], t.out[3]);
         assert_eq!(t.nodes.len(), 4);
