@@ -29,10 +29,11 @@ use tape::Tape;
 mod tape;
 
 /// Runs per batch: the step function's bookkeeping (which law, which input,
-/// which attack) is paid once per batch, the arithmetic is four AVX
-/// registers per value (measured: 8 lanes cost about 1.3 times as much per
-/// run, 32 no less than 16; a sweep's last batch repeats a run in the lanes
-/// left over).
+/// which attack), or a compiled step's dispatch of each instruction, is paid
+/// once per batch, the arithmetic is sixteen AVX registers per value
+/// (measured on the step function: 8 lanes cost about 1.3 times as much per
+/// run as 16, 32 and 64 the same; compiled, 64 cost less than 16 and as much
+/// as 32 or 128; a sweep's last batch repeats a run in the lanes left over).
 pub const LANES: usize = 64;
 
 /// One model value in each of `N` runs.
