@@ -160,31 +160,28 @@ fn batch_runs_batched(bencher: Bencher) {
 /// through [`LaneRuns`] (one model, no model per point). Counter: runs.
 #[divan::bench]
 fn sweep_runs(bencher: Bencher) {
-    let m = load("position", POSITION);
-    let ids = vec![platoon_model::ParamId::AttackValue(0)];
-    let runs = LaneRuns::new(&m, ids, false)
-        .expect("the cell runs")
-        .expect("attack values are lane parameters");
-    let values: Vec<[f64; 1]> = (0..64).map(|i| [i as f64 * 0.5]).collect();
-    let points: Vec<&[f64]> = values.iter().map(|v| &v[..]).collect();
-    bencher
-        .counter(ItemsCount::new(points.len()))
-        .bench(|| runs.summarize(black_box(&points)));
+    bench_sweep(bencher, false);
 }
 
 /// [`sweep_runs`] with the batches' steps compiled ([`LaneRuns::compiled`],
-/// as `platoon sweep` runs more than one batch): what is the same in every
+/// as `platoon sweep` runs more than 4 batches): what is the same in every
 /// lane (the leader, car 1 and its controller) computed once per step for
 /// all batches. Counter: runs.
 #[divan::bench]
 fn sweep_runs_compiled(bencher: Bencher) {
+    bench_sweep(bencher, true);
+}
+
+fn bench_sweep(bencher: Bencher, compiled: bool) {
     let m = load("position", POSITION);
     let ids = vec![platoon_model::ParamId::AttackValue(0)];
-    let runs = LaneRuns::new(&m, ids, false)
+    let mut runs = LaneRuns::new(&m, ids, false)
         .expect("the cell runs")
-        .expect("attack values are lane parameters")
-        .compiled();
-    assert!(runs.compiled_steps().is_some(), "the cell's steps compile");
+        .expect("attack values are lane parameters");
+    if compiled {
+        runs = runs.compiled();
+        assert!(runs.compiled_steps().is_some(), "the cell's steps compile");
+    }
     let values: Vec<[f64; 1]> = (0..64).map(|i| [i as f64 * 0.5]).collect();
     let points: Vec<&[f64]> = values.iter().map(|v| &v[..]).collect();
     bencher

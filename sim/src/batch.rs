@@ -169,31 +169,11 @@ impl<const N: usize> Domain for Lanes<N> {
             Domain::select_gt(&x, threshold, t, o)
         })
     }
-    /// The smallest lane (NaN if any lane is NaN: nothing is known then).
     fn inf(&self) -> f64 {
-        self.0.iter().fold(
-            f64::INFINITY,
-            |m, &x| {
-                if x < m || x.is_nan() {
-                    x
-                } else {
-                    m
-                }
-            },
-        )
+        crate::simd::least(&self.0)
     }
-    /// The largest lane (NaN if any lane is NaN).
     fn sup(&self) -> f64 {
-        self.0.iter().fold(
-            f64::NEG_INFINITY,
-            |m, &x| {
-                if x > m || x.is_nan() {
-                    x
-                } else {
-                    m
-                }
-            },
-        )
+        crate::simd::greatest(&self.0)
     }
 }
 
@@ -207,6 +187,8 @@ struct LaneDrive<'a, const N: usize> {
     shapes: &'a [f64],
 }
 
+/// What the drive reads, without `&mut`: the `Drive` impl below and a
+/// compiled step's reads (`batch/tape.rs`) both go through these.
 impl<const N: usize> LaneDrive<'_, N> {
     /// Attack `j`'s value at step `k`: the lane's own constant, or the model's.
     #[inline(always)]
@@ -215,6 +197,15 @@ impl<const N: usize> LaneDrive<'_, N> {
             Some(v) => v,
             None => Lanes::splat(self.sim.value(j, k)),
         }
+    }
+    #[inline(always)]
+    fn shape_at(&self, k: usize) -> Lanes<N> {
+        Lanes::splat(self.shapes[k])
+    }
+    /// The shared model's noise: lanes differ in no noise setting.
+    #[inline(always)]
+    fn noise(&self, car: usize, c: platoon_model::Channel, k: usize) -> Lanes<N> {
+        Lanes::splat(self.sim.noise(car, c, k))
     }
 }
 
@@ -229,12 +220,11 @@ impl<const N: usize> Drive<Lanes<N>> for LaneDrive<'_, N> {
     }
     #[inline(always)]
     fn shape(&mut self, k: usize) -> Lanes<N> {
-        Lanes::splat(self.shapes[k])
+        self.shape_at(k)
     }
     #[inline(always)]
-    /// The shared model's noise: lanes differ in no noise setting.
     fn radar_noise(&mut self, car: usize, c: platoon_model::Channel, k: usize) -> Lanes<N> {
-        Lanes::splat(self.sim.noise(car, c, k))
+        self.noise(car, c, k)
     }
 }
 
@@ -443,13 +433,7 @@ impl<'m> LaneRuns<'m> {
         if steps == 0 {
             return None;
         }
-        let own = self.ids_values();
-        let (inst, values) = self.lane_instance(&[&own[..]; LANES]);
-        let mut lane = LaneDrive {
-            sim: &self.drive,
-            values,
-            shapes: &self.shapes,
-        };
+        let (inst, mut lane) = self.own_lanes();
         let mut drive = Watched {
             inner: &mut lane,
             varied: &varied,
@@ -464,6 +448,19 @@ impl<'m> LaneRuns<'m> {
             metrics,
             ended,
         })
+    }
+
+    /// The instance and drive of a batch whose every lane has the model's
+    /// own values at the ids.
+    fn own_lanes(&self) -> (Instance<Lanes>, LaneDrive<'_, LANES>) {
+        let own = self.ids_values();
+        let (inst, values) = self.lane_instance(&[&own[..]; LANES]);
+        let drive = LaneDrive {
+            sim: &self.drive,
+            values,
+            shapes: &self.shapes,
+        };
+        (inst, drive)
     }
 
     /// The model's own values at the ids (any would do where they are not read).
@@ -525,13 +522,7 @@ impl<'m> LaneRuns<'m> {
     #[must_use]
     pub fn compiled(mut self) -> Self {
         let m = self.model;
-        let own = self.ids_values();
-        let (inst, values) = self.lane_instance(&[&own[..]; LANES]);
-        let mut drive = LaneDrive {
-            sim: &self.drive,
-            values,
-            shapes: &self.shapes,
-        };
+        let (inst, mut drive) = self.own_lanes();
         let state = match &self.shared {
             Some(s) if s.ended => return self,
             Some(s) => s.cur.clone(),

@@ -182,6 +182,20 @@ impl Div for Plain {
     }
 }
 
+/// The smallest lane (NaN if any lane is NaN: nothing is known then): a
+/// batch's [`platoon_model::Domain::inf`].
+pub(crate) fn least(lanes: &[f64]) -> f64 {
+    let pick = |m: f64, &x: &f64| if x < m || x.is_nan() { x } else { m };
+    lanes.iter().fold(f64::INFINITY, pick)
+}
+
+/// The largest lane (NaN if any lane is NaN): a batch's
+/// [`platoon_model::Domain::sup`].
+pub(crate) fn greatest(lanes: &[f64]) -> f64 {
+    let pick = |m: f64, &x: &f64| if x > m || x.is_nan() { x } else { m };
+    lanes.iter().fold(f64::NEG_INFINITY, pick)
+}
+
 /// Each operation is `Domain for f64`'s in every lane, in its evaluation
 /// order (the same IEEE operations): the one definition of a model value on
 /// four lanes, which [`crate::batch::Lanes`] applies register by register.
@@ -254,23 +268,15 @@ macro_rules! domain_on_four_lanes {
             fn select_gt(&self, threshold: f64, then: Self, otherwise: Self) -> Self {
                 <$t>::select_gt(*self, <$t>::splat(threshold), then, otherwise)
             }
-            /// The smallest lane (NaN if any lane is NaN: nothing is known then).
             fn inf(&self) -> f64 {
                 let mut a = [0.0; 4];
                 self.store(&mut a);
-                a.iter().fold(
-                    f64::INFINITY,
-                    |m, &x| if x < m || x.is_nan() { x } else { m },
-                )
+                least(&a)
             }
-            /// The largest lane (NaN if any lane is NaN).
             fn sup(&self) -> f64 {
                 let mut a = [0.0; 4];
                 self.store(&mut a);
-                a.iter().fold(
-                    f64::NEG_INFINITY,
-                    |m, &x| if x > m || x.is_nan() { x } else { m },
-                )
+                greatest(&a)
             }
         }
     };

@@ -581,7 +581,6 @@ impl Tape {
         let sim = start.drive.sim;
         use rayon::prelude::*;
         let mut distinct: HashMap<Trace, u16> = HashMap::new();
-        let mut traces = Vec::new();
         let mut at = Vec::with_capacity(m.steps.saturating_sub(from));
         // The steps traced in parallel (each thread its recorder), a chunk
         // at a time (the distinct ones kept), then told apart in order.
@@ -600,14 +599,10 @@ impl Tape {
                 }
             }
         }
-        traces.resize_with(distinct.len(), || None);
-        for (t, p) in distinct {
-            traces[p as usize] = Some(t);
-        }
-        let traces: Vec<Trace> = traces
-            .into_iter()
-            .map(|t| t.map(|t| t.shared()))
-            .collect::<Option<_>>()?;
+        // In the order their numbers say.
+        let mut numbered: Vec<(u16, Trace)> = distinct.into_iter().map(|(t, p)| (p, t)).collect();
+        numbered.sort_unstable_by_key(|(p, _)| *p);
+        let traces: Vec<Trace> = numbered.iter().map(|(_, t)| t.shared()).collect();
         let varied = varied(m, ids);
         let state = uniform_states(&traces, &trace_initial(m, inst, sim)?, &varied)?;
         let len = m.layout.len();
@@ -727,8 +722,8 @@ impl LaneDrive<'_, LANES> {
     fn read(&self, r: Read, k: usize) -> Lanes {
         match r {
             Read::Attack(j) => self.value(j as usize, k),
-            Read::Shape => Lanes::splat(self.shapes[k]),
-            Read::Noise(car, c) => Lanes::splat(self.sim.noise(car as usize, c, k)),
+            Read::Shape => self.shape_at(k),
+            Read::Noise(car, c) => self.noise(car as usize, c, k),
         }
     }
 }
