@@ -95,8 +95,8 @@ impl<const N: usize> Lanes<N> {
 
 impl<const N: usize> LaneValues<N> for Lanes<N> {
     #[inline(always)]
-    fn lanes(&self) -> [f64; N] {
-        self.0
+    fn lanes(&self) -> &[f64; N] {
+        &self.0
     }
 }
 
@@ -360,6 +360,7 @@ fn advance_taped(
     let params: Vec<Lanes> = tape::instance_values(inst).into_iter().copied().collect();
     let len = cur.len();
     let mut lanes = tape.buffer(cur);
+    metrics.uniform_cars(tape.uniform_cars());
     for k in ks {
         metrics.observe_lanes(m, k, &lanes[..len])?;
         if k < m.steps {

@@ -17,6 +17,47 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
+/// An f64 as its `Display` prints it (the shortest digits that read back
+/// to the same bits, never an exponent), by zmij where that prints the
+/// same: several times faster, for the many numbers of a sweep's CSV and
+/// table. Shortest digits of at most 15 significant figures are unique
+/// (DBL_DIG = 15: two decimals of 15 digits never read as one f64), so
+/// every shortest printer gives them; with 16 or 17 there may be two, and
+/// zmij and `Display` do not always pick the same. Those go to `Display`,
+/// as do exponents (zmij's `1e-7`), non-finite values, widths and
+/// precisions; zmij's integers (`5.0`) lose their `.0`.
+/// `tests::shortest_is_display` compares them on 400 000 bit patterns.
+#[derive(Clone, Copy)]
+pub struct Shortest(pub f64);
+
+impl std::fmt::Display for Shortest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if !self.0.is_finite() || f.width().is_some() || f.precision().is_some() {
+            return self.0.fmt(f);
+        }
+        let mut buffer = zmij::Buffer::new();
+        let s = buffer.format_finite(self.0);
+        if s.contains('e') || significant_digits(s) > 15 {
+            return self.0.fmt(f);
+        }
+        f.write_str(s.strip_suffix(".0").unwrap_or(s))
+    }
+}
+
+/// The significant figures of a decimal without exponent.
+fn significant_digits(s: &str) -> usize {
+    let digits = s.bytes().filter(u8::is_ascii_digit);
+    let (mut leading, mut count, mut zeros) = (true, 0, 0);
+    for d in digits {
+        leading &= d == b'0';
+        if !leading {
+            count += 1;
+            zeros = if d == b'0' { zeros + 1 } else { 0 };
+        }
+    }
+    count - zeros
+}
+
 /// A file that could not be written; the message names the file.
 #[derive(Debug, thiserror::Error)]
 #[error("cannot write {}: {source}", path.display())]
@@ -466,6 +507,37 @@ pub fn summary_text(model: &Model, s: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shortest_is_display() {
+        let mut odd = vec![
+            0.0, -0.0, 5.0, -5.0, 0.1, 0.3, 1e-5, 1e-7, 1e15, 1e16, 1e21, 123456.75,
+        ];
+        odd.extend([f64::MIN_POSITIVE, f64::MAX, f64::MIN, 5e-324, f64::EPSILON]);
+        odd.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+        // A sweep's axis values, times and gaps.
+        odd.extend((0..20_000).map(|i| i as f64 * 0.005));
+        odd.extend((0..2_000).map(|k| k as f64 * 0.1));
+        odd.extend((0..2_000).map(|k| (k as f64 * 0.1 - 10.0) * 1.000_000_1));
+        // Every exponent: a xorshift's bit patterns.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..400_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            odd.push(f64::from_bits(x));
+        }
+        for v in odd {
+            assert_eq!(Shortest(v).to_string(), v.to_string(), "{:#x}", v.to_bits());
+        }
+        assert_eq!(significant_digits("-0.00120"), 2);
+        assert_eq!(significant_digits("1200.0"), 2);
+        assert_eq!(significant_digits("0.0"), 0);
+        assert_eq!(
+            format!("{:>6}|{:.2}", Shortest(1.5), Shortest(1.0 / 3.0)),
+            "   1.5|0.33"
+        );
+    }
 
     fn trace() -> Trace {
         Trace {

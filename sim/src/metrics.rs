@@ -108,6 +108,14 @@ pub struct LaneMetrics<const N: usize> {
     diverged: [Option<SimError>; N],
     /// Per detector, each lane's first alarm.
     first_alarms: Vec<[Option<usize>; N]>,
+    /// Per car, whether its gap, spacing and headway are the same in every
+    /// lane ([`LaneMetrics::uniform_cars`]): lane 0 alone is then observed,
+    /// and its values are spread to every lane before a lane differs
+    /// ([`LaneMetrics::spread`]). Only while every lane is live.
+    uniform: Vec<bool>,
+    /// Lane 0 of every slot of the observed state (scratch, for the
+    /// uniform cars).
+    lane0: Vec<f64>,
 }
 
 /// The metrics of one run.
@@ -116,13 +124,13 @@ pub type Metrics = LaneMetrics<1>;
 /// A value of the run's domain read lane by lane: an f64 is one lane, a
 /// [`crate::batch::Lanes`] is `N`.
 pub trait LaneValues<const N: usize>: Domain {
-    fn lanes(&self) -> [f64; N];
+    fn lanes(&self) -> &[f64; N];
 }
 
 impl LaneValues<1> for f64 {
     #[inline(always)]
-    fn lanes(&self) -> [f64; 1] {
-        [*self]
+    fn lanes(&self) -> &[f64; 1] {
+        core::array::from_ref(self)
     }
 }
 
@@ -130,6 +138,20 @@ impl LaneValues<1> for f64 {
 #[inline(always)]
 fn any_lane<const N: usize>(want: &[bool; N], cond: impl Fn(usize) -> bool) -> bool {
     (0..N).fold(false, |any, l| any | (want[l] & cond(l)))
+}
+
+/// Whether `lo < x < hi` in every lane (false on NaN), four lanes at a
+/// time (the compiler left the lane loop scalar).
+#[inline(always)]
+fn between<const N: usize>(x: &[f64; N], lo: f64, hi: f64) -> bool {
+    if N % 4 != 0 {
+        return x.iter().all(|&x| lo < x && x < hi);
+    }
+    let (lo, hi) = (F4::splat(lo), F4::splat(hi));
+    let four = |c: usize| F4::load(x[c..c + 4].try_into().expect("four lanes"));
+    (0..N)
+        .step_by(4)
+        .fold(true, |all, c| all & four(c).between(lo, hi))
 }
 
 impl<const N: usize> LaneMetrics<N> {
@@ -155,11 +177,45 @@ impl<const N: usize> LaneMetrics<N> {
             observed: 0,
             diverged: core::array::from_fn(|_| None),
             first_alarms: vec![[None; N]; m.detectors.len()],
+            uniform: vec![false; n],
+            lane0: Vec::new(),
+        }
+    }
+
+    /// From the next step on, car `i`'s gap, spacing and headway are the
+    /// same in every lane where `cars[i]` (what [`crate::batch`]'s compiled
+    /// steps prove of the state slots they read): they are computed once,
+    /// on lane 0. Every lane must have been the same run until now (a
+    /// batch's shared prefix), or the car's values must be spread already.
+    pub fn uniform_cars(&mut self, cars: &[bool]) {
+        if self.all_live {
+            for (u, &c) in self.uniform.iter_mut().zip(cars) {
+                *u |= c;
+            }
+        }
+    }
+
+    /// Car `i`'s values observed on lane 0, copied to every lane: from here
+    /// on it is observed lane by lane.
+    fn spread(&mut self, i: usize) {
+        if !std::mem::take(&mut self.uniform[i]) {
+            return;
+        }
+        self.min_gap[i] = [self.min_gap[i][0]; N];
+        self.min_step[i] = [self.min_step[i][0]; N];
+        self.outside[i] = [self.outside[i][0]; N];
+        self.last_spacing[i] = [self.last_spacing[i][0]; N];
+    }
+
+    fn spread_all(&mut self) {
+        for i in 0..self.uniform.len() {
+            self.spread(i);
         }
     }
 
     /// Each lane's summary (or why its run has none).
     pub fn finish_lanes(mut self, m: &Model) -> [Result<Summary, SimError>; N] {
+        self.spread_all();
         core::array::from_fn(|l| self.finish_lane(m, l))
     }
 
@@ -249,16 +305,28 @@ impl<const N: usize> LaneMetrics<N> {
         self.alarms(m, k, o);
         let in_window = k >= self.window_start;
         let last = k == m.steps;
+        if self.uniform.contains(&true) {
+            self.lane0.clear();
+            self.lane0.extend(o.iter().map(|v| v.lanes()[0]));
+        }
         for i in 0..m.cars.len() {
-            let g = step::gap(m, o, i).lanes();
-            // A fold, not `any`: one pass the compiler vectorises.
-            if g.iter().fold(false, |any, g| any | !g.is_finite()) {
-                self.diverge(m, k, i, &g);
+            if self.uniform[i] && self.observe_uniform(m, k, i, in_window || last) {
+                continue;
             }
-            self.lower_min_gap(i, k, &g);
-            self.contacts(m, k, i, &g, o);
+            let gap = step::gap(m, o, i);
+            let g = gap.lanes();
+            // A gap in (0, inf) is neither a collision nor a divergence.
+            if !between(g, 0.0, f64::INFINITY) || m.vehicle_length(i) < 0.0 {
+                if g.iter().fold(false, |any, g| any | !g.is_finite()) {
+                    self.diverge(m, k, i, g);
+                }
+                self.lower_min_gap(i, k, g);
+                self.contacts(m, k, i, g, o);
+            } else {
+                self.lower_min_gap(i, k, g);
+            }
             if in_window || last {
-                self.spacing(i, in_window, &step::spacing(m, o, i).lanes());
+                self.spacing(i, in_window, step::spacing(m, o, i).lanes());
             }
         }
         if self.stop_at_collision {
@@ -269,6 +337,30 @@ impl<const N: usize> LaneMetrics<N> {
         } else {
             ControlFlow::Break(())
         }
+    }
+
+    /// Car `i` at step `k` on lane 0, the same in every lane; false (and the
+    /// car spread) when its gap is not in (0, inf) or its length is
+    /// negative: every lane then goes through the general case.
+    #[inline]
+    fn observe_uniform(&mut self, m: &Model, k: usize, i: usize, spacing: bool) -> bool {
+        let g = step::gap(m, &self.lane0, i);
+        if !(g > 0.0 && g < f64::INFINITY) || m.vehicle_length(i) < 0.0 {
+            self.spread(i);
+            return false;
+        }
+        if g < self.min_gap[i][0] {
+            self.min_gap[i][0] = g;
+            self.min_step[i][0] = k as f64;
+        }
+        if spacing {
+            let e = step::spacing(m, &self.lane0, i);
+            if k >= self.window_start {
+                self.outside[i][0] &= e.abs() > self.tolerance;
+            }
+            self.last_spacing[i][0] = e;
+        }
+        true
     }
 
     /// Every live lane's first alarm of each detector.
@@ -306,6 +398,7 @@ impl<const N: usize> LaneMetrics<N> {
 
     /// Lane `l` is no longer observed.
     fn stop(&mut self, l: usize) {
+        self.spread_all();
         self.last_step[l] = self.observed;
         self.live[l] = false;
         self.all_live = false;
@@ -316,14 +409,16 @@ impl<const N: usize> LaneMetrics<N> {
     #[inline(always)]
     fn lower_min_gap(&mut self, i: usize, k: usize, g: &[f64; N]) {
         let (gap, at) = (&mut self.min_gap[i], &mut self.min_step[i]);
-        // Every lane live, in fours: a compare and two blends per register
-        // (written with them: the compiler left the lane loop scalar).
+        // Every lane live, in fours: a minimum, a compare and a blend per
+        // register (written with them: the compiler left the lane loop
+        // scalar; a blend into `gap` became a masked store, slow on AMD).
         if self.all_live && N % 4 == 0 {
             let k = F4::splat(k as f64);
             for c in (0..N).step_by(4) {
                 let four = |a: &[f64; N]| F4::load(a[c..c + 4].try_into().expect("four lanes"));
                 let (g4, gap4, at4) = (four(g), four(gap), four(at));
-                let lowered = g4.select_lt(gap4, g4, gap4);
+                // `if g < gap { g } else { gap }`, as the lane loop below.
+                let lowered = g4.min(gap4);
                 let when = g4.select_lt(gap4, k, at4);
                 lowered.store((&mut gap[c..c + 4]).try_into().expect("four lanes"));
                 when.store((&mut at[c..c + 4]).try_into().expect("four lanes"));
@@ -374,9 +469,10 @@ impl<const N: usize> LaneMetrics<N> {
             self.collide(m, k, i, g);
         }
         if self.authors_open.contains(&true) {
-            let hw = step::headway(m, o, i).lanes();
+            let hw = step::headway(m, o, i);
+            let hw = hw.lanes();
             if any_lane(&self.authors_open, |l| hw[l] <= 0.0) {
-                self.authors_accident(m, k, i, &hw);
+                self.authors_accident(m, k, i, hw);
             }
         }
     }
@@ -411,8 +507,10 @@ impl<const N: usize> LaneMetrics<N> {
         if !hit.contains(&true) {
             return;
         }
+        self.spread_all();
         for i in 0..m.cars.len() {
-            let e = step::spacing(m, o, i).lanes();
+            let e = step::spacing(m, o, i);
+            let e = e.lanes();
             for l in (0..N).filter(|&l| hit[l]) {
                 self.last_spacing[i][l] = e[l];
             }

@@ -3,7 +3,7 @@
 //! table of results (text, CSV, JSON).
 
 use crate::batch::{summarize_lanes, LaneRuns, LANES};
-use crate::export::{clean_time, Vehicle};
+use crate::export::{clean_time, Shortest, Vehicle};
 use crate::metrics::Summary;
 use crate::run::SimError;
 use platoon_model::{Model, Param, ParamId};
@@ -287,11 +287,12 @@ impl SweepRow {
 
     /// Appends the row's CSV line: the values, then [`CSV_COLUMNS`].
     fn write_csv(&self, o: &mut String) {
-        for v in &self.values {
-            let _ = write!(o, "{v},");
+        for &v in &self.values {
+            let _ = write!(o, "{},", Shortest(v));
         }
         o.push_str(yes_no(self.collision));
-        let (t, after) = (Blank(self.collision_time), Blank(self.after_attack));
+        let (t, after) = (self.collision_time, self.after_attack);
+        let (t, after) = (Blank(t.map(Shortest)), Blank(after.map(Shortest)));
         let _ = write!(
             o,
             ",{t},{after},{},{},",
@@ -302,10 +303,10 @@ impl SweepRow {
         let _ = write!(
             o,
             ",{},{},{},{},{},",
-            self.min_gap,
+            Shortest(self.min_gap),
             self.min_gap_front,
             self.min_gap_rear,
-            self.min_gap_time,
+            Shortest(self.min_gap_time),
             broken_text(self.broken)
         );
         for (n, c) in self.broken_cars.iter().enumerate() {
@@ -317,18 +318,18 @@ impl SweepRow {
 
     /// Appends the row's cells of [`Sweep::table`].
     fn table_cells(&self, c: &mut Cells) {
-        for v in &self.values {
-            c.cell(format_args!("{v}"));
+        for &v in &self.values {
+            c.cell(format_args!("{}", Shortest(v)));
         }
         c.cell(format_args!("{}", yes_no(self.collision)));
-        c.cell(format_args!("{}", Blank(self.collision_time)));
-        c.cell(format_args!("{}", Blank(self.after_attack)));
+        c.cell(format_args!("{}", Blank(self.collision_time.map(Shortest))));
+        c.cell(format_args!("{}", Blank(self.after_attack.map(Shortest))));
         self.write_pair(&mut c.text);
         c.end();
         c.cell(format_args!("{:.4}", self.min_gap));
         let (f, r) = (Vehicle(self.min_gap_front), Vehicle(self.min_gap_rear));
         c.cell(format_args!("{f}-{r}"));
-        c.cell(format_args!("{}", self.min_gap_time));
+        c.cell(format_args!("{}", Shortest(self.min_gap_time)));
         if self.broken == Some(true) {
             c.text.push_str("yes (");
             for (n, &v) in self.broken_cars.iter().enumerate() {

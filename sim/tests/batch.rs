@@ -494,6 +494,46 @@ fn compiled_lanes_are_the_scalar_runs() {
     }
 }
 
+/// Lanes that leave the range of f64 stop there; the cars every lane shares
+/// (car 1, before the attacked car 2) are still observed for the others,
+/// and each stopped lane keeps what it saw up to its stop (a collision and
+/// a divergence at once, or a divergence alone: no answer).
+#[test]
+fn compiled_lanes_that_diverge_keep_their_own_steps() {
+    use platoon_model::ParamId;
+    use platoon_sim::batch::LaneRuns;
+    let m = load("paper/position-plus-permanent", &[]);
+    let values: Vec<f64> = (0..LANES * 5)
+        .map(|l| match l % 7 {
+            0 => 1e308,
+            3 => -1e308,
+            5 => f64::MAX,
+            _ => l as f64 * 0.5,
+        })
+        .collect();
+    let points: Vec<[f64; 1]> = values.iter().map(|&v| [v]).collect();
+    let refs: Vec<&[f64]> = points.iter().map(|p| p.as_slice()).collect();
+    let mut diverged = 0;
+    for stop in [false, true] {
+        let runs = LaneRuns::new(&m, vec![ParamId::AttackValue(0)], stop)
+            .unwrap()
+            .unwrap()
+            .compiled();
+        assert!(runs.compiled_steps().is_some());
+        for (l, b) in runs.summarize(&refs).into_iter().enumerate() {
+            let one = load(
+                "paper/position-plus-permanent",
+                &[("attack1.value", format!("{:e}", values[l]))],
+            );
+            let s = summarize(&one, stop);
+            diverged += matches!(&s, Ok(s) if s.diverged.is_some()) as usize;
+            diverged += s.is_err() as usize;
+            assert_eq!(b, s, "lane {l} ({}), stop {stop}", values[l]);
+        }
+    }
+    assert!(diverged > 0, "no lane diverged: the test tests nothing");
+}
+
 /// A platoon of `cars` followers with `attacks` (TOML `[[attack]]` tables)
 /// on the given master, integrator and precision.
 fn platoon(cars: usize, setting: (&str, &str, &str), attacks: &str) -> String {

@@ -557,6 +557,9 @@ pub(super) struct Tape {
     /// ([`Program::needs`]): the same in every batch, computed once.
     rows: Vec<Box<[f64]>>,
     slots: usize,
+    /// Per car, whether what the metrics observe of it is the same in every
+    /// lane at every compiled step ([`observed_uniform`]).
+    uniform_cars: Vec<bool>,
 }
 
 /// Where batches start: the state at the first compiled step and the
@@ -605,6 +608,7 @@ impl Tape {
         let traces: Vec<Trace> = numbered.iter().map(|(_, t)| t.shared()).collect();
         let varied = varied(m, ids);
         let state = uniform_states(&traces, &trace_initial(m, inst, sim)?, &varied)?;
+        let uniform_cars = observed_uniform(m, &varied, &state)?;
         let len = m.layout.len();
         let programs = traces
             .iter()
@@ -623,7 +627,14 @@ impl Tape {
             at,
             rows,
             slots,
+            uniform_cars,
         })
+    }
+
+    /// Per car, whether its gap, spacing and headway are the same in every
+    /// lane of every batch at every compiled step.
+    pub(super) fn uniform_cars(&self) -> &[bool] {
+        &self.uniform_cars
     }
 
     /// How many distinct steps it compiled.
@@ -775,6 +786,29 @@ fn uniform_states(traces: &[Trace], initial: &Trace, varied: &Varied) -> Option<
             return Some(state);
         }
     }
+}
+
+/// Per car, whether the metrics' observations of it (`step::gap`,
+/// `step::spacing`, `step::headway`, traced on the state) read only the
+/// state slots `state` says are uniform.
+fn observed_uniform(m: &Model, varied: &Varied, state: &[bool]) -> Option<Vec<bool>> {
+    let cars = m.cars.len();
+    let t = trace(|| {
+        let len = m.layout.len() as u32;
+        let o: Vec<Traced> = (0..len).map(|i| record(Node::State(i))).collect();
+        (0..cars)
+            .flat_map(|i| {
+                [
+                    step::gap(m, &o, i),
+                    step::spacing(m, &o, i),
+                    step::headway(m, &o, i),
+                ]
+            })
+            .collect()
+    })?;
+    let u = t.uniform(varied, state);
+    let same = |i: usize| t.out[3 * i..3 * i + 3].iter().all(|&n| u[n as usize]);
+    Some((0..cars).map(same).collect())
 }
 
 /// The program of trace `t` whose nodes `uniform` are the same in every lane.
