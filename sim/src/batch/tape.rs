@@ -20,6 +20,9 @@
 //! (Plexe's engines, detectors: [`Domain::inf`]), a state a step leaves
 //! unwritten in some steps only, or more distinct steps than
 //! [`MAX_PROGRAMS`] (a ramp's offset differs at every step).
+//!
+//! A program's lane instructions run as native code where `jit.rs` can
+//! compile them (the same bits); [`Tape::step`] interprets them otherwise.
 
 use super::{LaneDrive, Lanes, LANES};
 use crate::run::SimDrive;
@@ -30,6 +33,9 @@ use platoon_model::step::{self, Drive, Instance};
 use platoon_model::{Channel, Domain, Model, ParamId};
 use std::cell::RefCell;
 use std::collections::hash_map::Entry;
+
+#[path = "jit.rs"]
+mod jit;
 
 /// Distinct steps compiled at most (else the lane step function runs).
 pub const MAX_PROGRAMS: usize = 64;
@@ -545,6 +551,8 @@ struct Program {
     needs: Vec<u32>,
     lanes: Vec<(u32, Lane)>,
     out: Vec<Out>,
+    /// `lanes` and `out` as native code, where it can be compiled.
+    jit: Option<jit::Code>,
 }
 
 /// The compiled steps of a batch from step `from` on.
@@ -557,6 +565,9 @@ pub(super) struct Tape {
     /// ([`Program::needs`]): the same in every batch, computed once.
     rows: Vec<Box<[f64]>>,
     slots: usize,
+    /// The drive values a compiled program reads at most, kept after the
+    /// slots ([`jit::Code::drives`]).
+    drives: usize,
 }
 
 /// Where batches start: the state at the first compiled step and the
@@ -617,8 +628,12 @@ impl Tape {
             .max()
             .unwrap_or(0)
             .max(len);
+        let drives = programs
+            .iter()
+            .flat_map(|p| p.jit.as_ref().map(|j| j.drives().len()));
         Some(Tape {
             from,
+            drives: drives.max().unwrap_or(0),
             programs,
             at,
             rows,
@@ -631,10 +646,11 @@ impl Tape {
         self.programs.len()
     }
 
-    /// The buffer of a batch: `state` first, then temporaries.
+    /// The buffer of a batch: `state` first, then temporaries, then the
+    /// drive values compiled code reads.
     pub(super) fn buffer(&self, state: Vec<Lanes>) -> Vec<Lanes> {
         let mut lanes = state;
-        lanes.resize(self.slots, Lanes::splat(0.0));
+        lanes.resize(self.slots + self.drives, Lanes::splat(0.0));
         lanes
     }
 
@@ -649,6 +665,13 @@ impl Tape {
     ) {
         let p = &self.programs[self.at[k - self.from] as usize];
         let row = &self.rows[k - self.from];
+        if let Some(code) = &p.jit {
+            let (lanes, drives) = lanes.split_at_mut(self.slots);
+            for (v, &(r, o)) in drives.iter_mut().zip(code.drives()) {
+                *v = drive.read(r, offset(k, o));
+            }
+            return code.run(lanes, row, params, drives);
+        }
         for &(d, ins) in &p.lanes {
             let d = d as usize;
             lanes[d] = match ins {
@@ -856,6 +879,7 @@ fn compile(t: &Trace, uniform: &[bool], len: usize) -> Option<Program> {
     Some(Program {
         scalar,
         needs,
+        jit: jit::Code::compile(&lanes, &out),
         lanes,
         out,
     })
