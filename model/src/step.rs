@@ -714,10 +714,43 @@ fn store<D: Domain>(o: &mut [D], x: usize, v: usize, a: usize, u: usize, moved: 
 /// Bumper gap in front of car `i` (0-based): x_prec - x - len_prec.
 #[inline(always)]
 pub fn gap<D: Domain>(m: &Model, o: &[D], i: usize) -> D {
-    let l = m.layout;
-    o[l.vehicle_x(i)]
-        .sub(&o[l.car_x(i)])
-        .add_const(-m.vehicle_length(i))
+    GapTerms::of(m, i).gap(o)
+}
+
+/// What car `i`'s [`gap`] is made of: `o[front].sub(&o[rear]).add_const(plus)`.
+/// For observers that compute it their own way on many lanes at once (the
+/// operations in this order are the gap, bit for bit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GapTerms {
+    /// The slot of the position of the vehicle in front.
+    pub front: usize,
+    /// The slot of car `i`'s position.
+    pub rear: usize,
+    /// Minus the length of the vehicle in front.
+    pub plus: f64,
+}
+
+impl GapTerms {
+    #[inline(always)]
+    pub fn of(m: &Model, i: usize) -> Self {
+        let l = m.layout;
+        GapTerms {
+            front: l.vehicle_x(i),
+            rear: l.car_x(i),
+            plus: -m.vehicle_length(i),
+        }
+    }
+
+    #[inline(always)]
+    pub fn gap<D: Domain>(self, o: &[D]) -> D {
+        self.apply(&o[self.front], &o[self.rear])
+    }
+
+    /// The gap of the positions `front` and `rear`.
+    #[inline(always)]
+    pub fn apply<D: Domain>(self, front: &D, rear: &D) -> D {
+        front.sub(rear).add_const(self.plus)
+    }
 }
 
 /// Spacing error of car `i` (0-based): x_prec - x - (len + d), and minus

@@ -4,8 +4,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::run::{Observer, SimError};
-use crate::simd::F4;
-use platoon_model::{step, Domain, Model};
+use crate::simd::{Mask4, F4};
+use platoon_model::step::{self, GapTerms};
+use platoon_model::{Domain, Model};
 use serde::Serialize;
 use std::ops::ControlFlow;
 
@@ -94,6 +95,9 @@ pub struct LaneMetrics<const N: usize> {
     /// option per lane and step costs more than the gaps).
     collision_open: [bool; N],
     authors_open: [bool; N],
+    /// How many of each are true (the hot loop skips what none is open for).
+    collisions_open: usize,
+    accidents_open: usize,
     /// Per car, each lane's smallest gap and its step (the time is computed
     /// once, at the end: not in the hot loop).
     min_gap: Vec<[f64; N]>,
@@ -169,6 +173,8 @@ impl<const N: usize> LaneMetrics<N> {
             authors: core::array::from_fn(|_| None),
             collision_open: [true; N],
             authors_open: [true; N],
+            collisions_open: N,
+            accidents_open: N,
             min_gap: vec![[f64::INFINITY; N]; n],
             min_step: vec![[0.0; N]; n],
             outside: vec![[true; N]; n],
@@ -313,17 +319,10 @@ impl<const N: usize> LaneMetrics<N> {
             if self.uniform[i] && self.observe_uniform(m, k, i, in_window || last) {
                 continue;
             }
-            let gap = step::gap(m, o, i);
-            let g = gap.lanes();
-            // A gap in (0, inf) is neither a collision nor a divergence.
-            if !between(g, 0.0, f64::INFINITY) || m.vehicle_length(i) < 0.0 {
-                if g.iter().fold(false, |any, g| any | !g.is_finite()) {
-                    self.diverge(m, k, i, g);
-                }
-                self.lower_min_gap(i, k, g);
-                self.contacts(m, k, i, g, o);
+            if self.all_live && N % 4 == 0 {
+                self.observe_fused(m, k, i, o);
             } else {
-                self.lower_min_gap(i, k, g);
+                self.observe_gap(m, k, i, o);
             }
             if in_window || last {
                 self.spacing(i, in_window, step::spacing(m, o, i).lanes());
@@ -337,6 +336,64 @@ impl<const N: usize> LaneMetrics<N> {
         } else {
             ControlFlow::Break(())
         }
+    }
+
+    /// Car `i`'s gap at step `k` in every lane: a divergence, its minimum,
+    /// a collision.
+    #[inline(always)]
+    fn observe_gap<V: LaneValues<N>>(&mut self, m: &Model, k: usize, i: usize, o: &[V]) {
+        let gap = step::gap(m, o, i);
+        let g = gap.lanes();
+        // A gap in (0, inf) is neither a collision nor a divergence.
+        if !between(g, 0.0, f64::INFINITY) || m.vehicle_length(i) < 0.0 {
+            if g.iter().fold(false, |any, g| any | !g.is_finite()) {
+                self.diverge(m, k, i, g);
+            }
+            self.lower_min_gap(i, k, g);
+            self.contacts(m, k, i, g, o);
+        } else {
+            self.lower_min_gap(i, k, g);
+        }
+    }
+
+    /// [`Self::observe_gap`] with every lane live, in one pass of four lanes
+    /// at a time: the gap (the model's [`GapTerms`] on [`F4`]), its minimum
+    /// lowered, and whether any lane needs more (a gap not in (0, inf)). A
+    /// gap of -inf lowers no minimum: its lane stops here, at its
+    /// divergence, as the lane loop's stopped lanes lower none.
+    #[inline(always)]
+    fn observe_fused<V: LaneValues<N>>(&mut self, m: &Model, k: usize, i: usize, o: &[V]) {
+        let t = GapTerms::of(m, i);
+        let (front, rear) = (o[t.front].lanes(), o[t.rear].lanes());
+        let (min, at) = (&mut self.min_gap[i], &mut self.min_step[i]);
+        let (zero, inf, ninf) = (
+            F4::splat(0.0),
+            F4::splat(f64::INFINITY),
+            F4::splat(f64::NEG_INFINITY),
+        );
+        let k4 = F4::splat(k as f64);
+        let mut g = [0.0; N];
+        let mut outside = Mask4::NONE;
+        for c in (0..N / 4).map(|r| 4 * r) {
+            let four = |a: &[f64; N]| F4::load(a[c..c + 4].try_into().expect("four lanes"));
+            let g4 = t.apply(&four(front), &four(rear));
+            g4.store((&mut g[c..c + 4]).try_into().expect("four lanes"));
+            outside = outside | g4.outside(zero, inf);
+            let (min4, at4) = (four(min), four(at));
+            let low = g4.select_gt(ninf, g4, inf);
+            // `if g < min { g } else { min }`, as `lower_min_gap`.
+            low.min(min4)
+                .store((&mut min[c..c + 4]).try_into().expect("four lanes"));
+            let when = low.select_lt(min4, k4, at4);
+            when.store((&mut at[c..c + 4]).try_into().expect("four lanes"));
+        }
+        if !outside.any() && t.plus <= 0.0 {
+            return;
+        }
+        if g.iter().fold(false, |any, g| any | !g.is_finite()) {
+            self.diverge(m, k, i, &g);
+        }
+        self.contacts(m, k, i, &g, o);
     }
 
     /// Car `i` at step `k` on lane 0, the same in every lane; false (and the
@@ -402,8 +459,8 @@ impl<const N: usize> LaneMetrics<N> {
         self.last_step[l] = self.observed;
         self.live[l] = false;
         self.all_live = false;
-        self.collision_open[l] = false;
-        self.authors_open[l] = false;
+        self.collisions_open -= std::mem::take(&mut self.collision_open[l]) as usize;
+        self.accidents_open -= std::mem::take(&mut self.authors_open[l]) as usize;
     }
 
     #[inline(always)]
@@ -458,17 +515,16 @@ impl<const N: usize> LaneMetrics<N> {
     /// (headway <= 0) of each live lane, at car `i`.
     #[inline(always)]
     fn contacts<V: LaneValues<N>>(&mut self, m: &Model, k: usize, i: usize, g: &[f64; N], o: &[V]) {
-        // Mostly no gap has closed: one comparison of the lanes says so.
-        if !g.iter().fold(false, |any, &g| any | (g <= 0.0)) {
-            // A headway <= 0 gives a gap fl(headway - length) <= 0 (rounding
-            // is monotone): no gap closed, no accident of the authors' metric.
-            if m.vehicle_length(i) >= 0.0 {
-                return;
-            }
-        } else if any_lane(&self.collision_open, |l| g[l] <= 0.0) {
+        let closed = |open: &[bool; N]| any_lane(open, |l| g[l] <= 0.0);
+        if self.collisions_open > 0 && closed(&self.collision_open) {
             self.collide(m, k, i, g);
         }
-        if self.authors_open.contains(&true) {
+        // A headway <= 0 gives a gap fl(headway - length) <= 0 (rounding is
+        // monotone): with lengths >= 0, only a lane whose gap closed can have
+        // an accident of the authors' metric (after its collision, the
+        // headway is computed only while one of those is still to come).
+        let accidents = self.accidents_open > 0;
+        if accidents && (m.vehicle_length(i) < 0.0 || closed(&self.authors_open)) {
             let hw = step::headway(m, o, i);
             let hw = hw.lanes();
             if any_lane(&self.authors_open, |l| hw[l] <= 0.0) {
@@ -484,6 +540,7 @@ impl<const N: usize> LaneMetrics<N> {
             if self.collision_open[l] && g[l] <= 0.0 {
                 self.collision[l] = Some(self.contact(m, k, i, g[l]));
                 self.collision_open[l] = false;
+                self.collisions_open -= 1;
             }
         }
     }
@@ -495,6 +552,7 @@ impl<const N: usize> LaneMetrics<N> {
             if self.authors_open[l] && hw[l] <= 0.0 {
                 self.authors[l] = Some(self.contact(m, k, i, hw[l]));
                 self.authors_open[l] = false;
+                self.accidents_open -= 1;
             }
         }
     }

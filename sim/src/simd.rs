@@ -8,10 +8,12 @@
 use core::ops::{Add, Div, Mul, Sub};
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-pub use avx::F4;
+pub use avx::{Mask4, F4};
 /// Four f64 lanes (AVX is not in this build: plain arrays).
 #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
 pub type F4 = Plain;
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+pub type Mask4 = PlainMask;
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
 mod avx {
@@ -67,6 +69,35 @@ mod avx {
             let above = unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, lo.0) };
             let below = unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, hi.0) };
             unsafe { _mm256_movemask_pd(_mm256_and_pd(above, below)) == 0b1111 }
+        }
+        /// The lanes where `lo < x < hi` does not hold (NaN among them).
+        #[inline(always)]
+        pub fn outside(self, lo: Self, hi: Self) -> Mask4 {
+            let low = unsafe { _mm256_cmp_pd::<_CMP_NGT_UQ>(self.0, lo.0) };
+            let high = unsafe { _mm256_cmp_pd::<_CMP_NLT_UQ>(self.0, hi.0) };
+            Mask4(unsafe { _mm256_or_pd(low, high) })
+        }
+    }
+
+    /// A condition's truth in four lanes (all ones where true).
+    #[derive(Clone, Copy, Debug)]
+    pub struct Mask4(__m256d);
+
+    impl Mask4 {
+        pub const NONE: Mask4 =
+            Mask4(unsafe { std::mem::transmute::<[f64; 4], __m256d>([0.0; 4]) });
+        /// Whether it holds in some lane.
+        #[inline(always)]
+        pub fn any(self) -> bool {
+            unsafe { _mm256_movemask_pd(self.0) != 0 }
+        }
+    }
+
+    impl std::ops::BitOr for Mask4 {
+        type Output = Mask4;
+        #[inline(always)]
+        fn bitor(self, y: Mask4) -> Mask4 {
+            Mask4(unsafe { _mm256_or_pd(self.0, y.0) })
         }
     }
 
@@ -161,6 +192,32 @@ impl Plain {
     #[inline(always)]
     pub fn between(self, lo: Self, hi: Self) -> bool {
         (0..4).all(|l| lo.0[l] < self.0[l] && self.0[l] < hi.0[l])
+    }
+    #[inline(always)]
+    pub fn outside(self, lo: Self, hi: Self) -> PlainMask {
+        PlainMask(core::array::from_fn(|l| {
+            !(lo.0[l] < self.0[l] && self.0[l] < hi.0[l])
+        }))
+    }
+}
+
+/// A condition's truth in four lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct PlainMask([bool; 4]);
+
+impl PlainMask {
+    pub const NONE: PlainMask = PlainMask([false; 4]);
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.contains(&true)
+    }
+}
+
+impl std::ops::BitOr for PlainMask {
+    type Output = PlainMask;
+    #[inline(always)]
+    fn bitor(self, y: PlainMask) -> PlainMask {
+        PlainMask(core::array::from_fn(|l| self.0[l] | y.0[l]))
     }
 }
 
