@@ -44,6 +44,59 @@ impl std::fmt::Display for Shortest {
     }
 }
 
+/// An f64 with `places` decimals as `{:.places$}` prints it (the exact
+/// binary value rounded half to even), by integer arithmetic where it fits
+/// in 128 bits (places <= 8, magnitudes below 2^93): `Display`'s exact
+/// mode falls back to a big-number algorithm on most values, the slowest
+/// part of a large sweep's table. Others go to `Display`.
+/// `tests::fixed_is_display` compares them.
+#[derive(Clone, Copy)]
+pub struct Fixed(pub f64, pub usize);
+
+impl std::fmt::Display for Fixed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (v, places) = (self.0, self.1);
+        if f.width().is_some() {
+            return f.pad(&format!("{v:.places$}"));
+        }
+        let Some(q) = fixed_digits(v, places) else {
+            return write!(f, "{v:.places$}");
+        };
+        let scale = 10u128.pow(places as u32);
+        let sign = if v.is_sign_negative() { "-" } else { "" };
+        match places {
+            0 => write!(f, "{sign}{q}"),
+            _ => write!(f, "{sign}{}.{:0places$}", q / scale, q % scale),
+        }
+    }
+}
+
+/// |v| times 10^places, rounded half to even, or none where it would not
+/// fit (or v is not finite).
+fn fixed_digits(v: f64, places: usize) -> Option<u128> {
+    if !v.is_finite() || places > 8 {
+        return None;
+    }
+    let bits = v.to_bits();
+    let (exp, frac) = ((bits >> 52) & 0x7ff, bits & ((1 << 52) - 1));
+    // |v| = m 2^e exactly.
+    let (m, e) = match exp {
+        0 => (frac, -1074),
+        _ => (frac | 1 << 52, exp as i32 - 1075),
+    };
+    let p = u128::from(m) * 10u128.pow(places as u32);
+    if e >= 0 {
+        return (e <= 40).then(|| p << e);
+    }
+    let s = (-e) as u32;
+    if s >= 100 {
+        // p < 2^80 <= half of 2^s: rounds to 0.
+        return Some(0);
+    }
+    let (q, r, half) = (p >> s, p & ((1 << s) - 1), 1u128 << (s - 1));
+    Some(q + u128::from(r > half || (r == half && q & 1 == 1)))
+}
+
 /// The significant figures of a decimal without exponent.
 fn significant_digits(s: &str) -> usize {
     let digits = s.bytes().filter(u8::is_ascii_digit);
@@ -507,6 +560,31 @@ pub fn summary_text(model: &Model, s: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fixed_is_display() {
+        let mut odd = vec![0.0, -0.0, 0.5, 1.5, 2.5, -2.5, 0.03125, 0.09375, -0.03125, 1e-5];
+        odd.extend([5e-5, -5e-5, 4.99999e-5, 123456.78905, 9.5e15, 1e20, 1.2e12, 2f64.powi(93)]);
+        odd.extend([f64::MIN_POSITIVE, f64::MAX, 5e-324, f64::NAN, f64::INFINITY, -f64::INFINITY]);
+        // Ties at every place: k / 2^j.
+        odd.extend((1..2_000).map(|k| k as f64 / 1024.0 - 1.0));
+        odd.extend((0..4_000).map(|k| (k as f64 * 0.1 - 200.0) * 1.000_000_1));
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        for _ in 0..30_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = f64::from_bits(x);
+            // Bit patterns, and values of a table's magnitudes.
+            odd.extend([v, (x % 100_000_000) as f64 * 1e-4 - 5e3, (x >> 11) as f64 * 2f64.powi(-40)]);
+        }
+        for v in odd {
+            for p in 0..=9 {
+                assert_eq!(Fixed(v, p).to_string(), format!("{v:.p$}"), "{v:e} {p}");
+            }
+        }
+        assert_eq!(format!("{:>8}", Fixed(1.25, 1)), "     1.2");
+    }
 
     #[test]
     fn shortest_is_display() {

@@ -3,7 +3,7 @@
 //! table of results (text, CSV, JSON).
 
 use crate::batch::{summarize_lanes, LaneRuns, LANES};
-use crate::export::{clean_time, Shortest, Vehicle};
+use crate::export::{clean_time, Fixed, Shortest, Vehicle};
 use crate::metrics::Summary;
 use crate::run::SimError;
 use platoon_model::{Model, Param, ParamId};
@@ -326,7 +326,7 @@ impl SweepRow {
         c.cell(format_args!("{}", Blank(self.after_attack.map(Shortest))));
         self.write_pair(&mut c.text);
         c.end();
-        c.cell(format_args!("{:.4}", self.min_gap));
+        c.cell(format_args!("{}", Fixed(self.min_gap, 4)));
         let (f, r) = (Vehicle(self.min_gap_front), Vehicle(self.min_gap_rear));
         c.cell(format_args!("{f}-{r}"));
         c.cell(format_args!("{}", Shortest(self.min_gap_time)));
@@ -385,7 +385,7 @@ impl Cells {
     fn widths(&self, cols: usize) -> Vec<usize> {
         let mut w = vec![0; cols];
         for n in 0..self.ends.len() {
-            w[n % cols] = w[n % cols].max(self.get(n).chars().count());
+            w[n % cols] = w[n % cols].max(width(self.get(n)));
         }
         w
     }
@@ -399,8 +399,11 @@ impl Cells {
             for (j, w) in widths.iter().enumerate() {
                 let cell = self.get(row * widths.len() + j);
                 let sep = if j == 0 { 0 } else { 2 };
-                let pad = sep + w.saturating_sub(cell.chars().count());
-                o.extend(std::iter::repeat_n(' ', pad));
+                let pad = sep + w.saturating_sub(width(cell));
+                for _ in 0..pad / SPACES.len() {
+                    o.push_str(SPACES);
+                }
+                o.push_str(&SPACES[..pad % SPACES.len()]);
                 o.push_str(cell);
             }
             let line = o[start..].trim_end().len();
@@ -410,6 +413,16 @@ impl Cells {
         o
     }
 }
+
+/// A cell's width on a terminal, in chars (most cells are ASCII: bytes).
+fn width(cell: &str) -> usize {
+    match cell.is_ascii() {
+        true => cell.len(),
+        false => cell.chars().count(),
+    }
+}
+
+const SPACES: &str = "                                ";
 
 /// Rows per task when a large sweep's CSV and table are formatted in parallel.
 const ROWS_PER_TASK: usize = 1024;
