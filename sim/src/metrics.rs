@@ -372,12 +372,10 @@ impl<const N: usize> LaneMetrics<N> {
             F4::splat(f64::NEG_INFINITY),
         );
         let k4 = F4::splat(k as f64);
-        let mut g = [0.0; N];
         let mut outside = Mask4::NONE;
         for c in (0..N / 4).map(|r| 4 * r) {
             let four = |a: &[f64; N]| F4::load(a[c..c + 4].try_into().expect("four lanes"));
             let g4 = t.apply(&four(front), &four(rear));
-            g4.store((&mut g[c..c + 4]).try_into().expect("four lanes"));
             outside = outside | g4.outside(zero, inf);
             let (min4, at4) = (four(min), four(at));
             let low = g4.select_gt(ninf, g4, inf);
@@ -390,10 +388,12 @@ impl<const N: usize> LaneMetrics<N> {
         if !outside.any() && t.plus <= 0.0 {
             return;
         }
+        let gap = t.gap(o);
+        let g = gap.lanes();
         if g.iter().fold(false, |any, g| any | !g.is_finite()) {
-            self.diverge(m, k, i, &g);
+            self.diverge(m, k, i, g);
         }
-        self.contacts(m, k, i, &g, o);
+        self.contacts(m, k, i, g, o);
     }
 
     /// Car `i` at step `k` on lane 0, the same in every lane; false (and the
