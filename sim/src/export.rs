@@ -563,9 +563,27 @@ mod tests {
 
     #[test]
     fn fixed_is_display() {
-        let mut odd = vec![0.0, -0.0, 0.5, 1.5, 2.5, -2.5, 0.03125, 0.09375, -0.03125, 1e-5];
-        odd.extend([5e-5, -5e-5, 4.99999e-5, 123456.78905, 9.5e15, 1e20, 1.2e12, 2f64.powi(93)]);
-        odd.extend([f64::MIN_POSITIVE, f64::MAX, 5e-324, f64::NAN, f64::INFINITY, -f64::INFINITY]);
+        let mut odd = vec![
+            0.0, -0.0, 0.5, 1.5, 2.5, -2.5, 0.03125, 0.09375, -0.03125, 1e-5,
+        ];
+        odd.extend([
+            5e-5,
+            -5e-5,
+            4.99999e-5,
+            123456.78905,
+            9.5e15,
+            1e20,
+            1.2e12,
+            2f64.powi(93),
+        ]);
+        odd.extend([
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            5e-324,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+        ]);
         // Ties at every place: k / 2^j.
         odd.extend((1..2_000).map(|k| k as f64 / 1024.0 - 1.0));
         odd.extend((0..4_000).map(|k| (k as f64 * 0.1 - 200.0) * 1.000_000_1));
@@ -576,7 +594,11 @@ mod tests {
             x ^= x << 17;
             let v = f64::from_bits(x);
             // Bit patterns, and values of a table's magnitudes.
-            odd.extend([v, (x % 100_000_000) as f64 * 1e-4 - 5e3, (x >> 11) as f64 * 2f64.powi(-40)]);
+            odd.extend([
+                v,
+                (x % 100_000_000) as f64 * 1e-4 - 5e3,
+                (x >> 11) as f64 * 2f64.powi(-40),
+            ]);
         }
         for v in odd {
             for p in 0..=9 {
