@@ -32,15 +32,38 @@ pub struct Shortest(pub f64);
 
 impl std::fmt::Display for Shortest {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if !self.0.is_finite() || f.width().is_some() || f.precision().is_some() {
-            return self.0.fmt(f);
-        }
         let mut buffer = zmij::Buffer::new();
+        match self.by_zmij(&mut buffer) {
+            Some(s) if f.width().is_none() && f.precision().is_none() => f.write_str(s),
+            _ => self.0.fmt(f),
+        }
+    }
+}
+
+impl Shortest {
+    /// Appends the digits to `o`, without the formatting machinery.
+    #[inline]
+    pub fn push_to(self, o: &mut String) {
+        let mut buffer = zmij::Buffer::new();
+        match self.by_zmij(&mut buffer) {
+            Some(s) => o.push_str(s),
+            None => {
+                let _ = write!(o, "{}", self.0);
+            }
+        }
+    }
+
+    /// zmij's digits where they are `Display`'s (see the type's doc).
+    #[inline]
+    fn by_zmij(self, buffer: &mut zmij::Buffer) -> Option<&str> {
+        if !self.0.is_finite() {
+            return None;
+        }
         let s = buffer.format_finite(self.0);
         if s.contains('e') || significant_digits(s) > 15 {
-            return self.0.fmt(f);
+            return None;
         }
-        f.write_str(s.strip_suffix(".0").unwrap_or(s))
+        Some(s.strip_suffix(".0").unwrap_or(s))
     }
 }
 
@@ -417,6 +440,19 @@ impl std::fmt::Display for Vehicle {
     }
 }
 
+impl Vehicle {
+    /// Appends the name to `o`, without the formatting machinery.
+    pub fn push_to(self, o: &mut String) {
+        match self.0 {
+            0 => o.push_str("leader"),
+            v => {
+                o.push_str("car");
+                o.push_str(itoa::Buffer::new().format(v));
+            }
+        }
+    }
+}
+
 /// "car2 hit car1": the rear vehicle ran into the front one.
 pub fn hit_text(c: &Collision) -> String {
     format!("{} hit {}", vehicle_name(c.rear), vehicle_name(c.front))
@@ -628,7 +664,15 @@ mod tests {
             odd.push(f64::from_bits(x));
         }
         for v in odd {
+            let mut pushed = String::new();
+            Shortest(v).push_to(&mut pushed);
             assert_eq!(Shortest(v).to_string(), v.to_string(), "{:#x}", v.to_bits());
+            assert_eq!(pushed, v.to_string(), "{:#x}", v.to_bits());
+        }
+        for v in [0, 1, 12, 1000] {
+            let mut pushed = String::new();
+            Vehicle(v).push_to(&mut pushed);
+            assert_eq!(pushed, Vehicle(v).to_string());
         }
         assert_eq!(significant_digits("-0.00120"), 2);
         assert_eq!(significant_digits("1200.0"), 2);

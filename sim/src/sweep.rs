@@ -281,37 +281,52 @@ impl SweepRow {
 
     fn write_pair(&self, o: &mut String) {
         if let (Some(f), Some(r)) = (self.front, self.rear) {
-            let _ = write!(o, "{} hit {}", Vehicle(r), Vehicle(f));
+            Vehicle(r).push_to(o);
+            o.push_str(" hit ");
+            Vehicle(f).push_to(o);
         }
     }
 
-    /// Appends the row's CSV line: the values, then [`CSV_COLUMNS`].
+    /// Appends the row's CSV line: the values, then [`CSV_COLUMNS`]
+    /// (pushed, not `write!`: 20 000 rows of a sweep cost as much as a
+    /// tenth of its simulation through the formatting machinery).
     fn write_csv(&self, o: &mut String) {
+        let mut int = itoa::Buffer::new();
         for &v in &self.values {
-            let _ = write!(o, "{},", Shortest(v));
+            Shortest(v).push_to(o);
+            o.push(',');
         }
         o.push_str(yes_no(self.collision));
-        let (t, after) = (self.collision_time, self.after_attack);
-        let (t, after) = (Blank(t.map(Shortest)), Blank(after.map(Shortest)));
-        let _ = write!(
-            o,
-            ",{t},{after},{},{},",
-            Blank(self.front),
-            Blank(self.rear)
-        );
+        for t in [self.collision_time, self.after_attack] {
+            o.push(',');
+            if let Some(t) = t {
+                Shortest(t).push_to(o);
+            }
+        }
+        for v in [self.front, self.rear] {
+            o.push(',');
+            if let Some(v) = v {
+                o.push_str(int.format(v));
+            }
+        }
+        o.push(',');
         self.write_pair(o);
-        let _ = write!(
-            o,
-            ",{},{},{},{},{},",
-            Shortest(self.min_gap),
-            self.min_gap_front,
-            self.min_gap_rear,
-            Shortest(self.min_gap_time),
-            broken_text(self.broken)
-        );
-        for (n, c) in self.broken_cars.iter().enumerate() {
-            let sep = if n == 0 { "" } else { " " };
-            let _ = write!(o, "{sep}{c}");
+        o.push(',');
+        Shortest(self.min_gap).push_to(o);
+        for v in [self.min_gap_front, self.min_gap_rear] {
+            o.push(',');
+            o.push_str(int.format(v));
+        }
+        o.push(',');
+        Shortest(self.min_gap_time).push_to(o);
+        o.push(',');
+        o.push_str(broken_text(self.broken));
+        o.push(',');
+        for (n, &c) in self.broken_cars.iter().enumerate() {
+            if n > 0 {
+                o.push(' ');
+            }
+            o.push_str(int.format(c));
         }
         o.push('\n');
     }
@@ -319,40 +334,39 @@ impl SweepRow {
     /// Appends the row's cells of [`Sweep::table`].
     fn table_cells(&self, c: &mut Cells) {
         for &v in &self.values {
-            c.cell(format_args!("{}", Shortest(v)));
+            Shortest(v).push_to(&mut c.text);
+            c.end();
         }
-        c.cell(format_args!("{}", yes_no(self.collision)));
-        c.cell(format_args!("{}", Blank(self.collision_time.map(Shortest))));
-        c.cell(format_args!("{}", Blank(self.after_attack.map(Shortest))));
+        c.text.push_str(yes_no(self.collision));
+        c.end();
+        for t in [self.collision_time, self.after_attack] {
+            if let Some(t) = t {
+                Shortest(t).push_to(&mut c.text);
+            }
+            c.end();
+        }
         self.write_pair(&mut c.text);
         c.end();
         c.cell(format_args!("{}", Fixed(self.min_gap, 4)));
-        let (f, r) = (Vehicle(self.min_gap_front), Vehicle(self.min_gap_rear));
-        c.cell(format_args!("{f}-{r}"));
-        c.cell(format_args!("{}", Shortest(self.min_gap_time)));
+        Vehicle(self.min_gap_front).push_to(&mut c.text);
+        c.text.push('-');
+        Vehicle(self.min_gap_rear).push_to(&mut c.text);
+        c.end();
+        Shortest(self.min_gap_time).push_to(&mut c.text);
+        c.end();
         if self.broken == Some(true) {
             c.text.push_str("yes (");
             for (n, &v) in self.broken_cars.iter().enumerate() {
-                let sep = if n == 0 { "" } else { " " };
-                let _ = write!(c.text, "{sep}{}", Vehicle(v));
+                if n > 0 {
+                    c.text.push(' ');
+                }
+                Vehicle(v).push_to(&mut c.text);
             }
             c.text.push(')');
-            c.end();
         } else {
-            c.cell(format_args!("{}", broken_text(self.broken)));
+            c.text.push_str(broken_text(self.broken));
         }
-    }
-}
-
-/// An optional value, written as nothing when absent.
-struct Blank<T>(Option<T>);
-
-impl<T: std::fmt::Display> std::fmt::Display for Blank<T> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match &self.0 {
-            Some(v) => v.fmt(f),
-            None => Ok(()),
-        }
+        c.end();
     }
 }
 
