@@ -358,9 +358,11 @@ impl<const N: usize> LaneMetrics<N> {
 
     /// [`Self::observe_gap`] with every lane live, in one pass of four lanes
     /// at a time: the gap (the model's [`GapTerms`] on [`F4`]), its minimum
-    /// lowered, and whether any lane needs more (a gap not in (0, inf)). A
-    /// gap of -inf lowers no minimum: its lane stops here, at its
-    /// divergence, as the lane loop's stopped lanes lower none.
+    /// lowered, and whether any lane needs more: a gap not in (0, inf)
+    /// while some lane's collision or accident is still to come, or a gap
+    /// not finite (then the gaps are computed again, lane by lane). A gap
+    /// of -inf lowers no minimum: its lane stops here, at its divergence, as
+    /// the lane loop's stopped lanes lower none.
     #[inline(always)]
     fn observe_fused<V: LaneValues<N>>(&mut self, m: &Model, k: usize, i: usize, o: &[V]) {
         let t = GapTerms::of(m, i);
@@ -372,11 +374,12 @@ impl<const N: usize> LaneMetrics<N> {
             F4::splat(f64::NEG_INFINITY),
         );
         let k4 = F4::splat(k as f64);
-        let mut outside = Mask4::NONE;
+        let (mut outside, mut infinite) = (Mask4::NONE, Mask4::NONE);
         for c in (0..N / 4).map(|r| 4 * r) {
             let four = |a: &[f64; N]| F4::load(a[c..c + 4].try_into().expect("four lanes"));
             let g4 = t.apply(&four(front), &four(rear));
             outside = outside | g4.outside(zero, inf);
+            infinite = infinite | g4.outside(ninf, inf);
             let (min4, at4) = (four(min), four(at));
             let low = g4.select_gt(ninf, g4, inf);
             // `if g < min { g } else { min }`, as `lower_min_gap`.
@@ -386,6 +389,11 @@ impl<const N: usize> LaneMetrics<N> {
             when.store((&mut at[c..c + 4]).try_into().expect("four lanes"));
         }
         if !outside.any() && t.plus <= 0.0 {
+            return;
+        }
+        // Every lane has had its collision and accident: only a divergence
+        // is left to see (most lanes of a sweep, once they collided).
+        if !infinite.any() && self.collisions_open == 0 && self.accidents_open == 0 {
             return;
         }
         let gap = t.gap(o);

@@ -534,6 +534,49 @@ fn compiled_lanes_that_diverge_keep_their_own_steps() {
     assert!(diverged > 0, "no lane diverged: the test tests nothing");
 }
 
+/// Every lane collides and has its accident by the authors' metric before
+/// a second attack (1e300 m on car 3's view of car 2, from 80 s) makes every
+/// lane diverge: the divergence is still seen once nothing else is looked for.
+#[test]
+fn compiled_lanes_diverge_after_every_collision() {
+    use platoon_model::ParamId;
+    use platoon_sim::batch::LaneRuns;
+    let path = format!(
+        "{}/../specs/paper/position-plus-permanent.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(path).unwrap()
+        + "[[attack]]\nname = \"attack2\"\non = \"car2.x -> cacc3.x_prec\"\nkind = \"permanent\"\n\
+           semantics = \"authors-fmu\"\nattack_time = 80.0\nvalue = 1e300\n";
+    let load = |sets: &[(String, String)]| platoon_model::load("div.toml", &text, sets).unwrap();
+    let m = load(&[]);
+    let values: Vec<[f64; 1]> = (0..LANES * 5).map(|l| [40.0 + l as f64 * 0.25]).collect();
+    let refs: Vec<&[f64]> = values.iter().map(|p| p.as_slice()).collect();
+    let runs = LaneRuns::new(&m, vec![ParamId::AttackValue(0)], false)
+        .unwrap()
+        .unwrap()
+        .compiled();
+    assert!(runs.compiled_steps().is_some());
+    for (l, b) in runs.summarize(&refs).into_iter().enumerate() {
+        let s = platoon_sim::summarize(
+            &load(&[("attack1.value".into(), format!("{}", values[l][0]))]),
+            false,
+        );
+        let one = s.as_ref().unwrap();
+        assert!(
+            one.collision.is_some() && one.authors_accident.is_some(),
+            "lane {l}"
+        );
+        assert_eq!(
+            one.diverged.as_ref().map(|d| d.time),
+            Some(80.5),
+            "lane {l}"
+        );
+        // Debug, not ==: the diverged value is NaN.
+        assert_eq!(format!("{b:?}"), format!("{s:?}"), "lane {l}");
+    }
+}
+
 /// A platoon of `cars` followers with `attacks` (TOML `[[attack]]` tables)
 /// on the given master, integrator and precision.
 fn platoon(cars: usize, setting: (&str, &str, &str), attacks: &str) -> String {
