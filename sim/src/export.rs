@@ -597,6 +597,16 @@ pub fn summary_text(model: &Model, s: &Summary) -> String {
 mod tests {
     use super::*;
 
+    /// Marsaglia's xorshift64 from `seed`: bit patterns of every exponent.
+    fn xorshift(mut x: u64) -> impl Iterator<Item = u64> {
+        std::iter::repeat_with(move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        })
+    }
+
     #[test]
     fn fixed_is_display() {
         let mut odd = vec![
@@ -623,15 +633,10 @@ mod tests {
         // Ties at every place: k / 2^j.
         odd.extend((1..2_000).map(|k| k as f64 / 1024.0 - 1.0));
         odd.extend((0..4_000).map(|k| (k as f64 * 0.1 - 200.0) * 1.000_000_1));
-        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
-        for _ in 0..30_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let v = f64::from_bits(x);
+        for x in xorshift(0x2545_F491_4F6C_DD1D).take(30_000) {
             // Bit patterns, and values of a table's magnitudes.
             odd.extend([
-                v,
+                f64::from_bits(x),
                 (x % 100_000_000) as f64 * 1e-4 - 5e3,
                 (x >> 11) as f64 * 2f64.powi(-40),
             ]);
@@ -656,13 +661,11 @@ mod tests {
         odd.extend((0..2_000).map(|k| k as f64 * 0.1));
         odd.extend((0..2_000).map(|k| (k as f64 * 0.1 - 10.0) * 1.000_000_1));
         // Every exponent: a xorshift's bit patterns.
-        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-        for _ in 0..400_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            odd.push(f64::from_bits(x));
-        }
+        odd.extend(
+            xorshift(0x9E37_79B9_7F4A_7C15)
+                .take(400_000)
+                .map(f64::from_bits),
+        );
         for v in odd {
             let mut pushed = String::new();
             Shortest(v).push_to(&mut pushed);

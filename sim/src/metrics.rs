@@ -153,9 +153,8 @@ fn between<const N: usize>(x: &[f64; N], lo: f64, hi: f64) -> bool {
     }
     let (lo, hi) = (F4::splat(lo), F4::splat(hi));
     let four = |c: usize| F4::load(x[c..c + 4].try_into().expect("four lanes"));
-    (0..N)
-        .step_by(4)
-        .fold(true, |all, c| all & four(c).between(lo, hi))
+    let outside = (0..N / 4).fold(Mask4::NONE, |m, r| m | four(4 * r).outside(lo, hi));
+    !outside.any()
 }
 
 impl<const N: usize> LaneMetrics<N> {
@@ -473,23 +472,8 @@ impl<const N: usize> LaneMetrics<N> {
 
     #[inline(always)]
     fn lower_min_gap(&mut self, i: usize, k: usize, g: &[f64; N]) {
+        // (Every lane live in fours goes through `observe_fused` instead.)
         let (gap, at) = (&mut self.min_gap[i], &mut self.min_step[i]);
-        // Every lane live, in fours: a minimum, a compare and a blend per
-        // register (written with them: the compiler left the lane loop
-        // scalar; a blend into `gap` became a masked store, slow on AMD).
-        if self.all_live && N % 4 == 0 {
-            let k = F4::splat(k as f64);
-            for c in (0..N).step_by(4) {
-                let four = |a: &[f64; N]| F4::load(a[c..c + 4].try_into().expect("four lanes"));
-                let (g4, gap4, at4) = (four(g), four(gap), four(at));
-                // `if g < gap { g } else { gap }`, as the lane loop below.
-                let lowered = g4.min(gap4);
-                let when = g4.select_lt(gap4, k, at4);
-                lowered.store((&mut gap[c..c + 4]).try_into().expect("four lanes"));
-                when.store((&mut at[c..c + 4]).try_into().expect("four lanes"));
-            }
-            return;
-        }
         for l in 0..N {
             let lower = (self.all_live || self.live[l]) & (g[l] < gap[l]);
             gap[l] = if lower { g[l] } else { gap[l] };

@@ -63,13 +63,6 @@ mod avx {
             let lt = unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, y.0) };
             F4(unsafe { _mm256_blendv_pd(otherwise.0, then.0, lt) })
         }
-        /// Whether `lo < x < hi` in every lane (false on NaN).
-        #[inline(always)]
-        pub fn between(self, lo: Self, hi: Self) -> bool {
-            let above = unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, lo.0) };
-            let below = unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, hi.0) };
-            unsafe { _mm256_movemask_pd(_mm256_and_pd(above, below)) == 0b1111 }
-        }
         /// The lanes where `lo < x < hi` does not hold (NaN among them).
         #[inline(always)]
         pub fn outside(self, lo: Self, hi: Self) -> Mask4 {
@@ -188,10 +181,6 @@ impl Plain {
             }
         };
         Plain([pick(0), pick(1), pick(2), pick(3)])
-    }
-    #[inline(always)]
-    pub fn between(self, lo: Self, hi: Self) -> bool {
-        (0..4).all(|l| lo.0[l] < self.0[l] && self.0[l] < hi.0[l])
     }
     #[inline(always)]
     pub fn outside(self, lo: Self, hi: Self) -> PlainMask {

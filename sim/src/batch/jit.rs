@@ -49,7 +49,7 @@ impl Code {
 // dynasm's expansion converts each register number with `.into()`.
 #[allow(clippy::useless_conversion)]
 mod x64 {
-    use super::super::{Arith, Lane, Lanes, Out, Read};
+    use super::super::{reads, Arith, Lane, Lanes, Out, Read};
     use dynasmrt::{dynasm, AssemblyOffset, DynasmApi, DynasmLabelApi, ExecutableBuffer};
 
     /// Bytes of one slot (a [`Lanes`]) and of one AVX register of it.
@@ -177,15 +177,6 @@ mod x64 {
                 let fits = r[..count].iter().chain([d, &named]).all(|&s| s < most);
                 fits
             })
-    }
-
-    /// The slots an instruction reads, in order.
-    fn reads(l: &Lane) -> ([u32; 3], usize) {
-        match l {
-            Lane::Op(a) => a.operands(),
-            Lane::Copy(s) => ([*s; 3], 1),
-            _ => ([0; 3], 0),
-        }
     }
 
     /// When each value is read next: after its instruction writes it, and
