@@ -3,9 +3,10 @@
 //! the containment of every sampled simulator run in the enclosure.
 
 use platoon_model::linear::{discretise, load_linear, LinearSystem, Switching};
-use platoon_model::property::{resolve_states, Property, StateScope};
+use platoon_model::property::{resolve_states, Direction, Property, StateScope};
 use platoon_reach::linear::dense::{self, Functional, Within};
 use platoon_reach::linear::step::Steps;
+use platoon_reach::linear::witness::{bang_bang, Goal};
 use platoon_reach::linear::{flowpipe, verify_linear, LinearOptions, LinearReport};
 use platoon_reach::Outcome;
 use platoon_sim::linear::{simulate, LinearSim};
@@ -114,6 +115,32 @@ fn plaa01_is_proved_at_both_bounds() {
     assert!((w[1].0 - -40.47711).abs() < 1e-4, "{w:?}");
     // The worst switching found is worse than PLAD01's fixed one.
     assert!(w[0].1 < -27.3, "{w:?}");
+}
+
+/// The worst run's switching is a local optimum: no single step's mode flip
+/// (with its own bang-bang inputs) pushes the run's atom lower at its step.
+#[test]
+fn plaa01_worst_switching_survives_every_single_flip() {
+    let sys = spec("plaa01-bnd42", &[]);
+    let p = property(&sys, "bnd42");
+    let r = verify_linear(&sys, &p, &LinearOptions::verdict()).unwrap();
+    let run = r.worst_run.expect("a worst run");
+    let goal = Goal {
+        terms: p.atoms()[run.atom].terms().to_vec(),
+        step: run.step,
+        direction: Direction::Minimize,
+    };
+    let sim = LinearSim::new(&sys);
+    let value = |modes: &[usize]| bang_bang(&sys, &sim, modes, &goal).value;
+    let best = value(&run.trace.modes);
+    // e1 at 20 s: -27.326489 (an independent local search over flips agrees).
+    assert!((best - -27.326489).abs() < 1e-5, "{best}");
+    for j in 0..run.step {
+        let mut modes = run.trace.modes.clone();
+        modes[j] = 1 - modes[j];
+        let v = value(&modes);
+        assert!(v >= best - 1e-9, "flipping step {j} gives {v} below {best}");
+    }
 }
 
 #[test]

@@ -2,7 +2,8 @@
 //! down or up) and a mode sequence, the optimal inputs are bang-bang from the
 //! signs of the adjoint (`λ_k = c`, `λ_j = Φ_j^T λ_{j+1}`, input coefficient
 //! `Γ_j^T λ_{j+1}`); under any-time switching the mode sequence is searched
-//! (constant, one and two switches on a grid, then block flips).
+//! (constant, one and two switches on a grid, then block flips and single
+//! flips until none makes the goal worse: a local optimum).
 
 use platoon_model::linear::{LinearSystem, Switching};
 use platoon_model::property::Direction;
@@ -120,12 +121,17 @@ fn candidates(sys: &LinearSystem) -> Vec<Vec<usize>> {
     out
 }
 
+/// Rounds of flips at most per width: a guard, the flips stop when a round
+/// changes nothing (PLAA01 on 20 s needed more than 4, whose cap left its
+/// worst e1 1.1e-3 short of the local optimum).
+const FLIP_ROUNDS: usize = 64;
+
 /// Flips blocks of one grid stride, then single steps, while that makes the goal worse.
 fn improve(sys: &LinearSystem, sim: &LinearSim, goal: &Goal, best: &mut Option<Plan>) {
     let Some(mut cur) = best.clone() else { return };
     let m = sys.modes.len();
     for width in [stride(sys), 1] {
-        for _round in 0..4 {
+        for _round in 0..FLIP_ROUNDS {
             let mut changed = false;
             for start in (0..goal.step.min(sys.steps)).step_by(width) {
                 for to in 0..m {
