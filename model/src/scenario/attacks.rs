@@ -2,7 +2,7 @@
 //! itself (`A.p -> attack.input`, `attack.output -> B.q`), with its timing
 //! on the step grid and the value it adds.
 
-use super::ctx::{check_param, on_grid, Ctx, Num};
+use super::ctx::{on_grid, Ctx, Num};
 use super::grid::Grid;
 use super::raw::{RawAttack, RawLink, RawParam, RawValue, Shape};
 use super::wiring::{Names, Wires};
@@ -744,12 +744,11 @@ fn attack_value(c: &Ctx, t: &Table) -> Result<AttackValue, ScenarioError> {
     let field = |f: &str| format!("{name}.{f}");
     let value = match &ra.value {
         Some(v) => match v.get_ref() {
-            RawValue::Param(p) => AttackValue::Const(
-                check_param(*p).map_err(|m| c.err(v.span(), &field("value"), m, None))?,
-            ),
+            RawValue::Param(p) => {
+                AttackValue::Const(c.checked_param(*p, v.span(), &field("value"))?)
+            }
             RawValue::EachStep(lo, hi) => {
-                check_param(Param::Range(*lo, *hi))
-                    .map_err(|m| c.err(v.span(), &field("value"), m, None))?;
+                c.checked_param(Param::Range(*lo, *hi), v.span(), &field("value"))?;
                 AttackValue::EachStep(*lo, *hi)
             }
         },

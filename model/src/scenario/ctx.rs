@@ -99,25 +99,39 @@ impl Ctx<'_> {
     }
 
     pub(super) fn param(&self, v: &S<RawParam>, field: &str) -> Result<Param, ScenarioError> {
-        check_param(v.get_ref().0).map_err(|m| self.err(v.span(), field, m, None))
+        self.checked_param(v.get_ref().0, v.span(), field)
+    }
+
+    /// `p` if [`check_param`] admits it, else its error at `span`.
+    pub(crate) fn checked_param(
+        &self,
+        p: Param,
+        span: Range<usize>,
+        field: &str,
+    ) -> Result<Param, ScenarioError> {
+        check_param(p).map_err(|e| self.err(span, field, e.to_string(), None))
     }
 }
 
-pub(crate) fn check_param(p: Param) -> Result<Param, String> {
+/// Why a number or an interval of a scenario is refused.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub(crate) enum ParamError {
+    #[error("expected a finite number, found {}", Num(*.0))]
+    NotFinite(f64),
+    #[error("expected finite bounds, found [{}, {}]", Num(*.0), Num(*.1))]
+    BoundsNotFinite(f64, f64),
+    #[error("an interval needs lo <= hi, found [{}, {}]", Num(*.0), Num(*.1))]
+    Reversed(f64, f64),
+}
+
+/// A point must be finite; an interval's bounds finite and ordered.
+pub(crate) fn check_param(p: Param) -> Result<Param, ParamError> {
     match p {
-        Param::Point(x) if !x.is_finite() => {
-            Err(format!("expected a finite number, found {}", Num(x)))
+        Param::Point(x) if !x.is_finite() => Err(ParamError::NotFinite(x)),
+        Param::Range(lo, hi) if !lo.is_finite() || !hi.is_finite() => {
+            Err(ParamError::BoundsNotFinite(lo, hi))
         }
-        Param::Range(lo, hi) if !lo.is_finite() || !hi.is_finite() => Err(format!(
-            "expected finite bounds, found [{}, {}]",
-            Num(lo),
-            Num(hi)
-        )),
-        Param::Range(lo, hi) if lo > hi => Err(format!(
-            "an interval needs lo <= hi, found [{}, {}]",
-            Num(lo),
-            Num(hi)
-        )),
+        Param::Range(lo, hi) if lo > hi => Err(ParamError::Reversed(lo, hi)),
         p => Ok(p),
     }
 }

@@ -1,6 +1,6 @@
 //! The leader: its initial state, length and acceleration profile.
 
-use super::ctx::{check_param, opt_f64, Ctx, Num};
+use super::ctx::{opt_f64, Ctx, Num};
 use super::raw::{ProfileKind, RawAccel, RawLeader, RawProfile};
 use super::S;
 use crate::error::ScenarioError;
@@ -168,9 +168,7 @@ fn constant(c: &Ctx, p: &RawProfile, span: Range<usize>) -> Result<Profile, Scen
     let accel = match &p.accel {
         None => Param::Point(0.0),
         Some(a) => match a.get_ref() {
-            RawAccel::One(x) => {
-                check_param(*x).map_err(|m| c.err(a.span(), "leader.profile.accel", m, None))?
-            }
+            RawAccel::One(x) => c.checked_param(*x, a.span(), "leader.profile.accel")?,
             RawAccel::Many(_) => {
                 return Err(c.err(
                     a.span(),
