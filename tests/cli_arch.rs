@@ -251,16 +251,32 @@ fn plad01_in_dense_time_is_proved_with_a_smaller_margin() {
     }
 }
 
+/// PLAA01 in dense time: a jammer that switches at any instant, as ARCH's
+/// main entries read it, decided from the step h = 0.05 (PROVED at BND50).
+#[test]
+fn dense_time_covers_switching_at_any_instant() {
+    let o = platoon(&[
+        "verify",
+        "arch/plaa01-bnd50",
+        "--set",
+        "time=dense",
+        "--set",
+        "h=0.05",
+    ]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(o.stdout.starts_with("PROVED"), "{}", o.stdout);
+    for needle in [
+        "dense time (every instant of [0, 20] s",
+        "any-time switching at any instant, within the steps too",
+        "every measurable switching signal",
+    ] {
+        assert!(o.stdout.contains(needle), "{needle}: {}", o.stdout);
+    }
+}
+
 #[test]
 fn dense_time_refuses_what_it_does_not_cover() {
     let dense = ["verify", "arch/plad01-bnd42", "--set", "time=dense"];
-    assert_refused(
-        &["verify", "arch/plaa01-bnd42", "--set", "time=dense"],
-        &[
-            "dense time covers fixed switching only",
-            "use time = \"sampled\"",
-        ],
-    );
     assert_refused(
         &["verify", "arch/plad01-bnd42", "--set", "time=densee"],
         &["time", "`densee`", "\"sampled\" or \"dense\""],

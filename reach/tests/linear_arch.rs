@@ -5,9 +5,12 @@
 use platoon_model::linear::{discretise, load_linear, LinearSystem, Switching};
 use platoon_model::property::{resolve_states, Direction, Property, StateScope};
 use platoon_reach::linear::dense::{self, Functional, Within};
+use platoon_reach::linear::dense_any;
 use platoon_reach::linear::step::Steps;
 use platoon_reach::linear::witness::{bang_bang, Goal};
-use platoon_reach::linear::{flowpipe, verify_linear, LinearOptions, LinearReport};
+use platoon_reach::linear::{
+    flowpipe, verify_linear, LinearOptions, LinearReachError, LinearReport,
+};
 use platoon_reach::Outcome;
 use platoon_sim::linear::{simulate, LinearSim};
 use proptest::prelude::*;
@@ -273,8 +276,18 @@ fn dense_state_tube(sys: &LinearSystem) -> Vec<Vec<(f64, f64)>> {
 /// dense-time state at the sample time k h, no instants between).
 fn dense_sample_tube(sys: &LinearSystem, within: Within) -> Vec<Vec<(f64, f64)>> {
     let steps = Steps::new(sys);
-    let modes = dense::mode_bounds(sys, &steps, within).unwrap();
     let mut out = Vec::new();
+    if matches!(sys.switching, Switching::Any { .. }) {
+        let any = dense_any::AnyTime::new(sys).unwrap();
+        let opts = LinearOptions::default();
+        dense_any::flowpipe(sys, &steps, &opts, &any, |_, z, _| {
+            out.push((0..sys.n()).map(|i| z.range(&[(1.0, i)], 0.0)).collect());
+            Ok(())
+        })
+        .unwrap();
+        return out;
+    }
+    let modes = dense::mode_bounds(sys, &steps, within).unwrap();
     dense::flowpipe(sys, &steps, &LinearOptions::default(), &modes, |_, z, _| {
         out.push((0..sys.n()).map(|i| z.range(&[(1.0, i)], 0.0)).collect());
         Ok(())
@@ -284,7 +297,8 @@ fn dense_sample_tube(sys: &LinearSystem, within: Within) -> Vec<Vec<(f64, f64)>>
 }
 
 /// A dense-time run by sub-stepping: each step of h split into `m` sub-steps
-/// of h/m, each with its own input (bang-bang or random in the box), stepped
+/// of h/m, each with its own input (bang-bang or random in the box) and,
+/// under any-time switching, its own mode, stepped
 /// by the midpoints of the rigorous discretisation for h/m. Returns, per step
 /// k, the states at kh + j h/m for j = 0..=m (the sub-step states of step k,
 /// both ends included).
@@ -317,10 +331,19 @@ fn substepped(sys: &LinearSystem, seed: &[u8], bang: bool, m: usize) -> Vec<Vec<
         .map(|(i, &(lo, hi))| pick(i, lo, hi))
         .collect();
     let mut out = Vec::new();
+    // Any-time switching: a mode per sub-step, kept for 1.5 steps on average
+    // (a run that averages the modes stays near the mean mode's), switched
+    // within the steps too; `seed[0]` odd chatters every sub-step instead.
+    let mut mode = 0;
+    let chatter = seed[0] % 2 == 1;
     for k in 0..sys.steps {
-        let mode = sys.fixed_mode(k).unwrap();
         let mut within = vec![x.clone()];
         for j in 0..m {
+            let b = seed[((k * m + j) * 11 + 1) % seed.len()];
+            if chatter || b % 15 == 0 {
+                mode = (mode + 1 + usize::from(b) % 2) % sys.modes.len();
+            }
+            let mode = sys.fixed_mode(k).unwrap_or(mode);
             let u: Vec<f64> = sys
                 .inputs
                 .iter()
@@ -556,9 +579,24 @@ fn plad01_in_dense_time_is_proved_below_the_sampled_margin() {
     let p = property(&sys, "eventually (e1 <= -1)");
     let e = verify_linear(&sys, &p, &LinearOptions::default()).unwrap_err();
     assert!(e.to_string().contains("covers invariants only"), "{e}");
-    let text = spec_text("plaa01-bnd42");
-    let e = load_linear("plaa01-bnd42", &text, &[("time".into(), "dense".into())]).unwrap_err();
-    assert!(e.to_string().contains("fixed switching only"), "{e}");
+}
+
+/// PLAA01 in dense time (switching at any instant, inputs varying within the
+/// steps): at h = 0.05 BND50 is PROVED and the bounds sit below the sampled
+/// ones (the dense set is larger and its enclosure pays for the instants).
+#[test]
+fn plaa01_in_dense_time_is_proved_at_bnd50_below_the_sampled_bounds() {
+    let sampled = spec("plaa01-bnd50", &[("h", "0.05")]);
+    let dense = spec("plaa01-bnd50", &[("time", "dense"), ("h", "0.05")]);
+    let rs = verify(&sampled, "bnd50");
+    let rd = verify(&dense, "bnd50");
+    assert_eq!(rd.outcome, Outcome::Proved, "{:?}", rd.reason);
+    let (ms, md) = (rs.margin.unwrap(), rd.margin.unwrap());
+    assert!(md > 4.0 && md < ms - 1.0, "dense {md}, sampled {ms}");
+    // The worst runs replayed (held inputs, a mode per step) are dense runs too.
+    for (s, d) in rs.worst.iter().zip(&rd.worst) {
+        assert!(d.lower < s.lower && d.lower <= d.achieved, "{s:?} {d:?}");
+    }
 }
 
 fn cases() -> u32 {
@@ -587,13 +625,14 @@ proptest! {
         prop_assert!(t.evaluate(&p).satisfied, "a run of a PROVED instance violates it");
     }
 
-    /// Dense-time runs (sub-stepped, ten inputs per step, bang-bang or random)
-    /// of PLAD01 (h = 0.1 and 0.05), the fast rotation and random small systems
-    /// with fixed switching lie in the dense tube at every sub-step, and in the
-    /// dense flowpipe's X_k at the sample times.
+    /// Dense-time runs (sub-stepped, ten inputs per step, bang-bang or random,
+    /// and under any-time switching a mode per sub-step) of PLAD01 (h = 0.1 and
+    /// 0.05), PLAA01 (h = 0.1 on 6 s, 0.05 on 3 s), the fast rotation and
+    /// random small systems with fixed or any-time switching lie in the dense
+    /// tube at every sub-step, and in the dense flowpipe's X_k at the sample times.
     #[test]
     fn dense_runs_lie_in_the_dense_tube(
-        seed in proptest::collection::vec(any::<u8>(), 64..256), which in 0usize..4, bang in any::<bool>(),
+        seed in proptest::collection::vec(any::<u8>(), 64..256), which in 0usize..7, bang in any::<bool>(),
         n in 2usize..5, p in 1usize..3, m in 2usize..4,
         coefs in proptest::collection::vec(-30i32..30, 3 * 4 * 4 + 3 * 4 * 2), hk in 1u32..5)
     {
@@ -601,8 +640,11 @@ proptest! {
             0 => spec("plad01-bnd42", &[("time", "dense")]),
             1 => spec("plad01-bnd30", &[("time", "dense"), ("h", "0.05")]),
             2 => rotation("dense"),
+            3 => spec("plaa01-bnd42", &[("time", "dense"), ("T", "6")]),
+            4 => spec("plaa01-bnd50", &[("time", "dense"), ("h", "0.05"), ("T", "3")]),
             _ => {
-                let text = random_system(n, p, m, false, &coefs, f64::from(hk) * 0.05);
+                let any_time = which == 6;
+                let text = random_system(n, p, m, any_time, &coefs, f64::from(hk) * 0.05);
                 let Ok(sys) = load_linear("random", &text, &[("time".into(), "dense".into())]) else {
                     return Err(TestCaseError::reject("h ‖A‖ too large for the dense bounds"));
                 };
@@ -616,9 +658,20 @@ proptest! {
         };
         let samples = dense_sample_tube(&sys, Within::default());
         check_dense_inside(&sys, &tube, &samples, &seed, bang)?;
-        // The design note's input-variation box (item 1 of dense.rs) is sound too.
-        let boxed = dense_sample_tube(&sys, Within::Box);
-        check_dense_inside(&sys, &tube, &boxed, &seed, bang)?;
+        // Any-time switching: the worst runs (bang-bang, a mode per step, pushed
+        // by costates) are checked against the dense tube by `verify_linear`,
+        // an escape being an error (a run of the relaxed means alone escapes).
+        if matches!(sys.switching, Switching::Any { .. }) {
+            let f = format!("always ({0} >= -1e9 and {0} <= 1e9 and {1} >= -1e9)", sys.states[0], sys.states[1]);
+            let r = verify_linear(&sys, &property(&sys, &f), &LinearOptions::verdict());
+            prop_assert!(!matches!(r, Err(LinearReachError::Escape { .. })), "{r:?}");
+        }
+        // The design note's input-variation box (item 1 of dense.rs) is sound too
+        // (fixed switching: any-time switching always takes the lens).
+        if matches!(sys.switching, Switching::Fixed(_)) {
+            let boxed = dense_sample_tube(&sys, Within::Box);
+            check_dense_inside(&sys, &tube, &boxed, &seed, bang)?;
+        }
     }
 
     /// Random small systems (2-4 states, 1-2 inputs, 1-3 modes, any switching,

@@ -148,7 +148,7 @@ fn compile(c: &Ctx, raw: RawLinear) -> Result<LinearSystem, ScenarioError> {
     let modes = compile_modes(c, &raw.mode, states.len(), inputs.len())?;
     let initial = compile_initial(c, &raw.initial, &states)?;
     let switching = compile_switching(c, &raw.switching, &modes, h, steps)?;
-    let time = compile_time(c, &raw.time, &switching)?;
+    let time = compile_time(c, &raw.time)?;
     let properties = compile_props(c, &raw.property)?;
     let name = raw.name.unwrap_or_else(|| {
         std::path::Path::new(&c.map.name)
@@ -171,13 +171,8 @@ fn compile(c: &Ctx, raw: RawLinear) -> Result<LinearSystem, ScenarioError> {
     })
 }
 
-/// `time`: `sampled` (default) or `dense`; dense time needs fixed switching
-/// (whose times `fixed` has already put on the step grid).
-fn compile_time(
-    c: &Ctx,
-    raw: &Option<S<String>>,
-    switching: &Switching,
-) -> Result<TimeSemantics, ScenarioError> {
+/// `time`: `sampled` (default) or `dense` (under either switching).
+fn compile_time(c: &Ctx, raw: &Option<S<String>>) -> Result<TimeSemantics, ScenarioError> {
     let Some(v) = raw else {
         return Ok(TimeSemantics::Sampled);
     };
@@ -195,14 +190,6 @@ fn compile_time(
             ))
         }
     };
-    if time == TimeSemantics::Dense && matches!(switching, Switching::Any { .. }) {
-        return Err(c.err(
-            v.span(),
-            "time",
-            "dense time covers fixed switching only: switching at any instant within a step is not enclosed; use time = \"sampled\"",
-            None,
-        ));
-    }
     Ok(time)
 }
 

@@ -210,7 +210,14 @@ impl LinearSystem {
                 } else {
                     dwell.join(", ")
                 };
-                format!("any-time switching at step boundaries (starting in {first}, {dwell})")
+                match self.time {
+                    TimeSemantics::Sampled => format!(
+                        "any-time switching at step boundaries (starting in {first}, {dwell})"
+                    ),
+                    TimeSemantics::Dense => format!(
+                        "any-time switching at any instant, within the steps too (starting in {first}, {dwell}; enclosed as every measurable switching signal, the dwells relaxed)"
+                    ),
+                }
             }
         };
         match self.time {

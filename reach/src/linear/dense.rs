@@ -1,6 +1,7 @@
 //! Dense time (`time = "dense"`) for linear scenarios with fixed switching at
 //! step boundaries: every instant of [0, T] and every measurable input with
-//! values in its box, varying arbitrarily within a step.
+//! values in its box, varying arbitrarily within a step. Any-time switching
+//! (modes changing at any instant) builds on these bounds: `dense_any.rs`.
 //!
 //! Per mode (A, B, step h, input box U = c ± r, u_abs = max |u|):
 //!
@@ -59,8 +60,13 @@ pub const TERMS: u32 = 15;
 /// Why dense time does not cover a question.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DenseError {
-    #[error("dense time covers fixed switching only: switching at any instant within a step is not enclosed; use time = \"sampled\"")]
-    AnyTimeSwitching,
+    /// [`flowpipe`] follows a fixed schedule; any-time switching has its own (`dense_any.rs`).
+    #[error(
+        "this dense flowpipe follows fixed switching; any-time switching runs dense_any::flowpipe"
+    )]
+    NotFixed,
+    #[error("dense time under any-time switching: at step {step} no a-priori bound of the states over the step was found (h too long for the modes' growth); use a smaller h")]
+    NoApriori { step: usize },
     #[error("dense time covers invariants only, `always` over the whole horizon of a formula without temporal operators inside; `{property}` is not one: use time = \"sampled\" for it")]
     NotInvariant { property: String },
     #[error("dense time: in mode {mode}, h ‖A‖∞ = {ha} is too large for the series bounds (at most {limit}); use a smaller h")]
@@ -77,11 +83,8 @@ pub struct Functional {
     pub constant: f64,
 }
 
-/// Whether dense time covers `p` on `sys` (fixed switching, an invariant).
-pub fn check(sys: &LinearSystem, p: &Property) -> Result<(), DenseError> {
-    if matches!(sys.switching, Switching::Any { .. }) {
-        return Err(DenseError::AnyTimeSwitching);
-    }
+/// Whether dense time covers `p` on `sys` (an invariant).
+pub fn check(_sys: &LinearSystem, p: &Property) -> Result<(), DenseError> {
     if !p.is_global_invariant() {
         return Err(DenseError::NotInvariant {
             property: p.name().unwrap_or(p.text()).to_string(),
@@ -137,7 +140,8 @@ pub fn ranges_with(
     within: Within,
 ) -> Result<Ranges, LinearReachError> {
     if matches!(sys.switching, Switching::Any { .. }) {
-        return Err(DenseError::AnyTimeSwitching.into());
+        // The any-time step encloses the inputs' variation by the lens.
+        return super::dense_any::ranges(sys, steps, opts, fs);
     }
     let modes = mode_bounds(sys, steps, within)?;
     let along: Vec<Vec<Along>> = modes
@@ -195,7 +199,7 @@ pub fn flowpipe(
     let flush = ((opts.error_flush / sys.h).round() as usize).max(1);
     for k in 0..sys.steps {
         let Some(m) = sys.fixed_mode(k) else {
-            return Err(DenseError::AnyTimeSwitching.into());
+            return Err(DenseError::NotFixed.into());
         };
         f(k, &z, Some(m))?;
         if k % flush == 0 {
@@ -323,7 +327,7 @@ fn lens(
 }
 
 /// `ha^first / first! / (1 - ha / den)`, rounded up (ha < den).
-fn geometric(ha: f64, first: u32, den: u32) -> f64 {
+pub(super) fn geometric(ha: f64, first: u32, den: u32) -> f64 {
     let x = pt(ha);
     let mut pow = pt(1.0);
     let mut fact = pt(1.0);
@@ -334,7 +338,7 @@ fn geometric(ha: f64, first: u32, den: u32) -> f64 {
     (pow / fact / (pt(1.0) - x / pt(f64::from(den)))).sup()
 }
 
-fn mul(a: &[Interval], b: &[Interval], n: usize, k: usize, m: usize) -> Vec<Interval> {
+pub(super) fn mul(a: &[Interval], b: &[Interval], n: usize, k: usize, m: usize) -> Vec<Interval> {
     let mut out = vec![pt(0.0); n * m];
     for i in 0..n {
         for l in 0..k {
@@ -348,7 +352,7 @@ fn mul(a: &[Interval], b: &[Interval], n: usize, k: usize, m: usize) -> Vec<Inte
 }
 
 /// Upper bound of the infinity norm of `m` (rows x cols), times `v` per column when given.
-fn norm_inf(m: &[Interval], rows: usize, cols: usize, v: Option<&[f64]>) -> f64 {
+pub(super) fn norm_inf(m: &[Interval], rows: usize, cols: usize, v: Option<&[f64]>) -> f64 {
     (0..rows)
         .map(|i| {
             (0..cols)
@@ -472,7 +476,7 @@ impl ModeBounds {
     }
 
     /// What a functional needs over the instants of a step of this mode.
-    fn along(&self, f: &Functional) -> Along {
+    pub(super) fn along(&self, f: &Functional) -> Along {
         let (n, p) = (self.n, self.p);
         let mut d = vec![pt(0.0); n];
         for &(c, i) in &f.terms {
@@ -532,7 +536,7 @@ impl ModeBounds {
 
 /// A functional's bounds over the instants of a step of one mode.
 #[derive(Clone, Debug)]
-struct Along {
+pub struct Along {
     /// `d^T (I + h A)`: midpoints (non-zero, as atom terms) and radii.
     v_mid: Vec<(f64, usize)>,
     v_rad: Vec<f64>,
@@ -544,7 +548,7 @@ struct Along {
 
 impl Along {
     /// `[lo, hi]` of `f` over `x(kh + t)`, t in [0, h], x_k in `z`; contains `f` over `z`.
-    fn range(&self, z: &Zonotope, hull: &[f64], f: &Functional) -> (f64, f64) {
+    pub(super) fn range(&self, z: &Zonotope, hull: &[f64], f: &Functional) -> (f64, f64) {
         let (xl, xh) = z.range_with(&f.terms, f.constant, hull);
         let (yl, yh) = z.range_with(&self.v_mid, f.constant, hull);
         let mut s = 0.0;

@@ -8,11 +8,12 @@
 //! Semantics: sampled time (step h), the input held over each step (exact
 //! zero-order hold, Φ and Γ enclosed rigorously), modes switched at step
 //! boundaries. The enclosure contains every exact run and every run of the f64
-//! simulator (see `zonotope.rs`). Dense time (`time = "dense"`, fixed
-//! switching, invariants): `dense.rs`.
+//! simulator (see `zonotope.rs`). Dense time (`time = "dense"`,
+//! invariants): `dense.rs`, and `dense_any.rs` for any-time switching.
 
 pub mod costate;
 pub mod dense;
+pub mod dense_any;
 mod exact;
 pub mod step;
 pub mod witness;

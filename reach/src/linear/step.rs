@@ -73,6 +73,28 @@ impl Steps {
         (maxabs(&self.sim.phi), maxabs(&self.sim.gamma))
     }
 
+    /// Per state, how far one step of the f64 simulator from a state of
+    /// magnitude at most `hull` can land from the exact step of its mode
+    /// (any mode): `rad(Φ) hull + rad(Γ) u_abs` (its matrices are the
+    /// enclosures' midpoints) plus its rounding, `γ (|Φ̃| hull + |Γ̃| u_abs)`.
+    pub(super) fn sim_deviation(&self, hull: &[f64]) -> Vec<f64> {
+        let g = gamma(self.n + self.p + 2);
+        let mut out = vec![0.0f64; self.n];
+        for m in 0..self.sim.phi.len() {
+            let abs_phi: Vec<f64> = self.sim.phi[m].iter().map(|x| x.abs()).collect();
+            let abs_gam: Vec<f64> = self.sim.gamma[m].iter().map(|x| x.abs()).collect();
+            let rb = abs_mat_vec(&self.phi_rad[m], hull, self.n);
+            let ru = abs_mat_vec(&self.gamma_rad[m], &self.u_abs, self.n);
+            let pb = abs_mat_vec(&abs_phi, hull, self.n);
+            let gu = abs_mat_vec(&abs_gam, &self.u_abs, self.n);
+            for i in 0..self.n {
+                let d = up(rb[i] + ru[i] + g * up(pb[i] + gu[i], 2), 4);
+                out[i] = out[i].max(d);
+            }
+        }
+        out
+    }
+
     /// Appends the inputs' generators `Γ u_rad` (one per input) for Γ (n x p).
     fn input_gens(&self, g: &[f64], z: &mut Zonotope) {
         for j in (0..self.p).filter(|&j| self.u_rad[j] > 0.0) {
@@ -200,7 +222,7 @@ impl Steps {
     /// the `kept` largest columns of `ΔG` become generators of `out` (their
     /// correlation across states kept: this is what proves PLAA01-BND42), the
     /// rest is boxed (returned, per state).
-    fn bilinear(&self, dg: &[Vec<f64>], out: &mut Zonotope, kept: usize) -> Vec<f64> {
+    pub(super) fn bilinear(&self, dg: &[Vec<f64>], out: &mut Zonotope, kept: usize) -> Vec<f64> {
         let m = dg.first().map_or(0, Vec::len);
         let mut norms = vec![0.0f64; m];
         for row in dg {
