@@ -3,7 +3,6 @@
 mod cli;
 mod cmd;
 mod interrupt;
-mod specs;
 
 use clap::Parser;
 

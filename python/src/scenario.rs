@@ -9,9 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString, PyTuple};
 use std::path::PathBuf;
 
-/// The binary's own list of bundled scenarios (`src/specs.rs`), compiled in here too.
-#[path = "../../src/specs.rs"]
-mod specs;
+use platoon_report::specs;
 
 /// A loaded scenario: a TOML text (a file, a bundled spec or a string) plus
 /// `--set`-style overrides. Immutable: `with_set` returns a new one.
@@ -122,14 +120,7 @@ fn value_text(v: &Bound<'_, PyAny>) -> PyResult<String> {
 pub fn bundled_list() -> Vec<(String, String)> {
     specs::BUNDLED
         .iter()
-        .map(|(name, text)| {
-            let desc = text
-                .lines()
-                .find_map(|l| l.strip_prefix("description = "))
-                .map(|d| d.trim_matches('"'))
-                .unwrap_or("");
-            (name.to_string(), desc.to_string())
-        })
+        .map(|(name, text)| (name.to_string(), specs::description(text).to_string()))
         .collect()
 }
 

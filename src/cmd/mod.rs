@@ -252,10 +252,13 @@ pub fn scenario_text(arg: &str) -> Result<(String, String), CliError> {
             .map(|t| (arg.to_string(), t))
             .map_err(|e| CliError::input(format!("{arg}: cannot read: {e}"), None));
     }
-    if let Some((name, text)) = crate::specs::bundled(arg) {
+    if let Some((name, text)) = platoon_report::specs::bundled(arg) {
         return Ok((format!("bundled:{name}"), text.to_string()));
     }
-    let names: Vec<&str> = crate::specs::BUNDLED.iter().map(|(n, _)| *n).collect();
+    let names: Vec<&str> = platoon_report::specs::BUNDLED
+        .iter()
+        .map(|(n, _)| *n)
+        .collect();
     let help = platoon_model::error::did_you_mean(arg, names.iter().copied())
         .map(|c| format!("did you mean the bundled scenario `{c}`?"))
         .unwrap_or_else(|| {

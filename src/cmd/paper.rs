@@ -162,7 +162,7 @@ struct Study {
 }
 
 fn bundled_text(name: &str) -> Result<&'static str, CliError> {
-    crate::specs::bundled(name)
+    platoon_report::specs::bundled(name)
         .map(|(_, t)| t)
         .ok_or_else(|| CliError::other(format!("bundled scenario {name} is missing")))
 }

@@ -7,17 +7,13 @@ use crate::outln as println; // quiet on a closed stdout
 pub fn run(a: SpecsArgs) -> CliResult {
     match a.name {
         None => {
-            for (name, text) in crate::specs::BUNDLED {
-                let desc = text
-                    .lines()
-                    .find_map(|l| l.strip_prefix("description = "))
-                    .map(|d| d.trim_matches('"'))
-                    .unwrap_or("");
+            for (name, text) in platoon_report::specs::BUNDLED {
+                let desc = platoon_report::specs::description(text);
                 println!("{name:40} {desc}");
             }
             Ok(EXIT_OK)
         }
-        Some(n) => match crate::specs::bundled(&n) {
+        Some(n) => match platoon_report::specs::bundled(&n) {
             Some((_, text)) => {
                 super::print_stdout(text)?;
                 Ok(EXIT_OK)
