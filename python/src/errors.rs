@@ -134,6 +134,19 @@ impl From<PropertyError> for Failure {
     }
 }
 
+impl From<platoon_report::ReportError> for Failure {
+    /// A property keeps its class (`PropertyError`, with its column), a
+    /// scenario its own; the other refusals are bad arguments of the call.
+    fn from(e: platoon_report::ReportError) -> Self {
+        use platoon_report::ReportError as R;
+        match e {
+            R::Scenario(e) => Failure::Scenario(e),
+            R::Property(e) | R::CutWindow(e) => Failure::Property(e),
+            e => Failure::input(e.to_string(), e.help()),
+        }
+    }
+}
+
 impl From<SimError> for Failure {
     fn from(e: SimError) -> Self {
         Failure::Sim(e)

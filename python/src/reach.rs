@@ -6,14 +6,17 @@ use crate::errors::{Failure, Outcome};
 use platoon_model::property::{self, Property};
 use platoon_model::Model;
 use platoon_reach::threshold::{
-    default_max, threshold as certify, SearchDirection, ThresholdOptions, ThresholdOutcome,
-    ThresholdReport,
+    default_max, threshold as certify, SearchDirection, ThresholdOptions, ThresholdReport,
 };
 use platoon_reach::verify::{
     verify as prove, Counterexample, Coverage, DomainKind, Outcome as Verdict, VerifyOptions,
     VerifyReport,
 };
 use platoon_reach::worst::{worst as bracket, WorstOptions, WorstReport};
+use platoon_report::paper::{cell_model, cell_name, cell_threshold, Cell, CELLS};
+use platoon_report::properties;
+use platoon_report::question::{attack_index, check_eps, check_positive};
+use platoon_report::Front;
 use platoon_sim::export::{clean_time, vehicle_name};
 use platoon_sim::Trace;
 use rayon::prelude::*;
@@ -184,21 +187,10 @@ fn result_doc(model: &Model, p: &Property, r: &VerifyReport) -> Value {
 fn verify_properties(model: &Model, asked: Option<&[String]>) -> Outcome<Vec<Property>> {
     let wanted: Vec<String> = match asked {
         Some(a) if !a.is_empty() => a.to_vec(),
-        _ if !model.properties.is_empty() => {
-            model.properties.iter().map(|p| p.name.clone()).collect()
-        }
+        _ if !model.properties.is_empty() => properties::scenario_names(model),
         _ => vec!["no-collision".to_string()],
     };
-    wanted
-        .iter()
-        .map(|w| {
-            let p = property::resolve(w, model)?;
-            if let Some(e) = p.cut_windows().first() {
-                return Err(Failure::Property(e.clone()));
-            }
-            Ok(p)
-        })
-        .collect()
+    Ok(properties::resolve_all(&wanted, model)?)
 }
 
 /// `domain="affine"|"interval"`, as the CLI's `--domain`.
@@ -263,57 +255,6 @@ pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trac
 }
 
 // ---- threshold -----------------------------------------------------------
-
-/// The attack searched: the one named, else the scenario's only one.
-fn attack_index(m: &Model, name: Option<&str>) -> Outcome<usize> {
-    let names: Vec<&str> = m.attacks.iter().map(|a| a.name.as_str()).collect();
-    match name {
-        Some(n) => m.attack_index(n).ok_or_else(|| {
-            let help = platoon_model::error::did_you_mean(n, names.iter().copied())
-                .map(|c| format!("did you mean `{c}`?"))
-                .unwrap_or_else(|| format!("the attacks are: {}", names.join(", ")));
-            Failure::input(
-                format!("attack {n}: the scenario has no such attack"),
-                Some(help),
-            )
-        }),
-        None if m.attacks_proper().len() == 1 => Ok(m.attacks_proper()[0]),
-        None if m.attacks_proper().is_empty() => Err(Failure::input(
-            format!("{}: the scenario has no [[attack]]", m.source),
-            Some(
-                "add an [[attack]] table, or name a [[link]] (the threshold of its latency)"
-                    .to_string(),
-            ),
-        )),
-        None => Err(Failure::input(
-            format!(
-                "the scenario has {} attacks; say which with attack=",
-                m.attacks_proper().len()
-            ),
-            Some(format!("the attacks are: {}", names.join(", "))),
-        )),
-    }
-}
-
-/// Refuses a bracket width f64 bisection cannot reach over `[0, max]` (64 ulps of max).
-fn check_eps(eps: f64, max: f64) -> Outcome<()> {
-    if !(eps > 0.0 && eps.is_finite()) {
-        return Err(Failure::input(
-            format!("eps {eps}: expected a number > 0"),
-            None,
-        ));
-    }
-    let min = 64.0 * f64::EPSILON * max;
-    if eps >= min {
-        return Ok(());
-    }
-    Err(Failure::input(
-        format!(
-            "eps {eps:e}: f64 arithmetic cannot separate values that close over the search range [0, {max}] (the search would not end); the smallest accepted is {min:.2e}"
-        ),
-        Some(format!("give eps {min:.2e} or more, or narrow the range with max=")),
-    ))
-}
 
 fn direction(d: Option<&str>) -> Outcome<Option<SearchDirection>> {
     match d {
@@ -404,12 +345,7 @@ pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(Threshold
         return gain_report(model, ask, name, &opts);
     }
     if let Some(m) = ask.max {
-        if !(m > 0.0 && m.is_finite()) {
-            return Err(Failure::input(
-                format!("max {m}: expected a number > 0"),
-                None,
-            ));
-        }
+        check_positive(Front::Python, "max", m)?;
     }
     let opts = ThresholdOptions::default()
         .eps(ask.eps)
@@ -419,12 +355,11 @@ pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(Threshold
     if let Some(name) = &ask.tolerance {
         return tolerance_report(model, ask, name, &opts);
     }
-    let j = attack_index(model, ask.attack.as_deref())?;
-    check_eps(ask.eps, ask.max.unwrap_or_else(|| default_max(model, j)))?;
-    let property = property::resolve(&ask.property, model)?;
-    if let Some(e) = property.cut_windows().first() {
-        return Err(Failure::Property(e.clone()));
-    }
+    let j = attack_index(Front::Python, model, ask.attack.as_deref())?;
+    check_positive(Front::Python, "eps", ask.eps)?;
+    let max = ask.max.unwrap_or_else(|| default_max(model, j));
+    check_eps(Front::Python, ask.eps, max, true)?;
+    let property = properties::resolve(&ask.property, model)?;
     let (mut props, m) = stealthy_question(model, vec![property], ask.stealthy)?;
     let model = m.as_ref().unwrap_or(model);
     let property = props.remove(0);
@@ -469,80 +404,24 @@ pub fn threshold_doc(r: &ThresholdReport, p: &Property) -> Value {
 
 // ---- paper ---------------------------------------------------------------
 
-/// The paper's 12 cells: (signal, sign, kind), in the CLI's order.
-const CELLS: [(&str, &str, &str); 12] = [
-    ("speed", "plus", "permanent"),
-    ("speed", "plus", "periodic"),
-    ("speed", "minus", "permanent"),
-    ("speed", "minus", "periodic"),
-    ("acceleration", "plus", "permanent"),
-    ("acceleration", "plus", "periodic"),
-    ("acceleration", "minus", "permanent"),
-    ("acceleration", "minus", "periodic"),
-    ("position", "plus", "permanent"),
-    ("position", "plus", "periodic"),
-    ("position", "minus", "permanent"),
-    ("position", "minus", "periodic"),
-];
-
-fn cell_model(signal: &str, sign: &str, kind: &str, synchronous: bool) -> Outcome<Model> {
-    let name = format!("paper/{signal}-{sign}-{kind}");
-    let text = crate::scenario::bundled_text(&name)
-        .ok_or_else(|| Failure::input(format!("bundled scenario {name} is missing"), None))?;
-    let sets = if synchronous {
-        vec![("master".to_string(), "\"synchronous\"".to_string())]
-    } else {
-        vec![]
-    };
-    Ok(platoon_model::load(
-        &format!("bundled:{name}"),
-        &text,
-        &sets,
-    )?)
-}
-
 /// One row of `paper.json`.
-fn paper_cell(cell: (&str, &str, &str), synchronous: bool, eps: f64) -> Outcome<Value> {
-    let (signal, sign, kind) = cell;
+fn paper_cell(
+    key: (&'static str, &'static str, &'static str),
+    synchronous: bool,
+    eps: f64,
+) -> Outcome<Cell> {
+    let (signal, sign, kind) = key;
     let model = cell_model(signal, sign, kind, synchronous)?;
-    let probe = model.param(platoon_model::ParamId::AttackValue(0)).lo();
     let summary = platoon_sim::summarize(&model, false)?;
     let property = property::resolve("no-collision", &model)?;
-    let dir = if sign == "minus" {
-        SearchDirection::Down
-    } else {
-        SearchDirection::Up
-    };
-    let opts = ThresholdOptions::default().eps(eps).direction(Some(dir));
-    let t = certify(&model, &property, 0, &opts)?;
-    let bracket = match (t.outcome, t.safe, t.unsafe_) {
-        (ThresholdOutcome::Certified | ThresholdOutcome::Unknown, Some(s), Some(u)) => {
-            Some(json!({"safe": s, "unsafe": u}))
-        }
-        (ThresholdOutcome::ViolatedWithoutAttack, _, _) => {
-            Some(json!({"safe": 0.0, "unsafe": 0.0}))
-        }
-        _ => None,
-    };
-    let c = summary.collision.as_ref();
-    Ok(json!({
-        "signal": signal,
-        "sign": sign,
-        "kind": kind,
-        "probe_value": probe,
-        "collision": c.is_some(),
-        "cars": c.map(|c| [c.front, c.rear]),
-        "time_after_attack": c.and_then(|c| c.after_attack).map(|t| (t * 1e9).round() / 1e9),
-        "broken": summary.broken.unwrap_or(false),
-        "threshold": bracket,
-        "threshold_outcome": t.outcome.name(),
-        "threshold_max": t.max,
-        "scenario": format!("paper/{signal}-{sign}-{kind}"),
-        "semantics": model.semantics_line(),
-        "horizon": model.horizon(),
-        "attack_time": model.attack_start_time(0),
-        "connection": t.connection,
-    }))
+    let t = cell_threshold(&model, &property, sign, eps)?;
+    Ok(Cell::new(
+        key,
+        cell_name(signal, sign, kind),
+        &model,
+        &summary,
+        t,
+    ))
 }
 
 /// The 12 cells of the paper's study in parallel: `paper.json`'s rows.
@@ -560,12 +439,15 @@ pub fn paper(semantics: &str, eps: f64) -> Outcome<Value> {
     let widest = CELLS.iter().try_fold(0.0f64, |w, &(a, b, c)| {
         Ok::<_, Failure>(w.max(default_max(&cell_model(a, b, c, synchronous)?, 0)))
     })?;
-    check_eps(eps, widest)?;
-    let cells: Vec<Outcome<Value>> = CELLS
+    check_positive(Front::Python, "eps", eps)?;
+    check_eps(Front::Python, eps, widest, true)?;
+    let cells: Vec<Outcome<Cell>> = CELLS
         .par_iter()
         .map(|&c| paper_cell(c, synchronous, eps))
         .collect();
-    Ok(Value::Array(cells.into_iter().collect::<Outcome<_>>()?))
+    let cells = cells.into_iter().collect::<Outcome<Vec<_>>>()?;
+    serde_json::to_value(cells)
+        .map_err(|e| Failure::input(format!("cannot write the cells: {e}"), None))
 }
 
 // ---- worst ---------------------------------------------------------------
@@ -582,12 +464,7 @@ pub struct WorstAsk {
 
 /// The certified bracket of the worst value and its property.
 pub fn worst_report(model: &Model, ask: &WorstAsk) -> Outcome<(WorstReport, Property, Model)> {
-    if !(ask.eps > 0.0 && ask.eps.is_finite()) {
-        return Err(Failure::input(
-            format!("eps {}: expected a number > 0", ask.eps),
-            None,
-        ));
-    }
+    check_positive(Front::Python, "eps", ask.eps)?;
     let property = property::resolve(&ask.property, model)?;
     // As the CLI: the invariant stays as asked; the model assumes stealth,
     // and the search restricts its bracket to the silent runs.

@@ -2,49 +2,20 @@
 //! `platoon simulate --format json` and `platoon sweep --format json`.
 
 use crate::errors::{Failure, Outcome};
-use platoon_model::property::{resolve, AtomTrace, Property};
+use platoon_model::property::Property;
 use platoon_model::Model;
+use platoon_report::simulate::{evaluate, Document};
 use platoon_sim::export::SummaryDocument;
 use platoon_sim::sweep::{run_sweep, Grid, PointModels, VARY_SYNTAX};
 use platoon_sim::Trace;
-use serde_json::{json, Value};
 
 /// The properties asked for, else the scenario's own (as `simulate --property`).
 pub fn properties(model: &Model, asked: Option<&[String]>) -> Outcome<Vec<Property>> {
-    let names: Vec<String> = match asked {
+    let names = match asked {
         Some(a) => a.to_vec(),
-        None => model.properties.iter().map(|p| p.name.clone()).collect(),
+        None => platoon_report::properties::scenario_names(model),
     };
-    names
-        .iter()
-        .map(|n| {
-            let p = resolve(n, model)?;
-            if let Some(e) = p.cut_windows().first() {
-                return Err(Failure::Property(e.clone()));
-            }
-            Ok(p)
-        })
-        .collect()
-}
-
-/// A property's verdict on a run, as in `simulate`'s JSON `properties`.
-fn evaluate(model: &Model, trace: &Trace, props: &[Property]) -> Vec<Value> {
-    let n = model.layout.outputs();
-    props
-        .iter()
-        .map(|p| {
-            let rows = (0..trace.rows()).map(|r| &trace.row(r)[1..1 + n]);
-            let t = AtomTrace::from_outputs(p, model, rows);
-            let e = p.evaluate(&t);
-            json!({
-                "name": p.name().unwrap_or("formula"),
-                "formula": p.text(),
-                "satisfied": e.satisfied,
-                "robustness": e.robustness,
-                "decided_at": model.time(e.decided_at),
-            })
-        })
-        .collect()
+    Ok(platoon_report::properties::resolve_all(&names, model)?)
 }
 
 /// One recorded run: the `simulate --format json` document (without its rows),
@@ -56,12 +27,14 @@ pub fn simulate(
 ) -> Outcome<(String, String, Trace)> {
     let props = properties(model, asked)?;
     let (trace, summary) = platoon_sim::record(model, stop_at_collision)?;
-    let mut doc = serde_json::to_value(SummaryDocument::new(model, &summary))
+    let doc = Document {
+        summary: SummaryDocument::new(model, &summary),
+        properties: evaluate(model, &trace, &props),
+    };
+    let doc = serde_json::to_string(&doc)
         .map_err(|e| Failure::input(format!("cannot write the summary: {e}"), None))?;
-    let results = evaluate(model, &trace, &props);
     let text = platoon_sim::export::summary_text(model, &summary);
-    doc["properties"] = Value::Array(results);
-    Ok((doc.to_string(), text, trace))
+    Ok((doc, text, trace))
 }
 
 /// The grid of `vary` arguments (`KEY=START:STOP:STEP` or `KEY=V1,V2,...`).

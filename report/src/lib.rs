@@ -6,4 +6,13 @@
 //! a run). Front ends add only their own spelling (flags, exit codes, replay
 //! commands); no CLI parsing lives here.
 
+pub mod error;
+pub mod front;
+pub mod paper;
+pub mod properties;
+pub mod question;
+pub mod simulate;
 pub mod specs;
+
+pub use error::ReportError;
+pub use front::Front;

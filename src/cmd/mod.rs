@@ -171,17 +171,29 @@ pub fn run(cli: Cli) -> CliResult {
 
 /// Refuses a property whose window reaches past the horizon (it would be cut silently).
 pub fn refuse_cut_windows(p: &platoon_model::property::Property) -> Result<(), CliError> {
-    match p.cut_windows().first() {
-        None => Ok(()),
-        Some(e) => {
-            let mut e = e.clone();
-            let help = e.help.take();
-            // A named property says its name itself ("in property `close`: ...").
-            let message = match e.property {
-                Some(_) => e.to_string(),
-                None => format!("--property: {e}"),
-            };
-            Err(CliError::input(message, help))
+    Ok(platoon_report::properties::refuse_cut_windows(p)?)
+}
+
+impl From<platoon_report::ReportError> for CliError {
+    /// The report's refusals are input errors, but for a bundled scenario
+    /// missing from the binary (a defect of the build).
+    fn from(e: platoon_report::ReportError) -> Self {
+        use platoon_report::ReportError as R;
+        match e {
+            R::Scenario(e) => e.into(),
+            // The error's own help is in its display.
+            R::Property(e) => CliError::input(e.to_string(), None),
+            R::CutWindow(mut e) => {
+                let help = e.help.take();
+                // A named property says its name itself ("in property `close`: ...").
+                let message = match e.property {
+                    Some(_) => e.to_string(),
+                    None => format!("--property: {e}"),
+                };
+                CliError::input(message, help)
+            }
+            R::MissingBundled(_) => CliError::other(e.to_string()),
+            e => CliError::input(e.to_string(), e.help()),
         }
     }
 }

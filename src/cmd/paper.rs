@@ -8,17 +8,18 @@
 
 use super::outputs::{bad_path, written};
 use super::print_stdout;
-use super::threshold::{check_eps, decimals};
 use super::{CliError, CliResult, EXIT_FAILURE, EXIT_INPUT, EXIT_OK, EXIT_UNKNOWN};
 use crate::cli::Format;
 use clap::{Args, ValueEnum};
 use platoon_model::Model;
-use platoon_reach::threshold::{
-    default_max, threshold, SearchDirection, ThresholdOptions, ThresholdOutcome, ThresholdReport,
+use platoon_reach::threshold::default_max;
+use platoon_report::paper::{
+    bundled_text, cell_model as cell_model_of, cell_name, cell_threshold, Cell, CELLS,
 };
+use platoon_report::question::{check_eps, check_positive, decimals};
+use platoon_report::Front;
 use platoon_sim::export;
 use rayon::prelude::*;
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -103,54 +104,12 @@ pub struct PaperArgs {
     pub format: Format,
 }
 
-/// The paper's 12 cells: (signal, sign, kind).
-pub const CELLS: [(&str, &str, &str); 12] = [
-    ("speed", "plus", "permanent"),
-    ("speed", "plus", "periodic"),
-    ("speed", "minus", "permanent"),
-    ("speed", "minus", "periodic"),
-    ("acceleration", "plus", "permanent"),
-    ("acceleration", "plus", "periodic"),
-    ("acceleration", "minus", "permanent"),
-    ("acceleration", "minus", "periodic"),
-    ("position", "plus", "permanent"),
-    ("position", "plus", "periodic"),
-    ("position", "minus", "permanent"),
-    ("position", "minus", "periodic"),
-];
-
-#[derive(Serialize, Clone, Copy)]
-pub struct Bracket {
-    pub safe: f64,
-    #[serde(rename = "unsafe")]
-    pub unsafe_: f64,
-}
-
-/// One row of paper.json.
-#[derive(Serialize)]
-pub struct Cell {
-    pub signal: &'static str,
-    pub sign: &'static str,
-    pub kind: &'static str,
-    pub probe_value: f64,
-    pub collision: bool,
-    /// [front, rear] vehicle indices, 0 = leader.
-    pub cars: Option<[usize; 2]>,
-    pub time_after_attack: Option<f64>,
-    pub broken: bool,
-    /// Positive magnitudes; null when nothing collides up to the default maximum.
-    pub threshold: Option<Bracket>,
-    /// CERTIFIED, PROVED (no collision up to the maximum), REFUTED or UNKNOWN.
-    pub threshold_outcome: &'static str,
-    pub threshold_max: f64,
-    pub scenario: String,
-    pub semantics: String,
-    pub horizon: f64,
-    pub attack_time: f64,
-    pub connection: String,
-    #[serde(skip)]
+/// A row of paper.json with what the command writes beside it.
+struct Row {
+    cell: Cell,
+    /// The cell's run at its probe value, as SVG.
     figure: String,
-    #[serde(skip)]
+    /// The study's settings, for the table's head.
     study: String,
 }
 
@@ -161,12 +120,6 @@ struct Study {
     controller: StudyController,
 }
 
-fn bundled_text(name: &str) -> Result<&'static str, CliError> {
-    platoon_report::specs::bundled(name)
-        .map(|(_, t)| t)
-        .ok_or_else(|| CliError::other(format!("bundled scenario {name} is missing")))
-}
-
 /// The bundled scenario of a cell, on the study's platoon and semantics.
 fn cell_model(
     signal: &str,
@@ -174,19 +127,12 @@ fn cell_model(
     kind: &str,
     study: Study,
 ) -> Result<(String, Model), CliError> {
-    let name = format!("paper/{signal}-{sign}-{kind}");
-    let text = bundled_text(&name)?;
+    let name = cell_name(signal, sign, kind);
     let Some(plexe) = study.controller.plexe_spec() else {
-        let sets = match study.semantics {
-            Semantics::Authors => vec![],
-            Semantics::Synchronous => {
-                vec![("master".to_string(), "\"synchronous\"".to_string())]
-            }
-        };
-        let model = platoon_model::load(&format!("bundled:{name}"), text, &sets)?;
-        return Ok((name, model));
+        let synchronous = study.semantics == Semantics::Synchronous;
+        return Ok((name, cell_model_of(signal, sign, kind, synchronous)?));
     };
-    let paper = platoon_model::load(&format!("bundled:{name}"), text, &[])?;
+    let paper = cell_model_of(signal, sign, kind, false)?;
     let composed = bundled_text(plexe)?.to_string() + &plexe_attack(&paper, signal)?;
     let label = format!("{plexe} + {name}");
     let model = platoon_model::load(&format!("bundled:{label}"), &composed, &[])?;
@@ -265,78 +211,37 @@ fn check_previous(dir: &Path, semantics: &str, force: bool) -> Result<(), CliErr
 }
 
 fn cell(
-    signal: &'static str,
-    sign: &'static str,
-    kind: &'static str,
+    key: (&'static str, &'static str, &'static str),
     study: Study,
     eps: f64,
-) -> Result<Cell, CliError> {
+) -> Result<Row, CliError> {
+    let (signal, sign, kind) = key;
     let (name, model) = cell_model(signal, sign, kind, study)?;
-    let probe = model.param(platoon_model::ParamId::AttackValue(0)).lo();
     let (trace, summary) = platoon_sim::record(&model, false)?;
     let property = platoon_model::property::resolve("no-collision", &model)
         .map_err(|e| CliError::other(e.to_string()))?;
-    let direction = if sign == "minus" {
-        SearchDirection::Down
-    } else {
-        SearchDirection::Up
-    };
-    let t: ThresholdReport = threshold(
-        &model,
-        &property,
-        0,
-        &ThresholdOptions::default()
-            .eps(eps)
-            .direction(Some(direction)),
-    )
-    .map_err(CliError::from)?;
-    let bracket = match (t.outcome, t.safe, t.unsafe_) {
-        (ThresholdOutcome::Certified | ThresholdOutcome::Unknown, Some(s), Some(u)) => {
-            Some(Bracket {
-                safe: s,
-                unsafe_: u,
-            })
-        }
-        (ThresholdOutcome::ViolatedWithoutAttack, _, _) => Some(Bracket {
-            safe: 0.0,
-            unsafe_: 0.0,
-        }),
-        _ => None,
-    };
+    let t = cell_threshold(&model, &property, sign, eps).map_err(CliError::from)?;
     let figure = platoon_sim::plot::trace_svg(&model, &trace, &summary)
         .map_err(|e| CliError::other(format!("{name}: {e}")))?;
-    let c = summary.collision.as_ref();
-    Ok(Cell {
-        signal,
-        sign,
-        kind,
-        probe_value: probe,
-        collision: c.is_some(),
-        cars: c.map(|c| [c.front, c.rear]),
-        time_after_attack: c
-            .and_then(|c| c.after_attack)
-            .map(|t| (t * 1e9).round() / 1e9),
-        broken: summary.broken.unwrap_or(false),
-        threshold: bracket,
-        threshold_outcome: t.outcome.name(),
-        threshold_max: t.max,
-        scenario: name,
-        semantics: model.semantics_line(),
-        horizon: model.horizon(),
-        attack_time: model.attack_start_time(0),
-        connection: t.connection,
+    Ok(Row {
+        cell: Cell::new(key, name, &model, &summary, t),
         figure,
-        study: format!(
-            "master {}, integrator {}, precision {}, h = {} s, horizon {} s ({} steps), attack automaton {}",
-            model.master.name(),
-            model.integrator.name(),
-            model.precision.name(),
-            model.h,
-            model.horizon(),
-            model.steps,
-            model.attacks[0].timing.semantics.name()
-        ),
+        study: study_line(&model),
     })
+}
+
+/// The settings of a study's model, as the table's head says them.
+fn study_line(model: &Model) -> String {
+    format!(
+        "master {}, integrator {}, precision {}, h = {} s, horizon {} s ({} steps), attack automaton {}",
+        model.master.name(),
+        model.integrator.name(),
+        model.precision.name(),
+        model.h,
+        model.horizon(),
+        model.steps,
+        model.attacks[0].timing.semantics.name()
+    )
 }
 
 fn cars_text(c: &Cell) -> String {
@@ -350,9 +255,9 @@ fn cars_text(c: &Cell) -> String {
     }
 }
 
-fn table(cells: &[Cell], study: Study, eps: f64, elapsed: f64) -> String {
+fn table(rows: &[Row], study: Study, eps: f64, elapsed: f64) -> String {
     let mut s = String::new();
-    let first = &cells[0];
+    let first = &rows[0];
     let on = match (study.controller, study.semantics) {
         (StudyController::Rajamani, Semantics::Authors) => {
             "the authors' (INTO-CPS Maestro) semantics".to_string()
@@ -364,14 +269,14 @@ fn table(cells: &[Cell], study: Study, eps: f64, elapsed: f64) -> String {
     };
     s += &format!(
         "Paper Section 4 study on {on}: {}; every attack from t = {} s.\n",
-        first.study, first.attack_time,
+        first.study, first.cell.attack_time,
     );
     s += &format!(
         "Threshold: smallest |value| that can make two cars collide, certified to {eps}: [0, safe] PROVED collision-free, unsafe REFUTED by a replayed simulation.\n\n"
     );
     s += "| attacked signal | sign | kind | probe value | collision | cars | after attack (s) | broken | certified threshold [safe, unsafe] |\n";
     s += "|---|---|---|---:|---|---|---:|---|---|\n";
-    for c in cells {
+    for c in rows.iter().map(|r| &r.cell) {
         let d = decimals(eps);
         let thr = match (c.threshold_outcome, c.threshold) {
             ("CERTIFIED", Some(b)) => format!("[{:.d$}, {:.d$}]", b.safe, b.unsafe_),
@@ -399,12 +304,7 @@ fn table(cells: &[Cell], study: Study, eps: f64, elapsed: f64) -> String {
 }
 
 pub fn run(a: PaperArgs) -> CliResult {
-    if !(a.eps > 0.0 && a.eps.is_finite()) {
-        return Err(CliError::input(
-            format!("--eps {}: expected a number > 0", a.eps),
-            None,
-        ));
-    }
+    check_positive(Front::Cli, "eps", a.eps)?;
     let study = Study {
         semantics: a.semantics,
         controller: a.controller,
@@ -415,15 +315,16 @@ pub fn run(a: PaperArgs) -> CliResult {
             Some("drop --semantics, or drop --controller".to_string()),
         ));
     }
-    check_eps("--eps", a.eps, widest_range(study)?, "")?;
+    check_eps(Front::Cli, a.eps, widest_range(study)?, false)?;
     let out = out_dir(&a);
     let (_, first) = cell_model(CELLS[0].0, CELLS[0].1, CELLS[0].2, study)?;
     check_previous(&out, &first.semantics_line(), a.force)?;
     let t0 = Instant::now();
-    let cells: Vec<Cell> = CELLS
+    let rows: Vec<Row> = CELLS
         .par_iter()
-        .map(|&(sig, sign, kind)| cell(sig, sign, kind, study, a.eps))
+        .map(|&key| cell(key, study, a.eps))
         .collect::<Result<_, _>>()?;
+    let cells: Vec<&Cell> = rows.iter().map(|r| &r.cell).collect();
     let elapsed = t0.elapsed().as_secs_f64() * 1e3;
     std::fs::create_dir_all(&out).map_err(|e| CliError {
         code: if bad_path(&e) {
@@ -440,14 +341,15 @@ pub fn run(a: PaperArgs) -> CliResult {
         &out.join("paper.json"),
         json.as_bytes(),
     ))?;
-    for c in &cells {
+    for r in &rows {
+        let c = &r.cell;
         let file = out.join(format!("{}-{}-{}.svg", c.signal, c.sign, c.kind));
-        written(export::write_atomic(&file, c.figure.as_bytes()))?;
+        written(export::write_atomic(&file, r.figure.as_bytes()))?;
     }
     match a.format {
         Format::Json => print_stdout(&json)?,
         Format::Text => {
-            print_stdout(&table(&cells, study, a.eps, elapsed))?;
+            print_stdout(&table(&rows, study, a.eps, elapsed))?;
             print_stdout(&format!(
                 "Wrote {} and 12 figures.\n",
                 out.join("paper.json").display()

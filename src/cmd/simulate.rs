@@ -6,66 +6,20 @@ use super::{load, print_stdout, scenario_file, CliError, CliResult, EXIT_OK, EXI
 use crate::cli::{Format, ScenarioArgs};
 use clap::Args;
 use platoon_model::choice::Chooses;
-use platoon_model::property::{resolve, AtomTrace, Property};
+use platoon_model::property::Property;
 use platoon_model::{AttackValue, Model};
+use platoon_report::simulate::{evaluate, Document, PropertyResult};
 use platoon_sim::export::{self, SummaryDocument};
-use platoon_sim::Trace;
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// A property's verdict on the simulated run (quantitative robustness semantics).
-#[derive(Serialize)]
-struct PropertyResult {
-    name: String,
-    formula: String,
-    satisfied: bool,
-    robustness: f64,
-    /// Time of the step that decides the verdict (for a violated `always`, its first violation).
-    decided_at: f64,
-}
-
-#[derive(Serialize)]
-struct Document<'a> {
-    #[serde(flatten)]
-    summary: SummaryDocument<'a>,
-    properties: Vec<PropertyResult>,
-}
-
 /// The properties asked for: `--property` values, else the scenario's own.
 fn properties(model: &Model, asked: &[String]) -> Result<Vec<Property>, CliError> {
-    let names: Vec<String> = if asked.is_empty() {
-        model.properties.iter().map(|p| p.name.clone()).collect()
-    } else {
-        asked.to_vec()
+    let names = match asked.is_empty() {
+        true => platoon_report::properties::scenario_names(model),
+        false => asked.to_vec(),
     };
-    names
-        .iter()
-        .map(|n| {
-            let p = resolve(n, model).map_err(|e| CliError::input(e.to_string(), None))?;
-            super::refuse_cut_windows(&p)?;
-            Ok(p)
-        })
-        .collect()
-}
-
-fn evaluate(model: &Model, trace: &Trace, props: &[Property]) -> Vec<PropertyResult> {
-    let n = model.layout.outputs();
-    props
-        .iter()
-        .map(|p| {
-            let rows = (0..trace.rows()).map(|r| &trace.row(r)[1..1 + n]);
-            let t = AtomTrace::from_outputs(p, model, rows);
-            let e = p.evaluate(&t);
-            PropertyResult {
-                name: p.name().unwrap_or("formula").to_string(),
-                formula: p.text().to_string(),
-                satisfied: e.satisfied,
-                robustness: e.robustness,
-                decided_at: model.time(e.decided_at),
-            }
-        })
-        .collect()
+    Ok(platoon_report::properties::resolve_all(&names, model)?)
 }
 
 fn properties_text(results: &[PropertyResult]) -> String {

@@ -19,6 +19,8 @@ use platoon_reach::threshold::{
     default_max, threshold, SearchDirection, Searched, ThresholdOptions, ThresholdOutcome,
     ThresholdReport,
 };
+use platoon_report::question::{attack_index, check_eps, check_positive, decimals};
+use platoon_report::Front;
 use platoon_sim::export;
 use platoon_sim::sweep::{Grid, VARY_SYNTAX};
 use rayon::prelude::*;
@@ -94,19 +96,9 @@ pub struct ThresholdArgs {
 }
 
 fn options(a: &ThresholdArgs) -> Result<ThresholdOptions, CliError> {
-    if !(a.eps > 0.0 && a.eps.is_finite()) {
-        return Err(CliError::input(
-            format!("--eps {}: expected a number > 0", a.eps),
-            None,
-        ));
-    }
+    check_positive(Front::Cli, "eps", a.eps)?;
     if let Some(m) = a.max {
-        if !(m > 0.0 && m.is_finite()) {
-            return Err(CliError::input(
-                format!("--max {m}: expected a number > 0"),
-                None,
-            ));
-        }
+        check_positive(Front::Cli, "max", m)?;
     }
     Ok(ThresholdOptions::default()
         .eps(a.eps)
@@ -116,75 +108,6 @@ fn options(a: &ThresholdArgs) -> Result<ThresholdOptions, CliError> {
             DirectionArg::Up => SearchDirection::Up,
             DirectionArg::Down => SearchDirection::Down,
         })))
-}
-
-/// The smallest bracket width f64 bisection can reach over `[0, max]`: 64 ulps
-/// of `max` (below it, midpoints stop moving and the search would not end).
-pub fn min_eps(max: f64) -> f64 {
-    64.0 * f64::EPSILON * max
-}
-
-/// `x` rounded up to three significant digits (so that the printed smallest
-/// accepted value is accepted).
-fn round_up(x: f64) -> f64 {
-    let d = 10f64.powf(x.log10().floor() - 2.0);
-    (x / d).ceil() * d
-}
-
-/// Refuses an eps the arithmetic cannot separate over the search range `[0, max]`.
-/// `narrow` says how to narrow the range, where the command can.
-pub fn check_eps(flag: &str, eps: f64, max: f64, narrow: &str) -> Result<(), CliError> {
-    let min = min_eps(max);
-    if eps >= min {
-        return Ok(());
-    }
-    let smallest = round_up(min);
-    Err(CliError::input(
-        format!(
-            "{flag} {eps:e}: f64 arithmetic cannot separate values that close over the search range [0, {max}] (the search would not end); the smallest accepted is {smallest:.2e}"
-        ),
-        Some(format!("give {flag} {smallest:.2e} or more{narrow}")),
-    ))
-}
-
-/// Decimals that show a bracket of width `eps` (at least 4, the paper's).
-pub fn decimals(eps: f64) -> usize {
-    let d = (-eps.log10()).ceil() + 1.0;
-    if d.is_finite() {
-        (d.max(4.0) as usize).min(17)
-    } else {
-        4
-    }
-}
-
-fn attack_index(m: &Model, name: Option<&str>) -> Result<usize, CliError> {
-    let names: Vec<&str> = m.attacks.iter().map(|a| a.name.as_str()).collect();
-    match name {
-        Some(n) => m.attack_index(n).ok_or_else(|| {
-            let help = platoon_model::error::did_you_mean(n, names.iter().copied())
-                .map(|c| format!("did you mean `{c}`?"))
-                .unwrap_or_else(|| format!("the attacks are: {}", names.join(", ")));
-            CliError::input(
-                format!("--attack {n}: the scenario has no such attack"),
-                Some(help),
-            )
-        }),
-        None if m.attacks_proper().len() == 1 => Ok(m.attacks_proper()[0]),
-        None if m.attacks_proper().is_empty() => Err(CliError::input(
-            format!("{}: the scenario has no [[attack]]", m.source),
-            Some(
-                "add an [[attack]] table, or name a [[link]] (the threshold of its latency)"
-                    .to_string(),
-            ),
-        )),
-        None => Err(CliError::input(
-            format!(
-                "the scenario has {} attacks; say which with --attack",
-                m.attacks_proper().len()
-            ),
-            Some(format!("the attacks are: {}", names.join(", "))),
-        )),
-    }
 }
 
 fn compute(
@@ -198,13 +121,9 @@ fn compute(
     if let Some(name) = &a.gain {
         return gain_margin(m, a, name, opts);
     }
-    let j = attack_index(m, a.attack.as_deref())?;
-    check_eps(
-        "--eps",
-        a.eps,
-        a.max.unwrap_or_else(|| default_max(m, j)),
-        ", or narrow the range with --max",
-    )?;
+    let j = attack_index(Front::Cli, m, a.attack.as_deref())?;
+    let max = a.max.unwrap_or_else(|| default_max(m, j));
+    check_eps(Front::Cli, a.eps, max, true)?;
     let (property, stealthy_model) = question(m, a)?;
     let m = stealthy_model.as_ref().unwrap_or(m);
     // A jam, a delay or a replay has no value: its threshold counts steps.
@@ -308,7 +227,7 @@ fn check_vary(m: &Model, a: &ThresholdArgs, keys: &[String]) -> Result<(), CliEr
             )),
         };
     }
-    let j = attack_index(m, a.attack.as_deref())?;
+    let j = attack_index(Front::Cli, m, a.attack.as_deref())?;
     let name = &m.attacks[j].name;
     let value = format!("{name}.value");
     match keys.iter().find(|k| k.trim() == value) {
@@ -731,30 +650,4 @@ pub fn run(a: ThresholdArgs) -> CliResult {
         })
         .unwrap_or(EXIT_OK);
     Ok(worst)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_eps_floor_is_64_ulps_of_the_range_and_its_printed_value_is_accepted() {
-        assert_eq!(min_eps(10.0), 64.0 * f64::EPSILON * 10.0);
-        for max in [1.0, 10.0, 50.0, 100.0, 1e6] {
-            let shown: f64 = format!("{:.2e}", round_up(min_eps(max))).parse().unwrap();
-            assert!(check_eps("--eps", shown, max, "").is_ok(), "{max}: {shown}");
-            assert!(check_eps("--eps", min_eps(max) / 2.0, max, "").is_err());
-        }
-        let e = check_eps("--eps", 1e-15, 10.0, "").unwrap_err();
-        assert_eq!(e.code, crate::cmd::EXIT_INPUT);
-        assert!(e.message.contains("1.43e-13"), "{}", e.message);
-    }
-
-    #[test]
-    fn brackets_get_the_decimals_their_width_needs() {
-        assert_eq!(decimals(1e-3), 4);
-        assert_eq!(decimals(1e-9), 10);
-        assert_eq!(decimals(0.5), 4);
-        assert_eq!(decimals(1e-30), 17);
-    }
 }
