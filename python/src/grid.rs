@@ -94,16 +94,17 @@ impl Task {
             }
             Task::Verify(ask) => {
                 let (doc, _) = reach::verify(model, ask)?;
-                let first = &doc["results"][0];
+                let first = &doc.results[0];
+                let cex = first.counterexample.as_ref();
                 Ok(json!({
-                    "outcome": doc["outcome"],
-                    "property": first["property"],
-                    "stop": first["stop"],
-                    "margin": first["margin"],
-                    "time_after_attack": first["counterexample"]["after_attack"],
-                    "boxes_proved": first["boxes_proved"],
-                    "splits": first["splits"],
-                    "elapsed_ms": doc["elapsed_ms"],
+                    "outcome": doc.outcome,
+                    "property": first.property,
+                    "stop": first.stop,
+                    "margin": first.margin,
+                    "time_after_attack": cex.and_then(|c| c.after_attack),
+                    "boxes_proved": first.boxes_proved,
+                    "splits": first.splits,
+                    "elapsed_ms": doc.elapsed_ms,
                 }))
             }
             Task::Simulate { stop_at_collision } => Ok(simulate_fields(&platoon_sim::summarize(

@@ -85,12 +85,15 @@ fn verify<'py>(
         timeout,
         stealthy,
     };
-    let (doc, traces) = detached(py, || reach::verify(&scenario.model, &ask))?;
+    let (doc, traces) = detached(py, || {
+        let (doc, traces) = reach::verify(&scenario.model, &ask)?;
+        Ok((reach::to_json(&doc)?, traces))
+    })?;
     let traces = traces
         .iter()
         .map(|t| t.as_ref().map(|t| raw_trace(py, t)).transpose())
         .collect::<PyResult<Vec<_>>>()?;
-    Ok((doc.to_string(), traces))
+    Ok((doc, traces))
 }
 
 /// A certified threshold: (document JSON, the counterexample's trace).
@@ -123,11 +126,11 @@ fn threshold<'py>(
     };
     let (doc, trace) = detached(py, || {
         let (r, p) = reach::threshold_report(&scenario.model, &ask)?;
-        let doc = reach::threshold_doc(&r, &p);
+        let doc = reach::threshold_doc(&r, &p)?;
         Ok((doc, r.counterexample.map(|c| c.trace)))
     })?;
     let trace = trace.as_ref().map(|t| raw_trace(py, t)).transpose()?;
-    Ok((doc.to_string(), trace))
+    Ok((doc, trace))
 }
 
 /// The certified worst value of an invariant: (document JSON, the witness's trace).
@@ -155,18 +158,18 @@ fn worst<'py>(
     let (doc, trace) = detached(py, || {
         let t0 = std::time::Instant::now();
         let (r, p, model) = reach::worst_report(&scenario.model, &ask)?;
-        let doc = reach::worst_doc(&model, &p, &r, t0.elapsed().as_secs_f64() * 1e3);
+        let doc = reach::worst_doc(&model, &p, &r, t0.elapsed().as_secs_f64() * 1e3)?;
         Ok((doc, r.witness.map(|w| w.trace)))
     })?;
     let trace = trace.as_ref().map(|t| raw_trace(py, t)).transpose()?;
-    Ok((doc.to_string(), trace))
+    Ok((doc, trace))
 }
 
 /// The paper's study: `paper.json` (12 cells) as JSON.
 #[pyfunction]
 #[pyo3(signature = (semantics = "authors".to_string(), eps = 1e-3))]
 fn paper(py: Python<'_>, semantics: String, eps: f64) -> PyResult<String> {
-    detached(py, || Ok(reach::paper(&semantics, eps)?.to_string()))
+    detached(py, || reach::paper(&semantics, eps))
 }
 
 /// A parallel sweep: `sweep --format json`'s rows as JSON.

@@ -9,18 +9,19 @@ use platoon_reach::threshold::{
     default_max, threshold as certify, SearchDirection, ThresholdOptions, ThresholdReport,
 };
 use platoon_reach::verify::{
-    verify as prove, Counterexample, Coverage, DomainKind, Outcome as Verdict, VerifyOptions,
-    VerifyReport,
+    verify as prove, Counterexample, DomainKind, Outcome as Verdict, VerifyOptions,
 };
 use platoon_reach::worst::{worst as bracket, WorstOptions, WorstReport};
+use platoon_report::cex::CexDoc;
 use platoon_report::paper::{cell_model, cell_name, cell_threshold, Cell, CELLS};
 use platoon_report::properties;
 use platoon_report::question::{attack_index, check_eps, check_positive};
+use platoon_report::threshold::ThresholdDoc;
+use platoon_report::verify::{self as verify_doc, Budget, Document, ResultDoc};
+use platoon_report::worst::Document as WorstDoc;
 use platoon_report::Front;
-use platoon_sim::export::{clean_time, vehicle_name};
 use platoon_sim::Trace;
 use rayon::prelude::*;
-use serde_json::{json, Value};
 use std::time::{Duration, Instant};
 
 /// What `verify` is asked (the CLI's flags, as Python arguments).
@@ -63,125 +64,30 @@ fn timeout(t: Option<f64>) -> Outcome<Option<Duration>> {
 
 // ---- counterexamples -----------------------------------------------------
 
-fn atom_text(p: &Property, atom: Option<usize>) -> Option<String> {
-    atom.and_then(|a| p.atoms().get(a))
-        .map(|a| a.text().to_string())
-}
-
-fn played(attack: &str, values: &[(f64, f64)]) -> Value {
-    let v = || values.iter().map(|p| p.1);
-    let n = values.len();
-    json!({
-        "attack": attack,
-        "active_steps": n,
-        "from": values.first().map(|p| p.0),
-        "to": values.last().map(|p| p.0),
-        "min": v().reduce(f64::min),
-        "max": v().reduce(f64::max),
-        "mean": (n > 0).then(|| v().sum::<f64>() / n as f64),
-        "values": values,
-    })
-}
-
-/// The counterexample as the CLI's `CexDoc`; `replay` is the Python call that replays it.
-fn cex_doc(model: &Model, p: &Property, c: &Counterexample) -> Value {
-    let replay = c.each_step.is_empty().then(|| {
+/// The Python call that replays a counterexample (none when an each-step attacker played).
+fn replay_call(c: &Counterexample) -> Option<String> {
+    c.each_step.is_empty().then(|| {
         let sets: Vec<String> = c.point.iter().map(|(n, v)| format!("{n:?}: {v}")).collect();
         if sets.is_empty() {
             "simulate(scenario)".to_string()
         } else {
             format!("simulate(scenario.with_set({{{}}}))", sets.join(", "))
         }
-    });
-    json!({
-        "point": c.point.iter().map(|(n, x)| json!({"name": n, "value": x})).collect::<Vec<_>>(),
-        "each_step": c.each_step.iter().map(|(n, s)| played(n, s)).collect::<Vec<_>>(),
-        "step": c.step,
-        "time": clean_time(c.time),
-        "after_attack": c.after_attack.map(clean_time),
-        "vehicles": c.vehicles.map(|(f, r)| json!({"front": vehicle_name(f), "rear": vehicle_name(r)})),
-        "involved": c.involved(model, p),
-        "atom": c.atom,
-        "atom_text": atom_text(p, c.atom),
-        "value": c.value,
-        "replay": replay,
     })
+}
+
+/// The counterexample's document, its replay the Python call.
+fn cex_doc(model: &Model, p: &Property, c: &Counterexample) -> CexDoc {
+    CexDoc::new(model, p, c, replay_call(c))
+}
+
+/// A document as JSON text.
+pub fn to_json(doc: &impl serde::Serialize) -> Outcome<String> {
+    serde_json::to_string(doc)
+        .map_err(|e| Failure::input(format!("cannot write the report: {e}"), None))
 }
 
 // ---- verify --------------------------------------------------------------
-
-fn range(name: &str, lo: f64, hi: f64) -> Value {
-    json!({"name": name, "lo": lo, "hi": hi})
-}
-
-/// The CLI's `box`: the parameters' ranges, the each-step attackers, the
-/// radar noise and the uncertain starts of what a verdict covers.
-fn box_doc(c: &Coverage) -> Value {
-    let (parameters, each_step) = (&c.parameters, &c.each_step);
-    let (radar_noise, attack_times) = (&c.radar_noise, &c.attack_times);
-    json!({
-        "degenerate": parameters.is_empty() && each_step.is_empty() && radar_noise.is_empty() && attack_times.is_empty(),
-        "parameters": parameters.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
-        "each_step": each_step.iter().map(|e| json!({"attack": e.attack, "chooses": e.chooses, "lo": e.lo, "hi": e.hi})).collect::<Vec<_>>(),
-        "radar_noise": radar_noise.iter().map(|(n, b)| json!({"name": n, "bound": b})).collect::<Vec<_>>(),
-        "attack_times": attack_times,
-    })
-}
-
-fn bound_fields(margin: f64, atom: Option<usize>, time: Option<f64>, p: &Property) -> Value {
-    json!({
-        "bound": margin.is_finite().then_some(margin),
-        "unbounded": !margin.is_finite(),
-        "atom": atom,
-        "atom_text": atom_text(p, atom),
-        "time": time.map(clean_time),
-    })
-}
-
-fn result_doc(model: &Model, p: &Property, r: &VerifyReport) -> Value {
-    let proved = r.outcome == Verdict::Proved;
-    let smallest = r
-        .undecided
-        .iter()
-        .filter(|u| u.atom.is_some())
-        .min_by(|a, b| a.margin.total_cmp(&b.margin))
-        .map(|u| bound_fields(u.margin, u.atom, u.time, p));
-    let undecided: Vec<Value> = r
-        .undecided
-        .iter()
-        .map(|u| {
-            json!({
-                "parameters": u.subbox.dims.iter().map(|d| range(&d.name, d.lo, d.hi)).collect::<Vec<_>>(),
-                "attack_starts": u.subbox.starts.iter()
-                    .map(|&(j, t)| json!({"attack": model.attacks[j].name, "time": clean_time(t)}))
-                    .collect::<Vec<_>>(),
-                // False for boxes left when the timeout expired.
-                "analysed": u.atom.is_some(),
-                "bound": u.margin.is_finite().then_some(u.margin),
-                "atom": u.atom,
-                "atom_text": atom_text(p, u.atom),
-                "time": u.time.map(clean_time),
-            })
-        })
-        .collect();
-    json!({
-        "property": r.covers.property,
-        "formula": r.covers.formula,
-        "atoms": p.atoms().iter().map(|x| x.text().to_string()).collect::<Vec<_>>(),
-        "outcome": r.outcome.name(),
-        "stop": r.stop.name(),
-        "reason": r.reason,
-        "margin": r.margin.filter(|_| proved),
-        "margin_atom": r.margin_at.filter(|_| proved).and_then(|(a, _)| atom_text(p, Some(a))),
-        "margin_time": r.margin_at.filter(|_| proved).map(|(_, t)| t),
-        "counterexample": r.counterexample.as_ref().map(|c| cex_doc(model, p, c)),
-        "smallest_bound": smallest,
-        "undecided": undecided,
-        "boxes_proved": r.boxes_proved,
-        "splits": r.splits,
-        "elapsed_ms": r.elapsed_ms,
-    })
-}
 
 /// The properties to verify: those asked, else the scenario's, else `no-collision`.
 fn verify_properties(model: &Model, asked: Option<&[String]>) -> Outcome<Vec<Property>> {
@@ -205,8 +111,17 @@ fn domain_kind(d: &str) -> Outcome<DomainKind> {
     }
 }
 
-/// The verify document and each result's counterexample trace (or None).
-pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trace>>)> {
+/// The CLI's exit code of a verdict, as the document states it.
+fn exit_code(outcome: Verdict) -> i32 {
+    match outcome {
+        Verdict::Refuted => 10,
+        Verdict::Unknown => 5,
+        Verdict::Proved => 0,
+    }
+}
+
+/// The verify document (JSON) and each result's counterexample trace (or None).
+pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Document, Vec<Option<Trace>>)> {
     let t0 = Instant::now();
     let domain = domain_kind(&ask.domain)?;
     let props = verify_properties(model, ask.properties.as_deref())?;
@@ -220,33 +135,22 @@ pub fn verify(model: &Model, ask: &VerifyAsk) -> Outcome<(Value, Vec<Option<Trac
     for p in &props {
         reports.push(prove(model, p, &opts)?);
     }
-    let any = |o: Verdict| reports.iter().any(|r| r.outcome == o);
-    let (outcome, code) = if any(Verdict::Refuted) {
-        (Verdict::Refuted, 10)
-    } else if any(Verdict::Unknown) {
-        (Verdict::Unknown, 5)
-    } else {
-        (Verdict::Proved, 0)
+    let outcome = verify_doc::overall(&reports);
+    let results = (props.iter().zip(&reports))
+        .map(|(p, r)| {
+            let cex = r.counterexample.as_ref().map(|c| cex_doc(model, p, c));
+            ResultDoc::new(model, p, r, cex)
+        })
+        .collect();
+    let budget = Budget {
+        max_splits: ask.max_splits,
+        timeout_s: ask.timeout,
     };
-    let first = &reports[0];
-    let doc = json!({
-        "scenario": model.name,
-        "source": model.source,
-        "semantics": model.semantics_line(),
-        "h": model.h,
-        "horizon": model.horizon(),
-        "steps": model.steps,
-        "domain": first.covers.method.name(),
-        "max_splits": ask.max_splits,
-        "timeout_s": ask.timeout,
-        "box": box_doc(&first.covers),
-        "outcome": outcome.name(),
-        "exit_code": code,
-        "results": props.iter().zip(&reports).map(|(p, r)| result_doc(model, p, r)).collect::<Vec<_>>(),
-        // The CLI lists the files it wrote; a Python call writes none.
-        "files": [],
-        "elapsed_ms": t0.elapsed().as_secs_f64() * 1e3,
-    });
+    let verdict = (outcome, exit_code(outcome));
+    let covers = &reports[0].covers;
+    // The CLI lists the files it wrote; a Python call writes none.
+    let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let doc = Document::new(model, covers, budget, verdict, results, vec![], elapsed_ms);
     let traces = reports
         .into_iter()
         .map(|r| r.counterexample.map(|c| c.trace))
@@ -372,34 +276,10 @@ pub fn threshold_report(model: &Model, ask: &ThresholdAsk) -> Outcome<(Threshold
     Ok((r, property))
 }
 
-/// The `threshold --format json` document.
-pub fn threshold_doc(r: &ThresholdReport, p: &Property) -> Value {
-    json!({
-        "scenario": r.scenario,
-        "source": r.source,
-        "semantics": r.semantics,
-        "horizon": r.horizon,
-        "attack": r.attack,
-        "connection": r.connection,
-        "each_step": r.each_step,
-        "over": r.over.iter().map(|(n, lo, hi)| range(n, *lo, *hi)).collect::<Vec<_>>(),
-        "property": r.property,
-        "formula": r.formula,
-        "direction": r.direction.name(),
-        "from": r.from,
-        "eps": r.eps,
-        "max": r.max,
-        // serde's name (`certified`, `no-violation`, ...), as the CLI's document.
-        "outcome": r.outcome,
-        "safe": r.safe,
-        "unsafe": r.unsafe_,
-        "counterexample": r.counterexample.as_ref().map(|c| cex_doc(&c.model, p, c)),
-        "method": r.method.name(),
-        "reach_passes": r.reach_passes,
-        "simulations": r.simulations,
-        "reason": r.reason,
-        "elapsed_ms": r.elapsed_ms,
-    })
+/// The `threshold --format json` document (JSON).
+pub fn threshold_doc(r: &ThresholdReport, p: &Property) -> Outcome<String> {
+    let cex = r.counterexample.as_ref().map(|c| cex_doc(&c.model, p, c));
+    to_json(&ThresholdDoc::new(r, cex))
 }
 
 // ---- paper ---------------------------------------------------------------
@@ -425,7 +305,7 @@ fn paper_cell(
 }
 
 /// The 12 cells of the paper's study in parallel: `paper.json`'s rows.
-pub fn paper(semantics: &str, eps: f64) -> Outcome<Value> {
+pub fn paper(semantics: &str, eps: f64) -> Outcome<String> {
     let synchronous = match semantics {
         "authors" => false,
         "synchronous" => true,
@@ -445,9 +325,7 @@ pub fn paper(semantics: &str, eps: f64) -> Outcome<Value> {
         .par_iter()
         .map(|&c| paper_cell(c, synchronous, eps))
         .collect();
-    let cells = cells.into_iter().collect::<Outcome<Vec<_>>>()?;
-    serde_json::to_value(cells)
-        .map_err(|e| Failure::input(format!("cannot write the cells: {e}"), None))
+    to_json(&cells.into_iter().collect::<Outcome<Vec<_>>>()?)
 }
 
 // ---- worst ---------------------------------------------------------------
@@ -483,38 +361,17 @@ pub fn worst_report(model: &Model, ask: &WorstAsk) -> Outcome<(WorstReport, Prop
     Ok((r, property, model))
 }
 
-/// The `worst --format json` document (minus the files written).
-pub fn worst_doc(model: &Model, p: &Property, r: &WorstReport, elapsed_ms: f64) -> Value {
-    let c = &r.covers;
-    let atom = |i: usize| p.atoms().get(i).map(|x| x.text().to_string());
-    json!({
-        "scenario": c.scenario,
-        "source": c.source,
-        "semantics": c.semantics,
-        "h": model.h,
-        "horizon": c.horizon,
-        "steps": c.steps,
-        "domain": c.method.name(),
-        "method": c.method,
-        "box": box_doc(c),
-        "property": c.property,
-        "formula": c.formula,
-        "atoms": p.atoms().iter().map(|x| x.text().to_string()).collect::<Vec<_>>(),
-        "stealthy": r.stealthy,
-        "outcome": if r.certified { "certified" } else { "unknown" },
-        "exit_code": if r.certified { 0 } else { 5 },
-        "lower": r.lower.is_finite().then_some(r.lower),
-        "no_stealthy_run": r.stealthy && r.lower == f64::INFINITY,
-        "lower_atom": r.lower_at.and_then(|(i, _)| atom(i)),
-        "lower_time": r.lower_at.map(|(_, t)| clean_time(t)),
-        "upper": r.upper,
-        "witness": r.witness.as_ref().map(|w| cex_doc(model, p, w)),
-        "eps": r.eps,
-        "stop": r.stop.name(),
-        "reason": r.reason,
-        "boxes": r.boxes,
-        "splits": r.splits,
-        "files": [],
-        "elapsed_ms": elapsed_ms,
-    })
+/// The `worst --format json` document (JSON, minus the files written).
+pub fn worst_doc(model: &Model, p: &Property, r: &WorstReport, elapsed_ms: f64) -> Outcome<String> {
+    let code = if r.certified { 0 } else { 5 };
+    let witness = r.witness.as_ref().map(|w| cex_doc(model, p, w));
+    to_json(&WorstDoc::new(
+        model,
+        p,
+        r,
+        code,
+        witness,
+        vec![],
+        elapsed_ms,
+    ))
 }

@@ -16,3 +16,7 @@ pub mod specs;
 
 pub use error::ReportError;
 pub use front::Front;
+pub mod cex;
+pub mod threshold;
+pub mod verify;
+pub mod worst;

@@ -2,7 +2,7 @@
 //! fail, certified by a proof below and a replayed counterexample above; with
 //! `--vary`, mapped against one or two parameters.
 
-use super::cex::{atom_text, CexDoc};
+use super::cex::{atom_text, cex_doc};
 use super::outputs::{self, written};
 use super::print_stdout;
 use super::verify::num;
@@ -20,6 +20,7 @@ use platoon_reach::threshold::{
     ThresholdReport,
 };
 use platoon_report::question::{attack_index, check_eps, check_positive, decimals};
+use platoon_report::threshold::ThresholdDoc;
 use platoon_report::Front;
 use platoon_sim::export;
 use platoon_sim::sweep::{Grid, VARY_SYNTAX};
@@ -407,88 +408,14 @@ struct Row {
     report: serde_json::Value,
 }
 
-/// `threshold --format json`: one document per threshold (an array for a map).
-/// The shape is the binary's, like `verify`'s; its counterexample is [`CexDoc`].
-#[derive(Serialize)]
-struct ThresholdDoc<'a> {
-    scenario: &'a str,
-    source: &'a str,
-    semantics: &'a str,
-    horizon: f64,
-    attack: &'a str,
-    connection: &'a str,
-    /// The attacker chooses a value afresh at every active step.
-    each_step: bool,
-    /// The other uncertain parameters: the bracket holds for every value of them.
-    over: Vec<RangeDoc<'a>>,
-    property: &'a str,
-    formula: &'a str,
-    direction: &'static str,
-    /// Where the search starts when not at 0: a gain's scenario value
-    /// (`safe`, `unsafe` and `max` are then values of the gain).
-    from: Option<f64>,
-    eps: f64,
-    max: f64,
-    /// `certified`, `no-violation`, `violated-without-attack` or `unknown`.
-    outcome: ThresholdOutcome,
-    safe: Option<f64>,
-    #[serde(rename = "unsafe")]
-    unsafe_: Option<f64>,
-    counterexample: Option<CexDoc>,
-    method: &'static str,
-    reach_passes: usize,
-    simulations: usize,
-    reason: Option<&'a str>,
-    elapsed_ms: f64,
-}
-
-#[derive(Serialize)]
-struct RangeDoc<'a> {
-    name: &'a str,
-    lo: f64,
-    hi: f64,
-}
-
-/// The report as JSON, its counterexample replayed from `scenario`.
+/// The report as JSON (`platoon_report::threshold`'s document), its
+/// counterexample replayed from `scenario`.
 fn report_json(r: &ThresholdReport, property: &str, scenario: &ScenarioArgs) -> serde_json::Value {
     let counterexample = r.counterexample.as_ref().and_then(|c| {
         let p = platoon_model::property::resolve(property, &c.model).ok()?;
-        Some(CexDoc::new(&c.model, &p, c, scenario))
+        Some(cex_doc(&c.model, &p, c, scenario))
     });
-    let doc = ThresholdDoc {
-        scenario: &r.scenario,
-        source: &r.source,
-        semantics: &r.semantics,
-        horizon: r.horizon,
-        attack: &r.attack,
-        connection: &r.connection,
-        each_step: r.each_step,
-        over: r
-            .over
-            .iter()
-            .map(|(name, lo, hi)| RangeDoc {
-                name,
-                lo: *lo,
-                hi: *hi,
-            })
-            .collect(),
-        property: &r.property,
-        formula: &r.formula,
-        direction: r.direction.name(),
-        from: r.from,
-        eps: r.eps,
-        max: r.max,
-        outcome: r.outcome,
-        safe: r.safe,
-        unsafe_: r.unsafe_,
-        counterexample,
-        method: r.method.name(),
-        reach_passes: r.reach_passes,
-        simulations: r.simulations,
-        reason: r.reason.as_deref(),
-        elapsed_ms: r.elapsed_ms,
-    };
-    serde_json::to_value(doc).unwrap_or_default()
+    serde_json::to_value(ThresholdDoc::new(r, counterexample)).unwrap_or_default()
 }
 
 /// The scenario arguments of one point of a map (its keys set to its values).

@@ -2,10 +2,10 @@
 //! smallest gap any attack of the set can force), bracketed by a proof below
 //! and a replayed run above, optionally over the stealthy runs only.
 
-use super::cex::CexDoc;
+use super::cex::cex_doc;
 use super::outputs::{self, written};
 use super::verify::{
-    box_lines, library, num, parse_timeout, resolve_properties, stop_hint, BoxDoc, DomainArg,
+    box_lines, library, num, parse_timeout, resolve_properties, stop_hint, DomainArg,
 };
 use super::{
     load, print_stdout, scenario_file, CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN,
@@ -16,8 +16,8 @@ use platoon_model::property::Property;
 use platoon_model::Model;
 use platoon_reach::verify::VerifyOptions;
 use platoon_reach::worst::{worst, WorstOptions, WorstReport};
+use platoon_report::worst::Document;
 use platoon_sim::export;
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -107,7 +107,7 @@ pub fn run(a: WorstArgs) -> CliResult {
             written: w.is_some(),
         });
     }
-    let doc = Document::new(&a, &model, &property, &report, code, files, t0);
+    let doc = document(&a, &model, &property, &report, code, files, t0);
     match a.format {
         Format::Text => print_stdout(&text(&doc, &report)),
         Format::Json => {
@@ -122,13 +122,7 @@ pub fn run(a: WorstArgs) -> CliResult {
     Ok(code)
 }
 
-/// A file `worst` was asked to write (the witness's trace), and whether it did.
-#[derive(Serialize)]
-pub(super) struct FileDoc {
-    pub(super) flag: &'static str,
-    pub(super) path: String,
-    pub(super) written: bool,
-}
+pub(super) use platoon_report::worst::FileDoc;
 
 /// The text report's `file` lines.
 pub(super) fn file_lines(o: &mut String, files: &[FileDoc]) {
@@ -142,92 +136,25 @@ pub(super) fn file_lines(o: &mut String, files: &[FileDoc]) {
     }
 }
 
-/// `worst --format json`.
-#[derive(Serialize)]
-struct Document {
-    scenario: String,
-    source: String,
-    semantics: String,
-    h: f64,
-    horizon: f64,
-    steps: usize,
-    domain: &'static str,
-    /// The method that gave the bracket (the affine rounding refined when bisection could not).
-    method: platoon_reach::Method,
-    #[serde(rename = "box")]
-    box_: BoxDoc,
-    property: String,
-    formula: String,
-    atoms: Vec<String>,
-    stealthy: bool,
-    /// `certified` when the bracket is within eps, else `unknown` (as threshold's).
-    outcome: &'static str,
-    exit_code: i32,
-    /// Every run of the set keeps every atom at or above it; null when
-    /// unbounded, or when no run is stealthy.
-    lower: Option<f64>,
-    /// Every run of the set raises an alarm (a stealthy question about nothing).
-    no_stealthy_run: bool,
-    lower_atom: Option<String>,
-    lower_time: Option<f64>,
-    /// The witness's value: a replayed run reaches it.
-    upper: Option<f64>,
-    witness: Option<CexDoc>,
-    eps: f64,
-    stop: &'static str,
-    reason: Option<String>,
-    boxes: usize,
-    splits: usize,
+/// `platoon_report::worst`'s document, its witness replayed by `platoon
+/// simulate` and its reason saying which flag closes the bracket.
+fn document(
+    a: &WorstArgs,
+    model: &Model,
+    p: &Property,
+    r: &WorstReport,
+    code: i32,
     files: Vec<FileDoc>,
-    elapsed_ms: f64,
-}
-
-impl Document {
-    fn new(
-        a: &WorstArgs,
-        model: &Model,
-        p: &Property,
-        r: &WorstReport,
-        code: i32,
-        files: Vec<FileDoc>,
-        t0: Instant,
-    ) -> Document {
-        let c = &r.covers;
-        let atom = |i: usize| p.atoms().get(i).map(|x| x.text().to_string());
-        Document {
-            scenario: c.scenario.clone(),
-            source: c.source.clone(),
-            semantics: c.semantics.clone(),
-            h: model.h,
-            horizon: c.horizon,
-            steps: c.steps,
-            domain: c.method.name(),
-            method: c.method,
-            box_: BoxDoc::of(c),
-            property: c.property.clone(),
-            formula: c.formula.clone(),
-            atoms: p.atoms().iter().map(|x| x.text().to_string()).collect(),
-            stealthy: r.stealthy,
-            outcome: if r.certified { "certified" } else { "unknown" },
-            exit_code: code,
-            lower: r.lower.is_finite().then_some(r.lower),
-            no_stealthy_run: r.stealthy && r.lower == f64::INFINITY,
-            lower_atom: r.lower_at.and_then(|(i, _)| atom(i)),
-            lower_time: r.lower_at.map(|(_, t)| export::clean_time(t)),
-            upper: r.upper,
-            witness: r
-                .witness
-                .as_ref()
-                .map(|w| CexDoc::new(model, p, w, &a.scenario)),
-            eps: r.eps,
-            stop: r.stop.name(),
-            reason: r.reason.as_ref().map(|s| with_hint(s, r)),
-            boxes: r.boxes,
-            splits: r.splits,
-            files,
-            elapsed_ms: t0.elapsed().as_secs_f64() * 1e3,
-        }
-    }
+    t0: Instant,
+) -> Document {
+    let witness = r
+        .witness
+        .as_ref()
+        .map(|w| cex_doc(model, p, w, &a.scenario));
+    let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut doc = Document::new(model, p, r, code, witness, files, elapsed_ms);
+    doc.reason = doc.reason.map(|s| with_hint(&s, r));
+    doc
 }
 
 /// The library's reason with the flag that changes it.

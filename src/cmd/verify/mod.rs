@@ -15,7 +15,7 @@ use text::*;
 pub(crate) use json::BoxDoc;
 pub(crate) use text::box_lines;
 
-use super::cex::{atom_text, replay_command, CexDoc, Played};
+use super::cex::{atom_text, cex_doc, replay_command, Played};
 use super::outputs::{self, written};
 use super::print_stdout;
 use super::{
@@ -29,11 +29,10 @@ use platoon_model::property::{self, Property};
 use platoon_model::{Model, PropertySource};
 use platoon_reach::export::TubeTable;
 use platoon_reach::verify::{
-    verify_with_progress, Counterexample, Coverage, DomainKind, Outcome, StartOf, StartRange,
-    StopReason, Undecided, VerifyOptions, VerifyReport,
+    verify_with_progress, Counterexample, DomainKind, Outcome, StartOf, StopReason, Undecided,
+    VerifyOptions, VerifyReport,
 };
 use platoon_sim::export::{self, clean_time};
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -240,11 +239,7 @@ struct Verified {
 
 impl Verified {
     fn smallest_bound(&self) -> Option<&Undecided> {
-        self.report
-            .undecided
-            .iter()
-            .filter(|u| u.atom.is_some())
-            .min_by(|a, b| a.margin.total_cmp(&b.margin))
+        platoon_report::verify::smallest_bound(&self.report)
     }
 }
 
@@ -293,36 +288,31 @@ pub fn run(a: VerifyArgs) -> CliResult {
     cex_files(&a, &results, &mut files)?;
     tube_files(&a, &model, &results, &opts, &mut files)?;
 
-    let any = |o: Outcome| results.iter().any(|v| v.report.outcome == o);
-    let (outcome, code) = if any(Outcome::Refuted) {
-        (Outcome::Refuted, EXIT_VIOLATED)
-    } else if any(Outcome::Unknown) {
-        (Outcome::Unknown, EXIT_UNKNOWN)
-    } else {
-        (Outcome::Proved, EXIT_OK)
+    let outcome = platoon_report::verify::overall(results.iter().map(|v| &v.report));
+    let code = match outcome {
+        Outcome::Refuted => EXIT_VIOLATED,
+        Outcome::Unknown => EXIT_UNKNOWN,
+        Outcome::Proved => EXIT_OK,
     };
     let elapsed = t0.elapsed().as_secs_f64();
     match a.format {
         Format::Text => print_stdout(&text_report(&a, &model, &results, &files, elapsed))?,
         Format::Json => {
-            let first = &results[0].report;
-            let doc = Document {
-                scenario: model.name.clone(),
-                source: model.source.clone(),
-                semantics: model.semantics_line(),
-                h: model.h,
-                horizon: model.horizon(),
-                steps: model.steps,
-                domain: first.covers.method.name(),
+            let budget = Budget {
                 max_splits: a.max_splits,
                 timeout_s: a.timeout,
-                box_: BoxDoc::of(&first.covers),
-                outcome: outcome.name(),
-                exit_code: code,
-                results: results.iter().map(|v| result_doc(&a, &model, v)).collect(),
-                files,
-                elapsed_ms: elapsed * 1e3,
             };
+            let docs = results.iter().map(|v| result_doc(&a, &model, v)).collect();
+            let covers = &results[0].report.covers;
+            let doc = Document::new(
+                &model,
+                covers,
+                budget,
+                (outcome, code),
+                docs,
+                files,
+                elapsed * 1e3,
+            );
             let text = serde_json::to_string_pretty(&doc).map_err(|e| CliError {
                 code: EXIT_FAILURE,
                 message: format!("cannot print the report: {e}"),
