@@ -17,6 +17,8 @@ pub mod specs;
 pub use error::ReportError;
 pub use front::Front;
 pub mod cex;
+pub mod linear;
+pub mod numbers;
 pub mod threshold;
 pub mod verify;
 pub mod worst;

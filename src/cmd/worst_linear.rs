@@ -3,17 +3,17 @@
 //! step (the zonotope's bound, tightened by the exact costate search) and the
 //! value a replayed bang-bang run reaches; text or JSON.
 
-use super::verify::linear::{expression, reach_error, resolve_over_states, state_library};
+use super::verify::linear::{reach_error, resolve_over_states, state_library};
 use super::verify::num;
 use super::worst::{file_lines, FileDoc, WorstArgs};
 use super::{parse_sets, print_stdout, CliError, CliResult, EXIT_FAILURE, EXIT_OK, EXIT_UNKNOWN};
 use crate::cli::Format;
 use crate::cmd::outputs::written;
-use platoon_model::linear::{load_linear, LinearSystem, Switching, TimeSemantics};
+use platoon_model::linear::{load_linear, LinearSystem, TimeSemantics};
 use platoon_model::property::Property;
-use platoon_reach::linear::{verify_linear, ExactSearch, LinearOptions, LinearReport};
+use platoon_reach::linear::{verify_linear, LinearOptions};
+use platoon_report::linear::worst::{atom_docs, Document};
 use platoon_sim::export;
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -50,7 +50,8 @@ pub fn run(a: &WorstArgs, name: &str, text: &str, t0: Instant) -> CliResult {
             written: r.worst_run.is_some(),
         });
     }
-    let doc = Document::new(&sys, &p, atoms, a.eps, code, files, t0);
+    let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let doc = Document::new(&sys, &p, atoms, a.eps, code, files, elapsed_ms);
     match a.format {
         Format::Text => print_stdout(&text_report(&doc)),
         Format::Json => {
@@ -92,135 +93,6 @@ fn invariant(a: &WorstArgs, sys: &LinearSystem) -> Result<Property, CliError> {
         ));
     }
     Ok(p)
-}
-
-/// One atom's bracket: its expression (without the atom's constant) is at
-/// least `lower` on every run and step, and a replayed run reaches `upper`.
-#[derive(Serialize)]
-struct AtomDoc {
-    atom: String,
-    expression: String,
-    lower: f64,
-    upper: f64,
-    width: f64,
-    certified: bool,
-    /// Where the lower bound is attained.
-    time: f64,
-    /// `closed`, `budget` (the search ran out of pairs), or `off`.
-    search: &'static str,
-    pairs: usize,
-    reason: Option<String>,
-}
-
-/// `worst --format json` on a linear scenario.
-#[derive(Serialize)]
-struct Document {
-    scenario: String,
-    source: String,
-    kind: &'static str,
-    semantics: String,
-    /// `sampled` or `dense`.
-    time: &'static str,
-    /// Dense time: why the brackets come from the enclosure alone.
-    note: Option<&'static str>,
-    h: f64,
-    horizon: f64,
-    steps: usize,
-    property: String,
-    formula: String,
-    /// `certified` when every atom's bracket is within eps, else `unknown`.
-    outcome: &'static str,
-    exit_code: i32,
-    atoms: Vec<AtomDoc>,
-    eps: f64,
-    files: Vec<FileDoc>,
-    elapsed_ms: f64,
-}
-
-impl Document {
-    fn new(
-        sys: &LinearSystem,
-        p: &Property,
-        atoms: Vec<AtomDoc>,
-        eps: f64,
-        code: i32,
-        files: Vec<FileDoc>,
-        t0: Instant,
-    ) -> Self {
-        Document {
-            scenario: sys.name.clone(),
-            source: sys.source.clone(),
-            kind: "linear",
-            semantics: sys.semantics_line(),
-            time: sys.time.name(),
-            note: (sys.time == TimeSemantics::Dense).then_some(DENSE_NOTE),
-            h: sys.h,
-            horizon: sys.horizon(),
-            steps: sys.steps,
-            property: p.name().unwrap_or(p.text()).to_string(),
-            formula: p.text().to_string(),
-            outcome: if code == EXIT_OK {
-                "certified"
-            } else {
-                "unknown"
-            },
-            exit_code: code,
-            atoms,
-            eps,
-            files,
-            elapsed_ms: t0.elapsed().as_secs_f64() * 1e3,
-        }
-    }
-}
-
-fn atom_docs(sys: &LinearSystem, p: &Property, r: &LinearReport, eps: f64) -> Vec<AtomDoc> {
-    r.worst
-        .iter()
-        .map(|w| {
-            let a = &p.atoms()[w.atom];
-            let (lower, upper) = (w.lower - a.constant(), w.achieved - a.constant());
-            let certified = upper - lower <= eps;
-            let (search, pairs) = match w.search {
-                ExactSearch::Off => ("off", 0),
-                ExactSearch::Closed { pairs } => ("closed", pairs),
-                ExactSearch::BudgetSpent { pairs } => ("budget", pairs),
-            };
-            AtomDoc {
-                atom: a.text().to_string(),
-                expression: expression(sys, a.terms()),
-                lower,
-                upper,
-                width: upper - lower,
-                certified,
-                time: sys.time(w.step),
-                search,
-                pairs,
-                reason: (!certified).then(|| reason(sys, search, pairs)),
-            }
-        })
-        .collect()
-}
-
-/// What `worst` says in dense time.
-const DENSE_NOTE: &str = "dense time: the exact search is sampled-time and does not run; each bracket is the dense enclosure's bound and the value of a replayed sampled run (an admissible dense-time run)";
-
-/// Why a bracket stays open.
-fn reason(sys: &LinearSystem, search: &str, pairs: usize) -> String {
-    if sys.time == TimeSemantics::Dense {
-        return "dense time: the bracket is the dense enclosure's bound and a replayed run's value (no exact search)".to_string();
-    }
-    let dwell = match &sys.switching {
-        Switching::Any { min_dwell, .. } if min_dwell.iter().any(|&d| d > 0) => {
-            " (minimum dwells are relaxed in the bound, so its sequence may not be replayable)"
-        }
-        _ => "",
-    };
-    match search {
-        "budget" => format!(
-            "the exact search ran out of pairs ({pairs} made; they double per step back unless cut at the replayed value), so steps keep the zonotope's bound{dwell}"
-        ),
-        _ => format!("the exact search closed but the bracket is wider than eps{dwell}"),
-    }
 }
 
 fn text_report(d: &Document) -> String {

@@ -11,12 +11,11 @@ use crate::cmd::parse_sets;
 use platoon_model::linear::{load_linear, LinearSystem, TimeSemantics};
 use platoon_model::property::{self, Property, StateScope};
 use platoon_model::PropertySource;
-use platoon_reach::linear::{
-    verify_linear, LinearOptions, LinearReachError, LinearReport, LinearRun,
-};
+use platoon_reach::linear::{verify_linear, LinearOptions, LinearReachError, LinearReport};
 use platoon_reach::Outcome;
+use platoon_report::linear::verify::{document, overall, worst_docs};
+use platoon_report::verify::FileDoc;
 use platoon_sim::export;
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -51,18 +50,17 @@ pub(super) fn run(a: &VerifyArgs, name: &str, text: &str, t0: Instant) -> CliRes
     }
     let mut files = Vec::new();
     cex_file(a, &sys, &results, &mut files)?;
-    let code = if results.iter().any(|r| r.1.outcome == Outcome::Refuted) {
-        EXIT_VIOLATED
-    } else if results.iter().any(|r| r.1.outcome == Outcome::Unknown) {
-        EXIT_UNKNOWN
-    } else {
-        EXIT_OK
+    let outcome = overall(&results);
+    let code = match outcome {
+        Outcome::Refuted => EXIT_VIOLATED,
+        Outcome::Unknown => EXIT_UNKNOWN,
+        Outcome::Proved => EXIT_OK,
     };
     let elapsed = t0.elapsed().as_secs_f64();
     match a.format {
         Format::Text => print_stdout(&report(&sys, &results, &files, elapsed))?,
         Format::Json => {
-            let doc = document(&sys, &results, files, code, elapsed);
+            let doc = document(&sys, &results, files, (outcome, code), elapsed);
             let s = serde_json::to_string_pretty(&doc).map_err(|e| CliError {
                 code: EXIT_FAILURE,
                 message: format!("cannot print the report: {e}"),
@@ -167,190 +165,6 @@ fn cex_file(
         note,
     });
     Ok(())
-}
-
-// ---- documents ------------------------------------------------------------
-
-#[derive(Serialize)]
-struct FileDoc {
-    flag: &'static str,
-    path: String,
-    written: bool,
-    note: Option<String>,
-}
-
-#[derive(Serialize)]
-struct Document {
-    scenario: String,
-    source: String,
-    kind: &'static str,
-    semantics: String,
-    /// `sampled` or `dense`: which instants and inputs the verdicts cover.
-    time: &'static str,
-    h: f64,
-    horizon: f64,
-    steps: usize,
-    domain: &'static str,
-    outcome: &'static str,
-    exit_code: i32,
-    results: Vec<ResultDoc>,
-    files: Vec<FileDoc>,
-    elapsed_ms: f64,
-}
-
-#[derive(Serialize)]
-struct ResultDoc {
-    property: String,
-    formula: String,
-    atoms: Vec<String>,
-    outcome: &'static str,
-    stop: &'static str,
-    reason: Option<String>,
-    margin: Option<f64>,
-    counterexample: Option<CexDoc>,
-    worst: Vec<WorstDoc>,
-    generators: usize,
-    elapsed_ms: f64,
-}
-
-/// The certified minimum of one atom's expression (without its constant) over every run and step.
-#[derive(Serialize)]
-struct WorstDoc {
-    atom: String,
-    expression: String,
-    /// Rigorous lower bound from the enclosure.
-    lower: f64,
-    /// The value a replayed run reaches.
-    achieved: f64,
-    width: f64,
-    certified_1e3: bool,
-    time: f64,
-}
-
-#[derive(Serialize)]
-struct CexDoc {
-    time: f64,
-    atom: String,
-    robustness: f64,
-    x0: Vec<f64>,
-    /// One per step: the input vector and the mode name.
-    inputs: Vec<Vec<f64>>,
-    modes: Vec<String>,
-}
-
-/// The atom's expression over the states, as written (`e1`, `2*x - y`).
-pub(crate) fn expression(sys: &LinearSystem, terms: &[(f64, usize)]) -> String {
-    let mut s = String::new();
-    for (k, &(c, i)) in terms.iter().enumerate() {
-        let sign = if c < 0.0 {
-            "-"
-        } else if k > 0 {
-            "+"
-        } else {
-            ""
-        };
-        let sep = if k > 0 { " " } else { "" };
-        let coef = if c.abs() == 1.0 {
-            String::new()
-        } else {
-            format!("{}*", num(c.abs()))
-        };
-        let _ = write!(
-            s,
-            "{sep}{sign}{}{coef}{}",
-            if k > 0 { " " } else { "" },
-            sys.states[i]
-        );
-    }
-    s
-}
-
-fn worst_docs(sys: &LinearSystem, p: &Property, r: &LinearReport) -> Vec<WorstDoc> {
-    r.worst
-        .iter()
-        .map(|w| {
-            let a = &p.atoms()[w.atom];
-            let (lower, achieved) = (w.lower - a.constant(), w.achieved - a.constant());
-            WorstDoc {
-                atom: a.text().to_string(),
-                expression: expression(sys, a.terms()),
-                lower,
-                achieved,
-                width: achieved - lower,
-                certified_1e3: achieved - lower <= 1e-3,
-                time: sys.time(w.step),
-            }
-        })
-        .collect()
-}
-
-fn cex_doc(sys: &LinearSystem, p: &Property, c: &LinearRun) -> CexDoc {
-    CexDoc {
-        time: sys.time(c.step),
-        atom: p.atoms()[c.atom].text().to_string(),
-        robustness: c.robustness,
-        x0: c.trace.states[0].clone(),
-        inputs: c.trace.inputs.clone(),
-        modes: c
-            .trace
-            .modes
-            .iter()
-            .map(|&m| sys.modes[m].name.clone())
-            .collect(),
-    }
-}
-
-fn result_doc(sys: &LinearSystem, p: &Property, r: &LinearReport, secs: f64) -> ResultDoc {
-    ResultDoc {
-        property: p.name().unwrap_or(p.text()).to_string(),
-        formula: p.text().to_string(),
-        atoms: p.atoms().iter().map(|a| a.text().to_string()).collect(),
-        outcome: r.outcome.name(),
-        stop: if r.outcome == Outcome::Unknown {
-            "undecided"
-        } else {
-            "decided"
-        },
-        reason: r.reason.clone(),
-        margin: r.margin,
-        counterexample: r.counterexample.as_ref().map(|c| cex_doc(sys, p, c)),
-        worst: worst_docs(sys, p, r),
-        generators: r.generators,
-        elapsed_ms: secs * 1e3,
-    }
-}
-
-fn document(
-    sys: &LinearSystem,
-    results: &[(Property, LinearReport, f64)],
-    files: Vec<FileDoc>,
-    code: i32,
-    elapsed: f64,
-) -> Document {
-    let outcome = match code {
-        EXIT_VIOLATED => Outcome::Refuted,
-        EXIT_UNKNOWN => Outcome::Unknown,
-        _ => Outcome::Proved,
-    };
-    Document {
-        scenario: sys.name.clone(),
-        source: sys.source.clone(),
-        kind: "linear",
-        semantics: sys.semantics_line(),
-        time: sys.time.name(),
-        h: sys.h,
-        horizon: sys.horizon(),
-        steps: sys.steps,
-        domain: "zonotope",
-        outcome: outcome.name(),
-        exit_code: code,
-        results: results
-            .iter()
-            .map(|(p, r, s)| result_doc(sys, p, r, *s))
-            .collect(),
-        files,
-        elapsed_ms: elapsed * 1e3,
-    }
 }
 
 fn headline(sys: &LinearSystem, p: &Property, r: &LinearReport) -> String {
