@@ -1,8 +1,9 @@
 //! `platoon._platoon`: the Rust core of the Python package. Every call goes to
-//! the library crates (`platoon-model`, `platoon-sim`, `platoon-reach`) with
-//! the GIL released; results cross as JSON documents in the CLI's shapes and
-//! traces as raw f64 bytes (numpy views them without another copy). The
-//! typed, documented API is `platoon/__init__.py` on top of this module.
+//! the library crates (`platoon-model`, `platoon-sim`, `platoon-reach`,
+//! `platoon-report`) with the GIL released; results cross as
+//! `platoon-report`'s JSON documents (the CLI's own) and traces as raw f64
+//! bytes (numpy views them without another copy). The typed, documented API
+//! is `platoon/__init__.py` on top of this module.
 
 mod errors;
 mod grid;

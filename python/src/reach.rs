@@ -1,6 +1,7 @@
-//! `verify`, `threshold` and `paper`: the reach engines, with documents in the
-//! shapes of `platoon verify|threshold|paper --format json` (the binary owns
-//! those shapes; these mirror them field for field, minus the files written).
+//! `verify`, `threshold`, `worst` and `paper`: the reach engines, with the
+//! documents of `platoon verify|threshold|worst|paper --format json` (built
+//! by `platoon_report`, as the binary's; a Python call writes no files, and
+//! its counterexamples replay as Python calls).
 
 use crate::errors::{Failure, Outcome};
 use platoon_model::property::{self, Property};

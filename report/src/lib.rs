@@ -6,19 +6,25 @@
 //! a run). Front ends add only their own spelling (flags, exit codes, replay
 //! commands); no CLI parsing lives here.
 
-pub mod error;
+// The bundled scenarios and the front ends' spelling of options.
 pub mod front;
-pub mod paper;
-pub mod properties;
-pub mod question;
-pub mod simulate;
 pub mod specs;
 
-pub use error::ReportError;
-pub use front::Front;
+// What a question is about, and why one is refused.
+pub mod error;
+pub mod properties;
+pub mod question;
+
+// The documents, one module per command (`cex`: the counterexample in all of them).
 pub mod cex;
 pub mod linear;
-pub mod numbers;
+pub mod paper;
+pub mod simulate;
 pub mod threshold;
 pub mod verify;
 pub mod worst;
+
+pub mod numbers;
+
+pub use error::ReportError;
+pub use front::Front;

@@ -110,6 +110,33 @@ mod tests {
         );
     }
 
+    fn bundled(name: &str) -> Model {
+        let (_, text) = crate::specs::bundled(name).expect("bundled");
+        platoon_model::load(&format!("bundled:{name}"), text, &[]).expect("loads")
+    }
+
+    #[test]
+    fn each_front_end_names_the_attack_option_its_own_way() {
+        let m = bundled("paper/speed-plus-permanent");
+        assert_eq!(attack_index(Front::Cli, &m, None).ok(), Some(0));
+        let e = attack_index(Front::Cli, &m, Some("attack2")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--attack attack2: the scenario has no such attack"
+        );
+        assert_eq!(e.help().as_deref(), Some("did you mean `attack1`?"));
+        let e = attack_index(Front::Python, &m, Some("attack2")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "attack attack2: the scenario has no such attack"
+        );
+        let e = attack_index(Front::Python, &bundled("paper/nominal"), None).unwrap_err();
+        assert!(
+            e.to_string().ends_with(": the scenario has no [[attack]]"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn brackets_get_the_decimals_their_width_needs() {
         assert_eq!(decimals(1e-3), 4);
