@@ -29,6 +29,32 @@ pub struct Plan {
 
 /// The bang-bang plan of `goal` under `modes` (inputs after the goal's step are the lower bounds).
 pub fn bang_bang(sys: &LinearSystem, sim: &LinearSim, modes: &[usize], goal: &Goal) -> Plan {
+    let lows: Vec<f64> = sys.inputs.iter().map(|r| r.lo).collect();
+    let mut inputs = vec![lows; sys.steps];
+    let (value, x0) = adjoint(sys, sim, modes, goal, |j, q, u| inputs[j][q] = u);
+    Plan {
+        x0,
+        inputs,
+        modes: modes.to_vec(),
+        value,
+    }
+}
+
+/// The value of [`bang_bang`]'s plan only (what the mode search compares).
+fn plan_value(sys: &LinearSystem, sim: &LinearSim, modes: &[usize], goal: &Goal) -> f64 {
+    adjoint(sys, sim, modes, goal, |_, _, _| {}).0
+}
+
+/// The adjoint pass from the goal's step back to step 0: each step's input
+/// (step j, input q, value) handed to `input`, and the plan's value and
+/// initial state.
+fn adjoint(
+    sys: &LinearSystem,
+    sim: &LinearSim,
+    modes: &[usize],
+    goal: &Goal,
+    mut input: impl FnMut(usize, usize, f64),
+) -> (f64, Vec<f64>) {
     let (n, p) = (sys.n(), sys.p());
     let sign = match goal.direction {
         Direction::Minimize => 1.0,
@@ -38,20 +64,27 @@ pub fn bang_bang(sys: &LinearSystem, sim: &LinearSim, modes: &[usize], goal: &Go
     for &(c, i) in &goal.terms {
         lam[i] += sign * c;
     }
-    let lows: Vec<f64> = sys.inputs.iter().map(|r| r.lo).collect();
-    let mut inputs = vec![lows; sys.steps];
     let mut value = 0.0;
+    let mut next = vec![0.0; n];
+    // Φᵀ by rows, so that `Φᵀ λ` reads each row contiguously.
+    let phi_t: Vec<Vec<f64>> = sim
+        .phi
+        .iter()
+        .map(|phi| (0..n * n).map(|k| phi[(k % n) * n + k / n]).collect())
+        .collect();
     for j in (0..goal.step.min(sys.steps)).rev() {
-        let (phi, gam) = (&sim.phi[modes[j]], &sim.gamma[modes[j]]);
+        let (phi, gam) = (&phi_t[modes[j]], &sim.gamma[modes[j]]);
         for (q, r) in sys.inputs.iter().enumerate() {
             let w: f64 = (0..n).map(|i| gam[i * p + q] * lam[i]).sum();
             let u = if w > 0.0 { r.lo } else { r.hi };
-            inputs[j][q] = u;
+            input(j, q, u);
             value += w * u;
         }
-        lam = (0..n)
-            .map(|col| (0..n).map(|i| phi[i * n + col] * lam[i]).sum())
-            .collect();
+        for (col, out) in next.iter_mut().enumerate() {
+            let row = &phi[col * n..(col + 1) * n];
+            *out = row.iter().zip(&lam).map(|(a, l)| a * l).sum();
+        }
+        std::mem::swap(&mut lam, &mut next);
     }
     let x0: Vec<f64> = sys
         .initial
@@ -60,12 +93,7 @@ pub fn bang_bang(sys: &LinearSystem, sim: &LinearSim, modes: &[usize], goal: &Go
         .map(|(&(lo, hi), &l)| if l > 0.0 { lo } else { hi })
         .collect();
     value += x0.iter().zip(&lam).map(|(x, l)| x * l).sum::<f64>();
-    Plan {
-        x0,
-        inputs,
-        modes: modes.to_vec(),
-        value,
-    }
+    (value, x0)
 }
 
 /// The worst plan for `goal` over the admissible mode sequences tried.
@@ -73,9 +101,9 @@ pub fn search(sys: &LinearSystem, sim: &LinearSim, goal: &Goal) -> Option<Plan> 
     let mut best: Option<Plan> = None;
     let consider = |modes: &[usize], best: &mut Option<Plan>| {
         if sys.admissible(modes).is_ok() {
-            let plan = bang_bang(sys, sim, modes, goal);
-            if best.as_ref().is_none_or(|b| plan.value < b.value) {
-                *best = Some(plan);
+            let value = plan_value(sys, sim, modes, goal);
+            if best.as_ref().is_none_or(|b| value < b.value) {
+                *best = Some(bang_bang(sys, sim, modes, goal));
             }
         }
     };
@@ -144,9 +172,9 @@ fn improve(sys: &LinearSystem, sim: &LinearSim, goal: &Goal, best: &mut Option<P
                     if sys.admissible(&modes).is_err() {
                         continue;
                     }
-                    let plan = bang_bang(sys, sim, &modes, goal);
-                    if plan.value < cur.value - 1e-12 * cur.value.abs().max(1.0) {
-                        cur = plan;
+                    let value = plan_value(sys, sim, &modes, goal);
+                    if value < cur.value - 1e-12 * cur.value.abs().max(1.0) {
+                        cur = bang_bang(sys, sim, &modes, goal);
                         changed = true;
                     }
                 }
