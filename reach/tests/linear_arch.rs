@@ -581,6 +581,36 @@ fn plad01_in_dense_time_is_proved_below_the_sampled_margin() {
     assert!(e.to_string().contains("covers invariants only"), "{e}");
 }
 
+/// Two rotations at ±5 rad/s switched at any instant, from x = (1, 0): every
+/// state at k h is a rotation by some angle in [-5 k h, 5 k h] (the modes
+/// commute), and every such state is reached (a mode per stretch). The
+/// relaxation's first-order lens alone gives a segment `x_k ± h Δ x_k`; the
+/// arc's `1 - cos θ` is what the box of the state's motion within a step
+/// (second order) must hold: with h = 0.1 it is 0.12 at the first step.
+#[test]
+fn dense_any_time_rotations_keep_the_whole_arc() {
+    let text = "kind = \"linear\"\nh = 0.1\nT = 0.6\nstates = [\"x1\", \"x2\"]\ntime = \"dense\"\n[[input]]\nname = \"u\"\nlo = 0\nhi = 0\n[initial]\nx1 = 1\n[[mode]]\nname = \"ccw\"\nA = [[0, 5], [-5, 0]]\nB = [[0], [0]]\n[[mode]]\nname = \"cw\"\nA = [[0, -5], [5, 0]]\nB = [[0], [0]]\n[switching]\nkind = \"any\"\n";
+    let sys = load_linear("rotations", text, &[]).unwrap();
+    let samples = dense_sample_tube(&sys, Within::Lens);
+    for (k, row) in samples.iter().enumerate() {
+        let reach = 5.0 * 0.1 * k as f64;
+        for j in 0..=40 {
+            let theta = reach * (f64::from(j) / 20.0 - 1.0);
+            let x = [theta.cos(), -theta.sin()];
+            for (i, v) in x.iter().enumerate() {
+                let (lo, hi) = row[i];
+                assert!(
+                    lo <= *v && *v <= hi,
+                    "step {k}, angle {theta}: x{i} = {v} outside [{lo}, {hi}]"
+                );
+            }
+        }
+    }
+    // Not wildly loose at the first step: x1 in [cos 0.5, 1] widened by second-order terms.
+    let (lo, _) = samples[1][0];
+    assert!(lo > 0.7, "{lo}");
+}
+
 /// PLAA01 in dense time (switching at any instant, inputs varying within the
 /// steps): at h = 0.05 BND50 is PROVED and the bounds sit below the sampled
 /// ones (the dense set is larger and its enclosure pays for the instants).

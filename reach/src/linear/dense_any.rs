@@ -409,3 +409,87 @@ pub fn flowpipe(
     }
     f(sys.steps, &z, None)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use platoon_model::linear::load_linear;
+
+    /// The modes `Ā ∓ Δ` with Ā a rotation at 3 rad/s and Δ = diag(1, -1),
+    /// h = 0.2: Ā and Δ do not commute, so `K(τ) = e^{Ā(h-τ)} Δ e^{Āτ}` bends
+    /// within the step and the lens's first order misses part of `∫ s K`.
+    fn bent() -> LinearSystem {
+        let text = "kind = \"linear\"\nh = 0.2\nT = 1\nstates = [\"x1\", \"x2\"]\ntime = \"dense\"\n[[input]]\nname = \"u\"\nlo = 0\nhi = 0\n[[mode]]\nname = \"a\"\nA = [[-1, 3], [-3, 1]]\nB = [[0], [0]]\n[[mode]]\nname = \"b\"\nA = [[1, 3], [-3, -1]]\nB = [[0], [0]]\n[switching]\nkind = \"any\"\n";
+        load_linear("bent", text, &[]).unwrap()
+    }
+
+    /// `sup_s dᵀ (∫ s K) x = ∫ |dᵀ K(τ) x| dτ` (s = its sign), by the midpoint
+    /// rule, with `e^{Āτ}` the rotation by 3τ.
+    fn exact_support(d: [f64; 2], x: [f64; 2], h: f64) -> f64 {
+        let rot = |t: f64| {
+            [
+                [(3.0 * t).cos(), (3.0 * t).sin()],
+                [-(3.0 * t).sin(), (3.0 * t).cos()],
+            ]
+        };
+        let steps = 20_000;
+        let dt = h / f64::from(steps);
+        (0..steps)
+            .map(|j| {
+                let t = (f64::from(j) + 0.5) * dt;
+                let (r, l) = (rot(t), rot(h - t));
+                let y = [
+                    r[0][0] * x[0] + r[0][1] * x[1],
+                    r[1][0] * x[0] + r[1][1] * x[1],
+                ];
+                let y = [y[0], -y[1]];
+                let z = [
+                    l[0][0] * y[0] + l[0][1] * y[1],
+                    l[1][0] * y[0] + l[1][1] * y[1],
+                ];
+                (d[0] * z[0] + d[1] * z[1]).abs() * dt
+            })
+            .sum()
+    }
+
+    /// The three generators and the remainder hold `sup_s dᵀ (∫ s K) x` in
+    /// 48 directions, within 1.5 times it plus 0.05. (In these directions the
+    /// first order alone holds it too, by 23 % at least: the remainder is
+    /// there for the proof, not seen needed.)
+    #[test]
+    fn the_switching_share_holds_the_exact_support() {
+        let sys = bent();
+        let any = AnyTime::new(&sys).unwrap();
+        for k in 0..24 {
+            let a = f64::from(k) * std::f64::consts::PI / 12.0;
+            for (d, x) in [
+                ([a.cos(), a.sin()], [1.0, 0.0]),
+                ([1.0, 0.0], [a.cos(), a.sin()]),
+            ] {
+                let lens: f64 = any
+                    .g
+                    .iter()
+                    .map(|g| {
+                        (d[0] * (g[0] * x[0] + g[1] * x[1]) + d[1] * (g[2] * x[0] + g[3] * x[1]))
+                            .abs()
+                    })
+                    .sum();
+                let ax = [x[0].abs(), x[1].abs()];
+                let extra = |m: &[f64]| {
+                    d[0].abs() * (m[0] * ax[0] + m[1] * ax[1])
+                        + d[1].abs() * (m[2] * ax[0] + m[3] * ax[1])
+                };
+                let exact = exact_support(d, x, 0.2);
+                let bound = lens + extra(&any.rem) + extra(&any.g_rad);
+                assert!(
+                    exact <= bound * (1.0 + 1e-9),
+                    "d {d:?} x {x:?}: {exact} > {bound}"
+                );
+                assert!(
+                    bound <= 1.5 * exact + 0.01,
+                    "d {d:?} x {x:?}: {bound} vs {exact}"
+                );
+            }
+        }
+    }
+}
