@@ -164,13 +164,18 @@ pub fn ranges_with(
                 .map(|f| z.range_with(&f.terms, f.constant, &hull))
                 .collect(),
         };
-        if row.iter().any(|r| !r.0.is_finite() || !r.1.is_finite()) {
-            return Err(LinearReachError::Diverged { step: k });
-        }
-        out.push(row);
+        out.push(finite(k, row)?);
         Ok(())
     })?;
     Ok((out, most))
+}
+
+/// Step k's ranges, or the divergence they show.
+pub(super) fn finite(k: usize, row: Vec<(f64, f64)>) -> Result<Vec<(f64, f64)>, LinearReachError> {
+    if row.iter().any(|r| !r.0.is_finite() || !r.1.is_finite()) {
+        return Err(LinearReachError::Diverged { step: k });
+    }
+    Ok(row)
 }
 
 /// Every mode's [`ModeBounds`], or why dense time cannot bound them.

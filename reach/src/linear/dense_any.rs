@@ -376,10 +376,7 @@ pub fn ranges(
                 .collect(),
             None => fs.iter().map(|f| z.range(&f.terms, f.constant)).collect(),
         };
-        if row.iter().any(|r| !r.0.is_finite() || !r.1.is_finite()) {
-            return Err(LinearReachError::Diverged { step: k });
-        }
-        out.push(row);
+        out.push(super::dense::finite(k, row)?);
         Ok(())
     })?;
     Ok((out, most))
