@@ -85,6 +85,17 @@ fn plaa01_h_0_02(b: divan::Bencher, name: &str) {
     b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
 }
 
+/// PLAA01-BND42 in dense time under any-time switching (`dense_any.rs`:
+/// every switching signal, the mode changing at any instant).
+#[divan::bench(args = ["0.05", "0.02"], sample_count = 1)]
+fn plaa01_dense(b: divan::Bencher, h: &str) {
+    let (sys, p) = instance_with(
+        "plaa01-bnd42",
+        &[("h".into(), h.into()), ("time".into(), "dense".into())],
+    );
+    b.bench(|| verify_linear(black_box(&sys), &p, &LinearOptions::verdict()).unwrap());
+}
+
 /// `platoon worst arch/plaa01-bnd42` (its budget of pairs per atom) on the
 /// horizons the exact search closes (every bracket within 1e-3) and on the
 /// full 20 s, where it runs out of pairs and the zonotope's bounds stay.

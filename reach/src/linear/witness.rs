@@ -53,18 +53,54 @@ fn adjoint(
     sim: &LinearSim,
     modes: &[usize],
     goal: &Goal,
-    mut input: impl FnMut(usize, usize, f64),
+    input: impl FnMut(usize, usize, f64),
 ) -> (f64, Vec<f64>) {
-    let (n, p) = (sys.n(), sys.p());
+    let start = Walk {
+        step: goal.step.min(sys.steps),
+        lam: goal_costate(sys, goal),
+        value: 0.0,
+    };
+    adjoint_from(sys, sim, modes, start, input, |_, _, _| {})
+}
+
+/// The costate at the goal's step: the goal's terms, signed by its direction.
+fn goal_costate(sys: &LinearSystem, goal: &Goal) -> Vec<f64> {
     let sign = match goal.direction {
         Direction::Minimize => 1.0,
         Direction::Maximize => -1.0,
     };
-    let mut lam = vec![0.0; n];
+    let mut lam = vec![0.0; sys.n()];
     for &(c, i) in &goal.terms {
         lam[i] += sign * c;
     }
-    let mut value = 0.0;
+    lam
+}
+
+/// Where an adjoint pass stands: before step `step - 1`, with the costate
+/// `λ_step` and the value of the steps from `step` on.
+#[derive(Clone)]
+struct Walk {
+    step: usize,
+    lam: Vec<f64>,
+    value: f64,
+}
+
+/// [`adjoint`] from `start` down to step 0, handing each point it passes
+/// (the step j + 1, `λ_{j+1}` and the value so far, before step j) to `at`.
+fn adjoint_from(
+    sys: &LinearSystem,
+    sim: &LinearSim,
+    modes: &[usize],
+    start: Walk,
+    mut input: impl FnMut(usize, usize, f64),
+    mut at: impl FnMut(usize, &[f64], f64),
+) -> (f64, Vec<f64>) {
+    let (n, p) = (sys.n(), sys.p());
+    let Walk {
+        step,
+        mut lam,
+        mut value,
+    } = start;
     let mut next = vec![0.0; n];
     // Φᵀ by rows, so that `Φᵀ λ` reads each row contiguously.
     let phi_t: Vec<Vec<f64>> = sim
@@ -72,7 +108,8 @@ fn adjoint(
         .iter()
         .map(|phi| (0..n * n).map(|k| phi[(k % n) * n + k / n]).collect())
         .collect();
-    for j in (0..goal.step.min(sys.steps)).rev() {
+    for j in (0..step).rev() {
+        at(j + 1, &lam, value);
         let (phi, gam) = (&phi_t[modes[j]], &sim.gamma[modes[j]]);
         for (q, r) in sys.inputs.iter().enumerate() {
             let w: f64 = (0..n).map(|i| gam[i * p + q] * lam[i]).sum();
@@ -158,10 +195,12 @@ const FLIP_ROUNDS: usize = 64;
 fn improve(sys: &LinearSystem, sim: &LinearSim, goal: &Goal, best: &mut Option<Plan>) {
     let Some(mut cur) = best.clone() else { return };
     let m = sys.modes.len();
+    let last = goal.step.min(sys.steps);
     for width in [stride(sys), 1] {
         for _round in 0..FLIP_ROUNDS {
             let mut changed = false;
-            for start in (0..goal.step.min(sys.steps)).step_by(width) {
+            let mut walks = walks(sys, sim, &cur.modes, goal);
+            for start in (0..last).step_by(width) {
                 for to in 0..m {
                     let mut modes = cur.modes.clone();
                     let end = (start + width).min(sys.steps);
@@ -172,9 +211,12 @@ fn improve(sys: &LinearSystem, sim: &LinearSim, goal: &Goal, best: &mut Option<P
                     if sys.admissible(&modes).is_err() {
                         continue;
                     }
-                    let value = plan_value(sys, sim, &modes, goal);
+                    // The steps from `end` on are the current plan's: start there.
+                    let from = walks[end.min(last)].clone();
+                    let value = adjoint_from(sys, sim, &modes, from, |_, _, _| {}, |_, _, _| {}).0;
                     if value < cur.value - 1e-12 * cur.value.abs().max(1.0) {
                         cur = bang_bang(sys, sim, &modes, goal);
+                        walks = self::walks(sys, sim, &cur.modes, goal);
                         changed = true;
                     }
                 }
@@ -185,4 +227,40 @@ fn improve(sys: &LinearSystem, sim: &LinearSim, goal: &Goal, best: &mut Option<P
         }
     }
     *best = Some(cur);
+}
+
+/// Every point of the adjoint pass of `modes`, by step (`walks[j]`: before
+/// step j - 1; the last is the goal's step): a flip of steps below `end`
+/// restarts from `walks[end]`, the same arithmetic as a whole pass.
+fn walks(sys: &LinearSystem, sim: &LinearSim, modes: &[usize], goal: &Goal) -> Vec<Walk> {
+    let last = goal.step.min(sys.steps);
+    let mut out = vec![
+        Walk {
+            step: 0,
+            lam: Vec::new(),
+            value: 0.0,
+        };
+        last + 1
+    ];
+    out[last] = Walk {
+        step: last,
+        lam: goal_costate(sys, goal),
+        value: 0.0,
+    };
+    let start = out[last].clone();
+    adjoint_from(
+        sys,
+        sim,
+        modes,
+        start,
+        |_, _, _| {},
+        |step, lam, value| {
+            out[step] = Walk {
+                step,
+                lam: lam.to_vec(),
+                value,
+            };
+        },
+    );
+    out
 }
