@@ -65,8 +65,6 @@ pub enum DenseError {
         "this dense flowpipe follows fixed switching; any-time switching runs dense_any::flowpipe"
     )]
     NotFixed,
-    #[error("dense time under any-time switching: at step {step} no a-priori bound of the states over the step was found (h too long for the modes' growth); use a smaller h")]
-    NoApriori { step: usize },
     #[error("dense time covers invariants only, `always` over the whole horizon of a formula without temporal operators inside; `{property}` is not one: use time = \"sampled\" for it")]
     NotInvariant { property: String },
     #[error("dense time: in mode {mode}, h ‖A‖∞ = {ha} is too large for the series bounds (at most {limit}); use a smaller h")]
@@ -83,8 +81,8 @@ pub struct Functional {
     pub constant: f64,
 }
 
-/// Whether dense time covers `p` on `sys` (an invariant).
-pub fn check(_sys: &LinearSystem, p: &Property) -> Result<(), DenseError> {
+/// Whether dense time covers `p` (an invariant), under either switching.
+pub fn check(p: &Property) -> Result<(), DenseError> {
     if !p.is_global_invariant() {
         return Err(DenseError::NotInvariant {
             property: p.name().unwrap_or(p.text()).to_string(),
@@ -102,7 +100,7 @@ pub fn tube(
     p: &Property,
     opts: &LinearOptions,
 ) -> Result<(AtomTube, usize, Enclosures), LinearReachError> {
-    check(sys, p)?;
+    check(p)?;
     let fs: Vec<Functional> = p
         .atoms()
         .iter()
@@ -640,14 +638,14 @@ mod tests {
             steps: sys.steps,
         };
         let p = |f: &str| resolve_states(f, &scope, &[]).unwrap();
-        assert_eq!(check(&sys, &p("always (x <= 2 or x >= 3)")), Ok(()));
-        assert_eq!(check(&sys, &p("always[0, 1] (x <= 2)")), Ok(()));
+        assert_eq!(check(&p("always (x <= 2 or x >= 3)")), Ok(()));
+        assert_eq!(check(&p("always[0, 1] (x <= 2)")), Ok(()));
         for f in [
             "always[0, 0.5] (x <= 2)",
             "eventually (x <= 2)",
             "always (eventually (x >= 0))",
         ] {
-            let e = check(&sys, &p(f)).unwrap_err();
+            let e = check(&p(f)).unwrap_err();
             assert!(matches!(e, DenseError::NotInvariant { .. }), "{f}");
             assert!(e.to_string().contains("covers invariants only"), "{e}");
         }

@@ -83,10 +83,13 @@ pub struct AnyTime {
     h: f64,
 }
 
-/// What a step needs of its start set: `|x_k|` and the a-priori bound X.
+/// What a step needs of its start set: `|x_k|`, the a-priori bound X, its
+/// image `(|Δ| + r) X` and the box added between the samples.
 pub struct StepBound {
     hull: Vec<f64>,
     x: Vec<f64>,
+    dx: Vec<f64>,
+    between: Vec<f64>,
 }
 
 fn ivs(v: &[f64]) -> Vec<Interval> {
@@ -270,7 +273,8 @@ impl AnyTime {
 
     /// `|x_k|` and the a-priori bound `X = e^{Mh} |x_k| + h e^{Mh} b` of `|x|`
     /// over the step from `z` (the solution of `y' = M y + b` from |x_k| at
-    /// h, which bounds |x| by comparison, M being non-negative, and grows).
+    /// h, which bounds |x| by comparison, M being non-negative, and grows),
+    /// or none when X is not finite (the enclosure diverges).
     pub fn bound(&self, z: &Zonotope) -> Option<StepBound> {
         let hull = z.hull_abs();
         let grown = apply(&self.exp_grow, &hull);
@@ -278,9 +282,18 @@ impl AnyTime {
         let x: Vec<f64> = (0..self.n)
             .map(|i| up(grown[i] + up(self.h * driven[i], 1), 2))
             .collect();
-        x.iter()
-            .all(|v| v.is_finite())
-            .then_some(StepBound { hull, x })
+        if !x.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let dx = apply(&self.delta_r, &x);
+        let w: Vec<f64> = (0..self.n).map(|i| up(dx[i] + self.r_b_u[i], 1)).collect();
+        let between = apply(&self.he, &w);
+        Some(StepBound {
+            hull,
+            x,
+            dx,
+            between,
+        })
     }
 
     /// The set of step k+1 from `z` (step k) under any switching and any input.
@@ -296,10 +309,7 @@ impl AnyTime {
             }
         }
         let boxed = steps.bilinear(&dg, &mut out, kept);
-        let w: Vec<f64> = {
-            let dx = apply(&self.delta_r, &b.x);
-            (0..n).map(|i| up(self.drive[i] + dx[i], 1)).collect()
-        };
+        let w: Vec<f64> = (0..n).map(|i| up(self.drive[i] + b.dx[i], 1)).collect();
         let coupling = apply(&self.couple, &w);
         let rx = apply(&self.r, &b.x);
         let e = apply(
@@ -337,16 +347,12 @@ impl AnyTime {
         self.mean.along(f)
     }
 
-    /// `[lo, hi]` of `f` over every instant of the step from `z`.
+    /// `[lo, hi]` of `f` over every instant of the step from `z` (`b` its bound).
     pub fn range(&self, z: &Zonotope, b: &StepBound, along: &Along, f: &Functional) -> (f64, f64) {
-        let hull = z.hull_abs();
-        let (lo, hi) = along.range(z, &hull, f);
-        let dx = apply(&self.delta_r, &b.x);
-        let w: Vec<f64> = (0..self.n).map(|i| up(dx[i] + self.r_b_u[i], 1)).collect();
-        let d = apply(&self.he, &w);
+        let (lo, hi) = along.range(z, &b.hull, f);
         let mut s = 0.0;
         for &(c, i) in &f.terms {
-            s += c.abs() * d[i];
+            s += c.abs() * b.between[i];
         }
         let s = up(s, f.terms.len());
         ((pt(lo) - pt(s)).inf(), (pt(hi) + pt(s)).sup())
@@ -398,7 +404,7 @@ pub fn flowpipe(
             z.flush_err();
         }
         let Some(b) = any.bound(&z) else {
-            return Err(DenseError::NoApriori { step: k }.into());
+            return Err(LinearReachError::Diverged { step: k });
         };
         f(k, &z, Some(&b))?;
         z = any.step(steps, &z, &b, opts.bilinear_kept);
